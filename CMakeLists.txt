@@ -1,0 +1,60 @@
+cmake_minimum_required(VERSION 3.25)
+project(loopsmith VERSION 0.1.0 LANGUAGES CXX
+        DESCRIPTION "Identification and compensation of servo joints")
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE AND NOT CMAKE_CONFIGURATION_TYPES)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+# Tests and benchmarks default on only when loopsmith is the top-level project (as fmt does).
+set(_loopsmith_top OFF)
+if(CMAKE_SOURCE_DIR STREQUAL PROJECT_SOURCE_DIR)
+  set(_loopsmith_top ON)
+endif()
+option(LOOPSMITH_BUILD_TESTS "Build the tests" ${_loopsmith_top})
+option(LOOPSMITH_BUILD_BENCH "Build the benchmarks" ${_loopsmith_top})
+
+include(GNUInstallDirs)
+
+find_package(Eigen3 3.4 REQUIRED NO_MODULE)
+find_package(Ceres 2.1 REQUIRED)
+find_package(NLopt 2.7 REQUIRED)
+find_package(CLI11 2.1 REQUIRED)
+find_package(fmt 9 REQUIRED)
+find_package(tomlplusplus 3.3 REQUIRED)
+find_package(nlohmann_json 3.11 REQUIRED)
+find_package(FastFloat REQUIRED)
+
+# Warnings as errors for the project's own targets only; never exported to consumers.
+add_library(loopsmith_warnings INTERFACE)
+target_compile_options(loopsmith_warnings INTERFACE -Wall -Wextra -Wpedantic -Werror
+  # GCC 12 reports -Wrestrict inside libstdc++'s own std::string operator+ (GCC bug 105329).
+  $<$<AND:$<CXX_COMPILER_ID:GNU>,$<VERSION_LESS:$<CXX_COMPILER_VERSION>,13>>:-Wno-restrict>)
+
+add_subdirectory(lib)
+add_subdirectory(apps)
+
+foreach(sec 1 5 7)
+  file(GLOB _pages "${PROJECT_SOURCE_DIR}/man/*.${sec}")
+  install(FILES ${_pages} DESTINATION ${CMAKE_INSTALL_MANDIR}/man${sec})
+endforeach()
+
+include(CMakePackageConfigHelpers)
+configure_package_config_file(cmake/loopsmithConfig.cmake.in
+  ${PROJECT_BINARY_DIR}/loopsmithConfig.cmake
+  INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/loopsmith)
+write_basic_package_version_file(${PROJECT_BINARY_DIR}/loopsmithConfigVersion.cmake
+  COMPATIBILITY SameMinorVersion)
+install(FILES ${PROJECT_BINARY_DIR}/loopsmithConfig.cmake
+              ${PROJECT_BINARY_DIR}/loopsmithConfigVersion.cmake
+        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/loopsmith)
+install(EXPORT loopsmithTargets NAMESPACE loopsmith::
+        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/loopsmith)
+
+if(LOOPSMITH_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

@@ -1,0 +1,14 @@
+# The tool wrapper every app shares (exit codes, --help/--version, stdout checks).
+add_library(loopsmith_app STATIC common/tool.cpp)
+target_include_directories(loopsmith_app PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(loopsmith_app PUBLIC loopsmith::core CLI11::CLI11 fmt::fmt PRIVATE loopsmith_warnings)
+target_compile_definitions(loopsmith_app PRIVATE LOOPSMITH_VERSION="${PROJECT_VERSION}")
+
+function(loopsmith_tool name)
+  add_executable(${name} ${name}/main.cpp)
+  target_link_libraries(${name} PRIVATE loopsmith_app loopsmith_warnings)
+  set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
+  install(TARGETS ${name} RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+endfunction()
+
+loopsmith_tool(nichols)

@@ -1,0 +1,98 @@
+// nichols: margins of a compensator on a plant set, the Nichols chart, and checks that fail a
+// script (man/nichols.1).
+#include <cmath>
+#include <fmt/format.h>
+#include <optional>
+
+#include "common/tool.hpp"
+#include "loopsmith/analysis/nichols.hpp"
+#include "loopsmith/error.hpp"
+#include "loopsmith/io/atomic_file.hpp"
+#include "loopsmith/io/compensator_file.hpp"
+#include "loopsmith/io/nichols_report.hpp"
+#include "loopsmith/io/plant_set.hpp"
+
+namespace {
+
+struct Options {
+  std::vector<std::string> plant_files;
+  std::string compensator_file;
+  double sample_rate_hz = 0.0;
+  bool json = false;
+  std::string output;
+  std::string csv;
+  std::string svg;
+  double w_min = 0.01;
+  double w_max = 1000.0;
+  int points = 500;
+  std::optional<double> require_gm, require_pm, require_ms;
+  bool quiet = false;
+};
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  using namespace loopsmith;
+  Options o;
+  const std::string tool = "nichols";
+  return app::run_tool(
+      tool, "Stability margins and Nichols chart of a compensator on a plant set", argc, argv,
+      [&](CLI::App& a) {
+        a.add_option("plants", o.plant_files, "plant set TOML file(s)")->required();
+        a.add_option("-c,--compensator", o.compensator_file, "compensator TOML; without it, the plants alone");
+        a.add_option("--sample-rate", o.sample_rate_hz,
+                     "analyze the loop as it runs at this rate [Hz]: compensator by Tustin, plant under ZOH");
+        a.add_flag("--json", o.json, "print one JSON document instead of the table");
+        a.add_option("-o,--output", o.output, "write the table or JSON here instead of stdout");
+        a.add_option("--csv", o.csv, "write the Nichols curves (plant, w_rad_s, gain_db, phase_deg) to FILE");
+        a.add_option("--svg", o.svg, "write the Nichols chart to FILE");
+        a.add_option("--w-min", o.w_min, "curve grid start [rad/s]")->capture_default_str();
+        a.add_option("--w-max", o.w_max, "curve grid end [rad/s]")->capture_default_str();
+        a.add_option("--points", o.points, "curve grid points (log spaced)")->capture_default_str();
+        a.add_option("--require-gm", o.require_gm, "exit 1 unless every gain margin is at least DB");
+        a.add_option("--require-pm", o.require_pm, "exit 1 unless every phase margin is at least DEG");
+        a.add_option("--require-ms", o.require_ms, "exit 1 unless every peak sensitivity is at most DB");
+        a.add_flag("-q,--quiet", o.quiet, "do not list failed checks on stderr");
+      },
+      [&]() -> int {
+        if (o.sample_rate_hz != 0.0 && !(o.sample_rate_hz > 0.0 && std::isfinite(o.sample_rate_hz)))
+          throw UsageError(fmt::format("--sample-rate {} must be a positive number of Hz", o.sample_rate_hz));
+        if (!(o.w_min > 0.0 && std::isfinite(o.w_min)))
+          throw UsageError(fmt::format("--w-min {} must be positive", o.w_min));
+        if (!(o.w_max > o.w_min && std::isfinite(o.w_max)))
+          throw UsageError(fmt::format("--w-max {} must exceed --w-min {}", o.w_max, o.w_min));
+        if (o.points < 2 || o.points > 1000000)
+          throw UsageError(fmt::format("--points {} must be between 2 and 1000000", o.points));
+
+        std::vector<io::Plant> plants;
+        for (const auto& f : o.plant_files) {
+          io::PlantSet s = io::read_plant_set(f);
+          for (auto& p : s.plants) plants.push_back(std::move(p));
+        }
+        std::optional<io::Compensator> comp;
+        if (!o.compensator_file.empty()) comp = io::read_compensator(o.compensator_file);
+
+        analysis::NicholsOptions opt;
+        opt.sample_rate_hz = o.sample_rate_hz;
+        opt.curves = !o.csv.empty() || !o.svg.empty();
+        opt.w_min_rad_s = o.w_min;
+        opt.w_max_rad_s = o.w_max;
+        opt.points = o.points;
+        const auto result = analysis::analyze_nichols(plants, comp ? &comp->tf : nullptr, opt);
+
+        const std::string text = o.json ? io::margins_json(result) : io::margins_table(result);
+        if (!o.svg.empty()) {
+          std::string title = comp ? "Nichols chart: Gc P" : "Nichols chart: P";
+          if (o.sample_rate_hz > 0) title += fmt::format(", sampled at {:g} Hz", o.sample_rate_hz);
+          io::write_file_atomically(o.svg, io::nichols_svg(result, title));
+        }
+        if (!o.csv.empty()) io::write_file_atomically(o.csv, io::nichols_csv(result));
+        app::emit(o.output, text);
+
+        analysis::Requirements req{o.require_gm, o.require_pm, o.require_ms};
+        const auto fails = analysis::check_requirements(result, req);
+        if (!o.quiet)
+          for (const auto& f : fails) app::warn(tool, "check failed: " + f);
+        return fails.empty() ? app::kOk : app::kCheckFailed;
+      });
+}

@@ -1,0 +1,47 @@
+# loopsmith::runtime: what runs inside the control loop. Eigen only, no allocation after
+# construction, never includes core.
+add_library(loopsmith_runtime
+  src/runtime/biquad.cpp
+)
+add_library(loopsmith::runtime ALIAS loopsmith_runtime)
+set_target_properties(loopsmith_runtime PROPERTIES EXPORT_NAME runtime OUTPUT_NAME loopsmith_runtime
+                      POSITION_INDEPENDENT_CODE ON)
+target_include_directories(loopsmith_runtime PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
+target_link_libraries(loopsmith_runtime PUBLIC Eigen3::Eigen PRIVATE $<BUILD_INTERFACE:loopsmith_warnings>)
+
+# loopsmith::core: everything offline.
+add_library(loopsmith_core
+  src/error.cpp
+  src/lti/polynomial.cpp
+  src/lti/real_roots.cpp
+  src/lti/transfer_function.cpp
+  src/lti/discrete_transfer_function.cpp
+  src/lti/discretize.cpp
+  src/lti/margins.cpp
+  src/io/atomic_file.cpp
+  src/io/toml_util.cpp
+  src/io/plant_set.cpp
+  src/io/compensator_file.cpp
+  src/io/svg.cpp
+  src/analysis/nichols.cpp
+  src/io/nichols_report.cpp
+)
+add_library(loopsmith::core ALIAS loopsmith_core)
+set_target_properties(loopsmith_core PROPERTIES EXPORT_NAME core OUTPUT_NAME loopsmith_core
+                      POSITION_INDEPENDENT_CODE ON)
+target_include_directories(loopsmith_core PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
+  PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_link_libraries(loopsmith_core
+  PUBLIC loopsmith_runtime Eigen3::Eigen fmt::fmt
+  PRIVATE Ceres::ceres ${NLOPT_LIBRARIES} tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json
+          FastFloat::fast_float $<BUILD_INTERFACE:loopsmith_warnings>)
+target_compile_definitions(loopsmith_core PRIVATE LOOPSMITH_VERSION="${PROJECT_VERSION}")
+
+install(TARGETS loopsmith_runtime loopsmith_core EXPORT loopsmithTargets
+        ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}
+        LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+install(DIRECTORY include/loopsmith DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})

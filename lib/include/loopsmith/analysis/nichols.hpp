@@ -1,0 +1,75 @@
+// The robustness check of a compensator on a whole plant set (seed 000, section 4, Fig. 9):
+// for every plant P the loop L = Gc P (or P alone), its exact margins (lti/margins.hpp),
+// continuous or as it runs at a sample rate, and on request its Nichols curve (gain in dB
+// against phase in degrees, the phase continuous in w).
+#pragma once
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "loopsmith/io/plant_set.hpp"
+#include "loopsmith/lti/margins.hpp"
+#include "loopsmith/lti/transfer_function.hpp"
+
+namespace loopsmith::analysis {
+
+struct NicholsOptions {
+  /// Sample rate of the loop; 0 analyzes the continuous loop. Unit: [Hz]
+  double sample_rate_hz = 0.0;
+  /// Compute each loop's Nichols curve (CSV, SVG); off, only margins are computed.
+  bool curves = false;
+  double w_min_rad_s = 0.01;  ///< curve grid start. Unit: [rad/s]
+  double w_max_rad_s = 1000;  ///< curve grid end (clipped below Nyquist when sampled). Unit: [rad/s]
+  int points = 500;           ///< curve grid points, log spaced
+};
+
+struct NicholsPoint {
+  double w_rad_s = 0.0;    ///< Unit: [rad/s]
+  double gain_db = 0.0;    ///< 20 log10 |L|. Unit: [dB]
+  double phase_deg = 0.0;  ///< arg L, continuous along w. Unit: [deg]
+};
+
+/// A loop as a product of first-order factors, for its phase continuous in w: the sum of the
+/// factors' angles never wraps (an integrator is -90 deg at every w, not +270).
+class LoopShape {
+ public:
+  LoopShape() = default;
+  LoopShape(const lti::Polynomial& num, const lti::Polynomial& den, double sample_time_s);
+  NicholsPoint at(double w_rad_s) const;
+
+ private:
+  lti::Polynomial num_, den_;
+  std::vector<std::complex<double>> zeros_, poles_;
+  double sign_phase_deg_ = 0.0;
+  double T_ = 0.0;  // 0: continuous (lambda = jw); else the w-plane (lambda = j tan(wT/2))
+};
+
+struct LoopResult {
+  std::string name;     ///< the plant's name
+  lti::Margins margins;
+  LoopShape shape;                   ///< evaluates the loop anywhere
+  std::vector<NicholsPoint> curve;   ///< only with NicholsOptions::curves
+};
+
+struct NicholsResult {
+  double sample_rate_hz = 0.0;  ///< 0 for the continuous loop. Unit: [Hz]
+  bool has_compensator = false;
+  std::vector<LoopResult> loops;
+};
+
+/// compensator may be null (the plants alone).
+NicholsResult analyze_nichols(const std::vector<io::Plant>& plants, const lti::TransferFunction* compensator,
+                              const NicholsOptions& options);
+
+struct Requirements {
+  std::optional<double> gm_db;   ///< each loop's gain margin at least this. Unit: [dB]
+  std::optional<double> pm_deg;  ///< each loop's phase margin at least this. Unit: [deg]
+  std::optional<double> ms_db;   ///< each loop's peak sensitivity at most this. Unit: [dB]
+};
+
+/// One line per loop that falls short ("plant 2: gain margin 18.1 dB < required 20 dB"); an
+/// unstable closed loop fails every requirement. Empty: all pass.
+std::vector<std::string> check_requirements(const NicholsResult& result, const Requirements& req);
+
+}  // namespace loopsmith::analysis

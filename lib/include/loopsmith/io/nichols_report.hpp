@@ -1,0 +1,19 @@
+// What `nichols` prints and writes: the margins table, the JSON document (DESIGN.md's keys,
+// an infinite margin as null), the Nichols curves as CSV, and the Nichols chart as SVG.
+#pragma once
+
+#include <string>
+
+#include "loopsmith/analysis/nichols.hpp"
+
+namespace loopsmith::io {
+
+std::string margins_table(const analysis::NicholsResult& r);
+std::string margins_json(const analysis::NicholsResult& r);
+/// plant,w_rad_s,gain_db,phase_deg; needs the curves.
+std::string nichols_csv(const analysis::NicholsResult& r);
+/// The chart: every loop with a legend, the critical point, the 0 dB and -180 deg lines,
+/// closed-loop M-contours, the margins marked. Needs the curves.
+std::string nichols_svg(const analysis::NicholsResult& r, const std::string& title);
+
+}  // namespace loopsmith::io

@@ -1,0 +1,70 @@
+#include "loopsmith/io/compensator_file.hpp"
+
+#include <fmt/format.h>
+
+#include "io/toml_util.hpp"
+#include "loopsmith/error.hpp"
+#include "loopsmith/io/atomic_file.hpp"
+#include "loopsmith/io/plant_set.hpp"
+
+namespace loopsmith::io {
+
+Compensator parse_compensator(std::string_view text, const std::string& source) {
+  const toml::table root = detail::parse_toml(text, source);
+  const toml::node* cn = root.get("compensator");
+  if (!cn) throw InputError(source, 0, "no [compensator] table");
+  const toml::table* t = cn->as_table();
+  if (!t) throw InputError(source, detail::line_of(*cn), "`compensator` must be a table, written [compensator]");
+  Compensator c;
+  c.line = detail::line_of(*cn);
+  const std::string where = "[compensator]";
+  if (const toml::node* nn = t->get("name")) {
+    if (!nn->is_string()) throw InputError(source, detail::line_of(*nn), "`name` of [compensator] must be a string");
+    c.name = nn->as_string()->get();
+  }
+  const bool paper = detail::has(*t, "gain") || detail::has(*t, "zeros_rad_s") || detail::has(*t, "poles_rad_s") ||
+                     detail::has(*t, "ki");
+  const bool poly = detail::has(*t, "num") || detail::has(*t, "den");
+  if (paper && poly)
+    throw InputError(source, c.line,
+                     "[compensator] mixes the two forms: give either gain/zeros_rad_s/poles_rad_s/ki or num/den");
+  if (poly) {
+    c.form = Compensator::Form::kPolynomial;
+    const auto num = detail::get_number_array(*t, "num", source, c.line, where, false);
+    const auto den = detail::get_number_array(*t, "den", source, c.line, where, false);
+    c.tf = checked_transfer_function(num, den, source, detail::line_of(*t->get("den")), where);
+    return c;
+  }
+  if (!paper)
+    throw InputError(source, c.line,
+                     "[compensator] is empty: give gain, zeros_rad_s, poles_rad_s, ki (the paper's form) or num/den");
+  c.form = Compensator::Form::kPaper;
+  c.gain = detail::get_number(*t, "gain", source, c.line, where);
+  c.zeros_rad_s = detail::has(*t, "zeros_rad_s")
+                      ? detail::get_number_array(*t, "zeros_rad_s", source, c.line, where, true)
+                      : std::vector<double>{};
+  c.poles_rad_s = detail::has(*t, "poles_rad_s")
+                      ? detail::get_number_array(*t, "poles_rad_s", source, c.line, where, true)
+                      : std::vector<double>{};
+  c.ki = detail::get_number_or(*t, "ki", 0.0, source, where);
+  auto check_corners = [&](const std::vector<double>& v, const char* key) {
+    for (double x : v)
+      if (x <= 0.0)
+        throw InputError(source, detail::line_of(*t->get(key)),
+                         fmt::format("`{}` of [compensator] holds {}: corner frequencies must be positive (rad/s)",
+                                     key, x));
+  };
+  check_corners(c.zeros_rad_s, "zeros_rad_s");
+  check_corners(c.poles_rad_s, "poles_rad_s");
+  if (c.zeros_rad_s.size() > c.poles_rad_s.size())
+    throw InputError(source, c.line,
+                     fmt::format("[compensator]: improper: {} zeros over {} poles (a proper compensator has no more "
+                                 "zeros than poles)",
+                                 c.zeros_rad_s.size(), c.poles_rad_s.size()));
+  c.tf = lti::TransferFunction::from_compensator_form(c.gain, c.zeros_rad_s, c.poles_rad_s, c.ki);
+  return c;
+}
+
+Compensator read_compensator(const std::string& path) { return parse_compensator(read_file(path), path); }
+
+}  // namespace loopsmith::io

@@ -1,0 +1,230 @@
+#include "loopsmith/io/nichols_report.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+#include <numbers>
+
+#include "loopsmith/io/svg.hpp"
+
+namespace loopsmith::io {
+
+namespace {
+
+std::string num_or(double v, const char* fmtspec, const char* none = "-") {
+  if (std::isnan(v)) return none;
+  if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
+  return fmt::format(fmt::runtime(fmtspec), v);
+}
+
+std::string fmt_or_inf(double v, const char* spec) { return num_or(v, spec, "-"); }
+
+nlohmann::ordered_json finite_or_null(double v) {
+  if (!std::isfinite(v)) return nullptr;
+  return v;
+}
+
+std::string csv_field(const std::string& s) {
+  if (s.find_first_of(",\"\n") == std::string::npos) return s;
+  std::string q = "\"";
+  for (char c : s) {
+    if (c == '"') q += '"';
+    q += c;
+  }
+  return q + "\"";
+}
+
+}  // namespace
+
+std::string margins_table(const analysis::NicholsResult& r) {
+  std::size_t wname = 5;
+  for (const auto& l : r.loops) wname = std::max(wname, l.name.size());
+  wname = std::min<std::size_t>(wname, 40);
+  std::string out = fmt::format("{:<{}}  {:>9}  {:>10}  {:>9}  {:>10}  {:>9}  {:>8}  {:>10}  {}\n", "plant", wname,
+                                "GM_dB", "w_pc_rad/s", "PM_deg", "w_gc_rad/s", "DM_s", "Ms_dB", "w_ms_rad/s", "stable");
+  for (const auto& l : r.loops) {
+    const auto& m = l.margins;
+    out += fmt::format("{:<{}}  {:>9}  {:>10}  {:>9}  {:>10}  {:>9}  {:>8}  {:>10}  {}\n", l.name, wname,
+                       num_or(m.gain_margin_db, "{:.3f}"), num_or(m.w_phase_crossover_rad_s, "{:.5g}"),
+                       num_or(m.phase_margin_deg, "{:.3f}"), num_or(m.w_gain_crossover_rad_s, "{:.5g}"),
+                       num_or(m.delay_margin_s, "{:.4g}"), num_or(m.ms_db, "{:.3f}"), num_or(m.w_ms_rad_s, "{:.5g}"),
+                       m.closed_loop_stable ? "yes" : "NO");
+  }
+  return out;
+}
+
+std::string margins_json(const analysis::NicholsResult& r) {
+  nlohmann::ordered_json doc;
+  doc["sample_rate_hz"] = r.sample_rate_hz > 0 ? nlohmann::ordered_json(r.sample_rate_hz) : nlohmann::ordered_json(nullptr);
+  doc["compensator"] = r.has_compensator;
+  nlohmann::ordered_json plants = nlohmann::ordered_json::array();
+  for (const auto& l : r.loops) {
+    const auto& m = l.margins;
+    nlohmann::ordered_json p;
+    p["name"] = l.name;
+    p["gain_margin_db"] = finite_or_null(m.gain_margin_db);
+    p["w_phase_crossover_rad_s"] = finite_or_null(m.w_phase_crossover_rad_s);
+    p["phase_margin_deg"] = finite_or_null(m.phase_margin_deg);
+    p["w_gain_crossover_rad_s"] = finite_or_null(m.w_gain_crossover_rad_s);
+    p["delay_margin_s"] = finite_or_null(m.delay_margin_s);
+    p["ms_db"] = finite_or_null(m.ms_db);
+    p["w_ms_rad_s"] = finite_or_null(m.w_ms_rad_s);
+    p["closed_loop_stable"] = m.closed_loop_stable;
+    nlohmann::ordered_json gc = nlohmann::ordered_json::array();
+    for (const auto& c : m.gain_crossings) gc.push_back({{"w_rad_s", c.w_rad_s}, {"phase_margin_deg", c.phase_margin_deg}});
+    nlohmann::ordered_json pc = nlohmann::ordered_json::array();
+    for (const auto& c : m.phase_crossings)
+      pc.push_back({{"w_rad_s", finite_or_null(c.w_rad_s)}, {"gain_margin_db", finite_or_null(c.gain_margin_db)}});
+    p["crossings"] = {{"gain", gc}, {"phase", pc}};
+    plants.push_back(std::move(p));
+  }
+  doc["plants"] = std::move(plants);
+  return doc.dump(2) + "\n";
+}
+
+std::string nichols_csv(const analysis::NicholsResult& r) {
+  std::string out = "plant,w_rad_s,gain_db,phase_deg\n";
+  for (const auto& l : r.loops) {
+    const std::string name = csv_field(l.name);
+    for (const auto& p : l.curve) out += fmt::format("{},{:.8g},{:.8g},{:.8g}\n", name, p.w_rad_s, p.gain_db, p.phase_deg);
+  }
+  return out;
+}
+
+std::string nichols_svg(const analysis::NicholsResult& r, const std::string& title) {
+  constexpr double kGainLo = -50.0;
+  constexpr double kGainHi = 50.0;
+  // Phase window: what the curves span while their gain is in view, in 45 deg steps.
+  double ph_lo = -180.0;
+  double ph_hi = -180.0;
+  for (const auto& l : r.loops)
+    for (const auto& p : l.curve)
+      if (p.gain_db >= kGainLo && p.gain_db <= kGainHi && std::isfinite(p.phase_deg)) {
+        ph_lo = std::min(ph_lo, p.phase_deg);
+        ph_hi = std::max(ph_hi, p.phase_deg);
+      }
+  ph_lo = std::max(std::floor(ph_lo / 45.0) * 45.0, -540.0);
+  ph_hi = std::min(std::ceil(ph_hi / 45.0) * 45.0, 180.0);
+  if (ph_hi - ph_lo < 180.0) {
+    ph_lo = std::min(ph_lo, -270.0);
+    ph_hi = std::max(ph_hi, -90.0);
+  }
+  PlotAxis x{ph_lo, ph_hi, false, "open-loop phase (deg)", {}};
+  for (double v = ph_lo; v <= ph_hi + 1e-9; v += 45.0) x.ticks.push_back(v);
+  PlotAxis y{kGainLo, kGainHi, false, "open-loop gain (dB)", {}};
+  for (double v = kGainLo; v <= kGainHi + 1e-9; v += 10.0) y.ticks.push_back(v);
+
+  std::string full_title = title;
+  const std::size_t n_total = r.loops.size();
+  const std::size_t n_shown = std::min<std::size_t>(n_total, 200);
+  if (n_shown < n_total) full_title += fmt::format(" ({} of {} loops shown)", n_shown, n_total);
+  SvgPlot plot(x, y, full_title);
+
+  // Closed-loop M-contours |L/(1+L)| = M: for L = r e^{j phi}, r^2 (1 - M^2) - 2 M^2 r cos(phi) - M^2 = 0.
+  const LineStyle contour{"#9aa7b8", 0.8, "3 3", 1.0};
+  for (double mdb : {12.0, 6.0, 3.0, 1.0, 0.5, 0.25, -1.0, -3.0, -6.0, -12.0, -20.0}) {
+    const double M = std::pow(10.0, mdb / 20.0);
+    const int n = 1441;
+    std::vector<double> xs[2], ys[2];
+    for (auto& v : xs) v.assign(n, NAN);
+    for (auto& v : ys) v.assign(n, NAN);
+    for (int i = 0; i < n; ++i) {
+      const double phi = ph_lo + (ph_hi - ph_lo) * i / (n - 1);
+      const double c = std::cos(phi * std::numbers::pi / 180.0);
+      const double a = 1.0 - M * M;
+      const double b = -2.0 * M * M * c;
+      const double cc = -M * M;
+      const double disc = b * b - 4 * a * cc;
+      if (disc < 0.0) continue;
+      const double sq = std::sqrt(disc);
+      const double r1 = (-b + sq) / (2 * a);
+      const double r2 = (-b - sq) / (2 * a);
+      if (r1 > 0) {
+        xs[0][i] = phi;
+        ys[0][i] = 20 * std::log10(r1);
+      }
+      if (r2 > 0) {
+        xs[1][i] = phi;
+        ys[1][i] = 20 * std::log10(r2);
+      }
+    }
+    for (int k = 0; k < 2; ++k) plot.polyline(xs[k], ys[k], contour);
+    // Label: a closed contour (M > 1) at its top on the -180 deg line nearest the middle, an
+    // open one (M < 1) where it enters at the left edge.
+    double lphi = -180.0 + 360.0 * std::round((0.5 * (ph_lo + ph_hi) + 180.0) / 360.0);
+    if (M < 1.0) lphi = ph_lo + 2.0;
+    const double c = std::cos(lphi * std::numbers::pi / 180.0);
+    const double a = 1.0 - M * M;
+    const double b = -2.0 * M * M * c;
+    const double disc = b * b + 4 * a * M * M;
+    if (disc >= 0.0) {
+      const double rr = M > 1.0 ? (-b - std::sqrt(disc)) / (2 * a) : (-b + std::sqrt(disc)) / (2 * a);
+      if (rr > 0 && std::isfinite(rr)) {
+        const double g = 20 * std::log10(rr);
+        if (g > kGainLo + 2 && g < kGainHi - 2)
+          plot.label(lphi + 1.5, g + 0.8, fmt::format("{:g} dB", mdb), "start", "#7c8a9c", 9);
+      }
+    }
+  }
+  // Reference lines and the critical point(s).
+  const LineStyle ref{"#444", 1.0, "6 4", 1.0};
+  plot.side_note("dashed grey: closed-loop |L/(1+L)|", "#7c8a9c");
+  plot.side_note("contours in dB; x: critical point", "#7c8a9c");
+  plot.side_note("bars: gain and phase margins", "#7c8a9c");
+  plot.side_note("");
+  plot.hline(0.0, ref);
+  for (double c = -180.0 - 360.0 * 2; c <= ph_hi; c += 360.0) {
+    if (c < ph_lo) continue;
+    plot.vline(c, ref);
+    plot.marker(c, 0.0, "#d62728", "", "cross");
+  }
+
+  const std::size_t stride = n_total > n_shown ? n_total / n_shown : 1;
+  std::size_t color = 0;
+  for (std::size_t i = 0; i < n_total && color < n_shown; i += stride, ++color) {
+    const auto& l = r.loops[i];
+    std::vector<double> xs, ys;
+    xs.reserve(l.curve.size());
+    ys.reserve(l.curve.size());
+    for (const auto& p : l.curve) {
+      xs.push_back(p.phase_deg);
+      ys.push_back(p.gain_db);
+    }
+    const std::string& col = palette(color);
+    const LineStyle st{col, n_shown > 20 ? 0.8 : 1.8, "", n_shown > 20 ? 0.6 : 1.0};
+    if (color < 12)
+      plot.series(xs, ys, st, l.name);
+    else
+      plot.polyline(xs, ys, st);
+    if (n_shown > 12) continue;
+    // Margins: GM as a vertical bar at the phase crossover, PM as a horizontal bar at 0 dB.
+    const auto& m = l.margins;
+    if (std::isfinite(m.gain_margin_db) && std::isfinite(m.w_phase_crossover_rad_s) && m.w_phase_crossover_rad_s > 0) {
+      const auto pt = l.shape.at(m.w_phase_crossover_rad_s);
+      const double gx[] = {pt.phase_deg, pt.phase_deg};
+      const double gy[] = {0.0, -m.gain_margin_db};
+      plot.polyline(gx, gy, LineStyle{col, 2.4, "", 0.7});
+      plot.marker(pt.phase_deg, -m.gain_margin_db, col, "", "diamond");
+    }
+    if (std::isfinite(m.phase_margin_deg) && std::isfinite(m.w_gain_crossover_rad_s)) {
+      const auto pt = l.shape.at(m.w_gain_crossover_rad_s);
+      const double crit = pt.phase_deg - m.phase_margin_deg;
+      const double px[] = {crit, pt.phase_deg};
+      const double py[] = {0.0, 0.0};
+      plot.polyline(px, py, LineStyle{col, 2.4, "", 0.7});
+      plot.marker(pt.phase_deg, 0.0, col, "", "diamond");
+    }
+    plot.side_note(l.name.size() > 26 ? l.name.substr(0, 25) + "…" : l.name, col);
+    plot.side_note(fmt::format("  GM {} dB @ {} rad/s", fmt_or_inf(m.gain_margin_db, "{:.1f}"),
+                               fmt_or_inf(m.w_phase_crossover_rad_s, "{:.3g}")),
+                   col);
+    plot.side_note(fmt::format("  PM {}° @ {} rad/s", fmt_or_inf(m.phase_margin_deg, "{:.1f}"),
+                               fmt_or_inf(m.w_gain_crossover_rad_s, "{:.3g}")),
+                   col);
+    if (!m.closed_loop_stable) plot.side_note("  closed loop UNSTABLE", "#d62728");
+  }
+  return plot.str();
+}
+
+}  // namespace loopsmith::io

@@ -1,0 +1,109 @@
+#include "loopsmith/io/plant_set.hpp"
+
+#include <fmt/format.h>
+
+#include "io/toml_util.hpp"
+#include "loopsmith/error.hpp"
+#include "loopsmith/io/atomic_file.hpp"
+
+namespace loopsmith::io {
+
+lti::TransferFunction checked_transfer_function(const std::vector<double>& num, const std::vector<double>& den,
+                                                const std::string& source, int line, const std::string& where) {
+  if (den.front() == 0.0)
+    throw InputError(source, line,
+                     fmt::format("{}: the leading coefficient of `den` is 0 (coefficients are in descending "
+                                 "powers of s; drop leading zeros)",
+                                 where));
+  if (num.front() == 0.0 && num.size() > 1)
+    throw InputError(source, line,
+                     fmt::format("{}: the leading coefficient of `num` is 0 (coefficients are in descending "
+                                 "powers of s; drop leading zeros)",
+                                 where));
+  const auto n = lti::Polynomial::from_descending(num);
+  const auto d = lti::Polynomial::from_descending(den);
+  if (n.degree() > d.degree())
+    throw InputError(source, line,
+                     fmt::format("{}: improper transfer function: numerator degree {} exceeds denominator "
+                                 "degree {}",
+                                 where, n.degree(), d.degree()));
+  return {n, d};
+}
+
+PlantSet parse_plant_set(std::string_view text, const std::string& source) {
+  const toml::table root = detail::parse_toml(text, source);
+  PlantSet set;
+  set.source = source;
+  const toml::node* pn = root.get("plant");
+  if (!pn) throw InputError(source, 0, "no [[plant]] table: a plant set holds one [[plant]] per plant");
+  const toml::array* arr = pn->as_array();
+  if (!arr || !arr->is_array_of_tables())
+    throw InputError(source, detail::line_of(*pn), "`plant` must be an array of tables, written [[plant]]");
+  int index = 0;
+  for (const toml::node& node : *arr) {
+    ++index;
+    const toml::table& t = *node.as_table();
+    Plant p;
+    p.line = detail::line_of(node);
+    std::string where = fmt::format("plant {}", index);
+    if (const toml::node* nn = t.get("name")) {
+      const auto* s = nn->as_string();
+      if (!s) throw InputError(source, detail::line_of(*nn), fmt::format("`name` of {} must be a string", where));
+      p.name = s->get();
+      where = fmt::format("plant {} (\"{}\")", index, p.name);
+    } else {
+      p.name = fmt::format("plant {}", index);
+    }
+    const auto num = detail::get_number_array(t, "num", source, p.line, where, false);
+    const auto den = detail::get_number_array(t, "den", source, p.line, where, false);
+    const toml::node* den_node = t.get("den");
+    p.tf = checked_transfer_function(num, den, source, detail::line_of(*den_node), where);
+    if (const toml::node* rp = t.get("reference_poles")) {
+      const toml::array* ra = rp->as_array();
+      if (!ra) throw InputError(source, detail::line_of(*rp), fmt::format("`reference_poles` of {} must be an array", where));
+      for (const toml::node& e : *ra) {
+        const toml::array* pair = e.as_array();
+        auto num_at = [&](std::size_t i) {
+          const toml::node* x = pair->get(i);
+          if (x->is_integer()) return static_cast<double>(x->as_integer()->get());
+          if (x->is_floating_point()) return x->as_floating_point()->get();
+          throw InputError(source, detail::line_of(*x), "a reference pole must be [re, im] numbers");
+        };
+        if (!pair || pair->size() != 2)
+          throw InputError(source, detail::line_of(e), "a reference pole must be [re, im]");
+        p.reference_poles.emplace_back(num_at(0), num_at(1));
+      }
+    }
+    set.plants.push_back(std::move(p));
+  }
+  if (set.plants.empty()) throw InputError(source, 0, "the plant set is empty");
+  return set;
+}
+
+PlantSet read_plant_set(const std::string& path) { return parse_plant_set(read_file(path), path); }
+
+namespace {
+std::string array_of(const std::vector<double>& v) {
+  std::string s = "[";
+  for (std::size_t i = 0; i < v.size(); ++i) s += fmt::format("{}{}", i ? ", " : "", v[i]);
+  return s + "]";
+}
+}  // namespace
+
+std::string format_plant_set(const PlantSet& set) {
+  std::string out;
+  for (const Plant& p : set.plants) {
+    out += fmt::format("[[plant]]\nname = \"{}\"\nnum = {}\nden = {}\n", p.name, array_of(p.tf.num().descending()),
+                       array_of(p.tf.den().descending()));
+    if (!p.reference_poles.empty()) {
+      out += "reference_poles = [";
+      for (std::size_t i = 0; i < p.reference_poles.size(); ++i)
+        out += fmt::format("{}[{}, {}]", i ? ", " : "", p.reference_poles[i].real(), p.reference_poles[i].imag());
+      out += "]\n";
+    }
+    out += "\n";
+  }
+  return out;
+}
+
+}  // namespace loopsmith::io

@@ -1,0 +1,87 @@
+#include "io/toml_util.hpp"
+
+#include <cmath>
+#include <fmt/format.h>
+
+#include "loopsmith/error.hpp"
+
+namespace loopsmith::io::detail {
+
+toml::table parse_toml(std::string_view text, const std::string& source) {
+  try {
+    return toml::parse(text, source);
+  } catch (const toml::parse_error& e) {
+    throw InputError(source, static_cast<int>(e.source().begin.line),
+                     fmt::format("TOML syntax error: {}", e.description()));
+  }
+}
+
+int line_of(const toml::node& n) { return static_cast<int>(n.source().begin.line); }
+
+bool has(const toml::table& t, std::string_view key) { return t.get(key) != nullptr; }
+
+std::string type_name(const toml::node& n) {
+  switch (n.type()) {
+    case toml::node_type::string: return "string";
+    case toml::node_type::integer: return "integer";
+    case toml::node_type::floating_point: return "float";
+    case toml::node_type::boolean: return "boolean";
+    case toml::node_type::array: return "array";
+    case toml::node_type::table: return "table";
+    case toml::node_type::date: return "date";
+    case toml::node_type::time: return "time";
+    case toml::node_type::date_time: return "date-time";
+    default: return "value";
+  }
+}
+
+namespace {
+double number_of(const toml::node& n, const std::string& source, const std::string& what) {
+  double v = 0.0;
+  if (const auto* i = n.as_integer()) {
+    v = static_cast<double>(i->get());
+  } else if (const auto* f = n.as_floating_point()) {
+    v = f->get();
+  } else {
+    throw InputError(source, line_of(n), fmt::format("{} must be a number, not a {}", what, type_name(n)));
+  }
+  if (!std::isfinite(v)) throw InputError(source, line_of(n), fmt::format("{} is {}, not a finite number", what, v));
+  return v;
+}
+}  // namespace
+
+double get_number(const toml::table& t, std::string_view key, const std::string& source, int table_line,
+                  const std::string& where) {
+  const toml::node* n = t.get(key);
+  if (!n) throw InputError(source, table_line, fmt::format("{} has no `{}`", where, key));
+  return number_of(*n, source, fmt::format("`{}` of {}", key, where));
+}
+
+double get_number_or(const toml::table& t, std::string_view key, double fallback, const std::string& source,
+                     const std::string& where) {
+  const toml::node* n = t.get(key);
+  if (!n) return fallback;
+  return number_of(*n, source, fmt::format("`{}` of {}", key, where));
+}
+
+std::vector<double> get_number_array(const toml::table& t, std::string_view key, const std::string& source,
+                                     int table_line, const std::string& where, bool allow_empty) {
+  const toml::node* n = t.get(key);
+  if (!n) throw InputError(source, table_line, fmt::format("{} has no `{}`", where, key));
+  const toml::array* a = n->as_array();
+  if (!a)
+    throw InputError(source, line_of(*n),
+                     fmt::format("`{}` of {} must be an array of numbers, not a {}", key, where, type_name(*n)));
+  if (a->empty() && !allow_empty)
+    throw InputError(source, line_of(*n), fmt::format("`{}` of {} is empty", key, where));
+  std::vector<double> v;
+  v.reserve(a->size());
+  std::size_t i = 0;
+  for (const toml::node& e : *a) {
+    v.push_back(number_of(e, source, fmt::format("element {} of `{}` of {}", i + 1, key, where)));
+    ++i;
+  }
+  return v;
+}
+
+}  // namespace loopsmith::io::detail

@@ -1,0 +1,34 @@
+// Reading typed values out of toml++ nodes with messages that name the file, line and field.
+#pragma once
+
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include <toml++/toml.h>
+
+namespace loopsmith::io::detail {
+
+/// Parses TOML text; a syntax error becomes InputError(source, line, what).
+toml::table parse_toml(std::string_view text, const std::string& source);
+
+int line_of(const toml::node& n);
+
+/// "string", "integer", "float", "array", ... for messages.
+std::string type_name(const toml::node& n);
+
+/// A finite number (integer or float) at key; throws InputError naming the key otherwise.
+double get_number(const toml::table& t, std::string_view key, const std::string& source,
+                  int table_line, const std::string& where);
+
+/// Optional number: `fallback` when the key is absent.
+double get_number_or(const toml::table& t, std::string_view key, double fallback,
+                     const std::string& source, const std::string& where);
+
+/// An array of finite numbers at key (may be empty when allow_empty).
+std::vector<double> get_number_array(const toml::table& t, std::string_view key, const std::string& source,
+                                     int table_line, const std::string& where, bool allow_empty);
+
+bool has(const toml::table& t, std::string_view key);
+
+}  // namespace loopsmith::io::detail

@@ -1,0 +1,236 @@
+#include "loopsmith/lti/margins.hpp"
+
+#include <algorithm>
+#include <cassert>
+#include <cmath>
+#include <numbers>
+
+#include "loopsmith/lti/discretize.hpp"
+#include "loopsmith/lti/real_roots.hpp"
+
+namespace loopsmith::lti {
+namespace {
+
+constexpr double kRadToDeg = 180.0 / std::numbers::pi;
+
+// Ascending coefficient vectors in x = y^2; small and short-lived.
+using Vec = std::vector<double>;
+
+// P(jy) = E(x) + j y O(x): E_m = (-1)^m p_{2m}, O_m = (-1)^m p_{2m+1}.
+void split(const Polynomial& p, Vec& e, Vec& o) {
+  const int n = p.degree();
+  e.assign(static_cast<std::size_t>(n / 2 + 1), 0.0);
+  o.assign(static_cast<std::size_t>(n >= 1 ? (n - 1) / 2 + 1 : 0), 0.0);
+  for (int k = 0; k <= n; ++k) {
+    const double sign = ((k / 2) % 2 == 0) ? 1.0 : -1.0;
+    if (k % 2 == 0)
+      e[static_cast<std::size_t>(k / 2)] = sign * p[k];
+    else
+      o[static_cast<std::size_t>(k / 2)] = sign * p[k];
+  }
+}
+
+// r += s * a * b (shifted by `shift` powers of x)
+void add_product(Vec& r, const Vec& a, const Vec& b, double s, std::size_t shift = 0) {
+  if (a.empty() || b.empty()) return;
+  const std::size_t need = a.size() + b.size() - 1 + shift;
+  if (r.size() < need) r.resize(need, 0.0);
+  for (std::size_t i = 0; i < a.size(); ++i)
+    for (std::size_t j = 0; j < b.size(); ++j) r[i + j + shift] += s * a[i] * b[j];
+}
+
+// |P(jy)|^2 = E^2 + x O^2
+Vec squared_magnitude(const Vec& e, const Vec& o) {
+  Vec r;
+  add_product(r, e, e, 1.0);
+  add_product(r, o, o, 1.0, 1);
+  return r;
+}
+
+Vec derivative(const Vec& a) {
+  if (a.size() <= 1) return {};
+  Vec d(a.size() - 1);
+  for (std::size_t k = 1; k < a.size(); ++k) d[k - 1] = static_cast<double>(k) * a[k];
+  return d;
+}
+
+double leading(const Vec& a, int* degree) {
+  int n = static_cast<int>(a.size()) - 1;
+  while (n >= 0 && a[static_cast<std::size_t>(n)] == 0.0) --n;
+  *degree = n;
+  return n >= 0 ? a[static_cast<std::size_t>(n)] : 0.0;
+}
+
+struct Axis {
+  bool w_plane = false;
+  double T = 0.0;
+  // y (w or tan(wT/2)) -> w [rad/s]
+  double to_w(double y) const { return w_plane ? 2.0 / T * std::atan(y) : y; }
+  double w_at_infinity() const { return w_plane ? std::numbers::pi / T : Margins::kInf; }
+};
+
+double wrap_deg(double a) {
+  // (-180, 180]
+  a = std::fmod(a, 360.0);
+  if (a > 180.0) a -= 360.0;
+  if (a <= -180.0) a += 360.0;
+  return a;
+}
+
+Margins compute(const Polynomial& N, const Polynomial& D, Axis axis) {
+  Margins m;
+  Vec en, on, ed, od;
+  split(N, en, on);
+  split(D, ed, od);
+
+  const Polynomial S = D + N;
+  const int n_loop = std::max(N.degree(), D.degree());
+  m.closed_loop_stable = S.degree() == n_loop && is_hurwitz(S);
+
+  std::vector<double> roots(static_cast<std::size_t>(2 * n_loop + 2));
+  auto at = [&](double y) { return std::complex<double>(0.0, y); };
+
+  if (!N.is_zero()) {
+    // Gain crossovers.
+    Vec g = squared_magnitude(en, on);
+    const Vec md = squared_magnitude(ed, od);
+    if (g.size() < md.size()) g.resize(md.size(), 0.0);
+    for (std::size_t k = 0; k < md.size(); ++k) g[k] -= md[k];
+    int nr = positive_real_roots(g, roots);
+    for (int i = 0; i < nr; ++i) {
+      const double y = std::sqrt(roots[static_cast<std::size_t>(i)]);
+      const std::complex<double> d = D(at(y));
+      if (d == 0.0) continue;
+      const std::complex<double> l = N(at(y)) / d;
+      m.gain_crossings.push_back({axis.to_w(y), wrap_deg(180.0 + std::arg(l) * kRadToDeg)});
+    }
+
+    // Phase crossovers: at y = 0, inside, and at y = infinity.
+    auto add_phase = [&](double w, std::complex<double> l) {
+      if (!(l.real() < 0.0) || l == 0.0) return;
+      m.phase_crossings.push_back({w, -20.0 * std::log10(std::abs(l))});
+    };
+    if (D[0] != 0.0 && N[0] != 0.0) add_phase(0.0, N[0] / D[0]);
+    Vec h;
+    add_product(h, on, ed, 1.0);
+    add_product(h, en, od, -1.0);
+    nr = positive_real_roots(h, roots);
+    for (int i = 0; i < nr; ++i) {
+      const double y = std::sqrt(roots[static_cast<std::size_t>(i)]);
+      const std::complex<double> d = D(at(y));
+      const std::complex<double> nn = N(at(y));
+      if (d == 0.0 || nn == 0.0) continue;
+      add_phase(axis.to_w(y), nn / d);
+    }
+    if (axis.w_plane && N.degree() == D.degree()) add_phase(axis.w_at_infinity(), N.leading() / D.leading());
+  }
+
+  // Peak sensitivity: minimum of |1 + L|^2 = |S|^2 / |D|^2 over y in [0, inf].
+  {
+    Vec es, os;
+    split(S, es, os);
+    const Vec a = squared_magnitude(es, os);
+    const Vec b = squared_magnitude(ed, od);
+    double best = Margins::kInf;
+    double w_best = Margins::kNaN;
+    auto consider = [&](double y) {
+      const std::complex<double> d = D(at(y));
+      if (d == 0.0) return;
+      const double v = std::abs(S(at(y)) / d);
+      if (v < best) {
+        best = v;
+        w_best = axis.to_w(y);
+      }
+    };
+    consider(0.0);
+    Vec st;
+    add_product(st, derivative(a), b, 1.0);
+    add_product(st, a, derivative(b), -1.0);
+    const int nr = positive_real_roots(st, roots);
+    for (int i = 0; i < nr; ++i) consider(std::sqrt(roots[static_cast<std::size_t>(i)]));
+    int da = 0;
+    int db = 0;
+    const double la = leading(a, &da);
+    const double lb = leading(b, &db);
+    const double v_inf = da < db ? 0.0 : (da == db ? std::sqrt(la / lb) : Margins::kInf);
+    if (v_inf < best) {
+      best = v_inf;
+      w_best = axis.w_at_infinity();
+    }
+    m.ms_db = best > 0.0 ? -20.0 * std::log10(best) : Margins::kInf;
+    m.w_ms_rad_s = w_best;
+  }
+
+  // The margins chosen among the crossings.
+  for (const auto& c : m.phase_crossings) {
+    if (std::isnan(m.w_phase_crossover_rad_s) || std::abs(c.gain_margin_db) < std::abs(m.gain_margin_db)) {
+      m.gain_margin_db = c.gain_margin_db;
+      m.w_phase_crossover_rad_s = c.w_rad_s;
+    }
+  }
+  for (const auto& c : m.gain_crossings) {
+    if (std::isnan(m.w_gain_crossover_rad_s) ||
+        std::abs(c.phase_margin_deg) < std::abs(m.phase_margin_deg)) {
+      m.phase_margin_deg = c.phase_margin_deg;
+      m.w_gain_crossover_rad_s = c.w_rad_s;
+    }
+    if (c.w_rad_s > 0.0) {
+      double lag = std::fmod(c.phase_margin_deg, 360.0);
+      if (lag < 0.0) lag += 360.0;
+      m.delay_margin_s = std::min(m.delay_margin_s, lag / kRadToDeg / c.w_rad_s);
+    }
+  }
+  if (!m.closed_loop_stable) m.delay_margin_s = 0.0;
+  return m;
+}
+
+}  // namespace
+
+bool is_hurwitz(const Polynomial& p) {
+  const int n = p.degree();
+  if (n < 0) return false;
+  if (n == 0) return true;
+  const double sgn = p.leading() > 0.0 ? 1.0 : -1.0;
+  for (int k = 0; k <= n; ++k)
+    if (!(sgn * p[k] > 0.0)) return false;  // necessary condition, also rejects NaN
+  if (n <= 2) return true;
+
+  // Routh array, two rows at a time (descending powers).
+  const std::size_t w = static_cast<std::size_t>(n / 2 + 1);
+  Vec r0(w, 0.0), r1(w, 0.0), r2(w, 0.0);
+  for (int k = 0; k <= n; ++k) {
+    const std::size_t col = static_cast<std::size_t>(k / 2);
+    (k % 2 == 0 ? r0 : r1)[col] = sgn * p[n - k];
+  }
+  bool uncertain = false;
+  for (int row = 2; row <= n; ++row) {
+    double rmax = 0.0;
+    for (double x : r1) rmax = std::max(rmax, std::abs(x));
+    if (!(r1[0] > 0.0)) return false;
+    if (r1[0] < 1e-9 * rmax) uncertain = true;
+    for (std::size_t j = 0; j + 1 < w; ++j) r2[j] = r0[j + 1] - r0[0] * r1[j + 1] / r1[0];
+    r2[w - 1] = 0.0;
+    std::swap(r0, r1);
+    std::swap(r1, r2);
+  }
+  if (!(r1[0] > 0.0)) return false;
+  if (!uncertain) return true;
+  for (const auto& r : p.roots())
+    if (!(r.real() < 0.0)) return false;
+  return true;
+}
+
+Margins margins(const TransferFunction& loop) {
+  assert(loop.is_proper());
+  return compute(loop.num(), loop.den(), Axis{});
+}
+
+Margins margins(const WPlaneTransferFunction& loop) {
+  return compute(loop.num(), loop.den(), Axis{true, loop.sample_time()});
+}
+
+Margins sampled_margins(const TransferFunction& compensator, const TransferFunction& plant, double T) {
+  return margins(series(tustin_w_plane(compensator, T), zoh_w_plane(plant, T)));
+}
+
+}  // namespace loopsmith::lti

@@ -1,0 +1,3 @@
+find_package(Catch2 2.13 REQUIRED)
+include(Catch)
+add_subdirectory(apps)
