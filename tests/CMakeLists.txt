@@ -1,3 +1,30 @@
 find_package(Catch2 2.13 REQUIRED)
 include(Catch)
+
+add_library(loopsmith_catch_main OBJECT catch_main.cpp)
+target_link_libraries(loopsmith_catch_main PUBLIC Catch2::Catch2)
+
+# One executable per area, mirroring lib/ (tests/<area>/<concept>_test.cpp).
+function(loopsmith_test_area area)
+  file(GLOB _sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/${area}/*_test.cpp)
+  if(NOT _sources)
+    return()
+  endif()
+  add_executable(${area}_tests ${_sources})
+  target_link_libraries(${area}_tests PRIVATE loopsmith_catch_main loopsmith::core loopsmith_warnings)
+  target_include_directories(${area}_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/lib/src)
+  target_compile_definitions(${area}_tests PRIVATE LOOPSMITH_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
+  catch_discover_tests(${area}_tests TEST_PREFIX "${area}: " PROPERTIES TIMEOUT 300)
+endfunction()
+
+foreach(area lti io analysis runtime repro)
+  loopsmith_test_area(${area})
+endforeach()
+if(TARGET io_tests)
+  target_link_libraries(io_tests PRIVATE tomlplusplus::tomlplusplus)
+endif()
+
 add_subdirectory(apps)
+if(LOOPSMITH_BUILD_BENCH)
+  add_subdirectory(bench)
+endif()

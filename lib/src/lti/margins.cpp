@@ -4,6 +4,7 @@
 #include <cassert>
 #include <cmath>
 #include <numbers>
+#include <span>
 
 #include "loopsmith/lti/discretize.hpp"
 #include "loopsmith/lti/real_roots.hpp"
@@ -13,8 +14,58 @@ namespace {
 
 constexpr double kRadToDeg = 180.0 / std::numbers::pi;
 
-// Ascending coefficient vectors in x = y^2; small and short-lived.
-using Vec = std::vector<double>;
+// Ascending coefficient vectors in x = y^2: small and short-lived, so kept inline (a loop of
+// degree up to 20 never touches the heap here; larger ones fall back to it).
+class Vec {
+ public:
+  Vec() = default;
+  Vec(std::size_t n, double v) { assign(n, v); }
+  Vec(const Vec& o) { copy_from(o); }
+  Vec& operator=(const Vec& o) {
+    if (this != &o) copy_from(o);
+    return *this;
+  }
+  void assign(std::size_t n, double v) {
+    reserve(n);
+    n_ = n;
+    std::fill(p_, p_ + n_, v);
+  }
+  void resize(std::size_t n, double v) {
+    if (n > n_) {
+      reserve(n);
+      std::fill(p_ + n_, p_ + n, v);
+    }
+    n_ = n;
+  }
+  std::size_t size() const noexcept { return n_; }
+  bool empty() const noexcept { return n_ == 0; }
+  double& operator[](std::size_t i) noexcept { return p_[i]; }
+  double operator[](std::size_t i) const noexcept { return p_[i]; }
+  const double* begin() const noexcept { return p_; }
+  const double* end() const noexcept { return p_ + n_; }
+  std::span<const double> span() const noexcept { return {p_, n_}; }
+
+ private:
+  static constexpr std::size_t kInline = 48;
+  void reserve(std::size_t n) {
+    if (n <= cap_) return;
+    std::vector<double> h(n, 0.0);
+    std::copy(p_, p_ + n_, h.begin());
+    heap_ = std::move(h);
+    p_ = heap_.data();
+    cap_ = n;
+  }
+  void copy_from(const Vec& o) {
+    reserve(o.n_);
+    n_ = o.n_;
+    std::copy(o.p_, o.p_ + o.n_, p_);
+  }
+  double inline_[kInline];
+  std::vector<double> heap_;
+  double* p_ = inline_;
+  std::size_t n_ = 0;
+  std::size_t cap_ = kInline;
+};
 
 // P(jy) = E(x) + j y O(x): E_m = (-1)^m p_{2m}, O_m = (-1)^m p_{2m+1}.
 void split(const Polynomial& p, Vec& e, Vec& o) {
@@ -49,7 +100,7 @@ Vec squared_magnitude(const Vec& e, const Vec& o) {
 
 Vec derivative(const Vec& a) {
   if (a.size() <= 1) return {};
-  Vec d(a.size() - 1);
+  Vec d(a.size() - 1, 0.0);
   for (std::size_t k = 1; k < a.size(); ++k) d[k - 1] = static_cast<double>(k) * a[k];
   return d;
 }
@@ -87,7 +138,8 @@ Margins compute(const Polynomial& N, const Polynomial& D, Axis axis) {
   const int n_loop = std::max(N.degree(), D.degree());
   m.closed_loop_stable = S.degree() == n_loop && is_hurwitz(S);
 
-  std::vector<double> roots(static_cast<std::size_t>(2 * n_loop + 2));
+  Vec roots_buf(static_cast<std::size_t>(4 * n_loop + 4), 0.0);
+  std::span<double> roots(&roots_buf[0], roots_buf.size());
   auto at = [&](double y) { return std::complex<double>(0.0, y); };
 
   if (!N.is_zero()) {
@@ -96,7 +148,7 @@ Margins compute(const Polynomial& N, const Polynomial& D, Axis axis) {
     const Vec md = squared_magnitude(ed, od);
     if (g.size() < md.size()) g.resize(md.size(), 0.0);
     for (std::size_t k = 0; k < md.size(); ++k) g[k] -= md[k];
-    int nr = positive_real_roots(g, roots);
+    int nr = positive_real_roots(g.span(), roots);
     for (int i = 0; i < nr; ++i) {
       const double y = std::sqrt(roots[static_cast<std::size_t>(i)]);
       const std::complex<double> d = D(at(y));
@@ -114,7 +166,7 @@ Margins compute(const Polynomial& N, const Polynomial& D, Axis axis) {
     Vec h;
     add_product(h, on, ed, 1.0);
     add_product(h, en, od, -1.0);
-    nr = positive_real_roots(h, roots);
+    nr = positive_real_roots(h.span(), roots);
     for (int i = 0; i < nr; ++i) {
       const double y = std::sqrt(roots[static_cast<std::size_t>(i)]);
       const std::complex<double> d = D(at(y));
@@ -143,11 +195,52 @@ Margins compute(const Polynomial& N, const Polynomial& D, Axis axis) {
       }
     };
     consider(0.0);
+    auto y_of = [&](double w) { return axis.w_plane ? std::tan(0.5 * w * axis.T) : w; };
+    for (const auto& c : m.gain_crossings) consider(y_of(c.w_rad_s));
+    for (const auto& c : m.phase_crossings)
+      if (std::isfinite(c.w_rad_s) && c.w_rad_s < axis.w_at_infinity()) consider(y_of(c.w_rad_s));
+    // The global minimum of R = A/B, certified without isolating every stationary point:
+    // with mu = the best value seen, the roots of F = A - mu B bound the intervals where
+    // R < mu. In each, Descartes' test on the stationarity polynomial P = A'B - AB' says
+    // whether it holds a single stationary point (then one bracketed solve finds it, and it
+    // is the interval's minimum); otherwise, or if R < mu reaches x = infinity, every
+    // stationary point is isolated (the general route).
     Vec st;
     add_product(st, derivative(a), b, 1.0);
     add_product(st, a, derivative(b), -1.0);
-    const int nr = positive_real_roots(st, roots);
-    for (int i = 0; i < nr; ++i) consider(std::sqrt(roots[static_cast<std::size_t>(i)]));
+    bool general = !(best < Margins::kInf);
+    if (!general) {
+      const double mu = best * best * (1.0 - 1e-12);
+      Vec f = a;
+      if (f.size() < b.size()) f.resize(b.size(), 0.0);
+      for (std::size_t k = 0; k < b.size(); ++k) f[k] -= mu * b[k];
+      const int nf = positive_real_roots(f.span(), roots);
+      double lo = 0.0;
+      std::vector<std::pair<double, double>> below;  // intervals where R < mu
+      for (int i = 0; i <= nf && !general; ++i) {
+        const double hi = i < nf ? roots[static_cast<std::size_t>(i)] : Margins::kInf;
+        const double mid = i < nf ? (lo > 0.0 ? std::sqrt(lo * hi) : 0.5 * hi) : 2.0 * lo + 1.0;
+        double fm = 0.0;
+        for (std::size_t k = f.size(); k-- > 0;) fm = fm * mid + f[k];
+        if (fm < 0.0) {
+          if (i == nf) general = true;  // R < mu up to infinity
+          else below.emplace_back(lo, hi);
+        }
+        lo = hi;
+      }
+      for (const auto& [l, h] : below) {
+        if (general) break;
+        if (descartes_bound(st.span(), l, h) == 1) {
+          consider(std::sqrt(bracketed_root(st.span(), l, h)));
+        } else {
+          general = true;
+        }
+      }
+    }
+    if (general) {
+      const int nr = positive_real_roots(st.span(), roots);
+      for (int i = 0; i < nr; ++i) consider(std::sqrt(roots[static_cast<std::size_t>(i)]));
+    }
     int da = 0;
     int db = 0;
     const double la = leading(a, &da);

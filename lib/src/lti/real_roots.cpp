@@ -37,19 +37,44 @@ double value_at(const double* b, int n, double x) noexcept {
 
 // The single root of a monotonic polynomial in (lo, hi) with f(lo) f(hi) < 0: Newton steps,
 // falling back to bisection whenever a step leaves the bracket or does not shrink it enough.
-double bracketed_root(const double* b, int n, double lo, double hi, double flo) noexcept {
-  double x = 0.5 * (lo + hi);
+// rel_tol: relative accuracy wanted in x (2 eps for roots; critical points need far less:
+// f is flat there, so an error d in c changes f(c) only by f'' d^2 / 2).
+double bracketed_root(const double* b, int n, double lo, double hi, double flo, double fhi, double rel_tol) noexcept {
+  // While the bracket spans more than a factor 4, bisect it geometrically: roots sit anywhere
+  // over many decades, and Newton from far below a root of a degree-n polynomial creeps at
+  // 1/n of the distance a step. (An interval starting at 0 is treated as starting 30 decades
+  // below its end: the polynomial is balanced, its roots are not that small.)
+  double glo = lo > 0.0 ? lo : hi * 1e-30;
+  while (hi > 4.0 * glo) {
+    const double mid = std::sqrt(glo * hi);
+    const double f = horner(b, n, mid);
+    if (f == 0.0) return mid;
+    if ((f < 0.0) == (flo < 0.0)) {
+      glo = lo = mid;
+      flo = f;
+    } else {
+      hi = mid;
+      fhi = f;
+    }
+  }
+  // First guess by linear interpolation between the bracket's ends (clamped inside it).
+  double x = lo - flo * (hi - lo) / (fhi - flo);
+  if (!(x > lo && x < hi)) x = 0.5 * (lo + hi);
   double dx_old = hi - lo;
   double dx = dx_old;
   for (int it = 0; it < 200; ++it) {
-    // f and f' together by Horner.
+    // f, f' and the rounding-error bound of f, together by Horner.
     double f = b[n];
     double df = 0.0;
+    double fabs_bound = std::abs(b[n]);
+    const double ax = std::abs(x);
     for (int k = n - 1; k >= 0; --k) {
       df = df * x + f;
       f = f * x + b[k];
+      fabs_bound = fabs_bound * ax + std::abs(b[k]);
     }
-    if (f == 0.0) return x;
+    // f is at the level of its own rounding error: x is a root to working precision.
+    if (std::abs(f) <= 4.0 * kEps * fabs_bound) return x;
     if ((f < 0.0) == (flo < 0.0)) {
       lo = x;
     } else {
@@ -62,31 +87,48 @@ double bracketed_root(const double* b, int n, double lo, double hi, double flo) 
       x = newton;
     } else {
       dx_old = dx;
-      dx = 0.5 * (hi - lo);
-      x = lo + dx;
+      const double mid = 0.5 * (lo + hi);
+      dx = x - mid;
+      x = mid;
     }
-    if (std::abs(dx) <= 2.0 * kEps * std::abs(x) || hi - lo <= 2.0 * kEps * std::abs(x)) return x;
+    if (std::abs(dx) <= rel_tol * std::abs(x) || hi - lo <= rel_tol * std::abs(x)) return x;
   }
   return x;
 }
 
-// Roots of b (degree n, b[n] != 0) in the open interval (lo, hi); work has room for the
-// derivatives of every level (n (n + 1) / 2 doubles) and roots for the critical points.
-int isolate(const double* b, int n, double lo, double hi, double* out, double* work) noexcept {
+int sign_changes(const double* b, int n) noexcept {
+  int changes = 0;
+  double last = 0.0;
+  for (int k = 0; k <= n; ++k) {
+    if (b[k] == 0.0) continue;
+    if (last != 0.0 && (b[k] < 0.0) != (last < 0.0)) ++changes;
+    last = b[k];
+  }
+  return changes;
+}
+
+// Roots of b (degree n, b[n] != 0) in the open interval (0, hi); work has room for the
+// derivatives of every level and their critical points. rel_tol as for bracketed_root.
+int isolate(const double* b, int n, double hi, double* out, double* work, double rel_tol) noexcept {
+  constexpr double lo = 0.0;
   if (n <= 0) return 0;
-  if (n == 1) {
-    const double r = -b[0] / b[1];
-    if (r > lo && r < hi) {
-      out[0] = r;
-      return 1;
+  // Descartes: the number of positive roots is at most the number of sign changes.
+  const int changes = sign_changes(b, n);
+  if (changes == 0) return 0;
+  if (n == 1 || changes == 1) {
+    const double fa = value_at(b, n, lo);
+    const double fb = value_at(b, n, hi);
+    if (fa != 0.0 && fb != 0.0 && (fa < 0.0) != (fb < 0.0)) {
+      out[0] = n == 1 ? -b[0] / b[1] : bracketed_root(b, n, lo, hi, fa, fb, rel_tol);
+      return out[0] > lo && out[0] < hi ? 1 : 0;
     }
     return 0;
   }
-  // Critical points: roots of the derivative in (lo, hi).
+  // Critical points: roots of the derivative in (lo, hi), only as accurate as isolation needs.
   double* d = work;
   for (int k = 1; k <= n; ++k) d[k - 1] = static_cast<double>(k) * b[k];
   double* crit = work + n;
-  const int nc = isolate(d, n - 1, lo, hi, crit, work + 2 * n);
+  const int nc = isolate(d, n - 1, hi, crit, work + 2 * n, 1e-7);
 
   int count = 0;
   double a = lo;
@@ -96,7 +138,7 @@ int isolate(const double* b, int n, double lo, double hi, double* out, double* w
     double fc = value_at(b, n, c);
     if (i < nc && std::abs(fc) <= 16.0 * kEps * horner_abs(b, n, c)) fc = 0.0;  // tangency
     if (fa != 0.0 && fc != 0.0 && ((fa < 0.0) != (fc < 0.0))) {
-      out[count++] = bracketed_root(b, n, a, c, fa);
+      out[count++] = bracketed_root(b, n, a, c, fa, fc, rel_tol);
     } else if (fc == 0.0 && i < nc) {
       out[count++] = c;
     }
@@ -110,7 +152,25 @@ int isolate(const double* b, int n, double lo, double hi, double* out, double* w
 
 }  // namespace
 
+double positive_root_bound(std::span<const double> a) {
+  int n = static_cast<int>(a.size()) - 1;
+  while (n >= 0 && a[static_cast<std::size_t>(n)] == 0.0) --n;
+  if (n <= 0) return 0.0;
+  const double lead = a[static_cast<std::size_t>(n)];
+  // max_k (-c_k)^(1/(n-k)) by logarithms: one exp instead of a pow per coefficient.
+  double log_bound = -std::numeric_limits<double>::infinity();
+  for (int k = 0; k < n; ++k) {
+    const double c = a[static_cast<std::size_t>(k)] / lead;
+    if (c < 0.0) log_bound = std::max(log_bound, std::log(-c) / (n - k));
+  }
+  return std::isinf(log_bound) ? 0.0 : 2.0 * std::exp(log_bound);
+}
+
 int positive_real_roots(std::span<const double> ascending, std::span<double> out) {
+  return positive_real_roots(ascending, out, std::numeric_limits<double>::infinity());
+}
+
+int positive_real_roots(std::span<const double> ascending, std::span<double> out, double x_max) {
   int n = static_cast<int>(ascending.size()) - 1;
   while (n >= 0 && ascending[static_cast<std::size_t>(n)] == 0.0) --n;
   int k0 = 0;
@@ -142,35 +202,46 @@ int positive_real_roots(std::span<const double> ascending, std::span<double> out
   const double sgn = b[n] > 0.0 ? 1.0 : -1.0;
   for (int k = 0; k <= n; ++k) b[k] *= sgn / bmax;
 
-  // Descartes' rule of signs, and the Kioustelidis bound on the positive roots.
-  int changes = 0;
-  double last = b[0];
-  double bound = 0.0;
-  for (int k = 1; k <= n; ++k) {
-    if (b[k] != 0.0) {
-      if ((b[k] < 0.0) != (last < 0.0)) ++changes;
-      last = b[k];
-    }
-  }
-  for (int k = 0; k < n; ++k)
-    if (b[k] < 0.0) bound = std::max(bound, std::pow(-b[k] / b[n], 1.0 / (n - k)));
-  if (changes == 0) return 0;
-  const double hi = 2.0 * bound * (1.0 + 1e-12) + std::numeric_limits<double>::min();
+  // The Kioustelidis bound on the positive roots.
+  const double bound = positive_root_bound({b, static_cast<std::size_t>(n + 1)});
+  if (bound == 0.0) return 0;  // no negative coefficient: no sign change, no positive root
+  const double hi = std::min(bound * (1.0 + 1e-12) + std::numeric_limits<double>::min(), x_max / sigma);
+  if (!(hi > 0.0)) return 0;
 
   double* roots = b + (n + 1);
   double* work = roots + (n + 1);
-  int count = 0;
-  if (changes == 1) {
-    const double f0 = b[0];  // nonzero: the roots at 0 were removed
-    roots[0] = bracketed_root(b, n, 0.0, hi, f0);
-    count = 1;
-  } else {
-    count = isolate(b, n, 0.0, hi, roots, work);
-  }
+  const int count = isolate(b, n, hi, roots, work, 2.0 * kEps);
   assert(count <= static_cast<int>(out.size()));
   for (int i = 0; i < count; ++i) out[static_cast<std::size_t>(i)] = roots[i] * sigma;
   std::sort(out.begin(), out.begin() + count);
   return count;
+}
+
+int descartes_bound(std::span<const double> a, double lo, double hi) {
+  int n = static_cast<int>(a.size()) - 1;
+  while (n >= 0 && a[static_cast<std::size_t>(n)] == 0.0) --n;
+  if (n <= 0) return 0;
+  std::vector<double> q(a.begin(), a.begin() + n + 1);
+  // q(u) = p(lo + (hi - lo) u): Taylor shift by lo, then scale.
+  for (int i = 0; i < n; ++i)
+    for (int k = n - 1; k >= i; --k) q[static_cast<std::size_t>(k)] += lo * q[static_cast<std::size_t>(k + 1)];
+  double f = 1.0;
+  for (double& c : q) {
+    c *= f;
+    f *= hi - lo;
+  }
+  // Reverse (u -> 1/u) and shift by 1: the roots of p in (lo, hi) are the positive roots.
+  std::reverse(q.begin(), q.end());
+  for (int i = 0; i < n; ++i)
+    for (int k = n - 1; k >= i; --k) q[static_cast<std::size_t>(k)] += q[static_cast<std::size_t>(k + 1)];
+  return sign_changes(q.data(), n);
+}
+
+double bracketed_root(std::span<const double> a, double lo, double hi) {
+  int n = static_cast<int>(a.size()) - 1;
+  while (n >= 0 && a[static_cast<std::size_t>(n)] == 0.0) --n;
+  assert(n >= 1);
+  return bracketed_root(a.data(), n, lo, hi, horner(a.data(), n, lo), horner(a.data(), n, hi), 2.0 * kEps);
 }
 
 std::vector<double> positive_real_roots(const Polynomial& p) {

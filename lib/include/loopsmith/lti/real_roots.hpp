@@ -23,6 +23,22 @@ namespace loopsmith::lti {
 /// tangency) is reported once. Roots at x = 0 are not reported.
 int positive_real_roots(std::span<const double> ascending, std::span<double> out);
 
+/// The same, only the roots in (0, x_max).
+int positive_real_roots(std::span<const double> ascending, std::span<double> out, double x_max);
+
+/// An upper bound on the positive real roots (Kioustelidis: 2 max over negative coefficients
+/// of (|a_k| / a_n)^(1/(n-k)), with a_n made positive); 0 when there is none.
+double positive_root_bound(std::span<const double> ascending);
+
 std::vector<double> positive_real_roots(const Polynomial& p);
+
+/// Descartes' bound on the number of real roots in the open interval (a, b), 0 <= a < b: the
+/// sign changes of (1 + t)^n p((a + b t)/(1 + t)) (the Vincent-Collins-Akritas test). 0 means
+/// no root there, 1 exactly one; more is an upper bound of the same parity.
+int descartes_bound(std::span<const double> ascending, double a, double b);
+
+/// The root of p in (lo, hi) where p(lo) and p(hi) have opposite signs, to full precision (a
+/// root where p changes sign, if the bracket holds several).
+double bracketed_root(std::span<const double> ascending, double lo, double hi);
 
 }  // namespace loopsmith::lti

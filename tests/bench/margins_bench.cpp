@@ -1,0 +1,102 @@
+// Full margins (all crossings, GM, PM, delay margin, Ms, stability) of random loops: Eq. 1
+// times third-order type-1 plants with coefficients within +-50 % of Table 1's first plant
+// (issue 2's benchmark; target under 4 us a loop on one core). Also the eigenvalue route for
+// comparison, and the nichols analysis of a 100,000-plant set from TOML text.
+#include <benchmark/benchmark.h>
+
+#include <fmt/format.h>
+#include <random>
+
+#include "loopsmith/analysis/nichols.hpp"
+#include "loopsmith/io/nichols_report.hpp"
+#include "loopsmith/io/plant_set.hpp"
+#include "loopsmith/lti/margins.hpp"
+
+using namespace loopsmith;
+
+namespace {
+
+lti::TransferFunction eq1() {
+  const double z[] = {0.2};
+  const double p[] = {0.06, 15.0};
+  return lti::TransferFunction::from_compensator_form(10000.0, z, p, 100.0);
+}
+
+std::vector<lti::TransferFunction> random_loops(std::size_t n) {
+  std::mt19937 rng(1);
+  std::uniform_real_distribution<double> u(0.5, 1.5);
+  const auto gc = eq1();
+  std::vector<lti::TransferFunction> loops;
+  loops.reserve(n);
+  for (std::size_t i = 0; i < n; ++i) {
+    const lti::TransferFunction p(lti::Polynomial{0.0005311 * u(rng)},
+                                  lti::Polynomial{0.0007501 * u(rng), 0.01935 * u(rng), 1.0, 0.0});
+    loops.push_back(lti::series(gc, p));
+  }
+  return loops;
+}
+
+const std::vector<lti::TransferFunction>& loops() {
+  static const auto l = random_loops(100000);
+  return l;
+}
+
+void BM_margins_100k(benchmark::State& state) {
+  const auto& ls = loops();
+  for (auto _ : state) {
+    double acc = 0.0;
+    for (const auto& l : ls) {
+      const auto m = lti::margins(l);
+      acc += m.gain_margin_db + m.phase_margin_deg + m.ms_db + m.delay_margin_s;
+    }
+    benchmark::DoNotOptimize(acc);
+  }
+  // Seconds per loop (kIsRate | kInvert); the report prints it with an SI prefix (u = us).
+  state.counters["per_loop"] = benchmark::Counter(static_cast<double>(state.iterations() * ls.size()),
+                                                  benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+}
+BENCHMARK(BM_margins_100k)->Unit(benchmark::kMillisecond)->Repetitions(5)->ReportAggregatesOnly(true);
+
+void BM_sampled_margins(benchmark::State& state) {
+  const auto gc = eq1();
+  const lti::TransferFunction p(lti::Polynomial{0.0005311}, lti::Polynomial{0.0007501, 0.01935, 1.0, 0.0});
+  for (auto _ : state) benchmark::DoNotOptimize(lti::sampled_margins(gc, p, 1.0 / 120.0));
+}
+BENCHMARK(BM_sampled_margins)->Unit(benchmark::kMicrosecond)->Repetitions(5)->ReportAggregatesOnly(true);
+
+void BM_companion_roots_two_problems(benchmark::State& state) {
+  // What a general eigenvalue route costs: the roots of |N|^2 - |D|^2 and Im(N conj D) / w.
+  const auto& l = loops().front();
+  const lti::Polynomial p1 = l.den() * l.den() + l.num() * l.num();
+  const lti::Polynomial p2 = l.den() * lti::Polynomial{1.0, 0.0} + l.num();
+  for (auto _ : state) {
+    benchmark::DoNotOptimize(p1.roots());
+    benchmark::DoNotOptimize(p2.roots());
+  }
+}
+BENCHMARK(BM_companion_roots_two_problems)->Unit(benchmark::kMicrosecond)->Repetitions(5)->ReportAggregatesOnly(true);
+
+std::string plant_set_text(std::size_t n) {
+  std::mt19937 rng(2);
+  std::uniform_real_distribution<double> u(0.5, 1.5);
+  std::string s;
+  for (std::size_t i = 0; i < n; ++i)
+    s += fmt::format("[[plant]]\nname = \"p{}\"\nnum = [{:.6g}]\nden = [{:.6g}, {:.6g}, 1.0, 0.0]\n\n", i,
+                     0.0005311 * u(rng), 0.0007501 * u(rng), 0.01935 * u(rng));
+  return s;
+}
+
+void BM_nichols_100k_plants(benchmark::State& state) {
+  static const std::string text = plant_set_text(100000);
+  const auto gc = eq1();
+  for (auto _ : state) {
+    const auto set = io::parse_plant_set(text, "bench.toml");
+    const auto r = analysis::analyze_nichols(set.plants, &gc, {});
+    benchmark::DoNotOptimize(io::margins_table(r));
+  }
+}
+BENCHMARK(BM_nichols_100k_plants)->Unit(benchmark::kMillisecond)->Repetitions(3)->ReportAggregatesOnly(true);
+
+}  // namespace
+
+BENCHMARK_MAIN();

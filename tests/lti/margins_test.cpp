@@ -1,0 +1,258 @@
+#include "loopsmith/lti/margins.hpp"
+
+#include <algorithm>
+#include <catch2/catch.hpp>
+#include <functional>
+#include <numbers>
+#include <random>
+
+#include "loopsmith/lti/discretize.hpp"
+#include "test_util.hpp"
+
+using namespace loopsmith::lti;
+using loopsmith::test::close;
+using C = std::complex<double>;
+
+namespace {
+
+double gm_ratio(const Margins& m) { return std::pow(10.0, m.gain_margin_db / 20.0); }
+
+TransferFunction eq1() {
+  const double z[] = {0.2};
+  const double p[] = {0.06, 15.0};
+  return TransferFunction::from_compensator_form(10000.0, z, p, 100.0);
+}
+
+TransferFunction third_order(double K, double a, double b) {
+  return {Polynomial{K}, Polynomial{a, b, 1.0, 0.0}};
+}
+
+// The second, independent method: a dense log grid of L(jw), sign changes of log|L| and of
+// Im L, each refined by bisection on L itself.
+struct GridMargins {
+  std::vector<double> w_gain, pm;
+  std::vector<double> w_phase, gm_db;
+  double ms_db = 0.0;
+};
+
+double bisect(const std::function<double(double)>& f, double lo, double hi) {
+  double flo = f(lo);
+  for (int i = 0; i < 200 && hi - lo > 1e-15 * hi; ++i) {
+    const double mid = std::sqrt(lo * hi);
+    const double fm = f(mid);
+    if ((fm < 0) == (flo < 0)) {
+      lo = mid;
+      flo = fm;
+    } else {
+      hi = mid;
+    }
+  }
+  return std::sqrt(lo * hi);
+}
+
+GridMargins grid_margins(const std::function<C(double)>& L, double w_lo, double w_hi, int n) {
+  GridMargins g;
+  auto lmag = [&](double w) { return std::log(std::abs(L(w))); };
+  auto imag = [&](double w) { return L(w).imag(); };
+  double prev_w = w_lo;
+  C prev = L(w_lo);
+  double smax = 0.0;
+  double w_smax = w_lo;
+  for (int i = 1; i < n; ++i) {
+    const double w = w_lo * std::pow(w_hi / w_lo, static_cast<double>(i) / (n - 1));
+    const C l = L(w);
+    if ((std::log(std::abs(l)) < 0) != (std::log(std::abs(prev)) < 0)) {
+      const double wc = bisect(lmag, prev_w, w);
+      g.w_gain.push_back(wc);
+      double pm = 180.0 + std::arg(L(wc)) * 180.0 / std::numbers::pi;
+      if (pm > 180.0) pm -= 360.0;
+      g.pm.push_back(pm);
+    }
+    if ((l.imag() < 0) != (prev.imag() < 0)) {
+      const double wc = bisect(imag, prev_w, w);
+      const C lc = L(wc);
+      if (lc.real() < 0) {
+        g.w_phase.push_back(wc);
+        g.gm_db.push_back(-20.0 * std::log10(std::abs(lc)));
+      }
+    }
+    const double s = 1.0 / std::abs(1.0 + l);
+    if (s > smax) {
+      smax = s;
+      w_smax = w;
+    }
+    prev = l;
+    prev_w = w;
+  }
+  // Refine the sensitivity peak by golden-section search around the grid maximum.
+  double a = w_smax / 1.01;
+  double b = w_smax * 1.01;
+  auto sens = [&](double w) { return 1.0 / std::abs(1.0 + L(w)); };
+  for (int i = 0; i < 100; ++i) {
+    const double m1 = a + 0.382 * (b - a);
+    const double m2 = a + 0.618 * (b - a);
+    if (sens(m1) > sens(m2)) b = m2; else a = m1;
+  }
+  g.ms_db = 20.0 * std::log10(std::max(smax, sens(0.5 * (a + b))));
+  return g;
+}
+
+void check_against_grid(const Margins& m, const GridMargins& g) {
+  REQUIRE(m.gain_crossings.size() == g.w_gain.size());
+  for (std::size_t i = 0; i < g.w_gain.size(); ++i) {
+    CHECK(close(m.gain_crossings[i].w_rad_s, g.w_gain[i], 1e-8));
+    CHECK(m.gain_crossings[i].phase_margin_deg == Approx(g.pm[i]).margin(1e-7));
+  }
+  std::vector<PhaseCrossing> inner;
+  for (const auto& c : m.phase_crossings)
+    if (c.w_rad_s > 0.0 && std::isfinite(c.w_rad_s)) inner.push_back(c);
+  REQUIRE(inner.size() == g.w_phase.size());
+  for (std::size_t i = 0; i < g.w_phase.size(); ++i) {
+    CHECK(close(inner[i].w_rad_s, g.w_phase[i], 1e-8));
+    CHECK(inner[i].gain_margin_db == Approx(g.gm_db[i]).margin(1e-7));
+  }
+  CHECK(m.ms_db == Approx(g.ms_db).margin(1e-6));
+}
+
+}  // namespace
+
+TEST_CASE("margins: reference 1/(s^3+2s^2+3s+4)") {
+  const auto m = margins(TransferFunction(Polynomial{1.0}, Polynomial{1.0, 2.0, 3.0, 4.0}));
+  CHECK(close(gm_ratio(m), 2.0, 1e-6));
+  CHECK(close(m.gain_margin_db, 6.0206, 1e-4));
+  CHECK(close(m.w_phase_crossover_rad_s, 1.7321, 1e-4));
+  CHECK(m.gain_crossings.empty());
+  CHECK(std::isinf(m.phase_margin_deg));
+  CHECK(m.closed_loop_stable);
+}
+
+TEST_CASE("margins: reference 8.75(4s^2+0.4s+1)/((100s+1)(s^2+0.22s+1)(s^2/100+0.008s+1))") {
+  const Polynomial num = 8.75 * Polynomial{4.0, 0.4, 1.0};
+  const Polynomial den = Polynomial{100.0, 1.0} * Polynomial{1.0, 0.22, 1.0} * Polynomial{0.01, 0.008, 1.0};
+  const auto m = margins(TransferFunction(num, den));
+  CHECK(close(gm_ratio(m), 2.2716, 1e-4));
+  CHECK(close(m.w_phase_crossover_rad_s, 10.0053, 1e-4));
+  CHECK(close(m.phase_margin_deg, 97.5941, 1e-4));
+  CHECK(close(m.w_gain_crossover_rad_s, 0.0850, 1e-3));  // given to 3 significant digits
+  CHECK(m.gain_crossings.size() == 3);  // all crossings are listed, the smallest |PM| chosen
+}
+
+TEST_CASE("margins: reference 25/(s^3+10s^2+10s+10) with delay margin") {
+  const auto m = margins(TransferFunction(Polynomial{25.0}, Polynomial{1.0, 10.0, 10.0, 10.0}));
+  CHECK(close(gm_ratio(m), 3.6, 1e-5));
+  CHECK(close(m.gain_margin_db, 11.126, 1e-4));
+  CHECK(close(m.w_phase_crossover_rad_s, 3.1623, 1e-4));
+  CHECK(close(m.phase_margin_deg, 29.1104, 1e-4));
+  CHECK(close(m.w_gain_crossover_rad_s, 1.7844, 1e-4));
+  CHECK(close(m.delay_margin_s, 0.2847, 1e-3));
+}
+
+TEST_CASE("margins: closed form of K/(a s^3 + b s^2 + s)") {
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> u(0.5, 1.5);
+  for (int i = 0; i < 500; ++i) {
+    const double K = 0.0005311 * u(rng) * 1e4;  // with a proportional gain so that margins are finite
+    const double a = 0.0007501 * u(rng);
+    const double b = 0.01935 * u(rng);
+    const auto m = margins(third_order(K, a, b));
+    CHECK(close(m.w_phase_crossover_rad_s, 1.0 / std::sqrt(a), 1e-12));
+    CHECK(close(gm_ratio(m), b / (a * K), 1e-10));
+  }
+}
+
+TEST_CASE("margins: Eq. 1 on Table 1 plant 1, continuous and sampled at 120 Hz") {
+  const auto gc = eq1();
+  const auto p1 = third_order(0.0005311, 0.0007501, 0.01935);
+  const auto mc = margins(series(gc, p1));
+  CHECK(close(mc.gain_margin_db, 25.463, 1e-4));
+  CHECK(close(mc.w_phase_crossover_rad_s, 22.021, 1e-4));
+  CHECK(close(mc.phase_margin_deg, 75.987, 1e-4));
+  CHECK(close(mc.w_gain_crossover_rad_s, 1.6044, 1e-4));
+  CHECK(mc.closed_loop_stable);
+
+  const auto ms = sampled_margins(gc, p1, 1.0 / 120.0);
+  CHECK(close(ms.gain_margin_db, 24.825, 1e-4));
+  CHECK(close(ms.w_phase_crossover_rad_s, 20.672, 1e-4));
+  CHECK(close(ms.phase_margin_deg, 75.604, 1e-4));
+  CHECK(ms.closed_loop_stable);
+}
+
+TEST_CASE("margins: the delay margin puts the gain crossover on -1") {
+  const auto m = margins(series(eq1(), third_order(0.0005311, 0.0007501, 0.01935)));
+  const auto L = series(eq1(), third_order(0.0005311, 0.0007501, 0.01935));
+  const C l = L.at(m.w_gain_crossover_rad_s) * std::polar(1.0, -m.w_gain_crossover_rad_s * m.delay_margin_s);
+  CHECK(std::abs(l + 1.0) < 1e-9);
+}
+
+TEST_CASE("margins: an unstable closed loop is reported unstable, never healthy") {
+  // s^3 + s^2 + s + 10: Routh 1*1 - 10 < 0.
+  const auto m = margins(TransferFunction(Polynomial{10.0}, Polynomial{1.0, 1.0, 1.0, 0.0}));
+  CHECK_FALSE(m.closed_loop_stable);
+  CHECK(m.gain_margin_db < 0.0);
+  CHECK(m.delay_margin_s == 0.0);
+  // Eq. 1 with ten times the gain on plant 2 (GM 24 dB is exceeded).
+  const auto gc = TransferFunction(20.0 * eq1().num(), eq1().den());
+  const auto m2 = margins(series(gc, third_order(0.0006001, 0.0007029, 0.007587)));
+  CHECK_FALSE(m2.closed_loop_stable);
+  const auto m3 = sampled_margins(gc, third_order(0.0006001, 0.0007029, 0.007587), 1.0 / 120.0);
+  CHECK_FALSE(m3.closed_loop_stable);
+}
+
+TEST_CASE("margins: stability agrees with the closed-loop poles on random loops") {
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> u(0.5, 1.5);
+  std::uniform_real_distribution<double> g(0.0, 2.5);
+  int unstable = 0;
+  for (int i = 0; i < 2000; ++i) {
+    const double k = std::pow(10.0, g(rng));  // up to 300x Eq. 1's gain
+    const auto gc = TransferFunction(k * eq1().num(), eq1().den());
+    const auto L = series(gc, third_order(0.0005311 * u(rng), 0.0007501 * u(rng), 0.01935 * u(rng)));
+    const auto m = margins(L);
+    bool stable = true;
+    for (const auto& r : (L.den() + L.num()).roots()) stable = stable && r.real() < 0.0;
+    CHECK(m.closed_loop_stable == stable);
+    unstable += !stable;
+  }
+  CHECK(unstable > 100);
+  CHECK(unstable < 1900);
+}
+
+TEST_CASE("margins: a dense frequency grid agrees on thousands of random loops") {
+  std::mt19937 rng(2024);
+  std::uniform_real_distribution<double> u(0.5, 1.5);
+  std::uniform_real_distribution<double> lg(-1.0, 1.0);
+  for (int i = 0; i < 2000; ++i) {
+    // Eq. 1's structure with random corners and gains, on a plant within +-50 % of plant 1.
+    const double zc[] = {0.2 * u(rng)};
+    const double pc[] = {0.06 * u(rng), 15.0 * u(rng)};
+    const auto gc = TransferFunction::from_compensator_form(1e4 * std::pow(10.0, lg(rng)), zc, pc, 100.0 * u(rng));
+    const auto L = series(gc, third_order(0.0005311 * u(rng), 0.0007501 * u(rng), 0.01935 * u(rng)));
+    const auto m = margins(L);
+    const auto g = grid_margins([&](double w) { return L.at(w); }, 1e-4, 1e4, 20000);
+    check_against_grid(m, g);
+  }
+}
+
+TEST_CASE("margins: sampled loops agree with a grid on the z-domain response") {
+  std::mt19937 rng(99);
+  std::uniform_real_distribution<double> u(0.5, 1.5);
+  std::uniform_real_distribution<double> lg(-1.0, 0.7);
+  for (double fs : {120.0, 200.0, 60.0}) {
+    const double T = 1.0 / fs;
+    for (int i = 0; i < 300; ++i) {
+      const double zc[] = {0.2 * u(rng)};
+      const double pc[] = {0.06 * u(rng), 15.0 * u(rng)};
+      const auto gc = TransferFunction::from_compensator_form(1e4 * std::pow(10.0, lg(rng)), zc, pc, 100.0 * u(rng));
+      const double K = 0.0005311 * u(rng), a = 0.0007501 * u(rng), b = 0.01935 * u(rng);
+      const auto m = sampled_margins(gc, third_order(K, a, b), T);
+      // Independent: Tustin as the complex substitution s = (2/T)(z-1)/(z+1), the plant by the
+      // partial-fraction ZOH, both evaluated at z = exp(jwT).
+      auto L = [&](double w) {
+        const C z = std::polar(1.0, w * T);
+        return gc((2.0 / T) * (z - 1.0) / (z + 1.0)) * loopsmith::test::zoh_third_order_by_hand(K, a, b, T, z);
+      };
+      const auto g = grid_margins(L, 1e-4, std::numbers::pi / T * (1 - 1e-9), 20000);
+      check_against_grid(m, g);
+    }
+  }
+}
