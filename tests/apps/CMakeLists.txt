@@ -1,1 +1,28 @@
+add_executable(golden_diff golden_diff.cpp)
+target_link_libraries(golden_diff PRIVATE loopsmith_warnings)
 
+# Every folder tests/apps/<tool>/<case>/ with a `cmd` file is one ctest test.
+file(GLOB _tools LIST_DIRECTORIES true ${CMAKE_CURRENT_SOURCE_DIR}/*)
+foreach(tool_dir ${_tools})
+  if(NOT IS_DIRECTORY ${tool_dir})
+    continue()
+  endif()
+  get_filename_component(tool ${tool_dir} NAME)
+  file(GLOB _cases LIST_DIRECTORIES true ${tool_dir}/*)
+  foreach(case_dir ${_cases})
+    if(EXISTS ${case_dir}/cmd)
+      get_filename_component(case ${case_dir} NAME)
+      add_test(NAME "apps: ${tool} ${case}"
+               COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run_case.sh $<TARGET_FILE_DIR:${tool}>
+                       ${PROJECT_SOURCE_DIR}/data ${case_dir} $<TARGET_FILE:golden_diff>)
+      set_tests_properties("apps: ${tool} ${case}" PROPERTIES TIMEOUT 120)
+    endif()
+  endforeach()
+endforeach()
+
+# The man page documents every flag the tool accepts.
+foreach(tool nichols)
+  add_test(NAME "apps: ${tool} man page lists every flag"
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_man_flags.sh $<TARGET_FILE:${tool}>
+                   ${PROJECT_SOURCE_DIR}/man/${tool}.1)
+endforeach()

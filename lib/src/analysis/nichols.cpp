@@ -13,17 +13,26 @@ constexpr double kRadToDeg = 180.0 / std::numbers::pi;
 }
 
 LoopShape::LoopShape(const lti::Polynomial& num, const lti::Polynomial& den, double T)
-    : num_(num), den_(den), zeros_(num.roots()), poles_(den.roots()), T_(T) {
-  const double k = num.leading() / den.leading();
-  sign_phase_deg_ = k < 0.0 ? -180.0 : 0.0;
+    : num_(num), den_(den), T_(T) {
+  // Factor as K lambda^(nz - np) prod (1 - lambda/z) / prod (1 - lambda/p): each factor's angle
+  // is 0 at w = 0, so the phase starts at the textbook value (-90 deg per net integrator, -180
+  // more for a negative low-frequency gain) and stays continuous in w.
+  const int nz0 = num.roots_at_origin();
+  const int np0 = den.roots_at_origin();
+  for (const auto& z : num.roots())
+    if (z != 0.0) zeros_.push_back(z);
+  for (const auto& p : den.roots())
+    if (p != 0.0) poles_.push_back(p);
+  const double k_low = num[nz0] / den[np0];
+  sign_phase_deg_ = 90.0 * (nz0 - np0) + (k_low < 0.0 ? -180.0 : 0.0);
 }
 
 NicholsPoint LoopShape::at(double w) const {
   const double y = T_ > 0.0 ? std::tan(0.5 * w * T_) : w;
   const std::complex<double> lam(0.0, y);
   double phase = sign_phase_deg_;
-  for (const auto& z : zeros_) phase += std::arg(lam - z) * kRadToDeg;
-  for (const auto& p : poles_) phase -= std::arg(lam - p) * kRadToDeg;
+  for (const auto& z : zeros_) phase += std::arg(1.0 - lam / z) * kRadToDeg;
+  for (const auto& p : poles_) phase -= std::arg(1.0 - lam / p) * kRadToDeg;
   const double gain = 20.0 * std::log10(std::abs(num_(lam) / den_(lam)));
   return {w, gain, phase};
 }

@@ -1,0 +1,48 @@
+#include "loopsmith/io/compensator_file.hpp"
+
+#include <catch2/catch.hpp>
+
+#include "loopsmith/error.hpp"
+#include "test_util.hpp"
+
+using namespace loopsmith;
+
+TEST_CASE("compensator: the bundled Eq. 1 in the paper's form") {
+  const auto c = io::read_compensator(test::data_path("titan2/eq1_compensator.toml"));
+  CHECK(c.form == io::Compensator::Form::kPaper);
+  CHECK(c.gain == 10000.0);
+  CHECK(c.zeros_rad_s == std::vector<double>{0.2});
+  CHECK(c.poles_rad_s == std::vector<double>{0.06, 15.0});
+  CHECK(c.ki == 100.0);
+  // Gc(j1) by the formula.
+  const std::complex<double> s(0.0, 1.0);
+  const auto expected = 10000.0 * (s / 0.2 + 1.0) / ((s / 0.06 + 1.0) * (s / 15.0 + 1.0)) + 100.0 / s;
+  CHECK(std::abs(c.tf(s) - expected) < 1e-9 * std::abs(expected));
+}
+
+TEST_CASE("compensator: num/den form") {
+  const auto c = io::parse_compensator("[compensator]\nnum = [2.0, 1.0]\nden = [1.0, 0.0]\n", "c.toml");
+  CHECK(c.form == io::Compensator::Form::kPolynomial);
+  CHECK(c.tf.type() == 1);
+}
+
+TEST_CASE("compensator: bad input") {
+  auto msg = [](const std::string& text) -> std::string {
+    try {
+      io::parse_compensator(text, "c.toml");
+    } catch (const InputError& e) {
+      return e.what();
+    }
+    return "no error";
+  };
+  CHECK_THAT(msg("x = 1\n"), Catch::Contains("no [compensator] table"));
+  CHECK_THAT(msg("[compensator]\n"), Catch::Contains("is empty"));
+  CHECK_THAT(msg("[compensator]\ngain = 1.0\nnum = [1.0]\nden = [1.0]\n"), Catch::Contains("mixes the two forms"));
+  CHECK_THAT(msg("[compensator]\nzeros_rad_s = [1.0]\n"), Catch::Contains("has no `gain`"));
+  CHECK_THAT(msg("[compensator]\ngain = 1.0\nzeros_rad_s = [-1.0]\npoles_rad_s = [2.0]\n"),
+             Catch::Contains("c.toml:3: `zeros_rad_s`"));
+  CHECK_THAT(msg("[compensator]\ngain = 1.0\nzeros_rad_s = [1.0, 2.0]\npoles_rad_s = [2.0]\n"),
+             Catch::Contains("improper"));
+  CHECK_THAT(msg("[compensator]\ngain = \"big\"\n"), Catch::Contains("must be a number"));
+  CHECK_THAT(msg("[compensator]\ngain = 1e400\n"), Catch::Contains("c.toml:2"));
+}

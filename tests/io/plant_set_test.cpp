@@ -1,0 +1,101 @@
+#include "loopsmith/io/plant_set.hpp"
+
+#include <catch2/catch.hpp>
+
+#include "loopsmith/error.hpp"
+#include "test_util.hpp"
+
+using namespace loopsmith;
+
+namespace {
+// The InputError a text raises, or a failure.
+InputError error_of(const std::string& text) {
+  try {
+    io::parse_plant_set(text, "set.toml");
+  } catch (const InputError& e) {
+    return e;
+  }
+  FAIL("no error for:\n" << text);
+  return InputError("", 0, "");
+}
+}  // namespace
+
+TEST_CASE("plant set: reads the bundled Table 1 set") {
+  const auto s = io::read_plant_set(test::data_path("titan2/elbow_plants.toml"));
+  REQUIRE(s.plants.size() == 4);
+  CHECK(s.plants[0].name == "plant 1");
+  CHECK(s.plants[0].tf.num().descending() == std::vector<double>{0.0005311});
+  CHECK(s.plants[0].tf.den().descending() == std::vector<double>{0.0007501, 0.01935, 1.0, 0.0});
+  CHECK(s.plants[0].reference_poles.size() == 3);
+  CHECK(s.plants[3].line > s.plants[0].line);
+}
+
+TEST_CASE("plant set: integers are numbers, a missing name gets one") {
+  const auto s = io::parse_plant_set("[[plant]]\nnum = [2]\nden = [1, 3, 0]\n", "x.toml");
+  REQUIRE(s.plants.size() == 1);
+  CHECK(s.plants[0].name == "plant 1");
+  CHECK(s.plants[0].tf.type() == 1);
+}
+
+TEST_CASE("plant set: bad input names file, line and rule") {
+  SECTION("TOML syntax error") {
+    const auto e = error_of("[[plant]]\nname = \"a\"\nnum = [1.0,\nden = [1.0]\n");
+    CHECK(e.file() == "set.toml");
+    CHECK(e.line() >= 3);
+    CHECK_THAT(e.what(), Catch::Contains("TOML syntax error"));
+  }
+  SECTION("no den") {
+    const auto e = error_of("# comment\n[[plant]]\nname = \"a\"\nnum = [1.0]\n");
+    CHECK(e.line() == 2);
+    CHECK_THAT(e.what(), Catch::Contains("has no `den`"));
+  }
+  SECTION("no num") {
+    CHECK_THAT(error_of("[[plant]]\nden = [1.0, 2.0]\n").what(), Catch::Contains("has no `num`"));
+  }
+  SECTION("zero leading coefficient") {
+    const auto e = error_of("[[plant]]\nnum = [1.0]\n\nden = [0.0, 1.0, 2.0]\n");
+    CHECK(e.line() == 4);
+    CHECK_THAT(e.what(), Catch::Contains("leading coefficient of `den` is 0"));
+  }
+  SECTION("non-finite coefficient") {
+    const auto e = error_of("[[plant]]\nnum = [nan]\nden = [1.0, 2.0]\n");
+    CHECK(e.line() == 2);
+    CHECK_THAT(e.what(), Catch::Contains("not a finite number"));
+    CHECK_THAT(error_of("[[plant]]\nnum = [1.0]\nden = [inf, 2.0]\n").what(), Catch::Contains("not a finite number"));
+  }
+  SECTION("improper") {
+    CHECK_THAT(error_of("[[plant]]\nnum = [1.0, 2.0, 3.0]\nden = [1.0, 2.0]\n").what(),
+               Catch::Contains("improper transfer function"));
+  }
+  SECTION("wrong types") {
+    CHECK_THAT(error_of("[[plant]]\nnum = \"1.0\"\nden = [1.0, 2.0]\n").what(), Catch::Contains("must be an array"));
+    CHECK_THAT(error_of("[[plant]]\nnum = [1.0, \"x\"]\nden = [1.0, 2.0]\n").what(),
+               Catch::Contains("must be a number, not a string"));
+    CHECK_THAT(error_of("[[plant]]\nname = 3\nnum = [1.0]\nden = [1.0, 2.0]\n").what(),
+               Catch::Contains("`name` of plant 1 must be a string"));
+    CHECK_THAT(error_of("plant = 3\n").what(), Catch::Contains("array of tables"));
+  }
+  SECTION("empty set, empty array, duplicate key") {
+    CHECK_THAT(error_of("# nothing\n").what(), Catch::Contains("no [[plant]] table"));
+    CHECK_THAT(error_of("[[plant]]\nnum = []\nden = [1.0, 2.0]\n").what(), Catch::Contains("is empty"));
+    CHECK_THAT(error_of("[[plant]]\nnum = [1.0]\nnum = [2.0]\nden = [1.0, 2.0]\n").what(),
+               Catch::Contains("TOML syntax error"));
+  }
+}
+
+TEST_CASE("plant set: a missing file is an InputError naming it") {
+  CHECK_THROWS_WITH(io::read_plant_set("/nonexistent/plants.toml"),
+                    Catch::StartsWith("/nonexistent/plants.toml: cannot open"));
+}
+
+TEST_CASE("plant set: format and parse round-trip") {
+  const auto s = io::read_plant_set(test::data_path("titan2/elbow_plants.toml"));
+  const auto t = io::parse_plant_set(io::format_plant_set(s), "again.toml");
+  REQUIRE(t.plants.size() == s.plants.size());
+  for (std::size_t i = 0; i < s.plants.size(); ++i) {
+    CHECK(t.plants[i].name == s.plants[i].name);
+    CHECK(t.plants[i].tf.num() == s.plants[i].tf.num());
+    CHECK(t.plants[i].tf.den() == s.plants[i].tf.den());
+    CHECK(t.plants[i].reference_poles == s.plants[i].reference_poles);
+  }
+}
