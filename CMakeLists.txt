@@ -27,6 +27,7 @@ find_package(fmt 9 REQUIRED)
 find_package(tomlplusplus 3.3 REQUIRED)
 find_package(nlohmann_json 3.11 REQUIRED)
 find_package(FastFloat REQUIRED)
+find_package(Threads REQUIRED)
 
 # Warnings as errors for the project's own targets only; never exported to consumers.
 add_library(loopsmith_warnings INTERFACE)

@@ -36,7 +36,7 @@ target_include_directories(loopsmith_core PUBLIC
   $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(loopsmith_core
-  PUBLIC loopsmith_runtime Eigen3::Eigen fmt::fmt
+  PUBLIC loopsmith_runtime Eigen3::Eigen fmt::fmt Threads::Threads
   PRIVATE Ceres::ceres ${NLOPT_LIBRARIES} tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json
           FastFloat::fast_float $<BUILD_INTERFACE:loopsmith_warnings>)
 target_compile_definitions(loopsmith_core PRIVATE LOOPSMITH_VERSION="${PROJECT_VERSION}")

@@ -1,6 +1,8 @@
 #include "loopsmith/io/plant_set.hpp"
 
+#include <algorithm>
 #include <catch2/catch.hpp>
+#include <fmt/format.h>
 
 #include "loopsmith/error.hpp"
 #include "test_util.hpp"
@@ -97,5 +99,36 @@ TEST_CASE("plant set: format and parse round-trip") {
     CHECK(t.plants[i].tf.num() == s.plants[i].tf.num());
     CHECK(t.plants[i].tf.den() == s.plants[i].tf.den());
     CHECK(t.plants[i].reference_poles == s.plants[i].reference_poles);
+  }
+}
+
+TEST_CASE("plant set: a large set read in pieces equals the set read whole") {
+  std::string text = "# a large set\n";
+  for (int i = 0; i < 40000; ++i) {
+    text += "[[plant]]\n";
+    if (i % 3) text += fmt::format("name = \"posture {}\"\n", i);
+    text += fmt::format("num = [{}]\nden = [0.0007501, 0.01935, 1.0, 0.0]\n\n", 0.0005 + 1e-8 * i);
+  }
+  REQUIRE(text.size() > (2u << 20));
+  const auto set = io::parse_plant_set(text, "big.toml");
+  REQUIRE(set.plants.size() == 40000);
+  for (int i : {0, 1, 2, 3, 19999, 20000, 20001, 39999}) {
+    const auto& p = set.plants[static_cast<std::size_t>(i)];
+    CHECK(p.name == (i % 3 ? fmt::format("posture {}", i) : fmt::format("plant {}", i + 1)));
+    CHECK(p.tf.num()[0] == 0.0005 + 1e-8 * i);
+    // Line of the [[plant]] header: 1 comment line, then 4 or 5 lines a plant.
+    int line = 2;
+    for (int k = 0; k < i; ++k) line += k % 3 ? 5 : 4;
+    CHECK(p.line == line);
+  }
+  // An error far into the file names the file's own line.
+  std::string bad = text + "[[plant]]\nnum = [1.0]\n";
+  const int expected_line = static_cast<int>(std::count(bad.begin(), bad.end(), '\n')) - 1;
+  try {
+    io::parse_plant_set(bad, "big.toml");
+    FAIL("no error");
+  } catch (const InputError& e) {
+    CHECK(e.line() == expected_line);
+    CHECK_THAT(e.what(), Catch::Contains("plant 40001 has no `den`"));
   }
 }

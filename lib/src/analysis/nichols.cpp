@@ -3,6 +3,7 @@
 #include <cmath>
 #include <fmt/format.h>
 #include <numbers>
+#include <thread>
 
 #include "loopsmith/lti/discretize.hpp"
 
@@ -42,7 +43,6 @@ NicholsResult analyze_nichols(const std::vector<io::Plant>& plants, const lti::T
   NicholsResult r;
   r.sample_rate_hz = opt.sample_rate_hz;
   r.has_compensator = comp != nullptr;
-  r.loops.reserve(plants.size());
   const bool sampled = opt.sample_rate_hz > 0.0;
   const double T = sampled ? 1.0 / opt.sample_rate_hz : 0.0;
   std::vector<double> grid;
@@ -54,24 +54,37 @@ NicholsResult analyze_nichols(const std::vector<io::Plant>& plants, const lti::T
   std::optional<lti::WPlaneTransferFunction> comp_w;
   if (sampled && comp) comp_w = lti::tustin_w_plane(*comp, T);
 
-  for (const io::Plant& p : plants) {
-    LoopResult lr;
-    lr.name = p.name;
-    if (sampled) {
-      lti::WPlaneTransferFunction loop = lti::zoh_w_plane(p.tf, T);
-      if (comp_w) loop = lti::series(*comp_w, loop);
-      lr.margins = lti::margins(loop);
-      if (opt.curves) lr.shape = LoopShape(loop.num(), loop.den(), T);
-    } else {
-      const lti::TransferFunction loop = comp ? lti::series(*comp, p.tf) : p.tf;
-      lr.margins = lti::margins(loop);
-      if (opt.curves) lr.shape = LoopShape(loop.num(), loop.den(), 0.0);
+  r.loops.resize(plants.size());
+  auto work = [&](std::size_t begin, std::size_t end) {
+    for (std::size_t i = begin; i < end; ++i) {
+      const io::Plant& p = plants[i];
+      LoopResult& lr = r.loops[i];
+      lr.name = p.name;
+      if (sampled) {
+        lti::WPlaneTransferFunction loop = lti::zoh_w_plane(p.tf, T);
+        if (comp_w) loop = lti::series(*comp_w, loop);
+        lr.margins = lti::margins(loop);
+        if (opt.curves) lr.shape = LoopShape(loop.num(), loop.den(), T);
+      } else {
+        const lti::TransferFunction loop = comp ? lti::series(*comp, p.tf) : p.tf;
+        lr.margins = lti::margins(loop);
+        if (opt.curves) lr.shape = LoopShape(loop.num(), loop.den(), 0.0);
+      }
+      if (opt.curves) {
+        lr.curve.reserve(grid.size());
+        for (double w : grid) lr.curve.push_back(lr.shape.at(w));
+      }
     }
-    if (opt.curves) {
-      lr.curve.reserve(grid.size());
-      for (double w : grid) lr.curve.push_back(lr.shape.at(w));
-    }
-    r.loops.push_back(std::move(lr));
+  };
+  // Large sets are shared among the cores; every loop is independent.
+  const std::size_t n = plants.size();
+  const unsigned threads = n >= 4096 ? std::max(1u, std::min(8u, std::thread::hardware_concurrency())) : 1u;
+  if (threads <= 1) {
+    work(0, n);
+  } else {
+    std::vector<std::thread> pool;
+    for (unsigned k = 0; k < threads; ++k) pool.emplace_back(work, n * k / threads, n * (k + 1) / threads);
+    for (auto& t : pool) t.join();
   }
   return r;
 }

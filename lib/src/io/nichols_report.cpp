@@ -20,11 +20,6 @@ std::string num_or(double v, const char* fmtspec, const char* none = "-") {
 
 std::string fmt_or_inf(double v, const char* spec) { return num_or(v, spec, "-"); }
 
-nlohmann::ordered_json finite_or_null(double v) {
-  if (!std::isfinite(v)) return nullptr;
-  return v;
-}
-
 std::string csv_field(const std::string& s) {
   if (s.find_first_of(",\"\n") == std::string::npos) return s;
   std::string q = "\"";
@@ -54,33 +49,40 @@ std::string margins_table(const analysis::NicholsResult& r) {
   return out;
 }
 
+namespace {
+// JSON numbers: the shortest text that reads back as the same double; null if not finite.
+std::string jnum(double v) { return std::isfinite(v) ? fmt::format("{}", v) : "null"; }
+}  // namespace
+
 std::string margins_json(const analysis::NicholsResult& r) {
-  nlohmann::ordered_json doc;
-  doc["sample_rate_hz"] = r.sample_rate_hz > 0 ? nlohmann::ordered_json(r.sample_rate_hz) : nlohmann::ordered_json(nullptr);
-  doc["compensator"] = r.has_compensator;
-  nlohmann::ordered_json plants = nlohmann::ordered_json::array();
-  for (const auto& l : r.loops) {
+  // Streamed rather than built as a DOM: a 100,000-plant set is 25 million tree nodes otherwise.
+  // Strings still go through nlohmann::json for their escaping.
+  std::string out;
+  out.reserve(256 + 600 * r.loops.size());
+  fmt::format_to(std::back_inserter(out), "{{\n  \"sample_rate_hz\": {},\n  \"compensator\": {},\n  \"plants\": [",
+                 r.sample_rate_hz > 0 ? jnum(r.sample_rate_hz) : "null", r.has_compensator ? "true" : "false");
+  for (std::size_t i = 0; i < r.loops.size(); ++i) {
+    const auto& l = r.loops[i];
     const auto& m = l.margins;
-    nlohmann::ordered_json p;
-    p["name"] = l.name;
-    p["gain_margin_db"] = finite_or_null(m.gain_margin_db);
-    p["w_phase_crossover_rad_s"] = finite_or_null(m.w_phase_crossover_rad_s);
-    p["phase_margin_deg"] = finite_or_null(m.phase_margin_deg);
-    p["w_gain_crossover_rad_s"] = finite_or_null(m.w_gain_crossover_rad_s);
-    p["delay_margin_s"] = finite_or_null(m.delay_margin_s);
-    p["ms_db"] = finite_or_null(m.ms_db);
-    p["w_ms_rad_s"] = finite_or_null(m.w_ms_rad_s);
-    p["closed_loop_stable"] = m.closed_loop_stable;
-    nlohmann::ordered_json gc = nlohmann::ordered_json::array();
-    for (const auto& c : m.gain_crossings) gc.push_back({{"w_rad_s", c.w_rad_s}, {"phase_margin_deg", c.phase_margin_deg}});
-    nlohmann::ordered_json pc = nlohmann::ordered_json::array();
-    for (const auto& c : m.phase_crossings)
-      pc.push_back({{"w_rad_s", finite_or_null(c.w_rad_s)}, {"gain_margin_db", finite_or_null(c.gain_margin_db)}});
-    p["crossings"] = {{"gain", gc}, {"phase", pc}};
-    plants.push_back(std::move(p));
+    fmt::format_to(std::back_inserter(out),
+                   "{}\n    {{\n      \"name\": {},\n      \"gain_margin_db\": {},\n      \"w_phase_crossover_rad_s\": {},"
+                   "\n      \"phase_margin_deg\": {},\n      \"w_gain_crossover_rad_s\": {},\n      \"delay_margin_s\": {},"
+                   "\n      \"ms_db\": {},\n      \"w_ms_rad_s\": {},\n      \"closed_loop_stable\": {},"
+                   "\n      \"crossings\": {{\n        \"gain\": [",
+                   i ? "," : "", nlohmann::json(l.name).dump(), jnum(m.gain_margin_db), jnum(m.w_phase_crossover_rad_s),
+                   jnum(m.phase_margin_deg), jnum(m.w_gain_crossover_rad_s), jnum(m.delay_margin_s), jnum(m.ms_db),
+                   jnum(m.w_ms_rad_s), m.closed_loop_stable ? "true" : "false");
+    for (std::size_t k = 0; k < m.gain_crossings.size(); ++k)
+      fmt::format_to(std::back_inserter(out), "{}{{\"w_rad_s\": {}, \"phase_margin_deg\": {}}}", k ? ", " : "",
+                     jnum(m.gain_crossings[k].w_rad_s), jnum(m.gain_crossings[k].phase_margin_deg));
+    out += "],\n        \"phase\": [";
+    for (std::size_t k = 0; k < m.phase_crossings.size(); ++k)
+      fmt::format_to(std::back_inserter(out), "{}{{\"w_rad_s\": {}, \"gain_margin_db\": {}}}", k ? ", " : "",
+                     jnum(m.phase_crossings[k].w_rad_s), jnum(m.phase_crossings[k].gain_margin_db));
+    out += "]\n      }\n    }";
   }
-  doc["plants"] = std::move(plants);
-  return doc.dump(2) + "\n";
+  out += r.loops.empty() ? "]\n}\n" : "\n  ]\n}\n";
+  return out;
 }
 
 std::string nichols_csv(const analysis::NicholsResult& r) {

@@ -2,6 +2,10 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
+#include <exception>
+#include <thread>
+
 #include "io/toml_util.hpp"
 #include "loopsmith/error.hpp"
 #include "loopsmith/io/atomic_file.hpp"
@@ -30,16 +34,34 @@ lti::TransferFunction checked_transfer_function(const std::vector<double>& num, 
   return {n, d};
 }
 
-PlantSet parse_plant_set(std::string_view text, const std::string& source) {
-  const toml::table root = detail::parse_toml(text, source);
+namespace {
+
+// One piece of a plant set: its plants are numbered from index_base + 1 and its line numbers
+// are shifted by line_base (so that messages name the lines of the whole file).
+struct Piece {
   PlantSet set;
+  std::vector<char> default_name;  // the plant had no `name` and got "plant N"
+};
+
+Piece parse_piece(std::string_view text, const std::string& source, int index_base, int line_base,
+                  bool allow_empty) {
+  Piece piece;
+  toml::table root;
+  try {
+    root = detail::parse_toml(text, source);
+  } catch (const InputError& e) {
+    throw InputError(e.file(), e.line() > 0 ? e.line() + line_base : 0, e.message());
+  }
+  PlantSet& set = piece.set;
   set.source = source;
   const toml::node* pn = root.get("plant");
+  if (!pn && allow_empty) return piece;
   if (!pn) throw InputError(source, 0, "no [[plant]] table: a plant set holds one [[plant]] per plant");
   const toml::array* arr = pn->as_array();
   if (!arr || !arr->is_array_of_tables())
     throw InputError(source, detail::line_of(*pn), "`plant` must be an array of tables, written [[plant]]");
-  int index = 0;
+  int index = index_base;
+  try {
   for (const toml::node& node : *arr) {
     ++index;
     const toml::table& t = *node.as_table();
@@ -54,6 +76,7 @@ PlantSet parse_plant_set(std::string_view text, const std::string& source) {
     } else {
       p.name = fmt::format("plant {}", index);
     }
+    piece.default_name.push_back(t.get("name") == nullptr);
     const auto num = detail::get_number_array(t, "num", source, p.line, where, false);
     const auto den = detail::get_number_array(t, "den", source, p.line, where, false);
     const toml::node* den_node = t.get("den");
@@ -74,11 +97,79 @@ PlantSet parse_plant_set(std::string_view text, const std::string& source) {
         p.reference_poles.emplace_back(num_at(0), num_at(1));
       }
     }
+    p.line += line_base;
     set.plants.push_back(std::move(p));
   }
+  } catch (const InputError& e) {
+    if (line_base == 0) throw;
+    throw InputError(e.file(), e.line() > 0 ? e.line() + line_base : 0, e.message());
+  }
+  return piece;
+}
+
+}  // namespace
+
+PlantSet parse_plant_set(std::string_view text, const std::string& source) {
+  // toml++ reads some 8 MB/s; a large set (100,000 plants is 9 MB) is split at `[[plant]]`
+  // lines into pieces parsed on their own threads. A piece that fails sends the whole text
+  // through the one-piece path, so that what is reported is what a plain parse reports.
+  constexpr std::size_t kPieceBytes = 1 << 20;
+  const unsigned threads = std::max(1u, std::min(8u, std::thread::hardware_concurrency()));
+  if (text.size() >= 2 * kPieceBytes && threads > 1) {
+    std::vector<std::size_t> cuts{0};
+    const std::size_t step = text.size() / threads;
+    for (unsigned k = 1; k < threads; ++k) {
+      std::size_t pos = text.find("\n[[plant]]\n", std::max(cuts.back(), k * step));
+      if (pos == std::string_view::npos) break;
+      cuts.push_back(pos + 1);
+    }
+    cuts.push_back(text.size());
+    if (cuts.size() > 2) {
+      std::vector<int> line_base(cuts.size() - 1, 0);
+      for (std::size_t i = 1; i + 1 < cuts.size(); ++i)
+        line_base[i] = line_base[i - 1] +
+                       static_cast<int>(std::count(text.begin() + static_cast<std::ptrdiff_t>(cuts[i - 1]),
+                                                   text.begin() + static_cast<std::ptrdiff_t>(cuts[i]), '\n'));
+      std::vector<Piece> parts(cuts.size() - 1);
+      std::vector<std::exception_ptr> errors(parts.size());
+      // Plant numbers ("plant N" names) are known only after a piece is read: name them later.
+      std::vector<std::thread> pool;
+      for (std::size_t i = 0; i < parts.size(); ++i)
+        pool.emplace_back([&, i] {
+          try {
+            parts[i] = parse_piece(text.substr(cuts[i], cuts[i + 1] - cuts[i]), source, 0, line_base[i], i > 0);
+          } catch (...) {
+            errors[i] = std::current_exception();
+          }
+        });
+      for (auto& t : pool) t.join();
+      bool ok = true;
+      for (const auto& e : errors) ok = ok && !e;
+      if (ok) {
+        PlantSet set;
+        set.source = source;
+        std::size_t n = 0;
+        for (const auto& p : parts) n += p.set.plants.size();
+        set.plants.reserve(n);
+        int index = 0;
+        for (auto& part : parts) {
+          for (std::size_t k = 0; k < part.set.plants.size(); ++k) {
+            ++index;
+            Plant& p = part.set.plants[k];
+            if (part.default_name[k]) p.name = fmt::format("plant {}", index);  // renumber in the whole set
+            set.plants.push_back(std::move(p));
+          }
+        }
+        if (set.plants.empty()) throw InputError(source, 0, "the plant set is empty");
+        return set;
+      }
+    }
+  }
+  PlantSet set = std::move(parse_piece(text, source, 0, 0, false).set);
   if (set.plants.empty()) throw InputError(source, 0, "the plant set is empty");
   return set;
 }
+
 
 PlantSet read_plant_set(const std::string& path) { return parse_plant_set(read_file(path), path); }
 

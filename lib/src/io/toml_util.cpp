@@ -78,7 +78,12 @@ std::vector<double> get_number_array(const toml::table& t, std::string_view key,
   v.reserve(a->size());
   std::size_t i = 0;
   for (const toml::node& e : *a) {
-    v.push_back(number_of(e, source, fmt::format("element {} of `{}` of {}", i + 1, key, where)));
+    // The fast path formats no message; only a bad element pays for one.
+    if (const auto* f = e.as_floating_point(); f && std::isfinite(f->get())) {
+      v.push_back(f->get());
+    } else {
+      v.push_back(number_of(e, source, fmt::format("element {} of `{}` of {}", i + 1, key, where)));
+    }
     ++i;
   }
   return v;
