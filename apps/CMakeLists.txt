@@ -12,3 +12,4 @@ function(loopsmith_tool name)
 endfunction()
 
 loopsmith_tool(nichols)
+loopsmith_tool(qft-drive)

@@ -25,8 +25,12 @@ add_library(loopsmith_core
   src/io/plant_set.cpp
   src/io/compensator_file.cpp
   src/io/svg.cpp
+  src/io/units.cpp
   src/analysis/nichols.cpp
+  src/analysis/drive.cpp
+  src/analysis/qft.cpp
   src/io/nichols_report.cpp
+  src/io/drive_report.cpp
 )
 add_library(loopsmith::core ALIAS loopsmith_core)
 set_target_properties(loopsmith_core PROPERTIES EXPORT_NAME core OUTPUT_NAME loopsmith_core

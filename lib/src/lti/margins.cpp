@@ -128,6 +128,86 @@ double wrap_deg(double a) {
   return a;
 }
 
+}  // namespace
+
+RatioMinimum min_ratio_on_axis(const Polynomial& top, const Polynomial& bottom, std::span<const double> y_candidates) {
+  Vec et, ot, eb, ob;
+  split(top, et, ot);
+  split(bottom, eb, ob);
+  const Vec a = squared_magnitude(et, ot);
+  const Vec b = squared_magnitude(eb, ob);
+  const auto at = [](double y) { return std::complex<double>(0.0, y); };
+  RatioMinimum best{Margins::kInf, Margins::kNaN, false};
+  auto consider = [&](double y) {
+    const std::complex<double> d = bottom(at(y));
+    if (d == 0.0) return;
+    const double v = std::abs(top(at(y)) / d);
+    if (v < best.value) best = {v, y, false};
+  };
+  consider(0.0);
+  for (double y : y_candidates) consider(y);
+  if (!(best.value < Margins::kInf)) {
+    // No usable candidate: a coarse look over eight decades gives a starting bound.
+    for (double e = -3.0; e <= 5.0; e += 0.5) consider(std::pow(10.0, e));
+  }
+  int nmax = std::max(static_cast<int>(a.size()), static_cast<int>(b.size())) * 2 + 2;
+  Vec roots_buf(static_cast<std::size_t>(nmax), 0.0);
+  std::span<double> roots(&roots_buf[0], roots_buf.size());
+  // The global minimum of R = A/B, certified without isolating every stationary point:
+  // with mu = the best value seen, the roots of F = A - mu B bound the intervals where
+  // R < mu. In each, Descartes' test on the stationarity polynomial P = A'B - AB' says
+  // whether it holds a single stationary point (then one bracketed solve finds it, and it
+  // is the interval's minimum); otherwise, or if R < mu reaches x = infinity, every
+  // stationary point is isolated (the general route).
+  Vec st;
+  add_product(st, derivative(a), b, 1.0);
+  add_product(st, a, derivative(b), -1.0);
+  bool general = !(best.value < Margins::kInf);
+  if (!general) {
+    const double mu = best.value * best.value * (1.0 - 1e-12);
+    Vec f = a;
+    if (f.size() < b.size()) f.resize(b.size(), 0.0);
+    for (std::size_t k = 0; k < b.size(); ++k) f[k] -= mu * b[k];
+    const int nf = positive_real_roots(f.span(), roots);
+    double lo = 0.0;
+    std::pair<double, double> below[64];
+    int nbelow = 0;
+    for (int i = 0; i <= nf && !general; ++i) {
+      const double hi = i < nf ? roots[static_cast<std::size_t>(i)] : Margins::kInf;
+      const double mid = i < nf ? (lo > 0.0 ? std::sqrt(lo * hi) : 0.5 * hi) : 2.0 * lo + 1.0;
+      double fm = 0.0;
+      for (std::size_t k = f.size(); k-- > 0;) fm = fm * mid + f[k];
+      if (fm < 0.0) {
+        if (i == nf || nbelow == 64)
+          general = true;  // R < mu up to infinity (or too many pieces)
+        else
+          below[nbelow++] = {lo, hi};
+      }
+      lo = hi;
+    }
+    for (int i = 0; i < nbelow && !general; ++i) {
+      if (descartes_bound(st.span(), below[i].first, below[i].second) == 1) {
+        consider(std::sqrt(bracketed_root(st.span(), below[i].first, below[i].second)));
+      } else {
+        general = true;
+      }
+    }
+  }
+  if (general) {
+    const int nr = positive_real_roots(st.span(), roots);
+    for (int i = 0; i < nr; ++i) consider(std::sqrt(roots[static_cast<std::size_t>(i)]));
+  }
+  int da = 0;
+  int db = 0;
+  const double la = leading(a, &da);
+  const double lb = leading(b, &db);
+  const double v_inf = da < db ? 0.0 : (da == db ? std::sqrt(la / lb) : Margins::kInf);
+  if (v_inf < best.value) best = {v_inf, Margins::kInf, true};
+  return best;
+}
+
+namespace {
+
 Margins compute(const Polynomial& N, const Polynomial& D, Axis axis) {
   Margins m;
   Vec en, on, ed, od;
@@ -177,81 +257,17 @@ Margins compute(const Polynomial& N, const Polynomial& D, Axis axis) {
     if (axis.w_plane && N.degree() == D.degree()) add_phase(axis.w_at_infinity(), N.leading() / D.leading());
   }
 
-  // Peak sensitivity: minimum of |1 + L|^2 = |S|^2 / |D|^2 over y in [0, inf].
+  // Peak sensitivity: the minimum of |1 + L| = |S| / |D| over y in [0, inf], started from
+  // its values at the crossings (where it usually is).
   {
-    Vec es, os;
-    split(S, es, os);
-    const Vec a = squared_magnitude(es, os);
-    const Vec b = squared_magnitude(ed, od);
-    double best = Margins::kInf;
-    double w_best = Margins::kNaN;
-    auto consider = [&](double y) {
-      const std::complex<double> d = D(at(y));
-      if (d == 0.0) return;
-      const double v = std::abs(S(at(y)) / d);
-      if (v < best) {
-        best = v;
-        w_best = axis.to_w(y);
-      }
-    };
-    consider(0.0);
+    std::vector<double> ys;
     auto y_of = [&](double w) { return axis.w_plane ? std::tan(0.5 * w * axis.T) : w; };
-    for (const auto& c : m.gain_crossings) consider(y_of(c.w_rad_s));
+    for (const auto& c : m.gain_crossings) ys.push_back(y_of(c.w_rad_s));
     for (const auto& c : m.phase_crossings)
-      if (std::isfinite(c.w_rad_s) && c.w_rad_s < axis.w_at_infinity()) consider(y_of(c.w_rad_s));
-    // The global minimum of R = A/B, certified without isolating every stationary point:
-    // with mu = the best value seen, the roots of F = A - mu B bound the intervals where
-    // R < mu. In each, Descartes' test on the stationarity polynomial P = A'B - AB' says
-    // whether it holds a single stationary point (then one bracketed solve finds it, and it
-    // is the interval's minimum); otherwise, or if R < mu reaches x = infinity, every
-    // stationary point is isolated (the general route).
-    Vec st;
-    add_product(st, derivative(a), b, 1.0);
-    add_product(st, a, derivative(b), -1.0);
-    bool general = !(best < Margins::kInf);
-    if (!general) {
-      const double mu = best * best * (1.0 - 1e-12);
-      Vec f = a;
-      if (f.size() < b.size()) f.resize(b.size(), 0.0);
-      for (std::size_t k = 0; k < b.size(); ++k) f[k] -= mu * b[k];
-      const int nf = positive_real_roots(f.span(), roots);
-      double lo = 0.0;
-      std::vector<std::pair<double, double>> below;  // intervals where R < mu
-      for (int i = 0; i <= nf && !general; ++i) {
-        const double hi = i < nf ? roots[static_cast<std::size_t>(i)] : Margins::kInf;
-        const double mid = i < nf ? (lo > 0.0 ? std::sqrt(lo * hi) : 0.5 * hi) : 2.0 * lo + 1.0;
-        double fm = 0.0;
-        for (std::size_t k = f.size(); k-- > 0;) fm = fm * mid + f[k];
-        if (fm < 0.0) {
-          if (i == nf) general = true;  // R < mu up to infinity
-          else below.emplace_back(lo, hi);
-        }
-        lo = hi;
-      }
-      for (const auto& [l, h] : below) {
-        if (general) break;
-        if (descartes_bound(st.span(), l, h) == 1) {
-          consider(std::sqrt(bracketed_root(st.span(), l, h)));
-        } else {
-          general = true;
-        }
-      }
-    }
-    if (general) {
-      const int nr = positive_real_roots(st.span(), roots);
-      for (int i = 0; i < nr; ++i) consider(std::sqrt(roots[static_cast<std::size_t>(i)]));
-    }
-    int da = 0;
-    int db = 0;
-    const double la = leading(a, &da);
-    const double lb = leading(b, &db);
-    const double v_inf = da < db ? 0.0 : (da == db ? std::sqrt(la / lb) : Margins::kInf);
-    if (v_inf < best) {
-      best = v_inf;
-      w_best = axis.w_at_infinity();
-    }
-    m.ms_db = best > 0.0 ? -20.0 * std::log10(best) : Margins::kInf;
-    m.w_ms_rad_s = w_best;
+      if (std::isfinite(c.w_rad_s) && c.w_rad_s < axis.w_at_infinity()) ys.push_back(y_of(c.w_rad_s));
+    const RatioMinimum r = min_ratio_on_axis(S, D, ys);
+    m.ms_db = r.value > 0.0 ? -20.0 * std::log10(r.value) : Margins::kInf;
+    m.w_ms_rad_s = r.at_infinity ? axis.w_at_infinity() : axis.to_w(r.y);
   }
 
   // The margins chosen among the crossings.

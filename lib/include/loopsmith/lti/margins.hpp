@@ -21,6 +21,7 @@
 
 #include <complex>
 #include <limits>
+#include <span>
 #include <vector>
 
 #include "loopsmith/lti/discrete_transfer_function.hpp"
@@ -76,6 +77,17 @@ Margins margins(const WPlaneTransferFunction& loop);
 /// under a zero-order hold, worked in the w-plane.
 Margins sampled_margins(const TransferFunction& compensator, const TransferFunction& plant,
                         double sample_time_s);
+
+/// The minimum over y >= 0 (and y -> infinity) of |top(jy) / bottom(jy)|, exactly: seeded by
+/// the values at y = 0 and at y_candidates, certified from the roots of |top|^2 - mu |bottom|^2
+/// and the stationary points of the ratio. Points where bottom vanishes are skipped. The peak
+/// of a gain |G| is 1 / min |1/G|: top = den, bottom = num.
+struct RatioMinimum {
+  double value = 0.0;        ///< the minimum of |top/bottom|
+  double y = 0.0;            ///< where it is (NaN if nowhere finite)
+  bool at_infinity = false;  ///< the infimum is the limit y -> infinity
+};
+RatioMinimum min_ratio_on_axis(const Polynomial& top, const Polynomial& bottom, std::span<const double> y_candidates);
 
 /// Whether every root of p has a negative real part (Routh-Hurwitz; roots as fallback).
 bool is_hurwitz(const Polynomial& p);

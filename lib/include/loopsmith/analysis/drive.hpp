@@ -1,0 +1,51 @@
+// The drive constraint of seed 000, Eq. 2 (section 4, step 5; Fig. 10): the command a joint's
+// reference can ask of the valve must stay inside the DAC,
+//   |Gc / (1 + Gc P)|(jw) * theta_max <= 1000 counts   for every w and every plant P,
+// with theta_max = 5 deg the largest reference step (1000 counts is half the 12-bit range, for
+// conservatism). The peak over w is exact: the minimum of |1 + Gc P| / |Gc| found as in
+// lti::min_ratio_on_axis, not read off a grid.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "loopsmith/io/plant_set.hpp"
+#include "loopsmith/lti/transfer_function.hpp"
+
+namespace loopsmith::analysis {
+
+struct DriveOptions {
+  double theta_max_rad = 5.0 * 0.017453292519943295;  ///< reference amplitude. Unit: [rad]
+  double limit_counts = 1000.0;                        ///< allowed command peak. Unit: [counts]
+  double sample_rate_hz = 0.0;  ///< 0: continuous; else Tustin compensator, ZOH plant. Unit: [Hz]
+  bool curves = false;          ///< also tabulate |Gc/(1+Gc P)| theta_max on a grid (SVG)
+  double w_min_rad_s = 0.01;    ///< Unit: [rad/s]
+  double w_max_rad_s = 1000.0;  ///< Unit: [rad/s]
+  int points = 400;
+};
+
+struct DrivePeak {
+  std::string name;
+  double peak_counts = 0.0;    ///< max over w of |Gc/(1+Gc P)| theta_max. Unit: [counts]
+  double peak_db = 0.0;        ///< 20 log10(peak_counts). Unit: [dB re 1 count]
+  double w_peak_rad_s = 0.0;   ///< where the peak is. Unit: [rad/s]
+  double margin_db = 0.0;      ///< 20 log10(limit / peak); negative when over. Unit: [dB]
+  bool closed_loop_stable = false;
+  bool pass = false;           ///< stable and peak <= limit
+  std::vector<double> w_rad_s, counts_db;  ///< the curve, with DriveOptions::curves
+};
+
+struct DriveResult {
+  DriveOptions options;
+  std::vector<DrivePeak> plants;
+  bool all_pass() const;
+};
+
+/// |Gc/(1 + Gc P)| theta_max for one plant, exactly (peak and where).
+DrivePeak drive_peak(const lti::TransferFunction& compensator, const lti::TransferFunction& plant,
+                     const DriveOptions& options);
+
+DriveResult analyze_drive(const std::vector<io::Plant>& plants, const lti::TransferFunction& compensator,
+                          const DriveOptions& options);
+
+}  // namespace loopsmith::analysis

@@ -1,0 +1,22 @@
+// What `qft-drive` prints and writes: the drive-peak table and JSON, the Fig. 10 chart of
+// |Gc/(1+Gc P)| theta_max against frequency, and the QFT chart (templates, bounds, nominal loop).
+#pragma once
+
+#include <optional>
+#include <string>
+
+#include "loopsmith/analysis/drive.hpp"
+#include "loopsmith/analysis/qft.hpp"
+
+namespace loopsmith::io {
+
+std::string drive_table(const analysis::DriveResult& r);
+std::string qft_table(const analysis::QftResult& q);
+std::string drive_json(const analysis::DriveResult& r, const analysis::QftResult* q);
+/// Needs DriveOptions::curves.
+std::string drive_svg(const analysis::DriveResult& r, const std::string& title);
+/// Templates, bounds and the nominal loop (its curve from nominal_curve: phase, gain in dB).
+std::string qft_svg(const analysis::QftResult& q, const std::vector<std::pair<double, double>>& nominal_curve,
+                    const std::string& title);
+
+}  // namespace loopsmith::io

@@ -1,0 +1,78 @@
+#include "loopsmith/analysis/drive.hpp"
+
+#include <cmath>
+#include <numbers>
+#include <thread>
+
+#include "loopsmith/lti/discretize.hpp"
+#include "loopsmith/lti/margins.hpp"
+
+namespace loopsmith::analysis {
+
+bool DriveResult::all_pass() const {
+  for (const auto& p : plants)
+    if (!p.pass) return false;
+  return true;
+}
+
+DrivePeak drive_peak(const lti::TransferFunction& comp, const lti::TransferFunction& plant, const DriveOptions& opt) {
+  const bool sampled = opt.sample_rate_hz > 0.0;
+  const double T = sampled ? 1.0 / opt.sample_rate_hz : 0.0;
+  // Gc/(1 + Gc P) = Nc Dp / (Dc Dp + Nc Np), in s or in the w-plane variable v.
+  lti::Polynomial nc, dc, np, dp;
+  if (sampled) {
+    const auto cw = lti::tustin_w_plane(comp, T);
+    const auto pw = lti::zoh_w_plane(plant, T);
+    nc = cw.num(), dc = cw.den(), np = pw.num(), dp = pw.den();
+  } else {
+    nc = comp.num(), dc = comp.den(), np = plant.num(), dp = plant.den();
+  }
+  const lti::Polynomial top = dc * dp + nc * np;  // the closed-loop characteristic polynomial
+  const lti::Polynomial bottom = nc * dp;
+  DrivePeak r;
+  const int n = std::max(top.degree(), bottom.degree());
+  r.closed_loop_stable = top.degree() == n && lti::is_hurwitz(top);
+  const auto m = lti::min_ratio_on_axis(top, bottom, {});
+  const double peak_gain = m.value > 0.0 ? 1.0 / m.value : lti::Margins::kInf;
+  r.peak_counts = peak_gain * opt.theta_max_rad;
+  r.peak_db = 20.0 * std::log10(r.peak_counts);
+  r.w_peak_rad_s = m.at_infinity ? (sampled ? std::numbers::pi / T : lti::Margins::kInf)
+                                 : (sampled ? 2.0 / T * std::atan(m.y) : m.y);
+  r.margin_db = 20.0 * std::log10(opt.limit_counts) - r.peak_db;
+  r.pass = r.closed_loop_stable && r.peak_counts <= opt.limit_counts;
+  if (opt.curves) {
+    double w_max = opt.w_max_rad_s;
+    if (sampled) w_max = std::min(w_max, 0.999 * std::numbers::pi / T);
+    r.w_rad_s = lti::log_grid(opt.w_min_rad_s, w_max, opt.points);
+    for (double w : r.w_rad_s) {
+      const std::complex<double> lam(0.0, sampled ? std::tan(0.5 * w * T) : w);
+      r.counts_db.push_back(20.0 * std::log10(std::abs(bottom(lam) / top(lam)) * opt.theta_max_rad));
+    }
+  }
+  return r;
+}
+
+DriveResult analyze_drive(const std::vector<io::Plant>& plants, const lti::TransferFunction& comp,
+                          const DriveOptions& opt) {
+  DriveResult r;
+  r.options = opt;
+  r.plants.resize(plants.size());
+  auto work = [&](std::size_t b, std::size_t e) {
+    for (std::size_t i = b; i < e; ++i) {
+      r.plants[i] = drive_peak(comp, plants[i].tf, opt);
+      r.plants[i].name = plants[i].name;
+    }
+  };
+  const std::size_t n = plants.size();
+  const unsigned threads = n >= 4096 ? std::max(1u, std::min(8u, std::thread::hardware_concurrency())) : 1u;
+  if (threads <= 1) {
+    work(0, n);
+  } else {
+    std::vector<std::thread> pool;
+    for (unsigned k = 0; k < threads; ++k) pool.emplace_back(work, n * k / threads, n * (k + 1) / threads);
+    for (auto& t : pool) t.join();
+  }
+  return r;
+}
+
+}  // namespace loopsmith::analysis

@@ -1,0 +1,186 @@
+#include "loopsmith/analysis/qft.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numbers>
+
+namespace loopsmith::analysis {
+
+namespace {
+constexpr double kInf = std::numeric_limits<double>::infinity();
+constexpr double kDeg = std::numbers::pi / 180.0;
+
+using Intervals = std::vector<std::pair<double, double>>;  // in m (linear), sorted, disjoint
+
+// {m >= 0 : a m^2 + b m + c <= 0}
+Intervals quadratic_le_zero(double a, double b, double c) {
+  Intervals r;
+  auto clip = [&](double lo, double hi) {
+    lo = std::max(lo, 0.0);
+    if (hi > lo) r.emplace_back(lo, hi);
+  };
+  if (std::abs(a) < 1e-300) {
+    if (b == 0.0) {
+      if (c <= 0.0) clip(0.0, kInf);
+    } else if (b > 0.0) {
+      clip(0.0, -c / b);
+    } else {
+      clip(-c / b, kInf);
+    }
+    return r;
+  }
+  const double disc = b * b - 4.0 * a * c;
+  if (disc < 0.0) {
+    if (a < 0.0) clip(0.0, kInf);
+    return r;
+  }
+  const double sq = std::sqrt(disc);
+  // Numerically stable roots.
+  const double q = -0.5 * (b + std::copysign(sq, b));
+  double r1 = q / a;
+  double r2 = q != 0.0 ? c / q : r1;
+  if (r1 > r2) std::swap(r1, r2);
+  if (a > 0.0) {
+    clip(r1, r2);
+  } else {
+    clip(0.0, r1);
+    clip(r2, kInf);
+  }
+  return r;
+}
+
+Intervals intersect(const Intervals& x, const Intervals& y) {
+  Intervals r;
+  for (const auto& [a, b] : x)
+    for (const auto& [c, d] : y) {
+      const double lo = std::max(a, c);
+      const double hi = std::min(b, d);
+      if (hi > lo) r.emplace_back(lo, hi);
+    }
+  std::sort(r.begin(), r.end());
+  return r;
+}
+
+double db(double x) { return 20.0 * std::log10(x); }
+
+}  // namespace
+
+const char* to_string(QftSpec s) {
+  switch (s) {
+    case QftSpec::kRobustStability: return "robust_stability";
+    case QftSpec::kSensitivity: return "sensitivity";
+    case QftSpec::kControlEffort: return "control_effort";
+  }
+  return "?";
+}
+
+bool QftResult::all_pass() const {
+  for (const auto& c : checks)
+    if (!c.pass) return false;
+  return true;
+}
+
+QftResult analyze_qft(const std::vector<io::Plant>& plants, const lti::TransferFunction& comp, const QftOptions& opt) {
+  QftResult r;
+  r.options = opt;
+  const io::Plant& nominal = plants.at(opt.nominal);
+  r.nominal = nominal.name;
+  struct Spec {
+    QftSpec spec;
+    double bound;     // linear
+    double bound_db;  // as given
+  };
+  std::vector<Spec> specs;
+  if (opt.mu_db) specs.push_back({QftSpec::kRobustStability, std::pow(10.0, *opt.mu_db / 20.0), *opt.mu_db});
+  if (opt.delta_db) specs.push_back({QftSpec::kSensitivity, std::pow(10.0, *opt.delta_db / 20.0), *opt.delta_db});
+  if (opt.control_effort)
+    specs.push_back({QftSpec::kControlEffort, opt.limit_counts / opt.theta_max_rad, db(opt.limit_counts / opt.theta_max_rad)});
+
+  for (double w : opt.w_design_rad_s) {
+    const std::complex<double> p0 = nominal.tf.at(w);
+    const std::complex<double> gc = comp.at(w);
+    const std::complex<double> l0 = gc * p0;
+    // Phases in (-360, 0], where the Nichols chart of a type-1 loop lives.
+    double ph0 = std::arg(l0) / kDeg;
+    if (ph0 > 0.0) ph0 -= 360.0;
+    r.nominal_points.emplace_back(ph0, db(std::abs(l0)));
+    std::vector<QftTemplatePoint> tmpl;
+    for (const auto& p : plants) {
+      const std::complex<double> li = gc * p.tf.at(w);
+      // Phase continued from the nominal's, so that a template is one connected shape.
+      const double ph = ph0 + std::arg(p.tf.at(w) / p0) / kDeg;
+      tmpl.push_back({p.name, ph, db(std::abs(li))});
+    }
+    r.templates.push_back(std::move(tmpl));
+
+    for (const auto& [spec, bound, bound_db] : specs) {
+      // The check, directly on every plant.
+      QftCheck chk{w, spec, "", 0.0, bound_db, true};
+      double worst = -kInf;
+      for (const auto& p : plants) {
+        const std::complex<double> li = gc * p.tf.at(w);
+        double v = 0.0;
+        switch (spec) {
+          case QftSpec::kRobustStability: v = std::abs(li / (1.0 + li)); break;
+          case QftSpec::kSensitivity: v = std::abs(1.0 / (1.0 + li)); break;
+          case QftSpec::kControlEffort: v = std::abs(gc / (1.0 + li)) * 1.0; break;
+        }
+        if (db(v) - bound_db > worst) {
+          worst = db(v) - bound_db;
+          chk.plant = p.name;
+          chk.value_db = db(v);
+        }
+      }
+      chk.pass = worst <= 0.0;
+      r.checks.push_back(chk);
+
+      // The bound: for each nominal phase, the nominal gains that violate the spec on some plant.
+      QftBound b{w, spec, {}, {}};
+      for (int k = 0; k < opt.phase_points; ++k) {
+        const double phi = -360.0 + 360.0 * k / (opt.phase_points - 1);
+        Intervals allowed_g{{0.0, kInf}};  // in nominal |L0| (linear)
+        for (const auto& p : plants) {
+          const std::complex<double> ratio = p.tf.at(w) / p0;  // L_i = L0 * ratio
+          const double rho = std::abs(ratio);
+          const double c = std::cos(phi * kDeg + std::arg(ratio));
+          Intervals m_ok;
+          switch (spec) {
+            case QftSpec::kRobustStability:
+              m_ok = quadratic_le_zero(1.0 - bound * bound, -2.0 * bound * bound * c, -bound * bound);
+              break;
+            case QftSpec::kSensitivity:
+              m_ok = quadratic_le_zero(-bound * bound, -2.0 * bound * bound * c, 1.0 - bound * bound);
+              break;
+            case QftSpec::kControlEffort: {
+              const double pi_mag = std::abs(p.tf.at(w));
+              const double U = bound;  // counts per rad of reference
+              m_ok = quadratic_le_zero(1.0 / (pi_mag * pi_mag) - U * U, -2.0 * U * U * c, -U * U);
+              break;
+            }
+          }
+          for (auto& [lo, hi] : m_ok) {
+            lo /= rho;
+            hi /= rho;
+          }
+          allowed_g = intersect(allowed_g, m_ok);
+        }
+        // Complement in dB.
+        std::vector<std::pair<double, double>> forb;
+        double from = -kInf;
+        for (const auto& [lo, hi] : allowed_g) {
+          const double lo_db = lo > 0.0 ? db(lo) : -kInf;
+          if (lo_db > from) forb.emplace_back(from, lo_db);
+          from = std::isinf(hi) ? kInf : db(hi);
+        }
+        if (from < kInf) forb.emplace_back(from, kInf);
+        b.phase_deg.push_back(phi);
+        b.forbidden_db.push_back(std::move(forb));
+      }
+      r.bounds.push_back(std::move(b));
+    }
+  }
+  return r;
+}
+
+}  // namespace loopsmith::analysis
