@@ -26,9 +26,11 @@ add_library(loopsmith_core
   src/io/compensator_file.cpp
   src/io/svg.cpp
   src/io/units.cpp
+  src/io/gain_file.cpp
   src/analysis/nichols.cpp
   src/analysis/drive.cpp
   src/analysis/qft.cpp
+  src/design/discrete_compensator.cpp
   src/io/nichols_report.cpp
   src/io/drive_report.cpp
 )

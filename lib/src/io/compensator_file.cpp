@@ -9,17 +9,12 @@
 
 namespace loopsmith::io {
 
-Compensator parse_compensator(std::string_view text, const std::string& source) {
-  const toml::table root = detail::parse_toml(text, source);
-  const toml::node* cn = root.get("compensator");
-  if (!cn) throw InputError(source, 0, "no [compensator] table");
-  const toml::table* t = cn->as_table();
-  if (!t) throw InputError(source, detail::line_of(*cn), "`compensator` must be a table, written [compensator]");
+Compensator detail::compensator_from_table(const toml::table& table, const std::string& source, const std::string& where) {
+  const toml::table* t = &table;
   Compensator c;
-  c.line = detail::line_of(*cn);
-  const std::string where = "[compensator]";
+  c.line = detail::line_of(table);
   if (const toml::node* nn = t->get("name")) {
-    if (!nn->is_string()) throw InputError(source, detail::line_of(*nn), "`name` of [compensator] must be a string");
+    if (!nn->is_string()) throw InputError(source, detail::line_of(*nn), "`name` of " + where + " must be a string");
     c.name = nn->as_string()->get();
   }
   const bool paper = detail::has(*t, "gain") || detail::has(*t, "zeros_rad_s") || detail::has(*t, "poles_rad_s") ||
@@ -27,7 +22,7 @@ Compensator parse_compensator(std::string_view text, const std::string& source) 
   const bool poly = detail::has(*t, "num") || detail::has(*t, "den");
   if (paper && poly)
     throw InputError(source, c.line,
-                     "[compensator] mixes the two forms: give either gain/zeros_rad_s/poles_rad_s/ki or num/den");
+                     where + " mixes the two forms: give either gain/zeros_rad_s/poles_rad_s/ki or num/den");
   if (poly) {
     c.form = Compensator::Form::kPolynomial;
     const auto num = detail::get_number_array(*t, "num", source, c.line, where, false);
@@ -37,7 +32,7 @@ Compensator parse_compensator(std::string_view text, const std::string& source) 
   }
   if (!paper)
     throw InputError(source, c.line,
-                     "[compensator] is empty: give gain, zeros_rad_s, poles_rad_s, ki (the paper's form) or num/den");
+                     where + " is empty: give gain, zeros_rad_s, poles_rad_s, ki (the paper's form) or num/den");
   c.form = Compensator::Form::kPaper;
   c.gain = detail::get_number(*t, "gain", source, c.line, where);
   c.zeros_rad_s = detail::has(*t, "zeros_rad_s")
@@ -51,18 +46,34 @@ Compensator parse_compensator(std::string_view text, const std::string& source) 
     for (double x : v)
       if (x <= 0.0)
         throw InputError(source, detail::line_of(*t->get(key)),
-                         fmt::format("`{}` of [compensator] holds {}: corner frequencies must be positive (rad/s)",
-                                     key, x));
+                         fmt::format("`{}` of {} holds {}: corner frequencies must be positive (rad/s)",
+                                     key, where, x));
   };
   check_corners(c.zeros_rad_s, "zeros_rad_s");
   check_corners(c.poles_rad_s, "poles_rad_s");
   if (c.zeros_rad_s.size() > c.poles_rad_s.size())
     throw InputError(source, c.line,
-                     fmt::format("[compensator]: improper: {} zeros over {} poles (a proper compensator has no more "
+                     fmt::format("{}: improper: {} zeros over {} poles (a proper compensator has no more "
                                  "zeros than poles)",
-                                 c.zeros_rad_s.size(), c.poles_rad_s.size()));
+                                 where, c.zeros_rad_s.size(), c.poles_rad_s.size()));
   c.tf = lti::TransferFunction::from_compensator_form(c.gain, c.zeros_rad_s, c.poles_rad_s, c.ki);
   return c;
+}
+
+Compensator parse_compensator(std::string_view text, const std::string& source) {
+  const toml::table root = detail::parse_toml(text, source);
+  if (const toml::node* cn = root.get("compensator")) {
+    const toml::table* t = cn->as_table();
+    if (!t) throw InputError(source, detail::line_of(*cn), "`compensator` must be a table, written [compensator]");
+    return detail::compensator_from_table(*t, source, "[compensator]");
+  }
+  // A gain file is a compensator file too: its (first) joint's continuous design.
+  if (const toml::node* jn = root.get("joint"); jn && jn->is_array_of_tables() && !jn->as_array()->empty()) {
+    const toml::table& j = *jn->as_array()->get(0)->as_table();
+    if (const toml::node* cn = j.get("compensator"); cn && cn->is_table())
+      return detail::compensator_from_table(*cn->as_table(), source, "[joint.compensator]");
+  }
+  throw InputError(source, 0, "no [compensator] table");
 }
 
 Compensator read_compensator(const std::string& path) { return parse_compensator(read_file(path), path); }

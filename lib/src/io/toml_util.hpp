@@ -32,3 +32,12 @@ std::vector<double> get_number_array(const toml::table& t, std::string_view key,
 bool has(const toml::table& t, std::string_view key);
 
 }  // namespace loopsmith::io::detail
+
+#include "loopsmith/io/compensator_file.hpp"
+
+namespace loopsmith::io::detail {
+
+/// A compensator from its table (either form); `where` names it in messages.
+Compensator compensator_from_table(const toml::table& t, const std::string& source, const std::string& where);
+
+}  // namespace loopsmith::io::detail

@@ -1,0 +1,78 @@
+// A compensator of the paper's structure as the runtime runs it: the lead-lag part
+//   gain prod(s/z + 1) / prod(s/p + 1)
+// discretized and factored into second-order sections, and the integral path ki/s kept apart
+// (it carries the anti-windup). Methods:
+//   - Tustin, s = c (z - 1)/(z + 1) with c = 2/T, or c = w_p / tan(w_p T / 2) when prewarped
+//     at w_p (the response is then exact at w_p); each root maps as z = (c + s)/(c - s) and
+//     every excess pole brings a zero at z = -1;
+//   - matched pole-zero: z = exp(sT), excess poles bring zeros at z = -1, DC gain matched;
+//   - zero-order hold: the step-invariant equivalent (lti/discretize.hpp).
+// Roots are mapped one by one, never through expanded z-polynomials, so that a lag pole at
+// 0.06 rad/s (z = 0.9995 at 120 Hz) keeps its digits.
+#pragma once
+
+#include <complex>
+#include <string>
+#include <vector>
+
+#include "loopsmith/io/compensator_file.hpp"
+#include "loopsmith/lti/discrete_transfer_function.hpp"
+#include "loopsmith/lti/transfer_function.hpp"
+#include "loopsmith/runtime/servo_config.hpp"
+
+namespace loopsmith::design {
+
+enum class Discretization { kTustin, kMatched, kZoh };
+const char* to_string(Discretization d);
+/// "tustin", "matched", "zoh"; throws UsageError otherwise.
+Discretization discretization_from_string(const std::string& s);
+
+struct DiscretizeOptions {
+  Discretization method = Discretization::kTustin;
+  double prewarp_rad_s = 0.0;  ///< Tustin only; 0: none. Unit: [rad/s]
+  /// Tustin only: choose the prewarping frequency that minimizes the largest gain error up to
+  /// a fifth of the Nyquist frequency (prewarp_rad_s is then ignored).
+  bool auto_prewarp = false;
+};
+
+struct DiscreteCompensator {
+  double sample_time_s = 0.0;  ///< Unit: [s]
+  Discretization method = Discretization::kTustin;
+  double prewarp_rad_s = 0.0;  ///< Unit: [rad/s]
+  std::vector<runtime::BiquadCoefficients> sections;  ///< the lead-lag part, in cascade
+  double ki = 0.0;  ///< the integral path's gain. Unit: [counts/(rad s)]
+  runtime::IntegralRule integral_rule = runtime::IntegralRule::kTrapezoidal;
+
+  /// The whole compensator's response at z.
+  std::complex<double> at_z(std::complex<double> z) const;
+  /// ... at z = exp(j w T).
+  std::complex<double> at(double w_rad_s) const { return at_z(std::polar(1.0, w_rad_s * sample_time_s)); }
+};
+
+/// Splits a compensator into lead-lag part and integral gain: exact for the paper's form; for
+/// num/den, a simple pole at s = 0 becomes the integral path (its residue), the rest the
+/// lead-lag part.
+void split_integral(const io::Compensator& c, lti::TransferFunction* lead_lag, double* ki);
+
+DiscreteCompensator discretize(const io::Compensator& c, double sample_time_s, const DiscretizeOptions& options);
+
+/// The discrete compensator in the w-plane v = (z - 1)/(z + 1), for the margins of the loop
+/// exactly as it will run (each section times (1 + v)^2 / (1 + v)^2; the trapezoidal
+/// integrator is ki T / (2 v), the forward-Euler one ki T (1 - v) / (2 v)).
+lti::WPlaneTransferFunction to_w_plane(const DiscreteCompensator& d);
+
+/// The runtime's view: sections, integral path, limits.
+runtime::ServoCompConfig to_servo_config(const DiscreteCompensator& d, double output_limit_counts,
+                                         double integral_limit_counts, double integral_sign_change_factor);
+
+/// The largest |dB| and |deg| difference between the discrete and the continuous response on
+/// a log grid from w_min to w_max (the check that a gain file does what its design says).
+struct DiscretizationError {
+  double max_gain_db = 0.0;
+  double max_phase_deg = 0.0;
+  double w_max_rad_s = 0.0;  ///< the upper end checked
+};
+DiscretizationError discretization_error(const io::Compensator& c, const DiscreteCompensator& d, double w_min,
+                                         double w_max);
+
+}  // namespace loopsmith::design

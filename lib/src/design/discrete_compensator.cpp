@@ -1,0 +1,263 @@
+#include "loopsmith/design/discrete_compensator.hpp"
+
+#include <algorithm>
+#include <cassert>
+#include <cmath>
+#include <numbers>
+
+#include "loopsmith/error.hpp"
+#include "loopsmith/lti/discretize.hpp"
+
+namespace loopsmith::design {
+
+using C = std::complex<double>;
+
+const char* to_string(Discretization d) {
+  switch (d) {
+    case Discretization::kTustin: return "tustin";
+    case Discretization::kMatched: return "matched";
+    case Discretization::kZoh: return "zoh";
+  }
+  return "?";
+}
+
+Discretization discretization_from_string(const std::string& s) {
+  if (s == "tustin") return Discretization::kTustin;
+  if (s == "matched") return Discretization::kMatched;
+  if (s == "zoh") return Discretization::kZoh;
+  throw UsageError("discretization `" + s + "`: use tustin, matched or zoh");
+}
+
+void split_integral(const io::Compensator& c, lti::TransferFunction* lead_lag, double* ki) {
+  if (c.form == io::Compensator::Form::kPaper) {
+    *lead_lag = lti::TransferFunction::from_compensator_form(c.gain, c.zeros_rad_s, c.poles_rad_s, 0.0);
+    *ki = c.ki;
+    return;
+  }
+  const lti::Polynomial& N = c.tf.num();
+  const lti::Polynomial& D = c.tf.den();
+  if (D.roots_at_origin() != 1 || N.roots_at_origin() > 0) {
+    *lead_lag = c.tf;
+    *ki = 0.0;
+    return;
+  }
+  // Gc = r/s + (N - r D1) / (s D1), D = s D1, r = N(0)/D1(0); N - r D1 vanishes at 0 exactly.
+  const lti::Polynomial D1 = D.deflate_origin(1);
+  const double r = N[0] / D1[0];
+  std::vector<double> rest = (N - r * D1).ascending();
+  if (rest.empty()) rest = {0.0};
+  rest[0] = 0.0;
+  lti::Polynomial num = lti::Polynomial::from_ascending(rest);
+  num = num.is_zero() ? num : num.deflate_origin(1);
+  *lead_lag = lti::TransferFunction(num.is_zero() ? lti::Polynomial::constant(0.0) : num, D1);
+  *ki = r;
+}
+
+namespace {
+
+// Pairs roots into at most-quadratic factors: conjugate pairs together, real roots two by two
+// (sorted, so that neighbours share a section).
+std::vector<std::vector<C>> pair_roots(std::vector<C> roots) {
+  std::vector<std::vector<C>> groups;
+  std::vector<C> reals;
+  std::sort(roots.begin(), roots.end(), [](C a, C b) { return a.real() != b.real() ? a.real() < b.real() : a.imag() < b.imag(); });
+  std::vector<bool> used(roots.size(), false);
+  for (std::size_t i = 0; i < roots.size(); ++i) {
+    if (used[i]) continue;
+    if (std::abs(roots[i].imag()) > 1e-12 * std::max(1.0, std::abs(roots[i]))) {
+      // find its conjugate
+      std::size_t best = i;
+      double d = 1e300;
+      for (std::size_t j = 0; j < roots.size(); ++j)
+        if (!used[j] && j != i && std::abs(roots[j] - std::conj(roots[i])) < d) {
+          d = std::abs(roots[j] - std::conj(roots[i]));
+          best = j;
+        }
+      used[i] = used[best] = true;
+      groups.push_back({roots[i], std::conj(roots[i])});
+    } else {
+      used[i] = true;
+      reals.push_back({roots[i].real(), 0.0});
+    }
+  }
+  for (std::size_t i = 0; i < reals.size(); i += 2) {
+    if (i + 1 < reals.size())
+      groups.push_back({reals[i], reals[i + 1]});
+    else
+      groups.push_back({reals[i]});
+  }
+  return groups;
+}
+
+// (1 - r1 q)(1 - r2 q) in q = 1/z: {1, -(r1 + r2), r1 r2}
+std::array<double, 3> factor_coeffs(const std::vector<C>& g) {
+  if (g.empty()) return {1.0, 0.0, 0.0};
+  if (g.size() == 1) return {1.0, -g[0].real(), 0.0};
+  return {1.0, -(g[0] + g[1]).real(), (g[0] * g[1]).real()};
+}
+
+std::vector<runtime::BiquadCoefficients> sections_from(const std::vector<C>& zeros, const std::vector<C>& poles,
+                                                       double gain, int delay) {
+  auto zg = pair_roots(zeros);
+  auto pg = pair_roots(poles);
+  const std::size_t n = std::max({zg.size(), pg.size(), std::size_t{1}});
+  zg.resize(n);
+  pg.resize(n);
+  std::vector<runtime::BiquadCoefficients> s;
+  for (std::size_t i = 0; i < n; ++i) {
+    auto b = factor_coeffs(zg[i]);
+    const auto a = factor_coeffs(pg[i]);
+    if (i == 0) {
+      for (double& x : b) x *= gain;
+      // A pure delay of `delay` samples (relative degree in z) goes into the first section.
+      for (int d = 0; d < delay; ++d) {
+        b = {0.0, b[0], b[1]};
+      }
+    }
+    s.push_back({b[0], b[1], b[2], a[1], a[2]});
+  }
+  return s;
+}
+
+C eval_sections(const std::vector<runtime::BiquadCoefficients>& s, C z) {
+  const C q = 1.0 / z;
+  C h = 1.0;
+  for (const auto& c : s) h *= (c.b0 + c.b1 * q + c.b2 * q * q) / (1.0 + c.a1 * q + c.a2 * q * q);
+  return h;
+}
+
+}  // namespace
+
+C DiscreteCompensator::at_z(C z) const {
+  C h = eval_sections(sections, z);
+  if (ki != 0.0) {
+    const double T = sample_time_s;
+    h += integral_rule == runtime::IntegralRule::kTrapezoidal ? ki * T * 0.5 * (z + 1.0) / (z - 1.0)
+                                                               : ki * T / (z - 1.0);
+  }
+  return h;
+}
+
+DiscreteCompensator discretize(const io::Compensator& c, double T, const DiscretizeOptions& opt_in) {
+  assert(T > 0.0);
+  DiscretizeOptions opt = opt_in;
+  if (opt.method == Discretization::kTustin && opt.auto_prewarp) {
+    // Golden-section search of the prewarping frequency over (0, 0.9 Nyquist), on the largest
+    // gain error up to Nyquist / 5 (a unimodal function of w_p in practice; the plain Tustin
+    // map, w_p -> 0, is kept if it is better).
+    const double nyq = std::numbers::pi / T;
+    auto err = [&](double wp) {
+      DiscretizeOptions o{Discretization::kTustin, wp, false};
+      return discretization_error(c, discretize(c, T, o), 1e-3, 0.2 * nyq).max_gain_db;
+    };
+    double a = 1e-3 * nyq, b = 0.9 * nyq;
+    for (int i = 0; i < 40; ++i) {
+      const double m1 = a + 0.381966 * (b - a), m2 = a + 0.618034 * (b - a);
+      if (err(m1) < err(m2)) b = m2; else a = m1;
+    }
+    const double wp = 0.5 * (a + b);
+    opt.prewarp_rad_s = err(wp) < err(0.0) ? wp : 0.0;
+    opt.auto_prewarp = false;
+  }
+  lti::TransferFunction ll;
+  DiscreteCompensator d;
+  d.sample_time_s = T;
+  d.method = opt.method;
+  d.prewarp_rad_s = opt.method == Discretization::kTustin ? opt.prewarp_rad_s : 0.0;
+  split_integral(c, &ll, &d.ki);
+  d.integral_rule = opt.method == Discretization::kZoh ? runtime::IntegralRule::kForwardEuler
+                                                       : runtime::IntegralRule::kTrapezoidal;
+  if (ll.num().is_zero()) {
+    d.sections = {{0.0, 0.0, 0.0, 0.0, 0.0}};
+    return d;
+  }
+  const auto zs = ll.zeros();
+  const auto ps = ll.poles();
+  std::vector<C> zd, pd;
+  int delay = 0;
+  double dc_target = 0.0;  // matched and Tustin: the discrete DC gain equals the continuous one
+  switch (opt.method) {
+    case Discretization::kTustin: {
+      const double cc = d.prewarp_rad_s > 0.0 ? d.prewarp_rad_s / std::tan(0.5 * d.prewarp_rad_s * T) : 2.0 / T;
+      for (const C& s : zs) zd.push_back((cc + s) / (cc - s));
+      for (const C& s : ps) pd.push_back((cc + s) / (cc - s));
+      for (std::size_t k = zs.size(); k < ps.size(); ++k) zd.push_back(-1.0);
+      break;
+    }
+    case Discretization::kMatched: {
+      for (const C& s : zs) zd.push_back(std::exp(s * T));
+      for (const C& s : ps) pd.push_back(std::exp(s * T));
+      for (std::size_t k = zs.size(); k < ps.size(); ++k) zd.push_back(-1.0);
+      break;
+    }
+    case Discretization::kZoh: {
+      const auto h = lti::c2d_zoh(ll, T);
+      for (const C& z : h.num().roots()) zd.push_back(z);
+      for (const C& s : ps) pd.push_back(std::exp(s * T));
+      delay = h.den().degree() - h.num().degree();
+      break;
+    }
+  }
+  // Gain: match the continuous lead-lag part at DC (it has no pole at s = 0).
+  dc_target = ll.dc_gain();
+  d.sections = sections_from(zd, pd, 1.0, delay);
+  const C h1 = eval_sections(d.sections, 1.0);
+  const double g = dc_target / h1.real();
+  for (auto& x : {&d.sections[0].b0, &d.sections[0].b1, &d.sections[0].b2}) *x *= g;
+  return d;
+}
+
+lti::WPlaneTransferFunction to_w_plane(const DiscreteCompensator& d) {
+  const lti::Polynomial opv{1.0, 1.0};   // 1 + v
+  const lti::Polynomial omv{-1.0, 1.0};  // 1 - v
+  const lti::Polynomial opv2 = opv * opv, omv2 = omv * omv, omv_opv = omv * opv;
+  lti::Polynomial num = lti::Polynomial::constant(1.0);
+  lti::Polynomial den = lti::Polynomial::constant(1.0);
+  for (const auto& s : d.sections) {
+    // q = 1/z = (1 - v)/(1 + v); multiply through by (1 + v)^2.
+    num = num * (s.b0 * opv2 + s.b1 * omv_opv + s.b2 * omv2);
+    den = den * (opv2 + s.a1 * omv_opv + s.a2 * omv2);
+  }
+  if (d.ki != 0.0) {
+    const double T = d.sample_time_s;
+    const lti::Polynomial inum = d.integral_rule == runtime::IntegralRule::kTrapezoidal
+                                     ? lti::Polynomial::constant(d.ki * T)
+                                     : d.ki * T * omv;
+    const lti::Polynomial iden = lti::Polynomial{2.0, 0.0};  // 2 v
+    num = num * iden + inum * den;
+    den = den * iden;
+  }
+  return {num, den, d.sample_time_s};
+}
+
+runtime::ServoCompConfig to_servo_config(const DiscreteCompensator& d, double output_limit_counts,
+                                         double integral_limit_counts, double integral_sign_change_factor) {
+  runtime::ServoCompConfig c;
+  c.sample_time_s = d.sample_time_s;
+  if (d.sections.size() > runtime::kMaxSections)
+    throw Error("the compensator needs " + std::to_string(d.sections.size()) + " sections; the runtime runs at most " +
+                std::to_string(runtime::kMaxSections));
+  for (std::size_t i = 0; i < d.sections.size(); ++i) c.sections[i] = d.sections[i];
+  c.n_sections = d.sections.size();
+  c.ki = d.ki;
+  c.integral_rule = d.integral_rule;
+  c.output_limit_counts = output_limit_counts;
+  c.integral_limit_counts = integral_limit_counts;
+  c.integral_sign_change_factor = integral_sign_change_factor;
+  return c;
+}
+
+DiscretizationError discretization_error(const io::Compensator& c, const DiscreteCompensator& d, double w_min,
+                                         double w_max) {
+  DiscretizationError e;
+  e.w_max_rad_s = w_max;
+  for (double w : lti::log_grid(w_min, w_max, 2000)) {
+    const C hc = c.tf.at(w);
+    const C hd = d.at(w);
+    e.max_gain_db = std::max(e.max_gain_db, std::abs(20.0 * std::log10(std::abs(hd) / std::abs(hc))));
+    e.max_phase_deg = std::max(e.max_phase_deg, std::abs(std::arg(hd / hc)) * 180.0 / std::numbers::pi);
+  }
+  return e;
+}
+
+}  // namespace loopsmith::design

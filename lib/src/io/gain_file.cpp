@@ -1,0 +1,228 @@
+#include "loopsmith/io/gain_file.hpp"
+
+#include <cmath>
+#include <complex>
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+
+#include "io/toml_util.hpp"
+#include "loopsmith/error.hpp"
+#include "loopsmith/io/atomic_file.hpp"
+
+namespace loopsmith::io {
+
+namespace {
+
+std::string q(const std::string& s) { return nlohmann::json(s).dump(); }  // JSON escapes are TOML basic-string escapes
+
+std::string arr(const std::vector<double>& v) {
+  std::string s = "[";
+  for (std::size_t i = 0; i < v.size(); ++i) s += fmt::format("{}{}", i ? ", " : "", v[i]);
+  return s + "]";
+}
+
+std::string rule_name(runtime::IntegralRule r) {
+  return r == runtime::IntegralRule::kTrapezoidal ? "trapezoidal" : "forward_euler";
+}
+
+}  // namespace
+
+const GainFileJoint* GainFile::find(const std::string& name) const {
+  for (const auto& j : joints)
+    if (j.name == name) return &j;
+  return nullptr;
+}
+
+std::string format_gain_file(const GainFile& g) {
+  std::string o =
+      "# loopsmith gain file (man 5 loopsmith-files): the continuous design, the discrete form the\n"
+      "# loop runs, the runtime settings, and the record of the design.\n"
+      "format = \"loopsmith-gains\"\nversion = 1\n";
+  for (const auto& j : g.joints) {
+    o += fmt::format("\n[[joint]]\nname = {}\nsample_rate_hz = {}\n", q(j.name), j.sample_rate_hz);
+    const Compensator& c = j.compensator;
+    o += "\n[joint.compensator]\n";
+    if (!c.name.empty()) o += fmt::format("name = {}\n", q(c.name));
+    if (c.form == Compensator::Form::kPaper) {
+      o += fmt::format("gain = {}\nzeros_rad_s = {}\npoles_rad_s = {}\nki = {}\n", c.gain, arr(c.zeros_rad_s),
+                       arr(c.poles_rad_s), c.ki);
+    } else {
+      o += fmt::format("num = {}\nden = {}\n", arr(c.tf.num().descending()), arr(c.tf.den().descending()));
+    }
+    const auto& d = j.discrete;
+    o += fmt::format("\n[joint.discrete]\nmethod = \"{}\"\nprewarp_rad_s = {}\nsections = [\n", design::to_string(d.method),
+                     d.prewarp_rad_s);
+    for (const auto& s : d.sections) o += fmt::format("  [{}, {}, {}, {}, {}],\n", s.b0, s.b1, s.b2, s.a1, s.a2);
+    o += fmt::format("]\nki = {}\nintegral_rule = \"{}\"\n", d.ki, rule_name(d.integral_rule));
+    o += fmt::format(
+        "\n[joint.runtime]\noutput_limit_counts = {}\nintegral_limit_counts = {}\nintegral_sign_change_factor = {}\n",
+        j.output_limit_counts, j.integral_limit_counts, j.integral_sign_change_factor);
+    const auto& r = j.design;
+    o += fmt::format(
+        "\n[joint.design]\nplant_set = {}\nobjective = {}\nstiffness_counts_per_rad = {}\ngm_min_db = {}\n"
+        "pm_min_deg = {}\ntheta_max_rad = {}\ndrive_limit_counts = {}\ndiscretization_max_gain_db = {}\n"
+        "discretization_max_phase_deg = {}\n",
+        q(r.plant_set), q(r.objective), r.stiffness_counts_per_rad, r.gm_min_db, r.pm_min_deg, r.theta_max_rad,
+        r.drive_limit_counts, r.discretization_max_gain_db, r.discretization_max_phase_deg);
+    for (const auto& p : r.plants)
+      o += fmt::format(
+          "\n[[joint.design.plant]]\nname = {}\ngain_margin_db = {}\nphase_margin_deg = {}\nms_db = {}\n"
+          "w_gain_crossover_rad_s = {}\ndrive_peak_counts = {}\nclosed_loop_stable = {}\n",
+          q(p.name), p.gain_margin_db, p.phase_margin_deg, p.ms_db, p.w_gain_crossover_rad_s, p.drive_peak_counts,
+          p.closed_loop_stable ? "true" : "false");
+  }
+  return o;
+}
+
+namespace {
+
+const toml::table& sub_table(const toml::table& t, std::string_view key, const std::string& source, int line,
+                             const std::string& where) {
+  const toml::node* n = t.get(key);
+  if (!n || !n->is_table()) throw InputError(source, line, fmt::format("{} has no [{}] table", where, key));
+  return *n->as_table();
+}
+
+std::string get_string(const toml::table& t, std::string_view key, const std::string& source, int line,
+                       const std::string& where) {
+  const toml::node* n = t.get(key);
+  if (!n) throw InputError(source, line, fmt::format("{} has no `{}`", where, key));
+  if (!n->is_string()) throw InputError(source, detail::line_of(*n), fmt::format("`{}` of {} must be a string", key, where));
+  return n->as_string()->get();
+}
+
+}  // namespace
+
+GainFile parse_gain_file(std::string_view text, const std::string& source) {
+  const toml::table root = detail::parse_toml(text, source);
+  if (const toml::node* f = root.get("format"); !f || !f->is_string() || f->as_string()->get() != "loopsmith-gains")
+    throw InputError(source, f ? detail::line_of(*f) : 0, "not a gain file: `format = \"loopsmith-gains\"` is missing");
+  const double version = detail::get_number(root, "version", source, 0, "the gain file");
+  if (version != 1.0) throw InputError(source, detail::line_of(*root.get("version")), fmt::format("gain file version {} is not 1", version));
+  const toml::node* jn = root.get("joint");
+  if (!jn || !jn->is_array_of_tables()) throw InputError(source, 0, "no [[joint]] table");
+  GainFile g;
+  int index = 0;
+  for (const toml::node& node : *jn->as_array()) {
+    ++index;
+    const toml::table& t = *node.as_table();
+    GainFileJoint j;
+    j.line = detail::line_of(node);
+    std::string where = fmt::format("joint {}", index);
+    j.name = get_string(t, "name", source, j.line, where);
+    where = fmt::format("joint {} (\"{}\")", index, j.name);
+    j.sample_rate_hz = detail::get_number(t, "sample_rate_hz", source, j.line, where);
+    if (!(j.sample_rate_hz > 0.0))
+      throw InputError(source, detail::line_of(*t.get("sample_rate_hz")), fmt::format("{}: sample_rate_hz must be positive", where));
+    // The continuous design, read as a compensator file reads it.
+    const toml::table& ct = sub_table(t, "compensator", source, j.line, where);
+    j.compensator = detail::compensator_from_table(ct, source, where + " [compensator]");
+
+    const toml::table& dt = sub_table(t, "discrete", source, j.line, where + ".");
+    const std::string dwhere = where + " [discrete]";
+    try {
+      j.discrete.method = design::discretization_from_string(get_string(dt, "method", source, detail::line_of(dt), dwhere));
+    } catch (const UsageError& e) {
+      throw InputError(source, detail::line_of(*dt.get("method")), e.what());
+    }
+    j.discrete.prewarp_rad_s = detail::get_number_or(dt, "prewarp_rad_s", 0.0, source, dwhere);
+    j.discrete.sample_time_s = 1.0 / j.sample_rate_hz;
+    j.discrete.ki = detail::get_number_or(dt, "ki", 0.0, source, dwhere);
+    const std::string rule = dt.get("integral_rule") ? get_string(dt, "integral_rule", source, 0, dwhere) : "trapezoidal";
+    if (rule == "trapezoidal") {
+      j.discrete.integral_rule = runtime::IntegralRule::kTrapezoidal;
+    } else if (rule == "forward_euler") {
+      j.discrete.integral_rule = runtime::IntegralRule::kForwardEuler;
+    } else {
+      throw InputError(source, detail::line_of(*dt.get("integral_rule")),
+                       fmt::format("{}: integral_rule `{}`: use trapezoidal or forward_euler", dwhere, rule));
+    }
+    const toml::node* sn = dt.get("sections");
+    if (!sn || !sn->is_array()) throw InputError(source, detail::line_of(dt), fmt::format("{} has no `sections` array", dwhere));
+    int si = 0;
+    for (const toml::node& s : *sn->as_array()) {
+      ++si;
+      const toml::array* a = s.as_array();
+      if (!a || a->size() != 5)
+        throw InputError(source, detail::line_of(s), fmt::format("{}: section {} must be [b0, b1, b2, a1, a2]", dwhere, si));
+      double c[5];
+      for (std::size_t k = 0; k < 5; ++k) {
+        const toml::node* e = a->get(k);
+        double v = NAN;
+        if (e->is_floating_point()) v = e->as_floating_point()->get();
+        if (e->is_integer()) v = static_cast<double>(e->as_integer()->get());
+        if (!std::isfinite(v))
+          throw InputError(source, detail::line_of(*e), fmt::format("{}: section {} holds a non-finite or non-numeric value", dwhere, si));
+        c[k] = v;
+      }
+      // Poles of 1 + a1 q + a2 q^2, i.e. of z^2 + a1 z + a2, inside the unit circle.
+      const std::complex<double> disc = std::sqrt(std::complex<double>(c[3] * c[3] - 4.0 * c[4], 0.0));
+      const double r = std::max(std::abs((-c[3] + disc) / 2.0), std::abs((-c[3] - disc) / 2.0));
+      if (!(r < 1.0))
+        throw InputError(source, detail::line_of(s),
+                         fmt::format("{}: section {} has a pole of modulus {:.6g}: the lead-lag sections must be stable "
+                                     "(the integrator is the separate ki path)",
+                                     dwhere, si, r));
+      j.discrete.sections.push_back({c[0], c[1], c[2], c[3], c[4]});
+    }
+    if (j.discrete.sections.empty() || j.discrete.sections.size() > runtime::kMaxSections)
+      throw InputError(source, detail::line_of(*sn),
+                       fmt::format("{}: 1 to {} sections, not {}", dwhere, runtime::kMaxSections, j.discrete.sections.size()));
+
+    const toml::table& rt = sub_table(t, "runtime", source, j.line, where);
+    const std::string rwhere = where + " [runtime]";
+    j.output_limit_counts = detail::get_number(rt, "output_limit_counts", source, detail::line_of(rt), rwhere);
+    j.integral_limit_counts = detail::get_number(rt, "integral_limit_counts", source, detail::line_of(rt), rwhere);
+    j.integral_sign_change_factor = detail::get_number_or(rt, "integral_sign_change_factor", 0.0, source, rwhere);
+    if (!(j.output_limit_counts > 0.0) || !(j.integral_limit_counts >= 0.0))
+      throw InputError(source, detail::line_of(rt), fmt::format("{}: limits must be positive counts", rwhere));
+    if (!(j.integral_sign_change_factor >= 0.0 && j.integral_sign_change_factor <= 1.0))
+      throw InputError(source, detail::line_of(rt), fmt::format("{}: integral_sign_change_factor must be in [0, 1]", rwhere));
+
+    if (const toml::node* dn = t.get("design"); dn && dn->is_table()) {
+      const toml::table& ds = *dn->as_table();
+      auto str = [&](std::string_view k) {
+        const toml::node* n = ds.get(k);
+        return n && n->is_string() ? n->as_string()->get() : std::string();
+      };
+      auto num = [&](std::string_view k) { return detail::get_number_or(ds, k, 0.0, source, where + " [design]"); };
+      j.design.plant_set = str("plant_set");
+      j.design.objective = str("objective");
+      j.design.stiffness_counts_per_rad = num("stiffness_counts_per_rad");
+      j.design.gm_min_db = num("gm_min_db");
+      j.design.pm_min_deg = num("pm_min_deg");
+      j.design.theta_max_rad = num("theta_max_rad");
+      j.design.drive_limit_counts = num("drive_limit_counts");
+      j.design.discretization_max_gain_db = num("discretization_max_gain_db");
+      j.design.discretization_max_phase_deg = num("discretization_max_phase_deg");
+      if (const toml::node* pn = ds.get("plant"); pn && pn->is_array_of_tables())
+        for (const toml::node& pp : *pn->as_array()) {
+          const toml::table& pt = *pp.as_table();
+          DesignRecordPlant r;
+          const toml::node* nn = pt.get("name");
+          r.name = nn && nn->is_string() ? nn->as_string()->get() : "";
+          auto pnum = [&](std::string_view k) { return detail::get_number_or(pt, k, 0.0, source, where + " [design.plant]"); };
+          r.gain_margin_db = pnum("gain_margin_db");
+          r.phase_margin_deg = pnum("phase_margin_deg");
+          r.ms_db = pnum("ms_db");
+          r.w_gain_crossover_rad_s = pnum("w_gain_crossover_rad_s");
+          r.drive_peak_counts = pnum("drive_peak_counts");
+          const toml::node* st = pt.get("closed_loop_stable");
+          r.closed_loop_stable = st && st->is_boolean() && st->as_boolean()->get();
+          j.design.plants.push_back(r);
+        }
+    }
+    if (g.find(j.name)) throw InputError(source, j.line, fmt::format("two joints are named \"{}\"", j.name));
+    g.joints.push_back(std::move(j));
+  }
+  return g;
+}
+
+GainFile read_gain_file(const std::string& path) { return parse_gain_file(read_file(path), path); }
+
+runtime::ServoCompConfig servo_config(const GainFileJoint& j) {
+  return design::to_servo_config(j.discrete, j.output_limit_counts, j.integral_limit_counts,
+                                 j.integral_sign_change_factor);
+}
+
+}  // namespace loopsmith::io
