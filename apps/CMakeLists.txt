@@ -13,3 +13,4 @@ endfunction()
 
 loopsmith_tool(nichols)
 loopsmith_tool(qft-drive)
+loopsmith_tool(design-comp)

@@ -31,6 +31,7 @@ add_library(loopsmith_core
   src/analysis/drive.cpp
   src/analysis/qft.cpp
   src/design/discrete_compensator.cpp
+  src/design/synthesis.cpp
   src/io/nichols_report.cpp
   src/io/drive_report.cpp
 )

@@ -15,18 +15,12 @@ bool DriveResult::all_pass() const {
   return true;
 }
 
-DrivePeak drive_peak(const lti::TransferFunction& comp, const lti::TransferFunction& plant, const DriveOptions& opt) {
-  const bool sampled = opt.sample_rate_hz > 0.0;
-  const double T = sampled ? 1.0 / opt.sample_rate_hz : 0.0;
-  // Gc/(1 + Gc P) = Nc Dp / (Dc Dp + Nc Np), in s or in the w-plane variable v.
-  lti::Polynomial nc, dc, np, dp;
-  if (sampled) {
-    const auto cw = lti::tustin_w_plane(comp, T);
-    const auto pw = lti::zoh_w_plane(plant, T);
-    nc = cw.num(), dc = cw.den(), np = pw.num(), dp = pw.den();
-  } else {
-    nc = comp.num(), dc = comp.den(), np = plant.num(), dp = plant.den();
-  }
+namespace {
+
+// Gc/(1 + Gc P) = Nc Dp / (Dc Dp + Nc Np), in s (T = 0) or in the w-plane variable v.
+DrivePeak peak_of(const lti::Polynomial& nc, const lti::Polynomial& dc, const lti::Polynomial& np,
+                  const lti::Polynomial& dp, double T, const DriveOptions& opt) {
+  const bool sampled = T > 0.0;
   const lti::Polynomial top = dc * dp + nc * np;  // the closed-loop characteristic polynomial
   const lti::Polynomial bottom = nc * dp;
   DrivePeak r;
@@ -50,6 +44,19 @@ DrivePeak drive_peak(const lti::TransferFunction& comp, const lti::TransferFunct
     }
   }
   return r;
+}
+
+}  // namespace
+
+DrivePeak drive_peak(const lti::TransferFunction& comp, const lti::TransferFunction& plant, const DriveOptions& opt) {
+  if (opt.sample_rate_hz > 0.0) return drive_peak(lti::tustin_w_plane(comp, 1.0 / opt.sample_rate_hz), plant, opt);
+  return peak_of(comp.num(), comp.den(), plant.num(), plant.den(), 0.0, opt);
+}
+
+DrivePeak drive_peak(const lti::WPlaneTransferFunction& comp, const lti::TransferFunction& plant, const DriveOptions& opt) {
+  const double T = comp.sample_time();
+  const auto pw = lti::zoh_w_plane(plant, T);
+  return peak_of(comp.num(), comp.den(), pw.num(), pw.den(), T, opt);
 }
 
 DriveResult analyze_drive(const std::vector<io::Plant>& plants, const lti::TransferFunction& comp,

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "loopsmith/io/plant_set.hpp"
+#include "loopsmith/lti/discrete_transfer_function.hpp"
 #include "loopsmith/lti/transfer_function.hpp"
 
 namespace loopsmith::analysis {
@@ -43,6 +44,11 @@ struct DriveResult {
 
 /// |Gc/(1 + Gc P)| theta_max for one plant, exactly (peak and where).
 DrivePeak drive_peak(const lti::TransferFunction& compensator, const lti::TransferFunction& plant,
+                     const DriveOptions& options);
+
+/// The same for a sampled loop given in the w-plane: the compensator as it runs (a discrete
+/// compensator's w-plane form), the plant under ZOH at the same sample time.
+DrivePeak drive_peak(const lti::WPlaneTransferFunction& compensator, const lti::TransferFunction& plant,
                      const DriveOptions& options);
 
 DriveResult analyze_drive(const std::vector<io::Plant>& plants, const lti::TransferFunction& compensator,

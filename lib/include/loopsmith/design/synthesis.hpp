@@ -1,0 +1,96 @@
+// Compensator synthesis for a whole plant set (issue 5), in the paper's structure
+//   Gc(s) = gain prod_i (s/z_i + 1) / prod_j (s/p_j + 1) + ki / s
+// (seed 000, Eq. 1: one lead zero, two lag poles, a small integral gain), against the paper's
+// specs on every plant: DC gain >= the stiffness requirement (10,000 counts/rad), gain margin
+// >= 20 dB, phase margin >= a minimum, the drive bound of Eq. 2, closed-loop stability. The
+// loop is judged as it runs when a sample rate is given (Tustin compensator, ZOH plant).
+//
+// Search: NLopt's ISRES (global, stochastic ranking of the constraints; seeded, so runs
+// repeat) over log-scaled parameters, then COBYLA (local, derivative-free) from the best of
+// ISRES and from the baseline design if one is given; the best feasible point wins. Objectives:
+// the widest worst-case gain crossover (fastest slowest plant), or the smallest worst-case
+// peak sensitivity. (The smallest friction limit cycle needs the describing-function tool and
+// is not offered yet.)
+#pragma once
+
+#include <functional>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "loopsmith/io/compensator_file.hpp"
+#include "loopsmith/io/plant_set.hpp"
+
+namespace loopsmith::design {
+
+struct DesignSpecs {
+  double stiffness_counts_per_rad = 10000.0;  ///< DC gain of the lead-lag part at least this
+  double gm_min_db = 20.0;                    ///< on every plant. Unit: [dB]
+  double pm_min_deg = 60.0;                   ///< on every plant. Unit: [deg]
+  double theta_max_rad = 5.0 * 0.017453292519943295;  ///< drive bound's reference step. Unit: [rad]
+  double drive_limit_counts = 1000.0;         ///< drive bound. Unit: [counts]
+  double sample_rate_hz = 0.0;                ///< judge the sampled loop; 0: continuous. Unit: [Hz]
+};
+
+enum class Objective { kCrossover, kPeakSensitivity };
+const char* to_string(Objective o);
+Objective objective_from_string(const std::string& s);
+
+struct PlantFigures {
+  std::string name;
+  double gain_margin_db = 0.0;
+  double phase_margin_deg = 0.0;
+  double ms_db = 0.0;
+  double w_gain_crossover_rad_s = 0.0;
+  double drive_peak_counts = 0.0;
+  bool closed_loop_stable = false;
+};
+
+/// A design judged on the plant set.
+struct Evaluation {
+  std::vector<PlantFigures> plants;
+  double worst_gm_db = 0.0, worst_pm_deg = 0.0, worst_ms_db = 0.0, min_crossover_rad_s = 0.0, max_drive_counts = 0.0;
+  std::size_t worst_gm_plant = 0, worst_pm_plant = 0, worst_ms_plant = 0, min_crossover_plant = 0, max_drive_plant = 0;
+  bool all_stable = false;
+  bool dc_gain_ok = false;
+  bool feasible = false;   ///< every spec met on every plant
+  std::string binding;     ///< the spec that binds most (violated most, or closest to it)
+  double objective = 0.0;  ///< value of the chosen objective (crossover: rad/s; Ms: dB)
+};
+
+/// Judges a compensator (continuous; sampled by Tustin when specs.sample_rate_hz > 0).
+Evaluation evaluate(const io::Compensator& c, const std::vector<io::Plant>& plants, const DesignSpecs& specs,
+                    Objective objective);
+
+/// The same for a loop run by an already discretized compensator (what a gain file holds).
+struct DiscreteCompensator;
+Evaluation evaluate(const DiscreteCompensator& d, double dc_gain, const std::vector<io::Plant>& plants,
+                    const DesignSpecs& specs, Objective objective);
+
+struct SynthesisOptions {
+  int zeros = 1;                ///< lead zeros
+  int poles = 2;                ///< lag poles (>= zeros)
+  bool integral = true;         ///< the parallel ki/s path
+  Objective objective = Objective::kCrossover;
+  unsigned seed = 1;
+  int global_evaluations = 6000;
+  int local_evaluations = 1500;
+  double corner_min_rad_s = 0.003;
+  double corner_max_rad_s = 300.0;
+  double gain_max_factor = 30.0;  ///< gain at most this times the stiffness requirement
+  double ki_min = 0.1, ki_max = 3000.0;
+  /// Called now and then with (evaluations so far, best objective so far, feasible found).
+  std::function<void(int, double, bool)> progress;
+};
+
+struct SynthesisResult {
+  bool feasible = false;
+  io::Compensator design;  ///< the best design found (feasible, or the least infeasible)
+  Evaluation evaluation;
+  int evaluations = 0;
+};
+
+SynthesisResult synthesize(const std::vector<io::Plant>& plants, const DesignSpecs& specs,
+                           const SynthesisOptions& options, const io::Compensator* baseline);
+
+}  // namespace loopsmith::design

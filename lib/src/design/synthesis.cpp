@@ -1,0 +1,319 @@
+#include "loopsmith/design/synthesis.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <fmt/format.h>
+#include <limits>
+#include <nlopt.hpp>
+
+#include "loopsmith/analysis/drive.hpp"
+#include "loopsmith/design/discrete_compensator.hpp"
+#include "loopsmith/error.hpp"
+#include "loopsmith/lti/discretize.hpp"
+#include "loopsmith/lti/margins.hpp"
+
+namespace loopsmith::design {
+
+const char* to_string(Objective o) { return o == Objective::kCrossover ? "crossover" : "ms"; }
+
+Objective objective_from_string(const std::string& s) {
+  if (s == "crossover") return Objective::kCrossover;
+  if (s == "ms") return Objective::kPeakSensitivity;
+  if (s == "limit-cycle")
+    throw UsageError("--objective limit-cycle needs the describing-function limit-cycle finder, not built yet; "
+                     "use crossover or ms");
+  throw UsageError("--objective " + s + ": use crossover or ms");
+}
+
+namespace {
+
+constexpr double kInf = std::numeric_limits<double>::infinity();
+
+Evaluation summarize(std::vector<PlantFigures> figs, double dc_gain, const DesignSpecs& specs, Objective objective) {
+  Evaluation e;
+  e.plants = std::move(figs);
+  e.worst_gm_db = e.worst_pm_deg = e.min_crossover_rad_s = kInf;
+  e.worst_ms_db = e.max_drive_counts = -kInf;
+  e.all_stable = true;
+  for (std::size_t i = 0; i < e.plants.size(); ++i) {
+    const auto& p = e.plants[i];
+    e.all_stable = e.all_stable && p.closed_loop_stable;
+    if (p.gain_margin_db < e.worst_gm_db) e.worst_gm_db = p.gain_margin_db, e.worst_gm_plant = i;
+    if (p.phase_margin_deg < e.worst_pm_deg) e.worst_pm_deg = p.phase_margin_deg, e.worst_pm_plant = i;
+    if (p.ms_db > e.worst_ms_db) e.worst_ms_db = p.ms_db, e.worst_ms_plant = i;
+    if (p.w_gain_crossover_rad_s < e.min_crossover_rad_s) e.min_crossover_rad_s = p.w_gain_crossover_rad_s, e.min_crossover_plant = i;
+    if (p.drive_peak_counts > e.max_drive_counts) e.max_drive_counts = p.drive_peak_counts, e.max_drive_plant = i;
+  }
+  e.dc_gain_ok = dc_gain >= specs.stiffness_counts_per_rad * (1.0 - 1e-12);
+  e.feasible = e.all_stable && e.dc_gain_ok && e.worst_gm_db >= specs.gm_min_db && e.worst_pm_deg >= specs.pm_min_deg &&
+               e.max_drive_counts <= specs.drive_limit_counts;
+  // The binding spec: the smallest normalized slack.
+  struct Slack {
+    double v;
+    std::string what;
+  };
+  std::vector<Slack> s;
+  if (!e.all_stable) {
+    for (const auto& p : e.plants)
+      if (!p.closed_loop_stable) s.push_back({-1e9, fmt::format("closed-loop stability on {}", p.name)});
+  }
+  if (!e.plants.empty()) {
+    s.push_back({(e.worst_gm_db - specs.gm_min_db) / 10.0,
+                 fmt::format("gain margin on {} ({:.2f} dB, spec >= {:g} dB)", e.plants[e.worst_gm_plant].name, e.worst_gm_db,
+                             specs.gm_min_db)});
+    s.push_back({(e.worst_pm_deg - specs.pm_min_deg) / 10.0,
+                 fmt::format("phase margin on {} ({:.2f} deg, spec >= {:g} deg)", e.plants[e.worst_pm_plant].name,
+                             e.worst_pm_deg, specs.pm_min_deg)});
+    s.push_back({std::log10(specs.drive_limit_counts / e.max_drive_counts) * 2.0,
+                 fmt::format("drive bound on {} ({:.1f} counts, limit {:g})", e.plants[e.max_drive_plant].name,
+                             e.max_drive_counts, specs.drive_limit_counts)});
+  }
+  s.push_back({std::log10(dc_gain / specs.stiffness_counts_per_rad) * 2.0,
+               fmt::format("DC gain ({:.6g} counts/rad, spec >= {:g})", dc_gain, specs.stiffness_counts_per_rad)});
+  const auto it = std::min_element(s.begin(), s.end(), [](const Slack& a, const Slack& b) { return a.v < b.v; });
+  e.binding = it->what;
+  e.objective = objective == Objective::kCrossover ? e.min_crossover_rad_s : e.worst_ms_db;
+  return e;
+}
+
+PlantFigures figures_of(const std::string& name, const lti::Margins& m, double drive) {
+  PlantFigures f;
+  f.name = name;
+  f.gain_margin_db = m.gain_margin_db;
+  f.phase_margin_deg = m.phase_margin_deg;
+  f.ms_db = m.ms_db;
+  f.w_gain_crossover_rad_s = m.w_gain_crossover_rad_s;
+  f.drive_peak_counts = drive;
+  f.closed_loop_stable = m.closed_loop_stable;
+  return f;
+}
+
+}  // namespace
+
+Evaluation evaluate(const io::Compensator& c, const std::vector<io::Plant>& plants, const DesignSpecs& specs,
+                    Objective objective) {
+  analysis::DriveOptions dopt;
+  dopt.theta_max_rad = specs.theta_max_rad;
+  dopt.limit_counts = specs.drive_limit_counts;
+  std::vector<PlantFigures> figs;
+  figs.reserve(plants.size());
+  if (specs.sample_rate_hz > 0.0) {
+    const double T = 1.0 / specs.sample_rate_hz;
+    const auto cw = lti::tustin_w_plane(c.tf, T);
+    for (const auto& p : plants) {
+      const auto m = lti::margins(lti::series(cw, lti::zoh_w_plane(p.tf, T)));
+      figs.push_back(figures_of(p.name, m, analysis::drive_peak(cw, p.tf, dopt).peak_counts));
+    }
+  } else {
+    for (const auto& p : plants) {
+      const auto m = lti::margins(lti::series(c.tf, p.tf));
+      figs.push_back(figures_of(p.name, m, analysis::drive_peak(c.tf, p.tf, dopt).peak_counts));
+    }
+  }
+  const double dc = c.form == io::Compensator::Form::kPaper ? c.gain : c.tf.static_gain();
+  return summarize(std::move(figs), dc, specs, objective);
+}
+
+Evaluation evaluate(const DiscreteCompensator& d, double dc_gain, const std::vector<io::Plant>& plants,
+                    const DesignSpecs& specs, Objective objective) {
+  analysis::DriveOptions dopt;
+  dopt.theta_max_rad = specs.theta_max_rad;
+  dopt.limit_counts = specs.drive_limit_counts;
+  const auto cw = to_w_plane(d);
+  std::vector<PlantFigures> figs;
+  for (const auto& p : plants) {
+    const auto m = lti::margins(lti::series(cw, lti::zoh_w_plane(p.tf, d.sample_time_s)));
+    figs.push_back(figures_of(p.name, m, analysis::drive_peak(cw, p.tf, dopt).peak_counts));
+  }
+  return summarize(std::move(figs), dc_gain, specs, objective);
+}
+
+namespace {
+
+struct Problem {
+  const std::vector<io::Plant>* plants;
+  DesignSpecs specs;
+  SynthesisOptions opt;
+  int n = 0;  // parameters
+  int evaluations = 0;
+  double best_obj = kInf;
+  bool best_feasible = false;
+  std::vector<double> best_x;
+  double best_violation = kInf;
+  std::vector<double> cached_x;
+  Evaluation cached;
+
+  io::Compensator decode(const double* x) const {
+    io::Compensator c;
+    c.form = io::Compensator::Form::kPaper;
+    int k = 0;
+    c.gain = std::pow(10.0, x[k++]);
+    for (int i = 0; i < opt.zeros; ++i) c.zeros_rad_s.push_back(std::pow(10.0, x[k++]));
+    for (int i = 0; i < opt.poles; ++i) c.poles_rad_s.push_back(std::pow(10.0, x[k++]));
+    std::sort(c.zeros_rad_s.begin(), c.zeros_rad_s.end());
+    std::sort(c.poles_rad_s.begin(), c.poles_rad_s.end());
+    c.ki = opt.integral ? std::pow(10.0, x[k++]) : 0.0;
+    c.tf = lti::TransferFunction::from_compensator_form(c.gain, c.zeros_rad_s, c.poles_rad_s, c.ki);
+    return c;
+  }
+
+  const Evaluation& eval(const double* x) {
+    if (cached_x.size() == static_cast<std::size_t>(n) && std::equal(cached_x.begin(), cached_x.end(), x)) return cached;
+    cached_x.assign(x, x + n);
+    cached = evaluate(decode(x), *plants, specs, opt.objective);
+    ++evaluations;
+    const double obj = objective_value(cached);
+    const double viol = violation(cached);
+    const bool better = cached.feasible ? (!best_feasible || obj < best_obj) : (!best_feasible && viol < best_violation);
+    if (better) {
+      best_feasible = cached.feasible;
+      best_obj = cached.feasible ? obj : best_obj;
+      best_violation = viol;
+      best_x = cached_x;
+    }
+    if (opt.progress && evaluations % 250 == 0) opt.progress(evaluations, best_feasible ? best_obj : kInf, best_feasible);
+    return cached;
+  }
+
+  // Minimized: crossover -> -log10(min w_gc); Ms -> worst Ms in dB.
+  double objective_value(const Evaluation& e) const {
+    if (!e.all_stable) return 1e3;
+    if (opt.objective == Objective::kCrossover)
+      return std::isfinite(e.min_crossover_rad_s) && e.min_crossover_rad_s > 0 ? -std::log10(e.min_crossover_rad_s) : 1e3;
+    return std::isfinite(e.worst_ms_db) ? e.worst_ms_db : 1e3;
+  }
+
+  // Constraints c <= 0, normalized to comparable scales.
+  std::vector<double> constraints(const Evaluation& e) const {
+    auto fin = [](double v) { return std::isfinite(v) ? v : (v > 0 ? 1e3 : -1e3); };
+    std::vector<double> c;
+    for (const auto& p : e.plants) {
+      if (!p.closed_loop_stable) {
+        c.push_back(10.0);
+        c.push_back(10.0);
+        c.push_back(10.0);
+        continue;
+      }
+      c.push_back(std::min(fin((specs.gm_min_db - p.gain_margin_db) / 10.0), 10.0));
+      c.push_back(std::min(fin((specs.pm_min_deg - p.phase_margin_deg) / 10.0), 10.0));
+      c.push_back(std::min(fin(2.0 * std::log10(p.drive_peak_counts / specs.drive_limit_counts)), 10.0));
+    }
+    return c;
+  }
+
+  double violation(const Evaluation& e) const {
+    double v = 0.0;
+    for (double c : constraints(e)) v += std::max(c, 0.0);
+    return v;
+  }
+};
+
+double objective_cb(unsigned n, const double* x, double* grad, void* data) {
+  (void)n;
+  (void)grad;
+  auto* p = static_cast<Problem*>(data);
+  return p->objective_value(p->eval(x));
+}
+
+void constraints_cb(unsigned m, double* result, unsigned n, const double* x, double* grad, void* data) {
+  (void)n;
+  (void)grad;
+  auto* p = static_cast<Problem*>(data);
+  const auto c = p->constraints(p->eval(x));
+  for (unsigned i = 0; i < m; ++i) result[i] = i < c.size() ? c[i] : 0.0;
+}
+
+}  // namespace
+
+SynthesisResult synthesize(const std::vector<io::Plant>& plants, const DesignSpecs& specs, const SynthesisOptions& opt,
+                           const io::Compensator* baseline) {
+  if (opt.zeros < 0 || opt.poles < opt.zeros || opt.poles > 6)
+    throw UsageError(fmt::format("--zeros {} --poles {}: need 0 <= zeros <= poles <= 6", opt.zeros, opt.poles));
+  if (plants.empty()) throw UsageError("no plants to design for");
+  Problem pb;
+  pb.plants = &plants;
+  pb.specs = specs;
+  pb.opt = opt;
+  pb.n = 1 + opt.zeros + opt.poles + (opt.integral ? 1 : 0);
+  const unsigned n = static_cast<unsigned>(pb.n);
+  std::vector<double> lo, hi;
+  lo.push_back(std::log10(specs.stiffness_counts_per_rad));
+  hi.push_back(std::log10(specs.stiffness_counts_per_rad * opt.gain_max_factor));
+  for (int i = 0; i < opt.zeros + opt.poles; ++i) {
+    lo.push_back(std::log10(opt.corner_min_rad_s));
+    hi.push_back(std::log10(opt.corner_max_rad_s));
+  }
+  if (opt.integral) {
+    lo.push_back(std::log10(opt.ki_min));
+    hi.push_back(std::log10(opt.ki_max));
+  }
+  const unsigned m = static_cast<unsigned>(3 * plants.size());
+  const std::vector<double> tol(m, 1e-9);
+
+  // A starting point: the baseline when it has this structure, else the middle of the box.
+  std::vector<double> x0(n);
+  for (unsigned i = 0; i < n; ++i) x0[i] = 0.5 * (lo[i] + hi[i]);
+  bool have_baseline = false;
+  if (baseline && baseline->form == io::Compensator::Form::kPaper &&
+      static_cast<int>(baseline->zeros_rad_s.size()) == opt.zeros &&
+      static_cast<int>(baseline->poles_rad_s.size()) == opt.poles && (baseline->ki != 0.0) == opt.integral) {
+    std::size_t k = 0;
+    x0[k++] = std::log10(baseline->gain);
+    for (double z : baseline->zeros_rad_s) x0[k++] = std::log10(z);
+    for (double p : baseline->poles_rad_s) x0[k++] = std::log10(p);
+    if (opt.integral) x0[k++] = std::log10(baseline->ki);
+    have_baseline = true;
+    for (unsigned i = 0; i < n; ++i) x0[i] = std::clamp(x0[i], lo[i], hi[i]);
+    pb.eval(x0.data());
+  }
+
+  // Global: ISRES, seeded.
+  nlopt::srand(opt.seed);
+  {
+    nlopt::opt g(nlopt::GN_ISRES, n);
+    g.set_lower_bounds(lo);
+    g.set_upper_bounds(hi);
+    g.set_min_objective(objective_cb, &pb);
+    g.add_inequality_mconstraint(constraints_cb, &pb, tol);
+    g.set_maxeval(opt.global_evaluations);
+    g.set_population(static_cast<unsigned>(20 * (n + 1)));
+    std::vector<double> x = x0;
+    double f = 0.0;
+    try {
+      g.optimize(x, f);
+    } catch (const std::exception&) {
+      // roundoff-limited or max-eval stops are outcomes, not failures
+    }
+  }
+  // Local: COBYLA from the best point so far, and from the baseline.
+  std::vector<std::vector<double>> starts;
+  if (!pb.best_x.empty()) starts.push_back(pb.best_x);
+  if (have_baseline) starts.push_back(x0);
+  for (const auto& s : starts) {
+    nlopt::opt l(nlopt::LN_COBYLA, n);
+    l.set_lower_bounds(lo);
+    l.set_upper_bounds(hi);
+    l.set_min_objective(objective_cb, &pb);
+    l.add_inequality_mconstraint(constraints_cb, &pb, tol);
+    l.set_maxeval(opt.local_evaluations);
+    l.set_xtol_rel(1e-6);
+    std::vector<double> step(n, 0.1);
+    l.set_initial_step(step);
+    std::vector<double> x = s;
+    double f = 0.0;
+    try {
+      l.optimize(x, f);
+    } catch (const std::exception&) {
+    }
+  }
+  SynthesisResult r;
+  r.evaluations = pb.evaluations;
+  if (pb.best_x.empty()) pb.eval(x0.data());
+  r.design = pb.decode(pb.best_x.data());
+  r.design.name = "synthesized";
+  r.evaluation = evaluate(r.design, plants, specs, opt.objective);
+  r.feasible = r.evaluation.feasible;
+  return r;
+}
+
+}  // namespace loopsmith::design
