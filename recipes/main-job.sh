@@ -1,9 +1,13 @@
 #!/usr/bin/env bash
 # The main job on the bundled elbow-joint data (seed 000: Table 1 plants, Eq. 1 compensator):
-# installs what is missing, builds, and checks Eq. 1 on all four plants, continuous and as it
-# runs at the slave arms' 120 Hz, against the paper's specs (gain margin >= 20 dB, phase
-# margin near 90 deg: >= 60 deg here). Everything lands in out/main-job/ (or $1).
-# Exit status: non-zero when a check fails.
+# installs what is missing, builds, then
+#   1. nichols: Eq. 1's margins on all four plants, continuous and as it runs at the slave
+#      arms' 120 Hz, against the paper's specs (gain margin >= 20 dB, phase margin near 90 deg:
+#      >= 60 deg here);
+#   2. qft-drive: the drive bound of Eq. 2, |Gc/(1+Gc P)| 5 deg <= 1000 counts (Fig. 10);
+#   3. design-comp: Eq. 1 checked as it runs and a synthesized design beside it, and the gain
+#      file of the elbow joint written from Eq. 1.
+# Everything lands in out/main-job/ (or $1). Exit status: non-zero when a check fails.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 out="${1:-$root/out/main-job}"
@@ -27,6 +31,24 @@ cat "$out/margins_120hz.txt"
 "$bin/nichols" "$data/elbow_plants.toml" -c "$data/eq1_compensator.toml" --sample-rate 120 --json \
   -o "$out/margins_120hz.json"
 echo
-echo "main-job: charts and tables in $out (nichols.svg, nichols_120hz.svg, margins*.txt, margins_120hz.json)"
+echo "== Drive bound |Gc/(1+Gc P)| theta_max <= 1000 counts, theta_max = 5 deg (qft-drive)"
+"$bin/qft-drive" "$data/elbow_plants.toml" -c "$data/eq1_compensator.toml" --theta-max 5deg --limit 1000 \
+  --sample-rate 120 --svg "$out/drive.svg" -o "$out/drive.txt" || status=$?
+cat "$out/drive.txt"
+"$bin/qft-drive" "$data/elbow_plants.toml" -c "$data/eq1_compensator.toml" --theta-max 5deg --limit 1000 \
+  --mu 3 --delta 6 --effort-bound --qft-svg "$out/qft.svg" -o "$out/qft.txt" || status=$?
+echo
+echo "== A synthesized design beside Eq. 1 (design-comp, widest worst-case crossover)"
+"$bin/design-comp" "$data/elbow_plants.toml" --baseline "$data/eq1_compensator.toml" --sample-rate 120 \
+  --json -o "$out/synthesized_gains.toml" --joint elbow > "$out/design.json" || status=$?
+"$bin/design-comp" "$data/elbow_plants.toml" --baseline "$data/eq1_compensator.toml" --sample-rate 120 \
+  -q | sed -n '4,15p'
+echo
+echo "== The elbow's gain file from Eq. 1 (design-comp --from)"
+"$bin/design-comp" "$data/elbow_plants.toml" --from "$data/eq1_compensator.toml" --sample-rate 120 \
+  -o "$out/gains.toml" --joint elbow | tail -n 9 || status=$?
+echo
+echo "main-job: results in $out: nichols.svg, nichols_120hz.svg, drive.svg, qft.svg, margins*.txt,"
+echo "          drive.txt, qft.txt, design.json, gains.toml (Eq. 1), synthesized_gains.toml"
 if ((status != 0)); then echo "main-job: a check FAILED" >&2; fi
 exit $status

@@ -24,6 +24,10 @@ eval "set -- $args"
 "$bin_dir/$tool" "$@" >"$out_dir/.stdout" 2>"$out_dir/.stderr" </dev/null
 status=$?
 fail=0
+# Paths differ between checkouts: outputs are compared with the folders written as placeholders.
+placeholders() { sed -i -e "s|$inputs_dir|@IN@|g" -e "s|$data_dir|@DATA@|g" -e "s|$out_dir|@OUT@|g" "$1"; }
+placeholders "$out_dir/.stdout"
+placeholders "$out_dir/.stderr"
 expected_exit=$(cat "$case_dir/exit")
 if [[ "$status" != "$expected_exit" ]]; then
   echo "exit status $status, expected $expected_exit"; fail=1
@@ -52,6 +56,7 @@ if [[ -f "$case_dir/files" ]]; then
         echo "$path missing or not matching ${golden#\~}"; fail=1
       fi
     else
+      [[ -f "$out_dir/$path" ]] && placeholders "$out_dir/$path"
       if [[ "${LOOPSMITH_UPDATE_GOLDEN:-}" == 1 && -f "$out_dir/$path" ]]; then cp "$out_dir/$path" "$case_dir/$golden"; fi
       "$golden_diff" "$case_dir/$golden" "$out_dir/$path" || { echo "$path differs from $golden"; fail=1; }
     fi
