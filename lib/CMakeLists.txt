@@ -30,6 +30,7 @@ add_library(loopsmith_core
   src/analysis/nichols.cpp
   src/analysis/drive.cpp
   src/analysis/qft.cpp
+  src/analysis/nonlinearity.cpp
   src/design/discrete_compensator.cpp
   src/design/synthesis.cpp
   src/io/nichols_report.cpp
