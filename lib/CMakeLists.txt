@@ -31,10 +31,13 @@ add_library(loopsmith_core
   src/analysis/drive.cpp
   src/analysis/qft.cpp
   src/analysis/nonlinearity.cpp
+  src/analysis/limit_cycle.cpp
+  src/analysis/cycle_simulation.cpp
   src/design/discrete_compensator.cpp
   src/design/synthesis.cpp
   src/io/nichols_report.cpp
   src/io/drive_report.cpp
+  src/io/limit_cycle_report.cpp
 )
 add_library(loopsmith::core ALIAS loopsmith_core)
 set_target_properties(loopsmith_core PROPERTIES EXPORT_NAME core OUTPUT_NAME loopsmith_core

@@ -115,6 +115,25 @@ WPlaneTransferFunction zoh_w_plane(const TransferFunction& g, double T) {
   return {pn * scale, pd * scale, T};
 }
 
+DiscreteStateSpace zoh_state_space(const TransferFunction& g, double T) {
+  const StateSpace ss = realize(g);
+  const int n = ss.n;
+  DiscreteStateSpace d;
+  d.D = ss.D;
+  if (n == 0) return d;
+  MatrixXd A(n, n);
+  for (int i = 0; i < n; ++i)
+    for (int j = 0; j < n; ++j) A(i, j) = ss.A[static_cast<std::size_t>(i * n + j)];
+  MatrixXd M = MatrixXd::Zero(n + 1, n + 1);
+  M.topLeftCorner(n, n) = A * T;
+  for (int i = 0; i < n; ++i) M(i, n) = ss.B[static_cast<std::size_t>(i)] * T;
+  const MatrixXd E = M.exp();
+  d.Phi = E.topLeftCorner(n, n);
+  d.Gamma = E.topRightCorner(n, 1);
+  d.C = Eigen::Map<const VectorXd>(ss.C.data(), n).transpose();
+  return d;
+}
+
 DiscreteTransferFunction c2d_tustin(const TransferFunction& g, double T) {
   return tustin_w_plane(g, T).to_z();
 }

@@ -11,6 +11,8 @@
 //   exactly.
 #pragma once
 
+#include <Eigen/Dense>
+
 #include "loopsmith/lti/discrete_transfer_function.hpp"
 #include "loopsmith/lti/transfer_function.hpp"
 
@@ -31,5 +33,15 @@ struct StateSpace {
   int n = 0;
 };
 StateSpace realize(const TransferFunction& g);
+
+/// The exact ZOH discretization of a realization: x[k+1] = Phi x[k] + Gamma u[k],
+/// y[k] = C x[k] + D u[k], Phi = exp(AT), Gamma = int_0^T exp(As) ds B.
+struct DiscreteStateSpace {
+  Eigen::MatrixXd Phi;
+  Eigen::VectorXd Gamma;
+  Eigen::RowVectorXd C;
+  double D = 0.0;
+};
+DiscreteStateSpace zoh_state_space(const TransferFunction& g, double sample_time_s);
 
 }  // namespace loopsmith::lti

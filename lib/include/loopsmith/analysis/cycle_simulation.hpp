@@ -1,0 +1,37 @@
+// The true cycle that a describing-function prediction approximates (issue 4): the closed loop
+// as it runs, the compensator discrete (Tustin sections and the trapezoidal integral path), the
+// plant integrated exactly between samples (ZOH), the element between the plant's output x
+// (actuator side) and the fed-back joint position y; no reference.
+//
+// - simulate_cycle runs the loop from the predicted cycle (plant state set to the cycle's first
+//   harmonic, the element on its periodic branch) and measures the settled oscillation: half
+//   the peak-to-peak of x and y over the last periods, and the frequency from upward crossings.
+//   (Started from a step instead, the joint may creep to rest: the cycle and the resting
+//   state coexist.)
+// - exact_cycle solves for a periodic orbit of the sampled loop, F^N(s) = s over N samples, by
+//   Newton's method (shooting) from the simulated orbit, trying the whole numbers of samples
+//   near the simulated period; its Floquet multipliers (the eigenvalues of dF^N/ds) give its
+//   stability. A sampled loop's orbit need not close after a whole number of samples (it can be
+//   quasi-periodic); then no exact orbit is reported, and why.
+#pragma once
+
+#include "loopsmith/analysis/limit_cycle.hpp"
+#include "loopsmith/io/compensator_file.hpp"
+
+namespace loopsmith::analysis {
+
+struct CycleSimOptions {
+  double sample_rate_hz = 120.0;  ///< the loop's rate. Unit: [Hz]
+  double settle_periods = 60.0;   ///< periods of the predicted cycle to settle (at least 300 s)
+  double measure_periods = 10.0;  ///< periods over which the settled cycle is measured
+};
+
+/// The settled oscillation from the predicted cycle (found = false: it came to rest).
+ExactCycle simulate_cycle(const io::Compensator& compensator, const lti::TransferFunction& plant, const Nonlinearity& element,
+                          const LimitCycle& predicted, const CycleSimOptions& options);
+
+/// The periodic orbit by shooting, seeded from the simulation.
+ExactCycle exact_cycle(const io::Compensator& compensator, const lti::TransferFunction& plant, const Nonlinearity& element,
+                       const LimitCycle& predicted, const CycleSimOptions& options);
+
+}  // namespace loopsmith::analysis

@@ -1,0 +1,77 @@
+// Limit cycles predicted by the describing function (seed 000, section 4, step 1; Fig. 8):
+// the solutions (A, w) of
+//   1 + N(A) L(jw) = 0
+// for a loop L (compensator times plant, continuous, or sampled in the w-plane) and an element N.
+// Found from a scan of both curves on the Nichols plane (L(jw) over w, -1/N(A) over A), every
+// crossing refined by Newton's method in (ln A, ln w) to a residual under 1e-12, and judged by
+// the Loeb criterion: writing 1 + N L = U + jV, the cycle is stable when
+//   dU/dA dV/dw - dU/dw dV/dA > 0.
+// (The sign is the one under which a relay around K/(s(s+1)(s+2)) has its classic stable cycle.)
+#pragma once
+
+#include <complex>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "loopsmith/analysis/nonlinearity.hpp"
+#include "loopsmith/lti/polynomial.hpp"
+#include "loopsmith/lti/transfer_function.hpp"
+
+namespace loopsmith::analysis {
+
+/// A loop evaluated on the frequency axis: num/den in s (T = 0) or in the w-plane (T > 0).
+struct LoopFunction {
+  lti::Polynomial num, den;
+  double sample_time_s = 0.0;
+  std::complex<double> at(double w) const;
+  /// dL/dw
+  std::complex<double> d_dw(double w) const;
+  /// The highest frequency on the axis: infinity, or Nyquist when sampled.
+  double w_end() const;
+};
+
+/// Gc P, continuous; or sampled at T (Tustin compensator, ZOH plant) when T > 0.
+LoopFunction make_loop(const lti::TransferFunction& compensator, const lti::TransferFunction& plant, double sample_time_s);
+
+struct ExactCycle {
+  bool found = false;
+  double amplitude_rad = 0.0;        ///< half the peak-to-peak of the element input. Unit: [rad]
+  double joint_amplitude_rad = 0.0;  ///< ... of the element output (the joint). Unit: [rad]
+  double w_rad_s = 0.0;              ///< 2 pi / period. Unit: [rad/s]
+  bool stable = false;               ///< all Floquet multipliers inside the unit circle
+  double max_multiplier = 0.0;       ///< the largest |Floquet multiplier|
+  int period_samples = 0;
+  std::string note;                  ///< why not found, when so
+};
+
+struct LimitCycle {
+  double amplitude_rad = 0.0;        ///< A at the element input. Unit: [rad]
+  double joint_amplitude_rad = 0.0;  ///< the output's amplitude (the joint). Unit: [rad]
+  double w_rad_s = 0.0;              ///< Unit: [rad/s]
+  bool stable = false;               ///< Loeb
+  double residual = 0.0;             ///< |1 + N(A) L(jw)| at the solution
+  double loeb = 0.0;                 ///< the Loeb expression (stable when > 0)
+  std::optional<ExactCycle> exact;      ///< the true periodic orbit (--exact)
+  std::optional<ExactCycle> simulated;  ///< the settled oscillation of a time simulation (--simulate)
+};
+
+struct LimitCycleOptions {
+  double w_min_rad_s = 1e-3;
+  double w_max_rad_s = 1e3;  ///< clipped below Nyquist when sampled
+  int w_points = 1200;
+  int a_points = 300;
+  double a_span = 1e4;  ///< A from the element's threshold to this many times it
+};
+
+struct LimitCycleResult {
+  std::vector<LimitCycle> cycles;  ///< by increasing amplitude
+  /// Without a crossing: the closest the curves come, in dB at equal phase, and where.
+  double closest_approach_db = 0.0;
+  double closest_w_rad_s = 0.0;
+  double closest_amplitude_rad = 0.0;
+};
+
+LimitCycleResult find_limit_cycles(const Nonlinearity& element, const LoopFunction& loop, const LimitCycleOptions& options);
+
+}  // namespace loopsmith::analysis

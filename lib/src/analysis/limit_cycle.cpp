@@ -1,0 +1,216 @@
+#include "loopsmith/analysis/limit_cycle.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numbers>
+
+#include "loopsmith/lti/discretize.hpp"
+
+namespace loopsmith::analysis {
+
+namespace {
+using C = std::complex<double>;
+constexpr double kPi = std::numbers::pi;
+constexpr double kDeg = 180.0 / kPi;
+}  // namespace
+
+C LoopFunction::at(double w) const {
+  const C lam(0.0, sample_time_s > 0.0 ? std::tan(0.5 * w * sample_time_s) : w);
+  return num(lam) / den(lam);
+}
+
+C LoopFunction::d_dw(double w) const {
+  const double T = sample_time_s;
+  const C lam(0.0, T > 0.0 ? std::tan(0.5 * w * T) : w);
+  const C n = num(lam), d = den(lam);
+  const C dl = (num.derivative()(lam) * d - n * den.derivative()(lam)) / (d * d);  // dL/dlambda
+  const double dy = T > 0.0 ? 0.5 * T / std::pow(std::cos(0.5 * w * T), 2) : 1.0;  // dy/dw
+  return dl * C(0.0, dy);
+}
+
+double LoopFunction::w_end() const {
+  return sample_time_s > 0.0 ? kPi / sample_time_s : std::numeric_limits<double>::infinity();
+}
+
+LoopFunction make_loop(const lti::TransferFunction& comp, const lti::TransferFunction& plant, double T) {
+  if (T > 0.0) {
+    const auto l = lti::series(lti::tustin_w_plane(comp, T), lti::zoh_w_plane(plant, T));
+    return {l.num(), l.den(), T};
+  }
+  const auto l = lti::series(comp, plant);
+  return {l.num(), l.den(), 0.0};
+}
+
+namespace {
+
+struct Point {
+  double phase;  // deg, unwrapped along its curve
+  double gain;   // dB
+  double param;  // w or A
+};
+
+std::vector<Point> unwrap(std::vector<Point> p) {
+  for (std::size_t i = 1; i < p.size(); ++i) {
+    double d = p[i].phase - p[i - 1].phase;
+    d -= 360.0 * std::round(d / 360.0);
+    p[i].phase = p[i - 1].phase + d;
+  }
+  return p;
+}
+
+// Intersection of segments (a0, a1) and (b0, b1) in the plane: the fractions along each.
+bool intersect(const Point& a0, const Point& a1, const Point& b0, const Point& b1, double shift, double* ta, double* tb) {
+  const double ax = a1.phase - a0.phase, ay = a1.gain - a0.gain;
+  const double bx = b1.phase - b0.phase, by = b1.gain - b0.gain;
+  const double den = ax * by - ay * bx;
+  if (den == 0.0) return false;
+  const double cx = (b0.phase + shift) - a0.phase, cy = b0.gain - a0.gain;
+  const double s = (cx * by - cy * bx) / den;
+  const double t = (cx * ay - cy * ax) / den;
+  if (s < 0.0 || s > 1.0 || t < 0.0 || t > 1.0) return false;
+  *ta = s;
+  *tb = t;
+  return true;
+}
+
+C df(const Nonlinearity& e, double A) { return describing_function(e, A); }
+
+}  // namespace
+
+LimitCycleResult find_limit_cycles(const Nonlinearity& e, const LoopFunction& L, const LimitCycleOptions& opt) {
+  LimitCycleResult res;
+  // The loop's curve.
+  const double w_hi = std::min(opt.w_max_rad_s, 0.9999 * L.w_end());
+  std::vector<Point> lc;
+  lc.reserve(static_cast<std::size_t>(opt.w_points));
+  for (int i = 0; i < opt.w_points; ++i) {
+    const double w = opt.w_min_rad_s * std::pow(w_hi / opt.w_min_rad_s, static_cast<double>(i) / (opt.w_points - 1));
+    const C l = L.at(w);
+    lc.push_back({std::arg(l) * kDeg, 20.0 * std::log10(std::abs(l)), w});
+  }
+  lc = unwrap(std::move(lc));
+  // The critical locus -1/N(A).
+  // A from just above the element's threshold over a_span; an element without a threshold
+  // (relay, saturation) gets sixteen decades around 1.
+  const bool has_threshold = e.threshold() > 0.0;
+  const double a0 = has_threshold ? e.threshold() * (1.0 + 1e-7) : 1e-8;
+  const double span = has_threshold ? opt.a_span : 1e16;
+  const int a_points = has_threshold ? opt.a_points : 4 * opt.a_points;
+  std::vector<Point> cc;
+  for (int i = 0; i < a_points; ++i) {
+    const double A = a0 * std::pow(span, static_cast<double>(i) / (a_points - 1));
+    const C n = df(e, A);
+    if (std::abs(n) == 0.0) continue;
+    const C c = -1.0 / n;
+    cc.push_back({std::arg(c) * kDeg, 20.0 * std::log10(std::abs(c)), A});
+  }
+  cc = unwrap(std::move(cc));
+  if (cc.size() < 2) return res;
+
+  // Candidate crossings, with the critical locus shifted by whole turns over the loop's phases.
+  double lmin = 1e300, lmax = -1e300, cmin = 1e300, cmax = -1e300;
+  for (const auto& p : lc) lmin = std::min(lmin, p.phase), lmax = std::max(lmax, p.phase);
+  for (const auto& p : cc) cmin = std::min(cmin, p.phase), cmax = std::max(cmax, p.phase);
+  std::vector<std::pair<double, double>> seeds;  // (A, w)
+  const int k0 = static_cast<int>(std::floor((lmin - cmax) / 360.0)), k1 = static_cast<int>(std::ceil((lmax - cmin) / 360.0));
+  for (int k = k0; k <= k1; ++k) {
+    const double shift = 360.0 * k;
+    for (std::size_t j = 0; j + 1 < cc.size(); ++j) {
+      const double plo = std::min(cc[j].phase, cc[j + 1].phase) + shift, phi = std::max(cc[j].phase, cc[j + 1].phase) + shift;
+      const double glo = std::min(cc[j].gain, cc[j + 1].gain), ghi = std::max(cc[j].gain, cc[j + 1].gain);
+      for (std::size_t i = 0; i + 1 < lc.size(); ++i) {
+        if (std::max(lc[i].phase, lc[i + 1].phase) < plo || std::min(lc[i].phase, lc[i + 1].phase) > phi) continue;
+        if (std::max(lc[i].gain, lc[i + 1].gain) < glo || std::min(lc[i].gain, lc[i + 1].gain) > ghi) continue;
+        double ta = 0, tb = 0;
+        if (intersect(lc[i], lc[i + 1], cc[j], cc[j + 1], shift, &ta, &tb)) {
+          const double w = lc[i].param * std::pow(lc[i + 1].param / lc[i].param, ta);
+          const double A = cc[j].param * std::pow(cc[j + 1].param / cc[j].param, tb);
+          seeds.emplace_back(A, w);
+        }
+      }
+    }
+  }
+  // Newton in (ln A, ln w) on R = 1 + N(A) L(jw).
+  for (auto [A, w] : seeds) {
+    bool ok = false;
+    for (int it = 0; it < 60; ++it) {
+      const C n = df(e, A);
+      const C l = L.at(w);
+      const C r = 1.0 + n * l;
+      const double h = 1e-6 * A;
+      const double Ah = std::max(A - h, a0);
+      const C dn = (df(e, A + h) - df(e, Ah)) / (A + h - Ah);
+      const C ra = A * dn * l;           // dR / d ln A
+      const C rw = w * n * L.d_dw(w);    // dR / d ln w
+      const double det = ra.real() * rw.imag() - ra.imag() * rw.real();
+      if (det == 0.0 || !std::isfinite(det)) break;
+      const double da = (r.real() * rw.imag() - r.imag() * rw.real()) / det;
+      const double dw = (ra.real() * r.imag() - ra.imag() * r.real()) / det;
+      const double step = std::min(1.0, 0.5 / std::max(std::abs(da), std::abs(dw)));  // damp large steps
+      A = std::max(A * std::exp(-step * da), a0);
+      w = w * std::exp(-step * dw);
+      if (!(w > 0.0 && w < L.w_end())) break;
+      if (std::abs(1.0 + df(e, A) * L.at(w)) < 1e-13) {
+        ok = true;
+        break;
+      }
+    }
+    const double resid = std::abs(1.0 + df(e, A) * L.at(w));
+    if (!ok && !(resid < 1e-12)) continue;
+    bool dup = false;
+    for (const auto& c : res.cycles)
+      if (std::abs(c.amplitude_rad - A) < 1e-7 * A && std::abs(c.w_rad_s - w) < 1e-7 * w) dup = true;
+    if (dup) continue;
+    LimitCycle c;
+    c.amplitude_rad = A;
+    c.w_rad_s = w;
+    c.residual = resid;
+    c.joint_amplitude_rad = e.output_amplitude(A);
+    const C n = df(e, A);
+    const C l = L.at(w);
+    const double h = 1e-6 * A;
+    const C dn = (df(e, A + h) - df(e, std::max(A - h, a0))) / (A + h - std::max(A - h, a0));
+    const C ra = dn * l, rw = n * L.d_dw(w);
+    c.loeb = ra.real() * rw.imag() - rw.real() * ra.imag();
+    c.stable = c.loeb > 0.0;
+    res.cycles.push_back(c);
+  }
+  std::sort(res.cycles.begin(), res.cycles.end(), [](const auto& a, const auto& b) { return a.amplitude_rad < b.amplitude_rad; });
+
+  if (res.cycles.empty()) {
+    // Closest approach: the gain gap where the phases match, looked for both ways (along the
+    // critical locus at each loop phase, and along the loop at each critical phase).
+    double best = std::numeric_limits<double>::infinity();
+    auto consider = [&](double gap, double w, double A) {
+      if (std::abs(gap) < std::abs(best)) {
+        best = gap;
+        res.closest_w_rad_s = w;
+        res.closest_amplitude_rad = A;
+      }
+    };
+    for (int k = k0; k <= k1; ++k) {
+      const double sh = 360.0 * k;
+      for (const auto& p : lc)
+        for (std::size_t j = 0; j + 1 < cc.size(); ++j) {
+          const double a = cc[j].phase + sh, b = cc[j + 1].phase + sh;
+          if ((p.phase - a) * (p.phase - b) > 0.0 || a == b) continue;
+          const double t = (p.phase - a) / (b - a);
+          consider(p.gain - (cc[j].gain + t * (cc[j + 1].gain - cc[j].gain)), p.param,
+                   cc[j].param * std::pow(cc[j + 1].param / cc[j].param, t));
+        }
+      for (const auto& q : cc)
+        for (std::size_t i = 0; i + 1 < lc.size(); ++i) {
+          const double a = lc[i].phase, b = lc[i + 1].phase, ph = q.phase + sh;
+          if ((ph - a) * (ph - b) > 0.0 || a == b) continue;
+          const double t = (ph - a) / (b - a);
+          consider(lc[i].gain + t * (lc[i + 1].gain - lc[i].gain) - q.gain,
+                   lc[i].param * std::pow(lc[i + 1].param / lc[i].param, t), q.param);
+        }
+    }
+    res.closest_approach_db = best;
+  }
+  return res;
+}
+
+}  // namespace loopsmith::analysis

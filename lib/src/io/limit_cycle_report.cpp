@@ -1,0 +1,140 @@
+#include "loopsmith/io/limit_cycle_report.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+#include <numbers>
+
+#include "loopsmith/io/svg.hpp"
+
+namespace loopsmith::io {
+
+namespace {
+constexpr double kCount = 2.0 * std::numbers::pi / 4096.0;  // one resolver count [rad]
+std::string jnum(double v) { return std::isfinite(v) ? fmt::format("{}", v) : "null"; }
+
+std::string cycle_json(const analysis::ExactCycle& e, double) {
+  if (!e.found) return fmt::format("{{\"found\": false, \"note\": {}}}", nlohmann::json(e.note).dump());
+  return fmt::format(
+      "{{\"found\": true, \"amplitude_rad\": {}, \"joint_amplitude_rad\": {}, \"w_rad_s\": {}, \"period_s\": {}, "
+      "\"stable\": {}, \"max_floquet_multiplier\": {}, \"period_samples\": {}, \"note\": {}}}",
+      jnum(e.amplitude_rad), jnum(e.joint_amplitude_rad), jnum(e.w_rad_s), jnum(2 * std::numbers::pi / e.w_rad_s),
+      e.stable ? "true" : "false", jnum(e.max_multiplier), e.period_samples, nlohmann::json(e.note).dump());
+}
+}  // namespace
+
+std::string limit_cycle_table(const std::vector<LimitCycleCase>& cases, bool exact, bool simulated) {
+  std::size_t wn = 5;
+  for (const auto& c : cases) wn = std::max(wn, std::min<std::size_t>(c.plant.size(), 30));
+  std::string out = fmt::format("{:<{}}  {:>6}  {:>9}  {:>10}  {:>8}  {:>9}  {:>8}  {:>9}  {:<8}", "plant", wn, "ratio",
+                                "A_mrad", "joint_mrad", "joint_ct", "w_rad/s", "f_Hz", "period_s", "stable");
+  if (exact) out += fmt::format("  {:>11}  {:>11}  {:<12}", "exact_A_mrad", "exact_w", "exact_stable");
+  if (simulated) out += fmt::format("  {:>9}  {:>9}", "sim_A_mrad", "sim_w");
+  out += "\n";
+  for (const auto& c : cases) {
+    const std::string ratio = c.ratio > 0 ? fmt::format("{:g}", c.ratio) : "-";
+    if (c.result.cycles.empty()) {
+      out += fmt::format("{:<{}}  {:>6}  no limit cycle: the curves come within {:.2f} dB (at {:.4g} rad/s, A = {:.4g} mrad)\n",
+                         c.plant, wn, ratio, c.result.closest_approach_db, c.result.closest_w_rad_s,
+                         c.result.closest_amplitude_rad * 1e3);
+      continue;
+    }
+    for (const auto& y : c.result.cycles) {
+      out += fmt::format("{:<{}}  {:>6}  {:>9.4f}  {:>10.4f}  {:>8.2f}  {:>9.4f}  {:>8.4f}  {:>9.3f}  {:<8}", c.plant, wn, ratio,
+                         y.amplitude_rad * 1e3, y.joint_amplitude_rad * 1e3, y.joint_amplitude_rad / kCount, y.w_rad_s,
+                         y.w_rad_s / (2 * std::numbers::pi), 2 * std::numbers::pi / y.w_rad_s, y.stable ? "yes" : "no");
+      if (exact) {
+        if (y.exact && y.exact->found)
+          out += fmt::format("  {:>11.4f}  {:>11.4f}  {:<12}", y.exact->amplitude_rad * 1e3, y.exact->w_rad_s,
+                             y.exact->stable ? "yes" : fmt::format("no (|m|={:.3g})", y.exact->max_multiplier));
+        else
+          out += fmt::format("  {:>11}  {:>11}  {:<12}", "-", "-", "not found");
+      }
+      if (simulated) {
+        if (y.simulated && y.simulated->found)
+          out += fmt::format("  {:>9.4f}  {:>9.4f}", y.simulated->amplitude_rad * 1e3, y.simulated->w_rad_s);
+        else
+          out += fmt::format("  {:>9}  {:>9}", "rest", "-");
+      }
+      out += "\n";
+    }
+  }
+  return out;
+}
+
+std::string limit_cycle_json(const std::vector<LimitCycleCase>& cases, double fs) {
+  std::string out = fmt::format("{{\n  \"sample_rate_hz\": {},\n  \"cases\": [", fs > 0 ? jnum(fs) : "null");
+  for (std::size_t i = 0; i < cases.size(); ++i) {
+    const auto& c = cases[i];
+    out += fmt::format("{}\n    {{\"plant\": {}, \"ratio\": {}, \"nonlinearity\": {}, \"limit_cycles\": [", i ? "," : "",
+                       nlohmann::json(c.plant).dump(), c.ratio > 0 ? jnum(c.ratio) : "null", nlohmann::json(c.element).dump());
+    for (std::size_t k = 0; k < c.result.cycles.size(); ++k) {
+      const auto& y = c.result.cycles[k];
+      out += fmt::format(
+          "{}\n      {{\"amplitude_rad\": {}, \"joint_amplitude_rad\": {}, \"joint_amplitude_counts\": {}, \"w_rad_s\": {}, "
+          "\"frequency_hz\": {}, \"period_s\": {}, \"stable\": {}, \"residual\": {}, \"exact\": {}, \"simulated\": {}}}",
+          k ? "," : "", jnum(y.amplitude_rad), jnum(y.joint_amplitude_rad), jnum(y.joint_amplitude_rad / kCount),
+          jnum(y.w_rad_s), jnum(y.w_rad_s / (2 * std::numbers::pi)), jnum(2 * std::numbers::pi / y.w_rad_s),
+          y.stable ? "true" : "false", jnum(y.residual), y.exact ? cycle_json(*y.exact, fs) : "null",
+          y.simulated ? cycle_json(*y.simulated, fs) : "null");
+    }
+    out += c.result.cycles.empty() ? "]" : "\n    ]";
+    if (c.result.cycles.empty())
+      out += fmt::format(", \"closest_approach_db\": {}, \"closest_w_rad_s\": {}", jnum(c.result.closest_approach_db),
+                         jnum(c.result.closest_w_rad_s));
+    out += "}";
+  }
+  out += cases.empty() ? "]\n}\n" : "\n  ]\n}\n";
+  return out;
+}
+
+std::string limit_cycle_svg(const std::vector<NicholsCurve>& loops, const std::vector<NicholsCurve>& critical,
+                            const std::vector<LimitCycleCase>& cases, const std::string& title) {
+  PlotAxis x{-300.0, -60.0, false, "open-loop phase (deg)", {}};
+  for (double v = -300.0; v <= -60.0; v += 30.0) x.ticks.push_back(v);
+  PlotAxis y{-40.0, 100.0, false, "open-loop gain (dB)", {}};
+  SvgPlot plot(x, y, title);
+  const LineStyle ref{"#444", 1.0, "6 4", 1.0};
+  plot.hline(0.0, ref);
+  plot.vline(-180.0, ref);
+  plot.vline(-90.0, LineStyle{"#999", 0.8, "2 3", 1.0});
+  for (std::size_t i = 0; i < critical.size(); ++i) {
+    const LineStyle st{"#7f7f7f", 1.2, i % 2 ? "5 3" : "", 0.9};
+    plot.polyline(critical[i].phase_deg, critical[i].gain_db, st);
+    // Label each -1/N curve at its low-amplitude end.
+    if (!critical[i].phase_deg.empty())
+      plot.label(critical[i].phase_deg.front() - 2.0, critical[i].gain_db.front(), critical[i].name, "end", "#555", 9);
+  }
+  for (std::size_t i = 0; i < loops.size() && i < 12; ++i)
+    plot.series(loops[i].phase_deg, loops[i].gain_db, LineStyle{palette(i), 1.8, "", 1.0}, loops[i].name);
+  // The cycles: where L(jw) meets -1/N(A).
+  std::vector<std::string> notes;
+  for (const auto& c : cases) {
+    std::size_t li = 0;
+    while (li < loops.size() && loops[li].name != c.plant) ++li;
+    for (std::size_t k = 0; k < c.result.cycles.size() && k < c.markers.size(); ++k) {
+      const auto& cyc = c.result.cycles[k];
+      const std::string col = palette(li);
+      plot.marker(c.markers[k].first, c.markers[k].second, cyc.stable ? col : "#ffffff", "", cyc.stable ? "circle" : "diamond");
+      if (li == 0)  // the first plant's cycles listed beside the chart, to keep it readable
+        notes.push_back(fmt::format("{}{:.3f} mrad @ {:.3g} rad/s{}", c.ratio > 0 ? fmt::format("r={:g}: ", c.ratio) : "",
+                                    cyc.amplitude_rad * 1e3, cyc.w_rad_s, cyc.stable ? "" : " (unstable)"));
+    }
+  }
+  int stable = 0, unstable = 0;
+  for (const auto& c : cases)
+    for (const auto& cyc : c.result.cycles) (cyc.stable ? stable : unstable)++;
+  plot.side_note("grey: -1/N(A) of each element,", "#555");
+  plot.side_note("A increasing from the label", "#555");
+  plot.side_note(fmt::format("{} stable, {} unstable cycles", stable, unstable), "#555");
+  plot.side_note("(dots: stable, diamonds: unstable)", "#555");
+  if (!notes.empty() && !loops.empty()) {
+    plot.side_note("");
+    plot.side_note(loops.front().name + ":", palette(0));
+    for (const auto& n : notes) plot.side_note("  " + n, palette(0));
+  }
+  return plot.str();
+}
+
+}  // namespace loopsmith::io
