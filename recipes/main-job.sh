@@ -5,7 +5,9 @@
 #      arms' 120 Hz, against the paper's specs (gain margin >= 20 dB, phase margin near 90 deg:
 #      >= 60 deg here);
 #   2. qft-drive: the drive bound of Eq. 2, |Gc/(1+Gc P)| 5 deg <= 1000 counts (Fig. 10);
-#   3. design-comp: Eq. 1 checked as it runs and a synthesized design beside it, and the gain
+#   3. df-limitcycle: the friction limit cycles of Fig. 8 (stick-slip through compliance,
+#      d = 1 mrad, the paper's eight stiction ratios) at 120 Hz, with the simulated true cycles;
+#   4. design-comp: Eq. 1 checked as it runs and a synthesized design beside it, and the gain
 #      file of the elbow joint written from Eq. 1.
 # Everything lands in out/main-job/ (or $1). Exit status: non-zero when a check fails.
 set -euo pipefail
@@ -38,6 +40,12 @@ cat "$out/drive.txt"
 "$bin/qft-drive" "$data/elbow_plants.toml" -c "$data/eq1_compensator.toml" --theta-max 5deg --limit 1000 \
   --mu 3 --delta 6 --effort-bound --qft-svg "$out/qft.svg" -o "$out/qft.txt" || status=$?
 echo
+echo "== Friction limit cycles, d = 1 mrad, at 120 Hz: prediction and simulation (df-limitcycle)"
+"$bin/df-limitcycle" "$data/elbow_plants.toml" -c "$data/eq1_compensator.toml" --coulomb-deflection 0.001 \
+  --sample-rate 120 --simulate --svg "$out/limit_cycles.svg" -o "$out/limit_cycles.txt" || status=$?
+head -n 9 "$out/limit_cycles.txt"
+echo "   ... (all four plants in $out/limit_cycles.txt)"
+echo
 echo "== A synthesized design beside Eq. 1 (design-comp, widest worst-case crossover)"
 "$bin/design-comp" "$data/elbow_plants.toml" --baseline "$data/eq1_compensator.toml" --sample-rate 120 \
   --json -o "$out/synthesized_gains.toml" --joint elbow > "$out/design.json" || status=$?
@@ -48,7 +56,8 @@ echo "== The elbow's gain file from Eq. 1 (design-comp --from)"
 "$bin/design-comp" "$data/elbow_plants.toml" --from "$data/eq1_compensator.toml" --sample-rate 120 \
   -o "$out/gains.toml" --joint elbow | tail -n 9 || status=$?
 echo
-echo "main-job: results in $out: nichols.svg, nichols_120hz.svg, drive.svg, qft.svg, margins*.txt,"
-echo "          drive.txt, qft.txt, design.json, gains.toml (Eq. 1), synthesized_gains.toml"
+echo "main-job: results in $out: nichols.svg, nichols_120hz.svg, drive.svg, qft.svg, limit_cycles.svg,"
+echo "          margins*.txt, drive.txt, qft.txt, limit_cycles.txt, design.json, gains.toml (Eq. 1),"
+echo "          synthesized_gains.toml"
 if ((status != 0)); then echo "main-job: a check FAILED" >&2; fi
 exit $status
