@@ -2,6 +2,7 @@
 # construction, never includes core.
 add_library(loopsmith_runtime
   src/runtime/biquad.cpp
+  src/runtime/servo_comp.cpp
 )
 add_library(loopsmith::runtime ALIAS loopsmith_runtime)
 set_target_properties(loopsmith_runtime PROPERTIES EXPORT_NAME runtime OUTPUT_NAME loopsmith_runtime

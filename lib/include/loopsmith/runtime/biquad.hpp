@@ -30,6 +30,11 @@ class Biquad {
     s2_ = c_.b2 * u - c_.a2 * y;
     s1_ = c_.b1 * u - c_.a1 * y + s2_;
   }
+  /// Sets the two states directly (the next output is b0 u + s1).
+  void set_state(double s1, double s2) noexcept {
+    s1_ = s1;
+    s2_ = s2;
+  }
   const BiquadCoefficients& coefficients() const noexcept { return c_; }
   std::array<double, 2> state() const noexcept { return {s1_, s2_}; }
 

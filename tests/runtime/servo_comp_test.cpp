@@ -1,0 +1,196 @@
+#include "loopsmith/runtime/servo_comp.hpp"
+
+#include <Eigen/Dense>
+#include <atomic>
+#include <catch2/catch.hpp>
+#include <cmath>
+#include <cstdlib>
+#include <new>
+#include <numbers>
+#include <random>
+
+#include "loopsmith/design/discrete_compensator.hpp"
+#include "loopsmith/io/compensator_file.hpp"
+#include "test_util.hpp"
+
+// Every allocation in this test binary is counted, to prove step() makes none.
+namespace {
+std::atomic<long> g_allocations{0};
+}
+void* operator new(std::size_t n) {
+  ++g_allocations;
+  if (void* p = std::malloc(n ? n : 1)) return p;
+  throw std::bad_alloc();
+}
+void* operator new[](std::size_t n) {
+  ++g_allocations;
+  if (void* p = std::malloc(n ? n : 1)) return p;
+  throw std::bad_alloc();
+}
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete[](void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
+
+using namespace loopsmith;
+
+namespace {
+constexpr double kT = 1.0 / 120.0;
+design::DiscreteCompensator eq1_discrete() {
+  return design::discretize(io::read_compensator(test::data_path("titan2/eq1_compensator.toml")), kT, {});
+}
+runtime::ServoCompConfig unlimited(const design::DiscreteCompensator& d) {
+  return design::to_servo_config(d, 1e30, 1e30, 1.0);  // no clamp, no saturation, no reduction
+}
+}  // namespace
+
+TEST_CASE("ServoComp: its steady sinusoidal response is the design's discrete response (1e-9)") {
+  const auto d = eq1_discrete();
+  runtime::ServoComp s(unlimited(d));
+  for (double w : {0.3, 2.0, 20.0}) {
+    s.reset();
+    // Run long enough for the 0.06 rad/s lag (16 s) to die out, then fit a sin + b cos + c.
+    const int settle = static_cast<int>(1200.0 / kT), fit = 24000;
+    Eigen::MatrixXd A(fit, 3);
+    Eigen::VectorXd y(fit);
+    for (int k = 0; k < settle + fit; ++k) {
+      const double e = std::sin(w * k * kT);
+      const auto out = s.step(e, 0.0);
+      if (k >= settle) {
+        const int i = k - settle;
+        A(i, 0) = std::sin(w * k * kT);
+        A(i, 1) = std::cos(w * k * kT);
+        A(i, 2) = 1.0;
+        y(i) = out.command_counts;
+      }
+    }
+    const Eigen::Vector3d c = A.colPivHouseholderQr().solve(y);
+    const std::complex<double> measured(c(0), c(1));  // u = Re{H} sin + Im{H} cos for e = sin
+    const std::complex<double> h = d.at(w);
+    INFO("w = " << w << " measured " << measured << " design " << h);
+    CHECK(std::abs(measured - h) <= 1e-9 * std::abs(h));
+  }
+}
+
+TEST_CASE("ServoComp: the integral path, its clamp and its reduction at a sign change, step by step") {
+  runtime::ServoCompConfig cfg;
+  cfg.sample_time_s = 0.01;
+  cfg.n_sections = 0;  // integral path alone
+  cfg.ki = 100.0;
+  cfg.integral_limit_counts = 5.0;
+  cfg.integral_sign_change_factor = 0.0;
+  cfg.output_limit_counts = 1000.0;
+  runtime::ServoComp s(cfg);
+  // e = 1: I += 100 * 0.01 * (1 + 0)/2 = 0.5 first, then 1 a step.
+  auto o = s.step(1.0, 0.0);
+  CHECK(o.integral_counts == Approx(0.5));
+  o = s.step(1.0, 0.0);
+  CHECK(o.integral_counts == Approx(1.5));
+  for (int k = 0; k < 10; ++k) o = s.step(1.0, 0.0);
+  CHECK(o.integral_counts == 5.0);
+  CHECK(o.status == runtime::ServoStatus::kIntegralClamped);
+  // The error changes sign: the integral is cleared at once, then integrates (-1 + 1)/2 = 0.
+  o = s.step(-1.0, 0.0);
+  CHECK(o.integral_counts == Approx(0.0).margin(1e-15));
+  o = s.step(-1.0, 0.0);
+  CHECK(o.integral_counts == Approx(-1.0));
+  // With a factor of one half instead.
+  cfg.integral_sign_change_factor = 0.5;
+  runtime::ServoComp h(cfg);
+  for (int k = 0; k < 3; ++k) h.step(1.0, 0.0);  // 0.5, 1.5, 2.5
+  CHECK(h.step(-1.0, 0.0).integral_counts == Approx(2.5 * 0.5 + 0.0));
+}
+
+TEST_CASE("ServoComp: the command saturates at the output limit") {
+  auto cfg = design::to_servo_config(eq1_discrete(), 1000.0, 500.0, 0.0);
+  runtime::ServoComp s(cfg);
+  // A held error of 0.5 rad: the lead-lag part climbs toward 10000 counts/rad x 0.5 rad.
+  runtime::ServoOutput o;
+  for (int k = 0; k < 120 * 60; ++k) o = s.step(0.5, 0.0);
+  CHECK(o.command_counts == 1000.0);
+  CHECK(o.status == runtime::ServoStatus::kSaturated);
+  for (int k = 0; k < 120 * 60; ++k) o = s.step(-0.5, 0.0);
+  CHECK(o.command_counts == -1000.0);
+}
+
+TEST_CASE("ServoComp: a bad measurement gives the safe output in the same step and latches") {
+  runtime::ServoComp s(design::to_servo_config(eq1_discrete(), 2047.0, 1000.0, 0.0), {-1.0, 1.0});
+  CHECK(s.step(0.01, 0.0).command_counts != 0.0);
+  auto o = s.step(0.01, std::nan(""));
+  CHECK(o.command_counts == 0.0);
+  CHECK(o.status == runtime::ServoStatus::kFault);
+  CHECK(s.fault() == runtime::ServoFault::kNonFiniteMeasurement);
+  o = s.step(0.01, 0.0);  // a good measurement does not clear it
+  CHECK(o.command_counts == 0.0);
+  CHECK(s.faulted());
+  s.reset();
+  CHECK_FALSE(s.faulted());
+  CHECK(s.step(0.01, 0.0).command_counts != 0.0);
+  CHECK(s.step(0.0, 1.5).status == runtime::ServoStatus::kFault);  // out of range
+  CHECK(s.fault() == runtime::ServoFault::kMeasurementOutOfRange);
+  s.reset();
+  CHECK(s.step(std::numeric_limits<double>::infinity(), 0.0).status == runtime::ServoStatus::kFault);
+}
+
+TEST_CASE("ServoComp: switching gains is bumpless") {
+  const auto d = eq1_discrete();
+  auto a = design::to_servo_config(d, 2047.0, 2000.0, 1.0);
+  auto b = a;
+  for (auto& c : b.sections) c.b0 *= 2.0, c.b1 *= 2.0, c.b2 *= 2.0;  // twice the gain
+  b.ki = 200.0;
+  runtime::ServoComp s(a);
+  double u = 0.0;
+  for (int k = 0; k < 600; ++k) u = s.step(0.01, 0.0).command_counts;  // a steady error of 10 mrad
+  REQUIRE(s.switch_gains(b));
+  const double after = s.step(0.01, 0.0).command_counts;
+  // Without the bumpless transfer the command would jump by the lead-lag part, about 100 counts.
+  CHECK(std::abs(after - u) < 0.5);
+  runtime::ServoComp naive(b);
+  double un = 0.0;
+  for (int k = 0; k < 600; ++k) un = naive.step(0.01, 0.0).command_counts;
+  CHECK(std::abs(un - u) > 50.0);
+}
+
+TEST_CASE("ServoComp: step() allocates nothing over a million steps") {
+  runtime::ServoComp s(design::to_servo_config(eq1_discrete(), 2047.0, 1000.0, 0.0));
+  std::mt19937 rng(1);
+  std::uniform_real_distribution<double> u(-0.01, 0.01);
+  std::vector<double> meas(1000);
+  for (auto& m : meas) m = u(rng);
+  const long before = g_allocations.load();
+  double acc = 0.0;
+  for (int k = 0; k < 1000000; ++k) acc += s.step(0.001, meas[static_cast<std::size_t>(k % 1000)]).command_counts;
+  const long after = g_allocations.load();
+  CHECK(after == before);
+  CHECK(std::isfinite(acc));
+}
+
+TEST_CASE("SecondOrderLag: unit DC gain, -3 dB at its bandwidth") {
+  runtime::SecondOrderLag f(4.0, 120.0);
+  const auto& c = f.coefficients();
+  auto H = [&](double w) {
+    const std::complex<double> q = std::polar(1.0, -w / 120.0);
+    return (c.b0 + c.b1 * q + c.b2 * q * q) / (1.0 + c.a1 * q + c.a2 * q * q);
+  };
+  CHECK(std::abs(H(0.0)) == Approx(1.0).epsilon(1e-12));
+  CHECK(20.0 * std::log10(std::abs(H(2.0 * std::numbers::pi * 4.0))) == Approx(-3.0103).epsilon(1e-4));
+  f.reset(2.0);
+  CHECK(f.step(2.0) == Approx(2.0));
+}
+
+TEST_CASE("calibrate: least-squares scale and bias of a sensor channel") {
+  std::mt19937 rng(3);
+  std::normal_distribution<double> noise(0.0, 0.01);
+  std::vector<double> known, meas;
+  for (int i = 0; i < 50; ++i) {
+    known.push_back(-10.0 + 0.4 * i);
+    meas.push_back(1.02 * known.back() + 0.7 + noise(rng));
+  }
+  const auto c = runtime::calibrate(known.data(), meas.data(), 50);
+  CHECK(c.ok);
+  CHECK(c.scale == Approx(1.02).epsilon(1e-3));
+  CHECK(c.bias == Approx(0.7).epsilon(1e-2));
+  CHECK(c.rms_residual < 0.02);
+  const double same[] = {1.0, 1.0, 1.0};
+  CHECK_FALSE(runtime::calibrate(same, same, 3).ok);
+}
