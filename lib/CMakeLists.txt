@@ -3,6 +3,7 @@
 add_library(loopsmith_runtime
   src/runtime/biquad.cpp
   src/runtime/servo_comp.cpp
+  src/runtime/executive.cpp
 )
 add_library(loopsmith::runtime ALIAS loopsmith_runtime)
 set_target_properties(loopsmith_runtime PROPERTIES EXPORT_NAME runtime OUTPUT_NAME loopsmith_runtime
@@ -36,6 +37,7 @@ add_library(loopsmith_core
   src/analysis/cycle_simulation.cpp
   src/design/discrete_compensator.cpp
   src/design/synthesis.cpp
+  src/sim/joint_sim.cpp
   src/io/nichols_report.cpp
   src/io/drive_report.cpp
   src/io/limit_cycle_report.cpp

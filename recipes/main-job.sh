@@ -8,7 +8,8 @@
 #   3. df-limitcycle: the friction limit cycles of Fig. 8 (stick-slip through compliance,
 #      d = 1 mrad, the paper's eight stiction ratios) at 120 Hz, with the simulated true cycles;
 #   4. design-comp: Eq. 1 checked as it runs and a synthesized design beside it, and the gain
-#      file of the elbow joint written from Eq. 1.
+#      file of the elbow joint written from Eq. 1;
+#   5. servo-run: that gain file run in simulation on each plant, a 5 deg step with friction.
 # Everything lands in out/main-job/ (or $1). Exit status: non-zero when a check fails.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -55,6 +56,17 @@ echo
 echo "== The elbow's gain file from Eq. 1 (design-comp --from)"
 "$bin/design-comp" "$data/elbow_plants.toml" --from "$data/eq1_compensator.toml" --sample-rate 120 \
   -o "$out/gains.toml" --joint elbow | tail -n 9 || status=$?
+echo
+echo "== The gain file run on each plant: a 5 deg step, simulated with friction (servo-run)"
+i=0
+while IFS= read -r name; do
+  i=$((i + 1))
+  "$bin/servo-run" "$out/gains.toml" --io sim --plant "$data/elbow_plants.toml" --plant-name "$name" \
+    --trajectory step:5deg --duration 20s --as-fast-as-possible --log "$out/run_plant$i.csv" -q || status=$?
+  awk -F, -v name="$name" 'NR > 1 { if ($3 > peak) peak = $3; last = $3; r = $2 }
+    END { printf "%-10s peak %.4f rad (%.1f %% over), final %.4f rad, reference %.4f rad\n", name, peak,
+          100 * (peak - r) / r, last, r }' "$out/run_plant$i.csv"
+done < <(sed -n 's/^name = "\(.*\)"/\1/p' "$data/elbow_plants.toml")
 echo
 echo "main-job: results in $out: nichols.svg, nichols_120hz.svg, drive.svg, qft.svg, limit_cycles.svg,"
 echo "          margins*.txt, drive.txt, qft.txt, limit_cycles.txt, design.json, gains.toml (Eq. 1),"

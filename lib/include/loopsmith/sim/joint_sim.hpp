@@ -1,0 +1,45 @@
+// A joint as the servo sees it, simulated from a plant model: the valve command (counts) drives
+// the plant P (exactly discretized under the DAC's zero-order hold, integer counts, clipped at
+// the 12-bit range), the actuator position x reaches the joint through friction with
+// compliance (stick-slip, analysis/nonlinearity.hpp; off with --no-friction), and the resolver
+// reads the joint position in counts of 2 pi / 4096 rad.
+#pragma once
+
+#include <memory>
+
+#include "loopsmith/analysis/nonlinearity.hpp"
+#include "loopsmith/lti/discretize.hpp"
+#include "loopsmith/lti/transfer_function.hpp"
+
+namespace loopsmith::sim {
+
+struct JointSimOptions {
+  double sample_time_s = 1.0 / 120.0;  ///< Unit: [s]
+  bool friction = true;
+  double coulomb_deflection_rad = 0.001;  ///< d = F_c / k. Unit: [rad]
+  double stiction_ratio = 1.5;            ///< F_s / F_c
+  bool quantize_command = true;           ///< integer DAC counts
+  double dac_limit_counts = 2048.0;       ///< Unit: [counts]
+  double resolver_count_rad = 2.0 * 3.14159265358979323846 / 4096.0;  ///< 0 disables. Unit: [rad]
+};
+
+class JointSim {
+ public:
+  JointSim(const lti::TransferFunction& plant, const JointSimOptions& options);
+  /// The resolver reading now. Unit: [rad]
+  double measure() const noexcept;
+  /// Applies the command for one sample period. Unit: [counts]
+  void apply(double command_counts) noexcept;
+  double joint_position() const noexcept { return el_.y; }
+  double actuator_position() const noexcept;
+
+ private:
+  JointSimOptions opt_;
+  lti::DiscreteStateSpace ss_;
+  Eigen::VectorXd x_;
+  Eigen::VectorXd scratch_;
+  std::unique_ptr<analysis::Nonlinearity> friction_;
+  analysis::ElementState el_;
+};
+
+}  // namespace loopsmith::sim

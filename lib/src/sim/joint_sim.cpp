@@ -1,0 +1,37 @@
+#include "loopsmith/sim/joint_sim.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace loopsmith::sim {
+
+JointSim::JointSim(const lti::TransferFunction& plant, const JointSimOptions& opt)
+    : opt_(opt), ss_(lti::zoh_state_space(plant, opt.sample_time_s)) {
+  x_ = Eigen::VectorXd::Zero(ss_.Phi.rows());
+  scratch_ = x_;
+  if (opt_.friction) friction_ = analysis::make_stick_slip(opt_.coulomb_deflection_rad, opt_.stiction_ratio);
+  el_ = {0.0, 0.0, 0};
+}
+
+double JointSim::actuator_position() const noexcept { return (ss_.C * x_)(0); }
+
+double JointSim::measure() const noexcept {
+  const double y = el_.y;
+  if (opt_.resolver_count_rad <= 0.0) return y;
+  return std::round(y / opt_.resolver_count_rad) * opt_.resolver_count_rad;
+}
+
+void JointSim::apply(double u) noexcept {
+  if (opt_.quantize_command) u = std::round(u);
+  u = std::clamp(u, -opt_.dac_limit_counts, opt_.dac_limit_counts - 1.0);
+  scratch_.noalias() = ss_.Phi * x_;
+  x_ = scratch_ + ss_.Gamma * u;
+  const double xa = actuator_position();
+  if (friction_) {
+    el_ = friction_->step(el_, xa);
+  } else {
+    el_ = {xa, xa, 0};
+  }
+}
+
+}  // namespace loopsmith::sim

@@ -1,0 +1,112 @@
+// Issue 6: Eq. 1's gain file on each Table 1 plant, friction off, tracks a 5 deg step with the
+// overshoot and settling time that the sampled linear closed loop predicts, within the
+// resolver's quantization. The prediction is independent of the runtime: the closed loop
+// T(z) = L/(1 + L) as z-polynomials, stepped by its difference equation.
+#include <catch2/catch.hpp>
+#include <cmath>
+#include <numbers>
+
+#include "loopsmith/design/discrete_compensator.hpp"
+#include "loopsmith/io/compensator_file.hpp"
+#include "loopsmith/io/plant_set.hpp"
+#include "loopsmith/lti/discretize.hpp"
+#include "loopsmith/runtime/executive.hpp"
+#include "loopsmith/sim/joint_sim.hpp"
+#include "test_util.hpp"
+
+using namespace loopsmith;
+
+namespace {
+
+struct StepFigures {
+  double peak = 0.0;
+  double settling_s = 0.0;  // last time outside +-band of the step
+};
+
+StepFigures figures(const std::vector<double>& y, double step, double T, double band) {
+  StepFigures f;
+  for (std::size_t k = 0; k < y.size(); ++k) {
+    f.peak = std::max(f.peak, y[k]);
+    if (std::abs(y[k] - step) > band) f.settling_s = static_cast<double>(k + 1) * T;
+  }
+  return f;
+}
+
+// y[k] of T(z) = N(z)/D(z) for a step at k = 0, by the difference equation in powers of 1/z.
+std::vector<double> z_step(const lti::Polynomial& num, const lti::Polynomial& den, double step, int n) {
+  const int nd = den.degree();
+  std::vector<double> a(static_cast<std::size_t>(nd) + 1), b(static_cast<std::size_t>(nd) + 1, 0.0);
+  for (int i = 0; i <= nd; ++i) a[static_cast<std::size_t>(i)] = den[nd - i] / den[nd];
+  for (int i = 0; i <= nd; ++i) b[static_cast<std::size_t>(i)] = num[nd - i] / den[nd];
+  std::vector<double> y(static_cast<std::size_t>(n), 0.0);
+  for (int k = 0; k < n; ++k) {
+    double acc = 0.0;
+    for (int i = 0; i <= nd; ++i)
+      if (k - i >= 0) acc += b[static_cast<std::size_t>(i)] * step;
+    for (int i = 1; i <= nd; ++i)
+      if (k - i >= 0) acc -= a[static_cast<std::size_t>(i)] * y[static_cast<std::size_t>(k - i)];
+    y[static_cast<std::size_t>(k)] = acc;
+  }
+  return y;
+}
+
+class Io final : public runtime::JointIo {
+ public:
+  explicit Io(sim::JointSim& j) : j_(j) {}
+  double read() noexcept override { return j_.measure(); }
+  void write(double u) noexcept override { j_.apply(u); }
+
+ private:
+  sim::JointSim& j_;
+};
+
+}  // namespace
+
+TEST_CASE("closed loop: the simulated 5 deg step has the predicted overshoot and settling time") {
+  const auto set = io::read_plant_set(test::data_path("titan2/elbow_plants.toml"));
+  const auto comp = io::read_compensator(test::data_path("titan2/eq1_compensator.toml"));
+  const double T = 1.0 / 120.0;
+  const double step = 5.0 * std::numbers::pi / 180.0;
+  const double count = 2.0 * std::numbers::pi / 4096.0;
+  const auto d = design::discretize(comp, T, {});
+  const int n = static_cast<int>(20.0 / T);
+  for (const auto& p : set.plants) {
+    INFO(p.name);
+    // Prediction: the sampled linear loop as z-polynomials. The loop's output is the plant's
+    // position sampled, one sample after the command (the runtime measures, then commands).
+    const auto Lz = lti::series(design::to_w_plane(d), lti::zoh_w_plane(p.tf, T)).to_z();
+    // y = L/(1+L) r with the measurement one step behind: y[k] measured before u[k] is applied
+    // equals the output of L r/(1 + L) delayed by nothing extra (ZOH already delays one step).
+    const auto pred = z_step(Lz.num(), Lz.den() + Lz.num(), step, n);
+    const double band = 0.05 * step;
+    const auto fp = figures(pred, step, T, band);
+    // What a reading one resolver count off would make of the settling time: the prediction
+    // entering the band widened or narrowed by a count.
+    const double t_early = figures(pred, step, T, band + count).settling_s;
+    const double t_late = figures(pred, step, T, band - count).settling_s;
+
+    sim::JointSimOptions so;
+    so.sample_time_s = T;
+    so.friction = false;
+    sim::JointSim joint(p.tf, so);
+    Io io(joint);
+    runtime::ServoComp servo(design::to_servo_config(d, 2047.0, 1000.0, 0.0));
+    runtime::Trajectory tr;
+    tr.amplitude_rad = step;
+    runtime::SpscRing<runtime::LogRecord> ring(static_cast<std::size_t>(n) + 10);
+    runtime::ExecutiveOptions eo{T, n, true};
+    runtime::Executive ex(eo);
+    const std::atomic<bool> stop{false};
+    ex.run(servo, io, tr, &ring, nullptr, stop);
+    std::vector<double> y;
+    runtime::LogRecord rec;
+    while (ring.pop(rec)) y.push_back(rec.y);
+    REQUIRE(y.size() == static_cast<std::size_t>(n));
+    const auto fs = figures(y, step, T, band);
+    CHECK(std::abs(fs.peak - fp.peak) <= 1.5 * count);  // the resolver reads in counts
+    CHECK(fs.settling_s >= t_early - 2 * T);
+    CHECK(fs.settling_s <= t_late + 2 * T);
+    CHECK((fp.peak - step) / step > 0.0);                        // the prediction overshoots ...
+    CHECK((fp.peak - step) / step < 0.15);                       // ... a little
+  }
+}
