@@ -105,16 +105,6 @@ runtime::Trajectory parse_trajectory(const std::string& spec) {
   return t;
 }
 
-class SimIo final : public runtime::JointIo {
- public:
-  explicit SimIo(sim::JointSim& j) : j_(j) {}
-  double read() noexcept override { return j_.measure(); }
-  void write(double u) noexcept override { j_.apply(u); }
-
- private:
-  sim::JointSim& j_;
-};
-
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -167,7 +157,7 @@ int main(int argc, char** argv) {
         so.coulomb_deflection_rad = io::parse_angle(o.coulomb_deflection, "--coulomb-deflection");
         so.stiction_ratio = o.stiction_ratio;
         sim::JointSim joint(plant->tf, so);
-        SimIo simio(joint);
+        sim::JointSimIo simio(joint);
         runtime::ServoComp servo(io::servo_config(*j));
 
         if (o.realtime) {

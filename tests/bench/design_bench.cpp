@@ -3,6 +3,8 @@
 // 120 Hz (target under 10 s).
 #include <benchmark/benchmark.h>
 
+#include "bench_data.hpp"
+
 #include <random>
 
 #include "loopsmith/analysis/drive.hpp"
@@ -11,18 +13,11 @@
 #include "loopsmith/io/plant_set.hpp"
 
 using namespace loopsmith;
+using bench::eq1;
+using bench::table1;
 
 namespace {
 
-io::Compensator eq1() {
-  io::Compensator c;
-  c.gain = 10000.0;
-  c.zeros_rad_s = {0.2};
-  c.poles_rad_s = {0.06, 15.0};
-  c.ki = 100.0;
-  c.tf = lti::TransferFunction::from_compensator_form(c.gain, c.zeros_rad_s, c.poles_rad_s, c.ki);
-  return c;
-}
 
 std::vector<io::Plant> plants(std::size_t n) {
   std::mt19937 rng(1);

@@ -2,29 +2,18 @@
 // and with the exact and simulated cycles (target 5 s).
 #include <benchmark/benchmark.h>
 
+#include "bench_data.hpp"
+
 #include "loopsmith/analysis/cycle_simulation.hpp"
 #include "loopsmith/analysis/limit_cycle.hpp"
 
 using namespace loopsmith;
+using bench::eq1;
+using bench::table1;
 
 namespace {
 
-std::vector<lti::TransferFunction> table1() {
-  return {{lti::Polynomial{0.0005311}, lti::Polynomial{0.0007501, 0.01935, 1.0, 0.0}},
-          {lti::Polynomial{0.0006001}, lti::Polynomial{0.0007029, 0.007587, 1.0, 0.0}},
-          {lti::Polynomial{0.0004086}, lti::Polynomial{0.0006057, 0.02369, 1.0, 0.0}},
-          {lti::Polynomial{0.0005094}, lti::Polynomial{0.0004542, 0.01264, 1.0, 0.0}}};
-}
 
-io::Compensator eq1() {
-  io::Compensator c;
-  c.gain = 10000.0;
-  c.zeros_rad_s = {0.2};
-  c.poles_rad_s = {0.06, 15.0};
-  c.ki = 100.0;
-  c.tf = lti::TransferFunction::from_compensator_form(c.gain, c.zeros_rad_s, c.poles_rad_s, c.ki);
-  return c;
-}
 
 const std::vector<double> kRatios{1.0, 1.1, 1.25, 1.5, 2.0, 3.0, 5.0, 10.0};
 

@@ -2,6 +2,8 @@
 // (target above a million periods per second).
 #include <benchmark/benchmark.h>
 
+#include "bench_data.hpp"
+
 #include <atomic>
 
 #include "loopsmith/design/discrete_compensator.hpp"
@@ -9,16 +11,13 @@
 #include "loopsmith/sim/joint_sim.hpp"
 
 using namespace loopsmith;
+using bench::eq1;
+using bench::table1;
 
 namespace {
 
 runtime::ServoCompConfig eq1_config() {
-  io::Compensator c;
-  c.gain = 10000.0;
-  c.zeros_rad_s = {0.2};
-  c.poles_rad_s = {0.06, 15.0};
-  c.ki = 100.0;
-  c.tf = lti::TransferFunction::from_compensator_form(c.gain, c.zeros_rad_s, c.poles_rad_s, c.ki);
+  const auto c = eq1();
   return design::to_servo_config(design::discretize(c, 1.0 / 120.0, {}), 2047.0, 1000.0, 0.0);
 }
 
@@ -33,21 +32,11 @@ void BM_servo_comp_step(benchmark::State& state) {
 }
 BENCHMARK(BM_servo_comp_step)->Repetitions(5)->ReportAggregatesOnly(true);
 
-class Io final : public runtime::JointIo {
- public:
-  explicit Io(sim::JointSim& j) : j_(j) {}
-  double read() noexcept override { return j_.measure(); }
-  void write(double u) noexcept override { j_.apply(u); }
-
- private:
-  sim::JointSim& j_;
-};
-
 void BM_lockstep_sim_million_periods(benchmark::State& state) {
   const lti::TransferFunction p(lti::Polynomial{0.0005311}, lti::Polynomial{0.0007501, 0.01935, 1.0, 0.0});
   for (auto _ : state) {
     sim::JointSim joint(p, {});
-    Io io(joint);
+    sim::JointSimIo io(joint);
     runtime::ServoComp servo(eq1_config());
     runtime::Trajectory tr;
     tr.kind = runtime::Trajectory::Kind::kSine;

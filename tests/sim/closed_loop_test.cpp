@@ -50,16 +50,6 @@ std::vector<double> z_step(const lti::Polynomial& num, const lti::Polynomial& de
   return y;
 }
 
-class Io final : public runtime::JointIo {
- public:
-  explicit Io(sim::JointSim& j) : j_(j) {}
-  double read() noexcept override { return j_.measure(); }
-  void write(double u) noexcept override { j_.apply(u); }
-
- private:
-  sim::JointSim& j_;
-};
-
 }  // namespace
 
 TEST_CASE("closed loop: the simulated 5 deg step has the predicted overshoot and settling time") {
@@ -89,7 +79,7 @@ TEST_CASE("closed loop: the simulated 5 deg step has the predicted overshoot and
     so.sample_time_s = T;
     so.friction = false;
     sim::JointSim joint(p.tf, so);
-    Io io(joint);
+    sim::JointSimIo io(joint);
     runtime::ServoComp servo(design::to_servo_config(d, 2047.0, 1000.0, 0.0));
     runtime::Trajectory tr;
     tr.amplitude_rad = step;

@@ -10,6 +10,7 @@
 #include "loopsmith/analysis/nonlinearity.hpp"
 #include "loopsmith/lti/discretize.hpp"
 #include "loopsmith/lti/transfer_function.hpp"
+#include "loopsmith/runtime/executive.hpp"
 
 namespace loopsmith::sim {
 
@@ -40,6 +41,17 @@ class JointSim {
   Eigen::VectorXd scratch_;
   std::unique_ptr<analysis::Nonlinearity> friction_;
   analysis::ElementState el_;
+};
+
+/// The simulated joint as the executive's I/O backend.
+class JointSimIo final : public runtime::JointIo {
+ public:
+  explicit JointSimIo(JointSim& joint) : joint_(joint) {}
+  double read() noexcept override { return joint_.measure(); }
+  void write(double command_counts) noexcept override { joint_.apply(command_counts); }
+
+ private:
+  JointSim& joint_;
 };
 
 }  // namespace loopsmith::sim
