@@ -6,6 +6,7 @@
 #include <cmath>
 #include <numbers>
 
+#include "loopsmith/analysis/limit_cycle.hpp"
 #include "loopsmith/design/discrete_compensator.hpp"
 #include "loopsmith/io/compensator_file.hpp"
 #include "loopsmith/io/plant_set.hpp"
@@ -98,5 +99,55 @@ TEST_CASE("closed loop: the simulated 5 deg step has the predicted overshoot and
     CHECK(fs.settling_s <= t_late + 2 * T);
     CHECK((fp.peak - step) / step > 0.0);                        // the prediction overshoots ...
     CHECK((fp.peak - step) / step < 0.15);                       // ... a little
+  }
+}
+
+TEST_CASE("closed loop: with friction on, no cycle larger than the describing function predicts") {
+  const auto set = io::read_plant_set(test::data_path("titan2/elbow_plants.toml"));
+  const auto comp = io::read_compensator(test::data_path("titan2/eq1_compensator.toml"));
+  const double T = 1.0 / 120.0;
+  const auto d = design::discretize(comp, T, {});
+  const double count = 2.0 * std::numbers::pi / 4096.0;
+  for (bool quantized : {false, true})
+  for (double r : {1.5, 3.0}) {
+    for (const auto& p : set.plants) {
+      INFO(p.name << " r=" << r << (quantized ? " with DAC and resolver quantization" : " friction only"));
+      // The prediction for the loop as it runs.
+      const auto L = analysis::make_loop(comp.tf, p.tf, T);
+      const auto e = analysis::make_stick_slip(0.001, r);
+      const auto pred = analysis::find_limit_cycles(*e, L, {});
+      REQUIRE(pred.cycles.size() == 1);
+      // The joint, simulated with friction, DAC and resolver quantization, after a 5 deg step.
+      sim::JointSimOptions so;
+      so.sample_time_s = T;
+      so.coulomb_deflection_rad = 0.001;
+      so.stiction_ratio = r;
+      so.quantize_command = quantized;
+      so.resolver_count_rad = quantized ? count : 0.0;
+      sim::JointSim joint(p.tf, so);
+      sim::JointSimIo io(joint);
+      runtime::ServoComp servo(design::to_servo_config(d, 2047.0, 1000.0, 1.0));
+      runtime::Trajectory tr;
+      tr.amplitude_rad = 5.0 * std::numbers::pi / 180.0;
+      const int n = static_cast<int>(300.0 / T);
+      double lo = 1e9, hi = -1e9;
+      for (int k = 0; k < n; ++k) {
+        const auto o = servo.step(tr.at(k * T), io.read());
+        io.write(o.command_counts);
+        if (k > n - static_cast<int>(60.0 / T)) {
+          lo = std::min(lo, joint.joint_position());
+          hi = std::max(hi, joint.joint_position());
+        }
+      }
+      const double amplitude = 0.5 * (hi - lo);
+      if (!quantized) {
+        // Friction alone: the first harmonic errs on the large side (the exact cycle is smaller).
+        CHECK(amplitude <= pred.cycles[0].joint_amplitude_rad);
+      } else {
+        // The resolver is a quantizer in the loop that the prediction does not model; the joint
+        // then wanders within half a count more (at r = 1.5 its cycle is a fifth of a count).
+        CHECK(amplitude <= pred.cycles[0].joint_amplitude_rad + 0.5 * count);
+      }
+    }
   }
 }
