@@ -16,3 +16,8 @@ loopsmith_tool(qft-drive)
 loopsmith_tool(design-comp)
 loopsmith_tool(df-limitcycle)
 loopsmith_tool(servo-run)
+
+# The example I/O process for --io udp (recipes/udp_peer.cpp); built, not installed.
+add_executable(loopsmith-udp-peer ${PROJECT_SOURCE_DIR}/recipes/udp_peer.cpp)
+target_link_libraries(loopsmith-udp-peer PRIVATE loopsmith::core loopsmith_warnings)
+set_target_properties(loopsmith-udp-peer PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)

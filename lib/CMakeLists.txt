@@ -4,6 +4,8 @@ add_library(loopsmith_runtime
   src/runtime/biquad.cpp
   src/runtime/servo_comp.cpp
   src/runtime/executive.cpp
+  src/runtime/udp_packet.cpp
+  src/runtime/udp_io.cpp
 )
 add_library(loopsmith::runtime ALIAS loopsmith_runtime)
 set_target_properties(loopsmith_runtime PROPERTIES EXPORT_NAME runtime OUTPUT_NAME loopsmith_runtime

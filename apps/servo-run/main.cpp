@@ -21,6 +21,7 @@
 #include "loopsmith/io/plant_set.hpp"
 #include "loopsmith/io/units.hpp"
 #include "loopsmith/runtime/executive.hpp"
+#include "loopsmith/runtime/udp_io.hpp"
 #include "loopsmith/sim/joint_sim.hpp"
 
 namespace {
@@ -38,6 +39,8 @@ struct Options {
   std::string duration = "20s";
   bool afap = false, realtime = false, json = false, quiet = false;
   std::string log;
+  std::string bind = "127.0.0.1:49152", peer;
+  int watchdog_periods = 3;
 };
 
 runtime::Trajectory parse_trajectory(const std::string& spec) {
@@ -114,7 +117,11 @@ int main(int argc, char** argv) {
       tool, "Run a gain file on a joint at its sample rate", argc, argv,
       [&](CLI::App& a) {
         a.add_option("gains", o.gains, "gain file TOML")->required();
-        a.add_option("--io", o.io, "I/O backend: sim (udp and replay are not built yet)")->capture_default_str();
+        a.add_option("--io", o.io, "I/O backend: sim or udp (replay is not built yet)")->capture_default_str();
+        a.add_option("--bind", o.bind, "udp: where sensor datagrams arrive, ADDR:PORT")->capture_default_str();
+        a.add_option("--peer", o.peer, "udp: where commands go, ADDR:PORT (default: the sender of the last sensor packet)");
+        a.add_option("--watchdog-periods", o.watchdog_periods, "udp: periods without a valid sensor packet before the safe output")
+            ->capture_default_str();
         a.add_option("--plant", o.plant_file, "sim: plant set the joint is simulated from");
         a.add_option("--plant-name", o.plant_name, "sim: which plant of the set (default: the first)");
         a.add_option("--joint", o.joint, "which joint of the gain file (default: the first)");
@@ -132,16 +139,19 @@ int main(int argc, char** argv) {
         a.add_flag("-q,--quiet", o.quiet, "no statistics on stderr");
       },
       [&]() -> int {
-        if (o.io != "sim")
-          throw UsageError(fmt::format("--io {}: only the sim backend is built so far (udp and replay are to come)", o.io));
-        if (o.plant_file.empty()) throw UsageError("--io sim needs --plant PLANTS.toml");
+        if (o.io != "sim" && o.io != "udp")
+          throw UsageError(fmt::format("--io {}: use sim or udp (the replay backend is not built yet)", o.io));
+        if (o.io == "sim" && o.plant_file.empty()) throw UsageError("--io sim needs --plant PLANTS.toml");
+        if (o.io == "udp" && (!o.plant_file.empty() || o.afap))
+          throw UsageError("--io udp runs against a real peer: --plant and --as-fast-as-possible are for --io sim");
+        if (o.watchdog_periods < 1) throw UsageError("--watchdog-periods must be at least 1");
         if (!(o.stiction_ratio >= 1.0)) throw UsageError("--stiction-ratio must be at least 1");
         const double duration = io::parse_duration(o.duration, "--duration");
         if (!(duration > 0.0)) throw UsageError("--duration must be positive");
         const io::GainFile g = io::read_gain_file(o.gains);
         const io::GainFileJoint* j = o.joint.empty() ? &g.joints.front() : g.find(o.joint);
         if (!j) throw UsageError(fmt::format("--joint {:?}: no such joint in {}", o.joint, o.gains));
-        const io::PlantSet set = io::read_plant_set(o.plant_file);
+        const io::PlantSet set = o.io == "sim" ? io::read_plant_set(o.plant_file) : io::parse_plant_set("[[plant]]\nnum = [1.0]\nden = [1.0, 0.0]\n", "(none)");
         const io::Plant* plant = &set.plants.front();
         if (!o.plant_name.empty()) {
           plant = nullptr;
@@ -158,6 +168,15 @@ int main(int argc, char** argv) {
         so.stiction_ratio = o.stiction_ratio;
         sim::JointSim joint(plant->tf, so);
         sim::JointSimIo simio(joint);
+        std::unique_ptr<runtime::UdpIo> udp;
+        if (o.io == "udp") {
+          try {
+            udp = std::make_unique<runtime::UdpIo>(o.bind, o.peer, o.watchdog_periods);
+          } catch (const std::runtime_error& e) {
+            throw UsageError(e.what());
+          }
+        }
+        runtime::JointIo& jio = udp ? static_cast<runtime::JointIo&>(*udp) : simio;
         runtime::ServoComp servo(io::servo_config(*j));
 
         if (o.realtime) {
@@ -240,7 +259,7 @@ int main(int argc, char** argv) {
         eo.periods = static_cast<long>(std::llround(duration / so.sample_time_s));
         eo.lockstep = o.afap;
         runtime::Executive exec(eo);
-        const runtime::LoopStats st = exec.run(servo, simio, traj, ring.get(), &mailbox, stop);
+        const runtime::LoopStats st = exec.run(servo, jio, traj, ring.get(), &mailbox, stop);
         done.store(true);
         if (writer.joinable()) writer.join();
         signals.join();
@@ -253,20 +272,30 @@ int main(int argc, char** argv) {
           }
         }
         const std::size_t dropped = ring ? ring->dropped() : 0;
-        const std::string stats = fmt::format(
+        std::string stats = fmt::format(
             "{} periods in {:.3f} s ({:.3g} periods/s){}; overruns {}, faults {}, reloads {}, log dropped {}; "
             "jitter p50 {:.1f} us, p99 {:.1f} us, max {:.1f} us",
             st.periods, st.wall_time_s, st.periods / std::max(st.wall_time_s, 1e-9), o.afap ? " lockstep" : "",
             st.overruns, st.faults, st.reloads, dropped, st.jitter_p50_us, st.jitter_p99_us, st.jitter_max_us);
+        std::string udp_json = "null";
+        if (udp) {
+          const auto& c = udp->counters();
+          stats += fmt::format("; udp valid {}, malformed {}, duplicate {}, late {}, lost {}, starved periods {}", c.valid,
+                               c.malformed, c.duplicate, c.late, c.lost, c.starved_periods);
+          udp_json = fmt::format("{{\"valid\": {}, \"malformed\": {}, \"duplicate\": {}, \"late\": {}, \"lost\": {}, "
+                                 "\"starved_periods\": {}, \"commands_sent\": {}}}",
+                                 c.valid, c.malformed, c.duplicate, c.late, c.lost, c.starved_periods, c.commands_sent);
+        }
         if (!o.quiet) app::warn(tool, stats);
         if (o.json)
           app::emit("", fmt::format("{{\"periods\": {}, \"duration_s\": {}, \"wall_time_s\": {}, \"lockstep\": {}, "
                                     "\"overruns\": {}, \"faults\": {}, \"reloads\": {}, \"log_dropped\": {}, "
                                     "\"jitter_us\": {{\"p50\": {}, \"p99\": {}, \"max\": {}}}, "
-                                    "\"final_position_rad\": {}, \"stopped_by_signal\": {}}}\n",
+                                    "\"final_position_rad\": {}, \"stopped_by_signal\": {}, \"udp\": {}}}\n",
                                     st.periods, st.periods * so.sample_time_s, st.wall_time_s, o.afap ? "true" : "false",
                                     st.overruns, st.faults, st.reloads, dropped, st.jitter_p50_us, st.jitter_p99_us,
-                                    st.jitter_max_us, joint.joint_position(), stop.load() ? "true" : "false"));
+                                    st.jitter_max_us, udp ? std::string("null") : fmt::format("{}", joint.joint_position()),
+                                    stop.load() ? "true" : "false", udp_json));
         return app::kOk;
       });
 }

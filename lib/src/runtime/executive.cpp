@@ -47,9 +47,18 @@ LoopStats Executive::run(ServoComp& servo, JointIo& io, const Trajectory& traj, 
     const double t = static_cast<double>(k) * opt_.sample_time_s;
     const double r = traj.at(t);
     const double y = io.read();
-    const ServoOutput o = servo.step(r, y);
+    ServoOutput o;
+    if (io.starved()) {
+      // The watchdog: no valid measurement for too long, so no new command from stale data.
+      o.status = ServoStatus::kFault;
+      o.integral_counts = servo.integral();
+      ++st.starved;
+    } else {
+      o = servo.step(r, y);
+    }
+    io.report_status(static_cast<std::uint16_t>(o.status));
     io.write(o.command_counts);
-    if (o.status == ServoStatus::kFault) ++st.faults;
+    if (o.status == ServoStatus::kFault && !io.starved()) ++st.faults;
     if (log) {
       const LogRecord rec{t, r, y, o.command_counts, o.integral_counts, static_cast<std::uint8_t>(o.status)};
       if (opt_.lockstep) {

@@ -34,6 +34,10 @@ class JointIo {
   virtual double read() noexcept = 0;
   /// The command for this period. Unit: [counts]
   virtual void write(double command_counts) noexcept = 0;
+  /// No valid measurement for too long (a watchdog): the executive then commands 0.
+  virtual bool starved() const noexcept { return false; }
+  /// The servo's status for this period, for backends that report it.
+  virtual void report_status(std::uint16_t status) noexcept { (void)status; }
 };
 
 /// A gain set handed from another thread to the loop: the writer fills it and publishes; the
@@ -71,6 +75,7 @@ struct LoopStats {
   long overruns = 0;       ///< periods that started more than one period late
   long faults = 0;         ///< periods in the safe state
   long reloads = 0;        ///< gain sets switched to
+  long starved = 0;        ///< periods the I/O's watchdog commanded the safe output
   double jitter_p50_us = 0.0, jitter_p99_us = 0.0, jitter_max_us = 0.0;  ///< wake-up lateness
   double wall_time_s = 0.0;
 };

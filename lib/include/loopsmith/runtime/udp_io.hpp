@@ -1,0 +1,64 @@
+// The `udp` backend: sensor datagrams in, command datagrams out, to an external I/O process
+// (udp_packet.hpp). Each period read() drains the socket without blocking and keeps the newest
+// valid sensor packet; it counts and rejects malformed ones (wrong size, magic, version,
+// checksum), duplicates and late ones (a sequence at or below the last accepted), and counts
+// the sequence gaps as lost. When no valid packet has come for watchdog_periods periods, the
+// joint is starved: the executive commands the safe output (0) until packets return.
+// The socket is made in the constructor; read() and write() never allocate or block.
+#pragma once
+
+#include <netinet/in.h>
+
+#include <cstdint>
+#include <string>
+
+#include "loopsmith/runtime/executive.hpp"
+#include "loopsmith/runtime/udp_packet.hpp"
+
+namespace loopsmith::runtime {
+
+struct UdpCounters {
+  long valid = 0;
+  long malformed = 0;  ///< wrong size, magic, version or checksum
+  long duplicate = 0;
+  long late = 0;
+  long lost = 0;       ///< sequence numbers skipped
+  long starved_periods = 0;
+  long commands_sent = 0;
+};
+
+class UdpIo final : public JointIo {
+ public:
+  /// bind "ADDR:PORT" (port 0: any free one); peer "" answers whoever sent the last valid
+  /// packet. Throws std::runtime_error when the socket cannot be made (before the loop).
+  UdpIo(const std::string& bind, const std::string& peer, int watchdog_periods);
+  ~UdpIo() override;
+  UdpIo(const UdpIo&) = delete;
+  UdpIo& operator=(const UdpIo&) = delete;
+
+  double read() noexcept override;
+  void write(double command_counts) noexcept override;
+  bool starved() const noexcept override { return periods_without_packet_ >= watchdog_; }
+  void report_status(std::uint16_t status) noexcept override { status_ = status; }
+
+  const UdpCounters& counters() const noexcept { return c_; }
+  int port() const noexcept;  ///< the bound port
+
+ private:
+  int fd_ = -1;
+  sockaddr_in peer_{};
+  bool have_peer_ = false;
+  bool fixed_peer_ = false;
+  int watchdog_ = 3;
+  int periods_without_packet_ = 1 << 20;  // starved until the first packet
+  bool have_seq_ = false;
+  std::uint32_t last_seq_ = 0;
+  double position_ = 0.0;
+  std::uint16_t status_ = 0;
+  UdpCounters c_;
+};
+
+/// "127.0.0.1:49152" -> sockaddr_in; false when it is not an IPv4 address and port.
+bool parse_endpoint(const std::string& s, sockaddr_in* out) noexcept;
+
+}  // namespace loopsmith::runtime
