@@ -31,6 +31,7 @@ add_library(loopsmith_core
   src/io/svg.cpp
   src/io/units.cpp
   src/io/gain_file.cpp
+  src/io/log_csv.cpp
   src/analysis/nichols.cpp
   src/analysis/drive.cpp
   src/analysis/qft.cpp

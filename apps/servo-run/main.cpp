@@ -11,6 +11,7 @@
 #include <cstring>
 #include <filesystem>
 #include <fmt/format.h>
+#include <optional>
 #include <sstream>
 #include <thread>
 
@@ -18,6 +19,7 @@
 #include "loopsmith/error.hpp"
 #include "loopsmith/io/atomic_file.hpp"
 #include "loopsmith/io/gain_file.hpp"
+#include "loopsmith/io/log_csv.hpp"
 #include "loopsmith/io/plant_set.hpp"
 #include "loopsmith/io/units.hpp"
 #include "loopsmith/runtime/executive.hpp"
@@ -39,7 +41,7 @@ struct Options {
   std::string duration = "20s";
   bool afap = false, realtime = false, json = false, quiet = false;
   std::string log;
-  std::string bind = "127.0.0.1:49152", peer;
+  std::string bind = "127.0.0.1:49152", peer, log_in, y_col = "y", r_col = "r";
   int watchdog_periods = 3;
 };
 
@@ -108,6 +110,18 @@ runtime::Trajectory parse_trajectory(const std::string& spec) {
   return t;
 }
 
+// --io replay: the measurements of a recorded log, one a period; the commands go to the log.
+class ReplayIo final : public runtime::JointIo {
+ public:
+  explicit ReplayIo(const std::vector<double>& y) : y_(y) {}
+  double read() noexcept override { return k_ < y_.size() ? y_[k_++] : y_.back(); }
+  void write(double) noexcept override {}
+
+ private:
+  const std::vector<double>& y_;
+  std::size_t k_ = 0;
+};
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -117,7 +131,11 @@ int main(int argc, char** argv) {
       tool, "Run a gain file on a joint at its sample rate", argc, argv,
       [&](CLI::App& a) {
         a.add_option("gains", o.gains, "gain file TOML")->required();
-        a.add_option("--io", o.io, "I/O backend: sim or udp (replay is not built yet)")->capture_default_str();
+        a.add_option("--io", o.io, "I/O backend: sim, udp or replay")->capture_default_str();
+        a.add_option("--log-in", o.log_in, "replay: the recorded log whose measurements are replayed");
+        a.add_option("--output-col", o.y_col, "replay: the measurement column of --log-in")->capture_default_str();
+        a.add_option("--reference-col", o.r_col, "replay: the reference column of --log-in (if absent, --trajectory)")
+            ->capture_default_str();
         a.add_option("--bind", o.bind, "udp: where sensor datagrams arrive, ADDR:PORT")->capture_default_str();
         a.add_option("--peer", o.peer, "udp: where commands go, ADDR:PORT (default: the sender of the last sensor packet)");
         a.add_option("--watchdog-periods", o.watchdog_periods, "udp: periods without a valid sensor packet before the safe output")
@@ -139,8 +157,10 @@ int main(int argc, char** argv) {
         a.add_flag("-q,--quiet", o.quiet, "no statistics on stderr");
       },
       [&]() -> int {
-        if (o.io != "sim" && o.io != "udp")
-          throw UsageError(fmt::format("--io {}: use sim or udp (the replay backend is not built yet)", o.io));
+        if (o.io != "sim" && o.io != "udp" && o.io != "replay")
+          throw UsageError(fmt::format("--io {}: use sim, udp or replay", o.io));
+        if (o.io == "replay" && o.log_in.empty()) throw UsageError("--io replay needs --log-in FILE");
+        if (o.io != "replay" && !o.log_in.empty()) throw UsageError("--log-in is for --io replay");
         if (o.io == "sim" && o.plant_file.empty()) throw UsageError("--io sim needs --plant PLANTS.toml");
         if (o.io == "udp" && (!o.plant_file.empty() || o.afap))
           throw UsageError("--io udp runs against a real peer: --plant and --as-fast-as-possible are for --io sim");
@@ -151,6 +171,7 @@ int main(int argc, char** argv) {
         const io::GainFile g = io::read_gain_file(o.gains);
         const io::GainFileJoint* j = o.joint.empty() ? &g.joints.front() : g.find(o.joint);
         if (!j) throw UsageError(fmt::format("--joint {:?}: no such joint in {}", o.joint, o.gains));
+        if (o.io == "replay" && !o.plant_file.empty()) throw UsageError("--plant is for --io sim");
         const io::PlantSet set = o.io == "sim" ? io::read_plant_set(o.plant_file) : io::parse_plant_set("[[plant]]\nnum = [1.0]\nden = [1.0, 0.0]\n", "(none)");
         const io::Plant* plant = &set.plants.front();
         if (!o.plant_name.empty()) {
@@ -159,7 +180,26 @@ int main(int argc, char** argv) {
             if (p.name == o.plant_name) plant = &p;
           if (!plant) throw UsageError(fmt::format("--plant-name {:?}: no such plant in {}", o.plant_name, o.plant_file));
         }
-        const runtime::Trajectory traj = parse_trajectory(o.trajectory);
+        runtime::Trajectory traj = parse_trajectory(o.trajectory);
+        std::optional<io::LogTable> replay_log;
+        std::unique_ptr<ReplayIo> replay;
+        double duration_override = -1.0;
+        if (o.io == "replay") {
+          replay_log = io::read_log_csv(o.log_in);
+          const auto& y = replay_log->get(o.y_col, "--output-col");
+          if (const auto* r = replay_log->find(o.r_col)) {
+            traj = runtime::Trajectory{};
+            traj.kind = runtime::Trajectory::Kind::kTable;
+            const double T = 1.0 / j->sample_rate_hz;
+            for (std::size_t k = 0; k < r->size(); ++k) {
+              traj.t.push_back(static_cast<double>(k) * T);
+              traj.r.push_back((*r)[k]);
+            }
+          }
+          replay = std::make_unique<ReplayIo>(y);
+          duration_override = static_cast<double>(y.size()) / j->sample_rate_hz;
+          o.afap = true;  // a replay has no clock
+        }
 
         sim::JointSimOptions so;
         so.sample_time_s = 1.0 / j->sample_rate_hz;
@@ -176,7 +216,9 @@ int main(int argc, char** argv) {
             throw UsageError(e.what());
           }
         }
-        runtime::JointIo& jio = udp ? static_cast<runtime::JointIo&>(*udp) : simio;
+        runtime::JointIo& jio = udp      ? static_cast<runtime::JointIo&>(*udp)
+                                : replay ? static_cast<runtime::JointIo&>(*replay)
+                                         : static_cast<runtime::JointIo&>(simio);
         runtime::ServoComp servo(io::servo_config(*j));
 
         if (o.realtime) {
@@ -237,7 +279,7 @@ int main(int argc, char** argv) {
             fmt::memory_buffer buf;
             auto drain = [&] {
               while (ring->pop(rec)) {
-                fmt::format_to(std::back_inserter(buf), "{:.6f},{:.9g},{:.9g},{:.6g},{:.6g},{}\n", rec.t, rec.r, rec.y, rec.u,
+                fmt::format_to(std::back_inserter(buf), "{},{},{},{},{},{}\n", rec.t, rec.r, rec.y, rec.u,
                                rec.integral, static_cast<int>(rec.status));
                 if (buf.size() > (1 << 16)) {
                   std::fwrite(buf.data(), 1, buf.size(), f);
@@ -256,7 +298,7 @@ int main(int argc, char** argv) {
 
         runtime::ExecutiveOptions eo;
         eo.sample_time_s = so.sample_time_s;
-        eo.periods = static_cast<long>(std::llround(duration / so.sample_time_s));
+        eo.periods = static_cast<long>(std::llround((duration_override > 0 ? duration_override : duration) / so.sample_time_s));
         eo.lockstep = o.afap;
         runtime::Executive exec(eo);
         const runtime::LoopStats st = exec.run(servo, jio, traj, ring.get(), &mailbox, stop);

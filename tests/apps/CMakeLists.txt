@@ -26,3 +26,9 @@ foreach(tool nichols qft-drive design-comp df-limitcycle servo-run)
            COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_man_flags.sh $<TARGET_FILE:${tool}>
                    ${PROJECT_SOURCE_DIR}/man/${tool}.1)
 endforeach()
+
+# servo-run as a process: replay, SIGINT, SIGHUP.
+add_test(NAME "apps: servo-run replay, SIGINT and SIGHUP"
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/servo_run_process_test.sh $<TARGET_FILE_DIR:servo-run> ${PROJECT_SOURCE_DIR}/data
+                 ${CMAKE_CURRENT_SOURCE_DIR}/servo-run/inputs/eq1_gains.toml)
+set_tests_properties("apps: servo-run replay, SIGINT and SIGHUP" PROPERTIES TIMEOUT 60)
