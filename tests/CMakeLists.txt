@@ -31,3 +31,8 @@ endif()
 if(TARGET runtime_tests)
   target_link_libraries(runtime_tests PRIVATE loopsmith::runtime)
 endif()
+
+# The install and a consumer project that finds it.
+add_test(NAME "install: find_package(loopsmith) in a consumer project"
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/install/run_install_test.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+set_tests_properties("install: find_package(loopsmith) in a consumer project" PROPERTIES TIMEOUT 300)
