@@ -32,6 +32,8 @@ struct Options {
   double stiffness = 10000.0, gm = 20.0, pm = 60.0, limit = 1000.0;
   std::string theta_max = "5deg";
   std::string objective = "crossover";
+  std::string deflection = "1mrad";
+  double stiction_ratio = 10.0;
   int zeros = 1, poles = 2;
   bool no_integral = false;
   unsigned seed = 1;
@@ -72,6 +74,7 @@ nlohmann::ordered_json design_json(const io::Compensator& c, const design::Evalu
   j["worst_ms_db"] = jnum(e.worst_ms_db);
   j["min_w_gain_crossover_rad_s"] = jnum(e.min_crossover_rad_s);
   j["max_drive_peak_counts"] = jnum(e.max_drive_counts);
+  j["max_limit_cycle_rad"] = jnum(e.max_limit_cycle_rad);
   nlohmann::ordered_json ps = nlohmann::ordered_json::array();
   for (const auto& p : e.plants)
     ps.push_back({{"name", p.name},
@@ -106,7 +109,12 @@ int main(int argc, char** argv) {
         a.add_option("--pm", o.pm, "phase margin at least this on every plant [deg]")->capture_default_str();
         a.add_option("--theta-max", o.theta_max, "drive bound's reference step, with its unit")->capture_default_str();
         a.add_option("--limit", o.limit, "drive bound [counts]")->capture_default_str();
-        a.add_option("--objective", o.objective, "crossover (widest worst-case) or ms (smallest worst-case)")
+        a.add_option("--objective", o.objective,
+                     "crossover (widest worst-case), ms (smallest worst-case) or limit-cycle (smallest friction cycle)")
+            ->capture_default_str();
+        a.add_option("--coulomb-deflection", o.deflection, "limit-cycle objective: the friction's Coulomb deflection")
+            ->capture_default_str();
+        a.add_option("--stiction-ratio", o.stiction_ratio, "limit-cycle objective: stiction / Coulomb (>= 1)")
             ->capture_default_str();
         a.add_option("--zeros", o.zeros, "lead zeros")->capture_default_str();
         a.add_option("--poles", o.poles, "lag poles")->capture_default_str();
@@ -134,6 +142,10 @@ int main(int argc, char** argv) {
         specs.theta_max_rad = io::parse_angle(o.theta_max, "--theta-max");
         specs.drive_limit_counts = o.limit;
         specs.sample_rate_hz = o.sample_rate_hz;
+        specs.coulomb_deflection_rad = io::parse_angle(o.deflection, "--coulomb-deflection");
+        specs.stiction_ratio = o.stiction_ratio;
+        if (!(specs.coulomb_deflection_rad > 0.0) || !(o.stiction_ratio >= 1.0))
+          throw UsageError("--coulomb-deflection must be positive and --stiction-ratio at least 1");
         if (o.sample_rate_hz != 0.0 && !(o.sample_rate_hz > 0.0 && std::isfinite(o.sample_rate_hz)))
           throw UsageError(fmt::format("--sample-rate {} must be a positive number of Hz", o.sample_rate_hz));
         if (!o.output.empty() && o.sample_rate_hz <= 0.0)
@@ -144,7 +156,7 @@ int main(int argc, char** argv) {
         if (!(o.output_limit > 0.0) || !(o.integral_limit >= 0.0) || !(o.sign_change_factor >= 0.0 && o.sign_change_factor <= 1.0))
           throw UsageError("--output-limit must be positive, --integral-limit not negative, --sign-change-factor in [0, 1]");
         if (!o.from.empty())
-          for (const char* f : {"--objective", "--zeros", "--poles", "--no-integral", "--seed", "--evaluations"})
+          for (const char* f : {"--zeros", "--poles", "--no-integral", "--seed", "--evaluations"})
             if (a.count(f) > 0) throw UsageError(fmt::format("--from takes a design as it is; {} is for synthesis", f));
         const auto objective = design::objective_from_string(o.objective);
         design::DiscretizeOptions dopt;
@@ -252,10 +264,13 @@ int main(int argc, char** argv) {
           out += fmt::format("specs: DC gain >= {:g} counts/rad, GM >= {:g} dB, PM >= {:g} deg, drive <= {:g} counts at {:.4g} deg\n",
                              specs.stiffness_counts_per_rad, specs.gm_min_db, specs.pm_min_deg, specs.drive_limit_counts,
                              specs.theta_max_rad * 180.0 / std::numbers::pi);
-          out += synthesized ? fmt::format("objective: {} ({} evaluations, seed {})\n\n",
-                                           objective == design::Objective::kCrossover ? "widest worst-case gain crossover"
-                                                                                      : "smallest worst-case peak sensitivity",
-                                           evaluations, o.seed)
+          const char* what = objective == design::Objective::kCrossover        ? "widest worst-case gain crossover"
+                             : objective == design::Objective::kPeakSensitivity ? "smallest worst-case peak sensitivity"
+                                                                                : "smallest predicted friction limit cycle";
+          if (objective == design::Objective::kLimitCycle)
+            out += fmt::format("friction: stick-slip, d = {:g} mrad, stiction ratio {:g}\n", specs.coulomb_deflection_rad * 1e3,
+                               specs.stiction_ratio);
+          out += synthesized ? fmt::format("objective: {} ({} evaluations, seed {})\n\n", what, evaluations, o.seed)
                              : std::string("design given (--from)\n\n");
           std::vector<std::pair<std::string, std::pair<const io::Compensator*, const design::Evaluation*>>> cols;
           if (baseline) cols.push_back({baseline->name + " (baseline)", {&*baseline, &*base_eval}});
@@ -283,6 +298,11 @@ int main(int argc, char** argv) {
             return fig(e.min_crossover_rad_s, "{:.5g}") + " (" + pn(e, e.min_crossover_plant) + ")"; });
           row("max drive [counts]", [&](const io::Compensator&, const design::Evaluation& e) {
             return fig(e.max_drive_counts, "{:.1f}") + " (" + pn(e, e.max_drive_plant) + ")"; });
+          if (objective == design::Objective::kLimitCycle)
+            row("largest cycle [mrad]", [&](const io::Compensator&, const design::Evaluation& e) {
+              return e.max_limit_cycle_rad > 0 ? fmt::format("{:.4f} ({})", e.max_limit_cycle_rad * 1e3, pn(e, e.max_limit_cycle_plant))
+                                               : std::string("none");
+            });
           row("meets specs", [](const io::Compensator&, const design::Evaluation& e) { return std::string(e.feasible ? "yes" : "NO"); });
           if (!chosen_eval.feasible) out += fmt::format("\nbinding: {}\n", chosen_eval.binding);
           if (disc) {

@@ -148,3 +148,22 @@ TEST_CASE("gain file: write, read back, and the runtime config") {
   bad.replace(bad.find(a2), a2.size(), "1.5]");
   CHECK_THAT(err(bad), Catch::Contains("pole of modulus"));
 }
+
+TEST_CASE("synthesis: the limit-cycle objective shrinks the predicted friction cycle below Eq. 1's") {
+  const auto set = table1();
+  const auto base = eq1();
+  design::DesignSpecs specs;
+  specs.sample_rate_hz = 120.0;
+  specs.stiction_ratio = 3.0;
+  design::SynthesisOptions opt;
+  opt.objective = design::Objective::kLimitCycle;
+  opt.global_evaluations = 1500;
+  opt.local_evaluations = 500;
+  const auto r = design::synthesize(set.plants, specs, opt, &base);
+  REQUIRE(r.feasible);
+  const auto e0 = design::evaluate(base, set.plants, specs, design::Objective::kLimitCycle);
+  CHECK(e0.max_limit_cycle_rad > 0.0);
+  CHECK(r.evaluation.max_limit_cycle_rad <= e0.max_limit_cycle_rad);
+  // Never below the breakaway amplitude (1 + r) d / 2, where the load starts to move at all.
+  CHECK(r.evaluation.max_limit_cycle_rad >= 0.5 * (1.0 + 3.0) * 0.001);
+}

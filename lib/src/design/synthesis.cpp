@@ -3,10 +3,12 @@
 #include <algorithm>
 #include <cmath>
 #include <fmt/format.h>
+#include <functional>
 #include <limits>
 #include <nlopt.hpp>
 
 #include "loopsmith/analysis/drive.hpp"
+#include "loopsmith/analysis/limit_cycle.hpp"
 #include "loopsmith/design/discrete_compensator.hpp"
 #include "loopsmith/error.hpp"
 #include "loopsmith/lti/discretize.hpp"
@@ -14,15 +16,20 @@
 
 namespace loopsmith::design {
 
-const char* to_string(Objective o) { return o == Objective::kCrossover ? "crossover" : "ms"; }
+const char* to_string(Objective o) {
+  switch (o) {
+    case Objective::kCrossover: return "crossover";
+    case Objective::kPeakSensitivity: return "ms";
+    case Objective::kLimitCycle: return "limit-cycle";
+  }
+  return "?";
+}
 
 Objective objective_from_string(const std::string& s) {
   if (s == "crossover") return Objective::kCrossover;
   if (s == "ms") return Objective::kPeakSensitivity;
-  if (s == "limit-cycle")
-    throw UsageError("--objective limit-cycle needs the describing-function limit-cycle finder, not built yet; "
-                     "use crossover or ms");
-  throw UsageError("--objective " + s + ": use crossover or ms");
+  if (s == "limit-cycle") return Objective::kLimitCycle;
+  throw UsageError("--objective " + s + ": use crossover, ms or limit-cycle");
 }
 
 namespace {
@@ -76,6 +83,33 @@ Evaluation summarize(std::vector<PlantFigures> figs, double dc_gain, const Desig
   return e;
 }
 
+std::function<analysis::LoopFunction(const io::Plant&)> continuous_or_tustin(const lti::TransferFunction& gc,
+                                                                            const DesignSpecs& specs) {
+  const double T = specs.sample_rate_hz > 0.0 ? 1.0 / specs.sample_rate_hz : 0.0;
+  return [gc, T](const io::Plant& p) { return analysis::make_loop(gc, p.tf, T); };
+}
+
+// The largest stable predicted limit cycle over the plants (a coarser scan inside the search).
+void add_limit_cycles(Evaluation& e, const std::function<analysis::LoopFunction(const io::Plant&)>& loop_of,
+                      const std::vector<io::Plant>& plants, const DesignSpecs& specs, bool coarse) {
+  const auto el = analysis::make_stick_slip(specs.coulomb_deflection_rad, specs.stiction_ratio);
+  analysis::LimitCycleOptions lo;
+  if (coarse) {
+    lo.w_points = 300;
+    lo.a_points = 80;
+  }
+  e.max_limit_cycle_rad = 0.0;
+  for (std::size_t i = 0; i < plants.size(); ++i) {
+    const auto r = analysis::find_limit_cycles(*el, loop_of(plants[i]), lo);
+    for (const auto& c : r.cycles)
+      if (c.stable && c.amplitude_rad > e.max_limit_cycle_rad) {
+        e.max_limit_cycle_rad = c.amplitude_rad;
+        e.max_limit_cycle_plant = i;
+      }
+  }
+  e.objective = e.max_limit_cycle_rad;
+}
+
 PlantFigures figures_of(const std::string& name, const lti::Margins& m, double drive) {
   PlantFigures f;
   f.name = name;
@@ -111,7 +145,9 @@ Evaluation evaluate(const io::Compensator& c, const std::vector<io::Plant>& plan
     }
   }
   const double dc = c.form == io::Compensator::Form::kPaper ? c.gain : c.tf.static_gain();
-  return summarize(std::move(figs), dc, specs, objective);
+  Evaluation e = summarize(std::move(figs), dc, specs, objective);
+  if (objective == Objective::kLimitCycle) add_limit_cycles(e, continuous_or_tustin(c.tf, specs), plants, specs, false);
+  return e;
 }
 
 Evaluation evaluate(const DiscreteCompensator& d, double dc_gain, const std::vector<io::Plant>& plants,
@@ -125,7 +161,16 @@ Evaluation evaluate(const DiscreteCompensator& d, double dc_gain, const std::vec
     const auto m = lti::margins(lti::series(cw, lti::zoh_w_plane(p.tf, d.sample_time_s)));
     figs.push_back(figures_of(p.name, m, analysis::drive_peak(cw, p.tf, dopt).peak_counts));
   }
-  return summarize(std::move(figs), dc_gain, specs, objective);
+  Evaluation e = summarize(std::move(figs), dc_gain, specs, objective);
+  if (objective == Objective::kLimitCycle)
+    add_limit_cycles(
+        e,
+        [&](const io::Plant& p) {
+          const auto l = lti::series(cw, lti::zoh_w_plane(p.tf, d.sample_time_s));
+          return analysis::LoopFunction{l.num(), l.den(), d.sample_time_s};
+        },
+        plants, specs, false);
+  return e;
 }
 
 namespace {
@@ -160,7 +205,10 @@ struct Problem {
   const Evaluation& eval(const double* x) {
     if (cached_x.size() == static_cast<std::size_t>(n) && std::equal(cached_x.begin(), cached_x.end(), x)) return cached;
     cached_x.assign(x, x + n);
-    cached = evaluate(decode(x), *plants, specs, opt.objective);
+    const io::Compensator c = decode(x);
+    cached = evaluate(c, *plants, specs, opt.objective == Objective::kLimitCycle ? Objective::kCrossover : opt.objective);
+    if (opt.objective == Objective::kLimitCycle)
+      add_limit_cycles(cached, continuous_or_tustin(c.tf, specs), *plants, specs, true);
     ++evaluations;
     const double obj = objective_value(cached);
     const double viol = violation(cached);
@@ -180,6 +228,8 @@ struct Problem {
     if (!e.all_stable) return 1e3;
     if (opt.objective == Objective::kCrossover)
       return std::isfinite(e.min_crossover_rad_s) && e.min_crossover_rad_s > 0 ? -std::log10(e.min_crossover_rad_s) : 1e3;
+    if (opt.objective == Objective::kLimitCycle)
+      return e.max_limit_cycle_rad > 0.0 ? std::log10(e.max_limit_cycle_rad) : -10.0;
     return std::isfinite(e.worst_ms_db) ? e.worst_ms_db : 1e3;
   }
 

@@ -8,12 +8,14 @@
 // Search: NLopt's ISRES (global, stochastic ranking of the constraints; seeded, so runs
 // repeat) over log-scaled parameters, then COBYLA (local, derivative-free) from the best of
 // ISRES and from the baseline design if one is given; the best feasible point wins. Objectives:
-// the widest worst-case gain crossover (fastest slowest plant), or the smallest worst-case
-// peak sensitivity. (The smallest friction limit cycle needs the describing-function tool and
-// is not offered yet.)
+// the widest worst-case gain crossover (fastest slowest plant), the smallest worst-case
+// peak sensitivity, or the smallest predicted friction limit cycle (the describing-function
+// prediction of analysis/limit_cycle.hpp for stick-slip at the specs' deflection and ratio, the
+// largest stable cycle over the plants; the paper's goal in shaping Eq. 1, section 4 step 1).
 #pragma once
 
 #include <functional>
+#include <limits>
 #include <optional>
 #include <string>
 #include <vector>
@@ -30,9 +32,12 @@ struct DesignSpecs {
   double theta_max_rad = 5.0 * 0.017453292519943295;  ///< drive bound's reference step. Unit: [rad]
   double drive_limit_counts = 1000.0;         ///< drive bound. Unit: [counts]
   double sample_rate_hz = 0.0;                ///< judge the sampled loop; 0: continuous. Unit: [Hz]
+  /// The friction the limit-cycle objective predicts cycles for (stick-slip with compliance).
+  double coulomb_deflection_rad = 0.001;  ///< Unit: [rad]
+  double stiction_ratio = 10.0;           ///< the paper's largest ratio: the worst case
 };
 
-enum class Objective { kCrossover, kPeakSensitivity };
+enum class Objective { kCrossover, kPeakSensitivity, kLimitCycle };
 const char* to_string(Objective o);
 Objective objective_from_string(const std::string& s);
 
@@ -55,7 +60,11 @@ struct Evaluation {
   bool dc_gain_ok = false;
   bool feasible = false;   ///< every spec met on every plant
   std::string binding;     ///< the spec that binds most (violated most, or closest to it)
-  double objective = 0.0;  ///< value of the chosen objective (crossover: rad/s; Ms: dB)
+  double objective = 0.0;  ///< value of the chosen objective (crossover: rad/s; Ms: dB; limit cycle: rad)
+  /// The largest stable friction limit cycle predicted on any plant (amplitude at the element
+  /// input), with the limit-cycle objective; 0 when no plant has one. Unit: [rad]
+  double max_limit_cycle_rad = std::numeric_limits<double>::quiet_NaN();  // NaN: not asked for
+  std::size_t max_limit_cycle_plant = 0;
 };
 
 /// Judges a compensator (continuous; sampled by Tustin when specs.sample_rate_hz > 0).
