@@ -1,0 +1,117 @@
+#!/usr/bin/env bash
+# Issue 8's corpus of malformed inputs, through every tool that reads them: each must exit 2
+# with `tool: FILE...` on stderr (naming the file, and its line where one applies), not crash,
+# not hang, and leave no output file behind.
+set -uo pipefail
+bin=$1 data=$2 gains_ok=$3
+work=$(mktemp -d)
+trap 'rm -rf "$work"' EXIT
+in="$work/in"
+mkdir -p "$in"
+P="$data/titan2/elbow_plants.toml"
+C="$data/titan2/eq1_compensator.toml"
+
+# ---- plant sets ------------------------------------------------------------------------------
+w() { printf '%b' "$2" > "$in/$1"; }
+w p01_empty.toml ''
+w p02_only_comment.toml '# nothing here\n'
+w p03_truncated.toml '[[plant]]\nname = "a"\nnum = [0.0005'
+w p04_num_string.toml '[[plant]]\nnum = "0.0005"\nden = [1.0, 1.0, 0.0]\n'
+w p05_num_bool.toml '[[plant]]\nnum = [true]\nden = [1.0, 1.0, 0.0]\n'
+w p06_nan.toml '[[plant]]\nnum = [nan]\nden = [1.0, 1.0, 0.0]\n'
+w p07_inf.toml '[[plant]]\nnum = [1.0]\nden = [inf, 1.0, 0.0]\n'
+w p08_huge.toml '[[plant]]\nnum = [1e999]\nden = [1.0, 1.0, 0.0]\n'
+w p09_duplicate_key.toml '[[plant]]\nnum = [1.0]\nnum = [2.0]\nden = [1.0, 1.0, 0.0]\n'
+w p10_garbage.toml '\x00\x01\x02\xff\xfe\x80\x81PK\x03\x04\x00\x00garbage\x7f\x00'
+head -c 1000000 /dev/zero | tr '\0' 'x' > "$in/p11_long_line.toml"
+w p12_non_utf8_name.toml '[[plant]]\nname = "\xff\xfe\xfd"\nnum = [1.0]\nden = [1.0, 1.0, 0.0]\n'
+w p13_no_den.toml '[[plant]]\nname = "a"\nnum = [1.0]\n'
+w p14_no_num.toml '[[plant]]\nname = "a"\nden = [1.0, 1.0, 0.0]\n'
+w p15_zero_leading.toml '[[plant]]\nnum = [1.0]\nden = [0.0, 1.0, 0.0]\n'
+w p16_improper.toml '[[plant]]\nnum = [1.0, 2.0, 3.0]\nden = [1.0, 1.0]\n'
+w p17_empty_array.toml '[[plant]]\nnum = []\nden = [1.0, 1.0, 0.0]\n'
+w p18_plant_scalar.toml 'plant = 3\n'
+w p19_plant_table.toml '[plant]\nnum = [1.0]\nden = [1.0, 0.0]\n'
+w p20_den_zero.toml '[[plant]]\nnum = [1.0]\nden = [0.0]\n'
+w p21_unclosed.toml '[[plant]\nnum = [1.0]\nden = [1.0, 0.0]\n'
+w p22_crlf_error.toml '[[plant]]\r\nnum = [1.0]\r\nden = [1.0, "x"]\r\n'
+w p23_wrong_units.toml '[[plant]]\nnum = [1.0]\nden = ["5deg", 1.0, 0.0]\n'
+w p24_reference_poles_bad.toml '[[plant]]\nnum = [1.0]\nden = [1.0, 1.0, 0.0]\nreference_poles = [[1.0]]\n'
+# ---- compensators ----------------------------------------------------------------------------
+w c01_empty.toml ''
+w c02_mixed.toml '[compensator]\ngain = 1.0\nnum = [1.0]\nden = [1.0, 1.0]\n'
+w c03_negative_corner.toml '[compensator]\ngain = 1e4\nzeros_rad_s = [-0.2]\npoles_rad_s = [0.06, 15.0]\n'
+w c04_gain_string.toml '[compensator]\ngain = "big"\n'
+w c05_improper.toml '[compensator]\ngain = 1.0\nzeros_rad_s = [1.0, 2.0]\npoles_rad_s = [3.0]\n'
+w c06_nan_ki.toml '[compensator]\ngain = 1e4\nzeros_rad_s = [0.2]\npoles_rad_s = [0.06, 15.0]\nki = nan\n'
+w c07_garbage.toml '\xde\xad\xbe\xef\x00\x00\x00\x01'
+w c08_scalar.toml 'compensator = 3\n'
+w c09_truncated.toml '[compensator]\ngain = 10000.0\nzeros_rad_s = [0.2'
+# ---- gain files (servo-run) --------------------------------------------------------------------
+G='format = "loopsmith-gains"\nversion = 1\n[[joint]]\nname = "x"\nsample_rate_hz = 120\n[joint.compensator]\ngain = 1.0\n[joint.discrete]\nmethod = "tustin"\n'
+R='[joint.runtime]\noutput_limit_counts = 2047\nintegral_limit_counts = 0\n'
+w g01_wrong_format.toml 'format = "gains"\nversion = 1\n'
+w g02_version.toml 'format = "loopsmith-gains"\nversion = 2\n'
+w g03_unstable.toml "${G}sections = [[1, 0, 0, -1.5, 1.2]]\n${R}"
+w g04_short_section.toml "${G}sections = [[1, 0, 0, 0]]\n${R}"
+w g05_no_runtime.toml "${G}sections = [[1, 0, 0, 0, 0]]\n"
+w g06_negative_rate.toml 'format = "loopsmith-gains"\nversion = 1\n[[joint]]\nname = "x"\nsample_rate_hz = -120\n'
+w g07_garbage.toml '\x89PNG\r\n\x1a\n\x00\x00\x00\rIHDR'
+w g08_duplicate_joint.toml "${G}sections = [[1, 0, 0, 0, 0]]\n${R}[[joint]]\nname = \"x\"\nsample_rate_hz = 120\n[joint.compensator]\ngain = 1.0\n[joint.discrete]\nmethod = \"tustin\"\nsections = [[1, 0, 0, 0, 0]]\n${R}"
+w g09_bad_method.toml "${G/tustin/bilinear}sections = [[1, 0, 0, 0, 0]]\n${R}"
+w g10_nan_section.toml "${G}sections = [[nan, 0, 0, 0, 0]]\n${R}"
+# ---- logs (servo-run --io replay) ------------------------------------------------------------
+w l01_empty.csv ''
+w l02_header_only.csv 't,r,y,u\n'
+w l03_non_numeric.csv 't,r,y\n0,0,0\n0.01,0,abc\n'
+w l04_missing_column.csv 't,r,pos\n0,0,0\n'
+w l05_nan.csv 't,r,y\n0,0,nan\n'
+w l06_ragged.csv 't,r,y\n0,0,0\n0.01,0\n'
+w l07_garbage.csv '\x00\xff\x00\xffbinary'
+head -c 500000 /dev/zero | tr '\0' '9' > "$in/l08_long_line.csv"
+w l09_empty_field.csv 't,r,y\n0,,0\n'
+
+fail=0
+n=0
+run() {  # expected-file command...
+  local file=$1
+  shift
+  local tool=$1
+  n=$((n + 1))
+  rm -rf "$work/out"
+  mkdir -p "$work/out"
+  timeout 20 "$bin/$@" > "$work/stdout" 2> "$work/stderr"
+  local st=$?
+  local first
+  first=$(head -n 1 "$work/stderr")
+  if [[ $st != 2 ]]; then
+    echo "FAILED: $tool on $(basename "$file"): exit $st, expected 2 ($first)"; fail=1
+  elif [[ "$first" != "$tool: "*"$(basename "$file")"* ]]; then
+    echo "FAILED: $tool on $(basename "$file"): message does not name the file: $first"; fail=1
+  elif [[ -n "$(ls -A "$work/out")" ]]; then
+    echo "FAILED: $tool on $(basename "$file"): left $(ls -A "$work/out")"; fail=1
+  fi
+}
+for f in "$in"/p*.toml; do
+  run "$f" nichols "$f" -c "$C" --svg "$work/out/n.svg" -o "$work/out/t.txt"
+  run "$f" qft-drive "$f" -c "$C" --svg "$work/out/d.svg"
+  run "$f" df-limitcycle "$f" -c "$C" --svg "$work/out/l.svg"
+  run "$f" design-comp "$f" --from "$C" --sample-rate 120 -o "$work/out/g.toml"
+  run "$f" servo-run "$gains_ok" --io sim --plant "$f" --log "$work/out/r.csv"
+done
+for f in "$in"/c*.toml; do
+  run "$f" nichols "$P" -c "$f" --svg "$work/out/n.svg"
+  run "$f" qft-drive "$P" -c "$f"
+  run "$f" df-limitcycle "$P" -c "$f"
+  run "$f" design-comp "$P" --from "$f" --sample-rate 120 -o "$work/out/g.toml"
+done
+for f in "$in"/g*.toml; do
+  run "$f" servo-run "$f" --io sim --plant "$P" --log "$work/out/r.csv"
+done
+for f in "$in"/l*.csv; do
+  run "$f" servo-run "$gains_ok" --io replay --log-in "$f" --log "$work/out/r.csv"
+done
+inputs=$(ls "$in" | wc -l)
+echo "$inputs malformed inputs, $n runs"
+[[ $inputs -ge 40 ]] || { echo "FAILED: fewer than 40 inputs"; fail=1; }
+exit $fail
