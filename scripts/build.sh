@@ -1,6 +1,9 @@
 #!/usr/bin/env bash
 # Installs the dependencies (if missing), configures and builds loopsmith in build/.
 # Incremental: a second run only rebuilds what changed.
+#   LOOPSMITH_BUILD_DIR    build folder (build/)
+#   LOOPSMITH_BUILD_TYPE   CMake build type (Release)
+#   LOOPSMITH_SANITIZE=1   AddressSanitizer and UndefinedBehaviorSanitizer on every target
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 build_dir="${LOOPSMITH_BUILD_DIR:-$root/build}"
@@ -8,6 +11,11 @@ build_type="${LOOPSMITH_BUILD_TYPE:-Release}"
 
 "$root/scripts/install-deps.sh"
 if [[ ! -f "$build_dir/CMakeCache.txt" ]]; then
-  cmake -S "$root" -B "$build_dir" -DCMAKE_BUILD_TYPE="$build_type" >/dev/null
+  args=(-DCMAKE_BUILD_TYPE="$build_type")
+  if [[ "${LOOPSMITH_SANITIZE:-0}" == 1 ]]; then
+    san="-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined"
+    args+=(-DCMAKE_CXX_FLAGS="$san" -DCMAKE_EXE_LINKER_FLAGS="-fsanitize=address,undefined" -DLOOPSMITH_BUILD_BENCH=OFF)
+  fi
+  cmake -S "$root" -B "$build_dir" "${args[@]}" >/dev/null
 fi
 cmake --build "$build_dir" --parallel "$(nproc)" -- --no-print-directory >&2

@@ -1,8 +1,18 @@
 #!/usr/bin/env bash
-# The whole test suite: installs what is missing, builds, and runs every test through ctest.
+# The whole test suite: installs what is missing, builds, and runs every test through ctest;
+# then the unit and tool tests again under AddressSanitizer and UndefinedBehaviorSanitizer in
+# build-asan/ (LOOPSMITH_SANITIZERS=0 skips that second pass for a quick local run).
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 build_dir="${LOOPSMITH_BUILD_DIR:-$root/build}"
 
 "$root/scripts/build.sh"
 ctest --test-dir "$build_dir" --output-on-failure --parallel "$(nproc)" "$@"
+
+if [[ "${LOOPSMITH_SANITIZERS:-1}" == 1 ]]; then
+  echo "== the same tests under AddressSanitizer and UndefinedBehaviorSanitizer (build-asan/)" >&2
+  LOOPSMITH_BUILD_DIR="$root/build-asan" LOOPSMITH_BUILD_TYPE=RelWithDebInfo LOOPSMITH_SANITIZE=1 "$root/scripts/build.sh"
+  # The install test links an uninstrumented consumer against the libraries: not here.
+  ASAN_OPTIONS=detect_leaks=1:abort_on_error=0 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
+    ctest --test-dir "$root/build-asan" --output-on-failure --parallel "$(nproc)" -E "^install:" "$@"
+fi

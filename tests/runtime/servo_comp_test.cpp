@@ -13,10 +13,17 @@
 #include "loopsmith/io/compensator_file.hpp"
 #include "test_util.hpp"
 
-// Every allocation in this test binary is counted, to prove step() makes none.
+// Every allocation in this test binary is counted, to prove step() makes none. Under
+// AddressSanitizer, which owns operator new itself, the count is not taken.
+#if defined(__SANITIZE_ADDRESS__)
+#define LOOPSMITH_COUNT_ALLOCATIONS 0
+#else
+#define LOOPSMITH_COUNT_ALLOCATIONS 1
+#endif
 namespace {
 std::atomic<long> g_allocations{0};
 }
+#if LOOPSMITH_COUNT_ALLOCATIONS
 void* operator new(std::size_t n) {
   ++g_allocations;
   if (void* p = std::malloc(n ? n : 1)) return p;
@@ -31,6 +38,7 @@ void operator delete(void* p) noexcept { std::free(p); }
 void operator delete[](void* p) noexcept { std::free(p); }
 void operator delete(void* p, std::size_t) noexcept { std::free(p); }
 void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
+#endif
 
 using namespace loopsmith;
 
@@ -161,6 +169,7 @@ TEST_CASE("ServoComp: step() allocates nothing over a million steps") {
   double acc = 0.0;
   for (int k = 0; k < 1000000; ++k) acc += s.step(0.001, meas[static_cast<std::size_t>(k % 1000)]).command_counts;
   const long after = g_allocations.load();
+  if (!LOOPSMITH_COUNT_ALLOCATIONS) WARN("allocations are not counted under AddressSanitizer");
   CHECK(after == before);
   CHECK(std::isfinite(acc));
 }
