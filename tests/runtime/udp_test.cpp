@@ -128,7 +128,8 @@ TEST_CASE("udp backend: fault injection from a loopback peer") {
   }
   CHECK(got.back().command_counts == Approx(10.0));
   // A NaN measurement: the safe output at once, latched even when good packets follow.
-  send_pos(std::nan(""), ++seq);
+  const std::uint32_t nan_seq = ++seq;
+  send_pos(std::nan(""), nan_seq);
   std::this_thread::sleep_for(15ms);
   for (int k = 0; k < 10; ++k) {
     send_pos(0.0, ++seq);
@@ -138,6 +139,15 @@ TEST_CASE("udp backend: fault injection from a loopback peer") {
   CHECK(got.back().command_counts == 0.0);
   CHECK(got.back().status == static_cast<std::uint16_t>(ServoStatus::kFault));
   CHECK(servo.fault() == ServoFault::kNonFiniteMeasurement);
+  // Within one period: the very command that answers the NaN packet is the safe one.
+  bool answered = false;
+  for (const auto& g : got)
+    if (g.sequence == nan_seq && !answered) {
+      answered = true;
+      CHECK(g.command_counts == 0.0);
+      CHECK(g.status == static_cast<std::uint16_t>(ServoStatus::kFault));
+    }
+  CHECK(answered);
   stop.store(true);
   loop.join();
   ::close(fd);
@@ -156,13 +166,52 @@ TEST_CASE("udp backend: fault injection from a loopback peer") {
   CHECK(after_dropout > before_dropout);
 }
 
-TEST_CASE("udp backend: an out-of-range measurement is a fault too") {
+TEST_CASE("udp backend: an out-of-range measurement gets the safe output in the period it arrives") {
   ServoCompConfig cfg;
   cfg.sample_time_s = 0.005;
   cfg.n_sections = 1;
   cfg.sections[0] = {1000.0, 0.0, 0.0, 0.0, 0.0};
   ServoComp servo(cfg, {-1.0, 1.0});
-  CHECK(servo.step(0.0, 2.0).status == ServoStatus::kFault);
+  UdpIo io("127.0.0.1:0", "", 10);
+  const int fd = ::socket(AF_INET, SOCK_DGRAM, 0);
+  sockaddr_in me{};
+  me.sin_family = AF_INET;
+  me.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  REQUIRE(::bind(fd, reinterpret_cast<sockaddr*>(&me), sizeof me) == 0);
+  sockaddr_in to{};
+  to.sin_family = AF_INET;
+  to.sin_port = htons(static_cast<std::uint16_t>(io.port()));
+  to.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  Trajectory tr;
+  tr.amplitude_rad = 0.01;
+  Executive ex({0.005, 100000, false});
+  std::atomic<bool> stop{false};
+  std::thread loop([&] { ex.run(servo, io, tr, nullptr, nullptr, stop); });
+  std::vector<CommandPacket> got;
+  for (std::uint32_t s = 1; s <= 40; ++s) {
+    std::uint8_t b[kSensorPacketSize];
+    encode(SensorPacket{s, 0, s == 30 ? 2.0 : 0.0}, b);  // packet 30 reads 2 rad: out of range
+    ::sendto(fd, b, sizeof b, 0, reinterpret_cast<sockaddr*>(&to), sizeof to);
+    std::this_thread::sleep_for(5ms);
+    std::uint8_t in[64];
+    for (ssize_t n; (n = ::recv(fd, in, sizeof in, MSG_DONTWAIT)) > 0;) {
+      CommandPacket c;
+      if (decode(in, static_cast<std::size_t>(n), &c) == PacketError::kNone) got.push_back(c);
+    }
+  }
+  stop.store(true);
+  loop.join();
+  ::close(fd);
   CHECK(servo.fault() == ServoFault::kMeasurementOutOfRange);
+  bool before = false, at = false;
+  for (const auto& c : got) {
+    if (c.sequence == 29 && c.command_counts == Approx(10.0)) before = true;
+    if (c.sequence == 30) {
+      at = true;
+      CHECK(c.command_counts == 0.0);
+    }
+  }
+  CHECK(before);
+  CHECK(at);
   CHECK_THROWS(UdpIo("not-an-address", "", 3));
 }
