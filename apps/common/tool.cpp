@@ -1,5 +1,6 @@
 #include "common/tool.hpp"
 
+#include <cmath>
 #include <cstdio>
 #include <exception>
 #include <fmt/format.h>
@@ -12,6 +13,11 @@
 #endif
 
 namespace loopsmith::app {
+
+void check_sample_rate(double hz) {
+  if (hz != 0.0 && !(hz > 0.0 && std::isfinite(hz)))
+    throw UsageError(fmt::format("--sample-rate {} must be a positive number of Hz", hz));
+}
 
 void warn(const std::string& tool, const std::string& message) {
   std::fprintf(stderr, "%s: %s\n", tool.c_str(), message.c_str());

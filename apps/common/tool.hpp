@@ -16,6 +16,9 @@ enum ExitCode : int { kOk = 0, kCheckFailed = 1, kBadInput = 2, kNumerical = 3 }
 int run_tool(const std::string& name, const std::string& description, int argc, char** argv,
              const std::function<void(CLI::App&)>& setup, const std::function<int()>& run);
 
+/// A --sample-rate value: 0 (not given) or a positive finite number of Hz; UsageError otherwise.
+void check_sample_rate(double hz);
+
 /// Diagnostics on stderr, prefixed "tool: ".
 void warn(const std::string& tool, const std::string& message);
 

@@ -146,8 +146,7 @@ int main(int argc, char** argv) {
         specs.stiction_ratio = o.stiction_ratio;
         if (!(specs.coulomb_deflection_rad > 0.0) || !(o.stiction_ratio >= 1.0))
           throw UsageError("--coulomb-deflection must be positive and --stiction-ratio at least 1");
-        if (o.sample_rate_hz != 0.0 && !(o.sample_rate_hz > 0.0 && std::isfinite(o.sample_rate_hz)))
-          throw UsageError(fmt::format("--sample-rate {} must be a positive number of Hz", o.sample_rate_hz));
+        app::check_sample_rate(o.sample_rate_hz);
         if (!o.output.empty() && o.sample_rate_hz <= 0.0)
           throw UsageError("-o writes a gain file for the loop as it runs: give --sample-rate");
         if (o.update && o.output.empty()) throw UsageError("--update needs -o");

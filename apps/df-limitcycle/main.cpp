@@ -73,8 +73,7 @@ int main(int argc, char** argv) {
         for (double r : o.ratios)
           if (!(r >= 1.0 && std::isfinite(r)))
             throw UsageError(fmt::format("--ratios: {} is below 1 (stiction is at least the Coulomb friction)", r));
-        if (o.sample_rate_hz != 0.0 && !(o.sample_rate_hz > 0.0 && std::isfinite(o.sample_rate_hz)))
-          throw UsageError(fmt::format("--sample-rate {} must be a positive number of Hz", o.sample_rate_hz));
+        app::check_sample_rate(o.sample_rate_hz);
         if ((o.exact || o.simulate) && o.sample_rate_hz <= 0.0)
           throw UsageError("--exact and --simulate run the loop as it runs: give --sample-rate");
         if (!o.nonlinearity.empty() && (ap->count("--ratios") || ap->count("--coulomb-deflection")))
@@ -92,11 +91,7 @@ int main(int argc, char** argv) {
             ratio_of.push_back(r);
           }
         }
-        std::vector<io::Plant> plants;
-        for (const auto& f : o.plant_files) {
-          io::PlantSet s = io::read_plant_set(f);
-          for (auto& p : s.plants) plants.push_back(std::move(p));
-        }
+        std::vector<io::Plant> plants = io::read_plant_sets(o.plant_files);
         const io::Compensator comp = io::read_compensator(o.compensator_file);
         const double T = o.sample_rate_hz > 0.0 ? 1.0 / o.sample_rate_hz : 0.0;
 

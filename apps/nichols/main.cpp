@@ -55,8 +55,7 @@ int main(int argc, char** argv) {
         a.add_flag("-q,--quiet", o.quiet, "do not list failed checks on stderr");
       },
       [&]() -> int {
-        if (o.sample_rate_hz != 0.0 && !(o.sample_rate_hz > 0.0 && std::isfinite(o.sample_rate_hz)))
-          throw UsageError(fmt::format("--sample-rate {} must be a positive number of Hz", o.sample_rate_hz));
+        app::check_sample_rate(o.sample_rate_hz);
         if (!(o.w_min > 0.0 && std::isfinite(o.w_min)))
           throw UsageError(fmt::format("--w-min {} must be positive", o.w_min));
         if (!(o.w_max > o.w_min && std::isfinite(o.w_max)))
@@ -64,11 +63,7 @@ int main(int argc, char** argv) {
         if (o.points < 2 || o.points > 1000000)
           throw UsageError(fmt::format("--points {} must be between 2 and 1000000", o.points));
 
-        std::vector<io::Plant> plants;
-        for (const auto& f : o.plant_files) {
-          io::PlantSet s = io::read_plant_set(f);
-          for (auto& p : s.plants) plants.push_back(std::move(p));
-        }
+        std::vector<io::Plant> plants = io::read_plant_sets(o.plant_files);
         std::optional<io::Compensator> comp;
         if (!o.compensator_file.empty()) comp = io::read_compensator(o.compensator_file);
 

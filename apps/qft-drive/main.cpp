@@ -69,8 +69,7 @@ int main(int argc, char** argv) {
         if (!(d.theta_max_rad > 0.0)) throw UsageError(fmt::format("--theta-max {} must be positive", o.theta_max));
         if (!(o.limit > 0.0 && std::isfinite(o.limit)))
           throw UsageError(fmt::format("--limit {} must be a positive number of counts", o.limit));
-        if (o.sample_rate_hz != 0.0 && !(o.sample_rate_hz > 0.0 && std::isfinite(o.sample_rate_hz)))
-          throw UsageError(fmt::format("--sample-rate {} must be a positive number of Hz", o.sample_rate_hz));
+        app::check_sample_rate(o.sample_rate_hz);
         if (!(o.w_min > 0.0 && o.w_max > o.w_min)) throw UsageError("--w-min and --w-max must satisfy 0 < min < max");
         if (o.points < 2 || o.points > 1000000) throw UsageError("--points must be between 2 and 1000000");
         for (double w : o.w_design)
@@ -87,11 +86,7 @@ int main(int argc, char** argv) {
         d.w_max_rad_s = o.w_max;
         d.points = o.points;
 
-        std::vector<io::Plant> plants;
-        for (const auto& f : o.plant_files) {
-          io::PlantSet s = io::read_plant_set(f);
-          for (auto& p : s.plants) plants.push_back(std::move(p));
-        }
+        std::vector<io::Plant> plants = io::read_plant_sets(o.plant_files);
         const io::Compensator comp = io::read_compensator(o.compensator_file);
         const auto drive = analysis::analyze_drive(plants, comp.tf, d);
 

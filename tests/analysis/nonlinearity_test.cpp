@@ -37,7 +37,7 @@ TEST_CASE("describing functions: numeric quadrature agrees with every closed for
   for (const auto& e : els) {
     const double a0 = std::max(e->threshold(), 1e-3);
     for (double f : {1.0001, 1.01, 1.3, 2.0, 5.0, 30.0, 1000.0}) {
-      const double A = a0 * f * (e->threshold() > 0 ? 1.0 : 1.0);
+      const double A = a0 * f;
       const C an = *e->analytic_df(A);
       const C nu = numeric_describing_function(*e, A);
       INFO(e->name() << " A=" << A << " analytic " << an << " numeric " << nu);

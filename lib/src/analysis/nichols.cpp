@@ -3,7 +3,7 @@
 #include <cmath>
 #include <fmt/format.h>
 #include <numbers>
-#include <thread>
+#include "analysis/parallel.hpp"
 
 #include "loopsmith/lti/discretize.hpp"
 
@@ -76,16 +76,7 @@ NicholsResult analyze_nichols(const std::vector<io::Plant>& plants, const lti::T
       }
     }
   };
-  // Large sets are shared among the cores; every loop is independent.
-  const std::size_t n = plants.size();
-  const unsigned threads = n >= 4096 ? std::max(1u, std::min(8u, std::thread::hardware_concurrency())) : 1u;
-  if (threads <= 1) {
-    work(0, n);
-  } else {
-    std::vector<std::thread> pool;
-    for (unsigned k = 0; k < threads; ++k) pool.emplace_back(work, n * k / threads, n * (k + 1) / threads);
-    for (auto& t : pool) t.join();
-  }
+  detail::parallel_for(plants.size(), work);  // every loop is independent
   return r;
 }
 

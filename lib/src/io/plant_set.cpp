@@ -173,6 +173,15 @@ PlantSet parse_plant_set(std::string_view text, const std::string& source) {
 
 PlantSet read_plant_set(const std::string& path) { return parse_plant_set(read_file(path), path); }
 
+std::vector<Plant> read_plant_sets(const std::vector<std::string>& paths) {
+  std::vector<Plant> plants;
+  for (const auto& f : paths) {
+    PlantSet s = read_plant_set(f);
+    for (auto& p : s.plants) plants.push_back(std::move(p));
+  }
+  return plants;
+}
+
 namespace {
 std::string array_of(const std::vector<double>& v) {
   std::string s = "[";

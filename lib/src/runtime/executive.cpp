@@ -48,7 +48,8 @@ LoopStats Executive::run(ServoComp& servo, JointIo& io, const Trajectory& traj, 
     const double r = traj.at(t);
     const double y = io.read();
     ServoOutput o;
-    if (io.starved()) {
+    const bool starved = io.starved();
+    if (starved) {
       // The watchdog: no valid measurement for too long, so no new command from stale data.
       o.status = ServoStatus::kFault;
       o.integral_counts = servo.integral();
@@ -58,7 +59,7 @@ LoopStats Executive::run(ServoComp& servo, JointIo& io, const Trajectory& traj, 
     }
     io.report_status(static_cast<std::uint16_t>(o.status));
     io.write(o.command_counts);
-    if (o.status == ServoStatus::kFault && !io.starved()) ++st.faults;
+    if (o.status == ServoStatus::kFault && !starved) ++st.faults;
     if (log) {
       const LogRecord rec{t, r, y, o.command_counts, o.integral_counts, static_cast<std::uint8_t>(o.status)};
       if (opt_.lockstep) {

@@ -33,6 +33,8 @@ struct PlantSet {
 /// coefficients, proper (deg num <= deg den). Violations throw InputError(file, line, rule).
 PlantSet parse_plant_set(std::string_view text, const std::string& source);
 PlantSet read_plant_set(const std::string& path);
+/// The plants of several files, in order (what every tool taking PLANTS.toml... reads).
+std::vector<Plant> read_plant_sets(const std::vector<std::string>& paths);
 
 /// A checked transfer function from descending coefficient arrays (the rules above); `where`
 /// names it in messages ("plant 2", "[compensator]").
