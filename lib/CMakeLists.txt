@@ -44,6 +44,11 @@ add_library(loopsmith_core
   src/io/nichols_report.cpp
   src/io/drive_report.cpp
   src/io/limit_cycle_report.cpp
+  src/ident/excitation.cpp
+  src/ident/rig_sim.cpp
+  src/ident/frf.cpp
+  src/ident/fit.cpp
+  src/io/ident_report.cpp
 )
 add_library(loopsmith::core ALIAS loopsmith_core)
 set_target_properties(loopsmith_core PROPERTIES EXPORT_NAME core OUTPUT_NAME loopsmith_core

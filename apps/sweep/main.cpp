@@ -1,0 +1,262 @@
+// sweep: the identification experiment: plan the excitation, rehearse it on a plant model,
+// analyze a log into a frequency response (man/sweep.1).
+#include <cmath>
+#include <fmt/format.h>
+
+#include "common/tool.hpp"
+#include "loopsmith/error.hpp"
+#include "loopsmith/ident/excitation.hpp"
+#include "loopsmith/ident/frf.hpp"
+#include "loopsmith/ident/rig_sim.hpp"
+#include "loopsmith/io/atomic_file.hpp"
+#include "loopsmith/io/ident_report.hpp"
+#include "loopsmith/io/log_csv.hpp"
+#include "loopsmith/io/plant_set.hpp"
+
+namespace {
+
+using namespace loopsmith;
+
+struct PlanOptions {
+  std::string kind = "stepped";
+  ident::SteppedSineOptions stepped;
+  ident::ChirpOptions chirp;
+  double amplitude = 200.0;
+  double limit = 1000.0;
+  double sample_rate_hz = 120.0;
+  double w_min = 2.0, w_max = 150.0;
+  std::string plant_file, plant_name;
+  bool reference = false;
+  std::string output;
+};
+
+struct SimOptions {
+  std::string excitation;
+  std::string plant_file, plant_name;
+  ident::RigOptions rig;
+  double resolver_counts = 4096.0;
+  double sample_rate_hz = 0.0;
+  std::string output;
+};
+
+struct AnalyzeOptions {
+  std::string log;
+  ident::LogColumns columns;
+  std::string method = "auto";
+  ident::SteppedSineAnalysisOptions stepped;
+  ident::WelchOptions welch;
+  double dac_limit = 2047.0;
+  std::string output, svg;
+};
+
+std::string csv_number(double v) { return fmt::format("{:.10g}", v); }
+
+io::Plant pick_plant(const std::string& file, const std::string& name) {
+  const auto set = io::read_plant_set(file);
+  if (set.plants.empty()) throw InputError(file, 0, "no [[plant]] in the plant set");
+  if (name.empty()) return set.plants.front();
+  std::string names;
+  for (const auto& p : set.plants) {
+    if (p.name == name) return p;
+    names += (names.empty() ? "" : ", ") + p.name;
+  }
+  throw InputError(file, 0, fmt::format("no plant named `{}`; the plants are: {}", name, names));
+}
+
+std::string command_line(int argc, char** argv) {
+  std::string s;
+  for (int i = 0; i < argc; ++i) {
+    std::string a = argv[i];
+    if (i == 0) a = "sweep";
+    if (a.find_first_of(" \"'\\$") != std::string::npos) a = "'" + a + "'";
+    s += (i ? " " : "") + a;
+  }
+  return s;
+}
+
+int run_plan(PlanOptions& o, const std::string& made_by) {
+  app::check_sample_rate(o.sample_rate_hz);
+  ident::Excitation e;
+  std::string what;
+  const double limit = o.reference ? std::max(o.amplitude, o.limit > 0 && o.limit < o.amplitude ? o.limit : o.amplitude) : o.limit;
+  if (o.kind == "stepped") {
+    auto& s = o.stepped;
+    s.sample_rate_hz = o.sample_rate_hz;
+    s.w_min_rad_s = o.w_min;
+    s.w_max_rad_s = o.w_max;
+    s.amplitude_counts = o.amplitude;
+    s.limit_counts = limit;
+    io::Plant plant;
+    const lti::TransferFunction* model = nullptr;
+    if (!o.plant_file.empty()) {
+      plant = pick_plant(o.plant_file, o.plant_name);
+      model = &plant.tf;
+    }
+    if (o.reference && s.target_amplitude_rad > 0.0)
+      throw UsageError("--target-amplitude schedules a command; with --reference give --amplitude in rad");
+    e = ident::stepped_sine(s, model);
+    what = fmt::format("stepped sine, {} steps {:g}..{:g} rad/s", s.steps, s.w_min_rad_s, s.w_max_rad_s);
+  } else if (o.kind == "chirp") {
+    auto& c = o.chirp;
+    c.sample_rate_hz = o.sample_rate_hz;
+    c.w_min_rad_s = o.w_min;
+    c.w_max_rad_s = o.w_max;
+    c.amplitude_counts = o.amplitude;
+    c.limit_counts = limit;
+    e = ident::log_chirp(c);
+    what = fmt::format("logarithmic chirp {:g}..{:g} rad/s", c.w_min_rad_s, c.w_max_rad_s);
+  } else {
+    throw UsageError(fmt::format("--kind {}: use stepped or chirp", o.kind));
+  }
+  std::string out = fmt::format("# {}, {:g} Hz, {:.6g} s, {}\n# made by: {}\n", what, o.sample_rate_hz,
+                                e.t.empty() ? 0.0 : e.t.back() + 1.0 / o.sample_rate_hz,
+                                o.reference ? "reference r [rad]" : "command u [counts]", made_by);
+  const char* col = o.reference ? "r" : "u";
+  out += e.w_rad_s.empty() ? fmt::format("t,{}\n", col) : fmt::format("t,{},w_rad_s\n", col);
+  out.reserve(out.size() + e.t.size() * 40);
+  for (std::size_t k = 0; k < e.t.size(); ++k) {
+    out += csv_number(e.t[k]);
+    out += ',';
+    out += csv_number(e.u[k]);
+    if (!e.w_rad_s.empty()) {
+      out += ',';
+      out += csv_number(e.w_rad_s[k]);
+    }
+    out += '\n';
+  }
+  app::emit(o.output, out);
+  return app::kOk;
+}
+
+int run_sim(SimOptions& o, const std::string& made_by) {
+  app::check_sample_rate(o.sample_rate_hz);
+  if (!(o.resolver_counts >= 0.0 && std::isfinite(o.resolver_counts)))
+    throw UsageError(fmt::format("--resolver-counts {} must not be negative (0: no quantization)", o.resolver_counts));
+  const io::Plant plant = pick_plant(o.plant_file, o.plant_name);
+  const auto table = io::read_log_csv(o.excitation);
+  const double T = ident::check_uniform_time(table, "t");
+  auto& rig = o.rig;
+  rig.sample_rate_hz = o.sample_rate_hz > 0 ? o.sample_rate_hz : 1.0 / T;
+  rig.resolver_quantum_rad = o.resolver_counts > 0 ? 2.0 * M_PI / o.resolver_counts : 0.0;
+  const bool closed = rig.kp_counts_per_rad > 0.0;
+  const std::vector<double>* e = nullptr;
+  if (closed) {
+    e = table.find("r");
+    if (!e) throw InputError(o.excitation, 1, "closed loop (--kp) needs a reference column `r` (sweep plan --reference)");
+  } else {
+    e = &table.get("u", "");
+  }
+  if (!plant.tf.is_strictly_proper())
+    throw InputError(o.plant_file, plant.line, fmt::format("plant `{}` is not strictly proper", plant.name));
+  const auto log = ident::simulate_rig(plant.tf, *e, rig);
+  std::string out = fmt::format("# rig log simulated from `{}` ({}), {:g} Hz\n# made by: {}\n", plant.name, o.plant_file,
+                                rig.sample_rate_hz, made_by);
+  out += closed ? "t,u,y,r\n" : "t,u,y\n";
+  out.reserve(out.size() + log.t.size() * 48);
+  for (std::size_t k = 0; k < log.t.size(); ++k) {
+    out += fmt::format("{:.10g},{:.0f},{:.10g}", log.t[k], log.u[k], log.y[k]);
+    if (closed) out += fmt::format(",{:.10g}", log.r[k]);
+    out += '\n';
+  }
+  app::emit(o.output, out);
+  return app::kOk;
+}
+
+int run_analyze(AnalyzeOptions& o) {
+  const auto table = io::read_log_csv(o.log);
+  const auto s = ident::load_signals(table, o.columns, o.dac_limit);
+  if (s.clipped_fraction > 0.0)
+    app::warn("sweep", fmt::format("{}: the command is at the DAC limit (|u| >= {:g} counts) for {:.2f} % of the log",
+                                   o.log, o.dac_limit, 100.0 * s.clipped_fraction));
+  std::string method = o.method;
+  if (method == "auto") method = ident::looks_stepped(s, o.stepped) ? "stepped" : "welch";
+  ident::FrequencyResponse f;
+  if (method == "stepped")
+    f = ident::analyze_stepped_sine(s, o.stepped);
+  else if (method == "welch")
+    f = ident::analyze_welch(s, o.welch);
+  else
+    throw UsageError(fmt::format("--method {}: use auto, stepped or welch", o.method));
+  if (!o.svg.empty()) io::write_file_atomically(o.svg, io::frf_bode_svg({f}, "sweep analyze: " + f.method + " estimate"));
+  app::emit(o.output, ident::format_frf_csv(f));
+  return app::kOk;
+}
+
+void add_columns(CLI::App* a, ident::LogColumns& c) {
+  a->add_option("--time-col", c.time, "time column [s]")->capture_default_str();
+  a->add_option("--input-col", c.input, "command column [counts]")->capture_default_str();
+  a->add_option("--output-col", c.output, "position column [rad]")->capture_default_str();
+  a->add_option("--reference-col", c.reference, "reference column [rad]; present means closed loop")->capture_default_str();
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  PlanOptions plan;
+  SimOptions sim;
+  AnalyzeOptions an;
+  CLI::App* p = nullptr;
+  CLI::App* s = nullptr;
+  CLI::App* z = nullptr;
+  const std::string made_by = command_line(argc, argv);
+  return app::run_tool(
+      "sweep", "Swept-sine identification experiments: plan, sim, analyze", argc, argv,
+      [&](CLI::App& a) {
+        a.require_subcommand(1);
+        p = a.add_subcommand("plan", "write the excitation a rig plays (CSV t,u[,w_rad_s])");
+        p->add_option("--kind", plan.kind, "stepped or chirp")->capture_default_str();
+        p->add_option("--sample-rate", plan.sample_rate_hz, "rig sample rate [Hz]")->capture_default_str();
+        p->add_option("--w-min", plan.w_min, "lowest frequency [rad/s]")->capture_default_str();
+        p->add_option("--w-max", plan.w_max, "highest frequency [rad/s]")->capture_default_str();
+        p->add_option("--amplitude", plan.amplitude, "amplitude [counts] ([rad] with --reference)")->capture_default_str();
+        p->add_option("--limit", plan.limit, "|u| never exceeds this [counts]")->capture_default_str();
+        p->add_option("--steps", plan.stepped.steps, "stepped: number of frequencies")->capture_default_str();
+        p->add_option("--settle-cycles", plan.stepped.settle_cycles, "stepped: settle cycles")->capture_default_str();
+        p->add_option("--settle-min", plan.stepped.settle_min_s, "stepped: shortest settle [s]")->capture_default_str();
+        p->add_option("--dwell-cycles", plan.stepped.dwell_cycles, "stepped: measured cycles")->capture_default_str();
+        p->add_option("--dwell-min", plan.stepped.dwell_min_s, "stepped: shortest dwell [s]")->capture_default_str();
+        p->add_option("--ramp-cycles", plan.stepped.ramp_cycles, "stepped: amplitude ramp [cycles]")->capture_default_str();
+        p->add_option("--target-amplitude", plan.stepped.target_amplitude_rad,
+                      "stepped: schedule the amplitude for this position amplitude on --plant [rad]");
+        p->add_option("--min-amplitude", plan.stepped.min_amplitude_counts, "stepped: floor of the schedule [counts]")
+            ->capture_default_str();
+        p->add_option("--plant", plan.plant_file, "plant set TOML for the schedule");
+        p->add_option("--plant-name", plan.plant_name, "which plant of --plant (default: the first)");
+        p->add_option("--duration", plan.chirp.duration_s, "chirp: length [s]")->capture_default_str();
+        p->add_option("--taper", plan.chirp.taper_s, "chirp: raised-cosine taper at each end [s]")->capture_default_str();
+        p->add_flag("--reference", plan.reference, "write a closed-loop reference r [rad] instead of u");
+        p->add_option("-o,--output", plan.output, "write the CSV here instead of stdout");
+
+        s = a.add_subcommand("sim", "play an excitation through a plant model as the rig records it");
+        s->add_option("excitation", sim.excitation, "excitation CSV (sweep plan)")->required();
+        s->add_option("--plant", sim.plant_file, "plant set TOML")->required();
+        s->add_option("--plant-name", sim.plant_name, "which plant (default: the first)");
+        s->add_option("--sample-rate", sim.sample_rate_hz, "rig rate [Hz] (default: the excitation's)");
+        s->add_option("--bias", sim.rig.bias_counts, "valve null bias [counts]")->capture_default_str();
+        s->add_option("--deadzone", sim.rig.deadzone_counts, "valve overlap, half width [counts]")->capture_default_str();
+        s->add_option("--resolver-counts", sim.resolver_counts, "resolver counts a turn (0: no quantization)")
+            ->capture_default_str();
+        s->add_option("--noise", sim.rig.noise_rad, "position noise, standard deviation [rad]")->capture_default_str();
+        s->add_option("--seed", sim.rig.seed, "noise seed")->capture_default_str();
+        s->add_option("--kp", sim.rig.kp_counts_per_rad, "closed loop: proportional gain [counts/rad] around the plant");
+        s->add_option("-o,--output", sim.output, "write the log here instead of stdout");
+
+        z = a.add_subcommand("analyze", "frequency response of a sweep log (CSV w_rad_s,mag_db,phase_deg,coherence,re,im)");
+        z->add_option("log", an.log, "sweep log CSV")->required();
+        add_columns(z, an.columns);
+        z->add_option("--method", an.method, "auto, stepped or welch")->capture_default_str();
+        z->add_option("--discard", an.stepped.discard_fraction, "stepped: settling fraction dropped from each step")
+            ->capture_default_str();
+        z->add_option("--tolerance", an.stepped.tolerance, "stepped: half-period spread within a step")->capture_default_str();
+        z->add_option("--segment", an.welch.segment, "welch: segment length [samples] (0: auto)")->capture_default_str();
+        z->add_option("--overlap", an.welch.overlap, "welch: segment overlap")->capture_default_str();
+        z->add_option("--dac-limit", an.dac_limit, "warn when |u| reaches this [counts]")->capture_default_str();
+        z->add_option("-o,--output", an.output, "write the CSV here instead of stdout");
+        z->add_option("--svg", an.svg, "write a Bode chart to FILE");
+      },
+      [&]() -> int {
+        if (p->parsed()) return run_plan(plan, made_by);
+        if (s->parsed()) return run_sim(sim, made_by);
+        return run_analyze(an);
+      });
+}

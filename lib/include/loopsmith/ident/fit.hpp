@@ -1,0 +1,86 @@
+// Plant model fitting (`fit-plant`): the "group of linear models" of seed 000, section 3.
+//
+// Structure: P(s) = N(s) / (s^I D(s)), N(s) = b_0 s^m + ... + b_m, D(s) = a_n s^n + ... +
+// a_1 s + 1; the paper's K / (a s^3 + b s^2 + s) is m = 0, n = 2, I = 1 (theta = [K, a, b]).
+// b_m is the gain of s^I P at s = 0: the velocity gain K for I = 1.
+//
+// 1. Start (linear): Levy's equation error N - H s^I D = 0 at the measured points, weighted to
+//    relative error (1/|H|), then Sanathanan-Koerner iterations that divide by the previous
+//    s^I D, which turn the equation error into the output error N/(s^I D) - H. Data from a
+//    sampled rig are first advanced by the ZOH's half sample, e^{jwT/2}, its first-order effect.
+// 2. Frequency domain (Ceres, Levenberg-Marquardt): the log-complex error
+//        ln(Hm(w_i) / H_i) = ln|Hm/H_i| + j arg(Hm/H_i),
+//    each weighted by sqrt(g/(1-g)), g the coherence (the inverse standard deviation of ln H for
+//    an H1 estimate), Hm the exact ZOH discretization at the data's rate, e^{jwT} -> C (zI -
+//    Phi)^-1 Gamma: no half-sample approximation, so a sampled log does not bias the model.
+// 3. Time domain (from a log): output error of the ZOH-discretized model driven by the logged
+//    command, y_m[k] = y0 + C x[k], x[k+1] = Phi x[k] + Gamma dz(u[k] + bias), with the valve
+//    bias, the initial position y0 (and a deadzone) as extra parameters. The Jacobian comes from
+//    the sensitivity recursion dx/dtheta (one pass over the log), with dPhi, dGamma, dC by
+//    central differences of the matrix exponential.
+// Standard deviations: cov = s^2 (J^T J)^-1 at the optimum, s^2 the residual variance; K, wn
+// and zeta by the delta method.
+#pragma once
+
+#include <complex>
+#include <string>
+#include <vector>
+
+#include "loopsmith/ident/frf.hpp"
+#include "loopsmith/lti/transfer_function.hpp"
+
+namespace loopsmith::ident {
+
+struct ModelStructure {
+  int zeros = 0;        ///< numerator degree m
+  int poles = 2;        ///< degree n of D (poles besides the integrators)
+  int integrators = 1;  ///< I
+};
+
+struct FitOptions {
+  ModelStructure structure;
+  double sample_rate_hz = 0.0;  ///< rate of the data; > 0 fits the ZOH-sampled model. Unit: [Hz]
+  int sk_iterations = 30;       ///< Sanathanan-Koerner iterations
+  int max_iterations = 200;     ///< Levenberg-Marquardt iterations, each stage
+  bool deadzone = false;        ///< time domain: also estimate an input deadzone
+};
+
+struct PlantFit {
+  bool converged = false;          ///< the last stage converged to a stable model
+  std::string message;             ///< why not, or how it ended
+  std::string domain;              ///< "frequency" or "time"
+  lti::TransferFunction tf;        ///< position over command. Unit: [rad/counts]
+  std::vector<double> theta;       ///< [b_0..b_m, a_n..a_1]
+  std::vector<std::string> names;  ///< b0.., a<n>..a1
+  std::vector<double> theta_stddev;
+  double velocity_gain = 0.0, velocity_gain_stddev = 0.0;  ///< b_m. Unit: [rad/s/counts] for I = 1
+  double wn_rad_s = 0.0, wn_stddev = 0.0;  ///< complex pair's natural frequency, NaN if none
+  double zeta = 0.0, zeta_stddev = 0.0;    ///< its damping ratio, NaN if none
+  double bias_counts = 0.0, bias_stddev = 0.0;          ///< time domain. Unit: [counts]
+  double y0_rad = 0.0, y0_stddev = 0.0;                 ///< time domain. Unit: [rad]
+  double deadzone_counts = 0.0, deadzone_stddev = 0.0;  ///< time domain with deadzone. Unit: [counts]
+  double mag_error_db = 0.0;       ///< RMS of 20 log10 |Hm/H| over the FRF points, weighted as the fit
+  double phase_error_deg = 0.0;    ///< RMS of arg(Hm/H), weighted as the fit. Unit: [deg]
+  double nrmse_fit_percent = 0.0;  ///< time domain: 100 (1 - |y - y_m| / |y - mean y|); NaN otherwise
+  int iterations = 0;              ///< LM iterations of the last stage
+  int points = 0;                  ///< FRF points or log samples of the last stage
+};
+
+/// The model of a parameter vector.
+lti::TransferFunction model_of(const ModelStructure& m, const std::vector<double>& theta);
+
+/// Levy + Sanathanan-Koerner, then Ceres on the log-complex error. Throws UsageError on a
+/// structure with fewer points than parameters.
+PlantFit fit_frequency_response(const FrequencyResponse& f, const FitOptions& o);
+
+/// Output-error refinement on a log, from a start (a frequency-domain fit).
+PlantFit fit_time_domain(const Signals& s, const PlantFit& start, const FitOptions& o);
+
+/// Model response at the points of f: the ZOH-sampled model when sample_rate_hz > 0.
+std::vector<std::complex<double>> model_response(const lti::TransferFunction& g, const std::vector<double>& w_rad_s,
+                                                 double sample_rate_hz);
+
+/// Fills mag_error_db and phase_error_deg of fit against f.
+void score(PlantFit& fit, const FrequencyResponse& f, double sample_rate_hz);
+
+}  // namespace loopsmith::ident

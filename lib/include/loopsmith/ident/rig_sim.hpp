@@ -1,0 +1,47 @@
+// A swept-sine test as the rig records it (`sweep sim`), so that identification can be
+// rehearsed and tested without a rig.
+//
+// The plant P(s) [rad/counts] is discretized exactly under the zero-order hold at the rig's
+// sample time T (x[k+1] = Phi x[k] + Gamma v[k], y[k] = C x[k]: lti::zoh_state_space). Each
+// sample k:
+//   measured   y_m[k] = q round((y[k] + n[k]) / q)        resolver quantum q, noise n ~ N(0, s^2)
+//   command    u[k]   = clip(round(e[k]))                  open loop: the excitation e in counts
+//              u[k]   = clip(round(kp (r[k] - y_m[k])))    closed loop: the excitation is r [rad]
+//   valve      v[k]   = dz(u[k] + bias)                    dz(s) = sign(s) max(|s| - d, 0)
+// clip is the DAC range [-2048, 2047]. The log holds t, u, y_m (and r in closed loop). The
+// noise comes from a seeded generator: the same seed gives the same log.
+#pragma once
+
+#include <cstdint>
+#include <vector>
+
+#include "loopsmith/lti/transfer_function.hpp"
+
+namespace loopsmith::ident {
+
+struct RigOptions {
+  double sample_rate_hz = 120.0;                 ///< Unit: [Hz]
+  double dac_min_counts = -2048.0;               ///< DAC range, low end. Unit: [counts]
+  double dac_max_counts = 2047.0;                ///< DAC range, high end. Unit: [counts]
+  double bias_counts = 0.0;                      ///< valve null bias. Unit: [counts]
+  double deadzone_counts = 0.0;                  ///< valve overlap, half width. Unit: [counts]
+  double resolver_quantum_rad = 0.0;             ///< 0: no quantization. Unit: [rad]
+  double noise_rad = 0.0;                        ///< position noise standard deviation. Unit: [rad]
+  double kp_counts_per_rad = 0.0;                ///< > 0: closed loop, excitation is r. Unit: [counts/rad]
+  std::uint64_t seed = 1;                        ///< noise generator seed
+};
+
+struct RigLog {
+  std::vector<double> t;  ///< Unit: [s]
+  std::vector<double> u;  ///< command as sent to the DAC. Unit: [counts]
+  std::vector<double> y;  ///< measured position. Unit: [rad]
+  std::vector<double> r;  ///< reference (closed loop only). Unit: [rad]
+};
+
+/// Throws UsageError on options that break a rule; the plant must be strictly proper.
+RigLog simulate_rig(const lti::TransferFunction& plant, const std::vector<double>& excitation, const RigOptions& o);
+
+/// The deadzone nonlinearity above.
+inline double deadzone(double s, double d) { return s > d ? s - d : s < -d ? s + d : 0.0; }
+
+}  // namespace loopsmith::ident

@@ -1,0 +1,117 @@
+#include "loopsmith/ident/excitation.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <fmt/format.h>
+#include <numbers>
+
+#include "loopsmith/error.hpp"
+
+namespace loopsmith::ident {
+namespace {
+
+constexpr double kPi = std::numbers::pi;
+
+void check_band(double fs, double w_min, double w_max, double limit) {
+  if (!(fs > 0.0 && std::isfinite(fs))) throw UsageError(fmt::format("sample rate {} Hz must be positive", fs));
+  if (!(w_min > 0.0 && std::isfinite(w_min))) throw UsageError(fmt::format("--w-min {} must be positive", w_min));
+  if (!(w_max >= w_min && std::isfinite(w_max)))
+    throw UsageError(fmt::format("--w-max {} must be at least --w-min {}", w_max, w_min));
+  const double nyquist = kPi * fs;
+  if (w_max >= nyquist)
+    throw UsageError(fmt::format("--w-max {} rad/s is at or above the Nyquist frequency {:.6g} rad/s of {} Hz",
+                                 w_max, nyquist, fs));
+  if (!(limit > 0.0 && limit <= 2048.0))
+    throw UsageError(fmt::format("--limit {} must be in (0, 2048] counts", limit));
+}
+
+double raised_cosine(double x) { return x <= 0.0 ? 0.0 : x >= 1.0 ? 1.0 : 0.5 - 0.5 * std::cos(kPi * x); }
+
+}  // namespace
+
+std::vector<double> step_frequencies(const SteppedSineOptions& o) {
+  std::vector<double> w(static_cast<std::size_t>(o.steps));
+  for (int i = 0; i < o.steps; ++i) {
+    const double f = o.steps == 1 ? 0.0 : static_cast<double>(i) / (o.steps - 1);
+    w[static_cast<std::size_t>(i)] = o.w_min_rad_s * std::pow(o.w_max_rad_s / o.w_min_rad_s, f);
+  }
+  return w;
+}
+
+Excitation stepped_sine(const SteppedSineOptions& o, const lti::TransferFunction* plant) {
+  check_band(o.sample_rate_hz, o.w_min_rad_s, o.w_max_rad_s, o.limit_counts);
+  if (o.steps < 1 || o.steps > 10000) throw UsageError(fmt::format("--steps {} must be in 1..10000", o.steps));
+  if (!(o.dwell_cycles >= 1.0) || !(o.settle_cycles >= 0.0) || !(o.ramp_cycles >= 0.0) ||
+      !(o.dwell_min_s >= 0.0) || !(o.settle_min_s >= 0.0))
+    throw UsageError("dwell must be at least one cycle; settle, ramp and minimum times must not be negative");
+  if (o.ramp_cycles > std::max(o.settle_cycles, 0.0) + 1e-12)
+    throw UsageError(fmt::format("--ramp-cycles {} must not exceed --settle-cycles {}", o.ramp_cycles, o.settle_cycles));
+  if (o.settle_cycles > 0.4 / 0.6 * o.dwell_cycles + 1e-12 || o.settle_min_s > 0.4 / 0.6 * o.dwell_min_s + 1e-12)
+    throw UsageError("settle must be at most 2/3 of dwell (40 % of a step), in cycles and in seconds");
+  if (o.target_amplitude_rad > 0.0 && plant == nullptr)
+    throw UsageError("an amplitude schedule for a target position amplitude needs a plant model (--plant)");
+  if (!(o.amplitude_counts > 0.0 && o.amplitude_counts <= o.limit_counts) && o.target_amplitude_rad <= 0.0)
+    throw UsageError(fmt::format("--amplitude {} must be in (0, --limit {}]", o.amplitude_counts, o.limit_counts));
+
+  const double T = 1.0 / o.sample_rate_hz;
+  Excitation e;
+  double phase = 0.0;
+  double t0 = 0.0;  // step start
+  double last_amp = 0.0;
+  for (const double w : step_frequencies(o)) {
+    double amp = o.amplitude_counts;
+    if (o.target_amplitude_rad > 0.0) {
+      const double g = std::abs(plant->at(w));
+      amp = g > 0.0 ? o.target_amplitude_rad / g : o.limit_counts;
+      amp = std::clamp(amp, std::min(o.min_amplitude_counts, o.limit_counts), o.limit_counts);
+    }
+    const double period = 2.0 * kPi / w;
+    const double settle = std::ceil(std::max(o.settle_cycles, o.settle_min_s / period) - 1e-9);
+    const double dwell = std::ceil(std::max(o.dwell_cycles, o.dwell_min_s / period) - 1e-9);
+    const double duration = (settle + dwell) * period;
+    const double ramp = o.ramp_cycles * period;
+    // Samples whose time falls in [t0, t0 + duration).
+    const auto k0 = static_cast<long>(std::ceil(t0 / T - 1e-9));
+    const auto k1 = static_cast<long>(std::ceil((t0 + duration) / T - 1e-9));
+    for (long k = k0; k < k1; ++k) {
+      const double t = static_cast<double>(k) * T;
+      const double tau = t - t0;
+      const double a = ramp > 0.0 ? last_amp + (amp - last_amp) * raised_cosine(tau / ramp) : amp;
+      e.t.push_back(t);
+      e.u.push_back(std::clamp(a * std::sin(phase + w * tau), -o.limit_counts, o.limit_counts));
+      e.w_rad_s.push_back(w);
+    }
+    e.step_amplitude.push_back(amp);
+    phase = std::fmod(phase + w * duration, 2.0 * kPi);
+    t0 += duration;
+    last_amp = amp;
+  }
+  return e;
+}
+
+Excitation log_chirp(const ChirpOptions& o) {
+  check_band(o.sample_rate_hz, o.w_min_rad_s, o.w_max_rad_s, o.limit_counts);
+  if (!(o.duration_s > 0.0 && o.duration_s <= 1e6)) throw UsageError(fmt::format("--duration {} s must be in (0, 1e6]", o.duration_s));
+  if (!(o.taper_s >= 0.0 && 2.0 * o.taper_s <= o.duration_s))
+    throw UsageError(fmt::format("--taper {} s must be in [0, duration/2]", o.taper_s));
+  if (!(o.amplitude_counts > 0.0 && o.amplitude_counts <= o.limit_counts))
+    throw UsageError(fmt::format("--amplitude {} must be in (0, --limit {}]", o.amplitude_counts, o.limit_counts));
+  const double T = 1.0 / o.sample_rate_hz;
+  const auto n = static_cast<long>(std::floor(o.duration_s / T + 1e-9)) + 1;
+  const double ratio = o.w_max_rad_s / o.w_min_rad_s;
+  const double L = ratio > 1.0 ? o.duration_s / std::log(ratio) : 0.0;
+  Excitation e;
+  e.t.reserve(static_cast<std::size_t>(n));
+  e.u.reserve(static_cast<std::size_t>(n));
+  for (long k = 0; k < n; ++k) {
+    const double t = static_cast<double>(k) * T;
+    const double phi = L > 0.0 ? o.w_min_rad_s * L * std::expm1(t / L) : o.w_min_rad_s * t;
+    double env = 1.0;
+    if (o.taper_s > 0.0) env = raised_cosine(std::min(t, o.duration_s - t) / o.taper_s);
+    e.t.push_back(t);
+    e.u.push_back(std::clamp(o.amplitude_counts * env * std::sin(phi), -o.limit_counts, o.limit_counts));
+  }
+  return e;
+}
+
+}  // namespace loopsmith::ident

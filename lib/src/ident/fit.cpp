@@ -1,0 +1,480 @@
+#include "loopsmith/ident/fit.hpp"
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <cassert>
+#include <ceres/ceres.h>
+#include <cmath>
+#include <fmt/format.h>
+#include <limits>
+#include <numbers>
+
+#include "loopsmith/error.hpp"
+#include "loopsmith/ident/rig_sim.hpp"
+#include "loopsmith/lti/discretize.hpp"
+
+namespace loopsmith::ident {
+namespace {
+
+using cd = std::complex<double>;
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+constexpr double kPi = std::numbers::pi;
+
+int parameter_count(const ModelStructure& m) { return m.zeros + 1 + m.poles; }
+
+void check_structure(const ModelStructure& m) {
+  if (m.zeros < 0 || m.poles < 1 || m.integrators < 0 || m.zeros > 8 || m.poles > 8 || m.integrators > 2)
+    throw UsageError(fmt::format("model structure: --zeros {} in 0..8, --poles {} in 1..8, --integrators {} in 0..2",
+                                 m.zeros, m.poles, m.integrators));
+  if (m.zeros >= m.poles + m.integrators)
+    throw UsageError(fmt::format("model structure: {} zeros over {} poles is not strictly proper", m.zeros,
+                                 m.poles + m.integrators));
+}
+
+// D(s) = a_n s^n + ... + a_1 s + 1, descending.
+lti::Polynomial d_of(const ModelStructure& m, const double* theta) {
+  std::vector<double> d(theta + m.zeros + 1, theta + m.zeros + 1 + m.poles);
+  d.push_back(1.0);
+  return lti::Polynomial::from_descending(d);
+}
+
+cd ipow(cd s, int k) {
+  cd r = 1.0;
+  for (int i = 0; i < k; ++i) r *= s;
+  return r;
+}
+
+// Weight of point i: 1 / the scatter of ln H, or sqrt(g / (1 - g)) from the coherence alone.
+double point_weight(const FrequencyResponse& f, std::size_t i) {
+  if (!f.log_stddev.empty()) return 1.0 / std::max(f.log_stddev[i], 1e-9);
+  const double g = std::clamp(f.coherence[i], 1e-6, 1.0 - 1e-9);
+  return std::sqrt(g / (1.0 - g));
+}
+
+bool finite_all(const std::vector<double>& v) {
+  return std::all_of(v.begin(), v.end(), [](double x) { return std::isfinite(x); });
+}
+
+void fill_derived(PlantFit& f, const ModelStructure& m) {
+  f.tf = model_of(m, f.theta);
+  f.velocity_gain = f.theta[static_cast<std::size_t>(m.zeros)];
+  f.wn_rad_s = f.zeta = kNaN;
+  double best = 0.0;
+  for (const cd p : d_of(m, f.theta.data()).roots())
+    if (p.imag() > best) {
+      best = p.imag();
+      f.wn_rad_s = std::abs(p);
+      f.zeta = -p.real() / std::abs(p);
+    }
+}
+
+// Delta-method standard deviations of K, wn, zeta from the covariance of theta.
+void derived_stddev(PlantFit& f, const ModelStructure& m, const Eigen::MatrixXd& cov) {
+  const int p = parameter_count(m);
+  Eigen::MatrixXd G(3, p);
+  for (int j = 0; j < p; ++j) {
+    const double h = 1e-6 * std::max(std::abs(f.theta[static_cast<std::size_t>(j)]), 1e-12);
+    PlantFit a = f, b = f;
+    a.theta[static_cast<std::size_t>(j)] += h;
+    b.theta[static_cast<std::size_t>(j)] -= h;
+    fill_derived(a, m);
+    fill_derived(b, m);
+    G(0, j) = (a.velocity_gain - b.velocity_gain) / (2 * h);
+    G(1, j) = (a.wn_rad_s - b.wn_rad_s) / (2 * h);
+    G(2, j) = (a.zeta - b.zeta) / (2 * h);
+  }
+  const Eigen::MatrixXd C = G * cov.topLeftCorner(p, p) * G.transpose();
+  f.velocity_gain_stddev = std::sqrt(std::max(C(0, 0), 0.0));
+  f.wn_stddev = std::isnan(f.wn_rad_s) ? kNaN : std::sqrt(std::max(C(1, 1), 0.0));
+  f.zeta_stddev = std::isnan(f.zeta) ? kNaN : std::sqrt(std::max(C(2, 2), 0.0));
+}
+
+// cov = s^2 (J^T J)^-1 from the problem's Jacobian at its current point.
+Eigen::MatrixXd covariance(ceres::Problem& problem, int params, double* sigma2_out) {
+  double cost = 0.0;
+  ceres::CRSMatrix J;
+  std::vector<double> residuals;
+  problem.Evaluate(ceres::Problem::EvaluateOptions(), &cost, &residuals, nullptr, &J);
+  Eigen::MatrixXd JtJ = Eigen::MatrixXd::Zero(params, params);
+  for (int r = 0; r < J.num_rows; ++r) {
+    const int a = J.rows[static_cast<std::size_t>(r)], b = J.rows[static_cast<std::size_t>(r) + 1];
+    for (int i = a; i < b; ++i)
+      for (int k = a; k < b; ++k)
+        JtJ(J.cols[static_cast<std::size_t>(i)], J.cols[static_cast<std::size_t>(k)]) +=
+            J.values[static_cast<std::size_t>(i)] * J.values[static_cast<std::size_t>(k)];
+  }
+  const double dof = std::max(1, J.num_rows - params);
+  const double sigma2 = 2.0 * cost / dof;
+  if (sigma2_out) *sigma2_out = sigma2;
+  // Pseudo-inverse: a parameter the data do not determine gets a huge, not a NaN, variance.
+  const Eigen::JacobiSVD<Eigen::MatrixXd> svd(JtJ, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  Eigen::VectorXd inv = svd.singularValues();
+  const double tol = inv.size() ? inv[0] * 1e-15 : 0.0;
+  for (Eigen::Index i = 0; i < inv.size(); ++i) inv[i] = inv[i] > tol ? 1.0 / inv[i] : 0.0;
+  return sigma2 * svd.matrixV() * inv.asDiagonal() * svd.matrixU().transpose();
+}
+
+ceres::Solver::Options solver_options(int max_iterations) {
+  ceres::Solver::Options so;
+  so.minimizer_type = ceres::TRUST_REGION;
+  so.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
+  so.linear_solver_type = ceres::DENSE_QR;
+  so.max_num_iterations = max_iterations;
+  so.function_tolerance = 1e-12;
+  so.parameter_tolerance = 1e-12;
+  so.gradient_tolerance = 1e-16;
+  so.logging_type = ceres::SILENT;
+  so.minimizer_progress_to_stdout = false;
+  so.num_threads = 1;
+  return so;
+}
+
+// Converged, with a stable D; message otherwise.
+void judge(PlantFit& f, const ModelStructure& m, const ceres::Solver::Summary& s) {
+  f.iterations = static_cast<int>(s.iterations.size()) - 1;
+  f.converged = s.termination_type == ceres::CONVERGENCE;
+  f.message = f.converged ? "converged" : fmt::format("did not converge: {}", s.message);
+  if (!finite_all(f.theta)) {
+    f.converged = false;
+    f.message = "the parameters are not finite";
+    return;
+  }
+  for (const cd p : d_of(m, f.theta.data()).roots())
+    if (!(p.real() < 0.0)) {
+      f.converged = false;
+      f.message = fmt::format("the fitted model is not stable: pole at {:.6g}{:+.6g}j besides the integrators",
+                              p.real(), p.imag());
+      return;
+    }
+}
+
+// --- frequency domain -----------------------------------------------------------------------
+
+std::vector<double> levy_sk(const FrequencyResponse& f, const ModelStructure& m, double T, int iterations) {
+  const int p = parameter_count(m);
+  const auto N = static_cast<Eigen::Index>(f.w_rad_s.size());
+  std::vector<double> theta(static_cast<std::size_t>(p), 0.0);
+  Eigen::MatrixXd A(2 * N, p);
+  Eigen::VectorXd rhs(2 * N);
+  std::vector<cd> dprev(static_cast<std::size_t>(N), 1.0);
+  for (int it = 0; it <= iterations; ++it) {
+    for (Eigen::Index i = 0; i < N; ++i) {
+      const double w = f.w_rad_s[static_cast<std::size_t>(i)];
+      const cd s(0.0, w);
+      const cd H = f.h[static_cast<std::size_t>(i)] * (T > 0 ? std::exp(cd(0.0, 0.5 * w * T)) : cd(1.0));
+      const cd sI = ipow(s, m.integrators);
+      const double wgt = point_weight(f, static_cast<std::size_t>(i)) /
+                         std::abs(H * sI * dprev[static_cast<std::size_t>(i)]);
+      for (int j = 0; j <= m.zeros; ++j) {
+        const cd c = ipow(s, m.zeros - j) * wgt;
+        A(2 * i, j) = c.real();
+        A(2 * i + 1, j) = c.imag();
+      }
+      for (int k = 0; k < m.poles; ++k) {  // a_{n-k}
+        const cd c = -H * sI * ipow(s, m.poles - k) * wgt;
+        A(2 * i, m.zeros + 1 + k) = c.real();
+        A(2 * i + 1, m.zeros + 1 + k) = c.imag();
+      }
+      const cd r = H * sI * wgt;
+      rhs(2 * i) = r.real();
+      rhs(2 * i + 1) = r.imag();
+    }
+    Eigen::VectorXd scale = A.colwise().norm().transpose();
+    for (Eigen::Index j = 0; j < p; ++j)
+      if (!(scale[j] > 0.0)) scale[j] = 1.0;
+    const Eigen::VectorXd x = (A * scale.cwiseInverse().asDiagonal()).colPivHouseholderQr().solve(rhs);
+    std::vector<double> next(static_cast<std::size_t>(p));
+    double change = 0.0;
+    for (int j = 0; j < p; ++j) {
+      next[static_cast<std::size_t>(j)] = x[j] / scale[j];
+      change = std::max(change, std::abs(next[static_cast<std::size_t>(j)] - theta[static_cast<std::size_t>(j)]) /
+                                    std::max(std::abs(next[static_cast<std::size_t>(j)]), 1e-300));
+    }
+    theta = next;
+    if (!finite_all(theta)) break;
+    const lti::Polynomial D = d_of(m, theta.data());
+    for (Eigen::Index i = 0; i < N; ++i) dprev[static_cast<std::size_t>(i)] = D(cd(0.0, f.w_rad_s[static_cast<std::size_t>(i)]));
+    if (it > 0 && change < 1e-12) break;
+  }
+  return theta;
+}
+
+struct LogComplexError {
+  const FrequencyResponse* f;
+  ModelStructure m;
+  double fs;
+  std::vector<double> weight;
+  bool operator()(double const* const* params, double* residuals) const {
+    const int p = parameter_count(m);
+    std::vector<double> theta(params[0], params[0] + p);
+    if (!finite_all(theta) || theta[static_cast<std::size_t>(m.zeros + 1)] == 0.0 || theta[0] == 0.0) return false;
+    const auto resp = model_response(model_of(m, theta), f->w_rad_s, fs);
+    for (std::size_t i = 0; i < resp.size(); ++i) {
+      const cd q = resp[i] / f->h[i];
+      if (!(std::abs(q) > 0.0) || !std::isfinite(q.real()) || !std::isfinite(q.imag())) return false;
+      residuals[2 * i] = weight[i] * std::log(std::abs(q));
+      residuals[2 * i + 1] = weight[i] * std::arg(q);
+    }
+    return true;
+  }
+};
+
+// --- time domain ----------------------------------------------------------------------------
+
+class OutputError final : public ceres::CostFunction {
+ public:
+  OutputError(const Signals& s, const ModelStructure& m, double T, bool deadzone)
+      : s_(s), m_(m), T_(T), deadzone_(deadzone), p_(parameter_count(m)) {
+    set_num_residuals(static_cast<int>(s.t.size()));
+    mutable_parameter_block_sizes()->push_back(p_ + 2 + (deadzone ? 1 : 0));
+    n_ = m.poles + m.integrators;
+  }
+  int plant_parameters() const { return p_; }
+
+  bool Evaluate(double const* const* params, double* residuals, double** jacobians) const override {
+    const double* q = params[0];
+    std::vector<double> theta(q, q + p_);
+    if (!finite_all(theta) || theta[static_cast<std::size_t>(m_.zeros + 1)] == 0.0 || theta[0] == 0.0) return false;
+    const double bias = q[p_], y0 = q[p_ + 1], dz = deadzone_ ? q[p_ + 2] : 0.0;
+    const auto d = lti::zoh_state_space(model_of(m_, theta), T_);
+    if (d.Phi.rows() != n_ || !d.Phi.allFinite() || !d.Gamma.allFinite()) return false;
+    double* J = jacobians ? jacobians[0] : nullptr;
+    std::vector<Eigen::MatrixXd> dPhi;
+    std::vector<Eigen::VectorXd> dGamma;
+    std::vector<Eigen::RowVectorXd> dC;
+    if (J) {
+      for (int j = 0; j < p_; ++j) {
+        const double h = 1e-6 * std::max(std::abs(theta[static_cast<std::size_t>(j)]), 1e-300);
+        auto tp = theta, tm = theta;
+        tp[static_cast<std::size_t>(j)] += h;
+        tm[static_cast<std::size_t>(j)] -= h;
+        const auto a = lti::zoh_state_space(model_of(m_, tp), T_);
+        const auto b = lti::zoh_state_space(model_of(m_, tm), T_);
+        if (a.Phi.rows() != n_ || b.Phi.rows() != n_) return false;
+        dPhi.push_back((a.Phi - b.Phi) / (2 * h));
+        dGamma.push_back((a.Gamma - b.Gamma) / (2 * h));
+        dC.push_back((a.C - b.C) / (2 * h));
+      }
+    }
+    switch (n_) {
+      case 1: return run<1>(d, dPhi, dGamma, dC, bias, y0, dz, residuals, J);
+      case 2: return run<2>(d, dPhi, dGamma, dC, bias, y0, dz, residuals, J);
+      case 3: return run<3>(d, dPhi, dGamma, dC, bias, y0, dz, residuals, J);
+      case 4: return run<4>(d, dPhi, dGamma, dC, bias, y0, dz, residuals, J);
+      default: return run<Eigen::Dynamic>(d, dPhi, dGamma, dC, bias, y0, dz, residuals, J);
+    }
+  }
+
+ private:
+  template <int NX>
+  bool run(const lti::DiscreteStateSpace& d, const std::vector<Eigen::MatrixXd>& dPhi,
+           const std::vector<Eigen::VectorXd>& dGamma, const std::vector<Eigen::RowVectorXd>& dC, double bias,
+           double y0, double dz, double* res, double* J) const {
+    using Mat = Eigen::Matrix<double, NX, NX>;
+    using Vec = Eigen::Matrix<double, NX, 1>;
+    using Row = Eigen::Matrix<double, 1, NX>;
+    const Mat Phi = d.Phi;
+    const Vec Gamma = d.Gamma;
+    const Row C = d.C;
+    const int P = p_ + 2 + (deadzone_ ? 1 : 0);
+    std::vector<Mat> dP;
+    std::vector<Vec> dG;
+    std::vector<Row> dCr;
+    for (std::size_t j = 0; j < dPhi.size(); ++j) {
+      dP.emplace_back(dPhi[j]);
+      dG.emplace_back(dGamma[j]);
+      dCr.emplace_back(dC[j]);
+    }
+    const Vec zero = Vec::Zero(n_);
+    Vec x = zero;
+    std::vector<Vec> S(J ? static_cast<std::size_t>(p_ + 1 + (deadzone_ ? 1 : 0)) : 0, zero);
+    const std::size_t N = s_.t.size();
+    for (std::size_t k = 0; k < N; ++k) {
+      res[k] = y0 + C.dot(x) - s_.y[k];
+      const double sv = s_.u[k] + bias;
+      const double v = deadzone(sv, dz);
+      if (J) {
+        double* row = J + k * static_cast<std::size_t>(P);
+        for (int j = 0; j < p_; ++j) row[j] = dCr[static_cast<std::size_t>(j)].dot(x) + C.dot(S[static_cast<std::size_t>(j)]);
+        row[p_] = C.dot(S[static_cast<std::size_t>(p_)]);
+        row[p_ + 1] = 1.0;
+        if (deadzone_) row[p_ + 2] = C.dot(S[static_cast<std::size_t>(p_ + 1)]);
+        const bool active = std::abs(sv) > dz;
+        for (int j = 0; j < p_; ++j) {
+          Vec& Sj = S[static_cast<std::size_t>(j)];
+          Sj = (Phi * Sj + dP[static_cast<std::size_t>(j)] * x + dG[static_cast<std::size_t>(j)] * v).eval();
+        }
+        Vec& Sb = S[static_cast<std::size_t>(p_)];
+        Sb = (Phi * Sb + Gamma * (active ? 1.0 : 0.0)).eval();
+        if (deadzone_) {
+          Vec& Sd = S[static_cast<std::size_t>(p_ + 1)];
+          Sd = (Phi * Sd - Gamma * (active ? (sv > 0 ? 1.0 : -1.0) : 0.0)).eval();
+        }
+      }
+      x = (Phi * x + Gamma * v).eval();
+    }
+    return std::isfinite(res[N - 1]);
+  }
+
+  const Signals& s_;
+  ModelStructure m_;
+  double T_;
+  bool deadzone_;
+  int p_;
+  Eigen::Index n_ = 0;
+};
+
+}  // namespace
+
+lti::TransferFunction model_of(const ModelStructure& m, const std::vector<double>& theta) {
+  std::vector<double> num(theta.begin(), theta.begin() + m.zeros + 1);
+  std::vector<double> den(theta.begin() + m.zeros + 1, theta.begin() + m.zeros + 1 + m.poles);
+  den.push_back(1.0);
+  for (int i = 0; i < m.integrators; ++i) den.push_back(0.0);
+  return {lti::Polynomial::from_descending(num), lti::Polynomial::from_descending(den)};
+}
+
+std::vector<cd> model_response(const lti::TransferFunction& g, const std::vector<double>& w, double fs) {
+  std::vector<cd> out(w.size());
+  if (fs <= 0.0) {
+    for (std::size_t i = 0; i < w.size(); ++i) out[i] = g.at(w[i]);
+    return out;
+  }
+  const double T = 1.0 / fs;
+  const auto d = lti::zoh_state_space(g, T);
+  const Eigen::Index n = d.Phi.rows();
+  const Eigen::MatrixXcd Phi = d.Phi.cast<cd>();
+  const Eigen::VectorXcd Gamma = d.Gamma.cast<cd>();
+  const Eigen::RowVectorXcd C = d.C.cast<cd>();
+  for (std::size_t i = 0; i < w.size(); ++i) {
+    const cd z = std::exp(cd(0.0, w[i] * T));
+    const Eigen::MatrixXcd M = z * Eigen::MatrixXcd::Identity(n, n) - Phi;
+    out[i] = (C * M.partialPivLu().solve(Gamma))(0) + d.D;
+  }
+  return out;
+}
+
+void score(PlantFit& fit, const FrequencyResponse& f, double fs) {
+  // RMS weighted like the fit (1 / var ln H): points buried in noise do not dominate.
+  const auto resp = model_response(fit.tf, f.w_rad_s, fs);
+  double m2 = 0, p2 = 0, wsum = 0;
+  for (std::size_t i = 0; i < resp.size(); ++i) {
+    const cd q = resp[i] / f.h[i];
+    const double w = std::pow(point_weight(f, i), 2);
+    m2 += w * std::pow(20.0 * std::log10(std::abs(q)), 2);
+    p2 += w * std::pow(std::arg(q) * 180.0 / kPi, 2);
+    wsum += w;
+  }
+  fit.mag_error_db = wsum > 0 ? std::sqrt(m2 / wsum) : kNaN;
+  fit.phase_error_deg = wsum > 0 ? std::sqrt(p2 / wsum) : kNaN;
+}
+
+PlantFit fit_frequency_response(const FrequencyResponse& f, const FitOptions& o) {
+  check_structure(o.structure);
+  const ModelStructure& m = o.structure;
+  const int p = parameter_count(m);
+  if (static_cast<int>(f.w_rad_s.size()) * 2 < p + 1)
+    throw UsageError(fmt::format("{} frequency points cannot determine {} parameters", f.w_rad_s.size(), p));
+  const double T = o.sample_rate_hz > 0 ? 1.0 / o.sample_rate_hz : 0.0;
+  PlantFit fit;
+  fit.domain = "frequency";
+  fit.points = static_cast<int>(f.w_rad_s.size());
+  fit.nrmse_fit_percent = kNaN;
+  fit.bias_counts = fit.y0_rad = fit.deadzone_counts = kNaN;
+  fit.bias_stddev = fit.y0_stddev = fit.deadzone_stddev = kNaN;
+  for (int j = 0; j <= m.zeros; ++j) fit.names.push_back(fmt::format("b{}", j));
+  for (int k = m.poles; k >= 1; --k) fit.names.push_back(fmt::format("a{}", k));
+  fit.theta = levy_sk(f, m, T, o.sk_iterations);
+  if (!finite_all(fit.theta) || fit.theta[static_cast<std::size_t>(m.zeros + 1)] == 0.0 || fit.theta[0] == 0.0) {
+    fit.converged = false;
+    fit.message = "the linear start (Levy / Sanathanan-Koerner) failed: the data do not determine the structure";
+    fit.theta_stddev.assign(fit.theta.size(), kNaN);
+    for (auto& v : fit.theta)
+      if (!std::isfinite(v)) v = 0.0;
+    return fit;
+  }
+  auto* functor = new LogComplexError{&f, m, o.sample_rate_hz, {}};
+  for (std::size_t i = 0; i < f.w_rad_s.size(); ++i) functor->weight.push_back(point_weight(f, i));
+  auto* cost = new ceres::DynamicNumericDiffCostFunction<LogComplexError, ceres::CENTRAL>(functor);
+  cost->AddParameterBlock(p);
+  cost->SetNumResiduals(static_cast<int>(2 * f.w_rad_s.size()));
+  ceres::Problem problem;
+  problem.AddResidualBlock(cost, nullptr, fit.theta.data());
+  ceres::Solver::Summary summary;
+  ceres::Solve(solver_options(o.max_iterations), &problem, &summary);
+  judge(fit, m, summary);
+  const Eigen::MatrixXd cov = covariance(problem, p, nullptr);
+  for (int j = 0; j < p; ++j) fit.theta_stddev.push_back(std::sqrt(std::max(cov(j, j), 0.0)));
+  fill_derived(fit, m);
+  derived_stddev(fit, m, cov);
+  score(fit, f, o.sample_rate_hz);
+  return fit;
+}
+
+PlantFit fit_time_domain(const Signals& s, const PlantFit& start, const FitOptions& o) {
+  check_structure(o.structure);
+  const ModelStructure& m = o.structure;
+  const int p = parameter_count(m);
+  assert(static_cast<int>(start.theta.size()) == p);
+  PlantFit fit = start;
+  fit.domain = "time";
+  fit.points = static_cast<int>(s.t.size());
+  auto* cost = new OutputError(s, m, s.sample_time_s, o.deadzone);
+  const int P = p + 2 + (o.deadzone ? 1 : 0);
+  std::vector<double> q(fit.theta);
+  q.push_back(0.0);  // bias
+  q.push_back(0.0);  // y0
+  if (o.deadzone) q.push_back(0.0);
+  {
+    // Bias and y0 enter linearly (no deadzone): least squares for them first.
+    std::vector<double> r(s.t.size()), J(s.t.size() * static_cast<std::size_t>(P));
+    const double* qp = q.data();
+    double* Jp = J.data();
+    if (cost->Evaluate(&qp, r.data(), &Jp)) {
+      Eigen::Matrix2d G = Eigen::Matrix2d::Zero();
+      Eigen::Vector2d g = Eigen::Vector2d::Zero();
+      for (std::size_t k = 0; k < r.size(); ++k) {
+        const Eigen::Vector2d a(J[k * static_cast<std::size_t>(P) + static_cast<std::size_t>(p)], 1.0);
+        G += a * a.transpose();
+        g -= a * r[k];
+      }
+      const Eigen::Vector2d x = G.ldlt().solve(g);
+      if (x.allFinite()) {
+        q[static_cast<std::size_t>(p)] = x[0];
+        q[static_cast<std::size_t>(p) + 1] = x[1];
+      }
+    }
+  }
+  ceres::Problem problem;
+  problem.AddResidualBlock(cost, nullptr, q.data());
+  if (o.deadzone) problem.SetParameterLowerBound(q.data(), P - 1, 0.0);
+  ceres::Solver::Summary summary;
+  ceres::Solve(solver_options(o.max_iterations), &problem, &summary);
+  fit.theta.assign(q.begin(), q.begin() + p);
+  judge(fit, m, summary);
+  double sigma2 = 0.0;
+  const Eigen::MatrixXd cov = covariance(problem, P, &sigma2);
+  fit.theta_stddev.clear();
+  for (int j = 0; j < p; ++j) fit.theta_stddev.push_back(std::sqrt(std::max(cov(j, j), 0.0)));
+  fit.bias_counts = q[static_cast<std::size_t>(p)];
+  fit.bias_stddev = std::sqrt(std::max(cov(p, p), 0.0));
+  fit.y0_rad = q[static_cast<std::size_t>(p) + 1];
+  fit.y0_stddev = std::sqrt(std::max(cov(p + 1, p + 1), 0.0));
+  if (o.deadzone) {
+    fit.deadzone_counts = q[static_cast<std::size_t>(p) + 2];
+    fit.deadzone_stddev = std::sqrt(std::max(cov(p + 2, p + 2), 0.0));
+  }
+  fill_derived(fit, m);
+  derived_stddev(fit, m, cov);
+  // NRMSE fit: sigma2 (N - P) = |y - y_m|^2.
+  double mean = 0.0;
+  for (const double y : s.y) mean += y;
+  mean /= static_cast<double>(s.y.size());
+  double ss = 0.0;
+  for (const double y : s.y) ss += (y - mean) * (y - mean);
+  const double sse = sigma2 * std::max<double>(1.0, static_cast<double>(s.y.size()) - P);
+  fit.nrmse_fit_percent = ss > 0.0 ? 100.0 * (1.0 - std::sqrt(sse / ss)) : kNaN;
+  return fit;
+}
+
+}  // namespace loopsmith::ident

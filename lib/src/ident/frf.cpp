@@ -1,0 +1,429 @@
+#include "loopsmith/ident/frf.hpp"
+
+#include <Eigen/Dense>
+#include <algorithm>
+#include <cassert>
+#include <cmath>
+#include <fmt/format.h>
+#include <numbers>
+#include <unsupported/Eigen/FFT>
+
+#include "loopsmith/error.hpp"
+
+namespace loopsmith::ident {
+namespace {
+
+constexpr double kPi = std::numbers::pi;
+using cd = std::complex<double>;
+
+// --- checks ---------------------------------------------------------------------------------
+
+void check_time(const std::vector<double>& t, const io::LogTable& log, const std::string& name) {
+  std::vector<double> dt(t.size() - 1);
+  for (std::size_t k = 1; k < t.size(); ++k) {
+    dt[k - 1] = t[k] - t[k - 1];
+    if (!(dt[k - 1] > 0.0))
+      throw InputError(log.source, log.lines[k],
+                       fmt::format("time `{}` does not increase: {} after {}", name, t[k], t[k - 1]));
+  }
+  std::vector<double> sorted = dt;
+  std::nth_element(sorted.begin(), sorted.begin() + static_cast<long>(sorted.size() / 2), sorted.end());
+  const double T = sorted[sorted.size() / 2];
+  for (std::size_t k = 0; k < dt.size(); ++k)
+    if (std::abs(dt[k] - T) > 0.05 * T)
+      throw InputError(log.source, log.lines[k + 1],
+                       fmt::format("sampling is not uniform: step {:.6g} s here, the log's step is {:.6g} s", dt[k], T));
+}
+
+// --- stepped sine ---------------------------------------------------------------------------
+
+struct Step {
+  std::size_t begin = 0, end = 0;  // samples [begin, end)
+  double w = 0.0;
+  bool exact = false;  // w from a column
+};
+
+std::vector<double> zero_crossings(const std::vector<double>& t, const std::vector<double>& x) {
+  std::vector<double> c;
+  std::size_t last = x.size();
+  for (std::size_t k = 0; k < x.size(); ++k) {
+    if (x[k] == 0.0) continue;
+    if (last < x.size() && (x[k] > 0.0) != (x[last] > 0.0))
+      c.push_back(t[last] + (t[k] - t[last]) * x[last] / (x[last] - x[k]));
+    last = k;
+  }
+  return c;
+}
+
+std::vector<Step> find_steps(const Signals& s, const SteppedSineAnalysisOptions& o) {
+  std::vector<Step> steps;
+  const auto& t = s.t;
+  const std::size_t N = t.size();
+  auto index_at = [&](double time) {
+    return static_cast<std::size_t>(std::lower_bound(t.begin(), t.end(), time) - t.begin());
+  };
+  if (!s.w_step.empty()) {
+    std::size_t a = 0;
+    for (std::size_t k = 1; k <= N; ++k)
+      if (k == N || s.w_step[k] != s.w_step[a]) {
+        const double w = s.w_step[a];
+        if (w > 0.0 && static_cast<double>(k - a) * s.sample_time_s * w >= 2.0 * kPi * o.min_cycles)
+          steps.push_back({a, k, w, true});
+        a = k;
+      }
+    return steps;
+  }
+  const auto& x = s.closed_loop() ? s.r : s.u;
+  const auto c = zero_crossings(t, x);
+  std::size_t i = 0;
+  while (i + 1 < c.size()) {
+    double ref = c[i + 1] - c[i];
+    std::size_t j = i + 1;
+    double sum = ref;
+    while (j + 1 < c.size()) {
+      const double h = c[j + 1] - c[j];
+      if (std::abs(h - ref) > o.tolerance * ref) break;
+      sum += h;
+      ++j;
+      ref = sum / static_cast<double>(j - i);
+    }
+    const auto halves = static_cast<double>(j - i);
+    if (halves >= 2.0 * o.min_cycles) {
+      const double w = kPi * halves / (c[j] - c[i]);
+      steps.push_back({index_at(c[i]), index_at(c[j]), w, false});
+    }
+    i = j;
+  }
+  return steps;
+}
+
+// Least squares of v on [sin w t', cos w t', 1, t'] over samples [a, b), t' = t - tm.
+struct SineFit {
+  cd phasor;          // c_s + j c_c
+  double residual_variance = 0.0;
+  double n = 0.0;     // samples
+  // var of ln X, per component: 2 s^2 / (n |X|^2).
+  double log_variance() const { return 2.0 * residual_variance / (std::max(n, 1.0) * std::norm(phasor)); }
+};
+
+class SineRegression {
+ public:
+  SineRegression(const std::vector<double>& t, std::size_t a, std::size_t b, double w) : a_(a), b_(b) {
+    const std::size_t n = b - a;
+    tm_ = 0.5 * (t[a] + t[b - 1]);
+    const double half = std::max(0.5 * (t[b - 1] - t[a]), 1e-12);
+    sin_.resize(n);
+    cos_.resize(n);
+    tt_.resize(n);
+    for (std::size_t k = 0; k < n; ++k) {
+      // Exact every 256 samples, rotated in between (fast and to ~1e-14).
+      const double tk = t[a + k] - tm_;
+      if (k % 256 == 0) {
+        rot_ = cd(std::cos(w * tk), std::sin(w * tk));
+        if (k + 1 < n) step_ = cd(std::cos(w * (t[a + k + 1] - t[a + k])), std::sin(w * (t[a + k + 1] - t[a + k])));
+      } else {
+        rot_ *= step_;
+      }
+      sin_[k] = rot_.imag();
+      cos_[k] = rot_.real();
+      tt_[k] = tk / half;
+    }
+    Eigen::Matrix4d G = Eigen::Matrix4d::Zero();
+    for (std::size_t k = 0; k < n; ++k) {
+      const Eigen::Vector4d p(sin_[k], cos_[k], 1.0, tt_[k]);
+      G.noalias() += p * p.transpose();
+    }
+    ldlt_.compute(G);
+  }
+  SineFit fit(const std::vector<double>& v) const {
+    Eigen::Vector4d g = Eigen::Vector4d::Zero();
+    double vv = 0.0;
+    const double v0 = v[a_];
+    for (std::size_t k = 0; k < b_ - a_; ++k) {
+      const double x = v[a_ + k] - v0;  // shifted: keeps sum of squares free of cancellation
+      g += x * Eigen::Vector4d(sin_[k], cos_[k], 1.0, tt_[k]);
+      vv += x * x;
+    }
+    const Eigen::Vector4d c = ldlt_.solve(g);
+    const double n = static_cast<double>(b_ - a_);
+    SineFit f;
+    f.phasor = cd(c[0], c[1]);
+    f.residual_variance = std::max(vv - c.dot(g), 0.0) / std::max(n - 4.0, 1.0);
+    f.n = n;
+    return f;
+  }
+
+ private:
+  std::size_t a_, b_;
+  double tm_ = 0.0;
+  cd rot_, step_;
+  std::vector<double> sin_, cos_, tt_;
+  Eigen::LDLT<Eigen::Matrix4d> ldlt_;
+};
+
+double explained(const SineFit& f) {
+  const double p = 0.5 * std::norm(f.phasor);
+  return p > 0.0 ? p / (p + f.residual_variance) : 0.0;
+}
+
+// Frequency from the phase drift of x between the two halves of [a, b).
+double refine_frequency(const std::vector<double>& t, const std::vector<double>& x, std::size_t a, std::size_t b,
+                        double w) {
+  const std::size_t mid = a + (b - a) / 2;
+  if (mid - a < 8 || b - mid < 8) return w;
+  for (int it = 0; it < 3; ++it) {
+    // One time origin for both halves: phases comparable.
+    const double tm = 0.5 * (t[a] + t[b - 1]);
+    auto phase_of = [&](std::size_t p, std::size_t q) {
+      double ss = 0, sc = 0, cc = 0, xs = 0, xc = 0, s1 = 0, c1 = 0, x1 = 0, n = 0;
+      for (std::size_t k = p; k < q; ++k) {
+        const double s = std::sin(w * (t[k] - tm)), c = std::cos(w * (t[k] - tm));
+        ss += s * s, sc += s * c, cc += c * c, xs += x[k] * s, xc += x[k] * c;
+        s1 += s, c1 += c, x1 += x[k], n += 1;
+      }
+      Eigen::Matrix3d G;
+      G << ss, sc, s1, sc, cc, c1, s1, c1, n;
+      const Eigen::Vector3d cf = G.ldlt().solve(Eigen::Vector3d(xs, xc, x1));
+      return std::arg(cd(cf[0], cf[1]));
+    };
+    const double p1 = phase_of(a, mid), p2 = phase_of(mid, b);
+    double dp = std::remainder(p2 - p1, 2.0 * kPi);
+    const double dt = 0.5 * (t[b - 1] - t[a]);
+    const double dw = dp / dt;
+    w += dw;
+    if (std::abs(dw) < 1e-10 * w) break;
+  }
+  return w;
+}
+
+}  // namespace
+
+double check_uniform_time(const io::LogTable& log, const std::string& time) {
+  const auto& t = log.get(time, "--time-col");
+  if (t.size() < 2) throw InputError(log.source, 0, "fewer than two rows");
+  check_time(t, log, time);
+  return (t.back() - t.front()) / static_cast<double>(t.size() - 1);
+}
+
+Signals load_signals(const io::LogTable& log, const LogColumns& cols, double dac_limit) {
+  Signals s;
+  s.source = log.source;
+  s.t = log.get(cols.time, "--time-col");
+  s.u = log.get(cols.input, "--input-col");
+  s.y = log.get(cols.output, "--output-col");
+  if (const auto* r = log.find(cols.reference)) s.r = *r;
+  if (const auto* w = log.find(cols.step_frequency)) s.w_step = *w;
+  if (s.t.size() < 64)
+    throw InputError(log.source, 0, fmt::format("the log is too short: {} rows, at least 64 are needed", s.t.size()));
+  check_time(s.t, log, cols.time);
+  s.sample_time_s = (s.t.back() - s.t.front()) / static_cast<double>(s.t.size() - 1);
+  // Times printed with a few digits make the mean step a hair off a round rate: snap the rate
+  // to 1 mHz when it is within 1e-6 of it.
+  const double fs = 1.0 / s.sample_time_s, snapped = std::round(fs * 1000.0) / 1000.0;
+  if (std::abs(fs - snapped) <= 1e-6 * fs) s.sample_time_s = 1.0 / snapped;
+  const auto& x = s.closed_loop() ? s.r : s.u;
+  const auto [lo, hi] = std::minmax_element(x.begin(), x.end());
+  if (*lo == *hi)
+    throw InputError(log.source, 0,
+                     fmt::format("no excitation: column `{}` is constant ({})",
+                                 s.closed_loop() ? cols.reference : cols.input, *lo));
+  std::size_t clipped = 0;
+  for (const double u : s.u)
+    if (std::abs(u) >= dac_limit) ++clipped;
+  s.clipped_fraction = static_cast<double>(clipped) / static_cast<double>(s.u.size());
+  return s;
+}
+
+bool looks_stepped(const Signals& s, const SteppedSineAnalysisOptions& o) {
+  if (!s.w_step.empty()) return true;
+  std::size_t covered = 0;
+  for (const auto& st : find_steps(s, o)) covered += st.end - st.begin;
+  return static_cast<double>(covered) > 0.5 * static_cast<double>(s.t.size());
+}
+
+FrequencyResponse analyze_stepped_sine(const Signals& s, const SteppedSineAnalysisOptions& o) {
+  if (!(o.discard_fraction >= 0.0 && o.discard_fraction < 0.95))
+    throw UsageError(fmt::format("--discard {} must be in [0, 0.95)", o.discard_fraction));
+  const auto steps = find_steps(s, o);
+  if (steps.empty())
+    throw InputError(s.source, 0,
+                     fmt::format("no sine steps found (at least {} cycles at one frequency); is this a stepped sine?",
+                                 o.min_cycles));
+  FrequencyResponse f;
+  f.sample_rate_hz = 1.0 / s.sample_time_s;
+  f.method = "stepped-sine";
+  f.source = s.source;
+  const auto& x = s.closed_loop() ? s.r : s.u;
+  for (const auto& st : steps) {
+    const auto a = st.begin + static_cast<std::size_t>(o.discard_fraction * static_cast<double>(st.end - st.begin));
+    if (st.end - a < 16) continue;
+    const double w = st.exact ? st.w : refine_frequency(s.t, x, a, st.end, st.w);
+    const SineRegression reg(s.t, a, st.end, w);
+    const SineFit fu = reg.fit(s.u), fy = reg.fit(s.y);
+    if (std::abs(fu.phasor) == 0.0) continue;
+    f.w_rad_s.push_back(w);
+    f.h.push_back(fy.phasor / fu.phasor);
+    f.coherence.push_back(explained(fu) * explained(fy));
+    f.log_stddev.push_back(std::sqrt(fu.log_variance() + fy.log_variance()));
+  }
+  if (f.w_rad_s.empty()) throw InputError(s.source, 0, "the sine steps are too short to analyze");
+  // Ascending frequency, for the file and the plot.
+  std::vector<std::size_t> idx(f.w_rad_s.size());
+  for (std::size_t i = 0; i < idx.size(); ++i) idx[i] = i;
+  std::stable_sort(idx.begin(), idx.end(), [&](auto i, auto j) { return f.w_rad_s[i] < f.w_rad_s[j]; });
+  FrequencyResponse g = f;
+  for (std::size_t i = 0; i < idx.size(); ++i) {
+    g.w_rad_s[i] = f.w_rad_s[idx[i]];
+    g.h[i] = f.h[idx[i]];
+    g.coherence[i] = f.coherence[idx[i]];
+    g.log_stddev[i] = f.log_stddev[idx[i]];
+  }
+  return g;
+}
+
+FrequencyResponse analyze_welch(const Signals& s, const WelchOptions& o) {
+  const std::size_t N = s.t.size() - 1;  // first differences
+  int L = o.segment;
+  if (L == 0) {
+    L = 64;
+    while (2 * L <= 8192 && static_cast<double>(2 * L) <= 2.0 * static_cast<double>(N) / 9.0) L *= 2;
+  }
+  if (L < 16 || static_cast<std::size_t>(L) > N)
+    throw UsageError(fmt::format("--segment {} must be between 16 and the log's {} samples", L, N));
+  if (!(o.overlap >= 0.0 && o.overlap < 1.0)) throw UsageError(fmt::format("--overlap {} must be in [0, 1)", o.overlap));
+  const auto hop = std::max<std::size_t>(1, static_cast<std::size_t>(std::lround(L * (1.0 - o.overlap))));
+  const bool closed = s.closed_loop();
+  const auto& x = closed ? s.r : s.u;
+
+  std::vector<double> win(static_cast<std::size_t>(L));
+  for (int k = 0; k < L; ++k) win[static_cast<std::size_t>(k)] = 0.5 - 0.5 * std::cos(2.0 * kPi * k / L);
+  const std::size_t bins = static_cast<std::size_t>(L / 2);
+  std::vector<double> Sxx(bins, 0.0), Sdd(bins, 0.0);
+  std::vector<cd> Sxd(bins, 0.0), Sxu(bins, 0.0);
+  Eigen::FFT<double> fft;
+  std::vector<double> bx(static_cast<std::size_t>(L)), bd(bx.size()), bu(bx.size());
+  std::vector<cd> X, D, U;
+  std::size_t segments = 0;
+  for (std::size_t a = 0; a + static_cast<std::size_t>(L) <= N; a += hop) {
+    double mx = 0, md = 0, mu = 0;
+    for (int k = 0; k < L; ++k) {
+      const std::size_t i = a + static_cast<std::size_t>(k) + 1;
+      mx += x[i], md += s.y[i] - s.y[i - 1], mu += s.u[i];
+    }
+    mx /= L, md /= L, mu /= L;
+    for (int k = 0; k < L; ++k) {
+      const std::size_t i = a + static_cast<std::size_t>(k) + 1;
+      const double wk = win[static_cast<std::size_t>(k)];
+      bx[static_cast<std::size_t>(k)] = wk * (x[i] - mx);
+      bd[static_cast<std::size_t>(k)] = wk * (s.y[i] - s.y[i - 1] - md);
+      bu[static_cast<std::size_t>(k)] = wk * (s.u[i] - mu);
+    }
+    fft.fwd(X, bx);
+    fft.fwd(D, bd);
+    if (closed) fft.fwd(U, bu);
+    for (std::size_t b = 1; b < bins; ++b) {
+      Sxx[b] += std::norm(X[b]);
+      Sdd[b] += std::norm(D[b]);
+      Sxd[b] += std::conj(X[b]) * D[b];
+      Sxu[b] += closed ? std::conj(X[b]) * U[b] : cd(std::norm(X[b]), 0.0);
+    }
+    ++segments;
+  }
+  assert(segments > 0);
+  FrequencyResponse f;
+  f.sample_rate_hz = 1.0 / s.sample_time_s;
+  f.method = closed ? "welch-indirect" : "welch-h1";
+  f.source = s.source;
+  const double peak = *std::max_element(Sxx.begin() + 1, Sxx.end());
+  const double T = s.sample_time_s;
+  for (std::size_t b = 1; b < bins; ++b) {
+    if (!(Sxx[b] >= o.min_relative_input_power * peak) || std::abs(Sxu[b]) == 0.0) continue;
+    const double w = 2.0 * kPi * static_cast<double>(b) / (L * T);
+    const cd diff = 1.0 - std::exp(cd(0.0, -w * T));
+    f.w_rad_s.push_back(w);
+    f.h.push_back(Sxd[b] / Sxu[b] / diff);
+    const double g = Sdd[b] > 0.0 ? std::min(1.0, std::norm(Sxd[b]) / (Sxx[b] * Sdd[b])) : 0.0;
+    f.coherence.push_back(g);
+    const double gc = std::clamp(g, 1e-12, 1.0 - 1e-12);
+    f.log_stddev.push_back(std::sqrt((1.0 - gc) / (2.0 * static_cast<double>(segments) * gc)));
+  }
+  if (f.w_rad_s.size() < 4) throw InputError(s.source, 0, "too little broadband excitation for a Welch estimate");
+  return f;
+}
+
+std::string format_frf_csv(const FrequencyResponse& f) {
+  std::string out = fmt::format("# loopsmith frequency response of {}\n# method = {}\n# sample_rate_hz = {:.17g}\n",
+                                f.source, f.method, f.sample_rate_hz);
+  out += "w_rad_s,mag_db,phase_deg,coherence,re,im,log_stddev\n";
+  double prev = 0.0;
+  for (std::size_t i = 0; i < f.w_rad_s.size(); ++i) {
+    double ph = std::arg(f.h[i]) * 180.0 / kPi;
+    if (i > 0) ph += 360.0 * std::round((prev - ph) / 360.0);
+    prev = ph;
+    out += fmt::format("{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.6g}\n", f.w_rad_s[i],
+                       20.0 * std::log10(std::abs(f.h[i])), ph, f.coherence[i], f.h[i].real(), f.h[i].imag(),
+                       f.log_stddev.empty() ? 0.0 : f.log_stddev[i]);
+  }
+  return out;
+}
+
+FrequencyResponse parse_frf_csv(const io::LogTable& table, const std::string& text) {
+  FrequencyResponse f;
+  f.source = table.source;
+  const auto& w = table.get("w_rad_s", "");
+  const auto& re = table.get("re", "");
+  const auto& im = table.get("im", "");
+  const auto* coh = table.find("coherence");
+  const auto* sd = table.find("log_stddev");
+  for (std::size_t i = 0; i < w.size(); ++i) {
+    if (!(w[i] > 0.0)) throw InputError(table.source, table.lines[i], fmt::format("frequency {} must be positive", w[i]));
+    if (i > 0 && !(w[i] > w[i - 1]))
+      throw InputError(table.source, table.lines[i], "frequencies must increase");
+    if (re[i] == 0.0 && im[i] == 0.0) throw InputError(table.source, table.lines[i], "zero response");
+    f.w_rad_s.push_back(w[i]);
+    f.h.emplace_back(re[i], im[i]);
+    const double c = coh ? (*coh)[i] : 1.0;
+    if (!(c >= 0.0 && c <= 1.0)) throw InputError(table.source, table.lines[i], fmt::format("coherence {} is not in [0, 1]", c));
+    f.coherence.push_back(c);
+    if (sd) {
+      if (!((*sd)[i] > 0.0))
+        throw InputError(table.source, table.lines[i], fmt::format("log_stddev {} must be positive", (*sd)[i]));
+      f.log_stddev.push_back((*sd)[i]);
+    }
+  }
+  // Comments: `# key = value`.
+  std::size_t pos = 0;
+  int line = 0;
+  while (pos < text.size()) {
+    std::size_t end = text.find('\n', pos);
+    if (end == std::string::npos) end = text.size();
+    const std::string_view l(text.data() + pos, end - pos);
+    ++line;
+    pos = end + 1;
+    if (l.empty() || l[0] != '#') continue;
+    const auto eq = l.find('=');
+    if (eq == std::string_view::npos) continue;
+    auto trim = [](std::string_view v) {
+      while (!v.empty() && (v.front() == ' ' || v.front() == '#')) v.remove_prefix(1);
+      while (!v.empty() && (v.back() == ' ' || v.back() == '\r')) v.remove_suffix(1);
+      return v;
+    };
+    const auto key = trim(l.substr(0, eq));
+    const auto val = trim(l.substr(eq + 1));
+    if (key == "sample_rate_hz") {
+      try {
+        std::size_t used = 0;
+        f.sample_rate_hz = std::stod(std::string(val), &used);
+        if (used != val.size() || !(f.sample_rate_hz >= 0.0) || !std::isfinite(f.sample_rate_hz)) throw std::invalid_argument("");
+      } catch (const std::exception&) {
+        throw InputError(table.source, line, fmt::format("sample_rate_hz `{}` is not a rate in Hz", val));
+      }
+    } else if (key == "method") {
+      f.method = std::string(val);
+    }
+  }
+  if (f.w_rad_s.size() < 3) throw InputError(table.source, 0, "a frequency response needs at least 3 points");
+  return f;
+}
+
+}  // namespace loopsmith::ident

@@ -1,0 +1,231 @@
+#include "loopsmith/io/ident_report.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+#include <numbers>
+
+#include "loopsmith/io/svg.hpp"
+
+namespace loopsmith::io {
+namespace {
+
+constexpr double kDeg = 180.0 / std::numbers::pi;
+
+std::string num(double v) { return std::isfinite(v) ? fmt::format("{:.12g}", v) : "nan"; }
+std::string jnum(double v) { return std::isfinite(v) ? fmt::format("{:.12g}", v) : "null"; }
+
+std::string array(const std::vector<double>& v, std::string (*f)(double)) {
+  std::string s = "[";
+  for (std::size_t i = 0; i < v.size(); ++i) s += (i ? ", " : "") + f(v[i]);
+  return s + "]";
+}
+
+// Standard deviations of the num and den arrays (0 for the fixed 1 and the integrators).
+std::pair<std::vector<double>, std::vector<double>> coefficient_stddev(const FittedPlant& p) {
+  const auto& f = p.fit;
+  const auto m = static_cast<std::size_t>(f.tf.num().degree() + 1);
+  std::vector<double> num(f.theta_stddev.begin(), f.theta_stddev.begin() + static_cast<long>(std::min(m, f.theta_stddev.size())));
+  std::vector<double> den(f.theta_stddev.begin() + static_cast<long>(std::min(m, f.theta_stddev.size())), f.theta_stddev.end());
+  while (den.size() < static_cast<std::size_t>(f.tf.den().degree() + 1)) den.push_back(0.0);
+  return {num, den};
+}
+
+std::vector<std::complex<double>> sorted_poles(const ident::PlantFit& f) {
+  auto poles = f.tf.poles();
+  for (auto& p : poles) {
+    if (std::abs(p.real()) < 1e-12 * (1.0 + std::abs(p))) p.real(0.0);
+    if (std::abs(p.imag()) < 1e-12 * (1.0 + std::abs(p))) p.imag(0.0);
+  }
+  std::sort(poles.begin(), poles.end(), [](auto a, auto b) {
+    return std::abs(a) != std::abs(b) ? std::abs(a) < std::abs(b) : a.imag() > b.imag();
+  });
+  return poles;
+}
+
+std::string quoted(const std::string& s) { return nlohmann::json(s).dump(); }
+
+}  // namespace
+
+std::string fitted_plants_toml(const std::vector<FittedPlant>& plants) {
+  std::string out = "# Plant set fitted by fit-plant: position [rad] over command [counts].\n\n";
+  for (const auto& p : plants) {
+    const auto& f = p.fit;
+    out += fmt::format("[[plant]]\nname = {}\nnum = {}\nden = {}\npoles = [", quoted(p.name),
+                       array(f.tf.num().descending(), num), array(f.tf.den().descending(), num));
+    const auto poles = sorted_poles(f);
+    for (std::size_t i = 0; i < poles.size(); ++i)
+      out += fmt::format("{}[{}, {}]", i ? ", " : "", num(poles[i].real()), num(poles[i].imag()));
+    out += fmt::format("]\nvelocity_gain = {}\n", num(f.velocity_gain));
+    if (std::isfinite(f.wn_rad_s)) out += fmt::format("wn_rad_s = {}\nzeta = {}\n", num(f.wn_rad_s), num(f.zeta));
+    out += fmt::format("\n[plant.fit]\nsource = {}\nmethod = {}\ndomain = {}\nsample_rate_hz = {}\npoints = {}\n"
+                       "iterations = {}\nmag_error_db = {}\nphase_error_deg = {}\n",
+                       quoted(p.source), quoted(p.frf.method), quoted(f.domain), num(p.sample_rate_hz), f.points,
+                       f.iterations, num(f.mag_error_db), num(f.phase_error_deg));
+    if (f.domain == "time")
+      out += fmt::format("nrmse_fit_percent = {}\nbias_counts = {}\ny0_rad = {}\n", num(f.nrmse_fit_percent),
+                         num(f.bias_counts), num(f.y0_rad));
+    if (std::isfinite(f.deadzone_counts)) out += fmt::format("deadzone_counts = {}\n", num(f.deadzone_counts));
+    if (p.clipped_fraction > 0) out += fmt::format("clipped_fraction = {}\n", num(p.clipped_fraction));
+    const auto [sn, sd] = coefficient_stddev(p);
+    out += fmt::format("\n[plant.stddev]\nnum = {}\nden = {}\nvelocity_gain = {}\n", array(sn, num), array(sd, num),
+                       num(f.velocity_gain_stddev));
+    if (std::isfinite(f.wn_rad_s)) out += fmt::format("wn_rad_s = {}\nzeta = {}\n", num(f.wn_stddev), num(f.zeta_stddev));
+    if (f.domain == "time") out += fmt::format("bias_counts = {}\ny0_rad = {}\n", num(f.bias_stddev), num(f.y0_stddev));
+    if (std::isfinite(f.deadzone_counts)) out += fmt::format("deadzone_counts = {}\n", num(f.deadzone_stddev));
+    out += "\n";
+  }
+  return out;
+}
+
+std::string fitted_plants_json(const std::vector<FittedPlant>& plants) {
+  std::string out = "{\n  \"plants\": [";
+  for (std::size_t i = 0; i < plants.size(); ++i) {
+    const auto& p = plants[i];
+    const auto& f = p.fit;
+    out += fmt::format("{}\n    {{\n      \"name\": {},\n      \"num\": {},\n      \"den\": {},\n      \"poles\": [",
+                       i ? "," : "", quoted(p.name), array(f.tf.num().descending(), jnum), array(f.tf.den().descending(), jnum));
+    const auto poles = sorted_poles(f);
+    for (std::size_t k = 0; k < poles.size(); ++k)
+      out += fmt::format("{}[{}, {}]", k ? ", " : "", jnum(poles[k].real()), jnum(poles[k].imag()));
+    out += fmt::format("],\n      \"velocity_gain\": {},\n      \"wn_rad_s\": {},\n      \"zeta\": {},\n", jnum(f.velocity_gain),
+                       jnum(f.wn_rad_s), jnum(f.zeta));
+    out += fmt::format("      \"fit\": {{\"source\": {}, \"method\": {}, \"domain\": {}, \"sample_rate_hz\": {}, \"points\": {}, "
+                       "\"iterations\": {}, \"converged\": {}, \"mag_error_db\": {}, \"phase_error_deg\": {}, "
+                       "\"nrmse_fit_percent\": {}, \"bias_counts\": {}, \"y0_rad\": {}, \"deadzone_counts\": {}, "
+                       "\"clipped_fraction\": {}}},\n",
+                       quoted(p.source), quoted(p.frf.method), quoted(f.domain), jnum(p.sample_rate_hz), f.points,
+                       f.iterations, f.converged ? "true" : "false", jnum(f.mag_error_db), jnum(f.phase_error_deg),
+                       jnum(f.nrmse_fit_percent), jnum(f.bias_counts), jnum(f.y0_rad), jnum(f.deadzone_counts),
+                       jnum(p.clipped_fraction));
+    const auto [sn, sd] = coefficient_stddev(p);
+    out += fmt::format("      \"stddev\": {{\"num\": {}, \"den\": {}, \"velocity_gain\": {}, \"wn_rad_s\": {}, \"zeta\": {}, "
+                       "\"bias_counts\": {}, \"y0_rad\": {}, \"deadzone_counts\": {}}}\n    }}",
+                       array(sn, jnum), array(sd, jnum), jnum(f.velocity_gain_stddev), jnum(f.wn_stddev),
+                       jnum(f.zeta_stddev), jnum(f.bias_stddev), jnum(f.y0_stddev), jnum(f.deadzone_stddev));
+  }
+  out += plants.empty() ? "]\n}\n" : "\n  ]\n}\n";
+  return out;
+}
+
+std::string fitted_plants_table(const std::vector<FittedPlant>& plants, const std::vector<Plant>* reference) {
+  std::size_t wn = 5;
+  for (const auto& p : plants) wn = std::max(wn, p.name.size() + (reference ? 9 : 0));
+  wn = std::min<std::size_t>(wn, 40);
+  std::string out = fmt::format("{:<{}}  {:>12}  {:>40}  {:>9}  {:>7}  {:>7}  {:>8}  {:>6}\n", "plant", wn, "K", "den",
+                                "wn_rad/s", "zeta", "mag_dB", "phase_deg", "fit_%");
+  auto den_text = [](const lti::TransferFunction& tf) {
+    std::string s;
+    for (const double c : tf.den().descending()) s += (s.empty() ? "" : " ") + fmt::format("{:.4g}", c);
+    return s;
+  };
+  for (std::size_t i = 0; i < plants.size(); ++i) {
+    const auto& f = plants[i].fit;
+    out += fmt::format("{:<{}}  {:>12.7g}  {:>40}  {:>9.5g}  {:>7.4f}  {:>7.3f}  {:>8.3f}  {:>6}\n", plants[i].name, wn,
+                       f.velocity_gain, den_text(f.tf), f.wn_rad_s, f.zeta, f.mag_error_db, f.phase_error_deg,
+                       std::isfinite(f.nrmse_fit_percent) ? fmt::format("{:.2f}", f.nrmse_fit_percent) : "-");
+    if (reference && i < reference->size()) {
+      const auto& r = (*reference)[i];
+      // Reference K, wn, zeta of K / (s^I D(s)) with D(0) normalized to 1, by the same rules.
+      const auto& den = r.tf.den();
+      int I = 0;
+      while (I < den.degree() && den[I] == 0.0) ++I;
+      const double d0 = den[I];
+      const double K = r.tf.num()[0] / d0;
+      double w = NAN, z = NAN, best = 0.0;
+      for (const auto p : r.tf.poles())
+        if (p.imag() > best) best = p.imag(), w = std::abs(p), z = -p.real() / std::abs(p);
+      std::string rden;
+      for (const double c : den.descending()) rden += (rden.empty() ? "" : " ") + fmt::format("{:.4g}", c / d0);
+      out += fmt::format("{:<{}}  {:>12.7g}  {:>40}  {:>9.5g}  {:>7.4f}\n", "  " + r.name, wn, K, rden, w, z);
+      out += fmt::format("{:<{}}  {:>11.3f}%  {:>40}  {:>8.3f}%  {:>6.2f}%\n", "  diff", wn, 100.0 * (f.velocity_gain / K - 1.0),
+                         "", 100.0 * (f.wn_rad_s / w - 1.0), 100.0 * (f.zeta / z - 1.0));
+    }
+  }
+  return out;
+}
+
+namespace {
+
+struct BodeCurve {
+  std::string name;
+  std::vector<double> w, mag_db, phase_deg;
+  bool markers = false;
+};
+
+// Unwrapped phase in deg.
+std::vector<double> unwrap_deg(const std::vector<std::complex<double>>& h) {
+  std::vector<double> ph(h.size());
+  for (std::size_t i = 0; i < h.size(); ++i) {
+    ph[i] = std::arg(h[i]) * kDeg;
+    if (i > 0) ph[i] += 360.0 * std::round((ph[i - 1] - ph[i]) / 360.0);
+  }
+  return ph;
+}
+
+BodeCurve curve_of(const std::string& name, const std::vector<double>& w, const std::vector<std::complex<double>>& h,
+                   bool markers) {
+  BodeCurve c{name, w, {}, unwrap_deg(h), markers};
+  for (const auto& v : h) c.mag_db.push_back(20.0 * std::log10(std::abs(v)));
+  return c;
+}
+
+std::string bode_svg(const std::vector<std::pair<BodeCurve, std::size_t>>& curves, const std::string& title) {
+  double wlo = INFINITY, whi = 0, mlo = INFINITY, mhi = -INFINITY, plo = INFINITY, phi = -INFINITY;
+  for (const auto& [c, colour] : curves)
+    for (std::size_t i = 0; i < c.w.size(); ++i) {
+      if (!std::isfinite(c.mag_db[i])) continue;
+      wlo = std::min(wlo, c.w[i]), whi = std::max(whi, c.w[i]);
+      mlo = std::min(mlo, c.mag_db[i]), mhi = std::max(mhi, c.mag_db[i]);
+      plo = std::min(plo, c.phase_deg[i]), phi = std::max(phi, c.phase_deg[i]);
+    }
+  if (!(whi > wlo)) wlo = 0.1, whi = 1000, mlo = -100, mhi = 0, plo = -270, phi = 0;
+  wlo = std::pow(10.0, std::floor(std::log10(wlo)));
+  whi = std::pow(10.0, std::ceil(std::log10(whi)));
+  mlo = std::floor(mlo / 20.0) * 20.0, mhi = std::ceil(mhi / 20.0) * 20.0 + (mhi == std::ceil(mhi / 20.0) * 20.0 ? 20 : 0);
+  plo = std::floor(plo / 45.0) * 45.0, phi = std::ceil(phi / 45.0) * 45.0;
+  if (phi - plo < 90) plo -= 45, phi += 45;
+  SvgPlot mag({wlo, whi, true, "frequency (rad/s)", {}}, {mlo, mhi, false, "magnitude (dB)", {}}, title, 960, 420);
+  SvgPlot ph({wlo, whi, true, "frequency (rad/s)", {}}, {plo, phi, false, "phase (deg)", {}}, "", 960, 420);
+  for (const auto& [c, colour] : curves) {
+    LineStyle st{palette(colour), c.markers ? 0.0 : 1.6, "", 1.0};
+    if (c.markers) {
+      for (std::size_t i = 0; i < c.w.size(); ++i) {
+        mag.marker(c.w[i], c.mag_db[i], palette(colour));
+        ph.marker(c.w[i], c.phase_deg[i], palette(colour));
+      }
+      mag.series({}, {}, st, c.name);
+    } else {
+      mag.series(c.w, c.mag_db, st, c.name);
+      ph.polyline(c.w, c.phase_deg, st);
+    }
+  }
+  return "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"960\" height=\"840\" viewBox=\"0 0 960 840\">\n" +
+         mag.str() + "<g transform=\"translate(0,420)\">\n" + ph.str() + "</g>\n</svg>\n";
+}
+
+}  // namespace
+
+std::string fit_bode_svg(const std::vector<FittedPlant>& plants) {
+  std::vector<std::pair<BodeCurve, std::size_t>> curves;
+  for (std::size_t i = 0; i < plants.size() && i < 10; ++i) {
+    const auto& p = plants[i];
+    if (p.frf.w_rad_s.empty()) continue;
+    curves.emplace_back(curve_of(p.name + " data", p.frf.w_rad_s, p.frf.h, true), i);
+    const double lo = p.frf.w_rad_s.front(), hi = p.frf.w_rad_s.back();
+    std::vector<double> w;
+    for (int k = 0; k < 400; ++k) w.push_back(lo * std::pow(hi / lo, k / 399.0));
+    curves.emplace_back(curve_of(p.name + " model", w, ident::model_response(p.fit.tf, w, p.sample_rate_hz), false), i);
+  }
+  return bode_svg(curves, "fit-plant: data (markers) and fitted models (lines)");
+}
+
+std::string frf_bode_svg(const std::vector<ident::FrequencyResponse>& frfs, const std::string& title) {
+  std::vector<std::pair<BodeCurve, std::size_t>> curves;
+  for (std::size_t i = 0; i < frfs.size() && i < 10; ++i)
+    curves.emplace_back(curve_of(frfs[i].source, frfs[i].w_rad_s, frfs[i].h, true), i);
+  return bode_svg(curves, title);
+}
+
+}  // namespace loopsmith::io
