@@ -285,8 +285,10 @@ FrequencyResponse analyze_welch(const Signals& s, const WelchOptions& o) {
   const std::size_t N = s.t.size() - 1;  // first differences
   int L = o.segment;
   if (L == 0) {
+    // The longest power of two that leaves >= 8 averages and spans at most 20 s (0.31 rad/s
+    // resolution): longer logs buy more averages, not finer bins.
     L = 64;
-    while (2 * L <= 8192 && static_cast<double>(2 * L) <= 2.0 * static_cast<double>(N) / 9.0) L *= 2;
+    while (static_cast<double>(2 * L) <= 2.0 * static_cast<double>(N) / 9.0 && 2 * L * s.sample_time_s <= 20.0) L *= 2;
   }
   if (L < 16 || static_cast<std::size_t>(L) > N)
     throw UsageError(fmt::format("--segment {} must be between 16 and the log's {} samples", L, N));

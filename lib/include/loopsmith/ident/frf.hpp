@@ -77,7 +77,7 @@ struct SteppedSineAnalysisOptions {
 };
 
 struct WelchOptions {
-  int segment = 0;        ///< samples a segment (0: auto, a power of two with >= 8 averages)
+  int segment = 0;        ///< samples a segment (0: auto, a power of two, >= 8 averages, <= 20 s)
   double overlap = 0.5;   ///< fraction
   double min_relative_input_power = 1e-4;  ///< bins whose input PSD is below this x max are left out
 };

@@ -1,0 +1,163 @@
+// fit-plant's estimators against exact data (the model's own response, evaluated by the hand
+// ZOH formula or the continuous transfer function), the bias a continuous fit of sampled data
+// has, the time-domain extras (bias, deadzone), and standard deviations against Monte Carlo.
+#include <catch2/catch.hpp>
+#include <cmath>
+#include <fmt/format.h>
+
+#include "loopsmith/ident/excitation.hpp"
+#include "loopsmith/ident/fit.hpp"
+#include "loopsmith/ident/rig_sim.hpp"
+#include "test_util.hpp"
+
+using namespace loopsmith;
+using cd = std::complex<double>;
+
+namespace {
+
+constexpr double K = 0.0006001, A = 0.0007029, B = 0.007587;  // Table 1, plant 2
+
+ident::FrequencyResponse exact_zoh(double fs) {
+  ident::FrequencyResponse f;
+  f.sample_rate_hz = fs;
+  for (const double w : lti::log_grid(2.0, 150.0, 40)) {
+    f.w_rad_s.push_back(w);
+    f.h.push_back(test::zoh_third_order_by_hand(K, A, B, 1.0 / fs, std::exp(cd(0.0, w / fs))));
+    f.coherence.push_back(1.0);
+  }
+  return f;
+}
+
+ident::Signals signals_of(const ident::RigLog& log) {
+  io::LogTable t;
+  t.source = "log";
+  t.names = {"t", "u", "y"};
+  t.columns = {log.t, log.u, log.y};
+  for (std::size_t k = 0; k < log.t.size(); ++k) t.lines.push_back(static_cast<int>(k) + 2);
+  return ident::load_signals(t, {});
+}
+
+}  // namespace
+
+TEST_CASE("the ZOH fit recovers the plant from its exact sampled response", "[ident][fit]") {
+  ident::FitOptions o;
+  o.sample_rate_hz = 120.0;
+  const auto f = ident::fit_frequency_response(exact_zoh(120.0), o);
+  REQUIRE(f.converged);
+  CHECK(f.theta[0] == Approx(K).epsilon(1e-7));
+  CHECK(f.theta[1] == Approx(A).epsilon(1e-7));
+  CHECK(f.theta[2] == Approx(B).epsilon(1e-7));
+  CHECK(f.wn_rad_s == Approx(1.0 / std::sqrt(A)).epsilon(1e-7));
+  CHECK(f.zeta == Approx(B / (2.0 * std::sqrt(A))).epsilon(1e-6));
+  CHECK(f.mag_error_db < 1e-6);
+  CHECK(f.phase_error_deg < 1e-6);
+}
+
+TEST_CASE("a continuous fit of 120 Hz data is biased; the ZOH fit is not", "[ident][fit]") {
+  // The ZOH's lag at the resonance (about wT/2 = 8.6 deg at 36 rad/s) reads as damping and
+  // frequency the plant does not have.
+  ident::FitOptions cont;
+  const auto c = ident::fit_frequency_response(exact_zoh(120.0), cont);
+  const double wn = 1.0 / std::sqrt(A), zeta = B / (2.0 * std::sqrt(A));
+  INFO(fmt::format("continuous: wn {} zeta {}", c.wn_rad_s, c.zeta));
+  CHECK((std::abs(c.zeta / zeta - 1.0) > 0.05 || std::abs(c.wn_rad_s / wn - 1.0) > 0.01));
+  // ... and its phase misfit is of the size of the hold's lag.
+  CHECK(c.phase_error_deg > 1.0);
+}
+
+TEST_CASE("other structures: a lead-lag plant with a zero and no integrator", "[ident][fit]") {
+  // P(s) = (0.2 s + 2) / (0.01 s^2 + 0.05 s + 1), continuous data.
+  const lti::TransferFunction p({0.2, 2.0}, {0.01, 0.05, 1.0});
+  ident::FrequencyResponse f;
+  for (const double w : lti::log_grid(0.5, 100.0, 60)) {
+    f.w_rad_s.push_back(w);
+    f.h.push_back(p.at(w));
+    f.coherence.push_back(1.0);
+  }
+  ident::FitOptions o;
+  o.structure = {1, 2, 0};
+  const auto fit = ident::fit_frequency_response(f, o);
+  REQUIRE(fit.converged);
+  const std::vector<double> truth = {0.2, 2.0, 0.01, 0.05};
+  for (std::size_t i = 0; i < truth.size(); ++i) CHECK(fit.theta[i] == Approx(truth[i]).epsilon(1e-7));
+  CHECK(fit.velocity_gain == Approx(2.0));
+  CHECK_THROWS(ident::fit_frequency_response(f, {{3, 2, 0}}));  // not strictly proper
+}
+
+TEST_CASE("time domain: bias, initial position and a deadzone from a noise-free log", "[ident][fit]") {
+  const lti::TransferFunction p({K}, {A, B, 1.0, 0.0});
+  ident::SteppedSineOptions plan;
+  plan.amplitude_counts = 300.0;
+  plan.steps = 12;
+  ident::RigOptions rig;
+  rig.bias_counts = 14.0;
+  rig.deadzone_counts = 20.0;
+  const auto s = signals_of(ident::simulate_rig(p, ident::stepped_sine(plan).u, rig));
+  ident::FitOptions o;
+  o.sample_rate_hz = 120.0;
+  o.deadzone = true;
+  const auto start = ident::fit_frequency_response(ident::analyze_stepped_sine(s), o);
+  const auto fit = ident::fit_time_domain(s, start, o);
+  INFO(fit.message);
+  REQUIRE(fit.converged);
+  CHECK(fit.bias_counts == Approx(14.0).epsilon(1e-5));
+  CHECK(fit.deadzone_counts == Approx(20.0).epsilon(1e-5));
+  CHECK(std::abs(fit.y0_rad) < 1e-9);
+  CHECK(fit.theta[0] == Approx(K).epsilon(1e-6));
+  CHECK(fit.theta[1] == Approx(A).epsilon(1e-6));
+  CHECK(fit.theta[2] == Approx(B).epsilon(1e-6));
+  CHECK(fit.nrmse_fit_percent > 99.999);
+}
+
+TEST_CASE("reported standard deviations match the scatter over noise seeds", "[ident][fit]") {
+  const lti::TransferFunction p({K}, {A, B, 1.0, 0.0});
+  ident::ChirpOptions plan;
+  plan.amplitude_counts = 400.0;
+  plan.duration_s = 60.0;
+  const auto e = ident::log_chirp(plan);
+  std::vector<double> ks, wns, sd_k, sd_wn;
+  for (std::uint64_t seed = 1; seed <= 24; ++seed) {
+    ident::RigOptions rig;
+    rig.noise_rad = 2e-3;  // white sensor noise: the output-error model's own assumption
+    rig.bias_counts = 5.0;
+    rig.seed = seed;
+    const auto s = signals_of(ident::simulate_rig(p, e.u, rig));
+    ident::FitOptions o;
+    o.sample_rate_hz = 120.0;
+    const auto fit = ident::fit_time_domain(s, ident::fit_frequency_response(ident::analyze_welch(s), o), o);
+    REQUIRE(fit.converged);
+    ks.push_back(fit.velocity_gain);
+    wns.push_back(fit.wn_rad_s);
+    sd_k.push_back(fit.velocity_gain_stddev);
+    sd_wn.push_back(fit.wn_stddev);
+  }
+  auto stddev = [](const std::vector<double>& v) {
+    double m = 0, s = 0;
+    for (double x : v) m += x;
+    m /= static_cast<double>(v.size());
+    for (double x : v) s += (x - m) * (x - m);
+    return std::sqrt(s / static_cast<double>(v.size() - 1));
+  };
+  auto mean = [](const std::vector<double>& v) {
+    double m = 0;
+    for (double x : v) m += x;
+    return m / static_cast<double>(v.size());
+  };
+  // 24 samples: the sample standard deviation is within about +-30 % of the true one (2 sigma).
+  INFO(fmt::format("K: scatter {} reported {}; wn: scatter {} reported {}", stddev(ks), mean(sd_k), stddev(wns), mean(sd_wn)));
+  CHECK(stddev(ks) / mean(sd_k) == Approx(1.0).margin(0.4));
+  CHECK(stddev(wns) / mean(sd_wn) == Approx(1.0).margin(0.4));
+}
+
+TEST_CASE("a fit that cannot converge says so and keeps its best parameters", "[ident][fit][bad]") {
+  auto f = exact_zoh(120.0);
+  for (auto& h : f.h) h *= std::exp(cd(0.0, 2.5));  // a phase no such plant has
+  ident::FitOptions o;
+  o.sample_rate_hz = 120.0;
+  o.max_iterations = 2;
+  const auto fit = ident::fit_frequency_response(f, o);
+  CHECK_FALSE(fit.converged);
+  CHECK_FALSE(fit.message.empty());
+  CHECK(fit.theta.size() == 3);
+  for (const double v : fit.theta) CHECK(std::isfinite(v));
+}

@@ -1,0 +1,184 @@
+// sweep analyze against the ZOH response worked by hand (test_util.hpp), and the analyses
+// against each other: found steps vs. the plan's step column, direct vs. indirect estimates.
+#include <catch2/catch.hpp>
+#include <cmath>
+#include <numbers>
+
+#include "loopsmith/error.hpp"
+#include "loopsmith/ident/excitation.hpp"
+#include "loopsmith/ident/frf.hpp"
+#include "loopsmith/ident/rig_sim.hpp"
+#include "test_util.hpp"
+
+using namespace loopsmith;
+using cd = std::complex<double>;
+
+namespace {
+
+constexpr double K = 0.0005311, A = 0.0007501, B = 0.01935;
+const lti::TransferFunction kPlant1({K}, {A, B, 1.0, 0.0});
+
+io::LogTable table_of(const ident::RigLog& log, const std::vector<double>* w = nullptr) {
+  io::LogTable t;
+  t.source = "log.csv";
+  t.names = {"t", "u", "y"};
+  t.columns = {log.t, log.u, log.y};
+  if (!log.r.empty()) {
+    t.names.push_back("r");
+    t.columns.push_back(log.r);
+  }
+  if (w) {
+    t.names.push_back("w_rad_s");
+    t.columns.push_back(*w);
+  }
+  for (std::size_t k = 0; k < log.t.size(); ++k) t.lines.push_back(static_cast<int>(k) + 2);
+  return t;
+}
+
+cd by_hand(double w, double fs) {
+  return test::zoh_third_order_by_hand(K, A, B, 1.0 / fs, std::exp(cd(0.0, w / fs)));
+}
+
+}  // namespace
+
+TEST_CASE("stepped sine: the ZOH response at every step, with and without the step column", "[ident][frf]") {
+  ident::SteppedSineOptions p;
+  p.amplitude_counts = 500.0;
+  const auto e = ident::stepped_sine(p);
+  ident::RigOptions rig;
+  rig.bias_counts = 9.0;  // drift, which the fit's drift term takes
+  const auto log = ident::simulate_rig(kPlant1, e.u, rig);
+  const auto found = ident::analyze_stepped_sine(ident::load_signals(table_of(log), {}));
+  const auto told = ident::analyze_stepped_sine(ident::load_signals(table_of(log, &e.w_rad_s), {}));
+  const auto w = ident::step_frequencies(p);
+  REQUIRE(found.w_rad_s.size() == w.size());
+  REQUIRE(told.w_rad_s.size() == w.size());
+  for (std::size_t i = 0; i < w.size(); ++i) {
+    INFO("w = " << w[i]);
+    CHECK(found.w_rad_s[i] == Approx(w[i]).epsilon(1e-4));  // refined under the DAC's rounding
+    CHECK(told.w_rad_s[i] == w[i]);
+    const cd h = by_hand(w[i], 120.0);
+    // The DAC rounds the command to counts: 1e-3 of |H| is its scale at 500 counts.
+    for (const auto* f : {&found, &told}) {
+      CHECK(std::abs(f->h[i] / h - 1.0) < 2e-3);
+      CHECK(f->coherence[i] > 0.99);  // the rounding, passed through P, is all the noise
+    }
+  }
+  CHECK(found.method == "stepped-sine");
+  CHECK(found.sample_rate_hz == 120.0);
+}
+
+TEST_CASE("chirp: Welch H1 of the first difference matches the ZOH response", "[ident][frf]") {
+  ident::ChirpOptions c;
+  c.amplitude_counts = 500.0;
+  const auto e = ident::log_chirp(c);
+  ident::RigOptions rig;
+  rig.bias_counts = 9.0;
+  const auto log = ident::simulate_rig(kPlant1, e.u, rig);
+  const auto f = ident::analyze_welch(ident::load_signals(table_of(log), {}));
+  CHECK(f.method == "welch-h1");
+  int inside = 0;
+  for (std::size_t i = 0; i < f.w_rad_s.size(); ++i) {
+    if (f.w_rad_s[i] < 3.0 || f.w_rad_s[i] > 120.0) continue;  // the taper ends the top
+    ++inside;
+    INFO("w = " << f.w_rad_s[i]);
+    CHECK(std::abs(f.h[i] / by_hand(f.w_rad_s[i], 120.0) - 1.0) < 0.02);
+  }
+  CHECK(inside > 100);
+}
+
+TEST_CASE("closed loop: the indirect estimate S_ry / S_ru is not biased by fed-back noise", "[ident][frf]") {
+  ident::ChirpOptions c;
+  c.amplitude_counts = 0.05;
+  c.limit_counts = 1.0;
+  c.duration_s = 600.0;
+  const auto e = ident::log_chirp(c);
+  ident::RigOptions rig;
+  rig.kp_counts_per_rad = 8000.0;
+  rig.noise_rad = 5e-3;  // heavy sensor noise, fed back through the loop
+  rig.seed = 4;
+  const auto log = ident::simulate_rig(kPlant1, e.u, rig);
+  const auto s = ident::load_signals(table_of(log), {});
+  const auto indirect = ident::analyze_welch(s);
+  CHECK(indirect.method == "welch-indirect");
+  // The direct estimate from the same log, by hiding r: Y/U is pulled towards -1/kp where
+  // the loop feeds the noise back (the sensor noise n enters y and, through -kp, u).
+  ident::Signals direct_s = s;
+  direct_s.r.clear();
+  const auto direct = ident::analyze_welch(direct_s);
+  // Scatter averages out over many bins; bias does not: compare the mean of ln(H / H_true).
+  cd bias_indirect = 0, bias_direct = 0;
+  int n = 0;
+  for (std::size_t i = 0; i < indirect.w_rad_s.size(); ++i) {
+    const double w = indirect.w_rad_s[i];
+    if (w < 5.0 || w > 60.0) continue;
+    const cd h = by_hand(w, 120.0);
+    bias_indirect += std::log(indirect.h[i] / h);
+    bias_direct += std::log(direct.h[i] / h);
+    ++n;
+  }
+  REQUIRE(n > 50);
+  CHECK(std::abs(bias_indirect) / n < 0.03);
+  CHECK(std::abs(bias_direct) / n > 3.0 * std::abs(bias_indirect) / n);
+}
+
+TEST_CASE("FRF CSV round trip", "[ident][frf]") {
+  ident::FrequencyResponse f;
+  f.w_rad_s = {1.0, 2.0, 3.0};
+  f.h = {cd(1e-4, -3e-4), cd(-2e-5, -1e-4), cd(-3e-5, 2e-6)};
+  f.coherence = {0.99, 0.98, 0.5};
+  f.log_stddev = {0.001, 0.002, 0.1};
+  f.sample_rate_hz = 120.0;
+  f.method = "stepped-sine";
+  f.source = "x.csv";
+  const std::string text = ident::format_frf_csv(f);
+  const auto g = ident::parse_frf_csv(io::parse_log_csv(text, "frf.csv"), text);
+  CHECK(g.sample_rate_hz == 120.0);
+  CHECK(g.method == "stepped-sine");
+  for (std::size_t i = 0; i < 3; ++i) {
+    CHECK(g.h[i] == f.h[i]);
+    CHECK(g.coherence[i] == f.coherence[i]);
+    CHECK(g.log_stddev[i] == Approx(f.log_stddev[i]));
+  }
+}
+
+TEST_CASE("bad logs: where, and what is wrong", "[ident][frf][bad]") {
+  auto check = [](const std::string& text, const std::string& what) {
+    const auto t = io::parse_log_csv(text, "log.csv");
+    CHECK_THROWS_WITH(ident::load_signals(t, {}), Catch::Contains(what));
+  };
+  auto rows = [](int n, double dt_jump_at, bool back) {
+    std::string s = "t,u,y\n";
+    double t = 0;
+    for (int k = 0; k < n; ++k) {
+      s += std::to_string(t) + "," + std::to_string(std::sin(0.3 * k) * 100) + ",0\n";
+      t += (k == dt_jump_at) ? (back ? -0.01 : 0.05) : 0.01;
+    }
+    return s;
+  };
+  check(rows(100, 40, true), "log.csv:43: time `t` does not increase");
+  check(rows(100, 40, false), "log.csv:43: sampling is not uniform");
+  check(rows(20, -1, false), "too short: 20 rows");
+  check("t,u,y\n" + [] {
+    std::string s;
+    for (int k = 0; k < 100; ++k) s += std::to_string(k * 0.01) + ",5,0\n";
+    return s;
+  }(), "no excitation: column `u` is constant");
+  check("t,u,q\n0,1,2\n", "no column `y` (choose another with --output-col); the columns are: t, u, q");
+  CHECK_THROWS_WITH(io::parse_log_csv("t,u,y\n0,1,2\n0.1,x,3\n", "log.csv"),
+                    Catch::Contains("log.csv:3: column 2 (`u`), character 5: not a number"));
+  CHECK_THROWS_WITH(io::parse_log_csv("t,u,y\n0,1,2\n0.1,,3\n", "log.csv"), Catch::Contains("log.csv:3: column 2"));
+}
+
+TEST_CASE("the clipped fraction of the command is measured", "[ident][frf][bad]") {
+  std::string s = "t,u,y\n";
+  for (int k = 0; k < 200; ++k) {
+    const double u = std::clamp(3000.0 * std::sin(0.1 * k), -2048.0, 2047.0);
+    s += std::to_string(k * 0.01) + "," + std::to_string(u) + ",0\n";
+  }
+  const auto sig = ident::load_signals(io::parse_log_csv(s, "log.csv"), {});
+  int clipped = 0;
+  for (int k = 0; k < 200; ++k) clipped += std::abs(3000.0 * std::sin(0.1 * k)) >= 2047.0;
+  CHECK(sig.clipped_fraction == Approx(clipped / 200.0));
+  CHECK(sig.clipped_fraction > 0.2);
+}
