@@ -21,11 +21,14 @@ foreach(tool_dir ${_tools})
 endforeach()
 
 # The man page documents every flag the tool accepts.
-foreach(tool nichols qft-drive design-comp df-limitcycle servo-run)
+foreach(tool nichols qft-drive design-comp df-limitcycle servo-run fit-plant)
   add_test(NAME "apps: ${tool} man page lists every flag"
            COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_man_flags.sh $<TARGET_FILE:${tool}>
                    ${PROJECT_SOURCE_DIR}/man/${tool}.1)
 endforeach()
+add_test(NAME "apps: sweep man page lists every flag"
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_man_flags.sh $<TARGET_FILE:sweep> ${PROJECT_SOURCE_DIR}/man/sweep.1
+                 plan sim analyze)
 
 # servo-run as a process: replay, SIGINT, SIGHUP.
 add_test(NAME "apps: servo-run replay, SIGINT and SIGHUP"
