@@ -90,7 +90,8 @@ void derived_stddev(PlantFit& f, const ModelStructure& m, const Eigen::MatrixXd&
 }
 
 // cov = s^2 (J^T J)^-1 from the problem's Jacobian at its current point.
-Eigen::MatrixXd covariance(ceres::Problem& problem, int params, double* sigma2_out) {
+// rows: the number of data residuals (the compressed time-domain problem has fewer).
+Eigen::MatrixXd covariance(ceres::Problem& problem, int params, int rows, double* sigma2_out) {
   double cost = 0.0;
   ceres::CRSMatrix J;
   std::vector<double> residuals;
@@ -103,7 +104,7 @@ Eigen::MatrixXd covariance(ceres::Problem& problem, int params, double* sigma2_o
         JtJ(J.cols[static_cast<std::size_t>(i)], J.cols[static_cast<std::size_t>(k)]) +=
             J.values[static_cast<std::size_t>(i)] * J.values[static_cast<std::size_t>(k)];
   }
-  const double dof = std::max(1, J.num_rows - params);
+  const double dof = std::max(1, rows - params);
   const double sigma2 = 2.0 * cost / dof;
   if (sigma2_out) *sigma2_out = sigma2;
   // Pseudo-inverse: a parameter the data do not determine gets a huge, not a NaN, variance.
@@ -221,28 +222,88 @@ struct LogComplexError {
 
 // --- time domain ----------------------------------------------------------------------------
 
+// Rows of the output-error Jacobian arrive in blocks and are folded into R (P x P, upper) and
+// c = Q^T r by Householder QR of [R c; J_b r_b]: the least-squares problem min |r + J dx| is
+// min |c + R dx| + |e|^2 with e^2 = |r|^2 - |c|^2, whatever the number of rows. Numerically
+// the QR of J itself, in O(N P^2) time and O(P^2) memory.
+class CompressedRows {
+ public:
+  explicit CompressedRows(int P) : P_(P), M_(Eigen::MatrixXd::Zero(P + kBlock, P + 1)) {}
+  static constexpr int kBlock = 2048;
+  void add(const double* jac_row, double r) {
+    for (int j = 0; j < P_; ++j) M_(P_ + fill_, j) = jac_row[j];
+    M_(P_ + fill_, P_) = r;
+    rr_ += r * r;
+    if (++fill_ == kBlock) flush();
+  }
+  void flush() {
+    if (fill_ == 0) return;
+    const int rows = P_ + fill_;
+    Eigen::HouseholderQR<Eigen::MatrixXd> qr(M_.topRows(rows));
+    const Eigen::MatrixXd Rn = qr.matrixQR().topRows(std::min(rows, P_ + 1)).triangularView<Eigen::Upper>();
+    M_.setZero();
+    M_.topRows(P_) = Rn.topRows(P_);
+    fill_ = 0;
+  }
+  /// [c; e] and [R; 0], row-major P+1 x P.
+  void emit(double* residuals, double* jacobian) {
+    flush();
+    double cc = 0.0;
+    for (int i = 0; i < P_; ++i) {
+      residuals[i] = M_(i, P_);
+      cc += residuals[i] * residuals[i];
+      for (int j = 0; j < P_; ++j) jacobian[i * P_ + j] = M_(i, j);
+    }
+    residuals[P_] = std::sqrt(std::max(rr_ - cc, 0.0));
+    for (int j = 0; j < P_; ++j) jacobian[P_ * P_ + j] = 0.0;
+  }
+
+ private:
+  int P_;
+  Eigen::MatrixXd M_;
+  int fill_ = 0;
+  double rr_ = 0.0;
+};
+
+// Output error of the ZOH model driven by the logged command. Ceres sees the compressed
+// residual [c; e] of P + 1 entries (CompressedRows): the same cost, the same gradient J^T r and
+// the same Gauss-Newton model as the N residuals, so Levenberg-Marquardt takes the same steps,
+// without an N x P Jacobian (3.6 million rows for an hour at 1 kHz). A cost-only evaluation
+// returns [0; |r|].
 class OutputError final : public ceres::CostFunction {
  public:
   OutputError(const Signals& s, const ModelStructure& m, double T, bool deadzone)
-      : s_(s), m_(m), T_(T), deadzone_(deadzone), p_(parameter_count(m)) {
-    set_num_residuals(static_cast<int>(s.t.size()));
-    mutable_parameter_block_sizes()->push_back(p_ + 2 + (deadzone ? 1 : 0));
+      : s_(s), m_(m), T_(T), deadzone_(deadzone), p_(parameter_count(m)), P_(p_ + 2 + (deadzone ? 1 : 0)) {
+    set_num_residuals(P_ + 1);
+    mutable_parameter_block_sizes()->push_back(P_);
     n_ = m.poles + m.integrators;
   }
-  int plant_parameters() const { return p_; }
+  int parameters() const { return P_; }
 
   bool Evaluate(double const* const* params, double* residuals, double** jacobians) const override {
-    const double* q = params[0];
+    double* J = jacobians ? jacobians[0] : nullptr;
+    if (!J) {
+      double rr = 0.0;
+      if (!pass(params[0], false, [&](const double*, double r) { rr += r * r; })) return false;
+      std::fill(residuals, residuals + P_, 0.0);
+      residuals[P_] = std::sqrt(rr);
+      return std::isfinite(rr);
+    }
+    CompressedRows acc(P_);
+    if (!pass(params[0], true, [&](const double* row, double r) { acc.add(row, r); })) return false;
+    acc.emit(residuals, J);
+    return std::all_of(residuals, residuals + P_ + 1, [](double v) { return std::isfinite(v); });
+  }
+
+  /// One pass over the log: sink(jacobian row or nullptr, residual) for each sample.
+  template <class Sink>
+  bool pass(const double* q, bool jacobian, Sink&& sink) const {
     std::vector<double> theta(q, q + p_);
     if (!finite_all(theta) || theta[static_cast<std::size_t>(m_.zeros + 1)] == 0.0 || theta[0] == 0.0) return false;
-    const double bias = q[p_], y0 = q[p_ + 1], dz = deadzone_ ? q[p_ + 2] : 0.0;
     const auto d = lti::zoh_state_space(model_of(m_, theta), T_);
     if (d.Phi.rows() != n_ || !d.Phi.allFinite() || !d.Gamma.allFinite()) return false;
-    double* J = jacobians ? jacobians[0] : nullptr;
-    std::vector<Eigen::MatrixXd> dPhi;
-    std::vector<Eigen::VectorXd> dGamma;
-    std::vector<Eigen::RowVectorXd> dC;
-    if (J) {
+    Derivatives dd;
+    if (jacobian) {
       for (int j = 0; j < p_; ++j) {
         const double h = 1e-6 * std::max(std::abs(theta[static_cast<std::size_t>(j)]), 1e-300);
         auto tp = theta, tm = theta;
@@ -251,54 +312,58 @@ class OutputError final : public ceres::CostFunction {
         const auto a = lti::zoh_state_space(model_of(m_, tp), T_);
         const auto b = lti::zoh_state_space(model_of(m_, tm), T_);
         if (a.Phi.rows() != n_ || b.Phi.rows() != n_) return false;
-        dPhi.push_back((a.Phi - b.Phi) / (2 * h));
-        dGamma.push_back((a.Gamma - b.Gamma) / (2 * h));
-        dC.push_back((a.C - b.C) / (2 * h));
+        dd.Phi.push_back((a.Phi - b.Phi) / (2 * h));
+        dd.Gamma.push_back((a.Gamma - b.Gamma) / (2 * h));
+        dd.C.push_back((a.C - b.C) / (2 * h));
       }
     }
+    const double bias = q[p_], y0 = q[p_ + 1], dz = deadzone_ ? q[p_ + 2] : 0.0;
     switch (n_) {
-      case 1: return run<1>(d, dPhi, dGamma, dC, bias, y0, dz, residuals, J);
-      case 2: return run<2>(d, dPhi, dGamma, dC, bias, y0, dz, residuals, J);
-      case 3: return run<3>(d, dPhi, dGamma, dC, bias, y0, dz, residuals, J);
-      case 4: return run<4>(d, dPhi, dGamma, dC, bias, y0, dz, residuals, J);
-      default: return run<Eigen::Dynamic>(d, dPhi, dGamma, dC, bias, y0, dz, residuals, J);
+      case 1: return run<1>(d, dd, jacobian, bias, y0, dz, sink);
+      case 2: return run<2>(d, dd, jacobian, bias, y0, dz, sink);
+      case 3: return run<3>(d, dd, jacobian, bias, y0, dz, sink);
+      case 4: return run<4>(d, dd, jacobian, bias, y0, dz, sink);
+      default: return run<Eigen::Dynamic>(d, dd, jacobian, bias, y0, dz, sink);
     }
   }
 
  private:
-  template <int NX>
-  bool run(const lti::DiscreteStateSpace& d, const std::vector<Eigen::MatrixXd>& dPhi,
-           const std::vector<Eigen::VectorXd>& dGamma, const std::vector<Eigen::RowVectorXd>& dC, double bias,
-           double y0, double dz, double* res, double* J) const {
+  struct Derivatives {
+    std::vector<Eigen::MatrixXd> Phi;
+    std::vector<Eigen::VectorXd> Gamma;
+    std::vector<Eigen::RowVectorXd> C;
+  };
+
+  template <int NX, class Sink>
+  bool run(const lti::DiscreteStateSpace& d, const Derivatives& dd, bool jacobian, double bias, double y0, double dz,
+           Sink& sink) const {
     using Mat = Eigen::Matrix<double, NX, NX>;
     using Vec = Eigen::Matrix<double, NX, 1>;
     using Row = Eigen::Matrix<double, 1, NX>;
     const Mat Phi = d.Phi;
     const Vec Gamma = d.Gamma;
     const Row C = d.C;
-    const int P = p_ + 2 + (deadzone_ ? 1 : 0);
-    std::vector<Mat> dP;
-    std::vector<Vec> dG;
-    std::vector<Row> dCr;
-    for (std::size_t j = 0; j < dPhi.size(); ++j) {
-      dP.emplace_back(dPhi[j]);
-      dG.emplace_back(dGamma[j]);
-      dCr.emplace_back(dC[j]);
-    }
+    std::vector<Mat> dP(dd.Phi.begin(), dd.Phi.end());
+    std::vector<Vec> dG(dd.Gamma.begin(), dd.Gamma.end());
+    std::vector<Row> dC(dd.C.begin(), dd.C.end());
     const Vec zero = Vec::Zero(n_);
     Vec x = zero;
-    std::vector<Vec> S(J ? static_cast<std::size_t>(p_ + 1 + (deadzone_ ? 1 : 0)) : 0, zero);
+    // Sensitivities of x: the plant parameters, the bias, the deadzone.
+    std::vector<Vec> S(jacobian ? static_cast<std::size_t>(p_ + 1 + (deadzone_ ? 1 : 0)) : 0, zero);
+    std::vector<double> row(static_cast<std::size_t>(P_));
     const std::size_t N = s_.t.size();
+    bool finite = true;
     for (std::size_t k = 0; k < N; ++k) {
-      res[k] = y0 + C.dot(x) - s_.y[k];
+      const double r = y0 + C.dot(x) - s_.y[k];
       const double sv = s_.u[k] + bias;
       const double v = deadzone(sv, dz);
-      if (J) {
-        double* row = J + k * static_cast<std::size_t>(P);
-        for (int j = 0; j < p_; ++j) row[j] = dCr[static_cast<std::size_t>(j)].dot(x) + C.dot(S[static_cast<std::size_t>(j)]);
-        row[p_] = C.dot(S[static_cast<std::size_t>(p_)]);
-        row[p_ + 1] = 1.0;
-        if (deadzone_) row[p_ + 2] = C.dot(S[static_cast<std::size_t>(p_ + 1)]);
+      if (jacobian) {
+        for (int j = 0; j < p_; ++j)
+          row[static_cast<std::size_t>(j)] = dC[static_cast<std::size_t>(j)].dot(x) + C.dot(S[static_cast<std::size_t>(j)]);
+        row[static_cast<std::size_t>(p_)] = C.dot(S[static_cast<std::size_t>(p_)]);
+        row[static_cast<std::size_t>(p_) + 1] = 1.0;
+        if (deadzone_) row[static_cast<std::size_t>(p_) + 2] = C.dot(S[static_cast<std::size_t>(p_) + 1]);
+        sink(row.data(), r);
         const bool active = std::abs(sv) > dz;
         for (int j = 0; j < p_; ++j) {
           Vec& Sj = S[static_cast<std::size_t>(j)];
@@ -307,20 +372,23 @@ class OutputError final : public ceres::CostFunction {
         Vec& Sb = S[static_cast<std::size_t>(p_)];
         Sb = (Phi * Sb + Gamma * (active ? 1.0 : 0.0)).eval();
         if (deadzone_) {
-          Vec& Sd = S[static_cast<std::size_t>(p_ + 1)];
+          Vec& Sd = S[static_cast<std::size_t>(p_) + 1];
           Sd = (Phi * Sd - Gamma * (active ? (sv > 0 ? 1.0 : -1.0) : 0.0)).eval();
         }
+      } else {
+        sink(nullptr, r);
       }
       x = (Phi * x + Gamma * v).eval();
+      if ((k & 4095) == 0 && !std::isfinite(r)) finite = false;
     }
-    return std::isfinite(res[N - 1]);
+    return finite && x.allFinite();
   }
 
   const Signals& s_;
   ModelStructure m_;
   double T_;
   bool deadzone_;
-  int p_;
+  int p_, P_;
   Eigen::Index n_ = 0;
 };
 
@@ -403,7 +471,7 @@ PlantFit fit_frequency_response(const FrequencyResponse& f, const FitOptions& o)
   ceres::Solver::Summary summary;
   ceres::Solve(solver_options(o.max_iterations), &problem, &summary);
   judge(fit, m, summary);
-  const Eigen::MatrixXd cov = covariance(problem, p, nullptr);
+  const Eigen::MatrixXd cov = covariance(problem, p, static_cast<int>(2 * f.w_rad_s.size()), nullptr);
   for (int j = 0; j < p; ++j) fit.theta_stddev.push_back(std::sqrt(std::max(cov(j, j), 0.0)));
   fill_derived(fit, m);
   derived_stddev(fit, m, cov);
@@ -427,22 +495,17 @@ PlantFit fit_time_domain(const Signals& s, const PlantFit& start, const FitOptio
   if (o.deadzone) q.push_back(0.0);
   {
     // Bias and y0 enter linearly (no deadzone): least squares for them first.
-    std::vector<double> r(s.t.size()), J(s.t.size() * static_cast<std::size_t>(P));
-    const double* qp = q.data();
-    double* Jp = J.data();
-    if (cost->Evaluate(&qp, r.data(), &Jp)) {
-      Eigen::Matrix2d G = Eigen::Matrix2d::Zero();
-      Eigen::Vector2d g = Eigen::Vector2d::Zero();
-      for (std::size_t k = 0; k < r.size(); ++k) {
-        const Eigen::Vector2d a(J[k * static_cast<std::size_t>(P) + static_cast<std::size_t>(p)], 1.0);
-        G += a * a.transpose();
-        g -= a * r[k];
-      }
-      const Eigen::Vector2d x = G.ldlt().solve(g);
-      if (x.allFinite()) {
-        q[static_cast<std::size_t>(p)] = x[0];
-        q[static_cast<std::size_t>(p) + 1] = x[1];
-      }
+    Eigen::Matrix2d G = Eigen::Matrix2d::Zero();
+    Eigen::Vector2d g = Eigen::Vector2d::Zero();
+    const bool ok = cost->pass(q.data(), true, [&](const double* row, double r) {
+      const Eigen::Vector2d a(row[p], 1.0);
+      G += a * a.transpose();
+      g -= a * r;
+    });
+    const Eigen::Vector2d x = G.ldlt().solve(g);
+    if (ok && x.allFinite()) {
+      q[static_cast<std::size_t>(p)] = x[0];
+      q[static_cast<std::size_t>(p) + 1] = x[1];
     }
   }
   ceres::Problem problem;
@@ -453,7 +516,7 @@ PlantFit fit_time_domain(const Signals& s, const PlantFit& start, const FitOptio
   fit.theta.assign(q.begin(), q.begin() + p);
   judge(fit, m, summary);
   double sigma2 = 0.0;
-  const Eigen::MatrixXd cov = covariance(problem, P, &sigma2);
+  const Eigen::MatrixXd cov = covariance(problem, P, static_cast<int>(s.t.size()), &sigma2);
   fit.theta_stddev.clear();
   for (int j = 0; j < p; ++j) fit.theta_stddev.push_back(std::sqrt(std::max(cov(j, j), 0.0)));
   fit.bias_counts = q[static_cast<std::size_t>(p)];

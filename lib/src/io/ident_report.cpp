@@ -15,6 +15,9 @@ constexpr double kDeg = 180.0 / std::numbers::pi;
 
 std::string num(double v) { return std::isfinite(v) ? fmt::format("{:.12g}", v) : "nan"; }
 std::string jnum(double v) { return std::isfinite(v) ? fmt::format("{:.12g}", v) : "null"; }
+// Standard deviations: six digits are more than they know.
+std::string sd(double v) { return std::isfinite(v) ? fmt::format("{:.6g}", v) : "nan"; }
+std::string jsd(double v) { return std::isfinite(v) ? fmt::format("{:.6g}", v) : "null"; }
 
 std::string array(const std::vector<double>& v, std::string (*f)(double)) {
   std::string s = "[";
@@ -68,12 +71,12 @@ std::string fitted_plants_toml(const std::vector<FittedPlant>& plants) {
                          num(f.bias_counts), num(f.y0_rad));
     if (std::isfinite(f.deadzone_counts)) out += fmt::format("deadzone_counts = {}\n", num(f.deadzone_counts));
     if (p.clipped_fraction > 0) out += fmt::format("clipped_fraction = {}\n", num(p.clipped_fraction));
-    const auto [sn, sd] = coefficient_stddev(p);
-    out += fmt::format("\n[plant.stddev]\nnum = {}\nden = {}\nvelocity_gain = {}\n", array(sn, num), array(sd, num),
-                       num(f.velocity_gain_stddev));
-    if (std::isfinite(f.wn_rad_s)) out += fmt::format("wn_rad_s = {}\nzeta = {}\n", num(f.wn_stddev), num(f.zeta_stddev));
-    if (f.domain == "time") out += fmt::format("bias_counts = {}\ny0_rad = {}\n", num(f.bias_stddev), num(f.y0_stddev));
-    if (std::isfinite(f.deadzone_counts)) out += fmt::format("deadzone_counts = {}\n", num(f.deadzone_stddev));
+    const auto [sn, sden] = coefficient_stddev(p);
+    out += fmt::format("\n[plant.stddev]\nnum = {}\nden = {}\nvelocity_gain = {}\n", array(sn, sd), array(sden, sd),
+                       sd(f.velocity_gain_stddev));
+    if (std::isfinite(f.wn_rad_s)) out += fmt::format("wn_rad_s = {}\nzeta = {}\n", sd(f.wn_stddev), sd(f.zeta_stddev));
+    if (f.domain == "time") out += fmt::format("bias_counts = {}\ny0_rad = {}\n", sd(f.bias_stddev), sd(f.y0_stddev));
+    if (std::isfinite(f.deadzone_counts)) out += fmt::format("deadzone_counts = {}\n", sd(f.deadzone_stddev));
     out += "\n";
   }
   return out;
@@ -99,11 +102,11 @@ std::string fitted_plants_json(const std::vector<FittedPlant>& plants) {
                        f.iterations, f.converged ? "true" : "false", jnum(f.mag_error_db), jnum(f.phase_error_deg),
                        jnum(f.nrmse_fit_percent), jnum(f.bias_counts), jnum(f.y0_rad), jnum(f.deadzone_counts),
                        jnum(p.clipped_fraction));
-    const auto [sn, sd] = coefficient_stddev(p);
+    const auto [sn, sden] = coefficient_stddev(p);
     out += fmt::format("      \"stddev\": {{\"num\": {}, \"den\": {}, \"velocity_gain\": {}, \"wn_rad_s\": {}, \"zeta\": {}, "
                        "\"bias_counts\": {}, \"y0_rad\": {}, \"deadzone_counts\": {}}}\n    }}",
-                       array(sn, jnum), array(sd, jnum), jnum(f.velocity_gain_stddev), jnum(f.wn_stddev),
-                       jnum(f.zeta_stddev), jnum(f.bias_stddev), jnum(f.y0_stddev), jnum(f.deadzone_stddev));
+                       array(sn, jsd), array(sden, jsd), jsd(f.velocity_gain_stddev), jsd(f.wn_stddev),
+                       jsd(f.zeta_stddev), jsd(f.bias_stddev), jsd(f.y0_stddev), jsd(f.deadzone_stddev));
   }
   out += plants.empty() ? "]\n}\n" : "\n  ]\n}\n";
   return out;

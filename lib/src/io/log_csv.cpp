@@ -1,6 +1,14 @@
 #include "loopsmith/io/log_csv.hpp"
 
+#include <algorithm>
 #include <cmath>
+#include <cstring>
+#include <exception>
+#include <thread>
+#ifdef __linux__
+#include <sys/mman.h>
+#endif
+#include <cstdint>
 #include <fast_float/fast_float.h>
 #include <fmt/format.h>
 
@@ -24,13 +32,78 @@ const std::vector<double>& LogTable::get(const std::string& name, const std::str
                                flag.empty() ? "" : fmt::format(" (choose another with {})", flag), found));
 }
 
+namespace {
+
+// Data rows from p to stop (whole lines), the first on line first_line: each field is read where
+// it starts, without first looking for the line's end.
+void parse_rows(const char* p, const char* const stop, int line, const std::string& source,
+                const std::vector<std::string>& names, std::vector<std::vector<double>>& columns, std::vector<int>& lines) {
+  const std::size_t ncol = names.size();
+  std::vector<double>* cols = columns.data();
+  --line;
+  while (p < stop) {
+    ++line;
+    const char* const start = p;
+    if (*p == '#' || *p == '\n' || *p == '\r') {  // comment or blank line
+      const void* nl = std::memchr(p, '\n', static_cast<std::size_t>(stop - p));
+      p = nl ? static_cast<const char*>(nl) + 1 : stop;
+      continue;
+    }
+    for (std::size_t c = 0; c < ncol; ++c) {
+      while (p < stop && *p == ' ') ++p;
+      double v = 0.0;
+      const auto r = fast_float::from_chars(p, stop, v);
+      if (r.ec != std::errc() || (r.ptr < stop && *r.ptr != ',' && *r.ptr != ' ' && *r.ptr != '\n' && *r.ptr != '\r'))
+        throw InputError(source, line,
+                         fmt::format("column {} (`{}`), character {}: not a number", c + 1, names[c], p - start + 1));
+      if (!std::isfinite(v))
+        throw InputError(source, line, fmt::format("column {} (`{}`): {} is not finite", c + 1, names[c], v));
+      cols[c].push_back(v);
+      p = r.ptr;
+      while (p < stop && *p == ' ') ++p;
+      if (c + 1 < ncol) {
+        if (p >= stop || *p != ',') throw InputError(source, line, fmt::format("{} fields, the header has {}", c + 1, ncol));
+        ++p;
+      }
+    }
+    if (p < stop && *p == '\r') ++p;
+    if (p < stop && *p != '\n') throw InputError(source, line, fmt::format("more fields than the header's {}", ncol));
+    ++p;
+    lines.push_back(line);
+  }
+}
+
+// Asks the kernel to back a large, still untouched buffer with huge pages: a 3.6-million-row log
+// touches some 100 MB, and a page fault every 4 kB costs more than parsing the numbers in it.
+template <class T>
+void reserve_huge(std::vector<T>& v, std::size_t n) {
+  v.reserve(n);
+#ifdef __linux__
+  constexpr std::uintptr_t kHuge = 2u << 20;
+  const auto a = reinterpret_cast<std::uintptr_t>(v.data());
+  const std::uintptr_t lo = (a + kHuge - 1) & ~(kHuge - 1);
+  const std::uintptr_t hi = (a + n * sizeof(T)) & ~(kHuge - 1);
+  if (hi > lo) madvise(reinterpret_cast<void*>(lo), hi - lo, MADV_HUGEPAGE);
+#endif
+}
+
+struct Chunk {
+  const char* begin = nullptr;
+  const char* end = nullptr;
+  int first_line = 0;
+  std::vector<std::vector<double>> columns;
+  std::vector<int> lines;
+  std::exception_ptr error;
+};
+
+}  // namespace
+
 LogTable parse_log_csv(std::string_view text, const std::string& source) {
   LogTable t;
   t.source = source;
   std::size_t pos = 0;
   int line = 0;
-  bool header = false;
-  while (pos < text.size()) {
+  while (pos < text.size() && t.names.empty()) {
     std::size_t end = text.find('\n', pos);
     if (end == std::string_view::npos) end = text.size();
     std::string_view l = text.substr(pos, end - pos);
@@ -38,47 +111,80 @@ LogTable parse_log_csv(std::string_view text, const std::string& source) {
     ++line;
     if (!l.empty() && l.back() == '\r') l.remove_suffix(1);
     if (l.empty() || l.front() == '#') continue;
-    if (!header) {
-      std::size_t a = 0;
-      while (a <= l.size()) {
-        std::size_t b = l.find(',', a);
-        if (b == std::string_view::npos) b = l.size();
-        std::string name(l.substr(a, b - a));
-        while (!name.empty() && name.front() == ' ') name.erase(0, 1);
-        while (!name.empty() && name.back() == ' ') name.pop_back();
-        if (name.empty()) throw InputError(source, line, fmt::format("column {} of the header has no name", t.names.size() + 1));
-        t.names.push_back(name);
-        a = b + 1;
-      }
-      t.columns.resize(t.names.size());
-      header = true;
-      continue;
+    std::size_t a = 0;
+    while (a <= l.size()) {
+      std::size_t b = l.find(',', a);
+      if (b == std::string_view::npos) b = l.size();
+      std::string name(l.substr(a, b - a));
+      while (!name.empty() && name.front() == ' ') name.erase(0, 1);
+      while (!name.empty() && name.back() == ' ') name.pop_back();
+      if (name.empty()) throw InputError(source, line, fmt::format("column {} of the header has no name", t.names.size() + 1));
+      t.names.push_back(name);
+      a = b + 1;
     }
-    const char* p = l.data();
-    const char* e = l.data() + l.size();
-    for (std::size_t c = 0; c < t.names.size(); ++c) {
-      while (p < e && *p == ' ') ++p;
-      double v = 0.0;
-      const auto r = fast_float::from_chars(p, e, v);
-      const int column = static_cast<int>(p - l.data()) + 1;
-      if (r.ec != std::errc() || (r.ptr < e && *r.ptr != ',' && *r.ptr != ' '))
-        throw InputError(source, line,
-                         fmt::format("column {} (`{}`), character {}: not a number", c + 1, t.names[c], column));
-      if (!std::isfinite(v))
-        throw InputError(source, line, fmt::format("column {} (`{}`): {} is not finite", c + 1, t.names[c], v));
-      t.columns[c].push_back(v);
-      p = r.ptr;
-      while (p < e && *p == ' ') ++p;
-      if (c + 1 < t.names.size()) {
-        if (p >= e || *p != ',')
-          throw InputError(source, line, fmt::format("{} fields, the header has {}", c + 1, t.names.size()));
-        ++p;
-      }
-    }
-    if (p < e) throw InputError(source, line, fmt::format("more fields than the header's {}", t.names.size()));
-    t.lines.push_back(line);
   }
-  if (!header) throw InputError(source, 0, "empty log: no header row");
+  if (t.names.empty()) throw InputError(source, 0, "empty log: no header row");
+  t.columns.resize(t.names.size());
+  const char* const data = text.data() + std::min(pos, text.size());
+  const char* const stop = text.data() + text.size();
+
+  // A long log is cut at line ends into one chunk a core, parsed in parallel and joined in
+  // order; the first error in file order is the one reported.
+  const auto bytes = static_cast<std::size_t>(stop - data);
+  const unsigned cores = std::max(1u, std::min(4u, std::thread::hardware_concurrency()));
+  const unsigned parts = bytes > (8u << 20) ? cores : 1u;
+  std::vector<Chunk> chunks(parts);
+  const char* b = data;
+  int first = line + 1;
+  for (unsigned i = 0; i < parts; ++i) {
+    const char* e = i + 1 == parts ? stop : data + bytes * (i + 1) / parts;
+    if (e < b) e = b;
+    if (e < stop) {
+      const void* nl = std::memchr(e, '\n', static_cast<std::size_t>(stop - e));
+      e = nl ? static_cast<const char*>(nl) + 1 : stop;
+    }
+    auto& c = chunks[i];
+    c.begin = b;
+    c.end = e;
+    c.first_line = first;
+    c.columns.resize(t.names.size());
+    // At most one row a line: reserving spares the reallocations.
+    const auto nl_count = static_cast<std::size_t>(std::count(b, e, '\n')) + 1;
+    for (auto& col : c.columns) reserve_huge(col, nl_count);
+    reserve_huge(c.lines, nl_count);
+    first += static_cast<int>(nl_count - 1);
+    b = e;
+  }
+  auto work = [&](Chunk& c) {
+    try {
+      parse_rows(c.begin, c.end, c.first_line, source, t.names, c.columns, c.lines);
+    } catch (...) {
+      c.error = std::current_exception();
+    }
+  };
+  if (parts == 1) {
+    work(chunks[0]);
+  } else {
+    std::vector<std::thread> threads;
+    for (unsigned i = 1; i < parts; ++i) threads.emplace_back(work, std::ref(chunks[i]));
+    work(chunks[0]);
+    for (auto& th : threads) th.join();
+  }
+  for (auto& c : chunks)
+    if (c.error) std::rethrow_exception(c.error);
+  if (parts == 1) {
+    t.columns = std::move(chunks[0].columns);
+    t.lines = std::move(chunks[0].lines);
+  } else {
+    std::size_t rows = 0;
+    for (const auto& c : chunks) rows += c.lines.size();
+    for (std::size_t k = 0; k < t.columns.size(); ++k) {
+      reserve_huge(t.columns[k], rows);
+      for (const auto& c : chunks) t.columns[k].insert(t.columns[k].end(), c.columns[k].begin(), c.columns[k].end());
+    }
+    reserve_huge(t.lines, rows);
+    for (const auto& c : chunks) t.lines.insert(t.lines.end(), c.lines.begin(), c.lines.end());
+  }
   if (t.lines.empty()) throw InputError(source, 0, "the log has a header but no rows");
   return t;
 }
