@@ -16,6 +16,15 @@ if(CMAKE_SOURCE_DIR STREQUAL PROJECT_SOURCE_DIR)
 endif()
 option(LOOPSMITH_BUILD_TESTS "Build the tests" ${_loopsmith_top})
 option(LOOPSMITH_BUILD_BENCH "Build the benchmarks" ${_loopsmith_top})
+# scripts/fuzz.sh: the library and the fuzz targets only, with clang's libFuzzer, ASan and UBSan.
+option(LOOPSMITH_FUZZ "Build the libFuzzer targets (clang) instead of the tools and tests" OFF)
+option(LOOPSMITH_WERROR "Treat the project's warnings as errors" ON)
+if(LOOPSMITH_FUZZ)
+  set(LOOPSMITH_BUILD_TESTS OFF)
+  set(LOOPSMITH_BUILD_BENCH OFF)
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-sanitize-recover=undefined -g)
+  add_link_options(-fsanitize=address,undefined)
+endif()
 
 include(GNUInstallDirs)
 
@@ -31,12 +40,16 @@ find_package(Threads REQUIRED)
 
 # Warnings as errors for the project's own targets only; never exported to consumers.
 add_library(loopsmith_warnings INTERFACE)
-target_compile_options(loopsmith_warnings INTERFACE -Wall -Wextra -Wpedantic -Werror
+target_compile_options(loopsmith_warnings INTERFACE -Wall -Wextra -Wpedantic $<$<BOOL:${LOOPSMITH_WERROR}>:-Werror>
   # GCC 12 reports -Wrestrict inside libstdc++'s own std::string operator+ (GCC bug 105329).
   $<$<AND:$<CXX_COMPILER_ID:GNU>,$<VERSION_LESS:$<CXX_COMPILER_VERSION>,13>>:-Wno-restrict>)
 
 add_subdirectory(lib)
-add_subdirectory(apps)
+if(LOOPSMITH_FUZZ)
+  add_subdirectory(tests/fuzz)
+else()
+  add_subdirectory(apps)
+endif()
 
 foreach(sec 1 5 7)
   file(GLOB _pages "${PROJECT_SOURCE_DIR}/man/*.${sec}")

@@ -25,6 +25,7 @@ if(TARGET io_tests)
 endif()
 
 add_subdirectory(apps)
+add_subdirectory(fuzz)
 if(LOOPSMITH_BUILD_BENCH)
   add_subdirectory(bench)
 endif()
