@@ -49,6 +49,7 @@ add_library(loopsmith_core
   src/ident/frf.cpp
   src/ident/fit.cpp
   src/io/ident_report.cpp
+  src/io/run_log_report.cpp
 )
 add_library(loopsmith::core ALIAS loopsmith_core)
 set_target_properties(loopsmith_core PROPERTIES EXPORT_NAME core OUTPUT_NAME loopsmith_core

@@ -20,6 +20,7 @@
 #include "loopsmith/io/atomic_file.hpp"
 #include "loopsmith/io/gain_file.hpp"
 #include "loopsmith/io/log_csv.hpp"
+#include "loopsmith/io/run_log_report.hpp"
 #include "loopsmith/io/plant_set.hpp"
 #include "loopsmith/io/units.hpp"
 #include "loopsmith/runtime/executive.hpp"
@@ -41,6 +42,7 @@ struct Options {
   std::string duration = "20s";
   bool afap = false, realtime = false, json = false, quiet = false;
   std::string log;
+  std::string svg;
   std::string bind = "127.0.0.1:49152", peer, log_in, y_col = "y", r_col = "r";
   int watchdog_periods = 3;
 };
@@ -153,12 +155,14 @@ int main(int argc, char** argv) {
         a.add_flag("--as-fast-as-possible", o.afap, "sim: lockstep, no clock");
         a.add_flag("--realtime", o.realtime, "SCHED_FIFO and mlockall where permitted");
         a.add_option("--log", o.log, "write every period (t, r, y, u, integral, status) to this CSV");
+        a.add_option("--svg", o.svg, "with --log: chart the run (reference, position, command) to FILE");
         a.add_flag("--json", o.json, "print the loop statistics as JSON on stdout");
         a.add_flag("-q,--quiet", o.quiet, "no statistics on stderr");
       },
       [&]() -> int {
         if (o.io != "sim" && o.io != "udp" && o.io != "replay")
           throw UsageError(fmt::format("--io {}: use sim, udp or replay", o.io));
+        if (!o.svg.empty() && o.log.empty()) throw UsageError("--svg charts the log: give --log FILE too");
         if (o.io == "replay" && o.log_in.empty()) throw UsageError("--io replay needs --log-in FILE");
         if (o.io != "replay" && !o.log_in.empty()) throw UsageError("--log-in is for --io replay");
         if (o.io == "sim" && o.plant_file.empty()) throw UsageError("--io sim needs --plant PLANTS.toml");
@@ -312,6 +316,8 @@ int main(int argc, char** argv) {
             std::remove(tmp_path.c_str());
             throw Error(fmt::format("{}: cannot write the log", o.log));
           }
+          if (!o.svg.empty())
+            io::write_file_atomically(o.svg, io::run_log_svg(io::read_log_csv(o.log), "servo-run: " + o.trajectory));
         }
         const std::size_t dropped = ring ? ring->dropped() : 0;
         std::string stats = fmt::format(

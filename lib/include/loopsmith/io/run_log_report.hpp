@@ -1,0 +1,14 @@
+// A chart of a servo-run log (t, r, y, u, ...): reference and position over time, and the
+// command on a second chart below, as one SVG.
+#pragma once
+
+#include <string>
+
+#include "loopsmith/io/log_csv.hpp"
+
+namespace loopsmith::io {
+
+/// InputError when the log lacks t, r, y or u.
+std::string run_log_svg(const LogTable& log, const std::string& title);
+
+}  // namespace loopsmith::io

@@ -1,0 +1,40 @@
+#include "loopsmith/io/run_log_report.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+
+#include "loopsmith/io/svg.hpp"
+
+namespace loopsmith::io {
+
+std::string run_log_svg(const LogTable& log, const std::string& title) {
+  const auto& t = log.get("t", "");
+  const auto& r = log.get("r", "");
+  const auto& y = log.get("y", "");
+  const auto& u = log.get("u", "");
+  constexpr double kDeg = 180.0 / std::numbers::pi;
+  std::vector<double> rd(r.size()), yd(y.size());
+  std::transform(r.begin(), r.end(), rd.begin(), [](double v) { return v * kDeg; });
+  std::transform(y.begin(), y.end(), yd.begin(), [](double v) { return v * kDeg; });
+  auto range = [](const std::vector<double>& a, const std::vector<double>& b) {
+    double lo = INFINITY, hi = -INFINITY;
+    for (const auto* v : {&a, &b})
+      for (const double x : *v) lo = std::min(lo, x), hi = std::max(hi, x);
+    if (!(hi > lo)) lo -= 1.0, hi += 1.0;
+    const double pad = 0.08 * (hi - lo);
+    return std::pair{lo - pad, hi + pad};
+  };
+  const double t1 = t.empty() ? 1.0 : std::max(t.back(), 1e-9);
+  const auto [plo, phi] = range(rd, yd);
+  const auto [ulo, uhi] = range(u, u);
+  SvgPlot pos({0.0, t1, false, "time (s)", {}}, {plo, phi, false, "position (deg)", {}}, title, 960, 400);
+  pos.series(t, rd, {palette(1), 1.4, "5 3", 1.0}, "reference r");
+  pos.series(t, yd, {palette(0), 1.6, "", 1.0}, "position y");
+  SvgPlot cmd({0.0, t1, false, "time (s)", {}}, {ulo, uhi, false, "command (counts)", {}}, "", 960, 300);
+  cmd.series(t, u, {palette(2), 1.2, "", 1.0}, "command u");
+  return "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"960\" height=\"700\" viewBox=\"0 0 960 700\">\n" + pos.str() +
+         "<g transform=\"translate(0,400)\">\n" + cmd.str() + "</g>\n</svg>\n";
+}
+
+}  // namespace loopsmith::io
