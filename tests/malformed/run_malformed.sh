@@ -70,6 +70,38 @@ w l06_ragged.csv 't,r,y\n0,0,0\n0.01,0\n'
 w l07_garbage.csv '\x00\xff\x00\xffbinary'
 head -c 500000 /dev/zero | tr '\0' '9' > "$in/l08_long_line.csv"
 w l09_empty_field.csv 't,r,y\n0,,0\n'
+# ---- sweep logs (sweep analyze, fit-plant) ---------------------------------------------------
+rows() {  # N [k_bad replacement-line]: a t,u,y log of N rows at 100 Hz
+  local n=$1 bad=${2:--1} line=${3:-}
+  echo "t,u,y"
+  for ((k = 0; k < n; k++)); do
+    if ((k == bad)); then echo "$line"; else printf '%d.%02d,%d,0.00%d\n' $((k / 100)) $((k % 100)) $(((k * 37) % 400 - 200)) "$k"; fi
+  done
+}
+rows 100 50 "0.2,10,0.1" > "$in/s01_time_back.csv"
+rows 100 50 "0.505,10,0.1" > "$in/s02_time_jump.csv"
+w s03_single_row.csv 't,u,y\n0,1,0\n'
+rows 10 > "$in/s04_short.csv"
+{ echo "t,u,y"; for ((k = 0; k < 100; k++)); do echo "$k.0,7,0"; done; } > "$in/s05_constant.csv"
+rows 100 30 "0.3,inf,0" > "$in/s06_inf.csv"
+rows 100 30 "0.3,1e400,0" > "$in/s07_huge.csv"
+w s08_empty_header_name.csv 't,,y\n0,1,0\n'
+rows 100 | sed 's/^t,u,y$/t,u,pos/' > "$in/s09_no_y.csv"
+w s10_garbage.csv '\x7fELF\x02\x01\x01\x00\x00\x00\x00\x00'
+rows 100 40 "0.4,,0" > "$in/s11_empty_field.csv"
+rows 100 40 "0.4,5,0,9" > "$in/s12_extra_field.csv"
+# ---- frequency responses (fit-plant) ---------------------------------------------------------
+F='# sample_rate_hz = 120\nw_rad_s,mag_db,phase_deg,coherence,re,im\n'
+w f01_decreasing.csv "${F}2,0,0,1,1e-4,-1e-3\n1,0,0,1,1e-4,-1e-3\n3,0,0,1,1e-4,-1e-3\n"
+w f02_coherence.csv "${F}1,0,0,2,1e-4,-1e-3\n2,0,0,1,1e-4,-1e-3\n3,0,0,1,1e-4,-1e-3\n"
+w f03_negative_w.csv "${F}-1,0,0,1,1e-4,-1e-3\n2,0,0,1,1e-4,-1e-3\n3,0,0,1,1e-4,-1e-3\n"
+w f04_zero.csv "${F}1,0,0,1,0,0\n2,0,0,1,1e-4,-1e-3\n3,0,0,1,1e-4,-1e-3\n"
+w f05_rate.csv '# sample_rate_hz = fast\nw_rad_s,mag_db,phase_deg,coherence,re,im\n1,0,0,1,1e-4,-1e-3\n2,0,0,1,1e-4,-1e-3\n3,0,0,1,1e-4,-1e-3\n'
+w f06_two_points.csv "${F}1,0,0,1,1e-4,-1e-3\n2,0,0,1,1e-4,-1e-3\n"
+# ---- excitations (sweep sim) ------------------------------------------------------------------
+w e01_no_t.csv 'time,u\n0,1\n0.01,2\n'
+w e02_time_back.csv 't,u\n0,1\n0.01,2\n0.005,3\n'
+LOG="$data/titan2/logs/posture1_stepped.csv"
 
 fail=0
 n=0
@@ -110,6 +142,21 @@ for f in "$in"/g*.toml; do
 done
 for f in "$in"/l*.csv; do
   run "$f" servo-run "$gains_ok" --io replay --log-in "$f" --log "$work/out/r.csv"
+done
+for f in "$in"/p*.toml; do
+  run "$f" sweep sim "$data/titan2/logs/plan_stepped.csv" --plant "$f" -o "$work/out/log.csv"
+  run "$f" sweep plan --target-amplitude 0.02 --plant "$f" -o "$work/out/plan.csv"
+  run "$f" fit-plant "$LOG" --table --reference "$f" -o "$work/out/t.txt"
+done
+for f in "$in"/s*.csv "$in"/l*.csv; do
+  run "$f" sweep analyze "$f" -o "$work/out/frf.csv" --svg "$work/out/b.svg"
+  run "$f" fit-plant "$f" -o "$work/out/p.toml" --svg "$work/out/f.svg"
+done
+for f in "$in"/f*.csv; do
+  run "$f" fit-plant "$f" -o "$work/out/p.toml"
+done
+for f in "$in"/e*.csv "$in"/s01_time_back.csv "$in"/s10_garbage.csv; do
+  run "$f" sweep sim "$f" --plant "$P" -o "$work/out/log.csv"
 done
 inputs=$(ls "$in" | wc -l)
 echo "$inputs malformed inputs, $n runs"
