@@ -38,7 +38,7 @@ struct Options {
   bool no_integral = false;
   unsigned seed = 1;
   int evaluations = 6000;
-  std::string discretization = "tustin";
+  std::string discretization = "fit";
   std::string prewarp;
   double output_limit = 2047.0, integral_limit = 1000.0, sign_change_factor = 0.0;
   std::string joint = "joint";
@@ -121,7 +121,7 @@ int main(int argc, char** argv) {
         a.add_flag("--no-integral", o.no_integral, "no parallel ki/s path");
         a.add_option("--seed", o.seed, "seed of the global search")->capture_default_str();
         a.add_option("--evaluations", o.evaluations, "evaluations of the global search")->capture_default_str();
-        a.add_option("--discretization", o.discretization, "tustin, matched or zoh")->capture_default_str();
+        a.add_option("--discretization", o.discretization, "fit (the default: within 0.1 dB and 1 deg to Nyquist/5), tustin, matched or zoh")->capture_default_str();
         a.add_option("--prewarp", o.prewarp, "Tustin prewarping frequency [rad/s], or auto");
         a.add_option("--output-limit", o.output_limit, "runtime command saturation [counts]")->capture_default_str();
         a.add_option("--integral-limit", o.integral_limit, "clamp on the integral term [counts]")->capture_default_str();

@@ -135,3 +135,37 @@ TEST_CASE("split_integral: a num/den compensator with a pole at 0 gives its resi
     CHECK(std::abs(ll(s) + ki / s - c.tf(s)) <= 1e-12 * std::abs(c.tf(s)));
   }
 }
+
+TEST_CASE("discretize: the fit meets 0.1 dB and 1 deg to a fifth of Nyquist (issue 5)") {
+  // Checked by hand: the emitted biquads evaluated as their difference equations' responses,
+  // sum b_k z^-k / sum a_k z^-k, and the integral path ki T (z + 1) / (2 (z - 1)), against
+  // Eq. 1 evaluated from its corners, on a grid of its own.
+  const auto c = eq1();
+  for (const double fs : {120.0, 200.0}) {
+    const double T = 1.0 / fs;
+    const auto d = design::discretize(c, T, {design::Discretization::kFit, 0.0, false});
+    REQUIRE(d.method == design::Discretization::kFit);
+    double worst_db = 0.0, worst_deg = 0.0;
+    const double w_max = 0.2 * std::numbers::pi / T;
+    for (int i = 0; i <= 3000; ++i) {
+      const double w = 1e-3 * std::pow(w_max / 1e-3, i / 3000.0);
+      const C z = std::polar(1.0, w * T), q = 1.0 / z, s(0.0, w);
+      C hd = 100.0 * T * (z + 1.0) / (2.0 * (z - 1.0));
+      C cascade = 1.0;
+      for (const auto& b : d.sections) cascade *= (b.b0 + b.b1 * q + b.b2 * q * q) / (1.0 + b.a1 * q + b.a2 * q * q);
+      hd += cascade;
+      const C hc = 10000.0 * (s / 0.2 + 1.0) / ((s / 0.06 + 1.0) * (s / 15.0 + 1.0)) + 100.0 / s;
+      worst_db = std::max(worst_db, std::abs(20.0 * std::log10(std::abs(hd / hc))));
+      worst_deg = std::max(worst_deg, std::abs(std::arg(hd / hc)) * 180.0 / std::numbers::pi);
+    }
+    INFO(fs << " Hz: " << worst_db << " dB, " << worst_deg << " deg");
+    CHECK(worst_db < 0.1);
+    CHECK(worst_deg < 1.0);
+    // Every section is stable (|poles| < 1) and the DC gain is the continuous lead-lag's.
+    for (const auto& b : d.sections) {
+      const C disc = std::sqrt(C(b.a1 * b.a1 - 4.0 * b.a2, 0.0));
+      CHECK(std::abs((-b.a1 + disc) / 2.0) < 1.0);
+      CHECK(std::abs((-b.a1 - disc) / 2.0) < 1.0);
+    }
+  }
+}

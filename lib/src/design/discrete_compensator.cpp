@@ -7,6 +7,7 @@
 
 #include "loopsmith/error.hpp"
 #include "loopsmith/lti/discretize.hpp"
+#include <nlopt.hpp>
 
 namespace loopsmith::design {
 
@@ -17,6 +18,7 @@ const char* to_string(Discretization d) {
     case Discretization::kTustin: return "tustin";
     case Discretization::kMatched: return "matched";
     case Discretization::kZoh: return "zoh";
+    case Discretization::kFit: return "fit";
   }
   return "?";
 }
@@ -25,7 +27,8 @@ Discretization discretization_from_string(const std::string& s) {
   if (s == "tustin") return Discretization::kTustin;
   if (s == "matched") return Discretization::kMatched;
   if (s == "zoh") return Discretization::kZoh;
-  throw UsageError("discretization `" + s + "`: use tustin, matched or zoh");
+  if (s == "fit") return Discretization::kFit;
+  throw UsageError("discretization `" + s + "`: use tustin, matched, zoh or fit");
 }
 
 void split_integral(const io::Compensator& c, lti::TransferFunction* lead_lag, double* ki) {
@@ -126,7 +129,114 @@ C eval_sections(const std::vector<runtime::BiquadCoefficients>& s, C z) {
   return h;
 }
 
+// The largest error up to a fifth of the Nyquist frequency, in units of the tolerances (0.1 dB,
+// 1 deg): what the fit minimizes.
+// p = 0: the largest; p > 0: the p-norm (smooth, for the search).
+template <class Response>
+double scaled_error(const io::Compensator& c, const Response& hd, double w_max, int p = 0) {
+  double e = 0.0, sum = 0.0;
+  int n = 0;
+  for (const double w : lti::log_grid(1e-2, w_max, 200)) {
+    const C q = hd(w) / c.tf.at(w);
+    const double g = std::abs(20.0 * std::log10(std::abs(q))) / 0.1, ph = std::abs(std::arg(q)) * 180.0 / std::numbers::pi;
+    e = std::max({e, g, ph});
+    if (p > 0) sum += std::pow(g, p) + std::pow(ph, p), n += 2;
+  }
+  return p > 0 ? std::pow(sum / n, 1.0 / p) : e;
+}
+
 }  // namespace
+
+// Frequency-response fit: from the matched map, the discrete roots whose s-plane value is not
+// negligible against the sample rate (|s| T > 1e-3) are moved, z = exp(s e^d T) for a real
+// root (its magnitude scaled by e^d), and every excess zero slides along (-1, 1), to minimize
+// the largest of |dB error| / 0.1 and |deg error| / 1 up to Nyquist / 5 (NLopt's Subplex,
+// derivative-free, from a deterministic start). The DC gain stays matched. Roots far below the
+// sample rate (the 0.06 rad/s lag at z = 0.9995) keep their exact matched place.
+template <class Build>
+void refine_fit(const io::Compensator& c, const std::vector<C>& zs, const std::vector<C>& ps, double T,
+                DiscreteCompensator& d, const Build& build) {
+  const double w_max = 0.2 * std::numbers::pi / T;
+  struct Free {
+    bool pole;
+    std::size_t index;
+  };
+  std::vector<Free> free;
+  for (std::size_t i = 0; i < zs.size(); ++i)
+    if (std::abs(zs[i]) * T > 1e-3) free.push_back({false, i});
+  for (std::size_t i = 0; i < ps.size(); ++i)
+    if (std::abs(ps[i]) * T > 1e-3) free.push_back({true, i});
+  const std::size_t excess = ps.size() > zs.size() ? ps.size() - zs.size() : 0;
+  // Plus one corrector, a real zero and pole (1 - r/z)/(1 - q/z) starting as 1: with it the
+  // gain and the phase errors can be traded apart inside the band (Bode's relation binds them
+  // over all frequencies, not over a fifth of them).
+  const std::size_t n = free.size() + excess + 2;
+  if (free.size() + excess == 0) return;
+  auto roots_of = [&](const std::vector<double>& x, std::vector<C>& zd, std::vector<C>& pd) {
+    zd.clear();
+    pd.clear();
+    for (const C& s : zs) zd.push_back(std::exp(s * T));
+    for (const C& s : ps) pd.push_back(std::exp(s * T));
+    for (std::size_t k = 0; k < free.size(); ++k) {
+      const auto& f = free[k];
+      const C s = (f.pole ? ps[f.index] : zs[f.index]) * std::exp(x[k]);
+      (f.pole ? pd : zd)[f.index] = std::exp(s * T);
+    }
+    for (std::size_t k = 0; k < excess; ++k) zd.push_back(0.999 * std::tanh(x[free.size() + k]));
+    const double r = 0.999 * std::tanh(x[n - 2]), q = 0.999 * std::tanh(x[n - 1]);
+    if (r != q) {
+      zd.push_back(r);
+      pd.push_back(q);
+    }
+  };
+  auto response = [&](const std::vector<runtime::BiquadCoefficients>& sec) {
+    DiscreteCompensator t = d;
+    t.sections = sec;
+    return [t](double w) { return t.at(w); };
+  };
+  auto objective = [&](const std::vector<double>& x) {
+    std::vector<C> zd, pd;
+    roots_of(x, zd, pd);
+    // Conjugate pairs must stay pairs: every free root here is real or scaled with its partner.
+    return scaled_error(c, response(build(zd, pd)), w_max, 16);
+  };
+  std::vector<double> x(n, 0.0);
+  for (std::size_t k = 0; k < excess; ++k) x[free.size() + k] = std::atanh(-0.99 / 0.999);
+  nlopt::opt o(nlopt::LN_SBPLX, static_cast<unsigned>(n));
+  std::vector<double> lo(n, -1.0), hi(n, 1.0);
+  for (std::size_t k = free.size(); k < n; ++k) lo[k] = -5.0, hi[k] = 5.0;
+  o.set_lower_bounds(lo);
+  o.set_upper_bounds(hi);
+  o.set_min_objective(
+      [](const std::vector<double>& v, std::vector<double>&, void* data) {
+        return (*static_cast<decltype(objective)*>(data))(v);
+      },
+      &objective);
+  o.set_xtol_rel(1e-10);
+  o.set_maxeval(1500);
+  // A few deterministic starts of the corrector; the best by the largest error wins.
+  double best_max = scaled_error(c, response(d.sections), w_max);
+  std::vector<double> best_x;
+  for (const auto& [r0, q0] : {std::pair{0.0, 0.0}, {0.5, 0.3}, {-0.5, -0.3}, {0.3, 0.5}, {-0.3, -0.5}}) {
+    std::vector<double> xs = x;
+    xs[n - 2] = std::atanh(r0 / 0.999);
+    xs[n - 1] = std::atanh(q0 / 0.999);
+    double f = 0.0;
+    try {
+      o.optimize(xs, f);
+    } catch (const std::exception&) {
+      continue;
+    }
+    std::vector<C> zd, pd;
+    roots_of(xs, zd, pd);
+    const double m = scaled_error(c, response(build(zd, pd)), w_max);
+    if (m < best_max) best_max = m, best_x = xs;
+  }
+  if (best_x.empty()) return;  // the matched map stays
+  std::vector<C> zd, pd;
+  roots_of(best_x, zd, pd);
+  d.sections = build(zd, pd);
+}
 
 C DiscreteCompensator::at_z(C z) const {
   C h = eval_sections(sections, z);
@@ -190,7 +300,14 @@ DiscreteCompensator discretize(const io::Compensator& c, double T, const Discret
       for (std::size_t k = zs.size(); k < ps.size(); ++k) zd.push_back(-1.0);
       break;
     }
+    case Discretization::kFit:  // starts from the matched map; refined below
     case Discretization::kZoh: {
+      if (opt.method == Discretization::kFit) {
+        for (const C& s : zs) zd.push_back(std::exp(s * T));
+        for (const C& s : ps) pd.push_back(std::exp(s * T));
+        for (std::size_t k = zs.size(); k < ps.size(); ++k) zd.push_back(-1.0);
+        break;
+      }
       const auto h = lti::c2d_zoh(ll, T);
       for (const C& z : h.num().roots()) zd.push_back(z);
       for (const C& s : ps) pd.push_back(std::exp(s * T));
@@ -200,10 +317,15 @@ DiscreteCompensator discretize(const io::Compensator& c, double T, const Discret
   }
   // Gain: match the continuous lead-lag part at DC (it has no pole at s = 0).
   dc_target = ll.dc_gain();
-  d.sections = sections_from(zd, pd, 1.0, delay);
-  const C h1 = eval_sections(d.sections, 1.0);
-  const double g = dc_target / h1.real();
-  for (auto& x : {&d.sections[0].b0, &d.sections[0].b1, &d.sections[0].b2}) *x *= g;
+  auto build = [&](const std::vector<C>& z, const std::vector<C>& p) {
+    auto sec = sections_from(z, p, 1.0, delay);
+    const C h1 = eval_sections(sec, 1.0);
+    const double g = dc_target / h1.real();
+    for (auto& x : {&sec[0].b0, &sec[0].b1, &sec[0].b2}) *x *= g;
+    return sec;
+  };
+  d.sections = build(zd, pd);
+  if (opt.method == Discretization::kFit) refine_fit(c, zs, ps, T, d, build);
   return d;
 }
 

@@ -6,7 +6,12 @@
 //     at w_p (the response is then exact at w_p); each root maps as z = (c + s)/(c - s) and
 //     every excess pole brings a zero at z = -1;
 //   - matched pole-zero: z = exp(sT), excess poles bring zeros at z = -1, DC gain matched;
-//   - zero-order hold: the step-invariant equivalent (lti/discretize.hpp).
+//   - zero-order hold: the step-invariant equivalent (lti/discretize.hpp);
+//   - fit: the matched map with the roots that matter at the sample rate (and the excess zeros)
+//     moved to minimize the largest gain and phase error up to a fifth of the Nyquist frequency
+//     (in units of 0.1 dB and 1 deg), the DC gain kept: what Tustin cannot reach for a corner
+//     near the band's edge (Eq. 1's 15 rad/s pole at 120 Hz: 0.28 dB by Tustin, 0.11 dB at
+//     the best prewarping).
 // Roots are mapped one by one, never through expanded z-polynomials, so that a lag pole at
 // 0.06 rad/s (z = 0.9995 at 120 Hz) keeps its digits.
 #pragma once
@@ -22,9 +27,9 @@
 
 namespace loopsmith::design {
 
-enum class Discretization { kTustin, kMatched, kZoh };
+enum class Discretization { kTustin, kMatched, kZoh, kFit };
 const char* to_string(Discretization d);
-/// "tustin", "matched", "zoh"; throws UsageError otherwise.
+/// "tustin", "matched", "zoh", "fit"; throws UsageError otherwise.
 Discretization discretization_from_string(const std::string& s);
 
 struct DiscretizeOptions {
