@@ -42,6 +42,7 @@ add_library(loopsmith_core
   src/design/synthesis.cpp
   src/sim/joint_sim.cpp
   src/sim/hydraulic_joint.cpp
+  src/sim/titan_arm.cpp
   src/io/nichols_report.cpp
   src/io/drive_report.cpp
   src/io/limit_cycle_report.cpp

@@ -20,13 +20,19 @@ HydraulicJointParams from_plant(const lti::TransferFunction& plant, const FromPl
   p.bulk_modulus_pa = o.bulk_modulus_pa;
   p.volume_m3 = o.volume_m3;
   p.displacement_m3_rad = o.torque_capacity_nm / o.supply_pressure_pa;
-  const double D = p.displacement_m3_rad, c = p.volume_m3 / (4.0 * p.bulk_modulus_pa);
+  const double D = p.displacement_m3_rad;
+  double c = p.volume_m3 / (4.0 * p.bulk_modulus_pa);
   // Fixed point on N = D^2 + K_ce b (K_ce b is a small correction).
   double N = D * D, Kq = 0.0, Kce = 0.0, J = 0.0, b = 0.0;
   for (int it = 0; it < 100; ++it) {
     Kq = K * N / D;
     Kce = Kq * o.stall_counts / o.supply_pressure_pa;
-    J = a * N / c;
+    if (o.inertia > 0.0) {
+      J = o.inertia;
+      c = a * N / J;
+    } else {
+      J = a * N / c;
+    }
     b = (bf * N - J * Kce) / c;
     const double next = D * D + Kce * b;
     if (std::abs(next - N) <= 1e-15 * N) break;
@@ -36,6 +42,7 @@ HydraulicJointParams from_plant(const lti::TransferFunction& plant, const FromPl
     throw UsageError(fmt::format("the plant (zeta {:.3g}) is damped less than the valve's leakage alone would damp "
                                  "it: raise the valve's stiffness (a smaller stall command than {} counts)",
                                  bf / (2.0 * std::sqrt(a)), o.stall_counts));
+  p.bulk_modulus_pa = p.volume_m3 / (4.0 * c);
   p.valve_gain = Kq / std::sqrt(p.supply_pressure_pa);
   p.leakage = Kce;  // K_c = 0 at u = 0: the pressure-flow slope in motion is the leakage
   p.inertia = J;

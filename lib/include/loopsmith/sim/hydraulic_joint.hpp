@@ -53,6 +53,9 @@ struct FromPlantOptions {
   double stall_counts = 40.0;          ///< command that stalls the joint at supply pressure. Unit: [counts]
   double stiction_fraction = 0.15;     ///< tau_s / capacity
   double coulomb_fraction = 0.10;      ///< tau_c / capacity
+  /// > 0: the joint's inertia is given (an arm's, at the reference posture) and the oil's
+  /// effective bulk modulus follows from it instead (beta = V J / (4 N a)). Unit: [kg m^2]
+  double inertia = 0.0;
 };
 
 /// Throws UsageError when the plant is not K / (a s^3 + b s^2 + s) with positive coefficients,
