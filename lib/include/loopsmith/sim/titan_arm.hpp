@@ -55,6 +55,8 @@ class TitanArm {
   runtime::Wrench base_sensor() const { return measured_; }
   const Eigen::Vector3d& q() const { return q_; }
   const Eigen::Vector3d& qd() const { return qd_; }
+  /// Load pressures of the actuators. Unit: [Pa]
+  const Eigen::Vector3d& pressure() const { return p_; }
   double time() const { return t_; }
   const std::array<HydraulicJointParams, 3>& actuators() const { return act_; }
   const SerialArm<3>& arm() const { return arm_; }
