@@ -1,0 +1,64 @@
+// P + base-sensor control (seed 001, Eqs. 8-9): an outer proportional position loop sets the
+// joint torque wanted, an inner integral torque loop drives the valve until the torque the
+// base sensor reads through the joint (Eq. 6) is that torque:
+//     tau_des = K_p (q_d - q)                                                     (Eq. 9)
+//     V       = K_ff tau_des + K_int * integral of (tau_des - tau_est) dt           (Eq. 8)
+//     tau_est = A(q) (W_base - W_gravity)
+// with W_gravity the base wrench latched at the start of the motion (fine motion: gravity is
+// taken as constant, seed 001 section 2). Friction never reaches the base sensor, so the torque
+// loop does not see it and drives through it.
+// Real-time: fixed sizes, no allocation, noexcept; the integral is clamped at +-integral_limit.
+#pragma once
+
+#include <algorithm>
+#include <array>
+
+#include "loopsmith/runtime/base_sensor.hpp"
+
+namespace loopsmith::runtime {
+
+template <int N>
+struct BaseSensorGains {
+  std::array<double, N> K_p{};    ///< position to torque. Unit: [Nm/rad]
+  std::array<double, N> K_ff{};   ///< torque feedforward. Unit: [counts/Nm]
+  std::array<double, N> K_int{};  ///< torque integral. Unit: [counts/(Nm s)]
+  double integral_limit_counts = 2047.0;  ///< clamp on each integral term. Unit: [counts]
+  double output_limit_counts = 2047.0;    ///< Unit: [counts]
+};
+
+template <int N>
+class BaseSensorController {
+ public:
+  BaseSensorController(const BaseSensorEstimator<N>& estimator, const BaseSensorGains<N>& gains, double sample_time_s)
+      : est_(estimator), g_(gains), T_(sample_time_s) {}
+
+  /// Latches the gravity wrench (call at rest, at the start of a motion) and clears the integrals.
+  void start(const Wrench& base_now) noexcept {
+    gravity_ = base_now;
+    integral_.fill(0.0);
+  }
+
+  /// One control period: commands for the valves. Units: [rad], [rad], the base wrench, [counts]
+  void step(const std::array<double, N>& q_d, const std::array<double, N>& q, const Wrench& base,
+            std::array<double, N>& command) noexcept {
+    est_.estimate(q, base - gravity_, tau_est_);
+    for (std::size_t i = 0; i < static_cast<std::size_t>(N); ++i) {
+      const double tau_des = g_.K_p[i] * (q_d[i] - q[i]);
+      integral_[i] = std::clamp(integral_[i] + g_.K_int[i] * (tau_des - tau_est_[i]) * T_, -g_.integral_limit_counts,
+                                g_.integral_limit_counts);
+      command[i] = std::clamp(g_.K_ff[i] * tau_des + integral_[i], -g_.output_limit_counts, g_.output_limit_counts);
+    }
+  }
+
+  const std::array<double, N>& torque_estimate() const noexcept { return tau_est_; }
+
+ private:
+  BaseSensorEstimator<N> est_;
+  BaseSensorGains<N> g_;
+  double T_;
+  Wrench gravity_;
+  std::array<double, N> integral_{};
+  std::array<double, N> tau_est_{};
+};
+
+}  // namespace loopsmith::runtime
