@@ -113,7 +113,7 @@ echo "== Summary"
 cat "$out/summary.txt"
 
 # ---- report --------------------------------------------------------------------------------
-esc() { sed -e 's/&/\&amp;/g' -e 's/</\&lt;/g' -e 's/>/\&gt;/g' "$1"; }
+esc() { sed -e 's/&/\&amp;/g' -e 's/</\&lt;/g' -e 's/>/\&gt;/g' "$@"; }  # FILE, or standard input
 pre() { [[ -f "$out/$1" ]] && { echo "<pre>"; esc "$out/$1"; echo "</pre>"; }; }
 fig() { [[ -f "$out/$1" ]] && echo "<figure><img src=\"$1\" alt=\"$2\"><figcaption>$2</figcaption></figure>"; }
 {
@@ -143,7 +143,7 @@ HTML
   for c in "${checks[@]}"; do
     IFS='|' read -r s w r <<<"$c"
     cls=passed; [[ "$r" == passed ]] || cls=failed
-    printf '<tr><td>%s</td><td>%s</td><td class="%s">%s</td></tr>\n' "$s" "$(printf '%s' "$w" | sed -e 's/&/\&amp;/g' -e 's/</\&lt;/g' -e 's/>/\&gt;/g')" "$cls" "$r"
+    printf '<tr><td>%s</td><td>%s</td><td class="%s">%s</td></tr>\n' "$s" "$(printf '%s' "$w" | esc)" "$cls" "$r"
   done
   echo "</table>"
   echo "<h2>1. Plants from the sweep logs (fit-plant), beside Table 1</h2>"

@@ -51,7 +51,7 @@ io::FittedPlant fit_one(const Options& o, const std::string& path, const std::st
   fo.structure = o.structure;
   fo.deadzone = o.deadzone;
   fo.max_iterations = o.max_iterations;
-  if (table.find("w_rad_s") && table.find("re") && table.find("im") && !table.find(o.columns.input)) {
+  if (ident::is_frf_table(table, o.columns.input)) {
     if (o.deadzone) throw UsageError(fmt::format("{}: --deadzone needs a log, not a frequency response", path));
     p.frf = ident::parse_frf_csv(table, text);
     p.sample_rate_hz = o.continuous ? 0.0 : o.sample_rate_hz > 0 ? o.sample_rate_hz : p.frf.sample_rate_hz;

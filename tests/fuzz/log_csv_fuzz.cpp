@@ -9,7 +9,7 @@ using namespace loopsmith;
 
 LOOPSMITH_FUZZ_TARGET({
   const auto table = io::parse_log_csv(text, "fuzz.csv");
-  if (table.find("w_rad_s") && table.find("re") && table.find("im")) {
+  if (ident::is_frf_table(table)) {
     ident::parse_frf_csv(table, std::string(text));
   } else {
     const auto s = ident::load_signals(table, {});

@@ -12,6 +12,7 @@
 #include "loopsmith/ident/rig_sim.hpp"
 #include "loopsmith/io/plant_set.hpp"
 #include "test_util.hpp"
+#include "rig_log_table.hpp"
 
 using namespace loopsmith;
 
@@ -27,18 +28,7 @@ Truth truth_of(const lti::TransferFunction& p) {
   return {p.num()[0] / p.den()[1], 1.0 / std::sqrt(a), b / (2.0 * std::sqrt(a))};
 }
 
-ident::Signals to_signals(const ident::RigLog& log) {
-  io::LogTable t;
-  t.source = "sim";
-  t.names = {"t", "u", "y"};
-  t.columns = {log.t, log.u, log.y};
-  if (!log.r.empty()) {
-    t.names.push_back("r");
-    t.columns.push_back(log.r);
-  }
-  for (std::size_t k = 0; k < log.t.size(); ++k) t.lines.push_back(static_cast<int>(k) + 2);
-  return ident::load_signals(t, {});
-}
+ident::Signals to_signals(const ident::RigLog& log) { return ident::load_signals(test::rig_log_table(log), {}); }
 
 enum class Kind { kStepped, kChirp };
 

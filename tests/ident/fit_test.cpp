@@ -9,6 +9,7 @@
 #include "loopsmith/ident/fit.hpp"
 #include "loopsmith/ident/rig_sim.hpp"
 #include "test_util.hpp"
+#include "rig_log_table.hpp"
 
 using namespace loopsmith;
 using cd = std::complex<double>;
@@ -28,14 +29,7 @@ ident::FrequencyResponse exact_zoh(double fs) {
   return f;
 }
 
-ident::Signals signals_of(const ident::RigLog& log) {
-  io::LogTable t;
-  t.source = "log";
-  t.names = {"t", "u", "y"};
-  t.columns = {log.t, log.u, log.y};
-  for (std::size_t k = 0; k < log.t.size(); ++k) t.lines.push_back(static_cast<int>(k) + 2);
-  return ident::load_signals(t, {});
-}
+ident::Signals signals_of(const ident::RigLog& log) { return ident::load_signals(test::rig_log_table(log), {}); }
 
 }  // namespace
 

@@ -9,6 +9,7 @@
 #include "loopsmith/ident/frf.hpp"
 #include "loopsmith/ident/rig_sim.hpp"
 #include "test_util.hpp"
+#include "rig_log_table.hpp"
 
 using namespace loopsmith;
 using cd = std::complex<double>;
@@ -19,20 +20,7 @@ constexpr double K = 0.0005311, A = 0.0007501, B = 0.01935;
 const lti::TransferFunction kPlant1({K}, {A, B, 1.0, 0.0});
 
 io::LogTable table_of(const ident::RigLog& log, const std::vector<double>* w = nullptr) {
-  io::LogTable t;
-  t.source = "log.csv";
-  t.names = {"t", "u", "y"};
-  t.columns = {log.t, log.u, log.y};
-  if (!log.r.empty()) {
-    t.names.push_back("r");
-    t.columns.push_back(log.r);
-  }
-  if (w) {
-    t.names.push_back("w_rad_s");
-    t.columns.push_back(*w);
-  }
-  for (std::size_t k = 0; k < log.t.size(); ++k) t.lines.push_back(static_cast<int>(k) + 2);
-  return t;
+  return test::rig_log_table(log, w);
 }
 
 cd by_hand(double w, double fs) {

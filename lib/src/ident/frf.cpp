@@ -369,6 +369,10 @@ std::string format_frf_csv(const FrequencyResponse& f) {
   return out;
 }
 
+bool is_frf_table(const io::LogTable& table, const std::string& input_column) {
+  return table.find("w_rad_s") && table.find("re") && table.find("im") && !table.find(input_column);
+}
+
 FrequencyResponse parse_frf_csv(const io::LogTable& table, const std::string& text) {
   FrequencyResponse f;
   f.source = table.source;

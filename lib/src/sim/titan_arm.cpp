@@ -34,24 +34,24 @@ TitanArm::TitanArm(const TitanArmOptions& o, const Eigen::Vector3d& q0)
   arm_.inverse_dynamics(q_, qd_, qdd_, tip_wrench(q_), &measured_);
 }
 
+// Frame 3's origin and the tool point's offset from it, in the base frame.
+std::pair<Eigen::Vector3d, Eigen::Vector3d> TitanArm::tool_offset(const Eigen::Vector3d& q) const {
+  Eigen::Matrix3d R = Eigen::Matrix3d::Identity();
+  Eigen::Vector3d O = Eigen::Vector3d::Zero();
+  for (int i = 0; i < 3; ++i) runtime::dh_advance(arm_.links()[static_cast<std::size_t>(i)], q(i), R, O);
+  return {O, R * Eigen::Vector3d(o_.tool_length_m, 0.0, 0.0)};
+}
+
 runtime::Wrench TitanArm::tip_wrench(const Eigen::Vector3d& q) const {
   // The payload's weight at the tool point, as a wrench at O3.
   if (o_.payload_n == 0.0) return {};
-  runtime::BaseSensorEstimator<3> k(runtime::titan_ii_links());
-  Eigen::Matrix3d R;
-  Eigen::Vector3d O;
-  k.frame({q(0), q(1), q(2)}, 3, R, O);
   const Eigen::Vector3d F(0.0, 0.0, -o_.payload_n);
-  const Eigen::Vector3d r = R * Eigen::Vector3d(o_.tool_length_m, 0.0, 0.0);
-  return {F, r.cross(F)};
+  return {F, tool_offset(q).second.cross(F)};
 }
 
 Eigen::Vector3d TitanArm::tool_point(const Eigen::Vector3d& q) const {
-  runtime::BaseSensorEstimator<3> k(runtime::titan_ii_links());
-  Eigen::Matrix3d R;
-  Eigen::Vector3d O;
-  k.frame({q(0), q(1), q(2)}, 3, R, O);
-  return O + R * Eigen::Vector3d(o_.tool_length_m, 0.0, 0.0);
+  const auto [O, r] = tool_offset(q);
+  return O + r;
 }
 
 void TitanArm::step(const std::array<double, 3>& u_in) {

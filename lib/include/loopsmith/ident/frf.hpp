@@ -93,6 +93,10 @@ bool looks_stepped(const Signals& s, const SteppedSineAnalysisOptions& o = {});
 /// w_rad_s,mag_db,phase_deg,coherence,re,im,log_stddev (phase unwrapped along frequency;
 /// log_stddev, the scatter of ln H, after the contract's six columns).
 std::string format_frf_csv(const FrequencyResponse& f);
+/// Whether a table is a frequency response (w_rad_s, re and im columns and no command column)
+/// rather than a log.
+bool is_frf_table(const io::LogTable& table, const std::string& input_column = "u");
+
 /// Reads what format_frf_csv writes (re, im and coherence; sample rate from the comment).
 FrequencyResponse parse_frf_csv(const io::LogTable& table, const std::string& text);
 

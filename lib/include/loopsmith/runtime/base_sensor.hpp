@@ -37,6 +37,16 @@ struct DhLink {
   double theta_offset = 0.0;  ///< Unit: [rad]
 };
 
+/// Frame i-1 (R, o in the base frame) advanced to frame i by link i at joint angle q.
+inline void dh_advance(const DhLink& l, double q, Eigen::Matrix3d& R, Eigen::Vector3d& o) noexcept {
+  const double th = q + l.theta_offset;
+  const double ct = std::cos(th), st = std::sin(th), ca = std::cos(l.alpha), sa = std::sin(l.alpha);
+  Eigen::Matrix3d Rk;
+  Rk << ct, -st * ca, st * sa, st, ct * ca, -ct * sa, 0.0, sa, ca;
+  o += R * Eigen::Vector3d(l.a * ct, l.a * st, l.d);
+  R = R * Rk;
+}
+
 /// Base wrench (what the arm exerts on its sensor), at the sensor origin, in the base frame.
 struct Wrench {
   Eigen::Vector3d force = Eigen::Vector3d::Zero();   ///< Unit: [N]
@@ -57,13 +67,7 @@ class BaseSensorEstimator {
     R.setIdentity();
     o.setZero();
     for (int k = 0; k < i; ++k) {
-      const DhLink& l = links_[static_cast<std::size_t>(k)];
-      const double th = q[static_cast<std::size_t>(k)] + l.theta_offset;
-      const double ct = std::cos(th), st = std::sin(th), ca = std::cos(l.alpha), sa = std::sin(l.alpha);
-      Eigen::Matrix3d Rk;
-      Rk << ct, -st * ca, st * sa, st, ct * ca, -ct * sa, 0.0, sa, ca;
-      o += R * Eigen::Vector3d(l.a * ct, l.a * st, l.d);
-      R = R * Rk;
+      dh_advance(links_[static_cast<std::size_t>(k)], q[static_cast<std::size_t>(k)], R, o);
     }
   }
 
@@ -75,13 +79,7 @@ class BaseSensorEstimator {
       // Frame i: z_i is R's third column, O_i is o.
       const Eigen::Vector3d M = w.moment + (sensor_ - o).cross(w.force);
       tau[static_cast<std::size_t>(i)] = -R.col(2).dot(M);
-      const DhLink& l = links_[static_cast<std::size_t>(i)];
-      const double th = q[static_cast<std::size_t>(i)] + l.theta_offset;
-      const double ct = std::cos(th), st = std::sin(th), ca = std::cos(l.alpha), sa = std::sin(l.alpha);
-      Eigen::Matrix3d Rk;
-      Rk << ct, -st * ca, st * sa, st, ct * ca, -ct * sa, 0.0, sa, ca;
-      o += R * Eigen::Vector3d(l.a * ct, l.a * st, l.d);
-      R = R * Rk;
+      dh_advance(links_[static_cast<std::size_t>(i)], q[static_cast<std::size_t>(i)], R, o);
     }
   }
 

@@ -48,13 +48,10 @@ class SerialArm {
     R[0].setIdentity();
     O[0].setZero();
     for (int i = 0; i < N; ++i) {
-      const auto& l = links_[static_cast<std::size_t>(i)];
-      const double th = q(i) + l.theta_offset, ct = std::cos(th), st = std::sin(th);
-      const double ca = std::cos(l.alpha), sa = std::sin(l.alpha);
-      Eigen::Matrix3d Rk;
-      Rk << ct, -st * ca, st * sa, st, ct * ca, -ct * sa, 0.0, sa, ca;
-      O[static_cast<std::size_t>(i) + 1] = O[static_cast<std::size_t>(i)] + R[static_cast<std::size_t>(i)] * Eigen::Vector3d(l.a * ct, l.a * st, l.d);
-      R[static_cast<std::size_t>(i) + 1] = R[static_cast<std::size_t>(i)] * Rk;
+      const auto k = static_cast<std::size_t>(i);
+      R[k + 1] = R[k];
+      O[k + 1] = O[k];
+      runtime::dh_advance(links_[k], q(i), R[k + 1], O[k + 1]);
     }
     std::array<Eigen::Vector3d, N + 1> w, al, a;
     std::array<Eigen::Vector3d, N> ac, c;

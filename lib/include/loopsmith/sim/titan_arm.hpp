@@ -19,6 +19,7 @@
 #include <array>
 #include <cstdint>
 #include <random>
+#include <utility>
 
 #include "loopsmith/lti/transfer_function.hpp"
 #include "loopsmith/runtime/base_sensor.hpp"
@@ -65,6 +66,7 @@ class TitanArm {
 
  private:
   runtime::Wrench tip_wrench(const Eigen::Vector3d& q) const;
+  std::pair<Eigen::Vector3d, Eigen::Vector3d> tool_offset(const Eigen::Vector3d& q) const;
   TitanArmOptions o_;
   SerialArm<3> arm_;
   std::array<HydraulicJointParams, 3> act_;
