@@ -18,6 +18,7 @@ loopsmith_tool(df-limitcycle)
 loopsmith_tool(servo-run)
 loopsmith_tool(sweep)
 loopsmith_tool(fit-plant)
+loopsmith_tool(tune-basesensor)
 
 # The example I/O process for --io udp (recipes/udp_peer.cpp); built, not installed.
 add_executable(loopsmith-udp-peer ${PROJECT_SOURCE_DIR}/recipes/udp_peer.cpp)

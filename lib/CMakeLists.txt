@@ -40,9 +40,11 @@ add_library(loopsmith_core
   src/analysis/cycle_simulation.cpp
   src/design/discrete_compensator.cpp
   src/design/synthesis.cpp
+  src/design/basesensor_tuning.cpp
   src/sim/joint_sim.cpp
   src/sim/hydraulic_joint.cpp
   src/sim/titan_arm.cpp
+  src/sim/fine_motion.cpp
   src/io/nichols_report.cpp
   src/io/drive_report.cpp
   src/io/limit_cycle_report.cpp
@@ -52,6 +54,8 @@ add_library(loopsmith_core
   src/ident/fit.cpp
   src/io/ident_report.cpp
   src/io/run_log_report.cpp
+  src/io/basesensor_gains.cpp
+  src/io/basesensor_report.cpp
 )
 add_library(loopsmith::core ALIAS loopsmith_core)
 set_target_properties(loopsmith_core PROPERTIES EXPORT_NAME core OUTPUT_NAME loopsmith_core

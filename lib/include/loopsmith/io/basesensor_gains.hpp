@@ -1,0 +1,35 @@
+// Base-sensor gain files (loopsmith-files(5)): what tune-basesensor writes and the runtime's
+// P + base-sensor controller (runtime/base_sensor_control.hpp, seed 001 Eqs. 8-9) runs.
+//
+//   format = "loopsmith-basesensor-gains"
+//   version = 1
+//   sample_time_s = 0.007
+//   integral_limit_counts = 2047.0
+//   output_limit_counts = 2047.0
+//   [tuning]                      # the tuned set, joint 3's; the joints' follow by inertia
+//   K_p = 188.0  K_ff = 94.0  K_int = 0.03
+//   [[joint]]                     # three, base to forearm: what the loop runs
+//   name = "joint1"  K_p = ...  K_ff = ...  K_int = ...
+// Units: K_p [Nm/rad], K_ff [counts/Nm], K_int [counts/(Nm s)].
+#pragma once
+
+#include <string>
+#include <string_view>
+
+#include "loopsmith/runtime/base_sensor_control.hpp"
+#include "loopsmith/sim/fine_motion.hpp"
+
+namespace loopsmith::io {
+
+struct BaseSensorGainFile {
+  double sample_time_s = 0.007;        ///< Unit: [s]
+  sim::BaseSensorTuning tuning;        ///< joint 3's, as tuned
+  runtime::BaseSensorGains<3> joints;  ///< per joint, with the limits
+};
+
+std::string format_basesensor_gains(const BaseSensorGainFile& g);
+/// Throws InputError naming the file, line and field for anything the controller cannot run.
+BaseSensorGainFile parse_basesensor_gains(std::string_view text, const std::string& source);
+BaseSensorGainFile read_basesensor_gains(const std::string& path);
+
+}  // namespace loopsmith::io

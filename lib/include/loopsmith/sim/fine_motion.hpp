@@ -1,0 +1,104 @@
+// Fine motion on the simulated Titan II (seed 001, section 4 and Tables 1-3): the paper's
+// tasks, run under PI position control or P + base-sensor control (Eqs. 8-9), and the test for
+// a joint that oscillates at rest.
+//
+// Tasks (seed 001's experiments): joint 3 tracking a 1.5 deg and a 0.5 deg triangle at 0.1 Hz,
+// a 1 deg sine at 0.1 Hz with and without a 210 N payload at the tool, and a 15 mm radius
+// circle of the tool point at 0.166 rpm made by joints 2 and 3 (inverse kinematics offline,
+// every control period). Errors are the true joint angle's (not the resolver's) in degrees,
+// and for the circle the joint-space error carried to the tool point, |p(q_d) - p(q)|, in mm.
+//
+// Controllers, each joint its own loop at the 7 ms period, on the resolver's reading:
+//   PI:               u = k_p e + k_i * integral of e                     e = q_d - q
+//   P + base sensor:  runtime::BaseSensorController<3> (Eqs. 8-9), gravity latched at the start.
+// The base-sensor gains are tuned as one set for joint 3 and carried to joints 1 and 2 by their
+// inertias at the reference posture (K_p ~ J, K_ff ~ 1/J, K_int ~ 1/J): the three products
+// that set the loop, K_ff K_p, K_int K_p and K_int J, are then the same at every joint, whose
+// actuators share the plant's linearization (sim::from_plant).
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "loopsmith/runtime/base_sensor_control.hpp"
+#include "loopsmith/sim/titan_arm.hpp"
+
+namespace loopsmith::sim {
+
+enum class TaskShape { triangle, sine, circle };
+
+struct FineMotionTask {
+  std::string name;
+  std::string unit;           ///< "deg" (joint 3's error) or "mm" (tool point)
+  TaskShape shape = TaskShape::triangle;
+  double amplitude = 0.0;     ///< joint 3's peak (triangle, sine) or the circle's radius. Unit: [rad] or [m]
+  double frequency_hz = 0.1;  ///< Unit: [Hz]
+  double payload_n = 0.0;     ///< weight at the tool point. Unit: [N]
+  double duration_s = 20.0;   ///< Unit: [s]
+};
+
+/// Seed 001's tasks: triangles of 1.5 and 0.5 deg, the sine without and with the 210 N
+/// payload (its name contains "payload"), the circle (one revolution, 361 s).
+std::vector<FineMotionTask> paper_tasks();
+
+struct PiGains {
+  double k_p = 0.0;  ///< Unit: [counts/rad]
+  double k_i = 0.0;  ///< Unit: [counts/(rad s)]
+};
+
+/// P + base-sensor gains for joint 3 (the others follow by inertia, see above).
+struct BaseSensorTuning {
+  double K_p = 0.0;    ///< Unit: [Nm/rad]
+  double K_ff = 0.0;   ///< Unit: [counts/Nm]
+  double K_int = 0.0;  ///< Unit: [counts/(Nm s)]
+};
+
+struct FineMotionSetup {
+  TitanArmOptions arm;                          ///< payload_n is the task's
+  Eigen::Vector3d q0{0.0, 0.5, -1.0};           ///< start and centre posture. Unit: [rad]
+  double integral_limit_counts = 2047.0;        ///< both controllers' integral clamp. Unit: [counts]
+};
+
+/// The per-joint gains for the runtime: joint 3's, carried to joints 1 and 2 by inertia.
+runtime::BaseSensorGains<3> joint_gains(const FineMotionSetup& s, const BaseSensorTuning& g);
+
+/// Joint i's inertia at the reference posture, without payload (the scale of joint_gains). Unit: [kg m^2]
+Eigen::Vector3d reference_inertias(const FineMotionSetup& s);
+
+struct TaskRun {
+  double rms = 0.0;  ///< Unit: the task's (deg or mm)
+  double max = 0.0;  ///< Unit: the task's
+  double peak_command_counts = 0.0;  ///< largest |u| any joint was sent. Unit: [counts]
+  std::vector<double> error;  ///< per period, when asked for. Unit: the task's
+};
+
+/// The reference, one sample per control period: q_d for the three joints. Unit: [rad]
+std::vector<Eigen::Vector3d> task_reference(const FineMotionSetup& s, const FineMotionTask& t);
+
+TaskRun run_task(const FineMotionSetup& s, const FineMotionTask& t, const PiGains& g, bool keep_error = false);
+TaskRun run_task(const FineMotionSetup& s, const FineMotionTask& t, const BaseSensorTuning& g,
+                 bool keep_error = false);
+
+/// At rest: a step of `step_rad` on joints 2 and 3, then held. The motion after `settle_s`
+/// (peak to peak of the true angles, largest joint) tells a joint that keeps oscillating from
+/// one that has settled, stuck or not.
+struct RestTest {
+  double step_rad = 0.2 * 3.14159265358979323846 / 180.0;  ///< Unit: [rad]
+  double settle_s = 4.0;    ///< Unit: [s]
+  double window_s = 6.0;    ///< Unit: [s]
+  double payload_n = 0.0;   ///< Unit: [N]
+  /// Oscillating: peak to peak over the window above this (two resolver quanta). Unit: [rad]
+  double threshold_rad = 2.0 * 0.087 * 3.14159265358979323846 / 180.0;
+};
+
+/// The joints' motion over the window, the largest joint's each.
+struct RestMotion {
+  double peak_to_peak_rad = 0.0;  ///< Unit: [rad]
+  double reversals_per_s = 0.0;   ///< changes of the direction of motion. Unit: [1/s]
+  double moving_fraction = 0.0;   ///< of the window's periods in which the joint slipped
+};
+
+RestMotion rest_motion(const FineMotionSetup& s, const PiGains& g, const RestTest& r = {});
+RestMotion rest_motion(const FineMotionSetup& s, const BaseSensorTuning& g, const RestTest& r = {});
+
+}  // namespace loopsmith::sim
