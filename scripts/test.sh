@@ -14,5 +14,5 @@ if [[ "${LOOPSMITH_SANITIZERS:-1}" == 1 ]]; then
   LOOPSMITH_BUILD_DIR="$root/build-asan" LOOPSMITH_BUILD_TYPE=RelWithDebInfo LOOPSMITH_SANITIZE=1 "$root/scripts/build.sh"
   # The install test links an uninstrumented consumer against the libraries: not here.
   ASAN_OPTIONS=detect_leaks=1:abort_on_error=0 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
-    ctest --test-dir "$root/build-asan" --output-on-failure --parallel "$(nproc)" -E "^(install|report):" "$@"
+    ctest --test-dir "$root/build-asan" --output-on-failure --parallel "$(nproc)" -E "^(install|report):|acceptance" "$@"
 fi

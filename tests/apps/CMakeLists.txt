@@ -21,7 +21,7 @@ foreach(tool_dir ${_tools})
 endforeach()
 
 # The man page documents every flag the tool accepts.
-foreach(tool nichols qft-drive design-comp df-limitcycle servo-run fit-plant)
+foreach(tool nichols qft-drive design-comp df-limitcycle servo-run fit-plant tune-basesensor)
   add_test(NAME "apps: ${tool} man page lists every flag"
            COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_man_flags.sh $<TARGET_FILE:${tool}>
                    ${PROJECT_SOURCE_DIR}/man/${tool}.1)

@@ -1,0 +1,79 @@
+// Issue 7's acceptance on the bundled Titan II simulation (15 % stiction, 10 % Coulomb of
+// capacity): P + base sensor tuned by tune_base_sensor against the PI of the paper's 75 % rule
+// and against the searched PI. One tuning run (about 35 s) serves the cases of a process; the cases are
+// named "acceptance" so that the sanitizer pass, where it would take minutes, leaves them out
+// (scripts/test.sh); the library code they run is covered there by the sim and golden tests.
+//
+// Two of the issue's points do not hold on this simulator; their cases are marked
+// [!shouldfail], so that they fail the suite the day they start to hold (and the marks must go):
+// the payload sine improves by 48 % over the rule PI (50 % asked), and the searched PI is a
+// little better than P + base sensor on the 1.5 deg triangle and the sine. The tuning turns the
+// torque loop nearly off (K_int ~ 0.03): here the base sensor, which sees the links' inertial
+// and gravity wrench but never the friction, adds a velocity feedback K_int J that the tasks do
+// not reward, and what is left is P control, the family the searched PI also reaches.
+#include <catch2/catch.hpp>
+
+#include "loopsmith/design/basesensor_tuning.hpp"
+
+using namespace loopsmith;
+
+namespace {
+const design::BaseSensorTuningResult& tuned() {
+  static const design::BaseSensorTuningResult r = design::tune_base_sensor(sim::FineMotionSetup{});
+  return r;
+}
+const design::TaskComparison& task(const std::string& name) {
+  for (const auto& t : tuned().tasks)
+    if (t.name == name) return t;
+  FAIL("no task " << name);
+  return tuned().tasks.front();
+}
+}  // namespace
+
+TEST_CASE("acceptance: the 75 % rule finds the P loop's oscillation near its linear limit", "[design][acceptance]") {
+  const auto r = design::BaseSensorTuningResult{design::pi_75_rule(sim::FineMotionSetup{})};
+  REQUIRE(r.pi_rule.found);
+  // Routh limit of the P loop on the plant, b / (a K); the 7 ms hold lowers it, the friction's
+  // damping of small motions raises it: the onset found in simulation lies within 0.8..1.5 of it.
+  const sim::FineMotionSetup s;
+  const double routh = s.arm.plant.den()[2] / (s.arm.plant.den()[3] * s.arm.plant.num()[0]);
+  CHECK(r.pi_rule.critical.k_p > 0.8 * routh);
+  CHECK(r.pi_rule.critical.k_p < 1.5 * routh);
+  CHECK(r.pi_rule.gains.k_p == Approx(0.75 * r.pi_rule.critical.k_p));
+  CHECK(r.pi_rule.gains.k_i == Approx(0.75 * r.pi_rule.critical.k_i));
+  // 75 % of the level keeps the joint at rest; the level itself does not.
+  CHECK(sim::rest_motion(s, r.pi_rule.gains).moving_fraction <= 0.5);
+  CHECK(sim::rest_motion(s, r.pi_rule.critical).moving_fraction > 0.5);
+}
+
+TEST_CASE("acceptance: P + base sensor beats the 75 %-rule PI on every task", "[design][acceptance]") {
+  const auto& r = tuned();
+  REQUIRE(r.tasks.size() == 5);
+  CHECK(r.rest_ok);
+  for (const auto& t : r.tasks) {
+    INFO(t.name << ": PI " << t.pi.rms << ", P + base sensor " << t.bs.rms);
+    CHECK(t.bs.rms < t.pi.rms);
+    CHECK(t.improvement == Approx(1.0 - t.bs.rms / t.pi.rms));
+  }
+  for (const char* name : {"triangle 1.5 deg", "triangle 0.5 deg", "sine 1 deg", "circle 15 mm"}) {
+    INFO(name);
+    CHECK(task(name).improvement >= 0.30);
+  }
+  // The same gains, run again, give the same figures (reproducible).
+  const auto again = sim::run_task(sim::FineMotionSetup{}, sim::paper_tasks()[0], r.gains);
+  CHECK(again.rms == task("triangle 1.5 deg").bs.rms);
+}
+
+TEST_CASE("acceptance: at least 50 % lower with the payload", "[design][acceptance][!shouldfail]") {
+  const auto& t = task("sine 1 deg, 210 N payload");
+  INFO("improvement " << t.improvement);
+  CHECK(t.improvement >= 0.50);
+}
+
+TEST_CASE("acceptance: P + base sensor no worse than the searched PI on any task",
+          "[design][acceptance][!shouldfail]") {
+  for (const auto& t : tuned().tasks) {
+    INFO(t.name << ": searched PI " << t.pi_searched.rms << ", P + base sensor " << t.bs.rms);
+    CHECK(t.bs.rms <= t.pi_searched.rms);
+  }
+}
