@@ -31,7 +31,8 @@ const design::TaskComparison& task(const std::string& name) {
 }  // namespace
 
 TEST_CASE("acceptance: the 75 % rule finds the P loop's oscillation near its linear limit", "[design][acceptance]") {
-  const auto r = design::BaseSensorTuningResult{design::pi_75_rule(sim::FineMotionSetup{})};
+  design::BaseSensorTuningResult r;
+  r.pi_rule = design::pi_75_rule(sim::FineMotionSetup{});
   REQUIRE(r.pi_rule.found);
   // Routh limit of the P loop on the plant, b / (a K); the 7 ms hold lowers it, the friction's
   // damping of small motions raises it: the onset found in simulation lies within 0.8..1.5 of it.
