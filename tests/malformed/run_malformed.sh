@@ -60,6 +60,18 @@ w g07_garbage.toml '\x89PNG\r\n\x1a\n\x00\x00\x00\rIHDR'
 w g08_duplicate_joint.toml "${G}sections = [[1, 0, 0, 0, 0]]\n${R}[[joint]]\nname = \"x\"\nsample_rate_hz = 120\n[joint.compensator]\ngain = 1.0\n[joint.discrete]\nmethod = \"tustin\"\nsections = [[1, 0, 0, 0, 0]]\n${R}"
 w g09_bad_method.toml "${G/tustin/bilinear}sections = [[1, 0, 0, 0, 0]]\n${R}"
 w g10_nan_section.toml "${G}sections = [[nan, 0, 0, 0, 0]]\n${R}"
+# ---- base-sensor gain files (tune-basesensor --evaluate) ---------------------------------------
+B='format = "loopsmith-basesensor-gains"\nversion = 1\nsample_time_s = 0.007\n'
+J='[[joint]]\nK_p = 1.0\nK_ff = 1.0\nK_int = 0.0\n'
+w b01_empty.toml ''
+w b02_wrong_format.toml 'format = "loopsmith-gains"\nversion = 1\n'
+w b03_no_tuning.toml "${B}${J}${J}${J}"
+w b04_zero_kp.toml "${B}[tuning]\nK_p = 0\nK_ff = 1\nK_int = 1\n${J}${J}${J}"
+w b05_two_joints.toml "${B}[tuning]\nK_p = 1\nK_ff = 1\nK_int = 1\n${J}${J}"
+w b06_nan.toml "${B}[tuning]\nK_p = nan\nK_ff = 1\nK_int = 1\n${J}${J}${J}"
+w b07_period.toml 'format = "loopsmith-basesensor-gains"\nversion = 1\nsample_time_s = 0.01\n[tuning]\nK_p = 1\nK_ff = 1\nK_int = 1\n'"${J}${J}${J}"
+w b08_garbage.toml '\x00\xff\x10garbage'
+w b09_string_gain.toml "${B}[tuning]\nK_p = \"1\"\nK_ff = 1\nK_int = 1\n${J}${J}${J}"
 # ---- logs (servo-run --io replay) ------------------------------------------------------------
 w l01_empty.csv ''
 w l02_header_only.csv 't,r,y,u\n'
@@ -137,6 +149,9 @@ for f in "$in"/c*.toml; do
   run "$f" df-limitcycle "$P" -c "$f"
   run "$f" design-comp "$P" --from "$f" --sample-rate 120 -o "$work/out/g.toml"
 done
+for f in "$in"/g*.toml "$in"/b*.toml; do
+  run "$f" tune-basesensor --evaluate "$f" --tasks triangle-0.5 -g "$work/out/bs.toml" -o "$work/out/t.txt"
+done
 for f in "$in"/g*.toml; do
   run "$f" servo-run "$f" --io sim --plant "$P" --log "$work/out/r.csv"
 done
@@ -144,6 +159,7 @@ for f in "$in"/l*.csv; do
   run "$f" servo-run "$gains_ok" --io replay --log-in "$f" --log "$work/out/r.csv"
 done
 for f in "$in"/p*.toml; do
+  run "$f" tune-basesensor --plant "$f" --tasks triangle-0.5 -g "$work/out/bs.toml" -o "$work/out/t.txt"
   run "$f" sweep sim "$data/titan2/logs/plan_stepped.csv" --plant "$f" -o "$work/out/log.csv"
   run "$f" sweep plan --target-amplitude 0.02 --plant "$f" -o "$work/out/plan.csv"
   run "$f" fit-plant "$LOG" --table --reference "$f" -o "$work/out/t.txt"
