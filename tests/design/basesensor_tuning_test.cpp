@@ -4,13 +4,9 @@
 // named "acceptance" so that the sanitizer pass, where it would take minutes, leaves them out
 // (scripts/test.sh); the library code they run is covered there by the sim and golden tests.
 //
-// Two of the issue's points do not hold on this simulator; their cases are marked
-// [!shouldfail], so that they fail the suite the day they start to hold (and the marks must go):
-// the payload sine improves by 48 % over the rule PI (50 % asked), and the searched PI is a
-// little better than P + base sensor on the 1.5 deg triangle and the sine. The tuning turns the
-// torque loop nearly off (K_int ~ 0.03): here the base sensor, which sees the links' inertial
-// and gravity wrench but never the friction, adds a velocity feedback K_int J that the tasks do
-// not reward, and what is left is P control, the family the searched PI also reaches.
+// The figures (recipes/basesensor-tables.sh): P + base sensor 73-77 % below the rule's PI on
+// the triangles and the sine, 66 % with the payload, 70 % on the circle, and below the searched
+// PI on every task (by 4 % on the circle, where both are limited by the joints' slips).
 #include <catch2/catch.hpp>
 
 #include "loopsmith/design/basesensor_tuning.hpp"
@@ -51,6 +47,7 @@ TEST_CASE("acceptance: P + base sensor beats the 75 %-rule PI on every task", "[
   const auto& r = tuned();
   REQUIRE(r.tasks.size() == 5);
   CHECK(r.rest_ok);
+  CHECK(r.rest_moving_fraction <= 0.5);
   for (const auto& t : r.tasks) {
     INFO(t.name << ": PI " << t.pi.rms << ", P + base sensor " << t.bs.rms);
     CHECK(t.bs.rms < t.pi.rms);
@@ -65,14 +62,13 @@ TEST_CASE("acceptance: P + base sensor beats the 75 %-rule PI on every task", "[
   CHECK(again.rms == task("triangle 1.5 deg").bs.rms);
 }
 
-TEST_CASE("acceptance: at least 50 % lower with the payload", "[design][acceptance][!shouldfail]") {
+TEST_CASE("acceptance: at least 50 % lower with the payload", "[design][acceptance]") {
   const auto& t = task("sine 1 deg, 210 N payload");
   INFO("improvement " << t.improvement);
   CHECK(t.improvement >= 0.50);
 }
 
-TEST_CASE("acceptance: P + base sensor no worse than the searched PI on any task",
-          "[design][acceptance][!shouldfail]") {
+TEST_CASE("acceptance: P + base sensor no worse than the searched PI on any task", "[design][acceptance]") {
   for (const auto& t : tuned().tasks) {
     INFO(t.name << ": searched PI " << t.pi_searched.rms << ", P + base sensor " << t.bs.rms);
     CHECK(t.bs.rms <= t.pi_searched.rms);

@@ -97,3 +97,21 @@ TEST_CASE("fine motion: the rest test tells oscillation from hunting", "[sim][fi
   CHECK(above.reversals_per_s > 4.0);
   CHECK(above.peak_to_peak_rad > 5.0 * below.peak_to_peak_rad);
 }
+
+TEST_CASE("fine motion: the torque loop's velocity feedback raises the position gain's limit", "[sim][fine]") {
+  // BaseSensorLoop's derivation: a s^4 + b s^3 + (1 + g) s^2 + K P s + K I, so Routh's limit on P
+  // is b (1 + g) / (a K) for small I: five times PI's at g = 4 (less the 7 ms hold's share).
+  // At twice PI's limit the joint oscillates with g ~ 0, as PI does, and stays at rest with g = 4.
+  const sim::FineMotionSetup s;
+  const auto& d = s.arm.plant.den();
+  const double routh = d[2] / (d[3] * s.arm.plant.num()[0]);
+  const double P = 2.0 * routh, I = 1.0e5;
+  CHECK(sim::rest_motion(s, sim::PiGains{P, I}).moving_fraction > 0.9);
+  CHECK(sim::rest_motion(s, sim::from_loop(s, {P, I, 0.01})).moving_fraction > 0.9);
+  CHECK(sim::rest_motion(s, sim::from_loop(s, {P, I, 4.0})).moving_fraction < 0.3);
+  // The coordinates go both ways.
+  const auto back = sim::to_loop(s, sim::from_loop(s, {P, I, 4.0}));
+  CHECK(back.P == Approx(P));
+  CHECK(back.I == Approx(I));
+  CHECK(back.g == Approx(4.0));
+}

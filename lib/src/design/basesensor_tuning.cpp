@@ -5,6 +5,7 @@
 #include <cmath>
 #include <numeric>
 #include <thread>
+#include <type_traits>
 
 #include <fmt/format.h>
 #include <nlopt.hpp>
@@ -35,6 +36,8 @@ std::vector<sim::TaskRun> run_all(const sim::FineMotionSetup& s, const std::vect
   return out;
 }
 
+sim::PiGains decode_pi(const double* x) { return {std::pow(10.0, x[0]), std::pow(10.0, x[1])}; }
+
 // The payloads the rest test is run with: none and each task's.
 std::vector<double> rest_payloads(const BaseSensorTuningOptions& o) {
   std::vector<double> p{0.0};
@@ -43,13 +46,21 @@ std::vector<double> rest_payloads(const BaseSensorTuningOptions& o) {
   return p;
 }
 
+// The rest test's worst over the payload variants and `rest_seeds` realizations of the base
+// sensor's noise (the constraint must not hold by the luck of one).
 template <class Gains>
 double worst_rest(const sim::FineMotionSetup& s, const Gains& g, const BaseSensorTuningOptions& o) {
   double worst = 0.0;
-  for (double payload : rest_payloads(o)) {
-    sim::RestTest r = o.rest;
-    r.payload_n = payload;
-    worst = std::max(worst, sim::rest_motion(s, g, r).moving_fraction);
+  sim::FineMotionSetup sk = s;
+  for (int k = 0; k < std::max(1, o.rest_seeds); ++k) {
+    sk.arm.seed = s.arm.seed + static_cast<std::uint64_t>(k);
+    for (double payload : rest_payloads(o)) {
+      sim::RestTest r = o.rest;
+      r.payload_n = payload;
+      worst = std::max(worst, sim::rest_motion(sk, g, r).moving_fraction);
+      if (worst > o.oscillation_moving_fraction) return worst;
+    }
+    if constexpr (std::is_same_v<Gains, sim::PiGains>) break;  // PI does not read the base sensor
   }
   return worst;
 }
@@ -98,11 +109,12 @@ struct Problem {
     ++evaluations;
     double f = 0.0;
     if (pi) {
-      const sim::PiGains g{std::pow(10.0, x[0]), std::pow(10.0, x[1])};
+      const sim::PiGains g = decode_pi(x);
       const double rest = worst_rest(*s, g, *o);
       f = rest > o->oscillation_moving_fraction ? 10.0 + rest : score(run_all(*s, o->tasks, g));
     } else {
-      const sim::BaseSensorTuning g{std::pow(10.0, x[0]), std::pow(10.0, x[1]), std::pow(10.0, x[2])};
+      const sim::BaseSensorTuning g =
+          sim::from_loop(*s, {std::pow(10.0, x[0]), std::pow(10.0, x[1]), std::pow(10.0, x[2])});
       const double rest = worst_rest(*s, g, *o);
       f = rest > o->oscillation_moving_fraction ? 10.0 + rest : score(run_all(*s, o->tasks, g));
     }
@@ -133,6 +145,58 @@ void subplex(Problem& pb, std::vector<double> x, const std::vector<double>& lo, 
   }
 }
 
+// The points of a log grid, cell centres of the box [lo, hi], n a side.
+std::vector<std::vector<double>> grid(const std::vector<double>& lo, const std::vector<double>& hi, int n) {
+  std::vector<std::vector<double>> pts{{}};
+  for (std::size_t d = 0; d < lo.size(); ++d) {
+    std::vector<std::vector<double>> next;
+    for (const auto& p : pts)
+      for (int k = 0; k < n; ++k) {
+        auto q = p;
+        q.push_back(lo[d] + (k + 0.5) / n * (hi[d] - lo[d]));
+        next.push_back(std::move(q));
+      }
+    pts = std::move(next);
+  }
+  return pts;
+}
+
+// Screening for the global stage: each point held to the rest constraint and scored on the
+// short tasks (a minute or less; all when none is), the points shared among the cores. Returns
+// the `keep` best that keep the joint at rest, best first.
+template <class Decode>
+std::vector<std::vector<double>> screen(const sim::FineMotionSetup& s, const BaseSensorTuningOptions& o,
+                                        const std::vector<double>& ref, const std::vector<std::vector<double>>& pts,
+                                        Decode decode, std::size_t keep) {
+  std::vector<std::size_t> short_tasks;
+  for (std::size_t i = 0; i < o.tasks.size(); ++i)
+    if (o.tasks[i].duration_s <= 60.0) short_tasks.push_back(i);
+  if (short_tasks.empty())
+    for (std::size_t i = 0; i < o.tasks.size(); ++i) short_tasks.push_back(i);
+  std::vector<double> score(pts.size(), 1e300);
+  std::atomic<std::size_t> next{0};
+  const auto work = [&] {
+    for (std::size_t k; (k = next.fetch_add(1)) < pts.size();) {
+      const auto g = decode(pts[k].data());
+      if (worst_rest(s, g, o) > o.oscillation_moving_fraction) continue;
+      double f = 0.0;
+      for (std::size_t i : short_tasks) f += sim::run_task(s, o.tasks[i], g).rms / ref[i];
+      score[k] = f / static_cast<double>(short_tasks.size());
+    }
+  };
+  std::vector<std::thread> pool;
+  for (unsigned i = 1; i < std::max(1u, std::thread::hardware_concurrency()); ++i) pool.emplace_back(work);
+  work();
+  for (auto& t : pool) t.join();
+  std::vector<std::size_t> order(pts.size());
+  std::iota(order.begin(), order.end(), std::size_t{0});
+  std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return score[a] < score[b]; });
+  std::vector<std::vector<double>> best;
+  for (std::size_t k = 0; k < order.size() && best.size() < keep && score[order[k]] < 1e300; ++k)
+    best.push_back(pts[order[k]]);
+  return best;
+}
+
 void say(const BaseSensorTuningOptions& o, const std::string& line) {
   if (o.progress) o.progress(line);
 }
@@ -153,13 +217,9 @@ sim::PiGains search_pi(const sim::FineMotionSetup& s, const BaseSensorTuningOpti
   std::vector<double> x = x0;
   for (std::size_t i = 0; i < 2; ++i) x[i] = std::clamp(x[i], lo[i], hi[i]);
   pb.eval(x.data());
-  // And a log grid over the box (the rule's point need not be near the best PI's).
-  const int n = std::max(1, o.grid_points + 2);
-  for (int a = 0; a < n; ++a)
-    for (int b = 0; b < n; ++b) {
-      const double g[2] = {lo[0] + (a + 0.5) / n * (hi[0] - lo[0]), lo[1] + (b + 0.5) / n * (hi[1] - lo[1])};
-      pb.eval(g);
-    }
+  // And the best of a log grid over the box, screened (the rule's point need not be near the
+  // best PI's).
+  for (const auto& x : screen(s, o, ref, grid(lo, hi, o.pi_grid_points), decode_pi, 3)) pb.eval(x.data());
   subplex(pb, pb.best_x, lo, hi, o.pi_search_evaluations);
   evaluations += pb.evaluations;
   return {std::pow(10.0, pb.best_x[0]), std::pow(10.0, pb.best_x[1])};
@@ -214,33 +274,27 @@ BaseSensorTuningResult tune_base_sensor(const sim::FineMotionSetup& s, const Bas
   say(o, fmt::format("PI by search: k_p {:.4g}, k_i {:.4g} ({} evaluations)", searched.k_p, searched.k_i, evaluations));
 
   Problem pb{&s, &o, ref, false, 0, 1e300, {}};
-  const std::vector<double> lo{std::log10(o.lower.K_p), std::log10(o.lower.K_ff), std::log10(o.lower.K_int)};
-  const std::vector<double> hi{std::log10(o.upper.K_p), std::log10(o.upper.K_ff), std::log10(o.upper.K_int)};
+  const std::vector<double> lo{std::log10(o.lower.P), std::log10(o.lower.I), std::log10(o.lower.g)};
+  const std::vector<double> hi{std::log10(o.upper.P), std::log10(o.upper.I), std::log10(o.upper.g)};
+  // The start: the best few of a screened log grid over the box.
+  const auto decode = [&s](const double* x) {
+    return sim::from_loop(s, {std::pow(10.0, x[0]), std::pow(10.0, x[1]), std::pow(10.0, x[2])});
+  };
   const int n = std::max(1, o.grid_points);
-  // The start: the best of the grid's points, cell centres of the log box.
-  for (int a = 0; a < n; ++a)
-    for (int b = 0; b < n; ++b)
-      for (int c = 0; c < n; ++c) {
-        const double x[3] = {lo[0] + (a + 0.5) / n * (hi[0] - lo[0]), lo[1] + (b + 0.5) / n * (hi[1] - lo[1]),
-                             lo[2] + (c + 0.5) / n * (hi[2] - lo[2])};
-        pb.eval(x);
-      }
-  // And the searched PI as a base-sensor controller (K_ff K_p = k_p, K_int K_p = k_i, at
-  // K_p = the inertia's worth of 1 Nm/rad per kg m^2... scaled to the box): with tau_est near
-  // zero, as while stuck, Eq. 8 is then that PI, so the search starts no worse than it.
+  for (const auto& x : screen(s, o, ref, grid(lo, hi, n), decode, 4)) pb.eval(x.data());
+  // And the searched PI with the least velocity feedback the bounds allow: with tau_est near
+  // zero, as while stuck, Eq. 8 is then that PI, so that the search starts no worse than it.
   {
-    const double J = sim::reference_inertias(s)(2);
-    const double kp = std::clamp(J * 20.0, o.lower.K_p, o.upper.K_p);
-    const double x[3] = {std::log10(kp), std::clamp(std::log10(searched.k_p / kp), lo[1], hi[1]),
-                         std::clamp(std::log10(searched.k_i / kp), lo[2], hi[2])};
+    const double x[3] = {std::clamp(std::log10(searched.k_p), lo[0], hi[0]),
+                         std::clamp(std::log10(std::max(searched.k_i, 1e-300)), lo[1], hi[1]), lo[2]};
     pb.eval(x);
   }
-  say(o, fmt::format("base sensor: grid of {} points and the searched PI, best {:.4f}", n * n * n, pb.best_f));
+  say(o, fmt::format("base sensor: grid of {} points screened, best start {:.4f}", n * n * n, pb.best_f));
   const int before = pb.evaluations;
   subplex(pb, pb.best_x, lo, hi, o.local_evaluations);
   say(o, fmt::format("base sensor: Subplex {} evaluations, objective {:.4f}", pb.evaluations - before, pb.best_f));
   evaluations += pb.evaluations;
-  const sim::BaseSensorTuning g{std::pow(10.0, pb.best_x[0]), std::pow(10.0, pb.best_x[1]), std::pow(10.0, pb.best_x[2])};
+  const sim::BaseSensorTuning g = decode(pb.best_x.data());
   return report(s, o, rule, pi_runs, searched, g, evaluations);
 }
 

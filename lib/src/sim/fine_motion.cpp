@@ -157,6 +157,20 @@ Eigen::Vector3d reference_inertias(const FineMotionSetup& s) {
   return arm.arm().mass_matrix(s.arm.reference_posture).diagonal();
 }
 
+namespace {
+double velocity_gain(const FineMotionSetup& s) { return s.arm.plant.num()[0] / s.arm.plant.den()[1]; }
+}  // namespace
+
+BaseSensorTuning from_loop(const FineMotionSetup& s, const BaseSensorLoop& l) {
+  const double K_int = l.g / (velocity_gain(s) * reference_inertias(s)(2));
+  const double K_p = l.I / K_int;
+  return {K_p, l.P / K_p, K_int};
+}
+
+BaseSensorLoop to_loop(const FineMotionSetup& s, const BaseSensorTuning& g) {
+  return {g.K_ff * g.K_p, g.K_int * g.K_p, velocity_gain(s) * g.K_int * reference_inertias(s)(2)};
+}
+
 runtime::BaseSensorGains<3> joint_gains(const FineMotionSetup& s, const BaseSensorTuning& g) {
   const Eigen::Vector3d J = reference_inertias(s);
   runtime::BaseSensorGains<3> out;

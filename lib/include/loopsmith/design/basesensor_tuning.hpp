@@ -12,14 +12,16 @@
 // quantized resolver) leaves it stuck most of the time. The joint oscillates when it slips in
 // more than `oscillation_moving_fraction` of the window's periods.
 //
-// P + base sensor: NLopt's Subplex (bounded, derivative-free, deterministic) on log K_p, log
-// K_ff, log K_int from the best of a log grid over the bounds; the objective is the mean over
+// P + base sensor: NLopt's Subplex (bounded, derivative-free, deterministic) on log P, log I,
+// log g (sim::BaseSensorLoop: the loop's own coordinates, which K_p, K_ff, K_int mix) from the
+// best few of a log grid over the bounds (screened on the short tasks: a minute or less) and of
+// the searched PI, each then scored on every task; the objective is the mean over
 // the tasks of RMS error / the rule-PI's RMS error on that task (so that degrees and mm weigh
 // alike), with the constraint that the joint does not oscillate at rest, with and without each
-// task's payload (a point that breaks it scores 10 + its moving fraction: worse than any that
+// task's payload and for three realizations of the sensor noise (a point that breaks it scores 10 + its moving fraction: worse than any that
 // keeps it, graded to lead back).
 // The searched PI, the best PI the same objective and constraint allow (Subplex from the best
-// of the rule's gains and a log grid), is reported beside both.
+// of the rule's gains and a screened log grid), is reported beside both.
 #pragma once
 
 #include <functional>
@@ -34,10 +36,12 @@ struct BaseSensorTuningOptions {
   std::vector<sim::FineMotionTask> tasks = sim::paper_tasks();
   sim::RestTest rest;                       ///< the oscillation test (its payload is set per variant)
   double oscillation_moving_fraction = 0.5; ///< above: oscillating
+  int rest_seeds = 3;                       ///< noise realizations the rest test is run with
   double rule_fraction = 0.75;              ///< the paper's 75 %
-  sim::BaseSensorTuning lower{10.0, 0.01, 0.01};      ///< bounds
-  sim::BaseSensorTuning upper{1.0e5, 1.0e4, 1.0e5};
-  int grid_points = 4;             ///< per gain, log spaced, for the start
+  sim::BaseSensorLoop lower{1.0e3, 1.0, 0.01};   ///< bounds, in the loop's coordinates
+  sim::BaseSensorLoop upper{1.0e7, 1.0e8, 100.0};
+  int grid_points = 7;             ///< per coordinate, log spaced, screened for the start
+  int pi_grid_points = 10;         ///< the same for the searched PI
   int local_evaluations = 150;     ///< Subplex, base sensor
   int pi_search_evaluations = 80;  ///< Subplex, searched PI
   std::function<void(const std::string&)> progress;  ///< a line now and then; optional

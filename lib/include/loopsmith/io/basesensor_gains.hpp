@@ -7,7 +7,7 @@
 //   integral_limit_counts = 2047.0
 //   output_limit_counts = 2047.0
 //   [tuning]                      # the tuned set, joint 3's; the joints' follow by inertia
-//   K_p = 188.0  K_ff = 94.0  K_int = 0.03
+//   K_p = 2003.3  K_ff = 186.08  K_int = 1923.0
 //   [[joint]]                     # three, base to forearm: what the loop runs
 //   name = "joint1"  K_p = ...  K_ff = ...  K_int = ...
 // Units: K_p [Nm/rad], K_ff [counts/Nm], K_int [counts/(Nm s)].
