@@ -5,6 +5,7 @@
 #include <cmath>
 #include <numbers>
 
+#include "loopsmith/io/basesensor_gains.hpp"
 #include "loopsmith/sim/fine_motion.hpp"
 
 using namespace loopsmith;
@@ -114,4 +115,27 @@ TEST_CASE("fine motion: the torque loop's velocity feedback raises the position 
   CHECK(back.P == Approx(P));
   CHECK(back.I == Approx(I));
   CHECK(back.g == Approx(4.0));
+}
+
+TEST_CASE("fine motion: the gain file's joints, run by the runtime controller, are what was evaluated",
+          "[sim][fine]") {
+  // The bundled file's [[joint]] gains through runtime::BaseSensorController on the arm, by
+  // hand, against run_task on its [tuning] gains.
+  const auto file = io::read_basesensor_gains(LOOPSMITH_DATA_DIR "/titan2/basesensor-gains.toml");
+  const sim::FineMotionSetup s;
+  const auto task = sim::paper_tasks()[1];
+  const auto ref = sim::task_reference(s, task);
+  sim::TitanArm arm(s.arm, s.q0);
+  runtime::BaseSensorController<3> c(runtime::BaseSensorEstimator<3>(runtime::titan_ii_links()), file.joints,
+                                     file.sample_time_s);
+  c.start(arm.base_sensor());
+  double sum = 0.0;
+  for (const auto& qd : ref) {
+    std::array<double, 3> u{};
+    c.step({qd(0), qd(1), qd(2)}, arm.resolver(), arm.base_sensor(), u);
+    arm.step(u);
+    sum += std::pow((qd(2) - arm.q()(2)) / kDeg, 2);
+  }
+  const double rms = std::sqrt(sum / static_cast<double>(ref.size()));
+  CHECK(rms == Approx(sim::run_task(s, task, file.tuning).rms).epsilon(1e-9));
 }
