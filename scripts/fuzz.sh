@@ -11,7 +11,7 @@ root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 seconds=${1:-60}
 shift || true
 targets=("$@")
-((${#targets[@]})) || targets=(log_csv plant_set compensator gain_file udp_packet)
+((${#targets[@]})) || targets=(log_csv plant_set compensator gain_file udp_packet basesensor_gains)
 build="$root/build-fuzz"
 cmake -S "$root" -B "$build" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_COMPILER=clang++-14 \
   -DLOOPSMITH_FUZZ=ON -DLOOPSMITH_WERROR=OFF >/dev/null

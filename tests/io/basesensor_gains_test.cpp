@@ -54,3 +54,16 @@ TEST_CASE("base-sensor gains: bad files name the line and the rule", "[io][bases
   bad.replace(bad.find("sample_time_s = 0.007"), 21, "sample_time_s = 0");
   fails(bad, ":5: sample_time_s = 0 must be in (0, 1] s");
 }
+
+TEST_CASE("base-sensor gains: gains the controller cannot keep finite are refused", "[io][basesensor]") {
+  io::BaseSensorGainFile g;
+  g.tuning = {188.0, 94.0, 0.03};
+  g.joints = sim::joint_gains(sim::FineMotionSetup{}, g.tuning);
+  g.joints.K_int[1] = 1e300;
+  try {
+    io::parse_basesensor_gains(io::format_basesensor_gains(g), "g.toml");
+    FAIL("accepted K_int = 1e300");
+  } catch (const InputError& e) {
+    CHECK(std::string(e.what()).find("joint 2: K_int = 1e+300 is above 1e9") != std::string::npos);
+  }
+}

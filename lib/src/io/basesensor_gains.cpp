@@ -11,13 +11,18 @@ namespace loopsmith::io {
 
 namespace {
 
-// A gain's value at key: finite, positive (K_int may be 0: the torque loop off).
+// A gain's value at key: positive (K_int may be 0: the torque loop off) and at most kMaxGain, so
+// that the controller's products stay finite for any error and wrench it can meet.
+constexpr double kMaxGain = 1e9;
+
 double gain(const toml::table& t, std::string_view key, bool zero_ok, const std::string& source, int line,
             const std::string& where) {
   const double v = detail::get_number(t, key, source, line, where);
   if (!(zero_ok ? v >= 0.0 : v > 0.0))
     throw InputError(source, detail::line_of(*t.get(key)),
                      fmt::format("{}: {} = {} must be {}", where, key, v, zero_ok ? "zero or positive" : "positive"));
+  if (v > kMaxGain)
+    throw InputError(source, detail::line_of(*t.get(key)), fmt::format("{}: {} = {} is above 1e9", where, key, v));
   return v;
 }
 
