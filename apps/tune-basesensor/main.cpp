@@ -21,7 +21,7 @@ struct Options {
   std::vector<std::string> tasks;
   double stiction = 0.15, coulomb = 0.10;
   std::uint64_t seed = 1;
-  int evaluations = 150;
+  int evaluations = 150, grid = 7, pi_evaluations = 80, pi_grid = 10;
   bool json = false, quiet = false, no_gains = false;
   std::optional<double> require_improvement;
 };
@@ -47,6 +47,9 @@ int main(int argc, char** argv) {
         a.add_option("-g,--gains", o.gains_out, "write the tuned gains here")->capture_default_str();
         a.add_flag("--no-gains", o.no_gains, "do not write a gain file");
         a.add_option("--evaluations", o.evaluations, "Subplex evaluations for the base-sensor gains")->capture_default_str();
+        a.add_option("--grid", o.grid, "points a side of the screened start grid (P, I, g)")->capture_default_str();
+        a.add_option("--pi-evaluations", o.pi_evaluations, "Subplex evaluations for the searched PI")->capture_default_str();
+        a.add_option("--pi-grid", o.pi_grid, "points a side of the searched PI's start grid")->capture_default_str();
         a.add_option("--seed", o.seed, "seed of the base sensor's noise")->capture_default_str();
         a.add_flag("--json", o.json, "print one JSON document instead of the table");
         a.add_option("-o,--output", o.output, "write the table or JSON here instead of stdout");
@@ -59,8 +62,10 @@ int main(int argc, char** argv) {
           throw UsageError(fmt::format("--coulomb {} must be a fraction in (0, 1) of the torque capacity", o.coulomb));
         if (!(o.stiction >= o.coulomb && o.stiction < 1.0))
           throw UsageError(fmt::format("--stiction {} must be at least --coulomb ({}) and below 1", o.stiction, o.coulomb));
-        if (o.evaluations < 1 || o.evaluations > 100000)
-          throw UsageError(fmt::format("--evaluations {} must be in 1..100000", o.evaluations));
+        for (auto [flag, v] : {std::pair{"--evaluations", o.evaluations}, std::pair{"--pi-evaluations", o.pi_evaluations}})
+          if (v < 1 || v > 100000) throw UsageError(fmt::format("{} {} must be in 1..100000", flag, v));
+        for (auto [flag, v] : {std::pair{"--grid", o.grid}, std::pair{"--pi-grid", o.pi_grid}})
+          if (v < 1 || v > 50) throw UsageError(fmt::format("{} {} must be in 1..50", flag, v));
         if (!o.plant_name.empty() && o.plant_file.empty()) throw UsageError("--plant-name needs --plant");
         if (o.require_improvement && !(*o.require_improvement <= 1.0 && std::isfinite(*o.require_improvement)))
           throw UsageError("--require-improvement must be a fraction at most 1");
@@ -87,6 +92,9 @@ int main(int argc, char** argv) {
         }
         design::BaseSensorTuningOptions opt;
         opt.local_evaluations = o.evaluations;
+        opt.grid_points = o.grid;
+        opt.pi_search_evaluations = o.pi_evaluations;
+        opt.pi_grid_points = o.pi_grid;
         if (!o.tasks.empty()) {
           const auto all = sim::paper_tasks();
           opt.tasks.clear();

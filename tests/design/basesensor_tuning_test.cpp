@@ -1,6 +1,6 @@
 // Issue 7's acceptance on the bundled Titan II simulation (15 % stiction, 10 % Coulomb of
 // capacity): P + base sensor tuned by tune_base_sensor against the PI of the paper's 75 % rule
-// and against the searched PI. One tuning run (about 35 s) serves the cases of a process; the cases are
+// and against the searched PI. One tuning run (about 30 s) serves the sections of the case; the cases are
 // named "acceptance" so that the sanitizer pass, where it would take minutes, leaves them out
 // (scripts/test.sh); the library code they run is covered there by the sim and golden tests.
 //
@@ -43,34 +43,35 @@ TEST_CASE("acceptance: the 75 % rule finds the P loop's oscillation near its lin
   CHECK(sim::rest_motion(s, r.pi_rule.critical).moving_fraction > 0.5);
 }
 
-TEST_CASE("acceptance: P + base sensor beats the 75 %-rule PI on every task", "[design][acceptance]") {
+TEST_CASE("acceptance: P + base sensor against PI on the bundled Titan II", "[design][acceptance]") {
+  // One tuning run (the static above) for the three sections.
   const auto& r = tuned();
   REQUIRE(r.tasks.size() == 5);
-  CHECK(r.rest_ok);
-  CHECK(r.rest_moving_fraction <= 0.5);
-  for (const auto& t : r.tasks) {
-    INFO(t.name << ": PI " << t.pi.rms << ", P + base sensor " << t.bs.rms);
-    CHECK(t.bs.rms < t.pi.rms);
-    CHECK(t.improvement == Approx(1.0 - t.bs.rms / t.pi.rms));
+  SECTION("lower than the 75 %-rule PI on every task, by 30 % on the triangles, the sine and the circle") {
+    CHECK(r.rest_ok);
+    CHECK(r.rest_moving_fraction <= 0.5);
+    for (const auto& t : r.tasks) {
+      INFO(t.name << ": PI " << t.pi.rms << ", P + base sensor " << t.bs.rms);
+      CHECK(t.bs.rms < t.pi.rms);
+      CHECK(t.improvement == Approx(1.0 - t.bs.rms / t.pi.rms));
+    }
+    for (const char* name : {"triangle 1.5 deg", "triangle 0.5 deg", "sine 1 deg", "circle 15 mm"}) {
+      INFO(name);
+      CHECK(task(name).improvement >= 0.30);
+    }
+    // The same gains, run again, give the same figures (reproducible).
+    const auto again = sim::run_task(sim::FineMotionSetup{}, sim::paper_tasks()[0], r.gains);
+    CHECK(again.rms == task("triangle 1.5 deg").bs.rms);
   }
-  for (const char* name : {"triangle 1.5 deg", "triangle 0.5 deg", "sine 1 deg", "circle 15 mm"}) {
-    INFO(name);
-    CHECK(task(name).improvement >= 0.30);
+  SECTION("at least 50 % lower with the payload") {
+    const auto& t = task("sine 1 deg, 210 N payload");
+    INFO("improvement " << t.improvement);
+    CHECK(t.improvement >= 0.50);
   }
-  // The same gains, run again, give the same figures (reproducible).
-  const auto again = sim::run_task(sim::FineMotionSetup{}, sim::paper_tasks()[0], r.gains);
-  CHECK(again.rms == task("triangle 1.5 deg").bs.rms);
-}
-
-TEST_CASE("acceptance: at least 50 % lower with the payload", "[design][acceptance]") {
-  const auto& t = task("sine 1 deg, 210 N payload");
-  INFO("improvement " << t.improvement);
-  CHECK(t.improvement >= 0.50);
-}
-
-TEST_CASE("acceptance: P + base sensor no worse than the searched PI on any task", "[design][acceptance]") {
-  for (const auto& t : tuned().tasks) {
-    INFO(t.name << ": searched PI " << t.pi_searched.rms << ", P + base sensor " << t.bs.rms);
-    CHECK(t.bs.rms <= t.pi_searched.rms);
+  SECTION("no worse than the searched PI on any task") {
+    for (const auto& t : r.tasks) {
+      INFO(t.name << ": searched PI " << t.pi_searched.rms << ", P + base sensor " << t.bs.rms);
+      CHECK(t.bs.rms <= t.pi_searched.rms);
+    }
   }
 }
