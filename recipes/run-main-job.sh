@@ -11,7 +11,10 @@
 #      d = 1 mrad, the paper's eight stiction ratios) at 120 Hz, with the simulated true cycles;
 #   4. design-comp: Eq. 1 checked as it runs and a synthesized design beside it, and the gain
 #      file of the elbow joint written from Eq. 1;
-#   5. servo-run: that gain file run in simulation on each plant, a 5 deg step with friction.
+#   5. servo-run: that gain file run in simulation on each plant, a 5 deg step with friction;
+#   6. tune-basesensor: fine motion (seed 001): the bundled P + base-sensor gains evaluated on a
+#      Titan II built from the fitted plant 1, against PI by the paper's 75 % rule and a searched
+#      PI on the paper's tasks: at least 30 % lower RMS error on every task, at rest.
 # Ends with one summary table (every check, passed or FAILED) and writes report.html, one static
 # page with every table and chart. Exit status: non-zero when a check fails.
 set -uo pipefail
@@ -104,10 +107,17 @@ while IFS= read -r name; do
 done < <(sed -n 's/^name = "\(.*\)"/\1/p' "$plants")
 echo
 
+echo "== Fine motion: P + base sensor against PI on a Titan II built from the fitted plant 1 (tune-basesensor)"
+check tune-basesensor "P + base sensor >= 30 % below the rule PI, every task" \
+  "$bin/tune-basesensor" --plant "$plants" --plant-name "plant 1" --evaluate "$data/basesensor-gains.toml" \
+  --require-improvement 0.30 -o "$out/basesensor.txt"
+cat "$out/basesensor.txt"
+echo
+
 # ---- summary -------------------------------------------------------------------------------
 {
-  printf '%-14s  %-50s  %s\n' step check result
-  for c in "${checks[@]}"; do IFS='|' read -r s w r <<<"$c"; printf '%-14s  %-50s  %s\n' "$s" "$w" "$r"; done
+  printf '%-16s  %-53s  %s\n' step check result
+  for c in "${checks[@]}"; do IFS='|' read -r s w r <<<"$c"; printf '%-16s  %-53s  %s\n' "$s" "$w" "$r"; done
 } > "$out/summary.txt"
 echo "== Summary"
 cat "$out/summary.txt"
@@ -135,7 +145,8 @@ table { border-collapse: collapse; font-size: 0.9em; } td, th { border: 1px soli
 <h1>The elbow joint of the Titan II, from sweep logs to a running gain file</h1>
 <p>Seed 000 (joint servo design): the four plants of the elbow fitted from its swept-sine logs, the Eq. 1
 compensator checked on all of them, continuous and as it runs at 120 Hz, its friction limit cycles and
-drive bound, a synthesized design beside it, and the gain file run in simulation. Made by
+drive bound, a synthesized design beside it, and the gain file run in simulation; then seed 001's
+base-sensor fine-motion control evaluated on an arm built from the fitted plant. Made by
 <code>recipes/main-job.sh</code>.</p>
 <h2>Summary</h2>
 <table><tr><th>step</th><th>check</th><th>result</th></tr>
@@ -168,6 +179,10 @@ HTML
   echo "<h2>6. The gain file run on each plant (servo-run, simulation)</h2>"
   pre servo.txt
   for f in "$out"/run_plant*.svg; do [[ -f "$f" ]] && fig "$(basename "$f")" "Step response: $(basename "$f" .svg)"; done
+  echo "<h2>7. Fine motion: P + base sensor against PI (tune-basesensor, seed 001)</h2>"
+  echo "<p>The bundled base-sensor gains on a simulated Titan II whose joints are built from the fitted plant 1;"
+  echo "the paper's Tables 1-3 give 77 %, 54 % and 74 % (recipes/basesensor-tables.sh prints them side by side).</p>"
+  pre basesensor.txt
   echo "</body></html>"
 } > "$out/report.html.tmp" && mv "$out/report.html.tmp" "$out/report.html"
 
