@@ -4,43 +4,20 @@
 // under 60 s.
 #include <benchmark/benchmark.h>
 
-#include <cmath>
-
 #include "loopsmith/design/basesensor_tuning.hpp"
-#include "loopsmith/sim/titan_arm.hpp"
 
 using namespace loopsmith;
 
 namespace {
 
 void BM_titan_triangle_task_20s(benchmark::State& state) {
-  sim::TitanArmOptions o;
-  const Eigen::Vector3d q0(0.0, 0.5, -1.0);
-  const double amp = 1.5 * M_PI / 180.0;
-  for (auto _ : state) {
-    sim::TitanArm arm(o, q0);
-    std::array<double, 3> integral{};
-    double se = 0.0;
-    for (int k = 0; k < static_cast<int>(20.0 / o.control_period_s); ++k) {
-      const double ph = std::fmod(arm.time() * 0.1, 1.0);
-      const double tri = amp * (ph < 0.25 ? 4 * ph : ph < 0.75 ? 2 - 4 * ph : 4 * ph - 4);
-      const std::array<double, 3> qd{q0(0), q0(1), q0(2) + tri};
-      const auto q = arm.resolver();
-      std::array<double, 3> u{};
-      for (int i = 0; i < 3; ++i) {
-        const double e = qd[static_cast<std::size_t>(i)] - q[static_cast<std::size_t>(i)];
-        integral[static_cast<std::size_t>(i)] += e * o.control_period_s;
-        u[static_cast<std::size_t>(i)] = 20000.0 * e + 20000.0 * integral[static_cast<std::size_t>(i)];
-      }
-      arm.step(u);
-      se += std::pow(qd[2] - arm.q()(2), 2);
-    }
-    benchmark::DoNotOptimize(se);
-  }
+  const sim::FineMotionSetup s;
+  const auto task = sim::paper_tasks()[0];
+  for (auto _ : state) benchmark::DoNotOptimize(sim::run_task(s, task, sim::PiGains{20000.0, 20000.0}).rms);
 }
 BENCHMARK(BM_titan_triangle_task_20s)->Unit(benchmark::kMillisecond)->Repetitions(5)->ReportAggregatesOnly(true);
 
-// The same task through sim::run_task, P + base sensor (estimator and Eqs. 8-9 every period).
+// The same task, P + base sensor (estimator and Eqs. 8-9 every period).
 void BM_titan_basesensor_task_20s(benchmark::State& state) {
   const sim::FineMotionSetup s;
   const auto task = sim::paper_tasks()[0];

@@ -1,6 +1,6 @@
 // Issue 7's acceptance on the bundled Titan II simulation (15 % stiction, 10 % Coulomb of
 // capacity): P + base sensor tuned by tune_base_sensor against the PI of the paper's 75 % rule
-// and against the searched PI. One tuning run (about 30 s) serves the sections of the case; the cases are
+// and against the searched PI. One tuning run (about 17 s) serves the sections of the case; the cases are
 // named "acceptance" so that the sanitizer pass, where it would take minutes, leaves them out
 // (scripts/test.sh); the library code they run is covered there by the sim and golden tests.
 //

@@ -1,42 +1,61 @@
 #include "loopsmith/design/basesensor_tuning.hpp"
 
 #include <algorithm>
-#include <atomic>
 #include <cmath>
 #include <numeric>
-#include <thread>
 #include <type_traits>
 
 #include <fmt/format.h>
 #include <nlopt.hpp>
 
+#include "analysis/parallel.hpp"
+
 namespace loopsmith::design {
 
 namespace {
 
+// What every simulation of one tuning shares: the arm, the options, and each task's reference,
+// computed once (the circle's is half the cost of a run).
+struct Context {
+  const sim::FineMotionSetup& s;
+  const BaseSensorTuningOptions& o;
+  std::vector<std::vector<Eigen::Vector3d>> refs;
+  Context(const sim::FineMotionSetup& setup, const BaseSensorTuningOptions& options) : s(setup), o(options) {
+    for (const auto& t : o.tasks) refs.push_back(sim::task_reference(s, t));
+  }
+  template <class Gains>
+  sim::TaskRun run(std::size_t task, const Gains& g) const {
+    return sim::run_task(s, o.tasks[task], refs[task], g);
+  }
+};
+
 // Runs every task with gains g, the longest first, on the machine's cores.
 template <class Gains>
-std::vector<sim::TaskRun> run_all(const sim::FineMotionSetup& s, const std::vector<sim::FineMotionTask>& tasks,
-                                  const Gains& g) {
+std::vector<sim::TaskRun> run_all(const Context& c, const Gains& g) {
+  const auto& tasks = c.o.tasks;
   std::vector<sim::TaskRun> out(tasks.size());
   std::vector<std::size_t> order(tasks.size());
   std::iota(order.begin(), order.end(), std::size_t{0});
   std::stable_sort(order.begin(), order.end(),
                    [&](std::size_t a, std::size_t b) { return tasks[a].duration_s > tasks[b].duration_s; });
-  std::atomic<std::size_t> next{0};
-  const auto work = [&] {
-    for (std::size_t k; (k = next.fetch_add(1)) < order.size();) out[order[k]] = sim::run_task(s, tasks[order[k]], g);
-  };
-  const unsigned n = std::min<unsigned>(std::max(1u, std::thread::hardware_concurrency()),
-                                        static_cast<unsigned>(tasks.size()));
-  std::vector<std::thread> pool;
-  for (unsigned i = 1; i < n; ++i) pool.emplace_back(work);
-  work();
-  for (auto& t : pool) t.join();
+  analysis::detail::parallel_each(order.size(), [&](std::size_t k) { out[order[k]] = c.run(order[k], g); });
   return out;
 }
 
-sim::PiGains decode_pi(const double* x) { return {std::pow(10.0, x[0]), std::pow(10.0, x[1])}; }
+// The mean over the tasks of RMS error / the rule PI's: the objective.
+double mean_ratio(const std::vector<sim::TaskRun>& runs, const std::vector<double>& ref) {
+  double f = 0.0;
+  for (std::size_t i = 0; i < runs.size(); ++i) f += runs[i].rms / ref[i];
+  return runs.empty() ? 0.0 : f / static_cast<double>(runs.size());
+}
+
+// The optimizers' coordinates: log10 of the PI's gains, and of the base sensor's P, I, g.
+sim::PiGains decode_pi(const sim::FineMotionSetup&, const double* x) {
+  return {std::pow(10.0, x[0]), std::pow(10.0, x[1])};
+}
+sim::BaseSensorTuning decode_bs(const sim::FineMotionSetup& s, const double* x) {
+  return sim::from_loop(s, {std::pow(10.0, x[0]), std::pow(10.0, x[1]), std::pow(10.0, x[2])});
+}
 
 // The payloads the rest test is run with: none and each task's.
 std::vector<double> rest_payloads(const BaseSensorTuningOptions& o) {
@@ -68,10 +87,8 @@ double worst_rest(const sim::FineMotionSetup& s, const Gains& g, const BaseSenso
 // Raises gain(level) from `from` by factors of 1.25 until the joint oscillates at rest, then
 // bisects (log scale) the bracket to 1 %. Returns the level found, 0 when none up to `to`.
 template <class Make>
-double onset(const sim::FineMotionSetup& s, const BaseSensorTuningOptions& o, double from, double to, Make make,
-             int& tests) {
+double onset(const sim::FineMotionSetup& s, const BaseSensorTuningOptions& o, double from, double to, Make make) {
   const auto osc = [&](double level) {
-    ++tests;
     return sim::rest_motion(s, make(level), o.rest).moving_fraction > o.oscillation_moving_fraction;
   };
   double lo = from, hi = 0.0;
@@ -91,49 +108,43 @@ double onset(const sim::FineMotionSetup& s, const BaseSensorTuningOptions& o, do
   return hi;
 }
 
+// One search: the objective in the coordinates `decode` reads, and the best point seen.
+template <class Decode>
 struct Problem {
-  const sim::FineMotionSetup* s;
-  const BaseSensorTuningOptions* o;
-  std::vector<double> ref_rms;  // the rule PI's, per task
-  bool pi = false;              // tuning the searched PI (2 gains) or the base sensor (3)
+  const Context& c;
+  const std::vector<double>& ref;  // the rule PI's RMS, per task
+  Decode decode;
+  unsigned dims;
   int evaluations = 0;
   double best_f = 1e300;
   std::vector<double> best_x;
 
-  double score(const std::vector<sim::TaskRun>& runs) const {
-    double f = 0.0;
-    for (std::size_t i = 0; i < runs.size(); ++i) f += runs[i].rms / ref_rms[i];
-    return f / static_cast<double>(runs.size());
-  }
+  Problem(const Context& context, const std::vector<double>& rule_rms, Decode d, unsigned n)
+      : c(context), ref(rule_rms), decode(d), dims(n) {}
+
   double eval(const double* x) {
     ++evaluations;
-    double f = 0.0;
-    if (pi) {
-      const sim::PiGains g = decode_pi(x);
-      const double rest = worst_rest(*s, g, *o);
-      f = rest > o->oscillation_moving_fraction ? 10.0 + rest : score(run_all(*s, o->tasks, g));
-    } else {
-      const sim::BaseSensorTuning g =
-          sim::from_loop(*s, {std::pow(10.0, x[0]), std::pow(10.0, x[1]), std::pow(10.0, x[2])});
-      const double rest = worst_rest(*s, g, *o);
-      f = rest > o->oscillation_moving_fraction ? 10.0 + rest : score(run_all(*s, o->tasks, g));
-    }
+    const auto g = decode(c.s, x);
+    const double rest = worst_rest(c.s, g, c.o);
+    const double f = rest > c.o.oscillation_moving_fraction ? 10.0 + rest : mean_ratio(run_all(c, g), ref);
     if (f < best_f) {
       best_f = f;
-      best_x.assign(x, x + (pi ? 2 : 3));
+      best_x.assign(x, x + dims);
     }
     return f;
   }
+  static double objective(unsigned, const double* x, double*, void* data) {
+    return static_cast<Problem*>(data)->eval(x);
+  }
 };
 
-double objective_cb(unsigned, const double* x, double*, void* data) { return static_cast<Problem*>(data)->eval(x); }
-
-void subplex(Problem& pb, std::vector<double> x, const std::vector<double>& lo, const std::vector<double>& hi,
+template <class Decode>
+void subplex(Problem<Decode>& pb, std::vector<double> x, const std::vector<double>& lo, const std::vector<double>& hi,
              int evaluations) {
   nlopt::opt l(nlopt::LN_SBPLX, static_cast<unsigned>(x.size()));
   l.set_lower_bounds(lo);
   l.set_upper_bounds(hi);
-  l.set_min_objective(objective_cb, &pb);
+  l.set_min_objective(Problem<Decode>::objective, &pb);
   l.set_maxeval(evaluations);
   l.set_xtol_abs(1e-3);  // 0.2 % in a gain
   l.set_initial_step(std::vector<double>(x.size(), 0.3));
@@ -165,29 +176,22 @@ std::vector<std::vector<double>> grid(const std::vector<double>& lo, const std::
 // short tasks (a minute or less; all when none is), the points shared among the cores. Returns
 // the `keep` best that keep the joint at rest, best first.
 template <class Decode>
-std::vector<std::vector<double>> screen(const sim::FineMotionSetup& s, const BaseSensorTuningOptions& o,
-                                        const std::vector<double>& ref, const std::vector<std::vector<double>>& pts,
-                                        Decode decode, std::size_t keep) {
+std::vector<std::vector<double>> screen(const Context& c, const std::vector<double>& ref,
+                                        const std::vector<std::vector<double>>& pts, Decode decode, std::size_t keep) {
+  const auto& tasks = c.o.tasks;
   std::vector<std::size_t> short_tasks;
-  for (std::size_t i = 0; i < o.tasks.size(); ++i)
-    if (o.tasks[i].duration_s <= 60.0) short_tasks.push_back(i);
+  for (std::size_t i = 0; i < tasks.size(); ++i)
+    if (tasks[i].duration_s <= 60.0) short_tasks.push_back(i);
   if (short_tasks.empty())
-    for (std::size_t i = 0; i < o.tasks.size(); ++i) short_tasks.push_back(i);
+    for (std::size_t i = 0; i < tasks.size(); ++i) short_tasks.push_back(i);
   std::vector<double> score(pts.size(), 1e300);
-  std::atomic<std::size_t> next{0};
-  const auto work = [&] {
-    for (std::size_t k; (k = next.fetch_add(1)) < pts.size();) {
-      const auto g = decode(pts[k].data());
-      if (worst_rest(s, g, o) > o.oscillation_moving_fraction) continue;
-      double f = 0.0;
-      for (std::size_t i : short_tasks) f += sim::run_task(s, o.tasks[i], g).rms / ref[i];
-      score[k] = f / static_cast<double>(short_tasks.size());
-    }
-  };
-  std::vector<std::thread> pool;
-  for (unsigned i = 1; i < std::max(1u, std::thread::hardware_concurrency()); ++i) pool.emplace_back(work);
-  work();
-  for (auto& t : pool) t.join();
+  analysis::detail::parallel_each(pts.size(), [&](std::size_t k) {
+    const auto g = decode(c.s, pts[k].data());
+    if (worst_rest(c.s, g, c.o) > c.o.oscillation_moving_fraction) return;
+    double f = 0.0;
+    for (std::size_t i : short_tasks) f += c.run(i, g).rms / ref[i];
+    score[k] = f / static_cast<double>(short_tasks.size());
+  });
   std::vector<std::size_t> order(pts.size());
   std::iota(order.begin(), order.end(), std::size_t{0});
   std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return score[a] < score[b]; });
@@ -201,62 +205,78 @@ void say(const BaseSensorTuningOptions& o, const std::string& line) {
   if (o.progress) o.progress(line);
 }
 
-std::vector<double> rule_rms(const sim::FineMotionSetup& s, const BaseSensorTuningOptions& o, const PiRule& rule,
-                             std::vector<sim::TaskRun>& runs) {
-  runs = run_all(s, o.tasks, rule.gains);
+std::vector<double> rule_rms(const std::vector<sim::TaskRun>& runs) {
   std::vector<double> r;
   for (const auto& t : runs) r.push_back(std::max(t.rms, 1e-12));
   return r;
 }
 
-sim::PiGains search_pi(const sim::FineMotionSetup& s, const BaseSensorTuningOptions& o, const PiRule& rule,
-                       const std::vector<double>& ref, int& evaluations) {
-  Problem pb{&s, &o, ref, true, 0, 1e300, {}};
-  const std::vector<double> x0{std::log10(std::max(rule.gains.k_p, 1.0)), std::log10(std::max(rule.gains.k_i, 1.0))};
+sim::PiGains search_pi(const Context& c, const PiRule& rule, const std::vector<double>& ref, int& evaluations) {
+  Problem pb{c, ref, decode_pi, 2};
   const std::vector<double> lo{2.0, 0.0}, hi{7.0, 8.0};
-  std::vector<double> x = x0;
+  std::vector<double> x{std::log10(std::max(rule.gains.k_p, 1.0)), std::log10(std::max(rule.gains.k_i, 1.0))};
   for (std::size_t i = 0; i < 2; ++i) x[i] = std::clamp(x[i], lo[i], hi[i]);
   pb.eval(x.data());
   // And the best of a log grid over the box, screened (the rule's point need not be near the
   // best PI's).
-  for (const auto& x : screen(s, o, ref, grid(lo, hi, o.pi_grid_points), decode_pi, 3)) pb.eval(x.data());
-  subplex(pb, pb.best_x, lo, hi, o.pi_search_evaluations);
+  for (const auto& p : screen(c, ref, grid(lo, hi, c.o.pi_grid_points), decode_pi, 3)) pb.eval(p.data());
+  subplex(pb, pb.best_x, lo, hi, c.o.pi_search_evaluations);
   evaluations += pb.evaluations;
-  return {std::pow(10.0, pb.best_x[0]), std::pow(10.0, pb.best_x[1])};
+  return decode_pi(c.s, pb.best_x.data());
 }
 
-BaseSensorTuningResult report(const sim::FineMotionSetup& s, const BaseSensorTuningOptions& o, PiRule rule,
-                              const std::vector<sim::TaskRun>& pi_runs, const sim::PiGains& searched,
-                              const sim::BaseSensorTuning& g, int evaluations) {
+BaseSensorTuningResult report(const Context& c, PiRule rule, const std::vector<sim::TaskRun>& pi_runs,
+                              const sim::PiGains& searched, const sim::BaseSensorTuning& g, int evaluations) {
   BaseSensorTuningResult r;
   r.pi_rule = rule;
   r.pi_searched = searched;
   r.gains = g;
   r.evaluations = evaluations;
-  const auto ps = run_all(s, o.tasks, searched);
-  const auto bs = run_all(s, o.tasks, g);
-  double f = 0.0;
-  for (std::size_t i = 0; i < o.tasks.size(); ++i) {
-    TaskComparison c{o.tasks[i].name, o.tasks[i].unit, pi_runs[i], ps[i], bs[i], 0.0};
-    c.improvement = pi_runs[i].rms > 0.0 ? 1.0 - bs[i].rms / pi_runs[i].rms : 0.0;
-    f += bs[i].rms / std::max(pi_runs[i].rms, 1e-12);
-    r.tasks.push_back(std::move(c));
+  const auto ps = run_all(c, searched);
+  const auto bs = run_all(c, g);
+  for (std::size_t i = 0; i < c.o.tasks.size(); ++i) {
+    TaskComparison t{c.o.tasks[i].name, c.o.tasks[i].unit, pi_runs[i], ps[i], bs[i], 0.0};
+    t.improvement = pi_runs[i].rms > 0.0 ? 1.0 - bs[i].rms / pi_runs[i].rms : 0.0;
+    r.tasks.push_back(std::move(t));
   }
-  r.objective = o.tasks.empty() ? 0.0 : f / static_cast<double>(o.tasks.size());
-  r.rest_moving_fraction = worst_rest(s, g, o);
-  r.rest_ok = r.rest_moving_fraction <= o.oscillation_moving_fraction;
+  r.objective = mean_ratio(bs, rule_rms(pi_runs));
+  r.rest_moving_fraction = worst_rest(c.s, g, c.o);
+  r.rest_ok = r.rest_moving_fraction <= c.o.oscillation_moving_fraction;
   return r;
+}
+
+// The references both tune_base_sensor and evaluate_base_sensor report against: the rule's PI,
+// its runs, and the searched PI.
+struct PiReferences {
+  PiRule rule;
+  std::vector<sim::TaskRun> runs;
+  std::vector<double> rms;
+  sim::PiGains searched;
+  int evaluations = 0;
+};
+
+PiReferences pi_references(const Context& c) {
+  PiReferences p;
+  p.rule = pi_75_rule(c.s, c.o);
+  say(c.o, fmt::format("PI by the 75 % rule: k_p {:.4g} counts/rad, k_i {:.4g} counts/(rad s) (onset {:.4g}, {:.4g})",
+                       p.rule.gains.k_p, p.rule.gains.k_i, p.rule.critical.k_p, p.rule.critical.k_i));
+  p.runs = run_all(c, p.rule.gains);
+  p.rms = rule_rms(p.runs);
+  p.searched = search_pi(c, p.rule, p.rms, p.evaluations);
+  say(c.o, fmt::format("PI by search: k_p {:.4g}, k_i {:.4g} ({} evaluations)", p.searched.k_p, p.searched.k_i,
+                       p.evaluations));
+  return p;
 }
 
 }  // namespace
 
 PiRule pi_75_rule(const sim::FineMotionSetup& s, const BaseSensorTuningOptions& o) {
   PiRule r;
-  r.critical.k_p = onset(s, o, 100.0, 1e8, [](double kp) { return sim::PiGains{kp, 0.0}; }, r.rest_tests);
+  r.critical.k_p = onset(s, o, 100.0, 1e8, [](double kp) { return sim::PiGains{kp, 0.0}; });
   if (r.critical.k_p == 0.0) return r;
   r.gains.k_p = o.rule_fraction * r.critical.k_p;
   const double kp = r.gains.k_p;
-  r.critical.k_i = onset(s, o, 1.0, 1e8, [kp](double ki) { return sim::PiGains{kp, ki}; }, r.rest_tests);
+  r.critical.k_i = onset(s, o, 1.0, 1e8, [kp](double ki) { return sim::PiGains{kp, ki}; });
   if (r.critical.k_i == 0.0) return r;
   r.gains.k_i = o.rule_fraction * r.critical.k_i;
   r.found = true;
@@ -264,48 +284,34 @@ PiRule pi_75_rule(const sim::FineMotionSetup& s, const BaseSensorTuningOptions& 
 }
 
 BaseSensorTuningResult tune_base_sensor(const sim::FineMotionSetup& s, const BaseSensorTuningOptions& o) {
-  const PiRule rule = pi_75_rule(s, o);
-  say(o, fmt::format("PI by the 75 % rule: k_p {:.4g} counts/rad, k_i {:.4g} counts/(rad s) (onset {:.4g}, {:.4g})",
-                     rule.gains.k_p, rule.gains.k_i, rule.critical.k_p, rule.critical.k_i));
-  std::vector<sim::TaskRun> pi_runs;
-  const auto ref = rule_rms(s, o, rule, pi_runs);
-  int evaluations = 0;
-  const sim::PiGains searched = search_pi(s, o, rule, ref, evaluations);
-  say(o, fmt::format("PI by search: k_p {:.4g}, k_i {:.4g} ({} evaluations)", searched.k_p, searched.k_i, evaluations));
+  const Context c(s, o);
+  const PiReferences pi = pi_references(c);
 
-  Problem pb{&s, &o, ref, false, 0, 1e300, {}};
+  Problem pb{c, pi.rms, decode_bs, 3};
   const std::vector<double> lo{std::log10(o.lower.P), std::log10(o.lower.I), std::log10(o.lower.g)};
   const std::vector<double> hi{std::log10(o.upper.P), std::log10(o.upper.I), std::log10(o.upper.g)};
   // The start: the best few of a screened log grid over the box.
-  const auto decode = [&s](const double* x) {
-    return sim::from_loop(s, {std::pow(10.0, x[0]), std::pow(10.0, x[1]), std::pow(10.0, x[2])});
-  };
   const int n = std::max(1, o.grid_points);
-  for (const auto& x : screen(s, o, ref, grid(lo, hi, n), decode, 4)) pb.eval(x.data());
+  for (const auto& x : screen(c, pi.rms, grid(lo, hi, n), decode_bs, 4)) pb.eval(x.data());
   // And the searched PI with the least velocity feedback the bounds allow: with tau_est near
   // zero, as while stuck, Eq. 8 is then that PI, so that the search starts no worse than it.
   {
-    const double x[3] = {std::clamp(std::log10(searched.k_p), lo[0], hi[0]),
-                         std::clamp(std::log10(std::max(searched.k_i, 1e-300)), lo[1], hi[1]), lo[2]};
+    const double x[3] = {std::clamp(std::log10(pi.searched.k_p), lo[0], hi[0]),
+                         std::clamp(std::log10(std::max(pi.searched.k_i, 1e-300)), lo[1], hi[1]), lo[2]};
     pb.eval(x);
   }
   say(o, fmt::format("base sensor: grid of {} points screened, best start {:.4f}", n * n * n, pb.best_f));
   const int before = pb.evaluations;
   subplex(pb, pb.best_x, lo, hi, o.local_evaluations);
   say(o, fmt::format("base sensor: Subplex {} evaluations, objective {:.4f}", pb.evaluations - before, pb.best_f));
-  evaluations += pb.evaluations;
-  const sim::BaseSensorTuning g = decode(pb.best_x.data());
-  return report(s, o, rule, pi_runs, searched, g, evaluations);
+  return report(c, pi.rule, pi.runs, pi.searched, decode_bs(s, pb.best_x.data()), pi.evaluations + pb.evaluations);
 }
 
 BaseSensorTuningResult evaluate_base_sensor(const sim::FineMotionSetup& s, const sim::BaseSensorTuning& g,
                                             const BaseSensorTuningOptions& o) {
-  const PiRule rule = pi_75_rule(s, o);
-  std::vector<sim::TaskRun> pi_runs;
-  const auto ref = rule_rms(s, o, rule, pi_runs);
-  int evaluations = 0;
-  const sim::PiGains searched = search_pi(s, o, rule, ref, evaluations);
-  return report(s, o, rule, pi_runs, searched, g, evaluations);
+  const Context c(s, o);
+  const PiReferences pi = pi_references(c);
+  return report(c, pi.rule, pi.runs, pi.searched, g, pi.evaluations);
 }
 
 }  // namespace loopsmith::design

@@ -10,6 +10,9 @@ namespace {
 
 constexpr double kDeg = std::numbers::pi / 180.0;
 
+// K of the plant K / (a s^3 + b s^2 + s): the joint's velocity gain. Unit: [rad/(counts s)]
+double velocity_gain(const FineMotionSetup& s) { return s.arm.plant.num()[0] / s.arm.plant.den()[1]; }
+
 // Unit triangle wave: 0 at t = 0, rising to 1 at a quarter period.
 double triangle(double phase) {
   const double p = phase - std::floor(phase);
@@ -80,26 +83,23 @@ BsLoop make_loop(const FineMotionSetup& s, const BaseSensorTuning& g) {
 }
 
 template <class Gains>
-TaskRun run(const FineMotionSetup& s, const FineMotionTask& t, const Gains& g, bool keep) {
-  const auto ref = task_reference(s, t);
+TaskRun run(const FineMotionSetup& s, const FineMotionTask& t, const std::vector<Eigen::Vector3d>& ref,
+            const Gains& g) {
   TitanArm arm(arm_options(s, t.payload_n), s.q0);
   auto loop = make_loop(s, g);
   loop.start(arm.base_sensor());
   TaskRun r;
-  if (keep) r.error.reserve(ref.size());
   double sum = 0.0;
   const bool mm = t.shape == TaskShape::circle;
   for (const auto& qd : ref) {
     const std::array<double, 3> q = arm.resolver(), d{qd(0), qd(1), qd(2)};
     std::array<double, 3> u{};
     loop.step(d, q, arm.base_sensor(), u);
-    for (double v : u) r.peak_command_counts = std::max(r.peak_command_counts, std::abs(v));
     arm.step(u);
     // The error at the end of the period, against the reference of that instant's period.
     const double e = mm ? 1e3 * (arm.tool_point(qd) - arm.tool_point(arm.q())).norm() : (qd(2) - arm.q()(2)) / kDeg;
     sum += e * e;
     r.max = std::max(r.max, std::abs(e));
-    if (keep) r.error.push_back(e);
   }
   r.rms = std::sqrt(sum / static_cast<double>(ref.size()));
   return r;
@@ -157,10 +157,6 @@ Eigen::Vector3d reference_inertias(const FineMotionSetup& s) {
   return arm.arm().mass_matrix(s.arm.reference_posture).diagonal();
 }
 
-namespace {
-double velocity_gain(const FineMotionSetup& s) { return s.arm.plant.num()[0] / s.arm.plant.den()[1]; }
-}  // namespace
-
 BaseSensorTuning from_loop(const FineMotionSetup& s, const BaseSensorLoop& l) {
   const double K_int = l.g / (velocity_gain(s) * reference_inertias(s)(2));
   const double K_p = l.I / K_int;
@@ -210,11 +206,19 @@ std::vector<Eigen::Vector3d> task_reference(const FineMotionSetup& s, const Fine
   return ref;
 }
 
-TaskRun run_task(const FineMotionSetup& s, const FineMotionTask& t, const PiGains& g, bool keep_error) {
-  return run(s, t, g, keep_error);
+TaskRun run_task(const FineMotionSetup& s, const FineMotionTask& t, const std::vector<Eigen::Vector3d>& reference,
+                 const PiGains& g) {
+  return run(s, t, reference, g);
 }
-TaskRun run_task(const FineMotionSetup& s, const FineMotionTask& t, const BaseSensorTuning& g, bool keep_error) {
-  return run(s, t, g, keep_error);
+TaskRun run_task(const FineMotionSetup& s, const FineMotionTask& t, const std::vector<Eigen::Vector3d>& reference,
+                 const BaseSensorTuning& g) {
+  return run(s, t, reference, g);
+}
+TaskRun run_task(const FineMotionSetup& s, const FineMotionTask& t, const PiGains& g) {
+  return run(s, t, task_reference(s, t), g);
+}
+TaskRun run_task(const FineMotionSetup& s, const FineMotionTask& t, const BaseSensorTuning& g) {
+  return run(s, t, task_reference(s, t), g);
 }
 RestMotion rest_motion(const FineMotionSetup& s, const PiGains& g, const RestTest& r) { return rest(s, g, r); }
 RestMotion rest_motion(const FineMotionSetup& s, const BaseSensorTuning& g, const RestTest& r) { return rest(s, g, r); }

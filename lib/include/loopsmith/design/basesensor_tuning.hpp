@@ -51,7 +51,6 @@ struct PiRule {
   bool found = false;       ///< both levels found within 1e2..1e8
   sim::PiGains critical;    ///< the levels at which the joint starts to oscillate
   sim::PiGains gains;       ///< 75 % of them
-  int rest_tests = 0;
 };
 
 struct TaskComparison {

@@ -86,16 +86,20 @@ Eigen::Vector3d reference_inertias(const FineMotionSetup& s);
 struct TaskRun {
   double rms = 0.0;  ///< Unit: the task's (deg or mm)
   double max = 0.0;  ///< Unit: the task's
-  double peak_command_counts = 0.0;  ///< largest |u| any joint was sent. Unit: [counts]
-  std::vector<double> error;  ///< per period, when asked for. Unit: the task's
 };
 
 /// The reference, one sample per control period: q_d for the three joints. Unit: [rad]
 std::vector<Eigen::Vector3d> task_reference(const FineMotionSetup& s, const FineMotionTask& t);
 
-TaskRun run_task(const FineMotionSetup& s, const FineMotionTask& t, const PiGains& g, bool keep_error = false);
-TaskRun run_task(const FineMotionSetup& s, const FineMotionTask& t, const BaseSensorTuning& g,
-                 bool keep_error = false);
+/// Task t run under gains g from its reference (task_reference(s, t)), which a tuning computes
+/// once for its many runs of a task: the circle's inverse kinematics is half a run's cost.
+TaskRun run_task(const FineMotionSetup& s, const FineMotionTask& t, const std::vector<Eigen::Vector3d>& reference,
+                 const PiGains& g);
+TaskRun run_task(const FineMotionSetup& s, const FineMotionTask& t, const std::vector<Eigen::Vector3d>& reference,
+                 const BaseSensorTuning& g);
+/// The same, computing the reference.
+TaskRun run_task(const FineMotionSetup& s, const FineMotionTask& t, const PiGains& g);
+TaskRun run_task(const FineMotionSetup& s, const FineMotionTask& t, const BaseSensorTuning& g);
 
 /// At rest: a step of `step_rad` on joints 2 and 3, then held. The motion after `settle_s`
 /// (peak to peak of the true angles, largest joint) tells a joint that keeps oscillating from
