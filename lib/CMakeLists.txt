@@ -18,44 +18,50 @@ target_link_libraries(loopsmith_runtime PUBLIC Eigen3::Eigen PRIVATE $<BUILD_INT
 # loopsmith::core: everything offline.
 add_library(loopsmith_core
   src/error.cpp
-  src/lti/polynomial.cpp
-  src/lti/real_roots.cpp
-  src/lti/transfer_function.cpp
   src/lti/discrete_transfer_function.cpp
   src/lti/discretize.cpp
   src/lti/margins.cpp
+  src/lti/polynomial.cpp
+  src/lti/real_roots.cpp
+  src/lti/transfer_function.cpp
+  src/model/discrete_compensator.cpp
+  src/model/gains.cpp
+  src/model/log_table.cpp
+  src/model/nonlinearity.cpp
+  src/model/plant.cpp
+  src/model/plant_fit.cpp
   src/io/atomic_file.cpp
-  src/io/toml_util.cpp
-  src/io/plant_set.cpp
+  src/io/basesensor_gains.cpp
   src/io/compensator_file.cpp
-  src/io/svg.cpp
-  src/io/units.cpp
+  src/io/frf_csv.cpp
   src/io/gain_file.cpp
   src/io/log_csv.cpp
-  src/analysis/nichols.cpp
-  src/analysis/drive.cpp
-  src/analysis/qft.cpp
-  src/analysis/nonlinearity.cpp
-  src/analysis/limit_cycle.cpp
-  src/analysis/cycle_simulation.cpp
-  src/design/discrete_compensator.cpp
-  src/design/synthesis.cpp
-  src/design/basesensor_tuning.cpp
-  src/sim/joint_sim.cpp
-  src/sim/hydraulic_joint.cpp
-  src/sim/titan_arm.cpp
-  src/sim/fine_motion.cpp
-  src/io/nichols_report.cpp
-  src/io/drive_report.cpp
-  src/io/limit_cycle_report.cpp
+  src/io/nonlinearity_spec.cpp
+  src/io/plant_set.cpp
+  src/io/svg.cpp
+  src/io/toml_util.cpp
+  src/io/units.cpp
   src/ident/excitation.cpp
-  src/ident/rig_sim.cpp
-  src/ident/frf.cpp
   src/ident/fit.cpp
-  src/io/ident_report.cpp
-  src/io/run_log_report.cpp
-  src/io/basesensor_gains.cpp
-  src/io/basesensor_report.cpp
+  src/ident/frf.cpp
+  src/ident/rig_sim.cpp
+  src/sim/fine_motion.cpp
+  src/sim/hydraulic_joint.cpp
+  src/sim/joint_sim.cpp
+  src/sim/titan_arm.cpp
+  src/analysis/cycle_simulation.cpp
+  src/analysis/drive.cpp
+  src/analysis/limit_cycle.cpp
+  src/analysis/nichols.cpp
+  src/analysis/qft.cpp
+  src/design/basesensor_tuning.cpp
+  src/design/synthesis.cpp
+  src/report/basesensor_report.cpp
+  src/report/drive_report.cpp
+  src/report/ident_report.cpp
+  src/report/limit_cycle_report.cpp
+  src/report/nichols_report.cpp
+  src/report/run_report.cpp
 )
 add_library(loopsmith::core ALIAS loopsmith_core)
 set_target_properties(loopsmith_core PROPERTIES EXPORT_NAME core OUTPUT_NAME loopsmith_core

@@ -18,6 +18,7 @@
 #include "loopsmith/runtime/udp_io.hpp"
 #include "loopsmith/runtime/udp_packet.hpp"
 #include "loopsmith/sim/joint_sim.hpp"
+#include "loopsmith/model/plant.hpp"
 
 using namespace loopsmith;
 
@@ -38,7 +39,7 @@ int main(int argc, char** argv) {
   }
   try {
     const auto set = io::read_plant_set(plants);
-    const io::Plant* p = &set.plants.front();
+    const model::Plant* p = &set.plants.front();
     for (const auto& q : set.plants)
       if (q.name == name) p = &q;
     sim::JointSimOptions so;

@@ -11,7 +11,7 @@
 #include <optional>
 
 #include "common/tool.hpp"
-#include "loopsmith/design/discrete_compensator.hpp"
+#include "loopsmith/model/discrete_compensator.hpp"
 #include "loopsmith/design/synthesis.hpp"
 #include "loopsmith/error.hpp"
 #include "loopsmith/io/atomic_file.hpp"
@@ -19,6 +19,8 @@
 #include "loopsmith/io/gain_file.hpp"
 #include "loopsmith/io/plant_set.hpp"
 #include "loopsmith/io/units.hpp"
+#include "loopsmith/model/gains.hpp"
+#include "loopsmith/model/plant.hpp"
 
 namespace {
 
@@ -59,7 +61,7 @@ std::string fig(double v, const char* spec) {
 
 nlohmann::ordered_json jnum(double v) { return std::isfinite(v) ? nlohmann::ordered_json(v) : nlohmann::ordered_json(nullptr); }
 
-nlohmann::ordered_json design_json(const io::Compensator& c, const design::Evaluation& e) {
+nlohmann::ordered_json design_json(const model::Compensator& c, const design::Evaluation& e) {
   nlohmann::ordered_json j;
   j["name"] = c.name;
   j["gain"] = c.gain;
@@ -158,10 +160,10 @@ int main(int argc, char** argv) {
           for (const char* f : {"--zeros", "--poles", "--no-integral", "--seed", "--evaluations"})
             if (a.count(f) > 0) throw UsageError(fmt::format("--from takes a design as it is; {} is for synthesis", f));
         const auto objective = design::objective_from_string(o.objective);
-        design::DiscretizeOptions dopt;
-        dopt.method = design::discretization_from_string(o.discretization);
+        model::DiscretizeOptions dopt;
+        dopt.method = model::discretization_from_string(o.discretization);
         if (!o.prewarp.empty()) {
-          if (dopt.method != design::Discretization::kTustin) throw UsageError("--prewarp is for --discretization tustin");
+          if (dopt.method != model::Discretization::kTustin) throw UsageError("--prewarp is for --discretization tustin");
           if (o.prewarp == "auto") {
             dopt.auto_prewarp = true;
           } else {
@@ -175,15 +177,15 @@ int main(int argc, char** argv) {
           }
         }
 
-        const io::PlantSet set = io::read_plant_set(o.plant_file);
-        std::optional<io::Compensator> baseline;
+        const model::PlantSet set = io::read_plant_set(o.plant_file);
+        std::optional<model::Compensator> baseline;
         if (!o.baseline.empty()) {
           baseline = io::read_compensator(o.baseline);
           if (baseline->name.empty()) baseline->name = std::filesystem::path(o.baseline).stem().string();
         }
 
         // The design: given, or synthesized.
-        io::Compensator chosen;
+        model::Compensator chosen;
         design::Evaluation chosen_eval;
         bool synthesized = false;
         int evaluations = 0;
@@ -217,15 +219,15 @@ int main(int argc, char** argv) {
         if (baseline) base_eval = design::evaluate(*baseline, set.plants, specs, objective);
 
         // What the loop will run, and its figures.
-        std::optional<design::DiscreteCompensator> disc;
+        std::optional<model::DiscreteCompensator> disc;
         std::optional<design::Evaluation> run_eval;
-        design::DiscretizationError derr;
+        model::DiscretizationError derr;
         if (o.sample_rate_hz > 0.0) {
           const double T = 1.0 / o.sample_rate_hz;
-          disc = design::discretize(chosen, T, dopt);
-          const double dc = chosen.form == io::Compensator::Form::kPaper ? chosen.gain : chosen.tf.static_gain();
+          disc = model::discretize(chosen, T, dopt);
+          const double dc = chosen.form == model::Compensator::Form::kPaper ? chosen.gain : chosen.tf.static_gain();
           run_eval = design::evaluate(*disc, dc, set.plants, specs, objective);
-          derr = design::discretization_error(chosen, *disc, 1e-3, 0.2 * std::numbers::pi / T);
+          derr = model::discretization_error(chosen, *disc, 1e-3, 0.2 * std::numbers::pi / T);
         }
         const design::Evaluation& final_eval = run_eval ? *run_eval : chosen_eval;
         const bool pass = final_eval.feasible;
@@ -246,7 +248,7 @@ int main(int argc, char** argv) {
           if (baseline) j["baseline"] = design_json(*baseline, *base_eval);
           j["design"] = design_json(chosen, final_eval);
           if (disc) {
-            j["discrete"] = {{"method", design::to_string(disc->method)},
+            j["discrete"] = {{"method", model::to_string(disc->method)},
                              {"prewarp_rad_s", disc->prewarp_rad_s},
                              {"sections", disc->sections.size()},
                              {"max_gain_error_db", derr.max_gain_db},
@@ -271,7 +273,7 @@ int main(int argc, char** argv) {
                                specs.stiction_ratio);
           out += synthesized ? fmt::format("objective: {} ({} evaluations, seed {})\n\n", what, evaluations, o.seed)
                              : std::string("design given (--from)\n\n");
-          std::vector<std::pair<std::string, std::pair<const io::Compensator*, const design::Evaluation*>>> cols;
+          std::vector<std::pair<std::string, std::pair<const model::Compensator*, const design::Evaluation*>>> cols;
           if (baseline) cols.push_back({baseline->name + " (baseline)", {&*baseline, &*base_eval}});
           cols.push_back({synthesized ? std::string("synthesized") : chosen.name, {&chosen, &chosen_eval}});
           auto row = [&](const std::string& label, auto f) {
@@ -283,30 +285,30 @@ int main(int argc, char** argv) {
           for (const auto& c : cols) head += fmt::format("  {:<24}", c.first);
           out += head + "\n";
           auto pn = [](const design::Evaluation& e, std::size_t i) { return i < e.plants.size() ? e.plants[i].name : ""; };
-          row("gain [counts/rad]", [](const io::Compensator& c, const design::Evaluation&) { return fmt::format("{:.6g}", c.gain); });
-          row("zeros [rad/s]", [](const io::Compensator& c, const design::Evaluation&) { return list(c.zeros_rad_s); });
-          row("poles [rad/s]", [](const io::Compensator& c, const design::Evaluation&) { return list(c.poles_rad_s); });
-          row("ki [counts/(rad s)]", [](const io::Compensator& c, const design::Evaluation&) { return fmt::format("{:.6g}", c.ki); });
-          row("worst GM [dB]", [&](const io::Compensator&, const design::Evaluation& e) {
+          row("gain [counts/rad]", [](const model::Compensator& c, const design::Evaluation&) { return fmt::format("{:.6g}", c.gain); });
+          row("zeros [rad/s]", [](const model::Compensator& c, const design::Evaluation&) { return list(c.zeros_rad_s); });
+          row("poles [rad/s]", [](const model::Compensator& c, const design::Evaluation&) { return list(c.poles_rad_s); });
+          row("ki [counts/(rad s)]", [](const model::Compensator& c, const design::Evaluation&) { return fmt::format("{:.6g}", c.ki); });
+          row("worst GM [dB]", [&](const model::Compensator&, const design::Evaluation& e) {
             return fig(e.worst_gm_db, "{:.3f}") + " (" + pn(e, e.worst_gm_plant) + ")"; });
-          row("worst PM [deg]", [&](const io::Compensator&, const design::Evaluation& e) {
+          row("worst PM [deg]", [&](const model::Compensator&, const design::Evaluation& e) {
             return fig(e.worst_pm_deg, "{:.3f}") + " (" + pn(e, e.worst_pm_plant) + ")"; });
-          row("worst Ms [dB]", [&](const io::Compensator&, const design::Evaluation& e) {
+          row("worst Ms [dB]", [&](const model::Compensator&, const design::Evaluation& e) {
             return fig(e.worst_ms_db, "{:.3f}") + " (" + pn(e, e.worst_ms_plant) + ")"; });
-          row("min crossover [rad/s]", [&](const io::Compensator&, const design::Evaluation& e) {
+          row("min crossover [rad/s]", [&](const model::Compensator&, const design::Evaluation& e) {
             return fig(e.min_crossover_rad_s, "{:.5g}") + " (" + pn(e, e.min_crossover_plant) + ")"; });
-          row("max drive [counts]", [&](const io::Compensator&, const design::Evaluation& e) {
+          row("max drive [counts]", [&](const model::Compensator&, const design::Evaluation& e) {
             return fig(e.max_drive_counts, "{:.1f}") + " (" + pn(e, e.max_drive_plant) + ")"; });
           if (objective == design::Objective::kLimitCycle)
-            row("largest cycle [mrad]", [&](const io::Compensator&, const design::Evaluation& e) {
+            row("largest cycle [mrad]", [&](const model::Compensator&, const design::Evaluation& e) {
               return e.max_limit_cycle_rad > 0 ? fmt::format("{:.4f} ({})", e.max_limit_cycle_rad * 1e3, pn(e, e.max_limit_cycle_plant))
                                                : std::string("none");
             });
-          row("meets specs", [](const io::Compensator&, const design::Evaluation& e) { return std::string(e.feasible ? "yes" : "NO"); });
+          row("meets specs", [](const model::Compensator&, const design::Evaluation& e) { return std::string(e.feasible ? "yes" : "NO"); });
           if (!chosen_eval.feasible) out += fmt::format("\nbinding: {}\n", chosen_eval.binding);
           if (disc) {
             out += fmt::format("\nas it runs: {}{} at {:g} Hz, {} section(s){}; discretization error to {:.4g} rad/s: {:.3f} dB, {:.3f} deg\n",
-                               design::to_string(disc->method),
+                               model::to_string(disc->method),
                                disc->prewarp_rad_s > 0 ? fmt::format(" prewarped at {:.4g} rad/s", disc->prewarp_rad_s) : "",
                                o.sample_rate_hz, disc->sections.size(), disc->ki != 0.0 ? " + integral" : "",
                                derr.w_max_rad_s, derr.max_gain_db, derr.max_phase_deg);
@@ -326,9 +328,9 @@ int main(int argc, char** argv) {
 
         // The gain file, only for a design that passes (or --force).
         if (!o.output.empty() && (pass || o.force)) {
-          io::GainFile g;
+          model::GainFile g;
           if (o.update && std::filesystem::exists(o.output)) g = io::read_gain_file(o.output);
-          io::GainFileJoint j;
+          model::GainFileJoint j;
           j.name = o.joint;
           j.sample_rate_hz = o.sample_rate_hz;
           j.compensator = chosen;

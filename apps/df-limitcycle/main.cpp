@@ -9,14 +9,16 @@
 #include "loopsmith/analysis/cycle_simulation.hpp"
 #include "loopsmith/analysis/limit_cycle.hpp"
 #include "loopsmith/analysis/nichols.hpp"
-#include "loopsmith/analysis/nonlinearity.hpp"
+#include "loopsmith/model/nonlinearity.hpp"
 #include "loopsmith/error.hpp"
 #include "loopsmith/io/atomic_file.hpp"
 #include "loopsmith/io/compensator_file.hpp"
-#include "loopsmith/io/limit_cycle_report.hpp"
+#include "loopsmith/report/limit_cycle_report.hpp"
 #include "loopsmith/io/plant_set.hpp"
 #include "loopsmith/io/units.hpp"
 #include "loopsmith/lti/discretize.hpp"
+#include "loopsmith/io/nonlinearity_spec.hpp"
+#include "loopsmith/model/plant.hpp"
 
 namespace {
 struct Options {
@@ -80,28 +82,28 @@ int main(int argc, char** argv) {
           throw UsageError("--nonlinearity replaces the stick-slip family: drop --ratios and --coulomb-deflection");
         if (o.require_max_amplitude && !(*o.require_max_amplitude > 0.0))
           throw UsageError("--require-max-amplitude must be positive");
-        std::vector<std::unique_ptr<analysis::Nonlinearity>> elements;
+        std::vector<std::unique_ptr<model::Nonlinearity>> elements;
         std::vector<double> ratio_of;
         if (!o.nonlinearity.empty()) {
-          elements.push_back(analysis::parse_nonlinearity(o.nonlinearity, "--nonlinearity"));
+          elements.push_back(io::parse_nonlinearity(o.nonlinearity, "--nonlinearity"));
           ratio_of.push_back(0.0);
         } else {
           for (double r : o.ratios) {
-            elements.push_back(analysis::make_stick_slip(d, r));
+            elements.push_back(model::make_stick_slip(d, r));
             ratio_of.push_back(r);
           }
         }
-        std::vector<io::Plant> plants = io::read_plant_sets(o.plant_files);
-        const io::Compensator comp = io::read_compensator(o.compensator_file);
+        std::vector<model::Plant> plants = io::read_plant_sets(o.plant_files);
+        const model::Compensator comp = io::read_compensator(o.compensator_file);
         const double T = o.sample_rate_hz > 0.0 ? 1.0 / o.sample_rate_hz : 0.0;
 
-        std::vector<io::LimitCycleCase> cases;
-        std::vector<io::NicholsCurve> loops, critical;
+        std::vector<analysis::LimitCycleCase> cases;
+        std::vector<analysis::NicholsCurve> loops, critical;
         for (const auto& p : plants) {
           const auto L = analysis::make_loop(comp.tf, p.tf, T);
           const analysis::LoopShape shape(L.num, L.den, T);
           for (std::size_t i = 0; i < elements.size(); ++i) {
-            io::LimitCycleCase c;
+            analysis::LimitCycleCase c;
             c.plant = p.name;
             c.ratio = ratio_of[i];
             c.element = elements[i]->name();
@@ -122,7 +124,7 @@ int main(int argc, char** argv) {
             cases.push_back(std::move(c));
           }
           if (!o.svg.empty()) {
-            io::NicholsCurve nc{p.name, {}, {}};
+            analysis::NicholsCurve nc{p.name, {}, {}};
             for (double w : lti::log_grid(1e-3, T > 0 ? 0.999 * std::numbers::pi / T : 1e3, 800)) {
               const auto pt = shape.at(w);
               nc.phase_deg.push_back(pt.phase_deg);
@@ -133,12 +135,12 @@ int main(int argc, char** argv) {
         }
         if (!o.svg.empty()) {
           for (std::size_t i = 0; i < elements.size(); ++i) {
-            io::NicholsCurve cc{ratio_of[i] > 0 ? fmt::format("r={:g}", ratio_of[i]) : elements[i]->name(), {}, {}};
+            analysis::NicholsCurve cc{ratio_of[i] > 0 ? fmt::format("r={:g}", ratio_of[i]) : elements[i]->name(), {}, {}};
             const double a0 = elements[i]->threshold() > 0 ? elements[i]->threshold() * 1.0001 : 1e-6;
             double last = NAN;
             for (int k = 0; k < 300; ++k) {
               const double A = a0 * std::pow(1e3, k / 299.0);
-              const auto n = analysis::describing_function(*elements[i], A);
+              const auto n = model::describing_function(*elements[i], A);
               if (std::abs(n) == 0.0) continue;
               const auto c = -1.0 / n;
               double ph = std::arg(c) * 180.0 / std::numbers::pi;
@@ -150,12 +152,12 @@ int main(int argc, char** argv) {
             }
             critical.push_back(std::move(cc));
           }
-          io::write_file_atomically(o.svg, io::limit_cycle_svg(loops, critical, cases,
+          io::write_file_atomically(o.svg, report::limit_cycle_svg(loops, critical, cases,
                                                                 "Friction limit cycles: loops and -1/N(A), d = " +
                                                                     fmt::format("{:g} mrad", d * 1e3)));
         }
         const std::string text =
-            o.json ? io::limit_cycle_json(cases, o.sample_rate_hz) : io::limit_cycle_table(cases, o.exact, o.simulate);
+            o.json ? report::limit_cycle_json(cases, o.sample_rate_hz) : report::limit_cycle_table(cases, o.exact, o.simulate);
         app::emit(o.output, text);
         int fails = 0;
         if (o.require_max_amplitude)

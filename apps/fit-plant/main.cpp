@@ -9,9 +9,11 @@
 #include "loopsmith/ident/fit.hpp"
 #include "loopsmith/ident/frf.hpp"
 #include "loopsmith/io/atomic_file.hpp"
-#include "loopsmith/io/ident_report.hpp"
+#include "loopsmith/report/ident_report.hpp"
 #include "loopsmith/io/log_csv.hpp"
 #include "loopsmith/io/plant_set.hpp"
+#include "loopsmith/io/frf_csv.hpp"
+#include "loopsmith/model/plant.hpp"
 
 namespace {
 
@@ -20,7 +22,7 @@ using namespace loopsmith;
 struct Options {
   std::vector<std::string> inputs;
   std::vector<std::string> names;
-  ident::LogColumns columns;
+  model::LogColumns columns;
   ident::ModelStructure structure;
   std::string method = "auto";
   bool frequency_only = false;
@@ -34,32 +36,32 @@ struct Options {
   std::string output, svg;
 };
 
-std::string describe(const ident::PlantFit& f) {
+std::string describe(const model::PlantFit& f) {
   std::string s = fmt::format("num = [{:.8g}]", fmt::join(f.tf.num().descending(), ", "));
   s += fmt::format(", den = [{:.8g}]", fmt::join(f.tf.den().descending(), ", "));
   if (f.domain == "time") s += fmt::format(", bias = {:.6g} counts, y0 = {:.6g} rad", f.bias_counts, f.y0_rad);
   return s;
 }
 
-io::FittedPlant fit_one(const Options& o, const std::string& path, const std::string& name) {
+model::FittedPlant fit_one(const Options& o, const std::string& path, const std::string& name) {
   const std::string text = io::read_file(path);
   const auto table = io::parse_log_csv(text, path);
-  io::FittedPlant p;
+  model::FittedPlant p;
   p.name = name;
   p.source = path;
   ident::FitOptions fo;
   fo.structure = o.structure;
   fo.deadzone = o.deadzone;
   fo.max_iterations = o.max_iterations;
-  if (ident::is_frf_table(table, o.columns.input)) {
+  if (io::is_frf_table(table, o.columns.input)) {
     if (o.deadzone) throw UsageError(fmt::format("{}: --deadzone needs a log, not a frequency response", path));
-    p.frf = ident::parse_frf_csv(table, text);
+    p.frf = io::parse_frf_csv(table, text);
     p.sample_rate_hz = o.continuous ? 0.0 : o.sample_rate_hz > 0 ? o.sample_rate_hz : p.frf.sample_rate_hz;
     fo.sample_rate_hz = p.sample_rate_hz;
     p.fit = ident::fit_frequency_response(p.frf, fo);
     return p;
   }
-  const auto s = ident::load_signals(table, o.columns, o.dac_limit);
+  const auto s = io::load_signals(table, o.columns, o.dac_limit);
   p.clipped_fraction = s.clipped_fraction;
   if (s.clipped_fraction > 0.0)
     app::warn("fit-plant", fmt::format("{}: the command is at the DAC limit (|u| >= {:g} counts) for {:.2f} % of the log; "
@@ -123,9 +125,9 @@ int main(int argc, char** argv) {
           throw UsageError(fmt::format("--max-iterations {} must be in 1..100000", o.max_iterations));
         if (o.json && o.table) throw UsageError("--json and --table: choose one");
         if (!o.reference.empty() && !o.table) throw UsageError("--reference goes with --table");
-        std::vector<io::Plant> reference;
+        std::vector<model::Plant> reference;
         if (!o.reference.empty()) reference = io::read_plant_set(o.reference).plants;
-        std::vector<io::FittedPlant> fits;
+        std::vector<model::FittedPlant> fits;
         int code = app::kOk;
         for (std::size_t i = 0; i < o.inputs.size(); ++i) {
           const std::string name = o.names.empty() ? std::filesystem::path(o.inputs[i]).stem().string() : o.names[i];
@@ -138,10 +140,10 @@ int main(int argc, char** argv) {
           }
         }
         if (code != app::kOk) return code;  // nothing written
-        if (!o.svg.empty()) io::write_file_atomically(o.svg, io::fit_bode_svg(fits));
-        const std::string text = o.json    ? io::fitted_plants_json(fits)
-                                 : o.table ? io::fitted_plants_table(fits, o.reference.empty() ? nullptr : &reference)
-                                           : io::fitted_plants_toml(fits);
+        if (!o.svg.empty()) io::write_file_atomically(o.svg, report::fit_bode_svg(fits));
+        const std::string text = o.json    ? report::fitted_plants_json(fits)
+                                 : o.table ? report::fitted_plants_table(fits, o.reference.empty() ? nullptr : &reference)
+                                           : io::format_fitted_plant_set(fits);
         app::emit(o.output, text);
         return app::kOk;
       });

@@ -9,8 +9,9 @@
 #include "loopsmith/error.hpp"
 #include "loopsmith/io/atomic_file.hpp"
 #include "loopsmith/io/compensator_file.hpp"
-#include "loopsmith/io/nichols_report.hpp"
+#include "loopsmith/report/nichols_report.hpp"
 #include "loopsmith/io/plant_set.hpp"
+#include "loopsmith/model/plant.hpp"
 
 namespace {
 
@@ -63,8 +64,8 @@ int main(int argc, char** argv) {
         if (o.points < 2 || o.points > 1000000)
           throw UsageError(fmt::format("--points {} must be between 2 and 1000000", o.points));
 
-        std::vector<io::Plant> plants = io::read_plant_sets(o.plant_files);
-        std::optional<io::Compensator> comp;
+        std::vector<model::Plant> plants = io::read_plant_sets(o.plant_files);
+        std::optional<model::Compensator> comp;
         if (!o.compensator_file.empty()) comp = io::read_compensator(o.compensator_file);
 
         analysis::NicholsOptions opt;
@@ -75,13 +76,13 @@ int main(int argc, char** argv) {
         opt.points = o.points;
         const auto result = analysis::analyze_nichols(plants, comp ? &comp->tf : nullptr, opt);
 
-        const std::string text = o.json ? io::margins_json(result) : io::margins_table(result);
+        const std::string text = o.json ? report::margins_json(result) : report::margins_table(result);
         if (!o.svg.empty()) {
           std::string title = comp ? "Nichols chart: Gc P" : "Nichols chart: P";
           if (o.sample_rate_hz > 0) title += fmt::format(", sampled at {:g} Hz", o.sample_rate_hz);
-          io::write_file_atomically(o.svg, io::nichols_svg(result, title));
+          io::write_file_atomically(o.svg, report::nichols_svg(result, title));
         }
-        if (!o.csv.empty()) io::write_file_atomically(o.csv, io::nichols_csv(result));
+        if (!o.csv.empty()) io::write_file_atomically(o.csv, report::nichols_csv(result));
         app::emit(o.output, text);
 
         analysis::Requirements req{o.require_gm, o.require_pm, o.require_ms};

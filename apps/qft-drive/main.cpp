@@ -11,9 +11,10 @@
 #include "loopsmith/error.hpp"
 #include "loopsmith/io/atomic_file.hpp"
 #include "loopsmith/io/compensator_file.hpp"
-#include "loopsmith/io/drive_report.hpp"
+#include "loopsmith/report/drive_report.hpp"
 #include "loopsmith/io/plant_set.hpp"
 #include "loopsmith/io/units.hpp"
+#include "loopsmith/model/plant.hpp"
 
 namespace {
 
@@ -86,8 +87,8 @@ int main(int argc, char** argv) {
         d.w_max_rad_s = o.w_max;
         d.points = o.points;
 
-        std::vector<io::Plant> plants = io::read_plant_sets(o.plant_files);
-        const io::Compensator comp = io::read_compensator(o.compensator_file);
+        std::vector<model::Plant> plants = io::read_plant_sets(o.plant_files);
+        const model::Compensator comp = io::read_compensator(o.compensator_file);
         const auto drive = analysis::analyze_drive(plants, comp.tf, d);
 
         std::optional<analysis::QftResult> q;
@@ -108,22 +109,22 @@ int main(int argc, char** argv) {
           q = analysis::analyze_qft(plants, comp.tf, qo);
         }
 
-        std::string text = o.json ? io::drive_json(drive, q ? &*q : nullptr) : io::drive_table(drive);
-        if (q && !o.json && !q->checks.empty()) text += "\n" + io::qft_table(*q);
+        std::string text = o.json ? report::drive_json(drive, q ? &*q : nullptr) : report::drive_table(drive);
+        if (q && !o.json && !q->checks.empty()) text += "\n" + report::qft_table(*q);
         if (!o.svg.empty()) {
           std::string title = fmt::format("Drive signal bound: |Gc/(1+Gc P)| x {:.3g} deg", d.theta_max_rad * 57.29577951308232);
           if (o.sample_rate_hz > 0) title += fmt::format(", {:g} Hz", o.sample_rate_hz);
-          io::write_file_atomically(o.svg, io::drive_svg(drive, title));
+          io::write_file_atomically(o.svg, report::drive_svg(drive, title));
         }
         if (q && !o.qft_svg.empty()) {
-          const io::Plant& p0 = plants[q->options.nominal];
+          const model::Plant& p0 = plants[q->options.nominal];
           const analysis::LoopShape shape(lti::series(comp.tf, p0.tf).num(), lti::series(comp.tf, p0.tf).den(), 0.0);
           std::vector<std::pair<double, double>> curve;
           for (double w : lti::log_grid(1e-3, 1e3, 600)) {
             auto pt = shape.at(w);
             curve.emplace_back(pt.phase_deg, pt.gain_db);
           }
-          io::write_file_atomically(o.qft_svg, io::qft_svg(*q, curve, "QFT bounds and templates, nominal " + p0.name));
+          io::write_file_atomically(o.qft_svg, report::qft_svg(*q, curve, "QFT bounds and templates, nominal " + p0.name));
         }
         app::emit(o.output, text);
 

@@ -20,12 +20,14 @@
 #include "loopsmith/io/atomic_file.hpp"
 #include "loopsmith/io/gain_file.hpp"
 #include "loopsmith/io/log_csv.hpp"
-#include "loopsmith/io/run_log_report.hpp"
+#include "loopsmith/report/run_report.hpp"
 #include "loopsmith/io/plant_set.hpp"
 #include "loopsmith/io/units.hpp"
 #include "loopsmith/runtime/executive.hpp"
 #include "loopsmith/runtime/udp_io.hpp"
 #include "loopsmith/sim/joint_sim.hpp"
+#include "loopsmith/model/gains.hpp"
+#include "loopsmith/model/plant.hpp"
 
 namespace {
 
@@ -172,12 +174,12 @@ int main(int argc, char** argv) {
         if (!(o.stiction_ratio >= 1.0)) throw UsageError("--stiction-ratio must be at least 1");
         const double duration = io::parse_duration(o.duration, "--duration");
         if (!(duration > 0.0)) throw UsageError("--duration must be positive");
-        const io::GainFile g = io::read_gain_file(o.gains);
-        const io::GainFileJoint* j = o.joint.empty() ? &g.joints.front() : g.find(o.joint);
+        const model::GainFile g = io::read_gain_file(o.gains);
+        const model::GainFileJoint* j = o.joint.empty() ? &g.joints.front() : g.find(o.joint);
         if (!j) throw UsageError(fmt::format("--joint {:?}: no such joint in {}", o.joint, o.gains));
         if (o.io == "replay" && !o.plant_file.empty()) throw UsageError("--plant is for --io sim");
-        const io::PlantSet set = o.io == "sim" ? io::read_plant_set(o.plant_file) : io::parse_plant_set("[[plant]]\nnum = [1.0]\nden = [1.0, 0.0]\n", "(none)");
-        const io::Plant* plant = &set.plants.front();
+        const model::PlantSet set = o.io == "sim" ? io::read_plant_set(o.plant_file) : io::parse_plant_set("[[plant]]\nnum = [1.0]\nden = [1.0, 0.0]\n", "(none)");
+        const model::Plant* plant = &set.plants.front();
         if (!o.plant_name.empty()) {
           plant = nullptr;
           for (const auto& p : set.plants)
@@ -185,7 +187,7 @@ int main(int argc, char** argv) {
           if (!plant) throw UsageError(fmt::format("--plant-name {:?}: no such plant in {}", o.plant_name, o.plant_file));
         }
         runtime::Trajectory traj = parse_trajectory(o.trajectory);
-        std::optional<io::LogTable> replay_log;
+        std::optional<model::LogTable> replay_log;
         std::unique_ptr<ReplayIo> replay;
         double duration_override = -1.0;
         if (o.io == "replay") {
@@ -223,7 +225,7 @@ int main(int argc, char** argv) {
         runtime::JointIo& jio = udp      ? static_cast<runtime::JointIo&>(*udp)
                                 : replay ? static_cast<runtime::JointIo&>(*replay)
                                          : static_cast<runtime::JointIo&>(simio);
-        runtime::ServoComp servo(io::servo_config(*j));
+        runtime::ServoComp servo(model::servo_config(*j));
 
         if (o.realtime) {
           sched_param sp{};
@@ -251,11 +253,11 @@ int main(int argc, char** argv) {
             if (s == SIGINT || s == SIGTERM) stop.store(true);
             if (s == SIGHUP) {
               try {
-                const io::GainFile ng = io::read_gain_file(o.gains);
-                const io::GainFileJoint* nj = o.joint.empty() ? &ng.joints.front() : ng.find(o.joint);
+                const model::GainFile ng = io::read_gain_file(o.gains);
+                const model::GainFileJoint* nj = o.joint.empty() ? &ng.joints.front() : ng.find(o.joint);
                 if (!nj) throw Error("the joint is gone from the gain file");
                 if (nj->sample_rate_hz != j->sample_rate_hz) throw Error("the sample rate changed; restart to change it");
-                while (!mailbox.publish(io::servo_config(*nj))) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+                while (!mailbox.publish(model::servo_config(*nj))) std::this_thread::sleep_for(std::chrono::milliseconds(1));
                 app::warn(tool, "SIGHUP: gains reloaded");
               } catch (const std::exception& e) {
                 app::warn(tool, std::string("SIGHUP: reload refused, the running gains stay: ") + e.what());
@@ -317,7 +319,7 @@ int main(int argc, char** argv) {
             throw Error(fmt::format("{}: cannot write the log", o.log));
           }
           if (!o.svg.empty())
-            io::write_file_atomically(o.svg, io::run_log_svg(io::read_log_csv(o.log), "servo-run: " + o.trajectory));
+            io::write_file_atomically(o.svg, report::run_log_svg(io::read_log_csv(o.log), "servo-run: " + o.trajectory));
         }
         const std::size_t dropped = ring ? ring->dropped() : 0;
         std::string stats = fmt::format(

@@ -9,9 +9,11 @@
 #include "loopsmith/ident/frf.hpp"
 #include "loopsmith/ident/rig_sim.hpp"
 #include "loopsmith/io/atomic_file.hpp"
-#include "loopsmith/io/ident_report.hpp"
+#include "loopsmith/report/ident_report.hpp"
 #include "loopsmith/io/log_csv.hpp"
 #include "loopsmith/io/plant_set.hpp"
+#include "loopsmith/io/frf_csv.hpp"
+#include "loopsmith/model/plant.hpp"
 
 namespace {
 
@@ -41,7 +43,7 @@ struct SimOptions {
 
 struct AnalyzeOptions {
   std::string log;
-  ident::LogColumns columns;
+  model::LogColumns columns;
   std::string method = "auto";
   ident::SteppedSineAnalysisOptions stepped;
   ident::WelchOptions welch;
@@ -51,7 +53,7 @@ struct AnalyzeOptions {
 
 std::string csv_number(double v) { return fmt::format("{:.10g}", v); }
 
-io::Plant pick_plant(const std::string& file, const std::string& name) {
+model::Plant pick_plant(const std::string& file, const std::string& name) {
   const auto set = io::read_plant_set(file);
   if (set.plants.empty()) throw InputError(file, 0, "no [[plant]] in the plant set");
   if (name.empty()) return set.plants.front();
@@ -86,7 +88,7 @@ int run_plan(PlanOptions& o, const std::string& made_by) {
     s.w_max_rad_s = o.w_max;
     s.amplitude_counts = o.amplitude;
     s.limit_counts = limit;
-    io::Plant plant;
+    model::Plant plant;
     const lti::TransferFunction* model = nullptr;
     if (!o.plant_file.empty()) {
       plant = pick_plant(o.plant_file, o.plant_name);
@@ -132,9 +134,9 @@ int run_sim(SimOptions& o, const std::string& made_by) {
   app::check_sample_rate(o.sample_rate_hz);
   if (!(o.resolver_counts >= 0.0 && std::isfinite(o.resolver_counts)))
     throw UsageError(fmt::format("--resolver-counts {} must not be negative (0: no quantization)", o.resolver_counts));
-  const io::Plant plant = pick_plant(o.plant_file, o.plant_name);
+  const model::Plant plant = pick_plant(o.plant_file, o.plant_name);
   const auto table = io::read_log_csv(o.excitation);
-  const double T = ident::check_uniform_time(table, "t");
+  const double T = io::check_uniform_time(table, "t");
   auto& rig = o.rig;
   rig.sample_rate_hz = o.sample_rate_hz > 0 ? o.sample_rate_hz : 1.0 / T;
   rig.resolver_quantum_rad = o.resolver_counts > 0 ? 2.0 * M_PI / o.resolver_counts : 0.0;
@@ -164,25 +166,25 @@ int run_sim(SimOptions& o, const std::string& made_by) {
 
 int run_analyze(AnalyzeOptions& o) {
   const auto table = io::read_log_csv(o.log);
-  const auto s = ident::load_signals(table, o.columns, o.dac_limit);
+  const auto s = io::load_signals(table, o.columns, o.dac_limit);
   if (s.clipped_fraction > 0.0)
     app::warn("sweep", fmt::format("{}: the command is at the DAC limit (|u| >= {:g} counts) for {:.2f} % of the log",
                                    o.log, o.dac_limit, 100.0 * s.clipped_fraction));
   std::string method = o.method;
   if (method == "auto") method = ident::looks_stepped(s, o.stepped) ? "stepped" : "welch";
-  ident::FrequencyResponse f;
+  model::FrequencyResponse f;
   if (method == "stepped")
     f = ident::analyze_stepped_sine(s, o.stepped);
   else if (method == "welch")
     f = ident::analyze_welch(s, o.welch);
   else
     throw UsageError(fmt::format("--method {}: use auto, stepped or welch", o.method));
-  if (!o.svg.empty()) io::write_file_atomically(o.svg, io::frf_bode_svg({f}, "sweep analyze: " + f.method + " estimate"));
-  app::emit(o.output, ident::format_frf_csv(f));
+  if (!o.svg.empty()) io::write_file_atomically(o.svg, report::frf_bode_svg({f}, "sweep analyze: " + f.method + " estimate"));
+  app::emit(o.output, io::format_frf_csv(f));
   return app::kOk;
 }
 
-void add_columns(CLI::App* a, ident::LogColumns& c) {
+void add_columns(CLI::App* a, model::LogColumns& c) {
   a->add_option("--time-col", c.time, "time column [s]")->capture_default_str();
   a->add_option("--input-col", c.input, "command column [counts]")->capture_default_str();
   a->add_option("--output-col", c.output, "position column [rad]")->capture_default_str();

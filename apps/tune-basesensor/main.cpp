@@ -11,9 +11,10 @@
 #include "loopsmith/error.hpp"
 #include "loopsmith/io/atomic_file.hpp"
 #include "loopsmith/io/basesensor_gains.hpp"
-#include "loopsmith/io/basesensor_report.hpp"
+#include "loopsmith/report/basesensor_report.hpp"
 #include "loopsmith/io/plant_set.hpp"
 #include "loopsmith/sim/hydraulic_joint.hpp"
+#include "loopsmith/model/plant.hpp"
 
 namespace {
 struct Options {
@@ -75,8 +76,8 @@ int main(int argc, char** argv) {
         setup.arm.stiction_fraction = o.stiction;
         setup.arm.coulomb_fraction = o.coulomb;
         if (!o.plant_file.empty()) {
-          const io::PlantSet set = io::read_plant_set(o.plant_file);
-          const io::Plant* chosen = nullptr;
+          const model::PlantSet set = io::read_plant_set(o.plant_file);
+          const model::Plant* chosen = nullptr;
           for (const auto& p : set.plants)
             if (o.plant_name.empty() || p.name == o.plant_name) {
               chosen = &p;
@@ -110,7 +111,7 @@ int main(int argc, char** argv) {
         if (!o.quiet && isatty(STDERR_FILENO))
           opt.progress = [&tool](const std::string& line) { app::warn(tool, line); };
 
-        std::optional<io::BaseSensorGainFile> given;
+        std::optional<model::BaseSensorGainFile> given;
         if (!o.evaluate.empty()) {
           given = io::read_basesensor_gains(o.evaluate);
           if (std::abs(given->sample_time_s - setup.arm.control_period_s) > 1e-12)
@@ -124,7 +125,7 @@ int main(int argc, char** argv) {
           app::warn(tool, "the PI never oscillated at rest up to 1e8: no 75 % rule reference");
           return app::kNumerical;
         }
-        io::BaseSensorGainFile out;
+        model::BaseSensorGainFile out;
         out.sample_time_s = setup.arm.control_period_s;
         out.tuning = r.gains;
         out.joints = sim::joint_gains(setup, r.gains);
@@ -132,7 +133,7 @@ int main(int argc, char** argv) {
           app::warn(tool, "no gains in the bounds keep the joint from oscillating at rest; nothing written");
           return app::kNumerical;
         }
-        app::emit(o.output, o.json ? io::format_basesensor_json(r, out.joints) : io::format_basesensor_table(r));
+        app::emit(o.output, o.json ? report::format_basesensor_json(r, out.joints) : report::format_basesensor_table(r));
         if (!given && !o.no_gains) io::write_file_atomically(o.gains_out, io::format_basesensor_gains(out));
         int status = app::kOk;
         if (given && !r.rest_ok) {

@@ -7,6 +7,7 @@
 
 #include "loopsmith/analysis/qft.hpp"
 #include "loopsmith/io/compensator_file.hpp"
+#include "loopsmith/io/plant_set.hpp"
 #include "test_util.hpp"
 
 using namespace loopsmith;

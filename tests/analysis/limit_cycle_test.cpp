@@ -7,13 +7,15 @@
 #include "loopsmith/analysis/cycle_simulation.hpp"
 #include "loopsmith/io/compensator_file.hpp"
 #include "loopsmith/io/plant_set.hpp"
+#include "loopsmith/model/nonlinearity.hpp"
+#include "loopsmith/model/plant.hpp"
 #include "test_util.hpp"
 
 using namespace loopsmith;
 
 namespace {
-io::PlantSet table1() { return io::read_plant_set(test::data_path("titan2/elbow_plants.toml")); }
-io::Compensator eq1() { return io::read_compensator(test::data_path("titan2/eq1_compensator.toml")); }
+model::PlantSet table1() { return io::read_plant_set(test::data_path("titan2/elbow_plants.toml")); }
+model::Compensator eq1() { return io::read_compensator(test::data_path("titan2/eq1_compensator.toml")); }
 analysis::LoopFunction third(double K) {
   // K / (s (s + 1)(s + 2)): the classic relay / saturation example, phase -180 at sqrt(2), |L| = K/6 there.
   return {lti::Polynomial{K}, lti::Polynomial{1.0, 3.0, 2.0, 0.0}, 0.0};
@@ -22,12 +24,12 @@ analysis::LoopFunction third(double K) {
 
 TEST_CASE("limit cycles: the reference cycles of plant 1 with Eq. 1, d = 1 mrad") {
   const auto L = analysis::make_loop(eq1().tf, table1().plants[0].tf, 0.0);
-  const auto r1 = analysis::find_limit_cycles(*analysis::make_stick_slip(0.001, 1.0), L, {});
+  const auto r1 = analysis::find_limit_cycles(*model::make_stick_slip(0.001, 1.0), L, {});
   REQUIRE(r1.cycles.size() == 1);
   CHECK(r1.cycles[0].stable);
   CHECK(r1.cycles[0].amplitude_rad == Approx(1.149e-3).epsilon(5e-4));
   CHECK(r1.cycles[0].w_rad_s == Approx(0.313).epsilon(2e-3));  // given to three digits
-  const auto r10 = analysis::find_limit_cycles(*analysis::make_stick_slip(0.001, 10.0), L, {});
+  const auto r10 = analysis::find_limit_cycles(*model::make_stick_slip(0.001, 10.0), L, {});
   REQUIRE(r10.cycles.size() == 1);
   CHECK(r10.cycles[0].stable);
   CHECK(r10.cycles[0].amplitude_rad == Approx(5.585e-3).epsilon(2e-4));
@@ -41,11 +43,11 @@ TEST_CASE("limit cycles: every cycle of the Fig. 8 family solves 1 + N L = 0 to 
     for (const auto& p : set.plants) {
       const auto L = analysis::make_loop(c.tf, p.tf, T);
       for (double r : {1.0, 1.1, 1.25, 1.5, 2.0, 3.0, 5.0, 10.0}) {
-        const auto e = analysis::make_stick_slip(0.001, r);
+        const auto e = model::make_stick_slip(0.001, r);
         const auto res = analysis::find_limit_cycles(*e, L, {});
         REQUIRE_FALSE(res.cycles.empty());
         for (const auto& y : res.cycles) {
-          CHECK(std::abs(1.0 + analysis::describing_function(*e, y.amplitude_rad) * L.at(y.w_rad_s)) < 1e-12);
+          CHECK(std::abs(1.0 + model::describing_function(*e, y.amplitude_rad) * L.at(y.w_rad_s)) < 1e-12);
           CHECK(y.joint_amplitude_rad == Approx(y.amplitude_rad - 0.001));
         }
         // Larger stiction, larger cycle (the paper's reading of Fig. 8).
@@ -56,25 +58,25 @@ TEST_CASE("limit cycles: every cycle of the Fig. 8 family solves 1 + N L = 0 to 
 
 TEST_CASE("limit cycles: Loeb's criterion on the textbook cases") {
   // Relay M = 1 around K/(s(s+1)(s+2)), K = 3: N(A) = 4/(pi A) = 6/K at w = sqrt(2), a stable cycle.
-  const auto relay = analysis::find_limit_cycles(*analysis::make_relay(1.0), third(3.0), {});
+  const auto relay = analysis::find_limit_cycles(*model::make_relay(1.0), third(3.0), {});
   REQUIRE(relay.cycles.size() == 1);
   CHECK(relay.cycles[0].w_rad_s == Approx(std::sqrt(2.0)).epsilon(1e-10));
   CHECK(relay.cycles[0].amplitude_rad == Approx(4.0 * 3.0 / (6.0 * std::numbers::pi)).epsilon(1e-10));
   CHECK(relay.cycles[0].stable);
   // Saturation around a loop that is unstable when linear (K = 60 > 6): a stable cycle where N(A) = 0.1.
-  const auto sat = analysis::find_limit_cycles(*analysis::make_saturation(1.0), third(60.0), {});
+  const auto sat = analysis::find_limit_cycles(*model::make_saturation(1.0), third(60.0), {});
   REQUIRE(sat.cycles.size() == 1);
   CHECK(sat.cycles[0].stable);
-  CHECK(std::abs(analysis::describing_function(*analysis::make_saturation(1.0), sat.cycles[0].amplitude_rad) - 0.1) < 1e-10);
+  CHECK(std::abs(model::describing_function(*model::make_saturation(1.0), sat.cycles[0].amplitude_rad) - 0.1) < 1e-10);
   // Deadzone around the same loop: N grows with A, so the cycle where N = 0.1 is unstable.
-  const auto dz = analysis::find_limit_cycles(*analysis::make_deadzone(1.0), third(60.0), {});
+  const auto dz = analysis::find_limit_cycles(*model::make_deadzone(1.0), third(60.0), {});
   REQUIRE(dz.cycles.size() == 1);
   CHECK_FALSE(dz.cycles[0].stable);
 }
 
 TEST_CASE("limit cycles: no crossing is reported with the closest approach") {
   // Saturation (N <= 1) around a loop stable with 6 dB of gain margin never meets -1/N.
-  const auto r = analysis::find_limit_cycles(*analysis::make_saturation(1.0), third(3.0), {});
+  const auto r = analysis::find_limit_cycles(*model::make_saturation(1.0), third(3.0), {});
   CHECK(r.cycles.empty());
   CHECK(r.closest_approach_db == Approx(-20.0 * std::log10(2.0)).margin(0.05));  // -6 dB at -180 deg
   CHECK(r.closest_w_rad_s == Approx(std::sqrt(2.0)).epsilon(0.01));
@@ -88,7 +90,7 @@ TEST_CASE("limit cycles: the exact orbit and the simulation agree; the predictio
   for (const auto& p : set.plants) {
     const auto L = analysis::make_loop(c.tf, p.tf, T);
     for (double r : {1.5, 3.0, 10.0}) {
-      const auto e = analysis::make_stick_slip(0.001, r);
+      const auto e = model::make_stick_slip(0.001, r);
       const auto res = analysis::find_limit_cycles(*e, L, {});
       REQUIRE(res.cycles.size() == 1);
       const auto& df = res.cycles[0];
@@ -113,7 +115,7 @@ TEST_CASE("limit cycles: with backlash the true cycle is smaller and a third slo
   const auto set = table1();
   const auto c = eq1();
   const auto L = analysis::make_loop(c.tf, set.plants[0].tf, 1.0 / 120.0);
-  const auto e = analysis::make_backlash(0.001);
+  const auto e = model::make_backlash(0.001);
   const auto df = analysis::find_limit_cycles(*e, L, {}).cycles.at(0);
   const auto sim = analysis::simulate_cycle(c, set.plants[0].tf, *e, df, {});
   REQUIRE(sim.found);

@@ -5,8 +5,9 @@
 #include <numbers>
 
 #include "loopsmith/io/compensator_file.hpp"
-#include "loopsmith/io/nichols_report.hpp"
+#include "loopsmith/report/nichols_report.hpp"
 #include "loopsmith/lti/discretize.hpp"
+#include "loopsmith/io/plant_set.hpp"
 #include "test_util.hpp"
 
 using namespace loopsmith;
@@ -63,7 +64,7 @@ TEST_CASE("nichols: requirements name the failing plants") {
 TEST_CASE("nichols: JSON writes an infinite margin as null") {
   const auto set = io::parse_plant_set("[[plant]]\nname = \"lag\"\nnum = [0.5]\nden = [1.0, 1.0]\n", "x.toml");
   const auto r = analysis::analyze_nichols(set.plants, nullptr, {});
-  const std::string j = io::margins_json(r);
+  const std::string j = report::margins_json(r);
   CHECK_THAT(j, Catch::Contains("\"gain_margin_db\": null"));
   CHECK_THAT(j, Catch::Contains("\"phase_margin_deg\": null"));
   CHECK_THAT(j, Catch::Contains("\"closed_loop_stable\": true"));

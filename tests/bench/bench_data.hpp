@@ -8,8 +8,8 @@
 
 namespace loopsmith::bench {
 
-inline io::Compensator eq1() {
-  io::Compensator c;
+inline model::Compensator eq1() {
+  model::Compensator c;
   c.name = "Eq. 1";
   c.gain = 10000.0;
   c.zeros_rad_s = {0.2};

@@ -8,9 +8,10 @@
 #include <random>
 
 #include "loopsmith/analysis/drive.hpp"
-#include "loopsmith/design/discrete_compensator.hpp"
+#include "loopsmith/model/discrete_compensator.hpp"
 #include "loopsmith/design/synthesis.hpp"
 #include "loopsmith/io/plant_set.hpp"
+#include "loopsmith/model/plant.hpp"
 
 using namespace loopsmith;
 using bench::eq1;
@@ -19,10 +20,10 @@ using bench::table1;
 namespace {
 
 
-std::vector<io::Plant> plants(std::size_t n) {
+std::vector<model::Plant> plants(std::size_t n) {
   std::mt19937 rng(1);
   std::uniform_real_distribution<double> u(0.5, 1.5);
-  std::vector<io::Plant> v(n);
+  std::vector<model::Plant> v(n);
   for (auto& p : v) p.tf = {lti::Polynomial{0.0005311 * u(rng)}, lti::Polynomial{0.0007501 * u(rng), 0.01935 * u(rng), 1.0, 0.0}};
   return v;
 }
@@ -42,7 +43,7 @@ void BM_drive_peak_one(benchmark::State& state) {
 BENCHMARK(BM_drive_peak_one)->Unit(benchmark::kMicrosecond)->Repetitions(5)->ReportAggregatesOnly(true);
 
 void BM_synthesize_table1_120hz(benchmark::State& state) {
-  const std::vector<io::Plant> t1 = {
+  const std::vector<model::Plant> t1 = {
       {"1", {lti::Polynomial{0.0005311}, lti::Polynomial{0.0007501, 0.01935, 1.0, 0.0}}, {}, 0},
       {"2", {lti::Polynomial{0.0006001}, lti::Polynomial{0.0007029, 0.007587, 1.0, 0.0}}, {}, 0},
       {"3", {lti::Polynomial{0.0004086}, lti::Polynomial{0.0006057, 0.02369, 1.0, 0.0}}, {}, 0},
@@ -56,7 +57,7 @@ BENCHMARK(BM_synthesize_table1_120hz)->Unit(benchmark::kMillisecond)->Repetition
 
 void BM_discretize_eq1(benchmark::State& state) {
   const auto c = eq1();
-  for (auto _ : state) benchmark::DoNotOptimize(design::discretize(c, 1.0 / 120.0, {}));
+  for (auto _ : state) benchmark::DoNotOptimize(model::discretize(c, 1.0 / 120.0, {}));
 }
 BENCHMARK(BM_discretize_eq1)->Unit(benchmark::kMicrosecond)->Repetitions(5)->ReportAggregatesOnly(true);
 

@@ -49,9 +49,9 @@ const std::string& sweep_csv() {
   return text;
 }
 
-ident::PlantFit fit_all(const std::string& text, bool time_domain) {
+model::PlantFit fit_all(const std::string& text, bool time_domain) {
   const auto table = io::parse_log_csv(text, "log.csv");
-  const auto s = ident::load_signals(table, {});
+  const auto s = io::load_signals(table, {});
   ident::FitOptions o;
   o.sample_rate_hz = 1.0 / s.sample_time_s;
   auto f = ident::fit_frequency_response(ident::analyze_stepped_sine(s), o);
@@ -89,7 +89,7 @@ BENCHMARK(BM_fit_two_minute_120hz_sweep_whole_chain)->Unit(benchmark::kMilliseco
 
 void BM_fit_two_minute_120hz_sweep_time_domain_only(benchmark::State& state) {
   const auto table = io::parse_log_csv(sweep_csv(), "log.csv");
-  const auto s = ident::load_signals(table, {});
+  const auto s = io::load_signals(table, {});
   ident::FitOptions o;
   o.sample_rate_hz = 1.0 / s.sample_time_s;
   const auto start = ident::fit_frequency_response(ident::analyze_stepped_sine(s), o);

@@ -6,6 +6,7 @@
 
 #include "loopsmith/analysis/cycle_simulation.hpp"
 #include "loopsmith/analysis/limit_cycle.hpp"
+#include "loopsmith/model/nonlinearity.hpp"
 
 using namespace loopsmith;
 using bench::eq1;
@@ -23,7 +24,7 @@ void BM_family_df(benchmark::State& state) {
   for (auto _ : state)
     for (const auto& p : ps) {
       const auto L = analysis::make_loop(c.tf, p, 0.0);
-      for (double r : kRatios) benchmark::DoNotOptimize(analysis::find_limit_cycles(*analysis::make_stick_slip(0.001, r), L, {}));
+      for (double r : kRatios) benchmark::DoNotOptimize(analysis::find_limit_cycles(*model::make_stick_slip(0.001, r), L, {}));
     }
 }
 BENCHMARK(BM_family_df)->Unit(benchmark::kMillisecond)->Repetitions(5)->ReportAggregatesOnly(true);
@@ -35,7 +36,7 @@ void BM_family_exact_and_simulated_120hz(benchmark::State& state) {
     for (const auto& p : ps) {
       const auto L = analysis::make_loop(c.tf, p, 1.0 / 120.0);
       for (double r : kRatios) {
-        const auto e = analysis::make_stick_slip(0.001, r);
+        const auto e = model::make_stick_slip(0.001, r);
         for (const auto& y : analysis::find_limit_cycles(*e, L, {}).cycles) {
           benchmark::DoNotOptimize(analysis::simulate_cycle(c, p, *e, y, {}));
           benchmark::DoNotOptimize(analysis::exact_cycle(c, p, *e, y, {}));

@@ -8,7 +8,7 @@
 #include <random>
 
 #include "loopsmith/analysis/nichols.hpp"
-#include "loopsmith/io/nichols_report.hpp"
+#include "loopsmith/report/nichols_report.hpp"
 #include "loopsmith/io/plant_set.hpp"
 #include "loopsmith/lti/margins.hpp"
 
@@ -92,7 +92,7 @@ void BM_nichols_100k_plants(benchmark::State& state) {
   for (auto _ : state) {
     const auto set = io::parse_plant_set(text, "bench.toml");
     const auto r = analysis::analyze_nichols(set.plants, &gc, {});
-    benchmark::DoNotOptimize(io::margins_table(r));
+    benchmark::DoNotOptimize(report::margins_table(r));
   }
 }
 BENCHMARK(BM_nichols_100k_plants)->Unit(benchmark::kMillisecond)->Repetitions(3)->ReportAggregatesOnly(true);

@@ -6,7 +6,7 @@
 
 #include <atomic>
 
-#include "loopsmith/design/discrete_compensator.hpp"
+#include "loopsmith/model/discrete_compensator.hpp"
 #include "loopsmith/runtime/executive.hpp"
 #include "loopsmith/sim/joint_sim.hpp"
 
@@ -18,7 +18,7 @@ namespace {
 
 runtime::ServoCompConfig eq1_config() {
   const auto c = eq1();
-  return design::to_servo_config(design::discretize(c, 1.0 / 120.0, {}), 2047.0, 1000.0, 0.0);
+  return model::to_servo_config(model::discretize(c, 1.0 / 120.0, {}), 2047.0, 1000.0, 0.0);
 }
 
 void BM_servo_comp_step(benchmark::State& state) {

@@ -13,7 +13,7 @@ namespace {
 void BM_titan_triangle_task_20s(benchmark::State& state) {
   const sim::FineMotionSetup s;
   const auto task = sim::paper_tasks()[0];
-  for (auto _ : state) benchmark::DoNotOptimize(sim::run_task(s, task, sim::PiGains{20000.0, 20000.0}).rms);
+  for (auto _ : state) benchmark::DoNotOptimize(sim::run_task(s, task, model::PiGains{20000.0, 20000.0}).rms);
 }
 BENCHMARK(BM_titan_triangle_task_20s)->Unit(benchmark::kMillisecond)->Repetitions(5)->ReportAggregatesOnly(true);
 
@@ -21,7 +21,7 @@ BENCHMARK(BM_titan_triangle_task_20s)->Unit(benchmark::kMillisecond)->Repetition
 void BM_titan_basesensor_task_20s(benchmark::State& state) {
   const sim::FineMotionSetup s;
   const auto task = sim::paper_tasks()[0];
-  for (auto _ : state) benchmark::DoNotOptimize(sim::run_task(s, task, sim::BaseSensorTuning{188.0, 94.0, 0.03}).rms);
+  for (auto _ : state) benchmark::DoNotOptimize(sim::run_task(s, task, model::BaseSensorTuning{188.0, 94.0, 0.03}).rms);
 }
 BENCHMARK(BM_titan_basesensor_task_20s)->Unit(benchmark::kMillisecond)->Repetitions(5)->ReportAggregatesOnly(true);
 

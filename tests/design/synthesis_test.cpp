@@ -5,19 +5,23 @@
 #include <cmath>
 #include <numbers>
 
-#include "loopsmith/design/discrete_compensator.hpp"
+#include "loopsmith/model/discrete_compensator.hpp"
 #include "loopsmith/error.hpp"
 #include "loopsmith/io/gain_file.hpp"
 #include "loopsmith/lti/discretize.hpp"
 #include "loopsmith/lti/margins.hpp"
+#include "loopsmith/io/compensator_file.hpp"
+#include "loopsmith/io/plant_set.hpp"
+#include "loopsmith/model/gains.hpp"
+#include "loopsmith/model/plant.hpp"
 #include "test_util.hpp"
 
 using namespace loopsmith;
 using C = std::complex<double>;
 
 namespace {
-io::PlantSet table1() { return io::read_plant_set(test::data_path("titan2/elbow_plants.toml")); }
-io::Compensator eq1() { return io::read_compensator(test::data_path("titan2/eq1_compensator.toml")); }
+model::PlantSet table1() { return io::read_plant_set(test::data_path("titan2/elbow_plants.toml")); }
+model::Compensator eq1() { return io::read_compensator(test::data_path("titan2/eq1_compensator.toml")); }
 
 // The drive peak of the loop as it runs, by a dense grid on the z-domain response (Tustin by
 // complex substitution, the plant's ZOH by partial fractions): independent of the library.
@@ -100,19 +104,19 @@ TEST_CASE("synthesis: specs that cannot be met give the best design and the bind
 
 TEST_CASE("gain file: write, read back, and the runtime config") {
   const auto c = eq1();
-  io::GainFile g;
-  io::GainFileJoint j;
+  model::GainFile g;
+  model::GainFileJoint j;
   j.name = "elbow";
   j.sample_rate_hz = 120.0;
   j.compensator = c;
-  j.discrete = design::discretize(c, 1.0 / 120.0, {});
+  j.discrete = model::discretize(c, 1.0 / 120.0, {});
   j.design.plant_set = "data/titan2/elbow_plants.toml";
   j.design.plants.push_back({"plant 1", 24.8, 75.6, 1.0, 1.6, 276.7, true});
   g.joints.push_back(j);
-  io::GainFileJoint j2 = j;
+  model::GainFileJoint j2 = j;
   j2.name = "wrist";
   j2.sample_rate_hz = 200.0;
-  j2.discrete = design::discretize(c, 1.0 / 200.0, {design::Discretization::kMatched, 0.0, false});
+  j2.discrete = model::discretize(c, 1.0 / 200.0, {model::Discretization::kMatched, 0.0, false});
   g.joints.push_back(j2);
   const std::string text = io::format_gain_file(g);
   const auto back = io::parse_gain_file(text, "g.toml");
@@ -124,8 +128,8 @@ TEST_CASE("gain file: write, read back, and the runtime config") {
   CHECK(e->discrete.sections[0].b0 == j.discrete.sections[0].b0);  // shortest round-trip text
   CHECK(e->discrete.sections[0].a2 == j.discrete.sections[0].a2);
   CHECK(e->design.plants.size() == 1);
-  CHECK(back.find("wrist")->discrete.method == design::Discretization::kMatched);
-  const auto cfg = io::servo_config(*e);
+  CHECK(back.find("wrist")->discrete.method == model::Discretization::kMatched);
+  const auto cfg = model::servo_config(*e);
   CHECK(cfg.n_sections == 1);
   CHECK(cfg.ki == 100.0);
   CHECK(cfg.sample_time_s == Approx(1.0 / 120.0));

@@ -8,7 +8,7 @@
 #include "loopsmith/io/basesensor_gains.hpp"
 
 namespace {
-void run_one_period(const loopsmith::io::BaseSensorGainFile& g) {
+void run_one_period(const loopsmith::model::BaseSensorGainFile& g) {
   using namespace loopsmith::runtime;
   BaseSensorController<3> c(BaseSensorEstimator<3>(titan_ii_links()), g.joints, g.sample_time_s);
   Wrench w;

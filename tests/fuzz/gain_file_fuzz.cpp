@@ -2,8 +2,9 @@
 #include "fuzz_target.hpp"
 #include "loopsmith/error.hpp"
 #include "loopsmith/io/gain_file.hpp"
+#include "loopsmith/model/gains.hpp"
 
 LOOPSMITH_FUZZ_TARGET({
   const auto g = loopsmith::io::parse_gain_file(text, "fuzz.toml");
-  for (const auto& j : g.joints) loopsmith::io::servo_config(j);
+  for (const auto& j : g.joints) loopsmith::model::servo_config(j);
 })

@@ -4,15 +4,16 @@
 #include "loopsmith/error.hpp"
 #include "loopsmith/ident/frf.hpp"
 #include "loopsmith/io/log_csv.hpp"
+#include "loopsmith/io/frf_csv.hpp"
 
 using namespace loopsmith;
 
 LOOPSMITH_FUZZ_TARGET({
   const auto table = io::parse_log_csv(text, "fuzz.csv");
-  if (ident::is_frf_table(table)) {
-    ident::parse_frf_csv(table, std::string(text));
+  if (io::is_frf_table(table)) {
+    io::parse_frf_csv(table, std::string(text));
   } else {
-    const auto s = ident::load_signals(table, {});
+    const auto s = io::load_signals(table, {});
     if (ident::looks_stepped(s))
       ident::analyze_stepped_sine(s);
     else if (s.t.size() >= 160)

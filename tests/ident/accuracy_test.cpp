@@ -11,6 +11,7 @@
 #include "loopsmith/ident/frf.hpp"
 #include "loopsmith/ident/rig_sim.hpp"
 #include "loopsmith/io/plant_set.hpp"
+#include "loopsmith/io/log_csv.hpp"
 #include "test_util.hpp"
 #include "rig_log_table.hpp"
 
@@ -28,7 +29,7 @@ Truth truth_of(const lti::TransferFunction& p) {
   return {p.num()[0] / p.den()[1], 1.0 / std::sqrt(a), b / (2.0 * std::sqrt(a))};
 }
 
-ident::Signals to_signals(const ident::RigLog& log) { return ident::load_signals(test::rig_log_table(log), {}); }
+model::Signals to_signals(const ident::RigLog& log) { return io::load_signals(test::rig_log_table(log), {}); }
 
 enum class Kind { kStepped, kChirp };
 

@@ -7,7 +7,9 @@
 
 #include "loopsmith/ident/excitation.hpp"
 #include "loopsmith/ident/fit.hpp"
+#include "loopsmith/ident/frf.hpp"
 #include "loopsmith/ident/rig_sim.hpp"
+#include "loopsmith/io/log_csv.hpp"
 #include "test_util.hpp"
 #include "rig_log_table.hpp"
 
@@ -18,8 +20,8 @@ namespace {
 
 constexpr double K = 0.0006001, A = 0.0007029, B = 0.007587;  // Table 1, plant 2
 
-ident::FrequencyResponse exact_zoh(double fs) {
-  ident::FrequencyResponse f;
+model::FrequencyResponse exact_zoh(double fs) {
+  model::FrequencyResponse f;
   f.sample_rate_hz = fs;
   for (const double w : lti::log_grid(2.0, 150.0, 40)) {
     f.w_rad_s.push_back(w);
@@ -29,7 +31,7 @@ ident::FrequencyResponse exact_zoh(double fs) {
   return f;
 }
 
-ident::Signals signals_of(const ident::RigLog& log) { return ident::load_signals(test::rig_log_table(log), {}); }
+model::Signals signals_of(const ident::RigLog& log) { return io::load_signals(test::rig_log_table(log), {}); }
 
 }  // namespace
 
@@ -62,7 +64,7 @@ TEST_CASE("a continuous fit of 120 Hz data is biased; the ZOH fit is not", "[ide
 TEST_CASE("other structures: a lead-lag plant with a zero and no integrator", "[ident][fit]") {
   // P(s) = (0.2 s + 2) / (0.01 s^2 + 0.05 s + 1), continuous data.
   const lti::TransferFunction p({0.2, 2.0}, {0.01, 0.05, 1.0});
-  ident::FrequencyResponse f;
+  model::FrequencyResponse f;
   for (const double w : lti::log_grid(0.5, 100.0, 60)) {
     f.w_rad_s.push_back(w);
     f.h.push_back(p.at(w));

@@ -8,6 +8,8 @@
 #include "loopsmith/ident/excitation.hpp"
 #include "loopsmith/ident/frf.hpp"
 #include "loopsmith/ident/rig_sim.hpp"
+#include "loopsmith/io/frf_csv.hpp"
+#include "loopsmith/io/log_csv.hpp"
 #include "test_util.hpp"
 #include "rig_log_table.hpp"
 
@@ -19,7 +21,7 @@ namespace {
 constexpr double K = 0.0005311, A = 0.0007501, B = 0.01935;
 const lti::TransferFunction kPlant1({K}, {A, B, 1.0, 0.0});
 
-io::LogTable table_of(const ident::RigLog& log, const std::vector<double>* w = nullptr) {
+model::LogTable table_of(const ident::RigLog& log, const std::vector<double>* w = nullptr) {
   return test::rig_log_table(log, w);
 }
 
@@ -36,8 +38,8 @@ TEST_CASE("stepped sine: the ZOH response at every step, with and without the st
   ident::RigOptions rig;
   rig.bias_counts = 9.0;  // drift, which the fit's drift term takes
   const auto log = ident::simulate_rig(kPlant1, e.u, rig);
-  const auto found = ident::analyze_stepped_sine(ident::load_signals(table_of(log), {}));
-  const auto told = ident::analyze_stepped_sine(ident::load_signals(table_of(log, &e.w_rad_s), {}));
+  const auto found = ident::analyze_stepped_sine(io::load_signals(table_of(log), {}));
+  const auto told = ident::analyze_stepped_sine(io::load_signals(table_of(log, &e.w_rad_s), {}));
   const auto w = ident::step_frequencies(p);
   REQUIRE(found.w_rad_s.size() == w.size());
   REQUIRE(told.w_rad_s.size() == w.size());
@@ -63,7 +65,7 @@ TEST_CASE("chirp: Welch H1 of the first difference matches the ZOH response", "[
   ident::RigOptions rig;
   rig.bias_counts = 9.0;
   const auto log = ident::simulate_rig(kPlant1, e.u, rig);
-  const auto f = ident::analyze_welch(ident::load_signals(table_of(log), {}));
+  const auto f = ident::analyze_welch(io::load_signals(table_of(log), {}));
   CHECK(f.method == "welch-h1");
   int inside = 0;
   for (std::size_t i = 0; i < f.w_rad_s.size(); ++i) {
@@ -86,12 +88,12 @@ TEST_CASE("closed loop: the indirect estimate S_ry / S_ru is not biased by fed-b
   rig.noise_rad = 5e-3;  // heavy sensor noise, fed back through the loop
   rig.seed = 4;
   const auto log = ident::simulate_rig(kPlant1, e.u, rig);
-  const auto s = ident::load_signals(table_of(log), {});
+  const auto s = io::load_signals(table_of(log), {});
   const auto indirect = ident::analyze_welch(s);
   CHECK(indirect.method == "welch-indirect");
   // The direct estimate from the same log, by hiding r: Y/U is pulled towards -1/kp where
   // the loop feeds the noise back (the sensor noise n enters y and, through -kp, u).
-  ident::Signals direct_s = s;
+  model::Signals direct_s = s;
   direct_s.r.clear();
   const auto direct = ident::analyze_welch(direct_s);
   // Scatter averages out over many bins; bias does not: compare the mean of ln(H / H_true).
@@ -111,7 +113,7 @@ TEST_CASE("closed loop: the indirect estimate S_ry / S_ru is not biased by fed-b
 }
 
 TEST_CASE("FRF CSV round trip", "[ident][frf]") {
-  ident::FrequencyResponse f;
+  model::FrequencyResponse f;
   f.w_rad_s = {1.0, 2.0, 3.0};
   f.h = {cd(1e-4, -3e-4), cd(-2e-5, -1e-4), cd(-3e-5, 2e-6)};
   f.coherence = {0.99, 0.98, 0.5};
@@ -119,8 +121,8 @@ TEST_CASE("FRF CSV round trip", "[ident][frf]") {
   f.sample_rate_hz = 120.0;
   f.method = "stepped-sine";
   f.source = "x.csv";
-  const std::string text = ident::format_frf_csv(f);
-  const auto g = ident::parse_frf_csv(io::parse_log_csv(text, "frf.csv"), text);
+  const std::string text = io::format_frf_csv(f);
+  const auto g = io::parse_frf_csv(io::parse_log_csv(text, "frf.csv"), text);
   CHECK(g.sample_rate_hz == 120.0);
   CHECK(g.method == "stepped-sine");
   for (std::size_t i = 0; i < 3; ++i) {
@@ -133,7 +135,7 @@ TEST_CASE("FRF CSV round trip", "[ident][frf]") {
 TEST_CASE("bad logs: where, and what is wrong", "[ident][frf][bad]") {
   auto check = [](const std::string& text, const std::string& what) {
     const auto t = io::parse_log_csv(text, "log.csv");
-    CHECK_THROWS_WITH(ident::load_signals(t, {}), Catch::Contains(what));
+    CHECK_THROWS_WITH(io::load_signals(t, {}), Catch::Contains(what));
   };
   auto rows = [](int n, double dt_jump_at, bool back) {
     std::string s = "t,u,y\n";
@@ -164,7 +166,7 @@ TEST_CASE("the clipped fraction of the command is measured", "[ident][frf][bad]"
     const double u = std::clamp(3000.0 * std::sin(0.1 * k), -2048.0, 2047.0);
     s += std::to_string(k * 0.01) + "," + std::to_string(u) + ",0\n";
   }
-  const auto sig = ident::load_signals(io::parse_log_csv(s, "log.csv"), {});
+  const auto sig = io::load_signals(io::parse_log_csv(s, "log.csv"), {});
   int clipped = 0;
   for (int k = 0; k < 200; ++k) clipped += std::abs(3000.0 * std::sin(0.1 * k)) >= 2047.0;
   CHECK(sig.clipped_fraction == Approx(clipped / 200.0));

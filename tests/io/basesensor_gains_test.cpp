@@ -3,11 +3,12 @@
 
 #include "loopsmith/error.hpp"
 #include "loopsmith/io/basesensor_gains.hpp"
+#include "loopsmith/sim/fine_motion.hpp"
 
 using namespace loopsmith;
 
 TEST_CASE("base-sensor gains: round trip", "[io][basesensor]") {
-  io::BaseSensorGainFile g;
+  model::BaseSensorGainFile g;
   g.tuning = {188.36512, 94.406, 0.0273};
   g.joints = sim::joint_gains(sim::FineMotionSetup{}, g.tuning);
   g.joints.integral_limit_counts = 1500.0;
@@ -27,7 +28,7 @@ TEST_CASE("base-sensor gains: round trip", "[io][basesensor]") {
 }
 
 TEST_CASE("base-sensor gains: bad files name the line and the rule", "[io][basesensor]") {
-  io::BaseSensorGainFile g;
+  model::BaseSensorGainFile g;
   g.tuning = {188.0, 94.0, 0.03};
   g.joints = sim::joint_gains(sim::FineMotionSetup{}, g.tuning);
   const std::string good = io::format_basesensor_gains(g);
@@ -56,7 +57,7 @@ TEST_CASE("base-sensor gains: bad files name the line and the rule", "[io][bases
 }
 
 TEST_CASE("base-sensor gains: gains the controller cannot keep finite are refused", "[io][basesensor]") {
-  io::BaseSensorGainFile g;
+  model::BaseSensorGainFile g;
   g.tuning = {188.0, 94.0, 0.03};
   g.joints = sim::joint_gains(sim::FineMotionSetup{}, g.tuning);
   g.joints.K_int[1] = 1e300;

@@ -9,7 +9,7 @@ using namespace loopsmith;
 
 TEST_CASE("compensator: the bundled Eq. 1 in the paper's form") {
   const auto c = io::read_compensator(test::data_path("titan2/eq1_compensator.toml"));
-  CHECK(c.form == io::Compensator::Form::kPaper);
+  CHECK(c.form == model::Compensator::Form::kPaper);
   CHECK(c.gain == 10000.0);
   CHECK(c.zeros_rad_s == std::vector<double>{0.2});
   CHECK(c.poles_rad_s == std::vector<double>{0.06, 15.0});
@@ -22,7 +22,7 @@ TEST_CASE("compensator: the bundled Eq. 1 in the paper's form") {
 
 TEST_CASE("compensator: num/den form") {
   const auto c = io::parse_compensator("[compensator]\nnum = [2.0, 1.0]\nden = [1.0, 0.0]\n", "c.toml");
-  CHECK(c.form == io::Compensator::Form::kPolynomial);
+  CHECK(c.form == model::Compensator::Form::kPolynomial);
   CHECK(c.tf.type() == 1);
 }
 

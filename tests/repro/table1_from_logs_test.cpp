@@ -7,7 +7,7 @@
 
 #include "loopsmith/ident/fit.hpp"
 #include "loopsmith/ident/frf.hpp"
-#include "loopsmith/io/ident_report.hpp"
+#include "loopsmith/report/ident_report.hpp"
 #include "loopsmith/io/log_csv.hpp"
 #include "loopsmith/io/plant_set.hpp"
 #include "test_util.hpp"
@@ -16,14 +16,14 @@ using namespace loopsmith;
 
 TEST_CASE("Table 1 from the bundled stepped-sine logs", "[repro][ident]") {
   const auto paper = io::read_plant_set(test::data_path("titan2/elbow_plants.toml"));
-  std::vector<io::FittedPlant> fits;
+  std::vector<model::FittedPlant> fits;
   for (int i = 1; i <= 4; ++i) {
     const auto path = test::data_path(fmt::format("titan2/logs/posture{}_stepped.csv", i));
-    const auto s = ident::load_signals(io::read_log_csv(path), {});
+    const auto s = io::load_signals(io::read_log_csv(path), {});
     ident::FitOptions o;
     o.sample_rate_hz = 1.0 / s.sample_time_s;
     CHECK(o.sample_rate_hz == 120.0);
-    io::FittedPlant p;
+    model::FittedPlant p;
     p.name = fmt::format("plant {}", i);
     p.source = path;
     p.sample_rate_hz = o.sample_rate_hz;
@@ -41,7 +41,7 @@ TEST_CASE("Table 1 from the bundled stepped-sine logs", "[repro][ident]") {
     CHECK(std::abs(p.fit.bias_counts - 12.0) < 0.1);  // make-logs.sh: --bias 12
     fits.push_back(p);
   }
-  const auto back = io::parse_plant_set(io::fitted_plants_toml(fits), "fitted.toml");
+  const auto back = io::parse_plant_set(io::format_fitted_plant_set(fits), "fitted.toml");
   REQUIRE(back.plants.size() == 4);
   for (std::size_t i = 0; i < 4; ++i) {
     CHECK(back.plants[i].name == fits[i].name);

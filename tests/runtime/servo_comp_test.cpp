@@ -9,7 +9,7 @@
 #include <numbers>
 #include <random>
 
-#include "loopsmith/design/discrete_compensator.hpp"
+#include "loopsmith/model/discrete_compensator.hpp"
 #include "loopsmith/io/compensator_file.hpp"
 #include "test_util.hpp"
 
@@ -44,11 +44,11 @@ using namespace loopsmith;
 
 namespace {
 constexpr double kT = 1.0 / 120.0;
-design::DiscreteCompensator eq1_discrete() {
-  return design::discretize(io::read_compensator(test::data_path("titan2/eq1_compensator.toml")), kT, {});
+model::DiscreteCompensator eq1_discrete() {
+  return model::discretize(io::read_compensator(test::data_path("titan2/eq1_compensator.toml")), kT, {});
 }
-runtime::ServoCompConfig unlimited(const design::DiscreteCompensator& d) {
-  return design::to_servo_config(d, 1e30, 1e30, 1.0);  // no clamp, no saturation, no reduction
+runtime::ServoCompConfig unlimited(const model::DiscreteCompensator& d) {
+  return model::to_servo_config(d, 1e30, 1e30, 1.0);  // no clamp, no saturation, no reduction
 }
 }  // namespace
 
@@ -110,7 +110,7 @@ TEST_CASE("ServoComp: the integral path, its clamp and its reduction at a sign c
 }
 
 TEST_CASE("ServoComp: the command saturates at the output limit") {
-  auto cfg = design::to_servo_config(eq1_discrete(), 1000.0, 500.0, 0.0);
+  auto cfg = model::to_servo_config(eq1_discrete(), 1000.0, 500.0, 0.0);
   runtime::ServoComp s(cfg);
   // A held error of 0.5 rad: the lead-lag part climbs toward 10000 counts/rad x 0.5 rad.
   runtime::ServoOutput o;
@@ -122,7 +122,7 @@ TEST_CASE("ServoComp: the command saturates at the output limit") {
 }
 
 TEST_CASE("ServoComp: a bad measurement gives the safe output in the same step and latches") {
-  runtime::ServoComp s(design::to_servo_config(eq1_discrete(), 2047.0, 1000.0, 0.0), {-1.0, 1.0});
+  runtime::ServoComp s(model::to_servo_config(eq1_discrete(), 2047.0, 1000.0, 0.0), {-1.0, 1.0});
   CHECK(s.step(0.01, 0.0).command_counts != 0.0);
   auto o = s.step(0.01, std::nan(""));
   CHECK(o.command_counts == 0.0);
@@ -142,7 +142,7 @@ TEST_CASE("ServoComp: a bad measurement gives the safe output in the same step a
 
 TEST_CASE("ServoComp: switching gains is bumpless") {
   const auto d = eq1_discrete();
-  auto a = design::to_servo_config(d, 2047.0, 2000.0, 1.0);
+  auto a = model::to_servo_config(d, 2047.0, 2000.0, 1.0);
   auto b = a;
   for (auto& c : b.sections) c.b0 *= 2.0, c.b1 *= 2.0, c.b2 *= 2.0;  // twice the gain
   b.ki = 200.0;
@@ -160,7 +160,7 @@ TEST_CASE("ServoComp: switching gains is bumpless") {
 }
 
 TEST_CASE("ServoComp: step() allocates nothing over a million steps") {
-  runtime::ServoComp s(design::to_servo_config(eq1_discrete(), 2047.0, 1000.0, 0.0));
+  runtime::ServoComp s(model::to_servo_config(eq1_discrete(), 2047.0, 1000.0, 0.0));
   std::mt19937 rng(1);
   std::uniform_real_distribution<double> u(-0.01, 0.01);
   std::vector<double> meas(1000);

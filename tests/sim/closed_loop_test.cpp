@@ -7,12 +7,13 @@
 #include <numbers>
 
 #include "loopsmith/analysis/limit_cycle.hpp"
-#include "loopsmith/design/discrete_compensator.hpp"
+#include "loopsmith/model/discrete_compensator.hpp"
 #include "loopsmith/io/compensator_file.hpp"
 #include "loopsmith/io/plant_set.hpp"
 #include "loopsmith/lti/discretize.hpp"
 #include "loopsmith/runtime/executive.hpp"
 #include "loopsmith/sim/joint_sim.hpp"
+#include "loopsmith/model/nonlinearity.hpp"
 #include "test_util.hpp"
 
 using namespace loopsmith;
@@ -59,13 +60,13 @@ TEST_CASE("closed loop: the simulated 5 deg step has the predicted overshoot and
   const double T = 1.0 / 120.0;
   const double step = 5.0 * std::numbers::pi / 180.0;
   const double count = 2.0 * std::numbers::pi / 4096.0;
-  const auto d = design::discretize(comp, T, {});
+  const auto d = model::discretize(comp, T, {});
   const int n = static_cast<int>(20.0 / T);
   for (const auto& p : set.plants) {
     INFO(p.name);
     // Prediction: the sampled linear loop as z-polynomials. The loop's output is the plant's
     // position sampled, one sample after the command (the runtime measures, then commands).
-    const auto Lz = lti::series(design::to_w_plane(d), lti::zoh_w_plane(p.tf, T)).to_z();
+    const auto Lz = lti::series(model::to_w_plane(d), lti::zoh_w_plane(p.tf, T)).to_z();
     // y = L/(1+L) r with the measurement one step behind: y[k] measured before u[k] is applied
     // equals the output of L r/(1 + L) delayed by nothing extra (ZOH already delays one step).
     const auto pred = z_step(Lz.num(), Lz.den() + Lz.num(), step, n);
@@ -81,7 +82,7 @@ TEST_CASE("closed loop: the simulated 5 deg step has the predicted overshoot and
     so.friction = false;
     sim::JointSim joint(p.tf, so);
     sim::JointSimIo io(joint);
-    runtime::ServoComp servo(design::to_servo_config(d, 2047.0, 1000.0, 0.0));
+    runtime::ServoComp servo(model::to_servo_config(d, 2047.0, 1000.0, 0.0));
     runtime::Trajectory tr;
     tr.amplitude_rad = step;
     runtime::SpscRing<runtime::LogRecord> ring(static_cast<std::size_t>(n) + 10);
@@ -106,7 +107,7 @@ TEST_CASE("closed loop: with friction on, no cycle larger than the describing fu
   const auto set = io::read_plant_set(test::data_path("titan2/elbow_plants.toml"));
   const auto comp = io::read_compensator(test::data_path("titan2/eq1_compensator.toml"));
   const double T = 1.0 / 120.0;
-  const auto d = design::discretize(comp, T, {});
+  const auto d = model::discretize(comp, T, {});
   const double count = 2.0 * std::numbers::pi / 4096.0;
   for (bool quantized : {false, true})
   for (double r : {1.5, 3.0}) {
@@ -114,7 +115,7 @@ TEST_CASE("closed loop: with friction on, no cycle larger than the describing fu
       INFO(p.name << " r=" << r << (quantized ? " with DAC and resolver quantization" : " friction only"));
       // The prediction for the loop as it runs.
       const auto L = analysis::make_loop(comp.tf, p.tf, T);
-      const auto e = analysis::make_stick_slip(0.001, r);
+      const auto e = model::make_stick_slip(0.001, r);
       const auto pred = analysis::find_limit_cycles(*e, L, {});
       REQUIRE(pred.cycles.size() == 1);
       // The joint, simulated with friction, DAC and resolver quantization, after a 5 deg step.
@@ -126,7 +127,7 @@ TEST_CASE("closed loop: with friction on, no cycle larger than the describing fu
       so.resolver_count_rad = quantized ? count : 0.0;
       sim::JointSim joint(p.tf, so);
       sim::JointSimIo io(joint);
-      runtime::ServoComp servo(design::to_servo_config(d, 2047.0, 1000.0, 1.0));
+      runtime::ServoComp servo(model::to_servo_config(d, 2047.0, 1000.0, 1.0));
       runtime::Trajectory tr;
       tr.amplitude_rad = 5.0 * std::numbers::pi / 180.0;
       const int n = static_cast<int>(300.0 / T);

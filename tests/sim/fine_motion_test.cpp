@@ -76,12 +76,12 @@ TEST_CASE("fine motion: P + base sensor with the torque loop off is P control", 
   // Eq. 8 with K_int = 0 is V = K_ff K_p e: the PI loop with k_p = K_ff K_p and k_i = 0.
   sim::FineMotionSetup s;
   const auto task = sim::paper_tasks()[1];
-  const auto bs = sim::run_task(s, task, sim::BaseSensorTuning{200.0, 75.0, 0.0});
-  const auto p = sim::run_task(s, task, sim::PiGains{15000.0, 0.0});
+  const auto bs = sim::run_task(s, task, model::BaseSensorTuning{200.0, 75.0, 0.0});
+  const auto p = sim::run_task(s, task, model::PiGains{15000.0, 0.0});
   CHECK(bs.rms == Approx(p.rms).epsilon(0.02));
   CHECK(bs.max == Approx(p.max).epsilon(0.05));
   // And runs are reproducible.
-  CHECK(sim::run_task(s, task, sim::PiGains{15000.0, 0.0}).rms == p.rms);
+  CHECK(sim::run_task(s, task, model::PiGains{15000.0, 0.0}).rms == p.rms);
 }
 
 TEST_CASE("fine motion: the rest test tells oscillation from hunting", "[sim][fine]") {
@@ -91,8 +91,8 @@ TEST_CASE("fine motion: the rest test tells oscillation from hunting", "[sim][fi
   const auto& d = s.arm.plant.den();
   const double K = s.arm.plant.num()[0], a = d[3], b = d[2];
   const double routh = b / (a * K);
-  const auto below = sim::rest_motion(s, sim::PiGains{0.5 * routh, 0.0});
-  const auto above = sim::rest_motion(s, sim::PiGains{2.0 * routh, 0.0});
+  const auto below = sim::rest_motion(s, model::PiGains{0.5 * routh, 0.0});
+  const auto above = sim::rest_motion(s, model::PiGains{2.0 * routh, 0.0});
   CHECK(below.moving_fraction < 0.4);
   CHECK(above.moving_fraction > 0.8);
   CHECK(above.reversals_per_s > 4.0);
@@ -107,7 +107,7 @@ TEST_CASE("fine motion: the torque loop's velocity feedback raises the position 
   const auto& d = s.arm.plant.den();
   const double routh = d[2] / (d[3] * s.arm.plant.num()[0]);
   const double P = 2.0 * routh, I = 1.0e5;
-  CHECK(sim::rest_motion(s, sim::PiGains{P, I}).moving_fraction > 0.9);
+  CHECK(sim::rest_motion(s, model::PiGains{P, I}).moving_fraction > 0.9);
   CHECK(sim::rest_motion(s, sim::from_loop(s, {P, I, 0.01})).moving_fraction > 0.9);
   CHECK(sim::rest_motion(s, sim::from_loop(s, {P, I, 4.0})).moving_fraction < 0.3);
   // The coordinates go both ways.

@@ -9,6 +9,7 @@
 #include "loopsmith/ident/fit.hpp"
 #include "loopsmith/ident/frf.hpp"
 #include "loopsmith/sim/hydraulic_joint.hpp"
+#include "loopsmith/io/log_csv.hpp"
 #include "test_util.hpp"
 
 using namespace loopsmith;
@@ -71,7 +72,7 @@ TEST_CASE("sliding, the simulated response is the local linearization", "[sim][h
   for (const double w : {3.0, 15.0, 36.0, 60.0}) {
     sim::HydraulicJoint j(p);
     j.state() = {0.0, w0, P0, false};
-    io::LogTable t;
+    model::LogTable t;
     t.source = "sim";
     t.names = {"t", "u", "y", "w_rad_s"};
     t.columns.resize(4);
@@ -88,7 +89,7 @@ TEST_CASE("sliding, the simulated response is the local linearization", "[sim][h
     }
     ident::SteppedSineAnalysisOptions so;
     so.discard_fraction = 0.3;
-    const auto f = ident::analyze_stepped_sine(ident::load_signals(t, {}), so);
+    const auto f = ident::analyze_stepped_sine(io::load_signals(t, {}), so);
     REQUIRE(f.w_rad_s.size() == 1);
     // The input is held for each 1 ms step: compare with the ZOH of the linearization at 1 kHz.
     const cd want = ident::model_response(local, {w}, fs)[0];

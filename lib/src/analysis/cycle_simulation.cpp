@@ -5,7 +5,7 @@
 #include <cmath>
 #include <numbers>
 
-#include "loopsmith/design/discrete_compensator.hpp"
+#include "loopsmith/model/discrete_compensator.hpp"
 #include "loopsmith/lti/discretize.hpp"
 
 namespace loopsmith::analysis {
@@ -20,8 +20,8 @@ using C = std::complex<double>;
 // integral, previous error, element output y], the element's branch and input alongside.
 class Loop {
  public:
-  Loop(const io::Compensator& comp, const lti::TransferFunction& plant, const Nonlinearity& el, double T)
-      : el_(el), T_(T), disc_(design::discretize(comp, T, {})), pss_(lti::zoh_state_space(plant, T)) {
+  Loop(const model::Compensator& comp, const lti::TransferFunction& plant, const model::Nonlinearity& el, double T)
+      : el_(el), T_(T), disc_(model::discretize(comp, T, {})), pss_(lti::zoh_state_space(plant, T)) {
     n_ = static_cast<int>(pss_.Phi.rows());
     ns_ = static_cast<int>(disc_.sections.size());
   }
@@ -30,7 +30,7 @@ class Loop {
 
   struct State {
     VectorXd v;
-    ElementState el;
+    model::ElementState el;
   };
 
   double x_of(const State& s) const { return (pss_.C * s.v.head(n_))(0); }
@@ -62,11 +62,11 @@ class Loop {
   // The state on the predicted cycle at the phase where x crosses zero going up: the plant at
   // its sinusoidal steady state for the cycle's command, the integral at its phasor, the
   // element on its periodic branch.
-  State on_cycle(const LimitCycle& p, const lti::TransferFunction& plant, const io::Compensator& comp) const {
+  State on_cycle(const LimitCycle& p, const lti::TransferFunction& plant, const model::Compensator& comp) const {
     State s;
     s.v = VectorXd::Zero(dim());
     const double A = p.amplitude_rad, w = p.w_rad_s;
-    const C N = describing_function(el_, A);
+    const C N = model::describing_function(el_, A);
     const C E = -N * A;                   // error phasor (x = Im(A e^{jwt}))
     const C U = comp.tf.at(w) * E;        // command phasor
     // Plant state phasor in the controllable canonical realization: [1, s, s^2, ...] U / den(s).
@@ -80,12 +80,12 @@ class Loop {
     }
     lti::TransferFunction ll;
     double ki = 0.0;
-    design::split_integral(comp, &ll, &ki);
+    model::split_integral(comp, &ll, &ki);
     const int k = n_ + 2 * ns_;
     if (ki != 0.0) s.v(k) = (ki / sw * E).imag();
     s.v(k + 1) = E.imag();
     // Element: its periodic state at theta = 0 (x = 0, rising).
-    ElementState es = el_.rest(-A);
+    model::ElementState es = el_.rest(-A);
     for (int pass = 0; pass < 2; ++pass)
       for (int i = 1; i <= 2048; ++i) {
         const double th = -std::numbers::pi / 2 + 2 * std::numbers::pi * i / 2048;
@@ -98,12 +98,12 @@ class Loop {
     return s;
   }
 
-  const Nonlinearity& element() const { return el_; }
+  const model::Nonlinearity& element() const { return el_; }
 
  private:
-  const Nonlinearity& el_;
+  const model::Nonlinearity& el_;
   double T_;
-  design::DiscreteCompensator disc_;
+  model::DiscreteCompensator disc_;
   lti::DiscreteStateSpace pss_;
   int n_ = 0, ns_ = 0;
 };
@@ -142,7 +142,7 @@ Measured measure(const Loop& loop, Loop::State& s, long samples, double T, doubl
 
 }  // namespace
 
-ExactCycle simulate_cycle(const io::Compensator& comp, const lti::TransferFunction& plant, const Nonlinearity& el,
+ExactCycle simulate_cycle(const model::Compensator& comp, const lti::TransferFunction& plant, const model::Nonlinearity& el,
                           const LimitCycle& p, const CycleSimOptions& opt) {
   const double T = 1.0 / opt.sample_rate_hz;
   const Loop loop(comp, plant, el, T);
@@ -166,7 +166,7 @@ ExactCycle simulate_cycle(const io::Compensator& comp, const lti::TransferFuncti
   return r;
 }
 
-ExactCycle exact_cycle(const io::Compensator& comp, const lti::TransferFunction& plant, const Nonlinearity& el,
+ExactCycle exact_cycle(const model::Compensator& comp, const lti::TransferFunction& plant, const model::Nonlinearity& el,
                        const LimitCycle& p, const CycleSimOptions& opt) {
   const double T = 1.0 / opt.sample_rate_hz;
   const Loop loop(comp, plant, el, T);

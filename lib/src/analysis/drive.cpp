@@ -2,7 +2,7 @@
 
 #include <cmath>
 #include <numbers>
-#include "analysis/parallel.hpp"
+#include "detail/parallel.hpp"
 
 #include "loopsmith/lti/discretize.hpp"
 #include "loopsmith/lti/margins.hpp"
@@ -59,7 +59,7 @@ DrivePeak drive_peak(const lti::WPlaneTransferFunction& comp, const lti::Transfe
   return peak_of(comp.num(), comp.den(), pw.num(), pw.den(), T, opt);
 }
 
-DriveResult analyze_drive(const std::vector<io::Plant>& plants, const lti::TransferFunction& comp,
+DriveResult analyze_drive(const std::vector<model::Plant>& plants, const lti::TransferFunction& comp,
                           const DriveOptions& opt) {
   DriveResult r;
   r.options = opt;

@@ -74,11 +74,11 @@ bool intersect(const Point& a0, const Point& a1, const Point& b0, const Point& b
   return true;
 }
 
-C df(const Nonlinearity& e, double A) { return describing_function(e, A); }
+C df(const model::Nonlinearity& e, double A) { return model::describing_function(e, A); }
 
 }  // namespace
 
-LimitCycleResult find_limit_cycles(const Nonlinearity& e, const LoopFunction& L, const LimitCycleOptions& opt) {
+LimitCycleResult find_limit_cycles(const model::Nonlinearity& e, const LoopFunction& L, const LimitCycleOptions& opt) {
   LimitCycleResult res;
   // The loop's curve.
   const double w_hi = std::min(opt.w_max_rad_s, 0.9999 * L.w_end());

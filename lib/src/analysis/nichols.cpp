@@ -3,7 +3,7 @@
 #include <cmath>
 #include <fmt/format.h>
 #include <numbers>
-#include "analysis/parallel.hpp"
+#include "detail/parallel.hpp"
 
 #include "loopsmith/lti/discretize.hpp"
 
@@ -38,7 +38,7 @@ NicholsPoint LoopShape::at(double w) const {
   return {w, gain, phase};
 }
 
-NicholsResult analyze_nichols(const std::vector<io::Plant>& plants, const lti::TransferFunction* comp,
+NicholsResult analyze_nichols(const std::vector<model::Plant>& plants, const lti::TransferFunction* comp,
                               const NicholsOptions& opt) {
   NicholsResult r;
   r.sample_rate_hz = opt.sample_rate_hz;
@@ -57,7 +57,7 @@ NicholsResult analyze_nichols(const std::vector<io::Plant>& plants, const lti::T
   r.loops.resize(plants.size());
   auto work = [&](std::size_t begin, std::size_t end) {
     for (std::size_t i = begin; i < end; ++i) {
-      const io::Plant& p = plants[i];
+      const model::Plant& p = plants[i];
       LoopResult& lr = r.loops[i];
       lr.name = p.name;
       if (sampled) {

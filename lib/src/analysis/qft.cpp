@@ -81,10 +81,10 @@ bool QftResult::all_pass() const {
   return true;
 }
 
-QftResult analyze_qft(const std::vector<io::Plant>& plants, const lti::TransferFunction& comp, const QftOptions& opt) {
+QftResult analyze_qft(const std::vector<model::Plant>& plants, const lti::TransferFunction& comp, const QftOptions& opt) {
   QftResult r;
   r.options = opt;
-  const io::Plant& nominal = plants.at(opt.nominal);
+  const model::Plant& nominal = plants.at(opt.nominal);
   r.nominal = nominal.name;
   struct Spec {
     QftSpec spec;

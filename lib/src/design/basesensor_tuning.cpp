@@ -8,7 +8,7 @@
 #include <fmt/format.h>
 #include <nlopt.hpp>
 
-#include "analysis/parallel.hpp"
+#include "detail/parallel.hpp"
 
 namespace loopsmith::design {
 
@@ -50,10 +50,10 @@ double mean_ratio(const std::vector<sim::TaskRun>& runs, const std::vector<doubl
 }
 
 // The optimizers' coordinates: log10 of the PI's gains, and of the base sensor's P, I, g.
-sim::PiGains decode_pi(const sim::FineMotionSetup&, const double* x) {
+model::PiGains decode_pi(const sim::FineMotionSetup&, const double* x) {
   return {std::pow(10.0, x[0]), std::pow(10.0, x[1])};
 }
-sim::BaseSensorTuning decode_bs(const sim::FineMotionSetup& s, const double* x) {
+model::BaseSensorTuning decode_bs(const sim::FineMotionSetup& s, const double* x) {
   return sim::from_loop(s, {std::pow(10.0, x[0]), std::pow(10.0, x[1]), std::pow(10.0, x[2])});
 }
 
@@ -79,7 +79,7 @@ double worst_rest(const sim::FineMotionSetup& s, const Gains& g, const BaseSenso
       worst = std::max(worst, sim::rest_motion(sk, g, r).moving_fraction);
       if (worst > o.oscillation_moving_fraction) return worst;
     }
-    if constexpr (std::is_same_v<Gains, sim::PiGains>) break;  // PI does not read the base sensor
+    if constexpr (std::is_same_v<Gains, model::PiGains>) break;  // PI does not read the base sensor
   }
   return worst;
 }
@@ -211,7 +211,7 @@ std::vector<double> rule_rms(const std::vector<sim::TaskRun>& runs) {
   return r;
 }
 
-sim::PiGains search_pi(const Context& c, const PiRule& rule, const std::vector<double>& ref, int& evaluations) {
+model::PiGains search_pi(const Context& c, const PiRule& rule, const std::vector<double>& ref, int& evaluations) {
   Problem pb{c, ref, decode_pi, 2};
   const std::vector<double> lo{2.0, 0.0}, hi{7.0, 8.0};
   std::vector<double> x{std::log10(std::max(rule.gains.k_p, 1.0)), std::log10(std::max(rule.gains.k_i, 1.0))};
@@ -226,7 +226,7 @@ sim::PiGains search_pi(const Context& c, const PiRule& rule, const std::vector<d
 }
 
 BaseSensorTuningResult report(const Context& c, PiRule rule, const std::vector<sim::TaskRun>& pi_runs,
-                              const sim::PiGains& searched, const sim::BaseSensorTuning& g, int evaluations) {
+                              const model::PiGains& searched, const model::BaseSensorTuning& g, int evaluations) {
   BaseSensorTuningResult r;
   r.pi_rule = rule;
   r.pi_searched = searched;
@@ -251,7 +251,7 @@ struct PiReferences {
   PiRule rule;
   std::vector<sim::TaskRun> runs;
   std::vector<double> rms;
-  sim::PiGains searched;
+  model::PiGains searched;
   int evaluations = 0;
 };
 
@@ -272,11 +272,11 @@ PiReferences pi_references(const Context& c) {
 
 PiRule pi_75_rule(const sim::FineMotionSetup& s, const BaseSensorTuningOptions& o) {
   PiRule r;
-  r.critical.k_p = onset(s, o, 100.0, 1e8, [](double kp) { return sim::PiGains{kp, 0.0}; });
+  r.critical.k_p = onset(s, o, 100.0, 1e8, [](double kp) { return model::PiGains{kp, 0.0}; });
   if (r.critical.k_p == 0.0) return r;
   r.gains.k_p = o.rule_fraction * r.critical.k_p;
   const double kp = r.gains.k_p;
-  r.critical.k_i = onset(s, o, 1.0, 1e8, [kp](double ki) { return sim::PiGains{kp, ki}; });
+  r.critical.k_i = onset(s, o, 1.0, 1e8, [kp](double ki) { return model::PiGains{kp, ki}; });
   if (r.critical.k_i == 0.0) return r;
   r.gains.k_i = o.rule_fraction * r.critical.k_i;
   r.found = true;
@@ -307,7 +307,7 @@ BaseSensorTuningResult tune_base_sensor(const sim::FineMotionSetup& s, const Bas
   return report(c, pi.rule, pi.runs, pi.searched, decode_bs(s, pb.best_x.data()), pi.evaluations + pb.evaluations);
 }
 
-BaseSensorTuningResult evaluate_base_sensor(const sim::FineMotionSetup& s, const sim::BaseSensorTuning& g,
+BaseSensorTuningResult evaluate_base_sensor(const sim::FineMotionSetup& s, const model::BaseSensorTuning& g,
                                             const BaseSensorTuningOptions& o) {
   const Context c(s, o);
   const PiReferences pi = pi_references(c);

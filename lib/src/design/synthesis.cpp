@@ -9,7 +9,7 @@
 
 #include "loopsmith/analysis/drive.hpp"
 #include "loopsmith/analysis/limit_cycle.hpp"
-#include "loopsmith/design/discrete_compensator.hpp"
+#include "loopsmith/model/discrete_compensator.hpp"
 #include "loopsmith/error.hpp"
 #include "loopsmith/lti/discretize.hpp"
 #include "loopsmith/lti/margins.hpp"
@@ -36,7 +36,7 @@ namespace {
 
 constexpr double kInf = std::numeric_limits<double>::infinity();
 
-Evaluation summarize(std::vector<PlantFigures> figs, double dc_gain, const DesignSpecs& specs, Objective objective) {
+Evaluation summarize(std::vector<model::PlantFigures> figs, double dc_gain, const DesignSpecs& specs, Objective objective) {
   Evaluation e;
   e.plants = std::move(figs);
   e.worst_gm_db = e.worst_pm_deg = e.min_crossover_rad_s = kInf;
@@ -83,16 +83,16 @@ Evaluation summarize(std::vector<PlantFigures> figs, double dc_gain, const Desig
   return e;
 }
 
-std::function<analysis::LoopFunction(const io::Plant&)> continuous_or_tustin(const lti::TransferFunction& gc,
+std::function<analysis::LoopFunction(const model::Plant&)> continuous_or_tustin(const lti::TransferFunction& gc,
                                                                             const DesignSpecs& specs) {
   const double T = specs.sample_rate_hz > 0.0 ? 1.0 / specs.sample_rate_hz : 0.0;
-  return [gc, T](const io::Plant& p) { return analysis::make_loop(gc, p.tf, T); };
+  return [gc, T](const model::Plant& p) { return analysis::make_loop(gc, p.tf, T); };
 }
 
 // The largest stable predicted limit cycle over the plants (a coarser scan inside the search).
-void add_limit_cycles(Evaluation& e, const std::function<analysis::LoopFunction(const io::Plant&)>& loop_of,
-                      const std::vector<io::Plant>& plants, const DesignSpecs& specs, bool coarse) {
-  const auto el = analysis::make_stick_slip(specs.coulomb_deflection_rad, specs.stiction_ratio);
+void add_limit_cycles(Evaluation& e, const std::function<analysis::LoopFunction(const model::Plant&)>& loop_of,
+                      const std::vector<model::Plant>& plants, const DesignSpecs& specs, bool coarse) {
+  const auto el = model::make_stick_slip(specs.coulomb_deflection_rad, specs.stiction_ratio);
   analysis::LimitCycleOptions lo;
   if (coarse) {
     lo.w_points = 300;
@@ -110,8 +110,8 @@ void add_limit_cycles(Evaluation& e, const std::function<analysis::LoopFunction(
   e.objective = e.max_limit_cycle_rad;
 }
 
-PlantFigures figures_of(const std::string& name, const lti::Margins& m, double drive) {
-  PlantFigures f;
+model::PlantFigures figures_of(const std::string& name, const lti::Margins& m, double drive) {
+  model::PlantFigures f;
   f.name = name;
   f.gain_margin_db = m.gain_margin_db;
   f.phase_margin_deg = m.phase_margin_deg;
@@ -124,12 +124,12 @@ PlantFigures figures_of(const std::string& name, const lti::Margins& m, double d
 
 }  // namespace
 
-Evaluation evaluate(const io::Compensator& c, const std::vector<io::Plant>& plants, const DesignSpecs& specs,
+Evaluation evaluate(const model::Compensator& c, const std::vector<model::Plant>& plants, const DesignSpecs& specs,
                     Objective objective) {
   analysis::DriveOptions dopt;
   dopt.theta_max_rad = specs.theta_max_rad;
   dopt.limit_counts = specs.drive_limit_counts;
-  std::vector<PlantFigures> figs;
+  std::vector<model::PlantFigures> figs;
   figs.reserve(plants.size());
   if (specs.sample_rate_hz > 0.0) {
     const double T = 1.0 / specs.sample_rate_hz;
@@ -144,19 +144,19 @@ Evaluation evaluate(const io::Compensator& c, const std::vector<io::Plant>& plan
       figs.push_back(figures_of(p.name, m, analysis::drive_peak(c.tf, p.tf, dopt).peak_counts));
     }
   }
-  const double dc = c.form == io::Compensator::Form::kPaper ? c.gain : c.tf.static_gain();
+  const double dc = c.form == model::Compensator::Form::kPaper ? c.gain : c.tf.static_gain();
   Evaluation e = summarize(std::move(figs), dc, specs, objective);
   if (objective == Objective::kLimitCycle) add_limit_cycles(e, continuous_or_tustin(c.tf, specs), plants, specs, false);
   return e;
 }
 
-Evaluation evaluate(const DiscreteCompensator& d, double dc_gain, const std::vector<io::Plant>& plants,
+Evaluation evaluate(const model::DiscreteCompensator& d, double dc_gain, const std::vector<model::Plant>& plants,
                     const DesignSpecs& specs, Objective objective) {
   analysis::DriveOptions dopt;
   dopt.theta_max_rad = specs.theta_max_rad;
   dopt.limit_counts = specs.drive_limit_counts;
-  const auto cw = to_w_plane(d);
-  std::vector<PlantFigures> figs;
+  const auto cw = model::to_w_plane(d);
+  std::vector<model::PlantFigures> figs;
   for (const auto& p : plants) {
     const auto m = lti::margins(lti::series(cw, lti::zoh_w_plane(p.tf, d.sample_time_s)));
     figs.push_back(figures_of(p.name, m, analysis::drive_peak(cw, p.tf, dopt).peak_counts));
@@ -165,7 +165,7 @@ Evaluation evaluate(const DiscreteCompensator& d, double dc_gain, const std::vec
   if (objective == Objective::kLimitCycle)
     add_limit_cycles(
         e,
-        [&](const io::Plant& p) {
+        [&](const model::Plant& p) {
           const auto l = lti::series(cw, lti::zoh_w_plane(p.tf, d.sample_time_s));
           return analysis::LoopFunction{l.num(), l.den(), d.sample_time_s};
         },
@@ -176,7 +176,7 @@ Evaluation evaluate(const DiscreteCompensator& d, double dc_gain, const std::vec
 namespace {
 
 struct Problem {
-  const std::vector<io::Plant>* plants;
+  const std::vector<model::Plant>* plants;
   DesignSpecs specs;
   SynthesisOptions opt;
   int n = 0;  // parameters
@@ -188,9 +188,9 @@ struct Problem {
   std::vector<double> cached_x;
   Evaluation cached;
 
-  io::Compensator decode(const double* x) const {
-    io::Compensator c;
-    c.form = io::Compensator::Form::kPaper;
+  model::Compensator decode(const double* x) const {
+    model::Compensator c;
+    c.form = model::Compensator::Form::kPaper;
     int k = 0;
     c.gain = std::pow(10.0, x[k++]);
     for (int i = 0; i < opt.zeros; ++i) c.zeros_rad_s.push_back(std::pow(10.0, x[k++]));
@@ -205,7 +205,7 @@ struct Problem {
   const Evaluation& eval(const double* x) {
     if (cached_x.size() == static_cast<std::size_t>(n) && std::equal(cached_x.begin(), cached_x.end(), x)) return cached;
     cached_x.assign(x, x + n);
-    const io::Compensator c = decode(x);
+    const model::Compensator c = decode(x);
     cached = evaluate(c, *plants, specs, opt.objective == Objective::kLimitCycle ? Objective::kCrossover : opt.objective);
     if (opt.objective == Objective::kLimitCycle)
       add_limit_cycles(cached, continuous_or_tustin(c.tf, specs), *plants, specs, true);
@@ -275,8 +275,8 @@ void constraints_cb(unsigned m, double* result, unsigned n, const double* x, dou
 
 }  // namespace
 
-SynthesisResult synthesize(const std::vector<io::Plant>& plants, const DesignSpecs& specs, const SynthesisOptions& opt,
-                           const io::Compensator* baseline) {
+SynthesisResult synthesize(const std::vector<model::Plant>& plants, const DesignSpecs& specs, const SynthesisOptions& opt,
+                           const model::Compensator* baseline) {
   if (opt.zeros < 0 || opt.poles < opt.zeros || opt.poles > 6)
     throw UsageError(fmt::format("--zeros {} --poles {}: need 0 <= zeros <= poles <= 6", opt.zeros, opt.poles));
   if (plants.empty()) throw UsageError("no plants to design for");
@@ -304,7 +304,7 @@ SynthesisResult synthesize(const std::vector<io::Plant>& plants, const DesignSpe
   std::vector<double> x0(n);
   for (unsigned i = 0; i < n; ++i) x0[i] = 0.5 * (lo[i] + hi[i]);
   bool have_baseline = false;
-  if (baseline && baseline->form == io::Compensator::Form::kPaper &&
+  if (baseline && baseline->form == model::Compensator::Form::kPaper &&
       static_cast<int>(baseline->zeros_rad_s.size()) == opt.zeros &&
       static_cast<int>(baseline->poles_rad_s.size()) == opt.poles && (baseline->ki != 0.0) == opt.integral) {
     std::size_t k = 0;

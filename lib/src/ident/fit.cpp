@@ -14,6 +14,10 @@
 #include "loopsmith/lti/discretize.hpp"
 
 namespace loopsmith::ident {
+
+using model::FrequencyResponse;
+using model::Signals;
+using model::PlantFit;
 namespace {
 
 using cd = std::complex<double>;

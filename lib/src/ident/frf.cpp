@@ -11,29 +11,13 @@
 #include "loopsmith/error.hpp"
 
 namespace loopsmith::ident {
+
+using model::FrequencyResponse;
+using model::Signals;
 namespace {
 
 constexpr double kPi = std::numbers::pi;
 using cd = std::complex<double>;
-
-// --- checks ---------------------------------------------------------------------------------
-
-void check_time(const std::vector<double>& t, const io::LogTable& log, const std::string& name) {
-  std::vector<double> dt(t.size() - 1);
-  for (std::size_t k = 1; k < t.size(); ++k) {
-    dt[k - 1] = t[k] - t[k - 1];
-    if (!(dt[k - 1] > 0.0))
-      throw InputError(log.source, log.lines[k],
-                       fmt::format("time `{}` does not increase: {} after {}", name, t[k], t[k - 1]));
-  }
-  std::vector<double> sorted = dt;
-  std::nth_element(sorted.begin(), sorted.begin() + static_cast<long>(sorted.size() / 2), sorted.end());
-  const double T = sorted[sorted.size() / 2];
-  for (std::size_t k = 0; k < dt.size(); ++k)
-    if (std::abs(dt[k] - T) > 0.05 * T)
-      throw InputError(log.source, log.lines[k + 1],
-                       fmt::format("sampling is not uniform: step {:.6g} s here, the log's step is {:.6g} s", dt[k], T));
-}
 
 // --- stepped sine ---------------------------------------------------------------------------
 
@@ -198,42 +182,6 @@ double refine_frequency(const std::vector<double>& t, const std::vector<double>&
 
 }  // namespace
 
-double check_uniform_time(const io::LogTable& log, const std::string& time) {
-  const auto& t = log.get(time, "--time-col");
-  if (t.size() < 2) throw InputError(log.source, 0, "fewer than two rows");
-  check_time(t, log, time);
-  return (t.back() - t.front()) / static_cast<double>(t.size() - 1);
-}
-
-Signals load_signals(const io::LogTable& log, const LogColumns& cols, double dac_limit) {
-  Signals s;
-  s.source = log.source;
-  s.t = log.get(cols.time, "--time-col");
-  s.u = log.get(cols.input, "--input-col");
-  s.y = log.get(cols.output, "--output-col");
-  if (const auto* r = log.find(cols.reference)) s.r = *r;
-  if (const auto* w = log.find(cols.step_frequency)) s.w_step = *w;
-  if (s.t.size() < 64)
-    throw InputError(log.source, 0, fmt::format("the log is too short: {} rows, at least 64 are needed", s.t.size()));
-  check_time(s.t, log, cols.time);
-  s.sample_time_s = (s.t.back() - s.t.front()) / static_cast<double>(s.t.size() - 1);
-  // Times printed with a few digits make the mean step a hair off a round rate: snap the rate
-  // to 1 mHz when it is within 1e-6 of it.
-  const double fs = 1.0 / s.sample_time_s, snapped = std::round(fs * 1000.0) / 1000.0;
-  if (std::abs(fs - snapped) <= 1e-6 * fs) s.sample_time_s = 1.0 / snapped;
-  const auto& x = s.closed_loop() ? s.r : s.u;
-  const auto [lo, hi] = std::minmax_element(x.begin(), x.end());
-  if (*lo == *hi)
-    throw InputError(log.source, 0,
-                     fmt::format("no excitation: column `{}` is constant ({})",
-                                 s.closed_loop() ? cols.reference : cols.input, *lo));
-  std::size_t clipped = 0;
-  for (const double u : s.u)
-    if (std::abs(u) >= dac_limit) ++clipped;
-  s.clipped_fraction = static_cast<double>(clipped) / static_cast<double>(s.u.size());
-  return s;
-}
-
 bool looks_stepped(const Signals& s, const SteppedSineAnalysisOptions& o) {
   if (!s.w_step.empty()) return true;
   std::size_t covered = 0;
@@ -350,85 +298,6 @@ FrequencyResponse analyze_welch(const Signals& s, const WelchOptions& o) {
     f.log_stddev.push_back(std::sqrt((1.0 - gc) / (2.0 * static_cast<double>(segments) * gc)));
   }
   if (f.w_rad_s.size() < 4) throw InputError(s.source, 0, "too little broadband excitation for a Welch estimate");
-  return f;
-}
-
-std::string format_frf_csv(const FrequencyResponse& f) {
-  std::string out = fmt::format("# loopsmith frequency response of {}\n# method = {}\n# sample_rate_hz = {:.17g}\n",
-                                f.source, f.method, f.sample_rate_hz);
-  out += "w_rad_s,mag_db,phase_deg,coherence,re,im,log_stddev\n";
-  double prev = 0.0;
-  for (std::size_t i = 0; i < f.w_rad_s.size(); ++i) {
-    double ph = std::arg(f.h[i]) * 180.0 / kPi;
-    if (i > 0) ph += 360.0 * std::round((prev - ph) / 360.0);
-    prev = ph;
-    out += fmt::format("{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.6g}\n", f.w_rad_s[i],
-                       20.0 * std::log10(std::abs(f.h[i])), ph, f.coherence[i], f.h[i].real(), f.h[i].imag(),
-                       f.log_stddev.empty() ? 0.0 : f.log_stddev[i]);
-  }
-  return out;
-}
-
-bool is_frf_table(const io::LogTable& table, const std::string& input_column) {
-  return table.find("w_rad_s") && table.find("re") && table.find("im") && !table.find(input_column);
-}
-
-FrequencyResponse parse_frf_csv(const io::LogTable& table, const std::string& text) {
-  FrequencyResponse f;
-  f.source = table.source;
-  const auto& w = table.get("w_rad_s", "");
-  const auto& re = table.get("re", "");
-  const auto& im = table.get("im", "");
-  const auto* coh = table.find("coherence");
-  const auto* sd = table.find("log_stddev");
-  for (std::size_t i = 0; i < w.size(); ++i) {
-    if (!(w[i] > 0.0)) throw InputError(table.source, table.lines[i], fmt::format("frequency {} must be positive", w[i]));
-    if (i > 0 && !(w[i] > w[i - 1]))
-      throw InputError(table.source, table.lines[i], "frequencies must increase");
-    if (re[i] == 0.0 && im[i] == 0.0) throw InputError(table.source, table.lines[i], "zero response");
-    f.w_rad_s.push_back(w[i]);
-    f.h.emplace_back(re[i], im[i]);
-    const double c = coh ? (*coh)[i] : 1.0;
-    if (!(c >= 0.0 && c <= 1.0)) throw InputError(table.source, table.lines[i], fmt::format("coherence {} is not in [0, 1]", c));
-    f.coherence.push_back(c);
-    if (sd) {
-      if (!((*sd)[i] > 0.0))
-        throw InputError(table.source, table.lines[i], fmt::format("log_stddev {} must be positive", (*sd)[i]));
-      f.log_stddev.push_back((*sd)[i]);
-    }
-  }
-  // Comments: `# key = value`.
-  std::size_t pos = 0;
-  int line = 0;
-  while (pos < text.size()) {
-    std::size_t end = text.find('\n', pos);
-    if (end == std::string::npos) end = text.size();
-    const std::string_view l(text.data() + pos, end - pos);
-    ++line;
-    pos = end + 1;
-    if (l.empty() || l[0] != '#') continue;
-    const auto eq = l.find('=');
-    if (eq == std::string_view::npos) continue;
-    auto trim = [](std::string_view v) {
-      while (!v.empty() && (v.front() == ' ' || v.front() == '#')) v.remove_prefix(1);
-      while (!v.empty() && (v.back() == ' ' || v.back() == '\r')) v.remove_suffix(1);
-      return v;
-    };
-    const auto key = trim(l.substr(0, eq));
-    const auto val = trim(l.substr(eq + 1));
-    if (key == "sample_rate_hz") {
-      try {
-        std::size_t used = 0;
-        f.sample_rate_hz = std::stod(std::string(val), &used);
-        if (used != val.size() || !(f.sample_rate_hz >= 0.0) || !std::isfinite(f.sample_rate_hz)) throw std::invalid_argument("");
-      } catch (const std::exception&) {
-        throw InputError(table.source, line, fmt::format("sample_rate_hz `{}` is not a rate in Hz", val));
-      }
-    } else if (key == "method") {
-      f.method = std::string(val);
-    }
-  }
-  if (f.w_rad_s.size() < 3) throw InputError(table.source, 0, "a frequency response needs at least 3 points");
   return f;
 }
 

@@ -9,6 +9,8 @@
 
 namespace loopsmith::io {
 
+using model::BaseSensorGainFile;
+
 namespace {
 
 // A gain's value at key: positive (K_int may be 0: the torque loop off) and at most kMaxGain, so

@@ -9,7 +9,9 @@
 
 namespace loopsmith::io {
 
-Compensator detail::compensator_from_table(const toml::table& table, const std::string& source, const std::string& where) {
+using model::Compensator;
+
+model::Compensator detail::compensator_from_table(const toml::table& table, const std::string& source, const std::string& where) {
   const toml::table* t = &table;
   Compensator c;
   c.line = detail::line_of(table);
@@ -60,7 +62,7 @@ Compensator detail::compensator_from_table(const toml::table& table, const std::
   return c;
 }
 
-Compensator parse_compensator(std::string_view text, const std::string& source) {
+model::Compensator parse_compensator(std::string_view text, const std::string& source) {
   const toml::table root = detail::parse_toml(text, source);
   if (const toml::node* cn = root.get("compensator")) {
     const toml::table* t = cn->as_table();
@@ -76,6 +78,6 @@ Compensator parse_compensator(std::string_view text, const std::string& source) 
   throw InputError(source, 0, "no [compensator] table");
 }
 
-Compensator read_compensator(const std::string& path) { return parse_compensator(read_file(path), path); }
+model::Compensator read_compensator(const std::string& path) { return parse_compensator(read_file(path), path); }
 
 }  // namespace loopsmith::io

@@ -11,6 +11,10 @@
 
 namespace loopsmith::io {
 
+using model::Compensator;
+using model::GainFile;
+using model::GainFileJoint;
+
 namespace {
 
 std::string q(const std::string& s) { return nlohmann::json(s).dump(); }  // JSON escapes are TOML basic-string escapes
@@ -26,12 +30,6 @@ std::string rule_name(runtime::IntegralRule r) {
 }
 
 }  // namespace
-
-const GainFileJoint* GainFile::find(const std::string& name) const {
-  for (const auto& j : joints)
-    if (j.name == name) return &j;
-  return nullptr;
-}
 
 std::string format_gain_file(const GainFile& g) {
   std::string o =
@@ -50,7 +48,7 @@ std::string format_gain_file(const GainFile& g) {
       o += fmt::format("num = {}\nden = {}\n", arr(c.tf.num().descending()), arr(c.tf.den().descending()));
     }
     const auto& d = j.discrete;
-    o += fmt::format("\n[joint.discrete]\nmethod = \"{}\"\nprewarp_rad_s = {}\nsections = [\n", design::to_string(d.method),
+    o += fmt::format("\n[joint.discrete]\nmethod = \"{}\"\nprewarp_rad_s = {}\nsections = [\n", model::to_string(d.method),
                      d.prewarp_rad_s);
     for (const auto& s : d.sections) o += fmt::format("  [{}, {}, {}, {}, {}],\n", s.b0, s.b1, s.b2, s.a1, s.a2);
     o += fmt::format("]\nki = {}\nintegral_rule = \"{}\"\n", d.ki, rule_name(d.integral_rule));
@@ -121,7 +119,7 @@ GainFile parse_gain_file(std::string_view text, const std::string& source) {
     const toml::table& dt = sub_table(t, "discrete", source, j.line, where + ".");
     const std::string dwhere = where + " [discrete]";
     try {
-      j.discrete.method = design::discretization_from_string(get_string(dt, "method", source, detail::line_of(dt), dwhere));
+      j.discrete.method = model::discretization_from_string(get_string(dt, "method", source, detail::line_of(dt), dwhere));
     } catch (const UsageError& e) {
       throw InputError(source, detail::line_of(*dt.get("method")), e.what());
     }
@@ -198,7 +196,7 @@ GainFile parse_gain_file(std::string_view text, const std::string& source) {
       if (const toml::node* pn = ds.get("plant"); pn && pn->is_array_of_tables())
         for (const toml::node& pp : *pn->as_array()) {
           const toml::table& pt = *pp.as_table();
-          DesignRecordPlant r;
+          model::PlantFigures r;
           const toml::node* nn = pt.get("name");
           r.name = nn && nn->is_string() ? nn->as_string()->get() : "";
           auto pnum = [&](std::string_view k) { return detail::get_number_or(pt, k, 0.0, source, where + " [design.plant]"); };
@@ -219,10 +217,5 @@ GainFile parse_gain_file(std::string_view text, const std::string& source) {
 }
 
 GainFile read_gain_file(const std::string& path) { return parse_gain_file(read_file(path), path); }
-
-runtime::ServoCompConfig servo_config(const GainFileJoint& j) {
-  return design::to_servo_config(j.discrete, j.output_limit_counts, j.integral_limit_counts,
-                                 j.integral_sign_change_factor);
-}
 
 }  // namespace loopsmith::io

@@ -17,21 +17,6 @@
 
 namespace loopsmith::io {
 
-const std::vector<double>* LogTable::find(const std::string& name) const {
-  for (std::size_t i = 0; i < names.size(); ++i)
-    if (names[i] == name) return &columns[i];
-  return nullptr;
-}
-
-const std::vector<double>& LogTable::get(const std::string& name, const std::string& flag) const {
-  if (const auto* c = find(name)) return *c;
-  std::string found;
-  for (const auto& n : names) found += (found.empty() ? "" : ", ") + n;
-  throw InputError(source, 1,
-                   fmt::format("no column `{}`{}; the columns are: {}", name,
-                               flag.empty() ? "" : fmt::format(" (choose another with {})", flag), found));
-}
-
 namespace {
 
 // Data rows from p to stop (whole lines), the first on line first_line: each field is read where
@@ -98,8 +83,8 @@ struct Chunk {
 
 }  // namespace
 
-LogTable parse_log_csv(std::string_view text, const std::string& source) {
-  LogTable t;
+model::LogTable parse_log_csv(std::string_view text, const std::string& source) {
+  model::LogTable t;
   t.source = source;
   std::size_t pos = 0;
   int line = 0;
@@ -111,6 +96,7 @@ LogTable parse_log_csv(std::string_view text, const std::string& source) {
     ++line;
     if (!l.empty() && l.back() == '\r') l.remove_suffix(1);
     if (l.empty() || l.front() == '#') continue;
+    t.header_line = line;
     std::size_t a = 0;
     while (a <= l.size()) {
       std::size_t b = l.find(',', a);
@@ -189,6 +175,63 @@ LogTable parse_log_csv(std::string_view text, const std::string& source) {
   return t;
 }
 
-LogTable read_log_csv(const std::string& path) { return parse_log_csv(read_file(path), path); }
+model::LogTable read_log_csv(const std::string& path) { return parse_log_csv(read_file(path), path); }
+
+namespace {
+
+void check_time(const std::vector<double>& t, const model::LogTable& log, const std::string& name) {
+  std::vector<double> dt(t.size() - 1);
+  for (std::size_t k = 1; k < t.size(); ++k) {
+    dt[k - 1] = t[k] - t[k - 1];
+    if (!(dt[k - 1] > 0.0))
+      throw InputError(log.source, log.lines[k],
+                       fmt::format("time `{}` does not increase: {} after {}", name, t[k], t[k - 1]));
+  }
+  std::vector<double> sorted = dt;
+  std::nth_element(sorted.begin(), sorted.begin() + static_cast<long>(sorted.size() / 2), sorted.end());
+  const double T = sorted[sorted.size() / 2];
+  for (std::size_t k = 0; k < dt.size(); ++k)
+    if (std::abs(dt[k] - T) > 0.05 * T)
+      throw InputError(log.source, log.lines[k + 1],
+                       fmt::format("sampling is not uniform: step {:.6g} s here, the log's step is {:.6g} s", dt[k], T));
+}
+
+}  // namespace
+
+double check_uniform_time(const model::LogTable& log, const std::string& time) {
+  const auto& t = log.get(time, "--time-col");
+  if (t.size() < 2) throw InputError(log.source, 0, "fewer than two rows");
+  check_time(t, log, time);
+  return (t.back() - t.front()) / static_cast<double>(t.size() - 1);
+}
+
+model::Signals load_signals(const model::LogTable& log, const model::LogColumns& cols, double dac_limit) {
+  model::Signals s;
+  s.source = log.source;
+  s.t = log.get(cols.time, "--time-col");
+  s.u = log.get(cols.input, "--input-col");
+  s.y = log.get(cols.output, "--output-col");
+  if (const auto* r = log.find(cols.reference)) s.r = *r;
+  if (const auto* w = log.find(cols.step_frequency)) s.w_step = *w;
+  if (s.t.size() < 64)
+    throw InputError(log.source, 0, fmt::format("the log is too short: {} rows, at least 64 are needed", s.t.size()));
+  check_time(s.t, log, cols.time);
+  s.sample_time_s = (s.t.back() - s.t.front()) / static_cast<double>(s.t.size() - 1);
+  // Times printed with a few digits make the mean step a hair off a round rate: snap the rate
+  // to 1 mHz when it is within 1e-6 of it.
+  const double fs = 1.0 / s.sample_time_s, snapped = std::round(fs * 1000.0) / 1000.0;
+  if (std::abs(fs - snapped) <= 1e-6 * fs) s.sample_time_s = 1.0 / snapped;
+  const auto& x = s.closed_loop() ? s.r : s.u;
+  const auto [lo, hi] = std::minmax_element(x.begin(), x.end());
+  if (*lo == *hi)
+    throw InputError(log.source, 0,
+                     fmt::format("no excitation: column `{}` is constant ({})",
+                                 s.closed_loop() ? cols.reference : cols.input, *lo));
+  std::size_t clipped = 0;
+  for (const double u : s.u)
+    if (std::abs(u) >= dac_limit) ++clipped;
+  s.clipped_fraction = static_cast<double>(clipped) / static_cast<double>(s.u.size());
+  return s;
+}
 
 }  // namespace loopsmith::io

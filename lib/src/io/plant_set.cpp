@@ -5,12 +5,18 @@
 #include <algorithm>
 #include <exception>
 #include <thread>
+#include <cmath>
+#include <nlohmann/json.hpp>
 
 #include "io/toml_util.hpp"
 #include "loopsmith/error.hpp"
 #include "loopsmith/io/atomic_file.hpp"
 
 namespace loopsmith::io {
+
+using model::Plant;
+using model::PlantSet;
+using model::FittedPlant;
 
 lti::TransferFunction checked_transfer_function(const std::vector<double>& num, const std::vector<double>& den,
                                                 const std::string& source, int line, const std::string& where) {
@@ -201,6 +207,53 @@ std::string format_plant_set(const PlantSet& set) {
         out += fmt::format("{}[{}, {}]", i ? ", " : "", p.reference_poles[i].real(), p.reference_poles[i].imag());
       out += "]\n";
     }
+    out += "\n";
+  }
+  return out;
+}
+
+namespace {
+
+// Fitted values with twelve digits; standard deviations with six: more than they know.
+std::string num(double v) { return std::isfinite(v) ? fmt::format("{:.12g}", v) : "nan"; }
+std::string sd(double v) { return std::isfinite(v) ? fmt::format("{:.6g}", v) : "nan"; }
+
+std::string array(const std::vector<double>& v, std::string (*f)(double)) {
+  std::string s = "[";
+  for (std::size_t i = 0; i < v.size(); ++i) s += (i ? ", " : "") + f(v[i]);
+  return s + "]";
+}
+
+std::string quoted(const std::string& s) { return nlohmann::json(s).dump(); }  // JSON escapes are TOML's
+
+}  // namespace
+
+std::string format_fitted_plant_set(const std::vector<model::FittedPlant>& plants) {
+  std::string out = "# Plant set fitted by fit-plant: position [rad] over command [counts].\n\n";
+  for (const auto& p : plants) {
+    const auto& f = p.fit;
+    out += fmt::format("[[plant]]\nname = {}\nnum = {}\nden = {}\npoles = [", quoted(p.name),
+                       array(f.tf.num().descending(), num), array(f.tf.den().descending(), num));
+    const auto poles = model::sorted_poles(f);
+    for (std::size_t i = 0; i < poles.size(); ++i)
+      out += fmt::format("{}[{}, {}]", i ? ", " : "", num(poles[i].real()), num(poles[i].imag()));
+    out += fmt::format("]\nvelocity_gain = {}\n", num(f.velocity_gain));
+    if (std::isfinite(f.wn_rad_s)) out += fmt::format("wn_rad_s = {}\nzeta = {}\n", num(f.wn_rad_s), num(f.zeta));
+    out += fmt::format("\n[plant.fit]\nsource = {}\nmethod = {}\ndomain = {}\nsample_rate_hz = {}\npoints = {}\n"
+                       "iterations = {}\nmag_error_db = {}\nphase_error_deg = {}\n",
+                       quoted(p.source), quoted(p.frf.method), quoted(f.domain), num(p.sample_rate_hz), f.points,
+                       f.iterations, num(f.mag_error_db), num(f.phase_error_deg));
+    if (f.domain == "time")
+      out += fmt::format("nrmse_fit_percent = {}\nbias_counts = {}\ny0_rad = {}\n", num(f.nrmse_fit_percent),
+                         num(f.bias_counts), num(f.y0_rad));
+    if (std::isfinite(f.deadzone_counts)) out += fmt::format("deadzone_counts = {}\n", num(f.deadzone_counts));
+    if (p.clipped_fraction > 0) out += fmt::format("clipped_fraction = {}\n", num(p.clipped_fraction));
+    const auto [sn, sden] = model::coefficient_stddev(p.fit);
+    out += fmt::format("\n[plant.stddev]\nnum = {}\nden = {}\nvelocity_gain = {}\n", array(sn, sd), array(sden, sd),
+                       sd(f.velocity_gain_stddev));
+    if (std::isfinite(f.wn_rad_s)) out += fmt::format("wn_rad_s = {}\nzeta = {}\n", sd(f.wn_stddev), sd(f.zeta_stddev));
+    if (f.domain == "time") out += fmt::format("bias_counts = {}\ny0_rad = {}\n", sd(f.bias_stddev), sd(f.y0_stddev));
+    if (std::isfinite(f.deadzone_counts)) out += fmt::format("deadzone_counts = {}\n", sd(f.deadzone_stddev));
     out += "\n";
   }
   return out;

@@ -33,11 +33,11 @@ bool has(const toml::table& t, std::string_view key);
 
 }  // namespace loopsmith::io::detail
 
-#include "loopsmith/io/compensator_file.hpp"
+#include "loopsmith/model/compensator.hpp"
 
 namespace loopsmith::io::detail {
 
 /// A compensator from its table (either form); `where` names it in messages.
-Compensator compensator_from_table(const toml::table& t, const std::string& source, const std::string& where);
+model::Compensator compensator_from_table(const toml::table& t, const std::string& source, const std::string& where);
 
 }  // namespace loopsmith::io::detail

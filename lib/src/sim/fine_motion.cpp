@@ -49,7 +49,7 @@ TitanArmOptions arm_options(const FineMotionSetup& s, double payload_n) {
 }
 
 struct PiLoop {
-  PiGains g;
+  model::PiGains g;
   double T, limit;
   std::array<double, 3> integral{};
   void start(const runtime::Wrench&) { integral.fill(0.0); }
@@ -72,11 +72,11 @@ struct BsLoop {
   }
 };
 
-PiLoop make_loop(const FineMotionSetup& s, const PiGains& g) {
+PiLoop make_loop(const FineMotionSetup& s, const model::PiGains& g) {
   return PiLoop{g, s.arm.control_period_s, s.integral_limit_counts, {}};
 }
 
-BsLoop make_loop(const FineMotionSetup& s, const BaseSensorTuning& g) {
+BsLoop make_loop(const FineMotionSetup& s, const model::BaseSensorTuning& g) {
   auto gains = joint_gains(s, g);
   return BsLoop{runtime::BaseSensorController<3>(runtime::BaseSensorEstimator<3>(runtime::titan_ii_links()), gains,
                                                  s.arm.control_period_s)};
@@ -157,17 +157,17 @@ Eigen::Vector3d reference_inertias(const FineMotionSetup& s) {
   return arm.arm().mass_matrix(s.arm.reference_posture).diagonal();
 }
 
-BaseSensorTuning from_loop(const FineMotionSetup& s, const BaseSensorLoop& l) {
+model::BaseSensorTuning from_loop(const FineMotionSetup& s, const BaseSensorLoop& l) {
   const double K_int = l.g / (velocity_gain(s) * reference_inertias(s)(2));
   const double K_p = l.I / K_int;
   return {K_p, l.P / K_p, K_int};
 }
 
-BaseSensorLoop to_loop(const FineMotionSetup& s, const BaseSensorTuning& g) {
+BaseSensorLoop to_loop(const FineMotionSetup& s, const model::BaseSensorTuning& g) {
   return {g.K_ff * g.K_p, g.K_int * g.K_p, velocity_gain(s) * g.K_int * reference_inertias(s)(2)};
 }
 
-runtime::BaseSensorGains<3> joint_gains(const FineMotionSetup& s, const BaseSensorTuning& g) {
+runtime::BaseSensorGains<3> joint_gains(const FineMotionSetup& s, const model::BaseSensorTuning& g) {
   const Eigen::Vector3d J = reference_inertias(s);
   runtime::BaseSensorGains<3> out;
   for (std::size_t i = 0; i < 3; ++i) {
@@ -207,20 +207,20 @@ std::vector<Eigen::Vector3d> task_reference(const FineMotionSetup& s, const Fine
 }
 
 TaskRun run_task(const FineMotionSetup& s, const FineMotionTask& t, const std::vector<Eigen::Vector3d>& reference,
-                 const PiGains& g) {
+                 const model::PiGains& g) {
   return run(s, t, reference, g);
 }
 TaskRun run_task(const FineMotionSetup& s, const FineMotionTask& t, const std::vector<Eigen::Vector3d>& reference,
-                 const BaseSensorTuning& g) {
+                 const model::BaseSensorTuning& g) {
   return run(s, t, reference, g);
 }
-TaskRun run_task(const FineMotionSetup& s, const FineMotionTask& t, const PiGains& g) {
+TaskRun run_task(const FineMotionSetup& s, const FineMotionTask& t, const model::PiGains& g) {
   return run(s, t, task_reference(s, t), g);
 }
-TaskRun run_task(const FineMotionSetup& s, const FineMotionTask& t, const BaseSensorTuning& g) {
+TaskRun run_task(const FineMotionSetup& s, const FineMotionTask& t, const model::BaseSensorTuning& g) {
   return run(s, t, task_reference(s, t), g);
 }
-RestMotion rest_motion(const FineMotionSetup& s, const PiGains& g, const RestTest& r) { return rest(s, g, r); }
-RestMotion rest_motion(const FineMotionSetup& s, const BaseSensorTuning& g, const RestTest& r) { return rest(s, g, r); }
+RestMotion rest_motion(const FineMotionSetup& s, const model::PiGains& g, const RestTest& r) { return rest(s, g, r); }
+RestMotion rest_motion(const FineMotionSetup& s, const model::BaseSensorTuning& g, const RestTest& r) { return rest(s, g, r); }
 
 }  // namespace loopsmith::sim

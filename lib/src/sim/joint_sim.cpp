@@ -9,7 +9,7 @@ JointSim::JointSim(const lti::TransferFunction& plant, const JointSimOptions& op
     : opt_(opt), ss_(lti::zoh_state_space(plant, opt.sample_time_s)) {
   x_ = Eigen::VectorXd::Zero(ss_.Phi.rows());
   scratch_ = x_;
-  if (opt_.friction) friction_ = analysis::make_stick_slip(opt_.coulomb_deflection_rad, opt_.stiction_ratio);
+  if (opt_.friction) friction_ = model::make_stick_slip(opt_.coulomb_deflection_rad, opt_.stiction_ratio);
   el_ = {0.0, 0.0, 0};
 }
 

@@ -16,7 +16,7 @@
 #pragma once
 
 #include "loopsmith/analysis/limit_cycle.hpp"
-#include "loopsmith/io/compensator_file.hpp"
+#include "loopsmith/model/compensator.hpp"
 
 namespace loopsmith::analysis {
 
@@ -27,11 +27,11 @@ struct CycleSimOptions {
 };
 
 /// The settled oscillation from the predicted cycle (found = false: it came to rest).
-ExactCycle simulate_cycle(const io::Compensator& compensator, const lti::TransferFunction& plant, const Nonlinearity& element,
+ExactCycle simulate_cycle(const model::Compensator& compensator, const lti::TransferFunction& plant, const model::Nonlinearity& element,
                           const LimitCycle& predicted, const CycleSimOptions& options);
 
 /// The periodic orbit by shooting, seeded from the simulation.
-ExactCycle exact_cycle(const io::Compensator& compensator, const lti::TransferFunction& plant, const Nonlinearity& element,
+ExactCycle exact_cycle(const model::Compensator& compensator, const lti::TransferFunction& plant, const model::Nonlinearity& element,
                        const LimitCycle& predicted, const CycleSimOptions& options);
 
 }  // namespace loopsmith::analysis

@@ -9,7 +9,7 @@
 #include <string>
 #include <vector>
 
-#include "loopsmith/io/plant_set.hpp"
+#include "loopsmith/model/plant.hpp"
 #include "loopsmith/lti/discrete_transfer_function.hpp"
 #include "loopsmith/lti/transfer_function.hpp"
 
@@ -51,7 +51,7 @@ DrivePeak drive_peak(const lti::TransferFunction& compensator, const lti::Transf
 DrivePeak drive_peak(const lti::WPlaneTransferFunction& compensator, const lti::TransferFunction& plant,
                      const DriveOptions& options);
 
-DriveResult analyze_drive(const std::vector<io::Plant>& plants, const lti::TransferFunction& compensator,
+DriveResult analyze_drive(const std::vector<model::Plant>& plants, const lti::TransferFunction& compensator,
                           const DriveOptions& options);
 
 }  // namespace loopsmith::analysis

@@ -14,7 +14,7 @@
 #include <string>
 #include <vector>
 
-#include "loopsmith/analysis/nonlinearity.hpp"
+#include "loopsmith/model/nonlinearity.hpp"
 #include "loopsmith/lti/polynomial.hpp"
 #include "loopsmith/lti/transfer_function.hpp"
 
@@ -72,6 +72,21 @@ struct LimitCycleResult {
   double closest_amplitude_rad = 0.0;
 };
 
-LimitCycleResult find_limit_cycles(const Nonlinearity& element, const LoopFunction& loop, const LimitCycleOptions& options);
+LimitCycleResult find_limit_cycles(const model::Nonlinearity& element, const LoopFunction& loop, const LimitCycleOptions& options);
 
+/// One plant and element of a limit-cycle analysis, with where its cycles sit on the Nichols chart.
+struct LimitCycleCase {
+  std::string plant;
+  double ratio = 0.0;  ///< stiction / Coulomb (0 when another element is used)
+  std::string element;
+  analysis::LimitCycleResult result;
+  /// Where each cycle sits on the Nichols chart (the loop's phase branch): (phase deg, gain dB).
+  std::vector<std::pair<double, double>> markers;
+};
+
+/// A curve on the Nichols plane.
+struct NicholsCurve {
+  std::string name;
+  std::vector<double> phase_deg, gain_db;
+};
 }  // namespace loopsmith::analysis

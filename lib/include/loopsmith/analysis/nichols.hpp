@@ -8,7 +8,7 @@
 #include <string>
 #include <vector>
 
-#include "loopsmith/io/plant_set.hpp"
+#include "loopsmith/model/plant.hpp"
 #include "loopsmith/lti/margins.hpp"
 #include "loopsmith/lti/transfer_function.hpp"
 
@@ -59,7 +59,7 @@ struct NicholsResult {
 };
 
 /// compensator may be null (the plants alone).
-NicholsResult analyze_nichols(const std::vector<io::Plant>& plants, const lti::TransferFunction* compensator,
+NicholsResult analyze_nichols(const std::vector<model::Plant>& plants, const lti::TransferFunction* compensator,
                               const NicholsOptions& options);
 
 struct Requirements {

@@ -18,7 +18,7 @@
 #include <utility>
 #include <vector>
 
-#include "loopsmith/io/plant_set.hpp"
+#include "loopsmith/model/plant.hpp"
 #include "loopsmith/lti/transfer_function.hpp"
 
 namespace loopsmith::analysis {
@@ -72,7 +72,7 @@ struct QftResult {
   bool all_pass() const;
 };
 
-QftResult analyze_qft(const std::vector<io::Plant>& plants, const lti::TransferFunction& compensator,
+QftResult analyze_qft(const std::vector<model::Plant>& plants, const lti::TransferFunction& compensator,
                       const QftOptions& options);
 
 }  // namespace loopsmith::analysis

@@ -49,8 +49,8 @@ struct BaseSensorTuningOptions {
 
 struct PiRule {
   bool found = false;       ///< both levels found within 1e2..1e8
-  sim::PiGains critical;    ///< the levels at which the joint starts to oscillate
-  sim::PiGains gains;       ///< 75 % of them
+  model::PiGains critical;    ///< the levels at which the joint starts to oscillate
+  model::PiGains gains;       ///< 75 % of them
 };
 
 struct TaskComparison {
@@ -61,8 +61,8 @@ struct TaskComparison {
 
 struct BaseSensorTuningResult {
   PiRule pi_rule;
-  sim::PiGains pi_searched;
-  sim::BaseSensorTuning gains;
+  model::PiGains pi_searched;
+  model::BaseSensorTuning gains;
   bool rest_ok = false;                  ///< the base-sensor gains keep the joint at rest
   double rest_moving_fraction = 0.0;     ///< theirs, worst variant
   double objective = 0.0;                ///< mean RMS / rule-PI RMS
@@ -76,7 +76,7 @@ PiRule pi_75_rule(const sim::FineMotionSetup& s, const BaseSensorTuningOptions& 
 BaseSensorTuningResult tune_base_sensor(const sim::FineMotionSetup& s, const BaseSensorTuningOptions& o = {});
 
 /// The same report for given gains (nothing tuned but the searched PI).
-BaseSensorTuningResult evaluate_base_sensor(const sim::FineMotionSetup& s, const sim::BaseSensorTuning& g,
+BaseSensorTuningResult evaluate_base_sensor(const sim::FineMotionSetup& s, const model::BaseSensorTuning& g,
                                             const BaseSensorTuningOptions& o = {});
 
 }  // namespace loopsmith::design

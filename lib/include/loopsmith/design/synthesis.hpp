@@ -20,8 +20,10 @@
 #include <string>
 #include <vector>
 
-#include "loopsmith/io/compensator_file.hpp"
-#include "loopsmith/io/plant_set.hpp"
+#include "loopsmith/model/compensator.hpp"
+#include "loopsmith/model/discrete_compensator.hpp"
+#include "loopsmith/model/gains.hpp"
+#include "loopsmith/model/plant.hpp"
 
 namespace loopsmith::design {
 
@@ -41,19 +43,9 @@ enum class Objective { kCrossover, kPeakSensitivity, kLimitCycle };
 const char* to_string(Objective o);
 Objective objective_from_string(const std::string& s);
 
-struct PlantFigures {
-  std::string name;
-  double gain_margin_db = 0.0;
-  double phase_margin_deg = 0.0;
-  double ms_db = 0.0;
-  double w_gain_crossover_rad_s = 0.0;
-  double drive_peak_counts = 0.0;
-  bool closed_loop_stable = false;
-};
-
 /// A design judged on the plant set.
 struct Evaluation {
-  std::vector<PlantFigures> plants;
+  std::vector<model::PlantFigures> plants;
   double worst_gm_db = 0.0, worst_pm_deg = 0.0, worst_ms_db = 0.0, min_crossover_rad_s = 0.0, max_drive_counts = 0.0;
   std::size_t worst_gm_plant = 0, worst_pm_plant = 0, worst_ms_plant = 0, min_crossover_plant = 0, max_drive_plant = 0;
   bool all_stable = false;
@@ -68,12 +60,11 @@ struct Evaluation {
 };
 
 /// Judges a compensator (continuous; sampled by Tustin when specs.sample_rate_hz > 0).
-Evaluation evaluate(const io::Compensator& c, const std::vector<io::Plant>& plants, const DesignSpecs& specs,
+Evaluation evaluate(const model::Compensator& c, const std::vector<model::Plant>& plants, const DesignSpecs& specs,
                     Objective objective);
 
 /// The same for a loop run by an already discretized compensator (what a gain file holds).
-struct DiscreteCompensator;
-Evaluation evaluate(const DiscreteCompensator& d, double dc_gain, const std::vector<io::Plant>& plants,
+Evaluation evaluate(const model::DiscreteCompensator& d, double dc_gain, const std::vector<model::Plant>& plants,
                     const DesignSpecs& specs, Objective objective);
 
 struct SynthesisOptions {
@@ -94,12 +85,12 @@ struct SynthesisOptions {
 
 struct SynthesisResult {
   bool feasible = false;
-  io::Compensator design;  ///< the best design found (feasible, or the least infeasible)
+  model::Compensator design;  ///< the best design found (feasible, or the least infeasible)
   Evaluation evaluation;
   int evaluations = 0;
 };
 
-SynthesisResult synthesize(const std::vector<io::Plant>& plants, const DesignSpecs& specs,
-                           const SynthesisOptions& options, const io::Compensator* baseline);
+SynthesisResult synthesize(const std::vector<model::Plant>& plants, const DesignSpecs& specs,
+                           const SynthesisOptions& options, const model::Compensator* baseline);
 
 }  // namespace loopsmith::design

@@ -26,7 +26,8 @@
 #include <string>
 #include <vector>
 
-#include "loopsmith/ident/frf.hpp"
+#include "loopsmith/model/plant_fit.hpp"
+#include "loopsmith/model/signals.hpp"
 #include "loopsmith/lti/transfer_function.hpp"
 
 namespace loopsmith::ident {
@@ -45,42 +46,22 @@ struct FitOptions {
   bool deadzone = false;        ///< time domain: also estimate an input deadzone
 };
 
-struct PlantFit {
-  bool converged = false;          ///< the last stage converged to a stable model
-  std::string message;             ///< why not, or how it ended
-  std::string domain;              ///< "frequency" or "time"
-  lti::TransferFunction tf;        ///< position over command. Unit: [rad/counts]
-  std::vector<double> theta;       ///< [b_0..b_m, a_n..a_1]
-  std::vector<std::string> names;  ///< b0.., a<n>..a1
-  std::vector<double> theta_stddev;
-  double velocity_gain = 0.0, velocity_gain_stddev = 0.0;  ///< b_m. Unit: [rad/s/counts] for I = 1
-  double wn_rad_s = 0.0, wn_stddev = 0.0;  ///< complex pair's natural frequency, NaN if none
-  double zeta = 0.0, zeta_stddev = 0.0;    ///< its damping ratio, NaN if none
-  double bias_counts = 0.0, bias_stddev = 0.0;          ///< time domain. Unit: [counts]
-  double y0_rad = 0.0, y0_stddev = 0.0;                 ///< time domain. Unit: [rad]
-  double deadzone_counts = 0.0, deadzone_stddev = 0.0;  ///< time domain with deadzone. Unit: [counts]
-  double mag_error_db = 0.0;       ///< RMS of 20 log10 |Hm/H| over the FRF points, weighted as the fit
-  double phase_error_deg = 0.0;    ///< RMS of arg(Hm/H), weighted as the fit. Unit: [deg]
-  double nrmse_fit_percent = 0.0;  ///< time domain: 100 (1 - |y - y_m| / |y - mean y|); NaN otherwise
-  int iterations = 0;              ///< LM iterations of the last stage
-  int points = 0;                  ///< FRF points or log samples of the last stage
-};
 
 /// The model of a parameter vector.
 lti::TransferFunction model_of(const ModelStructure& m, const std::vector<double>& theta);
 
 /// Levy + Sanathanan-Koerner, then Ceres on the log-complex error. Throws UsageError on a
 /// structure with fewer points than parameters.
-PlantFit fit_frequency_response(const FrequencyResponse& f, const FitOptions& o);
+model::PlantFit fit_frequency_response(const model::FrequencyResponse& f, const FitOptions& o);
 
 /// Output-error refinement on a log, from a start (a frequency-domain fit).
-PlantFit fit_time_domain(const Signals& s, const PlantFit& start, const FitOptions& o);
+model::PlantFit fit_time_domain(const model::Signals& s, const model::PlantFit& start, const FitOptions& o);
 
 /// Model response at the points of f: the ZOH-sampled model when sample_rate_hz > 0.
 std::vector<std::complex<double>> model_response(const lti::TransferFunction& g, const std::vector<double>& w_rad_s,
                                                  double sample_rate_hz);
 
 /// Fills mag_error_db and phase_error_deg of fit against f.
-void score(PlantFit& fit, const FrequencyResponse& f, double sample_rate_hz);
+void score(model::PlantFit& fit, const model::FrequencyResponse& f, double sample_rate_hz);
 
 }  // namespace loopsmith::ident

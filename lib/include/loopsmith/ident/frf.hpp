@@ -27,48 +27,9 @@
 #include <string>
 #include <vector>
 
-#include "loopsmith/io/log_csv.hpp"
+#include "loopsmith/model/signals.hpp"
 
 namespace loopsmith::ident {
-
-/// Column names of a log (DESIGN.md defaults).
-struct LogColumns {
-  std::string time = "t";
-  std::string input = "u";
-  std::string output = "y";
-  std::string reference = "r";  ///< used when present
-  std::string step_frequency = "w_rad_s";  ///< stepped-sine step frequency, used when present
-};
-
-/// A checked log: uniform time, enough rows, some excitation.
-struct Signals {
-  std::string source;
-  std::vector<double> t, u, y, r;  ///< r empty: open loop. Units: [s], [counts], [rad], [rad]
-  std::vector<double> w_step;      ///< step frequency column, or empty. Unit: [rad/s]
-  double sample_time_s = 0.0;      ///< Unit: [s]
-  double clipped_fraction = 0.0;   ///< fraction of samples with u at the DAC limit
-  bool closed_loop() const { return !r.empty(); }
-};
-
-/// Picks the columns and checks the log: InputError (file:line) on time that does not increase
-/// or is not uniform (5 % of the median step), fewer than 64 rows, or an excitation column that
-/// is constant. dac_limit: |u| >= dac_limit counts is clipped (reported in clipped_fraction).
-/// Checks that column `time` increases uniformly (the rules above); returns the sample time.
-double check_uniform_time(const io::LogTable& log, const std::string& time);
-
-Signals load_signals(const io::LogTable& log, const LogColumns& columns, double dac_limit_counts = 2047.0);
-
-struct FrequencyResponse {
-  std::vector<double> w_rad_s;              ///< Unit: [rad/s]
-  std::vector<std::complex<double>> h;      ///< y over u. Unit: [rad/counts]
-  std::vector<double> coherence;            ///< in [0, 1]
-  /// Standard deviation of ln H at each point (of both its real part, ln|H|, and its imaginary
-  /// part, the phase in rad): what a fit weights by. Empty: unknown (weights from coherence).
-  std::vector<double> log_stddev;
-  double sample_rate_hz = 0.0;              ///< rate of the data (0: continuous)
-  std::string method;                       ///< "stepped-sine", "welch-h1", "welch-indirect"
-  std::string source;
-};
 
 struct SteppedSineAnalysisOptions {
   double discard_fraction = 0.4;  ///< settling part dropped from each step
@@ -83,21 +44,10 @@ struct WelchOptions {
 };
 
 /// Throws InputError when no step is found.
-FrequencyResponse analyze_stepped_sine(const Signals& s, const SteppedSineAnalysisOptions& o = {});
-FrequencyResponse analyze_welch(const Signals& s, const WelchOptions& o = {});
+model::FrequencyResponse analyze_stepped_sine(const model::Signals& s, const SteppedSineAnalysisOptions& o = {});
+model::FrequencyResponse analyze_welch(const model::Signals& s, const WelchOptions& o = {});
 
 /// Whether the excitation looks like a stepped sine (most of the log in steps).
-bool looks_stepped(const Signals& s, const SteppedSineAnalysisOptions& o = {});
-
-/// FRF CSV: `# sample_rate_hz = F` and `# method = M` comments, then
-/// w_rad_s,mag_db,phase_deg,coherence,re,im,log_stddev (phase unwrapped along frequency;
-/// log_stddev, the scatter of ln H, after the contract's six columns).
-std::string format_frf_csv(const FrequencyResponse& f);
-/// Whether a table is a frequency response (w_rad_s, re and im columns and no command column)
-/// rather than a log.
-bool is_frf_table(const io::LogTable& table, const std::string& input_column = "u");
-
-/// Reads what format_frf_csv writes (re, im and coherence; sample rate from the comment).
-FrequencyResponse parse_frf_csv(const io::LogTable& table, const std::string& text);
+bool looks_stepped(const model::Signals& s, const SteppedSineAnalysisOptions& o = {});
 
 }  // namespace loopsmith::ident

@@ -1,5 +1,5 @@
 // Base-sensor gain files (loopsmith-files(5)): what tune-basesensor writes and the runtime's
-// P + base-sensor controller (runtime/base_sensor_control.hpp, seed 001 Eqs. 8-9) runs.
+// P + base-sensor controller (runtime/base_sensor_control.hpp, [MFBS] Eqs. 8-9) runs.
 //
 //   format = "loopsmith-basesensor-gains"
 //   version = 1
@@ -16,20 +16,13 @@
 #include <string>
 #include <string_view>
 
-#include "loopsmith/runtime/base_sensor_control.hpp"
-#include "loopsmith/sim/fine_motion.hpp"
+#include "loopsmith/model/basesensor_gains.hpp"
 
 namespace loopsmith::io {
 
-struct BaseSensorGainFile {
-  double sample_time_s = 0.007;        ///< Unit: [s]
-  sim::BaseSensorTuning tuning;        ///< joint 3's, as tuned
-  runtime::BaseSensorGains<3> joints;  ///< per joint, with the limits
-};
-
-std::string format_basesensor_gains(const BaseSensorGainFile& g);
+std::string format_basesensor_gains(const model::BaseSensorGainFile& g);
 /// Throws InputError naming the file, line and field for anything the controller cannot run.
-BaseSensorGainFile parse_basesensor_gains(std::string_view text, const std::string& source);
-BaseSensorGainFile read_basesensor_gains(const std::string& path);
+model::BaseSensorGainFile parse_basesensor_gains(std::string_view text, const std::string& source);
+model::BaseSensorGainFile read_basesensor_gains(const std::string& path);
 
 }  // namespace loopsmith::io

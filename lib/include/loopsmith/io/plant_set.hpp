@@ -1,40 +1,29 @@
-// Plant set TOML (DESIGN.md, "groups of linear models"): one [[plant]] table per plant with
-// `name`, `num` and `den`, coefficients in descending powers of s. Table 1's first plant:
+// Plant set TOML (loopsmith-files(5)): one [[plant]] table per plant with `name`, `num` and
+// `den`, coefficients in descending powers of s. [HDTS] Table 1's first plant:
 //   [[plant]]
 //   name = "posture 1"
 //   num = [0.0005311]
 //   den = [0.0007501, 0.01935, 1.0, 0.0]
 // Optional `reference_poles = [[re, im], ...]` keeps a published pole list beside the model.
-// Other keys (fit statistics and the like) are kept by their writers and ignored here.
+// A fitted plant set (fit-plant's output) adds the fit's figures and a [plant.fit] and a
+// [plant.stddev] table.
 #pragma once
 
-#include <complex>
 #include <string>
 #include <string_view>
 #include <vector>
 
-#include "loopsmith/lti/transfer_function.hpp"
+#include "loopsmith/model/plant.hpp"
+#include "loopsmith/model/plant_fit.hpp"
 
 namespace loopsmith::io {
 
-struct Plant {
-  std::string name;                                   ///< `name`, or "plant N" when absent
-  lti::TransferFunction tf;                           ///< position [rad] over command [counts]
-  std::vector<std::complex<double>> reference_poles;  ///< `reference_poles`, if given. Unit: [rad/s]
-  int line = 0;                                       ///< line of the [[plant]] header
-};
-
-struct PlantSet {
-  std::string source;  ///< file it was read from
-  std::vector<Plant> plants;
-};
-
 /// Validates as it reads: num and den present, arrays of finite numbers, nonzero leading
 /// coefficients, proper (deg num <= deg den). Violations throw InputError(file, line, rule).
-PlantSet parse_plant_set(std::string_view text, const std::string& source);
-PlantSet read_plant_set(const std::string& path);
+model::PlantSet parse_plant_set(std::string_view text, const std::string& source);
+model::PlantSet read_plant_set(const std::string& path);
 /// The plants of several files, in order (what every tool taking PLANTS.toml... reads).
-std::vector<Plant> read_plant_sets(const std::vector<std::string>& paths);
+std::vector<model::Plant> read_plant_sets(const std::vector<std::string>& paths);
 
 /// A checked transfer function from descending coefficient arrays (the rules above); `where`
 /// names it in messages ("plant 2", "[compensator]").
@@ -42,6 +31,10 @@ lti::TransferFunction checked_transfer_function(const std::vector<double>& num, 
                                                 const std::string& source, int line, const std::string& where);
 
 /// The plant set as TOML, in the format parse_plant_set reads.
-std::string format_plant_set(const PlantSet& set);
+std::string format_plant_set(const model::PlantSet& set);
+
+/// A fitted plant set: name, num, den, poles, velocity_gain, wn_rad_s, zeta, then [plant.fit]
+/// and [plant.stddev]; read back by parse_plant_set.
+std::string format_fitted_plant_set(const std::vector<model::FittedPlant>& plants);
 
 }  // namespace loopsmith::io

@@ -20,6 +20,7 @@
 #include <string>
 #include <vector>
 
+#include "loopsmith/model/basesensor_gains.hpp"
 #include "loopsmith/runtime/base_sensor_control.hpp"
 #include "loopsmith/sim/titan_arm.hpp"
 
@@ -41,18 +42,6 @@ struct FineMotionTask {
 /// payload (its name contains "payload"), the circle (one revolution, 361 s).
 std::vector<FineMotionTask> paper_tasks();
 
-struct PiGains {
-  double k_p = 0.0;  ///< Unit: [counts/rad]
-  double k_i = 0.0;  ///< Unit: [counts/(rad s)]
-};
-
-/// P + base-sensor gains for joint 3 (the others follow by inertia, see above).
-struct BaseSensorTuning {
-  double K_p = 0.0;    ///< Unit: [Nm/rad]
-  double K_ff = 0.0;   ///< Unit: [counts/Nm]
-  double K_int = 0.0;  ///< Unit: [counts/(Nm s)]
-};
-
 /// The same controller by what sets its loop. Linearized in motion (tau_est = J qdd, gravity's
 /// change neglected) on the joint K / (s (a s^2 + b s + 1)), Eq. 8 is V = (K_ff + K_int / s) K_p e
 /// - K_int J qd, and the closed loop's characteristic polynomial is
@@ -73,12 +62,12 @@ struct FineMotionSetup {
 };
 
 /// The per-joint gains for the runtime: joint 3's, carried to joints 1 and 2 by inertia.
-runtime::BaseSensorGains<3> joint_gains(const FineMotionSetup& s, const BaseSensorTuning& g);
+runtime::BaseSensorGains<3> joint_gains(const FineMotionSetup& s, const model::BaseSensorTuning& g);
 
 /// (P, I, g) to joint 3's K_p, K_ff, K_int and back (K: the plant's velocity gain, J: joint 3's
 /// inertia at the reference posture). g must be positive.
-BaseSensorTuning from_loop(const FineMotionSetup& s, const BaseSensorLoop& l);
-BaseSensorLoop to_loop(const FineMotionSetup& s, const BaseSensorTuning& g);
+model::BaseSensorTuning from_loop(const FineMotionSetup& s, const BaseSensorLoop& l);
+BaseSensorLoop to_loop(const FineMotionSetup& s, const model::BaseSensorTuning& g);
 
 /// Joint i's inertia at the reference posture, without payload (the scale of joint_gains). Unit: [kg m^2]
 Eigen::Vector3d reference_inertias(const FineMotionSetup& s);
@@ -94,12 +83,12 @@ std::vector<Eigen::Vector3d> task_reference(const FineMotionSetup& s, const Fine
 /// Task t run under gains g from its reference (task_reference(s, t)), which a tuning computes
 /// once for its many runs of a task: the circle's inverse kinematics is half a run's cost.
 TaskRun run_task(const FineMotionSetup& s, const FineMotionTask& t, const std::vector<Eigen::Vector3d>& reference,
-                 const PiGains& g);
+                 const model::PiGains& g);
 TaskRun run_task(const FineMotionSetup& s, const FineMotionTask& t, const std::vector<Eigen::Vector3d>& reference,
-                 const BaseSensorTuning& g);
+                 const model::BaseSensorTuning& g);
 /// The same, computing the reference.
-TaskRun run_task(const FineMotionSetup& s, const FineMotionTask& t, const PiGains& g);
-TaskRun run_task(const FineMotionSetup& s, const FineMotionTask& t, const BaseSensorTuning& g);
+TaskRun run_task(const FineMotionSetup& s, const FineMotionTask& t, const model::PiGains& g);
+TaskRun run_task(const FineMotionSetup& s, const FineMotionTask& t, const model::BaseSensorTuning& g);
 
 /// At rest: a step of `step_rad` on joints 2 and 3, then held. The motion after `settle_s`
 /// (peak to peak of the true angles, largest joint) tells a joint that keeps oscillating from
@@ -120,7 +109,7 @@ struct RestMotion {
   double moving_fraction = 0.0;   ///< of the window's periods in which the joint slipped
 };
 
-RestMotion rest_motion(const FineMotionSetup& s, const PiGains& g, const RestTest& r = {});
-RestMotion rest_motion(const FineMotionSetup& s, const BaseSensorTuning& g, const RestTest& r = {});
+RestMotion rest_motion(const FineMotionSetup& s, const model::PiGains& g, const RestTest& r = {});
+RestMotion rest_motion(const FineMotionSetup& s, const model::BaseSensorTuning& g, const RestTest& r = {});
 
 }  // namespace loopsmith::sim

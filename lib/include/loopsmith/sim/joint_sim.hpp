@@ -7,7 +7,7 @@
 
 #include <memory>
 
-#include "loopsmith/analysis/nonlinearity.hpp"
+#include "loopsmith/model/nonlinearity.hpp"
 #include "loopsmith/lti/discretize.hpp"
 #include "loopsmith/lti/transfer_function.hpp"
 #include "loopsmith/runtime/executive.hpp"
@@ -39,8 +39,8 @@ class JointSim {
   lti::DiscreteStateSpace ss_;
   Eigen::VectorXd x_;
   Eigen::VectorXd scratch_;
-  std::unique_ptr<analysis::Nonlinearity> friction_;
-  analysis::ElementState el_;
+  std::unique_ptr<model::Nonlinearity> friction_;
+  model::ElementState el_;
 };
 
 /// The simulated joint as the executive's I/O backend.

@@ -1,4 +1,4 @@
-#include "loopsmith/io/nichols_report.hpp"
+#include "loopsmith/report/nichols_report.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -8,7 +8,13 @@
 
 #include "loopsmith/io/svg.hpp"
 
-namespace loopsmith::io {
+namespace loopsmith::report {
+
+using io::LineStyle;
+using io::PlotAxis;
+using io::SvgPlot;
+using io::palette;
+using io::xml_escape;
 
 namespace {
 
@@ -229,4 +235,4 @@ std::string nichols_svg(const analysis::NicholsResult& r, const std::string& tit
   return plot.str();
 }
 
-}  // namespace loopsmith::io
+}  // namespace loopsmith::report

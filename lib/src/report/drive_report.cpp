@@ -1,4 +1,4 @@
-#include "loopsmith/io/drive_report.hpp"
+#include "loopsmith/report/drive_report.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -7,7 +7,13 @@
 
 #include "loopsmith/io/svg.hpp"
 
-namespace loopsmith::io {
+namespace loopsmith::report {
+
+using io::LineStyle;
+using io::PlotAxis;
+using io::SvgPlot;
+using io::palette;
+using io::xml_escape;
 
 namespace {
 std::string jnum(double v) { return std::isfinite(v) ? fmt::format("{}", v) : "null"; }
@@ -191,4 +197,4 @@ std::string qft_svg(const analysis::QftResult& q, const std::vector<std::pair<do
   return plot.str();
 }
 
-}  // namespace loopsmith::io
+}  // namespace loopsmith::report

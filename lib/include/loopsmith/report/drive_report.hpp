@@ -8,7 +8,7 @@
 #include "loopsmith/analysis/drive.hpp"
 #include "loopsmith/analysis/qft.hpp"
 
-namespace loopsmith::io {
+namespace loopsmith::report {
 
 std::string drive_table(const analysis::DriveResult& r);
 std::string qft_table(const analysis::QftResult& q);
@@ -19,4 +19,4 @@ std::string drive_svg(const analysis::DriveResult& r, const std::string& title);
 std::string qft_svg(const analysis::QftResult& q, const std::vector<std::pair<double, double>>& nominal_curve,
                     const std::string& title);
 
-}  // namespace loopsmith::io
+}  // namespace loopsmith::report

@@ -6,7 +6,7 @@
 
 #include "loopsmith/analysis/nichols.hpp"
 
-namespace loopsmith::io {
+namespace loopsmith::report {
 
 std::string margins_table(const analysis::NicholsResult& r);
 std::string margins_json(const analysis::NicholsResult& r);
@@ -16,4 +16,4 @@ std::string nichols_csv(const analysis::NicholsResult& r);
 /// closed-loop M-contours, the margins marked. Needs the curves.
 std::string nichols_svg(const analysis::NicholsResult& r, const std::string& title);
 
-}  // namespace loopsmith::io
+}  // namespace loopsmith::report

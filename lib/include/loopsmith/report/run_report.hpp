@@ -4,11 +4,11 @@
 
 #include <string>
 
-#include "loopsmith/io/log_csv.hpp"
+#include "loopsmith/model/log_table.hpp"
 
-namespace loopsmith::io {
+namespace loopsmith::report {
 
 /// InputError when the log lacks t, r, y or u.
-std::string run_log_svg(const LogTable& log, const std::string& title);
+std::string run_log_svg(const model::LogTable& log, const std::string& title);
 
-}  // namespace loopsmith::io
+}  // namespace loopsmith::report

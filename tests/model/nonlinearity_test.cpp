@@ -1,12 +1,14 @@
-#include "loopsmith/analysis/nonlinearity.hpp"
+#include "loopsmith/model/nonlinearity.hpp"
 
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <numbers>
 
 #include "loopsmith/error.hpp"
+#include "loopsmith/io/nonlinearity_spec.hpp"
 
-using namespace loopsmith::analysis;
+using namespace loopsmith::model;
+using loopsmith::io::parse_nonlinearity;
 using C = std::complex<double>;
 
 namespace {

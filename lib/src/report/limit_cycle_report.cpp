@@ -1,4 +1,4 @@
-#include "loopsmith/io/limit_cycle_report.hpp"
+#include "loopsmith/report/limit_cycle_report.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -8,7 +8,16 @@
 
 #include "loopsmith/io/svg.hpp"
 
-namespace loopsmith::io {
+namespace loopsmith::report {
+
+using analysis::LimitCycleCase;
+using analysis::NicholsCurve;
+
+using io::LineStyle;
+using io::PlotAxis;
+using io::SvgPlot;
+using io::palette;
+using io::xml_escape;
 
 namespace {
 constexpr double kCount = 2.0 * std::numbers::pi / 4096.0;  // one resolver count [rad]
@@ -137,4 +146,4 @@ std::string limit_cycle_svg(const std::vector<NicholsCurve>& loops, const std::v
   return plot.str();
 }
 
-}  // namespace loopsmith::io
+}  // namespace loopsmith::report

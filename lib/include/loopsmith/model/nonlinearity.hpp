@@ -34,7 +34,7 @@
 #include <string>
 #include <vector>
 
-namespace loopsmith::analysis {
+namespace loopsmith::model {
 
 struct ElementState {
   double x = 0.0;  ///< the input at this state
@@ -79,8 +79,4 @@ std::unique_ptr<Nonlinearity> make_stick_slip(double d, double r);
 /// through the origin and continued with the last slope.
 std::unique_ptr<Nonlinearity> make_piecewise_linear(std::vector<std::pair<double, double>> points);
 
-/// Parses an element spec: relay:M, hysteresis:M,h, deadzone:D, saturation:A, backlash:B,
-/// stick-slip:D,R, table:x1:y1,x2:y2,...; throws UsageError naming `what` on a bad one.
-std::unique_ptr<Nonlinearity> parse_nonlinearity(const std::string& spec, const std::string& what);
-
-}  // namespace loopsmith::analysis
+}  // namespace loopsmith::model

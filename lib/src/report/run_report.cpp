@@ -1,4 +1,4 @@
-#include "loopsmith/io/run_log_report.hpp"
+#include "loopsmith/report/run_report.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -6,9 +6,15 @@
 
 #include "loopsmith/io/svg.hpp"
 
-namespace loopsmith::io {
+namespace loopsmith::report {
 
-std::string run_log_svg(const LogTable& log, const std::string& title) {
+using io::LineStyle;
+using io::PlotAxis;
+using io::SvgPlot;
+using io::palette;
+using io::xml_escape;
+
+std::string run_log_svg(const model::LogTable& log, const std::string& title) {
   const auto& t = log.get("t", "");
   const auto& r = log.get("r", "");
   const auto& y = log.get("y", "");
@@ -37,4 +43,4 @@ std::string run_log_svg(const LogTable& log, const std::string& title) {
          "<g transform=\"translate(0,400)\">\n" + cmd.str() + "</g>\n</svg>\n";
 }
 
-}  // namespace loopsmith::io
+}  // namespace loopsmith::report

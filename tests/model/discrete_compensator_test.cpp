@@ -1,4 +1,4 @@
-#include "loopsmith/design/discrete_compensator.hpp"
+#include "loopsmith/model/discrete_compensator.hpp"
 
 #include <catch2/catch.hpp>
 #include <cmath>
@@ -7,13 +7,14 @@
 #include "loopsmith/lti/discretize.hpp"
 #include "loopsmith/lti/margins.hpp"
 #include "loopsmith/runtime/biquad.hpp"
+#include "loopsmith/io/compensator_file.hpp"
 #include "test_util.hpp"
 
 using namespace loopsmith;
 using C = std::complex<double>;
 
 namespace {
-io::Compensator eq1() { return io::read_compensator(test::data_path("titan2/eq1_compensator.toml")); }
+model::Compensator eq1() { return io::read_compensator(test::data_path("titan2/eq1_compensator.toml")); }
 constexpr double kT = 1.0 / 120.0;
 
 // Eq. 1 discretized by hand: each first-order factor through s = (2/T)(z - 1)/(z + 1),
@@ -27,7 +28,7 @@ C eq1_by_hand(C z, double c = 2.0 / kT) {
 }  // namespace
 
 TEST_CASE("discretize: Tustin sections equal the bilinear map worked by hand") {
-  const auto d = design::discretize(eq1(), kT, {});
+  const auto d = model::discretize(eq1(), kT, {});
   CHECK(d.sections.size() == 1);  // one zero and two poles fit one second-order section
   CHECK(d.ki == 100.0);
   for (double w : {1e-4, 0.01, 0.06, 0.2, 1.0, 15.0, 75.0, 300.0}) {
@@ -50,7 +51,7 @@ TEST_CASE("discretize: Tustin sections equal the bilinear map worked by hand") {
 
 TEST_CASE("discretize: prewarping makes the response exact at its frequency") {
   const double wp = 30.0;
-  const auto d = design::discretize(eq1(), kT, {design::Discretization::kTustin, wp, false});
+  const auto d = model::discretize(eq1(), kT, {model::Discretization::kTustin, wp, false});
   const double c = wp / std::tan(0.5 * wp * kT);
   for (double w : {0.1, 5.0, 30.0, 100.0}) {
     const C z = std::polar(1.0, w * kT);
@@ -67,7 +68,7 @@ TEST_CASE("discretize: prewarping makes the response exact at its frequency") {
 }
 
 TEST_CASE("discretize: matched pole-zero puts the roots at exp(sT)") {
-  const auto d = design::discretize(eq1(), kT, {design::Discretization::kMatched, 0.0, false});
+  const auto d = model::discretize(eq1(), kT, {model::Discretization::kMatched, 0.0, false});
   REQUIRE(d.sections.size() == 1);
   // Denominator 1 - (p1 + p2) q + p1 p2 q^2 with p = exp(-0.06 T), exp(-15 T).
   const double p1 = std::exp(-0.06 * kT), p2 = std::exp(-15.0 * kT);
@@ -79,7 +80,7 @@ TEST_CASE("discretize: matched pole-zero puts the roots at exp(sT)") {
 }
 
 TEST_CASE("discretize: ZOH equals the step-invariant transform of the lead-lag part") {
-  const auto d = design::discretize(eq1(), kT, {design::Discretization::kZoh, 0.0, false});
+  const auto d = model::discretize(eq1(), kT, {model::Discretization::kZoh, 0.0, false});
   const auto ll = lti::TransferFunction::from_compensator_form(10000.0, std::vector<double>{0.2},
                                                                std::vector<double>{0.06, 15.0}, 0.0);
   const auto h = lti::c2d_zoh(ll, kT);
@@ -95,31 +96,31 @@ TEST_CASE("discretize: accuracy against the continuous design (issue 5's figure)
   const double nyq = std::numbers::pi / kT;
   // Plain Tustin warps the 1/w roll-off above 15 rad/s by ln(tan(x)/x), x = wT/2: within
   // 0.1 dB and 1 deg to 45 rad/s (an eighth of Nyquist), 0.28 dB at a fifth.
-  const auto t = design::discretize(c, kT, {});
-  const auto e8 = design::discretization_error(c, t, 1e-3, 45.0);
+  const auto t = model::discretize(c, kT, {});
+  const auto e8 = model::discretization_error(c, t, 1e-3, 45.0);
   CHECK(e8.max_gain_db < 0.1);
   CHECK(e8.max_phase_deg < 1.0);
-  const auto e5 = design::discretization_error(c, t, 1e-3, 0.2 * nyq);
+  const auto e5 = model::discretization_error(c, t, 1e-3, 0.2 * nyq);
   CHECK(e5.max_gain_db == Approx(20.0 * std::log10(std::tan(0.1 * std::numbers::pi) / (0.1 * std::numbers::pi)))
                               .margin(0.02));
   // Prewarping chosen to balance the error over the band: 0.111 dB and 0.56 deg at a fifth of
   // Nyquist, the best a first-order-exact map does here.
-  const auto a = design::discretize(c, kT, {design::Discretization::kTustin, 0.0, true});
-  const auto ea = design::discretization_error(c, a, 1e-3, 0.2 * nyq);
+  const auto a = model::discretize(c, kT, {model::Discretization::kTustin, 0.0, true});
+  const auto ea = model::discretization_error(c, a, 1e-3, 0.2 * nyq);
   CHECK(ea.max_gain_db < 0.115);
   CHECK(ea.max_phase_deg < 1.0);
   CHECK(a.prewarp_rad_s > 40.0);
 }
 
 TEST_CASE("discretize: the w-plane form is the same function") {
-  for (auto m : {design::Discretization::kTustin, design::Discretization::kMatched, design::Discretization::kZoh}) {
-    const auto d = design::discretize(eq1(), kT, {m, 0.0, false});
-    const auto w = design::to_w_plane(d);
+  for (auto m : {model::Discretization::kTustin, model::Discretization::kMatched, model::Discretization::kZoh}) {
+    const auto d = model::discretize(eq1(), kT, {m, 0.0, false});
+    const auto w = model::to_w_plane(d);
     for (double x : {0.003, 0.5, 20.0, 200.0}) CHECK(std::abs(w.at(x) - d.at(x)) <= 1e-9 * std::abs(d.at(x)));
   }
   // And its margins on plant 1 at 120 Hz are nichols' sampled margins (Tustin is exact there).
   const lti::TransferFunction p1(lti::Polynomial{0.0005311}, lti::Polynomial{0.0007501, 0.01935, 1.0, 0.0});
-  const auto m = lti::margins(lti::series(design::to_w_plane(design::discretize(eq1(), kT, {})), lti::zoh_w_plane(p1, kT)));
+  const auto m = lti::margins(lti::series(model::to_w_plane(model::discretize(eq1(), kT, {})), lti::zoh_w_plane(p1, kT)));
   CHECK(m.gain_margin_db == Approx(24.825).epsilon(1e-4));
   CHECK(m.phase_margin_deg == Approx(75.604).epsilon(1e-4));
 }
@@ -128,7 +129,7 @@ TEST_CASE("split_integral: a num/den compensator with a pole at 0 gives its resi
   const auto c = io::parse_compensator("[compensator]\nnum = [2.0, 3.0, 5.0]\nden = [1.0, 4.0, 0.0]\n", "c.toml");
   lti::TransferFunction ll;
   double ki = 0.0;
-  design::split_integral(c, &ll, &ki);
+  model::split_integral(c, &ll, &ki);
   CHECK(ki == Approx(5.0 / 4.0));
   for (double w : {0.1, 1.0, 10.0}) {
     const C s(0.0, w);
@@ -143,8 +144,8 @@ TEST_CASE("discretize: the fit meets 0.1 dB and 1 deg to a fifth of Nyquist (iss
   const auto c = eq1();
   for (const double fs : {120.0, 200.0}) {
     const double T = 1.0 / fs;
-    const auto d = design::discretize(c, T, {design::Discretization::kFit, 0.0, false});
-    REQUIRE(d.method == design::Discretization::kFit);
+    const auto d = model::discretize(c, T, {model::Discretization::kFit, 0.0, false});
+    REQUIRE(d.method == model::Discretization::kFit);
     double worst_db = 0.0, worst_deg = 0.0;
     const double w_max = 0.2 * std::numbers::pi / T;
     for (int i = 0; i <= 3000; ++i) {

@@ -1,4 +1,4 @@
-#include "loopsmith/io/ident_report.hpp"
+#include "loopsmith/report/ident_report.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -6,17 +6,22 @@
 #include <nlohmann/json.hpp>
 #include <numbers>
 
+#include "loopsmith/ident/fit.hpp"
 #include "loopsmith/io/svg.hpp"
 
-namespace loopsmith::io {
+namespace loopsmith::report {
+
+using io::LineStyle;
+using io::PlotAxis;
+using io::SvgPlot;
+using io::palette;
+using io::xml_escape;
 namespace {
 
 constexpr double kDeg = 180.0 / std::numbers::pi;
 
-std::string num(double v) { return std::isfinite(v) ? fmt::format("{:.12g}", v) : "nan"; }
 std::string jnum(double v) { return std::isfinite(v) ? fmt::format("{:.12g}", v) : "null"; }
 // Standard deviations: six digits are more than they know.
-std::string sd(double v) { return std::isfinite(v) ? fmt::format("{:.6g}", v) : "nan"; }
 std::string jsd(double v) { return std::isfinite(v) ? fmt::format("{:.6g}", v) : "null"; }
 
 std::string array(const std::vector<double>& v, std::string (*f)(double)) {
@@ -25,71 +30,18 @@ std::string array(const std::vector<double>& v, std::string (*f)(double)) {
   return s + "]";
 }
 
-// Standard deviations of the num and den arrays (0 for the fixed 1 and the integrators).
-std::pair<std::vector<double>, std::vector<double>> coefficient_stddev(const FittedPlant& p) {
-  const auto& f = p.fit;
-  const auto m = static_cast<std::size_t>(f.tf.num().degree() + 1);
-  std::vector<double> num(f.theta_stddev.begin(), f.theta_stddev.begin() + static_cast<long>(std::min(m, f.theta_stddev.size())));
-  std::vector<double> den(f.theta_stddev.begin() + static_cast<long>(std::min(m, f.theta_stddev.size())), f.theta_stddev.end());
-  while (den.size() < static_cast<std::size_t>(f.tf.den().degree() + 1)) den.push_back(0.0);
-  return {num, den};
-}
-
-std::vector<std::complex<double>> sorted_poles(const ident::PlantFit& f) {
-  auto poles = f.tf.poles();
-  for (auto& p : poles) {
-    if (std::abs(p.real()) < 1e-12 * (1.0 + std::abs(p))) p.real(0.0);
-    if (std::abs(p.imag()) < 1e-12 * (1.0 + std::abs(p))) p.imag(0.0);
-  }
-  std::sort(poles.begin(), poles.end(), [](auto a, auto b) {
-    return std::abs(a) != std::abs(b) ? std::abs(a) < std::abs(b) : a.imag() > b.imag();
-  });
-  return poles;
-}
-
 std::string quoted(const std::string& s) { return nlohmann::json(s).dump(); }
 
 }  // namespace
 
-std::string fitted_plants_toml(const std::vector<FittedPlant>& plants) {
-  std::string out = "# Plant set fitted by fit-plant: position [rad] over command [counts].\n\n";
-  for (const auto& p : plants) {
-    const auto& f = p.fit;
-    out += fmt::format("[[plant]]\nname = {}\nnum = {}\nden = {}\npoles = [", quoted(p.name),
-                       array(f.tf.num().descending(), num), array(f.tf.den().descending(), num));
-    const auto poles = sorted_poles(f);
-    for (std::size_t i = 0; i < poles.size(); ++i)
-      out += fmt::format("{}[{}, {}]", i ? ", " : "", num(poles[i].real()), num(poles[i].imag()));
-    out += fmt::format("]\nvelocity_gain = {}\n", num(f.velocity_gain));
-    if (std::isfinite(f.wn_rad_s)) out += fmt::format("wn_rad_s = {}\nzeta = {}\n", num(f.wn_rad_s), num(f.zeta));
-    out += fmt::format("\n[plant.fit]\nsource = {}\nmethod = {}\ndomain = {}\nsample_rate_hz = {}\npoints = {}\n"
-                       "iterations = {}\nmag_error_db = {}\nphase_error_deg = {}\n",
-                       quoted(p.source), quoted(p.frf.method), quoted(f.domain), num(p.sample_rate_hz), f.points,
-                       f.iterations, num(f.mag_error_db), num(f.phase_error_deg));
-    if (f.domain == "time")
-      out += fmt::format("nrmse_fit_percent = {}\nbias_counts = {}\ny0_rad = {}\n", num(f.nrmse_fit_percent),
-                         num(f.bias_counts), num(f.y0_rad));
-    if (std::isfinite(f.deadzone_counts)) out += fmt::format("deadzone_counts = {}\n", num(f.deadzone_counts));
-    if (p.clipped_fraction > 0) out += fmt::format("clipped_fraction = {}\n", num(p.clipped_fraction));
-    const auto [sn, sden] = coefficient_stddev(p);
-    out += fmt::format("\n[plant.stddev]\nnum = {}\nden = {}\nvelocity_gain = {}\n", array(sn, sd), array(sden, sd),
-                       sd(f.velocity_gain_stddev));
-    if (std::isfinite(f.wn_rad_s)) out += fmt::format("wn_rad_s = {}\nzeta = {}\n", sd(f.wn_stddev), sd(f.zeta_stddev));
-    if (f.domain == "time") out += fmt::format("bias_counts = {}\ny0_rad = {}\n", sd(f.bias_stddev), sd(f.y0_stddev));
-    if (std::isfinite(f.deadzone_counts)) out += fmt::format("deadzone_counts = {}\n", sd(f.deadzone_stddev));
-    out += "\n";
-  }
-  return out;
-}
-
-std::string fitted_plants_json(const std::vector<FittedPlant>& plants) {
+std::string fitted_plants_json(const std::vector<model::FittedPlant>& plants) {
   std::string out = "{\n  \"plants\": [";
   for (std::size_t i = 0; i < plants.size(); ++i) {
     const auto& p = plants[i];
     const auto& f = p.fit;
     out += fmt::format("{}\n    {{\n      \"name\": {},\n      \"num\": {},\n      \"den\": {},\n      \"poles\": [",
                        i ? "," : "", quoted(p.name), array(f.tf.num().descending(), jnum), array(f.tf.den().descending(), jnum));
-    const auto poles = sorted_poles(f);
+    const auto poles = model::sorted_poles(f);
     for (std::size_t k = 0; k < poles.size(); ++k)
       out += fmt::format("{}[{}, {}]", k ? ", " : "", jnum(poles[k].real()), jnum(poles[k].imag()));
     out += fmt::format("],\n      \"velocity_gain\": {},\n      \"wn_rad_s\": {},\n      \"zeta\": {},\n", jnum(f.velocity_gain),
@@ -102,7 +54,7 @@ std::string fitted_plants_json(const std::vector<FittedPlant>& plants) {
                        f.iterations, f.converged ? "true" : "false", jnum(f.mag_error_db), jnum(f.phase_error_deg),
                        jnum(f.nrmse_fit_percent), jnum(f.bias_counts), jnum(f.y0_rad), jnum(f.deadzone_counts),
                        jnum(p.clipped_fraction));
-    const auto [sn, sden] = coefficient_stddev(p);
+    const auto [sn, sden] = model::coefficient_stddev(p.fit);
     out += fmt::format("      \"stddev\": {{\"num\": {}, \"den\": {}, \"velocity_gain\": {}, \"wn_rad_s\": {}, \"zeta\": {}, "
                        "\"bias_counts\": {}, \"y0_rad\": {}, \"deadzone_counts\": {}}}\n    }}",
                        array(sn, jsd), array(sden, jsd), jsd(f.velocity_gain_stddev), jsd(f.wn_stddev),
@@ -112,7 +64,7 @@ std::string fitted_plants_json(const std::vector<FittedPlant>& plants) {
   return out;
 }
 
-std::string fitted_plants_table(const std::vector<FittedPlant>& plants, const std::vector<Plant>* reference) {
+std::string fitted_plants_table(const std::vector<model::FittedPlant>& plants, const std::vector<model::Plant>* reference) {
   std::size_t wn = 5;
   for (const auto& p : plants) wn = std::max(wn, p.name.size() + (reference ? 9 : 0));
   wn = std::min<std::size_t>(wn, 40);
@@ -210,7 +162,7 @@ std::string bode_svg(const std::vector<std::pair<BodeCurve, std::size_t>>& curve
 
 }  // namespace
 
-std::string fit_bode_svg(const std::vector<FittedPlant>& plants) {
+std::string fit_bode_svg(const std::vector<model::FittedPlant>& plants) {
   std::vector<std::pair<BodeCurve, std::size_t>> curves;
   for (std::size_t i = 0; i < plants.size() && i < 10; ++i) {
     const auto& p = plants[i];
@@ -224,11 +176,11 @@ std::string fit_bode_svg(const std::vector<FittedPlant>& plants) {
   return bode_svg(curves, "fit-plant: data (markers) and fitted models (lines)");
 }
 
-std::string frf_bode_svg(const std::vector<ident::FrequencyResponse>& frfs, const std::string& title) {
+std::string frf_bode_svg(const std::vector<model::FrequencyResponse>& frfs, const std::string& title) {
   std::vector<std::pair<BodeCurve, std::size_t>> curves;
   for (std::size_t i = 0; i < frfs.size() && i < 10; ++i)
     curves.emplace_back(curve_of(frfs[i].source, frfs[i].w_rad_s, frfs[i].h, true), i);
   return bode_svg(curves, title);
 }
 
-}  // namespace loopsmith::io
+}  // namespace loopsmith::report

@@ -8,9 +8,9 @@
 #include "loopsmith/design/basesensor_tuning.hpp"
 #include "loopsmith/runtime/base_sensor_control.hpp"
 
-namespace loopsmith::io {
+namespace loopsmith::report {
 
 std::string format_basesensor_table(const design::BaseSensorTuningResult& r);
 std::string format_basesensor_json(const design::BaseSensorTuningResult& r, const runtime::BaseSensorGains<3>& joints);
 
-}  // namespace loopsmith::io
+}  // namespace loopsmith::report

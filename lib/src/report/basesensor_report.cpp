@@ -1,9 +1,9 @@
-#include "loopsmith/io/basesensor_report.hpp"
+#include "loopsmith/report/basesensor_report.hpp"
 
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
-namespace loopsmith::io {
+namespace loopsmith::report {
 
 std::string format_basesensor_table(const design::BaseSensorTuningResult& r) {
   std::string o = "# P + base sensor against PI, simulated Titan II (seed 001, Tables 1-3)\n";
@@ -57,4 +57,4 @@ std::string format_basesensor_json(const design::BaseSensorTuningResult& r, cons
   return j.dump(2) + "\n";
 }
 
-}  // namespace loopsmith::io
+}  // namespace loopsmith::report

@@ -20,12 +20,12 @@
 #include <string>
 #include <vector>
 
-#include "loopsmith/io/compensator_file.hpp"
+#include "loopsmith/model/compensator.hpp"
 #include "loopsmith/lti/discrete_transfer_function.hpp"
 #include "loopsmith/lti/transfer_function.hpp"
 #include "loopsmith/runtime/servo_config.hpp"
 
-namespace loopsmith::design {
+namespace loopsmith::model {
 
 enum class Discretization { kTustin, kMatched, kZoh, kFit };
 const char* to_string(Discretization d);
@@ -57,9 +57,9 @@ struct DiscreteCompensator {
 /// Splits a compensator into lead-lag part and integral gain: exact for the paper's form; for
 /// num/den, a simple pole at s = 0 becomes the integral path (its residue), the rest the
 /// lead-lag part.
-void split_integral(const io::Compensator& c, lti::TransferFunction* lead_lag, double* ki);
+void split_integral(const model::Compensator& c, lti::TransferFunction* lead_lag, double* ki);
 
-DiscreteCompensator discretize(const io::Compensator& c, double sample_time_s, const DiscretizeOptions& options);
+DiscreteCompensator discretize(const model::Compensator& c, double sample_time_s, const DiscretizeOptions& options);
 
 /// The discrete compensator in the w-plane v = (z - 1)/(z + 1), for the margins of the loop
 /// exactly as it will run (each section times (1 + v)^2 / (1 + v)^2; the trapezoidal
@@ -77,7 +77,7 @@ struct DiscretizationError {
   double max_phase_deg = 0.0;
   double w_max_rad_s = 0.0;  ///< the upper end checked
 };
-DiscretizationError discretization_error(const io::Compensator& c, const DiscreteCompensator& d, double w_min,
+DiscretizationError discretization_error(const model::Compensator& c, const DiscreteCompensator& d, double w_min,
                                          double w_max);
 
-}  // namespace loopsmith::design
+}  // namespace loopsmith::model

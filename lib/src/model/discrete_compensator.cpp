@@ -1,4 +1,4 @@
-#include "loopsmith/design/discrete_compensator.hpp"
+#include "loopsmith/model/discrete_compensator.hpp"
 
 #include <algorithm>
 #include <cassert>
@@ -9,7 +9,7 @@
 #include "loopsmith/lti/discretize.hpp"
 #include <nlopt.hpp>
 
-namespace loopsmith::design {
+namespace loopsmith::model {
 
 using C = std::complex<double>;
 
@@ -31,8 +31,8 @@ Discretization discretization_from_string(const std::string& s) {
   throw UsageError("discretization `" + s + "`: use tustin, matched, zoh or fit");
 }
 
-void split_integral(const io::Compensator& c, lti::TransferFunction* lead_lag, double* ki) {
-  if (c.form == io::Compensator::Form::kPaper) {
+void split_integral(const model::Compensator& c, lti::TransferFunction* lead_lag, double* ki) {
+  if (c.form == model::Compensator::Form::kPaper) {
     *lead_lag = lti::TransferFunction::from_compensator_form(c.gain, c.zeros_rad_s, c.poles_rad_s, 0.0);
     *ki = c.ki;
     return;
@@ -133,7 +133,7 @@ C eval_sections(const std::vector<runtime::BiquadCoefficients>& s, C z) {
 // 1 deg): what the fit minimizes.
 // p = 0: the largest; p > 0: the p-norm (smooth, for the search).
 template <class Response>
-double scaled_error(const io::Compensator& c, const Response& hd, double w_max, int p = 0) {
+double scaled_error(const model::Compensator& c, const Response& hd, double w_max, int p = 0) {
   double e = 0.0, sum = 0.0;
   int n = 0;
   for (const double w : lti::log_grid(1e-2, w_max, 200)) {
@@ -154,7 +154,7 @@ double scaled_error(const io::Compensator& c, const Response& hd, double w_max, 
 // derivative-free, from a deterministic start). The DC gain stays matched. Roots far below the
 // sample rate (the 0.06 rad/s lag at z = 0.9995) keep their exact matched place.
 template <class Build>
-void refine_fit(const io::Compensator& c, const std::vector<C>& zs, const std::vector<C>& ps, double T,
+void refine_fit(const model::Compensator& c, const std::vector<C>& zs, const std::vector<C>& ps, double T,
                 DiscreteCompensator& d, const Build& build) {
   const double w_max = 0.2 * std::numbers::pi / T;
   struct Free {
@@ -248,7 +248,7 @@ C DiscreteCompensator::at_z(C z) const {
   return h;
 }
 
-DiscreteCompensator discretize(const io::Compensator& c, double T, const DiscretizeOptions& opt_in) {
+DiscreteCompensator discretize(const model::Compensator& c, double T, const DiscretizeOptions& opt_in) {
   assert(T > 0.0);
   DiscretizeOptions opt = opt_in;
   if (opt.method == Discretization::kTustin && opt.auto_prewarp) {
@@ -369,7 +369,7 @@ runtime::ServoCompConfig to_servo_config(const DiscreteCompensator& d, double ou
   return c;
 }
 
-DiscretizationError discretization_error(const io::Compensator& c, const DiscreteCompensator& d, double w_min,
+DiscretizationError discretization_error(const model::Compensator& c, const DiscreteCompensator& d, double w_min,
                                          double w_max) {
   DiscretizationError e;
   e.w_max_rad_s = w_max;
@@ -382,4 +382,4 @@ DiscretizationError discretization_error(const io::Compensator& c, const Discret
   return e;
 }
 
-}  // namespace loopsmith::design
+}  // namespace loopsmith::model

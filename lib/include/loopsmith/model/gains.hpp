@@ -1,0 +1,62 @@
+// Servo gain files: what design-comp writes and servo-run runs (loopsmith-files(5)). A gain
+// file is a compensator file that also holds, per joint, the discrete form the loop runs, the
+// runtime settings, and the record of the design (plant set, specs, the margins it achieved),
+// so that it explains itself. Read and written by io/gain_file.hpp.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "loopsmith/model/compensator.hpp"
+#include "loopsmith/model/discrete_compensator.hpp"
+#include "loopsmith/runtime/servo_config.hpp"
+
+namespace loopsmith::model {
+
+/// One plant's figures for a loop as it runs (a design's record, a synthesis's evaluation).
+struct PlantFigures {
+  std::string name;
+  double gain_margin_db = 0.0;          ///< Unit: [dB]
+  double phase_margin_deg = 0.0;        ///< Unit: [deg]
+  double ms_db = 0.0;                   ///< peak sensitivity. Unit: [dB]
+  double w_gain_crossover_rad_s = 0.0;  ///< Unit: [rad/s]
+  double drive_peak_counts = 0.0;       ///< [HDTS] Eq. 2's peak. Unit: [counts]
+  bool closed_loop_stable = false;
+};
+
+/// The record of a design, kept in the gain file beside what it produced.
+struct DesignRecord {
+  std::string plant_set;                      ///< the file the design was checked on
+  double stiffness_counts_per_rad = 0.0;      ///< DC gain required. Unit: [counts/rad]
+  double gm_min_db = 0.0;                     ///< Unit: [dB]
+  double pm_min_deg = 0.0;                    ///< Unit: [deg]
+  double theta_max_rad = 0.0;                 ///< drive bound's reference step. Unit: [rad]
+  double drive_limit_counts = 0.0;            ///< Unit: [counts]
+  std::string objective;                      ///< "crossover", "ms", "limit-cycle", or "given" (--from)
+  double discretization_max_gain_db = 0.0;    ///< discrete against continuous, over the checked band. Unit: [dB]
+  double discretization_max_phase_deg = 0.0;  ///< ... Unit: [deg]
+  std::vector<PlantFigures> plants;           ///< the sampled loop's figures, per plant
+};
+
+struct GainFileJoint {
+  std::string name;
+  double sample_rate_hz = 120.0;               ///< Unit: [Hz]
+  Compensator compensator;                     ///< the continuous design
+  DiscreteCompensator discrete;                ///< what the loop runs
+  double output_limit_counts = 2047.0;         ///< Unit: [counts]
+  double integral_limit_counts = 1000.0;       ///< Unit: [counts]
+  double integral_sign_change_factor = 0.0;    ///< the integral is multiplied by this when the error changes sign
+  DesignRecord design;
+  int line = 0;                                ///< line of the [[joint]] header in its file
+};
+
+struct GainFile {
+  std::vector<GainFileJoint> joints;
+  /// The joint of that name, or nullptr.
+  const GainFileJoint* find(const std::string& name) const;
+};
+
+/// The runtime's plain struct for one joint.
+runtime::ServoCompConfig servo_config(const GainFileJoint& j);
+
+}  // namespace loopsmith::model

@@ -1,0 +1,24 @@
+// A table of logged signals, by column: what io/log_csv.hpp reads from a log CSV (one header
+// row of column names, then rows of numbers) and what every stage that takes a log starts from.
+#pragma once
+
+#include <string>
+#include <vector>
+
+namespace loopsmith::model {
+
+struct LogTable {
+  std::string source;                        ///< the file it was read from
+  std::vector<std::string> names;            ///< header, in file order
+  std::vector<std::vector<double>> columns;  ///< columns[i] holds column names[i]
+  std::vector<int> lines;                    ///< file line of each row
+  int header_line = 0;                       ///< file line of the header row
+  /// The column of that name, or nullptr.
+  const std::vector<double>* find(const std::string& name) const;
+  /// The column of that name; InputError listing the columns found when it is missing.
+  /// `role` names what the column is for in the message ("the output column").
+  const std::vector<double>& get(const std::string& name, const std::string& role) const;
+  std::size_t rows() const { return lines.size(); }
+};
+
+}  // namespace loopsmith::model

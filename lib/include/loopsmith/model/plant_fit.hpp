@@ -1,0 +1,52 @@
+// A fitted plant model and the statistics of its fit (ident/fit.hpp computes them): what a
+// fitted plant set carries beside `num` and `den`, so that a later stage can tell how well the
+// plant is known.
+#pragma once
+
+#include <complex>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "loopsmith/lti/transfer_function.hpp"
+#include "loopsmith/model/signals.hpp"
+
+namespace loopsmith::model {
+
+struct PlantFit {
+  bool converged = false;          ///< the last stage converged to a stable model
+  std::string message;             ///< why not, or how it ended
+  std::string domain;              ///< "frequency" or "time"
+  lti::TransferFunction tf;        ///< position over command. Unit: [rad/counts]
+  std::vector<double> theta;       ///< [b_0..b_m, a_n..a_1]
+  std::vector<std::string> names;  ///< b0.., a<n>..a1
+  std::vector<double> theta_stddev;
+  double velocity_gain = 0.0, velocity_gain_stddev = 0.0;  ///< b_m. Unit: [rad/s/counts] for I = 1
+  double wn_rad_s = 0.0, wn_stddev = 0.0;  ///< complex pair's natural frequency, NaN if none
+  double zeta = 0.0, zeta_stddev = 0.0;    ///< its damping ratio, NaN if none
+  double bias_counts = 0.0, bias_stddev = 0.0;          ///< time domain. Unit: [counts]
+  double y0_rad = 0.0, y0_stddev = 0.0;                 ///< time domain. Unit: [rad]
+  double deadzone_counts = 0.0, deadzone_stddev = 0.0;  ///< time domain with deadzone. Unit: [counts]
+  double mag_error_db = 0.0;       ///< RMS of 20 log10 |Hm/H| over the FRF points, weighted as the fit
+  double phase_error_deg = 0.0;    ///< RMS of arg(Hm/H), weighted as the fit. Unit: [deg]
+  double nrmse_fit_percent = 0.0;  ///< time domain: 100 (1 - |y - y_m| / |y - mean y|); NaN otherwise
+  int iterations = 0;              ///< LM iterations of the last stage
+  int points = 0;                  ///< FRF points or log samples of the last stage
+};
+
+/// Standard deviations of the `num` and `den` arrays, descending (0 for the fixed coefficients).
+std::pair<std::vector<double>, std::vector<double>> coefficient_stddev(const PlantFit& f);
+/// The model's poles by increasing modulus (upper half-plane first), round-off below 1e-12 cleared.
+std::vector<std::complex<double>> sorted_poles(const PlantFit& f);
+
+/// One fitted plant with the data it was fitted to.
+struct FittedPlant {
+  std::string name;               ///< plant name (the input's file stem by default)
+  std::string source;             ///< input file
+  FrequencyResponse frf;          ///< the data the model is compared with
+  PlantFit fit;
+  double sample_rate_hz = 0.0;    ///< rate the model was fitted at (0: continuous). Unit: [Hz]
+  double clipped_fraction = 0.0;  ///< of the log's command at the DAC limit
+};
+
+}  // namespace loopsmith::model

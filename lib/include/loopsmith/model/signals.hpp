@@ -1,0 +1,43 @@
+// The signals of a test on a joint, checked and picked out of a log (io::load_signals), and
+// the frequency response measured from them (ident/frf.hpp): what `sweep analyze` hands
+// `fit-plant` through an FRF CSV.
+#pragma once
+
+#include <complex>
+#include <string>
+#include <vector>
+
+namespace loopsmith::model {
+
+/// Column names of a log (the defaults of loopsmith-files(5)).
+struct LogColumns {
+  std::string time = "t";
+  std::string input = "u";
+  std::string output = "y";
+  std::string reference = "r";             ///< used when present
+  std::string step_frequency = "w_rad_s";  ///< stepped-sine step frequency, used when present
+};
+
+/// A checked log: uniform time, enough rows, some excitation.
+struct Signals {
+  std::string source;
+  std::vector<double> t, u, y, r;  ///< r empty: open loop. Units: [s], [counts], [rad], [rad]
+  std::vector<double> w_step;      ///< step frequency column, or empty. Unit: [rad/s]
+  double sample_time_s = 0.0;      ///< Unit: [s]
+  double clipped_fraction = 0.0;   ///< fraction of samples with u at the DAC limit
+  bool closed_loop() const { return !r.empty(); }
+};
+
+struct FrequencyResponse {
+  std::vector<double> w_rad_s;          ///< Unit: [rad/s]
+  std::vector<std::complex<double>> h;  ///< y over u. Unit: [rad/counts]
+  std::vector<double> coherence;        ///< in [0, 1]
+  /// Standard deviation of ln H at each point (of both its real part, ln|H|, and its imaginary
+  /// part, the phase in rad): what a fit weights by. Empty: unknown (weights from coherence).
+  std::vector<double> log_stddev;
+  double sample_rate_hz = 0.0;  ///< rate of the data (0: continuous). Unit: [Hz]
+  std::string method;           ///< "stepped-sine", "welch-h1", "welch-indirect"
+  std::string source;
+};
+
+}  // namespace loopsmith::model

@@ -1,0 +1,24 @@
+// What `sweep analyze` and `fit-plant` print and draw: fitted plants as JSON and as a table
+// (beside reference plants), and Bode charts (SVG) of data and models. The fitted plant set
+// itself is a file format: io/plant_set.hpp.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "loopsmith/model/plant.hpp"
+#include "loopsmith/model/plant_fit.hpp"
+
+namespace loopsmith::report {
+
+/// {"plants": [{"name", "num", "den", "poles", "velocity_gain", "wn_rad_s", "zeta", "fit", "stddev"}]}
+std::string fitted_plants_json(const std::vector<model::FittedPlant>& plants);
+/// One row a plant; with reference plants (same order), each fit beside its reference and the
+/// differences in percent.
+std::string fitted_plants_table(const std::vector<model::FittedPlant>& plants, const std::vector<model::Plant>* reference = nullptr);
+/// Bode chart (magnitude over phase) of each plant's data (markers) and model (line).
+std::string fit_bode_svg(const std::vector<model::FittedPlant>& plants);
+/// Bode chart of frequency responses alone (`sweep analyze --svg`).
+std::string frf_bode_svg(const std::vector<model::FrequencyResponse>& frfs, const std::string& title);
+
+}  // namespace loopsmith::report

@@ -1,0 +1,19 @@
+// What `df-limitcycle` prints and writes: the family table of Fig. 8 (every plant and ratio),
+// its JSON, and the Nichols chart of the loops with the -1/N(A) curves and the cycles marked.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "loopsmith/analysis/limit_cycle.hpp"
+
+namespace loopsmith::report {
+
+std::string limit_cycle_table(const std::vector<analysis::LimitCycleCase>& cases, bool exact, bool simulated);
+std::string limit_cycle_json(const std::vector<analysis::LimitCycleCase>& cases, double sample_rate_hz);
+
+/// loops: each plant's L(jw); critical: each element's -1/N(A).
+std::string limit_cycle_svg(const std::vector<analysis::NicholsCurve>& loops, const std::vector<analysis::NicholsCurve>& critical,
+                            const std::vector<analysis::LimitCycleCase>& cases, const std::string& title);
+
+}  // namespace loopsmith::report

@@ -1,0 +1,91 @@
+#include "loopsmith/io/frf_csv.hpp"
+
+#include <cmath>
+#include <fmt/format.h>
+#include <numbers>
+#include <string_view>
+
+#include "loopsmith/error.hpp"
+
+namespace loopsmith::io {
+
+std::string format_frf_csv(const model::FrequencyResponse& f) {
+  std::string out = fmt::format("# loopsmith frequency response of {}\n# method = {}\n# sample_rate_hz = {:.17g}\n",
+                                f.source, f.method, f.sample_rate_hz);
+  out += "w_rad_s,mag_db,phase_deg,coherence,re,im,log_stddev\n";
+  double prev = 0.0;
+  for (std::size_t i = 0; i < f.w_rad_s.size(); ++i) {
+    double ph = std::arg(f.h[i]) * 180.0 / std::numbers::pi;
+    if (i > 0) ph += 360.0 * std::round((prev - ph) / 360.0);
+    prev = ph;
+    out += fmt::format("{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.6g}\n", f.w_rad_s[i],
+                       20.0 * std::log10(std::abs(f.h[i])), ph, f.coherence[i], f.h[i].real(), f.h[i].imag(),
+                       f.log_stddev.empty() ? 0.0 : f.log_stddev[i]);
+  }
+  return out;
+}
+
+bool is_frf_table(const model::LogTable& table, const std::string& input_column) {
+  return table.find("w_rad_s") && table.find("re") && table.find("im") && !table.find(input_column);
+}
+
+model::FrequencyResponse parse_frf_csv(const model::LogTable& table, const std::string& text) {
+  model::FrequencyResponse f;
+  f.source = table.source;
+  const auto& w = table.get("w_rad_s", "");
+  const auto& re = table.get("re", "");
+  const auto& im = table.get("im", "");
+  const auto* coh = table.find("coherence");
+  const auto* sd = table.find("log_stddev");
+  for (std::size_t i = 0; i < w.size(); ++i) {
+    if (!(w[i] > 0.0)) throw InputError(table.source, table.lines[i], fmt::format("frequency {} must be positive", w[i]));
+    if (i > 0 && !(w[i] > w[i - 1]))
+      throw InputError(table.source, table.lines[i], "frequencies must increase");
+    if (re[i] == 0.0 && im[i] == 0.0) throw InputError(table.source, table.lines[i], "zero response");
+    f.w_rad_s.push_back(w[i]);
+    f.h.emplace_back(re[i], im[i]);
+    const double c = coh ? (*coh)[i] : 1.0;
+    if (!(c >= 0.0 && c <= 1.0)) throw InputError(table.source, table.lines[i], fmt::format("coherence {} is not in [0, 1]", c));
+    f.coherence.push_back(c);
+    if (sd) {
+      if (!((*sd)[i] > 0.0))
+        throw InputError(table.source, table.lines[i], fmt::format("log_stddev {} must be positive", (*sd)[i]));
+      f.log_stddev.push_back((*sd)[i]);
+    }
+  }
+  // Comments: `# key = value`.
+  std::size_t pos = 0;
+  int line = 0;
+  while (pos < text.size()) {
+    std::size_t end = text.find('\n', pos);
+    if (end == std::string::npos) end = text.size();
+    const std::string_view l(text.data() + pos, end - pos);
+    ++line;
+    pos = end + 1;
+    if (l.empty() || l[0] != '#') continue;
+    const auto eq = l.find('=');
+    if (eq == std::string_view::npos) continue;
+    auto trim = [](std::string_view v) {
+      while (!v.empty() && (v.front() == ' ' || v.front() == '#')) v.remove_prefix(1);
+      while (!v.empty() && (v.back() == ' ' || v.back() == '\r')) v.remove_suffix(1);
+      return v;
+    };
+    const auto key = trim(l.substr(0, eq));
+    const auto val = trim(l.substr(eq + 1));
+    if (key == "sample_rate_hz") {
+      try {
+        std::size_t used = 0;
+        f.sample_rate_hz = std::stod(std::string(val), &used);
+        if (used != val.size() || !(f.sample_rate_hz >= 0.0) || !std::isfinite(f.sample_rate_hz)) throw std::invalid_argument("");
+      } catch (const std::exception&) {
+        throw InputError(table.source, line, fmt::format("sample_rate_hz `{}` is not a rate in Hz", val));
+      }
+    } else if (key == "method") {
+      f.method = std::string(val);
+    }
+  }
+  if (f.w_rad_s.size() < 3) throw InputError(table.source, 0, "a frequency response needs at least 3 points");
+  return f;
+}
+
+}  // namespace loopsmith::io

@@ -1,0 +1,24 @@
+#include "loopsmith/model/log_table.hpp"
+
+#include <fmt/format.h>
+
+#include "loopsmith/error.hpp"
+
+namespace loopsmith::model {
+
+const std::vector<double>* LogTable::find(const std::string& name) const {
+  for (std::size_t i = 0; i < names.size(); ++i)
+    if (names[i] == name) return &columns[i];
+  return nullptr;
+}
+
+const std::vector<double>& LogTable::get(const std::string& name, const std::string& flag) const {
+  if (const auto* c = find(name)) return *c;
+  std::string found;
+  for (const auto& n : names) found += (found.empty() ? "" : ", ") + n;
+  throw InputError(source, 1,
+                   fmt::format("no column `{}`{}; the columns are: {}", name,
+                               flag.empty() ? "" : fmt::format(" (choose another with {})", flag), found));
+}
+
+}  // namespace loopsmith::model
