@@ -48,3 +48,7 @@ add_test(NAME "malformed inputs: exit 2 naming the file, nothing left behind"
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/malformed/run_malformed.sh ${PROJECT_BINARY_DIR}/bin ${PROJECT_SOURCE_DIR}/data
                  ${CMAKE_CURRENT_SOURCE_DIR}/apps/servo-run/inputs/eq1_gains.toml)
 set_tests_properties("malformed inputs: exit 2 naming the file, nothing left behind" PROPERTIES TIMEOUT 600)
+
+# The layers: every include of the library runs down them (ARCHITECTURE.md).
+add_test(NAME "layers: the library's includes run one way"
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/layers/check_layers.sh ${PROJECT_SOURCE_DIR}/lib)
