@@ -17,7 +17,7 @@ function(loopsmith_test_area area)
   catch_discover_tests(${area}_tests TEST_PREFIX "${area}: " PROPERTIES TIMEOUT 300)
 endfunction()
 
-foreach(area lti model io analysis design report runtime sim ident repro)
+foreach(area detail lti model io analysis design report runtime sim ident repro)
   loopsmith_test_area(${area})
 endforeach()
 if(TARGET io_tests)

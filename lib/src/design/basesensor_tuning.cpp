@@ -6,8 +6,8 @@
 #include <type_traits>
 
 #include <fmt/format.h>
-#include <nlopt.hpp>
 
+#include "detail/nlopt_problem.hpp"
 #include "detail/parallel.hpp"
 
 namespace loopsmith::design {
@@ -133,27 +133,20 @@ struct Problem {
     }
     return f;
   }
-  static double objective(unsigned, const double* x, double*, void* data) {
-    return static_cast<Problem*>(data)->eval(x);
-  }
 };
 
 template <class Decode>
 void subplex(Problem<Decode>& pb, std::vector<double> x, const std::vector<double>& lo, const std::vector<double>& hi,
              int evaluations) {
-  nlopt::opt l(nlopt::LN_SBPLX, static_cast<unsigned>(x.size()));
-  l.set_lower_bounds(lo);
-  l.set_upper_bounds(hi);
-  l.set_min_objective(Problem<Decode>::objective, &pb);
-  l.set_maxeval(evaluations);
-  l.set_xtol_abs(1e-3);  // 0.2 % in a gain
-  l.set_initial_step(std::vector<double>(x.size(), 0.3));
+  detail::NloptProblem l(nlopt::LN_SBPLX, static_cast<unsigned>(x.size()));
+  l.opt().set_lower_bounds(lo);
+  l.opt().set_upper_bounds(hi);
+  l.set_objective([&pb](const double* v) { return pb.eval(v); });
+  l.opt().set_maxeval(evaluations);
+  l.opt().set_xtol_abs(1e-3);  // 0.2 % in a gain
+  l.opt().set_initial_step(std::vector<double>(x.size(), 0.3));
   double f = 0.0;
-  try {
-    l.optimize(x, f);
-  } catch (const std::exception&) {
-    // a roundoff-limited or max-eval stop is an outcome; the best point is kept
-  }
+  l.minimize(x, f);  // whatever the stop, the best point is kept by pb
 }
 
 // The points of a log grid, cell centres of the box [lo, hi], n a side.

@@ -5,8 +5,8 @@
 #include <fmt/format.h>
 #include <functional>
 #include <limits>
-#include <nlopt.hpp>
 
+#include "detail/nlopt_problem.hpp"
 #include "loopsmith/analysis/drive.hpp"
 #include "loopsmith/analysis/limit_cycle.hpp"
 #include "loopsmith/model/discrete_compensator.hpp"
@@ -258,21 +258,6 @@ struct Problem {
   }
 };
 
-double objective_cb(unsigned n, const double* x, double* grad, void* data) {
-  (void)n;
-  (void)grad;
-  auto* p = static_cast<Problem*>(data);
-  return p->objective_value(p->eval(x));
-}
-
-void constraints_cb(unsigned m, double* result, unsigned n, const double* x, double* grad, void* data) {
-  (void)n;
-  (void)grad;
-  auto* p = static_cast<Problem*>(data);
-  const auto c = p->constraints(p->eval(x));
-  for (unsigned i = 0; i < m; ++i) result[i] = i < c.size() ? c[i] : 0.0;
-}
-
 }  // namespace
 
 SynthesisResult synthesize(const std::vector<model::Plant>& plants, const DesignSpecs& specs, const SynthesisOptions& opt,
@@ -319,42 +304,39 @@ SynthesisResult synthesize(const std::vector<model::Plant>& plants, const Design
 
   // Global: ISRES, seeded.
   nlopt::srand(opt.seed);
+  const auto objective = [&pb](const double* x) { return pb.objective_value(pb.eval(x)); };
+  const auto constraints = [&pb, m](const double* x, double* c) {
+    const auto v = pb.constraints(pb.eval(x));
+    for (unsigned i = 0; i < m; ++i) c[i] = i < v.size() ? v[i] : 0.0;
+  };
   {
-    nlopt::opt g(nlopt::GN_ISRES, n);
-    g.set_lower_bounds(lo);
-    g.set_upper_bounds(hi);
-    g.set_min_objective(objective_cb, &pb);
-    g.add_inequality_mconstraint(constraints_cb, &pb, tol);
-    g.set_maxeval(opt.global_evaluations);
-    g.set_population(static_cast<unsigned>(20 * (n + 1)));
+    detail::NloptProblem g(nlopt::GN_ISRES, n);
+    g.opt().set_lower_bounds(lo);
+    g.opt().set_upper_bounds(hi);
+    g.set_objective(objective);
+    g.add_constraints(constraints, tol);
+    g.opt().set_maxeval(opt.global_evaluations);
+    g.opt().set_population(static_cast<unsigned>(20 * (n + 1)));
     std::vector<double> x = x0;
     double f = 0.0;
-    try {
-      g.optimize(x, f);
-    } catch (const std::exception&) {
-      // roundoff-limited or max-eval stops are outcomes, not failures
-    }
+    g.minimize(x, f);  // the best point is kept by pb, whatever the stop
   }
   // Local: COBYLA from the best point so far, and from the baseline.
   std::vector<std::vector<double>> starts;
   if (!pb.best_x.empty()) starts.push_back(pb.best_x);
   if (have_baseline) starts.push_back(x0);
   for (const auto& s : starts) {
-    nlopt::opt l(nlopt::LN_COBYLA, n);
-    l.set_lower_bounds(lo);
-    l.set_upper_bounds(hi);
-    l.set_min_objective(objective_cb, &pb);
-    l.add_inequality_mconstraint(constraints_cb, &pb, tol);
-    l.set_maxeval(opt.local_evaluations);
-    l.set_xtol_rel(1e-6);
-    std::vector<double> step(n, 0.1);
-    l.set_initial_step(step);
+    detail::NloptProblem l(nlopt::LN_COBYLA, n);
+    l.opt().set_lower_bounds(lo);
+    l.opt().set_upper_bounds(hi);
+    l.set_objective(objective);
+    l.add_constraints(constraints, tol);
+    l.opt().set_maxeval(opt.local_evaluations);
+    l.opt().set_xtol_rel(1e-6);
+    l.opt().set_initial_step(std::vector<double>(n, 0.1));
     std::vector<double> x = s;
     double f = 0.0;
-    try {
-      l.optimize(x, f);
-    } catch (const std::exception&) {
-    }
+    l.minimize(x, f);
   }
   SynthesisResult r;
   r.evaluations = pb.evaluations;

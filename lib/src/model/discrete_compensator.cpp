@@ -5,9 +5,9 @@
 #include <cmath>
 #include <numbers>
 
+#include "detail/nlopt_problem.hpp"
 #include "loopsmith/error.hpp"
 #include "loopsmith/lti/discretize.hpp"
-#include <nlopt.hpp>
 
 namespace loopsmith::model {
 
@@ -202,18 +202,14 @@ void refine_fit(const model::Compensator& c, const std::vector<C>& zs, const std
   };
   std::vector<double> x(n, 0.0);
   for (std::size_t k = 0; k < excess; ++k) x[free.size() + k] = std::atanh(-0.99 / 0.999);
-  nlopt::opt o(nlopt::LN_SBPLX, static_cast<unsigned>(n));
+  detail::NloptProblem o(nlopt::LN_SBPLX, static_cast<unsigned>(n));
   std::vector<double> lo(n, -1.0), hi(n, 1.0);
   for (std::size_t k = free.size(); k < n; ++k) lo[k] = -5.0, hi[k] = 5.0;
-  o.set_lower_bounds(lo);
-  o.set_upper_bounds(hi);
-  o.set_min_objective(
-      [](const std::vector<double>& v, std::vector<double>&, void* data) {
-        return (*static_cast<decltype(objective)*>(data))(v);
-      },
-      &objective);
-  o.set_xtol_rel(1e-10);
-  o.set_maxeval(1500);
+  o.opt().set_lower_bounds(lo);
+  o.opt().set_upper_bounds(hi);
+  o.set_objective([&](const double* v) { return objective(std::vector<double>(v, v + n)); });
+  o.opt().set_xtol_rel(1e-10);
+  o.opt().set_maxeval(1500);
   // A few deterministic starts of the corrector; the best by the largest error wins.
   double best_max = scaled_error(c, response(d.sections), w_max);
   std::vector<double> best_x;
@@ -222,11 +218,7 @@ void refine_fit(const model::Compensator& c, const std::vector<C>& zs, const std
     xs[n - 2] = std::atanh(r0 / 0.999);
     xs[n - 1] = std::atanh(q0 / 0.999);
     double f = 0.0;
-    try {
-      o.optimize(xs, f);
-    } catch (const std::exception&) {
-      continue;
-    }
+    if (o.minimize(xs, f) < 0) continue;  // a start that ends in failure or round-off is dropped
     std::vector<C> zd, pd;
     roots_of(xs, zd, pd);
     const double m = scaled_error(c, response(build(zd, pd)), w_max);
