@@ -55,8 +55,10 @@ add_library(loopsmith_core
   src/analysis/nichols.cpp
   src/analysis/qft.cpp
   src/design/basesensor_tuning.cpp
+  src/design/compensator_design.cpp
   src/design/synthesis.cpp
   src/report/basesensor_report.cpp
+  src/report/design_report.cpp
   src/report/drive_report.cpp
   src/report/ident_report.cpp
   src/report/limit_cycle_report.cpp

@@ -3,7 +3,9 @@
 #include <cmath>
 #include <cstdio>
 #include <exception>
+#include <fast_float/fast_float.h>
 #include <fmt/format.h>
+#include <new>
 
 #include "loopsmith/error.hpp"
 #include "loopsmith/io/atomic_file.hpp"
@@ -31,8 +33,26 @@ void emit(const std::string& path, const std::string& text) {
   }
 }
 
+std::string translate(std::string message, const FieldFlags& flags) {
+  for (const auto& [field, flag] : flags) {
+    const std::string quoted = "`" + field + "`";
+    for (std::size_t at = message.find(quoted); at != std::string::npos; at = message.find(quoted, at + flag.size()))
+      message.replace(at, quoted.size(), flag);
+  }
+  return message;
+}
+
+double parse_number(const std::string& text, const std::string& flag, const std::string& what) {
+  double v = 0.0;
+  const char* end = text.data() + text.size();
+  const auto r = fast_float::from_chars(text.data(), end, v);
+  if (text.empty() || r.ec != std::errc() || r.ptr != end)
+    throw UsageError(fmt::format("{} {}: {}", flag, text, what));
+  return v;
+}
+
 int run_tool(const std::string& name, const std::string& description, int argc, char** argv,
-             const std::function<void(CLI::App&)>& setup, const std::function<int()>& run) {
+             const std::function<void(CLI::App&)>& setup, const std::function<int()>& run, const FieldFlags& flags) {
   CLI::App app(description, name);
   app.set_version_flag("--version", std::string(name) + " (loopsmith) " + LOOPSMITH_VERSION);
   int code = kOk;
@@ -55,18 +75,16 @@ int run_tool(const std::string& name, const std::string& description, int argc, 
       return kBadInput;
     }
     code = run();
-  } catch (const InputError& e) {
-    warn(name, e.what());
+  } catch (const Error& e) {  // InputError, UsageError: bad input or usage
+    warn(name, translate(e.what(), flags));
     return kBadInput;
-  } catch (const UsageError& e) {
-    warn(name, e.what());
-    return kBadInput;
-  } catch (const Error& e) {
-    warn(name, e.what());
+  } catch (const std::bad_alloc&) {
+    warn(name, "out of memory: the input asks for more than this machine has");
     return kBadInput;
   } catch (const std::exception& e) {
-    warn(name, std::string("internal error: ") + e.what());
-    return kNumerical;
+    // Not one of ours: a bug in loopsmith or in a library under it, not a numerical outcome.
+    warn(name, std::string("internal error (a bug; please report it with the command line): ") + e.what());
+    return kInternal;
   }
   if (std::fflush(stdout) != 0 || std::ferror(stdout)) {
     warn(name, "cannot write to standard output");

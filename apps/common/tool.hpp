@@ -7,14 +7,30 @@
 #include <CLI/CLI.hpp>
 #include <functional>
 #include <string>
+#include <utility>
+#include <vector>
 
 namespace loopsmith::app {
 
-enum ExitCode : int { kOk = 0, kCheckFailed = 1, kBadInput = 2, kNumerical = 3 };
+/// 0 success, 1 a check asked for failed, 2 bad usage or input, 3 a numerical failure; 70 (the
+/// sysexits EX_SOFTWARE) an internal error: a bug, never a verdict on the input.
+enum ExitCode : int { kOk = 0, kCheckFailed = 1, kBadInput = 2, kNumerical = 3, kInternal = 70 };
 
-/// setup adds the flags; run does the work after parsing and returns the exit code.
+/// The library names the fields of its options in messages (`DesignSpecs::gm_min_db`); a tool
+/// names its flags. Pairs (field, flag): every backquoted field in a message becomes its flag.
+using FieldFlags = std::vector<std::pair<std::string, std::string>>;
+
+/// setup adds the flags; run does the work after parsing and returns the exit code. An error's
+/// message has its fields translated to flags by `flags`.
 int run_tool(const std::string& name, const std::string& description, int argc, char** argv,
-             const std::function<void(CLI::App&)>& setup, const std::function<int()>& run);
+             const std::function<void(CLI::App&)>& setup, const std::function<int()>& run,
+             const FieldFlags& flags = {});
+
+/// The message with every backquoted field of `flags` replaced by its flag.
+std::string translate(std::string message, const FieldFlags& flags);
+
+/// A plain number for a flag, all of the text; UsageError "FLAG TEXT: WHAT" otherwise.
+double parse_number(const std::string& text, const std::string& flag, const std::string& what);
 
 /// A --sample-rate value: 0 (not given) or a positive finite number of Hz; UsageError otherwise.
 void check_sample_rate(double hz);

@@ -29,7 +29,40 @@ Objective objective_from_string(const std::string& s) {
   if (s == "crossover") return Objective::kCrossover;
   if (s == "ms") return Objective::kPeakSensitivity;
   if (s == "limit-cycle") return Objective::kLimitCycle;
-  throw UsageError("--objective " + s + ": use crossover, ms or limit-cycle");
+  throw UsageError("`CompensatorDesignOptions::objective` " + s + ": use crossover, ms or limit-cycle");
+}
+
+void DesignSpecs::validate() const {
+  auto positive = [](double v, const char* field, const char* unit) {
+    if (!(v > 0.0 && std::isfinite(v)))
+      throw UsageError(fmt::format("`DesignSpecs::{}` {} must be a positive number of {}", field, v, unit));
+  };
+  positive(stiffness_counts_per_rad, "stiffness_counts_per_rad", "counts/rad");
+  positive(theta_max_rad, "theta_max_rad", "rad");
+  positive(drive_limit_counts, "drive_limit_counts", "counts");
+  positive(coulomb_deflection_rad, "coulomb_deflection_rad", "rad");
+  if (!std::isfinite(gm_min_db)) throw UsageError(fmt::format("`DesignSpecs::gm_min_db` {} must be a finite number of dB", gm_min_db));
+  if (!(pm_min_deg >= -180.0 && pm_min_deg < 180.0))
+    throw UsageError(fmt::format("`DesignSpecs::pm_min_deg` {} must be a phase margin in [-180, 180) deg", pm_min_deg));
+  if (!(stiction_ratio >= 1.0 && std::isfinite(stiction_ratio)))
+    throw UsageError(fmt::format("`DesignSpecs::stiction_ratio` {} must be at least 1", stiction_ratio));
+  if (!(sample_rate_hz >= 0.0 && std::isfinite(sample_rate_hz)))
+    throw UsageError(fmt::format("`DesignSpecs::sample_rate_hz` {} must be a positive number of Hz", sample_rate_hz));
+}
+
+void SynthesisOptions::validate() const {
+  if (zeros < 0 || poles < zeros || poles > 6)
+    throw UsageError(fmt::format("`SynthesisOptions::zeros` {} `SynthesisOptions::poles` {}: need 0 <= zeros <= poles <= 6",
+                                 zeros, poles));
+  if (global_evaluations < 100)
+    throw UsageError(fmt::format("`SynthesisOptions::global_evaluations` {} must be at least 100", global_evaluations));
+  if (local_evaluations < 1) throw UsageError("`SynthesisOptions::local_evaluations` must be at least 1");
+  if (!(corner_min_rad_s > 0.0 && corner_max_rad_s > corner_min_rad_s && std::isfinite(corner_max_rad_s)))
+    throw UsageError("`SynthesisOptions::corner_min_rad_s` and `corner_max_rad_s` must satisfy 0 < min < max");
+  if (!(gain_max_factor >= 1.0 && std::isfinite(gain_max_factor)))
+    throw UsageError("`SynthesisOptions::gain_max_factor` must be at least 1");
+  if (!(ki_min > 0.0 && ki_max > ki_min && std::isfinite(ki_max)))
+    throw UsageError("`SynthesisOptions::ki_min` and `ki_max` must satisfy 0 < min < max");
 }
 
 namespace {
@@ -262,8 +295,8 @@ struct Problem {
 
 SynthesisResult synthesize(const std::vector<model::Plant>& plants, const DesignSpecs& specs, const SynthesisOptions& opt,
                            const model::Compensator* baseline) {
-  if (opt.zeros < 0 || opt.poles < opt.zeros || opt.poles > 6)
-    throw UsageError(fmt::format("--zeros {} --poles {}: need 0 <= zeros <= poles <= 6", opt.zeros, opt.poles));
+  specs.validate();
+  opt.validate();
   if (plants.empty()) throw UsageError("no plants to design for");
   Problem pb;
   pb.plants = &plants;

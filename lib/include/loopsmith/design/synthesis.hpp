@@ -37,6 +37,8 @@ struct DesignSpecs {
   /// The friction the limit-cycle objective predicts cycles for (stick-slip with compliance).
   double coulomb_deflection_rad = 0.001;  ///< Unit: [rad]
   double stiction_ratio = 10.0;           ///< the paper's largest ratio: the worst case
+  /// Throws UsageError naming the field (DesignSpecs::...) that breaks a rule.
+  void validate() const;
 };
 
 enum class Objective { kCrossover, kPeakSensitivity, kLimitCycle };
@@ -81,6 +83,8 @@ struct SynthesisOptions {
   double ki_min = 0.1, ki_max = 3000.0;
   /// Called now and then with (evaluations so far, best objective so far, feasible found).
   std::function<void(int, double, bool)> progress;
+  /// Throws UsageError naming the field (SynthesisOptions::...) that breaks a rule.
+  void validate() const;
 };
 
 struct SynthesisResult {

@@ -1,0 +1,64 @@
+// What design-comp does, as one call: a compensator for a plant set, synthesized
+// (design/synthesis.hpp) or given, judged on every plant, then discretized for the loop's rate
+// and judged again as it runs there; and the gain file's joint that records it.
+#pragma once
+
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "loopsmith/design/synthesis.hpp"
+#include "loopsmith/model/compensator.hpp"
+#include "loopsmith/model/discrete_compensator.hpp"
+#include "loopsmith/model/gains.hpp"
+#include "loopsmith/model/plant.hpp"
+
+namespace loopsmith::design {
+
+/// The runtime settings a gain file's joint carries beside its compensator.
+struct RuntimeSettings {
+  double output_limit_counts = 2047.0;       ///< the command saturates here. Unit: [counts]
+  double integral_limit_counts = 1000.0;     ///< clamp on the integral term. Unit: [counts]
+  double integral_sign_change_factor = 0.0;  ///< the integral is multiplied by this when the error changes sign
+  /// Throws UsageError naming the field that breaks a rule.
+  void validate() const;
+};
+
+struct CompensatorDesignOptions {
+  DesignSpecs specs;                  ///< specs.sample_rate_hz > 0: judged as the loop runs
+  Objective objective = Objective::kCrossover;
+  SynthesisOptions synthesis;         ///< used when no design is given
+  model::DiscretizeOptions discretize;
+  /// Throws UsageError naming the field that breaks a rule.
+  void validate() const;
+};
+
+struct CompensatorDesign {
+  bool synthesized = false;      ///< false: the design was given
+  int evaluations = 0;           ///< of the synthesis
+  model::Compensator design;     ///< the chosen compensator (continuous)
+  Evaluation evaluation;         ///< its figures, continuous (or by Tustin at the rate)
+  std::optional<model::Compensator> baseline;
+  std::optional<Evaluation> baseline_evaluation;
+  std::optional<model::DiscreteCompensator> discrete;     ///< with a sample rate: what the loop runs
+  std::optional<Evaluation> running;                      ///< ... and its figures
+  model::DiscretizationError discretization_error;        ///< discrete against continuous
+  /// The figures the verdict is on: the running loop's when there is one.
+  const Evaluation& verdict() const { return running ? *running : evaluation; }
+  bool pass() const { return verdict().feasible; }
+};
+
+/// given: a design to check instead of synthesizing one; baseline: shown beside it and a start
+/// of the search. Names of given designs default to `given_name` / `baseline_name`.
+CompensatorDesign design_compensator(const std::vector<model::Plant>& plants, const CompensatorDesignOptions& options,
+                                     const model::Compensator* given, const model::Compensator* baseline);
+
+/// The gain file's joint for a design that has a discrete form (a sample rate).
+model::GainFileJoint gain_file_joint(const CompensatorDesign& d, const CompensatorDesignOptions& options,
+                                     const RuntimeSettings& runtime, const std::string& joint_name,
+                                     const std::string& plant_set);
+
+/// Adds or replaces (by name) a joint in a gain file.
+void put_joint(model::GainFile& file, model::GainFileJoint joint);
+
+}  // namespace loopsmith::design

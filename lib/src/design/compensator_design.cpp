@@ -1,0 +1,96 @@
+#include "loopsmith/design/compensator_design.hpp"
+
+#include <cmath>
+#include <fmt/format.h>
+#include <numbers>
+
+#include "loopsmith/error.hpp"
+
+namespace loopsmith::design {
+
+void RuntimeSettings::validate() const {
+  if (!(output_limit_counts > 0.0 && std::isfinite(output_limit_counts)))
+    throw UsageError(fmt::format("`RuntimeSettings::output_limit_counts` {} must be a positive number of counts", output_limit_counts));
+  if (!(integral_limit_counts >= 0.0 && std::isfinite(integral_limit_counts)))
+    throw UsageError(fmt::format("`RuntimeSettings::integral_limit_counts` {} must not be negative", integral_limit_counts));
+  if (!(integral_sign_change_factor >= 0.0 && integral_sign_change_factor <= 1.0))
+    throw UsageError(fmt::format("`RuntimeSettings::integral_sign_change_factor` {} must be in [0, 1]", integral_sign_change_factor));
+}
+
+void CompensatorDesignOptions::validate() const {
+  specs.validate();
+  const auto& d = discretize;
+  if (d.prewarp_rad_s != 0.0 || d.auto_prewarp) {
+    if (d.method != model::Discretization::kTustin)
+      throw UsageError("`DiscretizeOptions::prewarp_rad_s` is for the tustin discretization");
+    if (!d.auto_prewarp && !(d.prewarp_rad_s > 0.0 && (specs.sample_rate_hz <= 0.0 ||
+                                                        d.prewarp_rad_s < std::numbers::pi * specs.sample_rate_hz)))
+      throw UsageError(fmt::format("`DiscretizeOptions::prewarp_rad_s` {} must be between 0 and the Nyquist frequency", d.prewarp_rad_s));
+  }
+}
+
+CompensatorDesign design_compensator(const std::vector<model::Plant>& plants, const CompensatorDesignOptions& o,
+                                     const model::Compensator* given, const model::Compensator* baseline) {
+  o.validate();
+  CompensatorDesign r;
+  if (baseline) {
+    r.baseline = *baseline;
+    r.baseline_evaluation = evaluate(*baseline, plants, o.specs, o.objective);
+  }
+  if (given) {
+    r.design = *given;
+    r.evaluation = evaluate(*given, plants, o.specs, o.objective);
+  } else {
+    SynthesisOptions so = o.synthesis;
+    so.objective = o.objective;
+    const auto s = synthesize(plants, o.specs, so, baseline);
+    r.synthesized = true;
+    r.design = s.design;
+    r.evaluation = s.evaluation;
+    r.evaluations = s.evaluations;
+  }
+  if (o.specs.sample_rate_hz > 0.0) {
+    const double T = 1.0 / o.specs.sample_rate_hz;
+    r.discrete = model::discretize(r.design, T, o.discretize);
+    r.running = evaluate(*r.discrete, r.design.lead_lag_dc_gain(), plants, o.specs, o.objective);
+    r.discretization_error = model::discretization_error(r.design, *r.discrete, 1e-3, 0.2 * std::numbers::pi / T);
+  }
+  return r;
+}
+
+model::GainFileJoint gain_file_joint(const CompensatorDesign& d, const CompensatorDesignOptions& o,
+                                     const RuntimeSettings& runtime, const std::string& joint_name,
+                                     const std::string& plant_set) {
+  if (!d.discrete || !d.running) throw UsageError("a gain file holds the loop as it runs: give the sample rate");
+  model::GainFileJoint j;
+  j.name = joint_name;
+  j.sample_rate_hz = o.specs.sample_rate_hz;
+  j.compensator = d.design;
+  j.discrete = *d.discrete;
+  j.output_limit_counts = runtime.output_limit_counts;
+  j.integral_limit_counts = runtime.integral_limit_counts;
+  j.integral_sign_change_factor = runtime.integral_sign_change_factor;
+  auto& rec = j.design;
+  rec.plant_set = plant_set;
+  rec.objective = d.synthesized ? to_string(o.objective) : "given";
+  rec.stiffness_counts_per_rad = o.specs.stiffness_counts_per_rad;
+  rec.gm_min_db = o.specs.gm_min_db;
+  rec.pm_min_deg = o.specs.pm_min_deg;
+  rec.theta_max_rad = o.specs.theta_max_rad;
+  rec.drive_limit_counts = o.specs.drive_limit_counts;
+  rec.discretization_max_gain_db = d.discretization_error.max_gain_db;
+  rec.discretization_max_phase_deg = d.discretization_error.max_phase_deg;
+  rec.plants = d.running->plants;
+  return j;
+}
+
+void put_joint(model::GainFile& file, model::GainFileJoint joint) {
+  for (auto& existing : file.joints)
+    if (existing.name == joint.name) {
+      existing = std::move(joint);
+      return;
+    }
+  file.joints.push_back(std::move(joint));
+}
+
+}  // namespace loopsmith::design
