@@ -52,6 +52,7 @@ add_library(loopsmith_core
   src/analysis/cycle_simulation.cpp
   src/analysis/drive.cpp
   src/analysis/limit_cycle.cpp
+  src/analysis/limit_cycle_analysis.cpp
   src/analysis/nichols.cpp
   src/analysis/qft.cpp
   src/design/basesensor_tuning.cpp

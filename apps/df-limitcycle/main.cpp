@@ -2,13 +2,10 @@
 // stability, and the true cycle they approximate (man/df-limitcycle.1).
 #include <cmath>
 #include <fmt/format.h>
-#include <numbers>
 #include <optional>
 
 #include "common/tool.hpp"
-#include "loopsmith/analysis/cycle_simulation.hpp"
 #include "loopsmith/analysis/limit_cycle.hpp"
-#include "loopsmith/analysis/nichols.hpp"
 #include "loopsmith/model/nonlinearity.hpp"
 #include "loopsmith/error.hpp"
 #include "loopsmith/io/atomic_file.hpp"
@@ -16,7 +13,6 @@
 #include "loopsmith/report/limit_cycle_report.hpp"
 #include "loopsmith/io/plant_set.hpp"
 #include "loopsmith/io/units.hpp"
-#include "loopsmith/lti/discretize.hpp"
 #include "loopsmith/io/nonlinearity_spec.hpp"
 #include "loopsmith/model/plant.hpp"
 
@@ -76,100 +72,32 @@ int main(int argc, char** argv) {
           if (!(r >= 1.0 && std::isfinite(r)))
             throw UsageError(fmt::format("--ratios: {} is below 1 (stiction is at least the Coulomb friction)", r));
         app::check_sample_rate(o.sample_rate_hz);
-        if ((o.exact || o.simulate) && o.sample_rate_hz <= 0.0)
-          throw UsageError("--exact and --simulate run the loop as it runs: give --sample-rate");
         if (!o.nonlinearity.empty() && (ap->count("--ratios") || ap->count("--coulomb-deflection")))
           throw UsageError("--nonlinearity replaces the stick-slip family: drop --ratios and --coulomb-deflection");
         if (o.require_max_amplitude && !(*o.require_max_amplitude > 0.0))
           throw UsageError("--require-max-amplitude must be positive");
-        std::vector<std::unique_ptr<model::Nonlinearity>> elements;
-        std::vector<double> ratio_of;
-        if (!o.nonlinearity.empty()) {
-          elements.push_back(io::parse_nonlinearity(o.nonlinearity, "--nonlinearity"));
-          ratio_of.push_back(0.0);
-        } else {
-          for (double r : o.ratios) {
-            elements.push_back(model::make_stick_slip(d, r));
-            ratio_of.push_back(r);
-          }
-        }
+        const auto elements = o.nonlinearity.empty()
+                                  ? analysis::stick_slip_family(d, o.ratios)
+                                  : std::vector<analysis::ElementCase>{{io::parse_nonlinearity(o.nonlinearity, "--nonlinearity"), 0.0}};
         std::vector<model::Plant> plants = io::read_plant_sets(o.plant_files);
         const model::Compensator comp = io::read_compensator(o.compensator_file);
-        const double T = o.sample_rate_hz > 0.0 ? 1.0 / o.sample_rate_hz : 0.0;
-
-        std::vector<analysis::LimitCycleCase> cases;
-        std::vector<analysis::NicholsCurve> loops, critical;
-        for (const auto& p : plants) {
-          const auto L = analysis::make_loop(comp.tf, p.tf, T);
-          const analysis::LoopShape shape(L.num, L.den, T);
-          for (std::size_t i = 0; i < elements.size(); ++i) {
-            analysis::LimitCycleCase c;
-            c.plant = p.name;
-            c.ratio = ratio_of[i];
-            c.element = elements[i]->name();
-            c.result = analysis::find_limit_cycles(*elements[i], L, {});
-            analysis::CycleSimOptions so;
-            so.sample_rate_hz = o.sample_rate_hz;
-            for (auto& y : c.result.cycles) {
-              if (o.simulate) y.simulated = analysis::simulate_cycle(comp, p.tf, *elements[i], y, so);
-              if (o.exact) {
-                y.exact = analysis::exact_cycle(comp, p.tf, *elements[i], y, so);
-                if (y.exact->found && !y.exact->stable)
-                  y.exact->note = "unstable on its pattern of sample-quantized slip events; a loop near it keeps "
-                                  "oscillating about it, moving between neighbouring patterns";
-              }
-              const auto pt = shape.at(y.w_rad_s);
-              c.markers.emplace_back(pt.phase_deg, pt.gain_db);
-            }
-            cases.push_back(std::move(c));
-          }
-          if (!o.svg.empty()) {
-            analysis::NicholsCurve nc{p.name, {}, {}};
-            for (double w : lti::log_grid(1e-3, T > 0 ? 0.999 * std::numbers::pi / T : 1e3, 800)) {
-              const auto pt = shape.at(w);
-              nc.phase_deg.push_back(pt.phase_deg);
-              nc.gain_db.push_back(pt.gain_db);
-            }
-            loops.push_back(std::move(nc));
-          }
-        }
-        if (!o.svg.empty()) {
-          for (std::size_t i = 0; i < elements.size(); ++i) {
-            analysis::NicholsCurve cc{ratio_of[i] > 0 ? fmt::format("r={:g}", ratio_of[i]) : elements[i]->name(), {}, {}};
-            const double a0 = elements[i]->threshold() > 0 ? elements[i]->threshold() * 1.0001 : 1e-6;
-            double last = NAN;
-            for (int k = 0; k < 300; ++k) {
-              const double A = a0 * std::pow(1e3, k / 299.0);
-              const auto n = model::describing_function(*elements[i], A);
-              if (std::abs(n) == 0.0) continue;
-              const auto c = -1.0 / n;
-              double ph = std::arg(c) * 180.0 / std::numbers::pi;
-              if (ph > 0) ph -= 360.0;
-              if (std::isfinite(last)) ph -= 360.0 * std::round((ph - last) / 360.0);
-              last = ph;
-              cc.phase_deg.push_back(ph);
-              cc.gain_db.push_back(20.0 * std::log10(std::abs(c)));
-            }
-            critical.push_back(std::move(cc));
-          }
-          io::write_file_atomically(o.svg, report::limit_cycle_svg(loops, critical, cases,
-                                                                "Friction limit cycles: loops and -1/N(A), d = " +
-                                                                    fmt::format("{:g} mrad", d * 1e3)));
-        }
-        const std::string text =
-            o.json ? report::limit_cycle_json(cases, o.sample_rate_hz) : report::limit_cycle_table(cases, o.exact, o.simulate);
-        app::emit(o.output, text);
-        int fails = 0;
-        if (o.require_max_amplitude)
-          for (const auto& c : cases)
-            for (const auto& y : c.result.cycles)
-              if (y.stable && y.amplitude_rad > *o.require_max_amplitude) {
-                ++fails;
-                if (!o.quiet)
-                  app::warn(tool, fmt::format("check failed: {}{}: stable cycle of {:.4g} rad > {:g} rad", c.plant,
-                                              c.ratio > 0 ? fmt::format(", ratio {:g}", c.ratio) : "", y.amplitude_rad,
-                                              *o.require_max_amplitude));
-              }
-        return fails ? app::kCheckFailed : app::kOk;
-      });
+        analysis::LimitCycleAnalysisOptions ao;
+        ao.sample_rate_hz = o.sample_rate_hz;
+        ao.exact = o.exact;
+        ao.simulate = o.simulate;
+        ao.curves = !o.svg.empty();
+        const auto a = analysis::analyze_limit_cycles(plants, comp, elements, ao);
+        if (!o.svg.empty())
+          io::write_file_atomically(o.svg, report::limit_cycle_svg(a.loops, a.critical, a.cases,
+                                                                    "Friction limit cycles: loops and -1/N(A), d = " +
+                                                                        fmt::format("{:g} mrad", d * 1e3)));
+        app::emit(o.output, o.json ? report::limit_cycle_json(a.cases, o.sample_rate_hz)
+                                   : report::limit_cycle_table(a.cases, o.exact, o.simulate));
+        const auto fails = o.require_max_amplitude ? analysis::check_limit_cycles(a, *o.require_max_amplitude)
+                                                   : std::vector<std::string>{};
+        if (!o.quiet)
+          for (const auto& f : fails) app::warn(tool, "check failed: " + f);
+        return fails.empty() ? app::kOk : app::kCheckFailed;
+      },
+      {{"LimitCycleAnalysisOptions::sample_rate_hz", "--sample-rate"}});
 }

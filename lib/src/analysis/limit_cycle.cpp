@@ -4,6 +4,8 @@
 #include <cmath>
 #include <limits>
 #include <numbers>
+#include <optional>
+#include <utility>
 
 #include "loopsmith/lti/discretize.hpp"
 
@@ -78,9 +80,10 @@ C df(const model::Nonlinearity& e, double A) { return model::describing_function
 
 }  // namespace
 
-LimitCycleResult find_limit_cycles(const model::Nonlinearity& e, const LoopFunction& L, const LimitCycleOptions& opt) {
-  LimitCycleResult res;
-  // The loop's curve.
+namespace {
+
+// The loop's curve L(jw) on the Nichols plane, w log spaced up to just below Nyquist.
+std::vector<Point> loop_curve(const LoopFunction& L, const LimitCycleOptions& opt) {
   const double w_hi = std::min(opt.w_max_rad_s, 0.9999 * L.w_end());
   std::vector<Point> lc;
   lc.reserve(static_cast<std::size_t>(opt.w_points));
@@ -89,33 +92,36 @@ LimitCycleResult find_limit_cycles(const model::Nonlinearity& e, const LoopFunct
     const C l = L.at(w);
     lc.push_back({std::arg(l) * kDeg, 20.0 * std::log10(std::abs(l)), w});
   }
-  lc = unwrap(std::move(lc));
-  // The critical locus -1/N(A).
-  // A from just above the element's threshold over a_span; an element without a threshold
-  // (relay, saturation) gets sixteen decades around 1.
-  const bool has_threshold = e.threshold() > 0.0;
-  const double a0 = has_threshold ? e.threshold() * (1.0 + 1e-7) : 1e-8;
-  const double span = has_threshold ? opt.a_span : 1e16;
-  const int a_points = has_threshold ? opt.a_points : 4 * opt.a_points;
+  return unwrap(std::move(lc));
+}
+
+// -1/N(A) for A log spaced over [a0, a0 span].
+std::vector<Point> locus(const model::Nonlinearity& e, double a0, double span, int points) {
   std::vector<Point> cc;
-  for (int i = 0; i < a_points; ++i) {
-    const double A = a0 * std::pow(span, static_cast<double>(i) / (a_points - 1));
+  for (int i = 0; i < points; ++i) {
+    const double A = a0 * std::pow(span, static_cast<double>(i) / (points - 1));
     const C n = df(e, A);
     if (std::abs(n) == 0.0) continue;
     const C c = -1.0 / n;
     cc.push_back({std::arg(c) * kDeg, 20.0 * std::log10(std::abs(c)), A});
   }
-  cc = unwrap(std::move(cc));
-  if (cc.size() < 2) return res;
+  return unwrap(std::move(cc));
+}
 
-  // Candidate crossings, with the critical locus shifted by whole turns over the loop's phases.
+// The whole turns by which the critical locus is shifted to meet every branch of the loop's phase.
+std::pair<int, int> turns(const std::vector<Point>& lc, const std::vector<Point>& cc) {
   double lmin = 1e300, lmax = -1e300, cmin = 1e300, cmax = -1e300;
   for (const auto& p : lc) lmin = std::min(lmin, p.phase), lmax = std::max(lmax, p.phase);
   for (const auto& p : cc) cmin = std::min(cmin, p.phase), cmax = std::max(cmax, p.phase);
-  std::vector<std::pair<double, double>> seeds;  // (A, w)
-  const int k0 = static_cast<int>(std::floor((lmin - cmax) / 360.0)), k1 = static_cast<int>(std::ceil((lmax - cmin) / 360.0));
-  for (int k = k0; k <= k1; ++k) {
-    const double shift = 360.0 * k;
+  return {static_cast<int>(std::floor((lmin - cmax) / 360.0)), static_cast<int>(std::ceil((lmax - cmin) / 360.0))};
+}
+
+// Where the two polylines cross: (A, w) seeds for Newton.
+std::vector<std::pair<double, double>> crossings(const std::vector<Point>& lc, const std::vector<Point>& cc,
+                                                 std::pair<int, int> k) {
+  std::vector<std::pair<double, double>> seeds;
+  for (int t = k.first; t <= k.second; ++t) {
+    const double shift = 360.0 * t;
     for (std::size_t j = 0; j + 1 < cc.size(); ++j) {
       const double plo = std::min(cc[j].phase, cc[j + 1].phase) + shift, phi = std::max(cc[j].phase, cc[j + 1].phase) + shift;
       const double glo = std::min(cc[j].gain, cc[j + 1].gain), ghi = std::max(cc[j].gain, cc[j + 1].gain);
@@ -131,86 +137,125 @@ LimitCycleResult find_limit_cycles(const model::Nonlinearity& e, const LoopFunct
       }
     }
   }
-  // Newton in (ln A, ln w) on R = 1 + N(A) L(jw).
-  for (auto [A, w] : seeds) {
-    bool ok = false;
-    for (int it = 0; it < 60; ++it) {
-      const C n = df(e, A);
-      const C l = L.at(w);
-      const C r = 1.0 + n * l;
-      const double h = 1e-6 * A;
-      const double Ah = std::max(A - h, a0);
-      const C dn = (df(e, A + h) - df(e, Ah)) / (A + h - Ah);
-      const C ra = A * dn * l;           // dR / d ln A
-      const C rw = w * n * L.d_dw(w);    // dR / d ln w
-      const double det = ra.real() * rw.imag() - ra.imag() * rw.real();
-      if (det == 0.0 || !std::isfinite(det)) break;
-      const double da = (r.real() * rw.imag() - r.imag() * rw.real()) / det;
-      const double dw = (ra.real() * r.imag() - ra.imag() * r.real()) / det;
-      const double step = std::min(1.0, 0.5 / std::max(std::abs(da), std::abs(dw)));  // damp large steps
-      A = std::max(A * std::exp(-step * da), a0);
-      w = w * std::exp(-step * dw);
-      if (!(w > 0.0 && w < L.w_end())) break;
-      if (std::abs(1.0 + df(e, A) * L.at(w)) < 1e-13) {
-        ok = true;
-        break;
-      }
-    }
-    const double resid = std::abs(1.0 + df(e, A) * L.at(w));
-    if (!ok && !(resid < 1e-12)) continue;
-    bool dup = false;
-    for (const auto& c : res.cycles)
-      if (std::abs(c.amplitude_rad - A) < 1e-7 * A && std::abs(c.w_rad_s - w) < 1e-7 * w) dup = true;
-    if (dup) continue;
-    LimitCycle c;
-    c.amplitude_rad = A;
-    c.w_rad_s = w;
-    c.residual = resid;
-    c.joint_amplitude_rad = e.output_amplitude(A);
+  return seeds;
+}
+
+// dN/dA by central differences (one-sided at the threshold a0).
+C df_slope(const model::Nonlinearity& e, double A, double a0) {
+  const double h = 1e-6 * A;
+  const double Ah = std::max(A - h, a0);
+  return (df(e, A + h) - df(e, Ah)) / (A + h - Ah);
+}
+
+// Newton in (ln A, ln w) on R = 1 + N(A) L(jw) from a seed; the cycle and its Loeb stability, or
+// nothing when it does not converge to a residual under 1e-12.
+std::optional<LimitCycle> refine(const model::Nonlinearity& e, const LoopFunction& L, double A, double w, double a0) {
+  bool ok = false;
+  for (int it = 0; it < 60; ++it) {
     const C n = df(e, A);
     const C l = L.at(w);
-    const double h = 1e-6 * A;
-    const C dn = (df(e, A + h) - df(e, std::max(A - h, a0))) / (A + h - std::max(A - h, a0));
-    const C ra = dn * l, rw = n * L.d_dw(w);
-    c.loeb = ra.real() * rw.imag() - rw.real() * ra.imag();
-    c.stable = c.loeb > 0.0;
-    res.cycles.push_back(c);
+    const C r = 1.0 + n * l;
+    const C ra = A * df_slope(e, A, a0) * l;  // dR / d ln A
+    const C rw = w * n * L.d_dw(w);          // dR / d ln w
+    const double det = ra.real() * rw.imag() - ra.imag() * rw.real();
+    if (det == 0.0 || !std::isfinite(det)) break;
+    const double da = (r.real() * rw.imag() - r.imag() * rw.real()) / det;
+    const double dw = (ra.real() * r.imag() - ra.imag() * r.real()) / det;
+    const double step = std::min(1.0, 0.5 / std::max(std::abs(da), std::abs(dw)));  // damp large steps
+    A = std::max(A * std::exp(-step * da), a0);
+    w = w * std::exp(-step * dw);
+    if (!(w > 0.0 && w < L.w_end())) break;
+    if (std::abs(1.0 + df(e, A) * L.at(w)) < 1e-13) {
+      ok = true;
+      break;
+    }
+  }
+  const double resid = std::abs(1.0 + df(e, A) * L.at(w));
+  if (!ok && !(resid < 1e-12)) return std::nullopt;
+  LimitCycle c;
+  c.amplitude_rad = A;
+  c.w_rad_s = w;
+  c.residual = resid;
+  c.joint_amplitude_rad = e.output_amplitude(A);
+  const C ra = df_slope(e, A, a0) * L.at(w), rw = df(e, A) * L.d_dw(w);
+  c.loeb = ra.real() * rw.imag() - rw.real() * ra.imag();
+  c.stable = c.loeb > 0.0;
+  return c;
+}
+
+// Without a crossing: the gain gap where the phases match, looked for both ways (along the
+// critical locus at each loop phase, and along the loop at each critical phase).
+void closest_approach(const std::vector<Point>& lc, const std::vector<Point>& cc, std::pair<int, int> k,
+                      LimitCycleResult& res) {
+  double best = std::numeric_limits<double>::infinity();
+  auto consider = [&](double gap, double w, double A) {
+    if (std::abs(gap) < std::abs(best)) {
+      best = gap;
+      res.closest_w_rad_s = w;
+      res.closest_amplitude_rad = A;
+    }
+  };
+  for (int t = k.first; t <= k.second; ++t) {
+    const double sh = 360.0 * t;
+    for (const auto& p : lc)
+      for (std::size_t j = 0; j + 1 < cc.size(); ++j) {
+        const double a = cc[j].phase + sh, b = cc[j + 1].phase + sh;
+        if ((p.phase - a) * (p.phase - b) > 0.0 || a == b) continue;
+        const double u = (p.phase - a) / (b - a);
+        consider(p.gain - (cc[j].gain + u * (cc[j + 1].gain - cc[j].gain)), p.param,
+                 cc[j].param * std::pow(cc[j + 1].param / cc[j].param, u));
+      }
+    for (const auto& q : cc)
+      for (std::size_t i = 0; i + 1 < lc.size(); ++i) {
+        const double a = lc[i].phase, b = lc[i + 1].phase, ph = q.phase + sh;
+        if ((ph - a) * (ph - b) > 0.0 || a == b) continue;
+        const double u = (ph - a) / (b - a);
+        consider(lc[i].gain + u * (lc[i + 1].gain - lc[i].gain) - q.gain,
+                 lc[i].param * std::pow(lc[i + 1].param / lc[i].param, u), q.param);
+      }
+  }
+  res.closest_approach_db = best;
+}
+
+}  // namespace
+
+LimitCycleResult find_limit_cycles(const model::Nonlinearity& e, const LoopFunction& L, const LimitCycleOptions& opt) {
+  LimitCycleResult res;
+  const std::vector<Point> lc = loop_curve(L, opt);
+  // A from just above the element's threshold over a_span; an element without a threshold
+  // (relay, saturation) gets sixteen decades around 1.
+  const bool has_threshold = e.threshold() > 0.0;
+  const double a0 = has_threshold ? e.threshold() * (1.0 + 1e-7) : 1e-8;
+  const std::vector<Point> cc = locus(e, a0, has_threshold ? opt.a_span : 1e16, has_threshold ? opt.a_points : 4 * opt.a_points);
+  if (cc.size() < 2) return res;
+  const auto k = turns(lc, cc);
+  for (auto [A, w] : crossings(lc, cc, k)) {
+    const auto c = refine(e, L, A, w, a0);
+    if (!c) continue;
+    bool dup = false;
+    for (const auto& o : res.cycles)
+      if (std::abs(o.amplitude_rad - c->amplitude_rad) < 1e-7 * c->amplitude_rad &&
+          std::abs(o.w_rad_s - c->w_rad_s) < 1e-7 * c->w_rad_s)
+        dup = true;
+    if (!dup) res.cycles.push_back(*c);
   }
   std::sort(res.cycles.begin(), res.cycles.end(), [](const auto& a, const auto& b) { return a.amplitude_rad < b.amplitude_rad; });
-
-  if (res.cycles.empty()) {
-    // Closest approach: the gain gap where the phases match, looked for both ways (along the
-    // critical locus at each loop phase, and along the loop at each critical phase).
-    double best = std::numeric_limits<double>::infinity();
-    auto consider = [&](double gap, double w, double A) {
-      if (std::abs(gap) < std::abs(best)) {
-        best = gap;
-        res.closest_w_rad_s = w;
-        res.closest_amplitude_rad = A;
-      }
-    };
-    for (int k = k0; k <= k1; ++k) {
-      const double sh = 360.0 * k;
-      for (const auto& p : lc)
-        for (std::size_t j = 0; j + 1 < cc.size(); ++j) {
-          const double a = cc[j].phase + sh, b = cc[j + 1].phase + sh;
-          if ((p.phase - a) * (p.phase - b) > 0.0 || a == b) continue;
-          const double t = (p.phase - a) / (b - a);
-          consider(p.gain - (cc[j].gain + t * (cc[j + 1].gain - cc[j].gain)), p.param,
-                   cc[j].param * std::pow(cc[j + 1].param / cc[j].param, t));
-        }
-      for (const auto& q : cc)
-        for (std::size_t i = 0; i + 1 < lc.size(); ++i) {
-          const double a = lc[i].phase, b = lc[i + 1].phase, ph = q.phase + sh;
-          if ((ph - a) * (ph - b) > 0.0 || a == b) continue;
-          const double t = (ph - a) / (b - a);
-          consider(lc[i].gain + t * (lc[i + 1].gain - lc[i].gain) - q.gain,
-                   lc[i].param * std::pow(lc[i + 1].param / lc[i].param, t), q.param);
-        }
-    }
-    res.closest_approach_db = best;
-  }
+  if (res.cycles.empty()) closest_approach(lc, cc, k, res);
   return res;
+}
+
+NicholsCurve critical_locus(const model::Nonlinearity& e, double a_from, double span, int points,
+                            std::vector<double>* amplitudes) {
+  NicholsCurve c;
+  c.name = e.name();
+  const auto cc = locus(e, a_from, span, points);
+  const double shift = !cc.empty() && cc.front().phase > 0.0 ? -360.0 : 0.0;
+  for (const auto& p : cc) {
+    c.phase_deg.push_back(p.phase + shift);
+    c.gain_db.push_back(p.gain);
+    if (amplitudes) amplitudes->push_back(p.param);
+  }
+  return c;
 }
 
 }  // namespace loopsmith::analysis

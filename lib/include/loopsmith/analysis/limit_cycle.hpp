@@ -10,11 +10,14 @@
 #pragma once
 
 #include <complex>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
 
+#include "loopsmith/model/compensator.hpp"
 #include "loopsmith/model/nonlinearity.hpp"
+#include "loopsmith/model/plant.hpp"
 #include "loopsmith/lti/polynomial.hpp"
 #include "loopsmith/lti/transfer_function.hpp"
 
@@ -89,4 +92,44 @@ struct NicholsCurve {
   std::string name;
   std::vector<double> phase_deg, gain_db;
 };
+
+/// The critical locus -1/N(A) on the Nichols plane for A over [a_from, a_from * span] (points
+/// log spaced; amplitudes with N = 0 skipped), phase unwrapped along A; each point's A in
+/// `amplitudes` when asked. A chart starts it in (-360, 0] deg.
+NicholsCurve critical_locus(const model::Nonlinearity& element, double a_from, double span, int points,
+                            std::vector<double>* amplitudes = nullptr);
+
+/// One element of an analysis: a member of the stick-slip family (its ratio), or another element.
+struct ElementCase {
+  std::shared_ptr<const model::Nonlinearity> element;
+  double ratio = 0.0;  ///< stiction / Coulomb for a stick-slip family member; 0 for another element
+};
+
+/// The paper's family of Fig. 8: stick-slip with compliance at Coulomb deflection d, one ratio each.
+std::vector<ElementCase> stick_slip_family(double coulomb_deflection_rad, const std::vector<double>& ratios);
+
+struct LimitCycleAnalysisOptions {
+  double sample_rate_hz = 0.0;  ///< 0: the continuous loop; else as it runs (Tustin, ZOH). Unit: [Hz]
+  bool exact = false;           ///< also the true periodic orbit (needs a sample rate)
+  bool simulate = false;        ///< also the settled oscillation of a time simulation (needs a sample rate)
+  bool curves = false;          ///< the loops' and the critical loci's curves, for a chart
+  LimitCycleOptions search;
+  /// Throws UsageError naming the field that breaks a rule.
+  void validate() const;
+};
+
+struct LimitCycleAnalysis {
+  std::vector<LimitCycleCase> cases;  ///< every plant with every element
+  std::vector<NicholsCurve> loops;    ///< with curves: each plant's loop
+  std::vector<NicholsCurve> critical; ///< with curves: each element's -1/N(A)
+};
+
+/// Fig. 8 for a plant set: every plant's loop Gc P against every element.
+LimitCycleAnalysis analyze_limit_cycles(const std::vector<model::Plant>& plants, const model::Compensator& compensator,
+                                        const std::vector<ElementCase>& elements, const LimitCycleAnalysisOptions& options);
+
+/// One line per stable cycle whose amplitude at the element input exceeds max_amplitude_rad
+/// ("plant 1, ratio 5: stable cycle of 0.003045 rad > 0.003 rad"). Empty: all pass.
+std::vector<std::string> check_limit_cycles(const LimitCycleAnalysis& a, double max_amplitude_rad);
+
 }  // namespace loopsmith::analysis

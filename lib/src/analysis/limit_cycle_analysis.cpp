@@ -1,0 +1,88 @@
+// Fig. 8 over a plant set (analyze_limit_cycles) and its check: the loop over plants and
+// elements that df-limitcycle runs.
+#include <cmath>
+#include <fmt/format.h>
+#include <numbers>
+
+#include "loopsmith/analysis/cycle_simulation.hpp"
+#include "loopsmith/analysis/limit_cycle.hpp"
+#include "loopsmith/analysis/nichols.hpp"
+#include "loopsmith/error.hpp"
+
+namespace loopsmith::analysis {
+
+std::vector<ElementCase> stick_slip_family(double d, const std::vector<double>& ratios) {
+  std::vector<ElementCase> v;
+  for (double r : ratios) v.push_back({model::make_stick_slip(d, r), r});
+  return v;
+}
+
+void LimitCycleAnalysisOptions::validate() const {
+  if (!(sample_rate_hz >= 0.0 && std::isfinite(sample_rate_hz)))
+    throw UsageError(fmt::format("`LimitCycleAnalysisOptions::sample_rate_hz` {} must be a positive number of Hz",
+                                 sample_rate_hz));
+  if ((exact || simulate) && sample_rate_hz <= 0.0)
+    throw UsageError("the exact and simulated cycles run the loop as it runs: give `LimitCycleAnalysisOptions::sample_rate_hz`");
+}
+
+LimitCycleAnalysis analyze_limit_cycles(const std::vector<model::Plant>& plants, const model::Compensator& comp,
+                                        const std::vector<ElementCase>& elements, const LimitCycleAnalysisOptions& o) {
+  o.validate();
+  const double T = o.sample_rate_hz > 0.0 ? 1.0 / o.sample_rate_hz : 0.0;
+  CycleSimOptions so;
+  so.sample_rate_hz = o.sample_rate_hz;
+  LimitCycleAnalysis a;
+  for (const auto& p : plants) {
+    const auto L = make_loop(comp.tf, p.tf, T);
+    const LoopShape shape(L.num, L.den, T);
+    for (const auto& el : elements) {
+      LimitCycleCase c;
+      c.plant = p.name;
+      c.ratio = el.ratio;
+      c.element = el.element->name();
+      c.result = find_limit_cycles(*el.element, L, o.search);
+      for (auto& y : c.result.cycles) {
+        if (o.simulate) y.simulated = simulate_cycle(comp, p.tf, *el.element, y, so);
+        if (o.exact) {
+          y.exact = exact_cycle(comp, p.tf, *el.element, y, so);
+          if (y.exact->found && !y.exact->stable)
+            y.exact->note = "unstable on its pattern of sample-quantized slip events; a loop near it keeps "
+                            "oscillating about it, moving between neighbouring patterns";
+        }
+        const auto pt = shape.at(y.w_rad_s);
+        c.markers.emplace_back(pt.phase_deg, pt.gain_db);
+      }
+      a.cases.push_back(std::move(c));
+    }
+    if (o.curves) {
+      NicholsCurve nc{p.name, {}, {}};
+      for (double w : lti::log_grid(1e-3, T > 0 ? 0.999 * std::numbers::pi / T : 1e3, 800)) {
+        const auto pt = shape.at(w);
+        nc.phase_deg.push_back(pt.phase_deg);
+        nc.gain_db.push_back(pt.gain_db);
+      }
+      a.loops.push_back(std::move(nc));
+    }
+  }
+  if (o.curves)
+    for (const auto& el : elements) {
+      const double a0 = el.element->threshold() > 0 ? el.element->threshold() * 1.0001 : 1e-6;
+      NicholsCurve cc = critical_locus(*el.element, a0, 1e3, 300);
+      cc.name = el.ratio > 0 ? fmt::format("r={:g}", el.ratio) : el.element->name();
+      a.critical.push_back(std::move(cc));
+    }
+  return a;
+}
+
+std::vector<std::string> check_limit_cycles(const LimitCycleAnalysis& a, double max_amplitude_rad) {
+  std::vector<std::string> fails;
+  for (const auto& c : a.cases)
+    for (const auto& y : c.result.cycles)
+      if (y.stable && y.amplitude_rad > max_amplitude_rad)
+        fails.push_back(fmt::format("{}{}: stable cycle of {:.4g} rad > {:g} rad", c.plant,
+                                    c.ratio > 0 ? fmt::format(", ratio {:g}", c.ratio) : "", y.amplitude_rad,
+                                    max_amplitude_rad));
+  return fails;
+}
+
+}  // namespace loopsmith::analysis
