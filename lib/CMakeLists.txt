@@ -39,6 +39,7 @@ add_library(loopsmith_core
   src/io/nonlinearity_spec.cpp
   src/io/plant_set.cpp
   src/io/svg.cpp
+  src/io/trajectory_spec.cpp
   src/io/toml_util.cpp
   src/io/units.cpp
   src/ident/excitation.cpp
@@ -48,7 +49,9 @@ add_library(loopsmith_core
   src/sim/fine_motion.cpp
   src/sim/hydraulic_joint.cpp
   src/sim/joint_sim.cpp
+  src/sim/replay_io.cpp
   src/sim/titan_arm.cpp
+  src/session/servo_session.cpp
   src/analysis/cycle_simulation.cpp
   src/analysis/drive.cpp
   src/analysis/limit_cycle.cpp

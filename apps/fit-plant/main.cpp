@@ -146,5 +146,6 @@ int main(int argc, char** argv) {
                                            : io::format_fitted_plant_set(fits);
         app::emit(o.output, text);
         return app::kOk;
-      });
+      },
+      app::FieldFlags{{"LogColumns::time", "--time-col"}, {"LogColumns::input", "--input-col"}, {"LogColumns::output", "--output-col"}, {"LogColumns::reference", "--reference-col"}});
 }

@@ -9,10 +9,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
-#include <filesystem>
 #include <fmt/format.h>
-#include <optional>
-#include <sstream>
 #include <thread>
 
 #include "common/tool.hpp"
@@ -20,12 +17,15 @@
 #include "loopsmith/io/atomic_file.hpp"
 #include "loopsmith/io/gain_file.hpp"
 #include "loopsmith/io/log_csv.hpp"
-#include "loopsmith/report/run_report.hpp"
 #include "loopsmith/io/plant_set.hpp"
 #include "loopsmith/io/units.hpp"
+#include "loopsmith/report/run_report.hpp"
+#include "loopsmith/io/trajectory_spec.hpp"
 #include "loopsmith/runtime/executive.hpp"
 #include "loopsmith/runtime/udp_io.hpp"
+#include "loopsmith/session/servo_session.hpp"
 #include "loopsmith/sim/joint_sim.hpp"
+#include "loopsmith/sim/replay_io.hpp"
 #include "loopsmith/model/gains.hpp"
 #include "loopsmith/model/plant.hpp"
 
@@ -47,83 +47,6 @@ struct Options {
   std::string svg;
   std::string bind = "127.0.0.1:49152", peer, log_in, y_col = "y", r_col = "r";
   int watchdog_periods = 3;
-};
-
-runtime::Trajectory parse_trajectory(const std::string& spec) {
-  const auto c = spec.find(':');
-  const std::string kind = spec.substr(0, c);
-  const std::string args = c == std::string::npos ? "" : spec.substr(c + 1);
-  std::vector<std::string> a;
-  std::stringstream ss(args);
-  for (std::string item; std::getline(ss, item, ',');) a.push_back(item);
-  runtime::Trajectory t;
-  auto freq = [&](const std::string& s) {
-    std::string v = s;
-    if (v.size() > 2 && v.substr(v.size() - 2) == "Hz") v = v.substr(0, v.size() - 2);
-    try {
-      const double f = std::stod(v);
-      if (f > 0.0) return f;
-    } catch (...) {
-    }
-    throw UsageError(fmt::format("--trajectory {}: `{}` is not a frequency (e.g. 0.1Hz)", spec, s));
-  };
-  auto need = [&](std::size_t n, const char* form) {
-    if (a.size() != n) throw UsageError(fmt::format("--trajectory {}: write {}", spec, form));
-  };
-  if (kind == "step") {
-    need(1, "step:ANGLE, e.g. step:5deg");
-    t.kind = runtime::Trajectory::Kind::kStep;
-    t.amplitude_rad = io::parse_angle(a[0], "--trajectory step");
-  } else if (kind == "ramp") {
-    need(1, "ramp:ANGLE (per second), e.g. ramp:1deg");
-    t.kind = runtime::Trajectory::Kind::kRamp;
-    t.rate_rad_s = io::parse_angle(a[0], "--trajectory ramp");
-  } else if (kind == "triangle" || kind == "sine") {
-    need(2, "triangle:ANGLE,FREQ or sine:ANGLE,FREQ, e.g. sine:1deg,0.1Hz");
-    t.kind = kind == "sine" ? runtime::Trajectory::Kind::kSine : runtime::Trajectory::Kind::kTriangle;
-    t.amplitude_rad = io::parse_angle(a[0], "--trajectory " + kind);
-    t.frequency_hz = freq(a[1]);
-  } else if (kind == "csv") {
-    need(1, "csv:FILE (columns t [s] and r [rad])");
-    t.kind = runtime::Trajectory::Kind::kTable;
-    const std::string text = io::read_file(a[0]);
-    std::stringstream in(text);
-    std::string line;
-    int ln = 0;
-    bool header = true;
-    while (std::getline(in, line)) {
-      ++ln;
-      if (line.empty() || line[0] == '#') continue;
-      if (header) {
-        header = false;
-        if (line.find_first_of("0123456789") != 0 && line.find('t') != std::string::npos) continue;
-      }
-      double tt = 0, rr = 0;
-      char comma = 0;
-      std::stringstream ls(line);
-      if (!(ls >> tt >> comma >> rr) || comma != ',' || !std::isfinite(tt) || !std::isfinite(rr))
-        throw InputError(a[0], ln, "a trajectory row is t,r (numbers)");
-      if (!t.t.empty() && !(tt > t.t.back())) throw InputError(a[0], ln, "times must increase");
-      t.t.push_back(tt);
-      t.r.push_back(rr);
-    }
-    if (t.t.empty()) throw InputError(a[0], 0, "no trajectory rows");
-  } else {
-    throw UsageError(fmt::format("--trajectory {}: use step:, ramp:, triangle:, sine: or csv:", spec));
-  }
-  return t;
-}
-
-// --io replay: the measurements of a recorded log, one a period; the commands go to the log.
-class ReplayIo final : public runtime::JointIo {
- public:
-  explicit ReplayIo(const std::vector<double>& y) : y_(y) {}
-  double read() noexcept override { return k_ < y_.size() ? y_[k_++] : y_.back(); }
-  void write(double) noexcept override {}
-
- private:
-  const std::vector<double>& y_;
-  std::size_t k_ = 0;
 };
 
 }  // namespace
@@ -170,62 +93,48 @@ int main(int argc, char** argv) {
         if (o.io == "sim" && o.plant_file.empty()) throw UsageError("--io sim needs --plant PLANTS.toml");
         if (o.io == "udp" && (!o.plant_file.empty() || o.afap))
           throw UsageError("--io udp runs against a real peer: --plant and --as-fast-as-possible are for --io sim");
+        if (o.io == "replay" && !o.plant_file.empty()) throw UsageError("--plant is for --io sim");
         if (o.watchdog_periods < 1) throw UsageError("--watchdog-periods must be at least 1");
         if (!(o.stiction_ratio >= 1.0)) throw UsageError("--stiction-ratio must be at least 1");
-        const double duration = io::parse_duration(o.duration, "--duration");
-        if (!(duration > 0.0)) throw UsageError("--duration must be positive");
+        session::ServoRunOptions ro;
+        ro.duration_s = io::parse_duration(o.duration, "--duration");
+        ro.lockstep = o.afap;
+        ro.log_path = o.log;
         const model::GainFile g = io::read_gain_file(o.gains);
         const model::GainFileJoint* j = o.joint.empty() ? &g.joints.front() : g.find(o.joint);
         if (!j) throw UsageError(fmt::format("--joint {:?}: no such joint in {}", o.joint, o.gains));
-        if (o.io == "replay" && !o.plant_file.empty()) throw UsageError("--plant is for --io sim");
-        const model::PlantSet set = o.io == "sim" ? io::read_plant_set(o.plant_file) : io::parse_plant_set("[[plant]]\nnum = [1.0]\nden = [1.0, 0.0]\n", "(none)");
-        const model::Plant* plant = &set.plants.front();
-        if (!o.plant_name.empty()) {
-          plant = nullptr;
-          for (const auto& p : set.plants)
-            if (p.name == o.plant_name) plant = &p;
-          if (!plant) throw UsageError(fmt::format("--plant-name {:?}: no such plant in {}", o.plant_name, o.plant_file));
-        }
-        runtime::Trajectory traj = parse_trajectory(o.trajectory);
-        std::optional<model::LogTable> replay_log;
-        std::unique_ptr<ReplayIo> replay;
-        double duration_override = -1.0;
-        if (o.io == "replay") {
-          replay_log = io::read_log_csv(o.log_in);
-          const auto& y = replay_log->get(o.y_col, "--output-col");
-          if (const auto* r = replay_log->find(o.r_col)) {
-            traj = runtime::Trajectory{};
-            traj.kind = runtime::Trajectory::Kind::kTable;
-            const double T = 1.0 / j->sample_rate_hz;
-            for (std::size_t k = 0; k < r->size(); ++k) {
-              traj.t.push_back(static_cast<double>(k) * T);
-              traj.r.push_back((*r)[k]);
-            }
-          }
-          replay = std::make_unique<ReplayIo>(y);
-          duration_override = static_cast<double>(y.size()) / j->sample_rate_hz;
-          o.afap = true;  // a replay has no clock
-        }
+        const double T = 1.0 / j->sample_rate_hz;
+        runtime::Trajectory traj = io::parse_trajectory(o.trajectory, "--trajectory");
 
-        sim::JointSimOptions so;
-        so.sample_time_s = 1.0 / j->sample_rate_hz;
-        so.friction = !o.no_friction;
-        so.coulomb_deflection_rad = io::parse_angle(o.coulomb_deflection, "--coulomb-deflection");
-        so.stiction_ratio = o.stiction_ratio;
-        sim::JointSim joint(plant->tf, so);
-        sim::JointSimIo simio(joint);
+        // The backend.
+        std::unique_ptr<sim::JointSim> joint;
+        std::unique_ptr<runtime::JointIo> backend;
         std::unique_ptr<runtime::UdpIo> udp;
-        if (o.io == "udp") {
+        if (o.io == "sim") {
+          const model::PlantSet set = io::read_plant_set(o.plant_file);
+          const model::Plant* plant = o.plant_name.empty() ? &set.plants.front() : model::find_plant(set.plants, o.plant_name);
+          if (!plant) throw UsageError(fmt::format("--plant-name {:?}: no such plant in {}", o.plant_name, o.plant_file));
+          sim::JointSimOptions so;
+          so.sample_time_s = T;
+          so.friction = !o.no_friction;
+          so.coulomb_deflection_rad = io::parse_angle(o.coulomb_deflection, "--coulomb-deflection");
+          so.stiction_ratio = o.stiction_ratio;
+          joint = std::make_unique<sim::JointSim>(plant->tf, so);
+          backend = std::make_unique<sim::JointSimIo>(*joint);
+        } else if (o.io == "replay") {
+          auto replay = sim::load_replay(io::read_log_csv(o.log_in), o.y_col, o.r_col, T);
+          if (replay.reference) traj = std::move(*replay.reference);
+          ro.duration_s = replay.duration_s;
+          ro.lockstep = true;  // a replay has no clock
+          backend = std::make_unique<sim::ReplayIo>(std::move(replay.y));
+        } else {
           try {
             udp = std::make_unique<runtime::UdpIo>(o.bind, o.peer, o.watchdog_periods);
           } catch (const std::runtime_error& e) {
             throw UsageError(e.what());
           }
         }
-        runtime::JointIo& jio = udp      ? static_cast<runtime::JointIo&>(*udp)
-                                : replay ? static_cast<runtime::JointIo&>(*replay)
-                                         : static_cast<runtime::JointIo&>(simio);
-        runtime::ServoComp servo(model::servo_config(*j));
+        runtime::JointIo& jio = udp ? static_cast<runtime::JointIo&>(*udp) : *backend;
 
         if (o.realtime) {
           sched_param sp{};
@@ -265,87 +174,26 @@ int main(int argc, char** argv) {
             }
           }
         });
-
-        // The log: records leave the loop through the ring, a writer thread formats them.
-        std::unique_ptr<runtime::SpscRing<runtime::LogRecord>> ring;
-        std::thread writer;
-        std::string tmp_path;
-        std::FILE* f = nullptr;
-        if (!o.log.empty()) {
-          ring = std::make_unique<runtime::SpscRing<runtime::LogRecord>>(1 << 16);
-          const std::filesystem::path target(o.log);
-          tmp_path = (target.has_parent_path() ? target.parent_path() / ("." + target.filename().string() + ".tmp")
-                                               : std::filesystem::path("." + target.filename().string() + ".tmp"))
-                         .string();
-          f = std::fopen(tmp_path.c_str(), "w");
-          if (!f) throw Error(fmt::format("{}: cannot write: {}", o.log, std::strerror(errno)));
-          std::fputs("t,r,y,u,integral,status\n", f);
-          writer = std::thread([&] {
-            runtime::LogRecord rec;
-            fmt::memory_buffer buf;
-            auto drain = [&] {
-              while (ring->pop(rec)) {
-                fmt::format_to(std::back_inserter(buf), "{},{},{},{},{},{}\n", rec.t, rec.r, rec.y, rec.u,
-                               rec.integral, static_cast<int>(rec.status));
-                if (buf.size() > (1 << 16)) {
-                  std::fwrite(buf.data(), 1, buf.size(), f);
-                  buf.clear();
-                }
-              }
-            };
-            while (!done.load()) {
-              drain();
-              std::this_thread::sleep_for(std::chrono::microseconds(200));
-            }
-            drain();
-            std::fwrite(buf.data(), 1, buf.size(), f);
-          });
+        report::RunSummary sum;
+        try {
+          sum.run = session::run_servo(*j, jio, traj, ro, &mailbox, stop);
+        } catch (...) {
+          done.store(true);
+          signals.join();
+          throw;
         }
-
-        runtime::ExecutiveOptions eo;
-        eo.sample_time_s = so.sample_time_s;
-        eo.periods = static_cast<long>(std::llround((duration_override > 0 ? duration_override : duration) / so.sample_time_s));
-        eo.lockstep = o.afap;
-        runtime::Executive exec(eo);
-        const runtime::LoopStats st = exec.run(servo, jio, traj, ring.get(), &mailbox, stop);
         done.store(true);
-        if (writer.joinable()) writer.join();
         signals.join();
         pthread_sigmask(SIG_UNBLOCK, &sigs, nullptr);
-        if (f) {
-          const bool ok = std::fclose(f) == 0;
-          if (!ok || std::rename(tmp_path.c_str(), o.log.c_str()) != 0) {
-            std::remove(tmp_path.c_str());
-            throw Error(fmt::format("{}: cannot write the log", o.log));
-          }
-          if (!o.svg.empty())
-            io::write_file_atomically(o.svg, report::run_log_svg(io::read_log_csv(o.log), "servo-run: " + o.trajectory));
-        }
-        const std::size_t dropped = ring ? ring->dropped() : 0;
-        std::string stats = fmt::format(
-            "{} periods in {:.3f} s ({:.3g} periods/s){}; overruns {}, faults {}, reloads {}, log dropped {}; "
-            "jitter p50 {:.1f} us, p99 {:.1f} us, max {:.1f} us",
-            st.periods, st.wall_time_s, st.periods / std::max(st.wall_time_s, 1e-9), o.afap ? " lockstep" : "",
-            st.overruns, st.faults, st.reloads, dropped, st.jitter_p50_us, st.jitter_p99_us, st.jitter_max_us);
-        std::string udp_json = "null";
-        if (udp) {
-          const auto& c = udp->counters();
-          stats += fmt::format("; udp valid {}, malformed {}, duplicate {}, late {}, lost {}, starved periods {}", c.valid,
-                               c.malformed, c.duplicate, c.late, c.lost, c.starved_periods);
-          udp_json = fmt::format("{{\"valid\": {}, \"malformed\": {}, \"duplicate\": {}, \"late\": {}, \"lost\": {}, "
-                                 "\"starved_periods\": {}, \"commands_sent\": {}}}",
-                                 c.valid, c.malformed, c.duplicate, c.late, c.lost, c.starved_periods, c.commands_sent);
-        }
-        if (!o.quiet) app::warn(tool, stats);
-        if (o.json)
-          app::emit("", fmt::format("{{\"periods\": {}, \"duration_s\": {}, \"wall_time_s\": {}, \"lockstep\": {}, "
-                                    "\"overruns\": {}, \"faults\": {}, \"reloads\": {}, \"log_dropped\": {}, "
-                                    "\"jitter_us\": {{\"p50\": {}, \"p99\": {}, \"max\": {}}}, "
-                                    "\"final_position_rad\": {}, \"stopped_by_signal\": {}, \"udp\": {}}}\n",
-                                    st.periods, st.periods * so.sample_time_s, st.wall_time_s, o.afap ? "true" : "false",
-                                    st.overruns, st.faults, st.reloads, dropped, st.jitter_p50_us, st.jitter_p99_us,
-                                    st.jitter_max_us, udp ? std::string("null") : fmt::format("{}", joint.joint_position()),
-                                    stop.load() ? "true" : "false", udp_json));
+        if (!o.svg.empty())
+          io::write_file_atomically(o.svg, report::run_log_svg(io::read_log_csv(o.log), "servo-run: " + o.trajectory));
+        sum.lockstep = ro.lockstep;
+        sum.stopped_by_signal = stop.load();
+        if (!udp) sum.final_position_rad = joint ? joint->joint_position() : 0.0;
+        sum.udp = udp ? &udp->counters() : nullptr;
+        if (!o.quiet) app::warn(tool, report::run_stats_line(sum));
+        if (o.json) app::emit("", report::run_stats_json(sum));
         return app::kOk;
-      });
+      },
+      {{"ServoRunOptions::duration_s", "--duration"}, {"Replay::measurement_column", "--output-col"}});
 }

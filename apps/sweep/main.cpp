@@ -260,5 +260,6 @@ int main(int argc, char** argv) {
         if (p->parsed()) return run_plan(plan, made_by);
         if (s->parsed()) return run_sim(sim, made_by);
         return run_analyze(an);
-      });
+      },
+      app::FieldFlags{{"LogColumns::time", "--time-col"}, {"LogColumns::input", "--input-col"}, {"LogColumns::output", "--output-col"}, {"LogColumns::reference", "--reference-col"}});
 }

@@ -154,7 +154,7 @@ TEST_CASE("bad logs: where, and what is wrong", "[ident][frf][bad]") {
     for (int k = 0; k < 100; ++k) s += std::to_string(k * 0.01) + ",5,0\n";
     return s;
   }(), "no excitation: column `u` is constant");
-  check("t,u,q\n0,1,2\n", "no column `y` (choose another with --output-col); the columns are: t, u, q");
+  check("t,u,q\n0,1,2\n", "no column `y` (choose another with `LogColumns::output`); the columns are: t, u, q");
   CHECK_THROWS_WITH(io::parse_log_csv("t,u,y\n0,1,2\n0.1,x,3\n", "log.csv"),
                     Catch::Contains("log.csv:3: column 2 (`u`), character 5: not a number"));
   CHECK_THROWS_WITH(io::parse_log_csv("t,u,y\n0,1,2\n0.1,,3\n", "log.csv"), Catch::Contains("log.csv:3: column 2"));

@@ -5,7 +5,7 @@
 # rule and exits 1 if there is one.
 set -uo pipefail
 lib="${1:?usage: check_layers.sh LIB_DIR}"
-declare -A rank=([base]=0 [lti]=1 [model]=2 [io]=3 [ident]=4 [sim]=4 [analysis]=5 [design]=6 [report]=7)
+declare -A rank=([base]=0 [lti]=1 [model]=2 [io]=3 [ident]=4 [sim]=4 [session]=5 [analysis]=6 [design]=7 [report]=8)
 bad=0
 layer_of_path() {  # lib/include/loopsmith/<layer>/x.hpp or lib/src/<layer>/x.cpp
   local rel=${1#"$lib"/}

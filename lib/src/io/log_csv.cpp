@@ -199,7 +199,7 @@ void check_time(const std::vector<double>& t, const model::LogTable& log, const 
 }  // namespace
 
 double check_uniform_time(const model::LogTable& log, const std::string& time) {
-  const auto& t = log.get(time, "--time-col");
+  const auto& t = log.get(time, "choose another with `LogColumns::time`");
   if (t.size() < 2) throw InputError(log.source, 0, "fewer than two rows");
   check_time(t, log, time);
   return (t.back() - t.front()) / static_cast<double>(t.size() - 1);
@@ -208,9 +208,9 @@ double check_uniform_time(const model::LogTable& log, const std::string& time) {
 model::Signals load_signals(const model::LogTable& log, const model::LogColumns& cols, double dac_limit) {
   model::Signals s;
   s.source = log.source;
-  s.t = log.get(cols.time, "--time-col");
-  s.u = log.get(cols.input, "--input-col");
-  s.y = log.get(cols.output, "--output-col");
+  s.t = log.get(cols.time, "choose another with `LogColumns::time`");
+  s.u = log.get(cols.input, "choose another with `LogColumns::input`");
+  s.y = log.get(cols.output, "choose another with `LogColumns::output`");
   if (const auto* r = log.find(cols.reference)) s.r = *r;
   if (const auto* w = log.find(cols.step_frequency)) s.w_step = *w;
   if (s.t.size() < 64)

@@ -12,13 +12,12 @@ const std::vector<double>* LogTable::find(const std::string& name) const {
   return nullptr;
 }
 
-const std::vector<double>& LogTable::get(const std::string& name, const std::string& flag) const {
+const std::vector<double>& LogTable::get(const std::string& name, const std::string& hint) const {
   if (const auto* c = find(name)) return *c;
   std::string found;
   for (const auto& n : names) found += (found.empty() ? "" : ", ") + n;
   throw InputError(source, 1,
-                   fmt::format("no column `{}`{}; the columns are: {}", name,
-                               flag.empty() ? "" : fmt::format(" (choose another with {})", flag), found));
+                   fmt::format("no column `{}`{}; the columns are: {}", name, hint.empty() ? "" : " (" + hint + ")", found));
 }
 
 }  // namespace loopsmith::model

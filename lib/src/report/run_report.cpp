@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <fmt/format.h>
 #include <numbers>
 
 #include "loopsmith/io/svg.hpp"
@@ -41,6 +42,37 @@ std::string run_log_svg(const model::LogTable& log, const std::string& title) {
   cmd.series(t, u, {palette(2), 1.2, "", 1.0}, "command u");
   return "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"960\" height=\"700\" viewBox=\"0 0 960 700\">\n" + pos.str() +
          "<g transform=\"translate(0,400)\">\n" + cmd.str() + "</g>\n</svg>\n";
+}
+
+std::string run_stats_line(const RunSummary& s) {
+  const auto& st = s.run.stats;
+  std::string line = fmt::format(
+      "{} periods in {:.3f} s ({:.3g} periods/s){}; overruns {}, faults {}, reloads {}, log dropped {}; "
+      "jitter p50 {:.1f} us, p99 {:.1f} us, max {:.1f} us",
+      st.periods, st.wall_time_s, st.periods / std::max(st.wall_time_s, 1e-9), s.lockstep ? " lockstep" : "",
+      st.overruns, st.faults, st.reloads, s.run.log_dropped, st.jitter_p50_us, st.jitter_p99_us, st.jitter_max_us);
+  if (s.udp)
+    line += fmt::format("; udp valid {}, malformed {}, duplicate {}, late {}, lost {}, starved periods {}", s.udp->valid,
+                        s.udp->malformed, s.udp->duplicate, s.udp->late, s.udp->lost, s.udp->starved_periods);
+  return line;
+}
+
+std::string run_stats_json(const RunSummary& s) {
+  const auto& st = s.run.stats;
+  std::string udp = "null";
+  if (s.udp)
+    udp = fmt::format("{{\"valid\": {}, \"malformed\": {}, \"duplicate\": {}, \"late\": {}, \"lost\": {}, "
+                      "\"starved_periods\": {}, \"commands_sent\": {}}}",
+                      s.udp->valid, s.udp->malformed, s.udp->duplicate, s.udp->late, s.udp->lost, s.udp->starved_periods,
+                      s.udp->commands_sent);
+  return fmt::format("{{\"periods\": {}, \"duration_s\": {}, \"wall_time_s\": {}, \"lockstep\": {}, "
+                     "\"overruns\": {}, \"faults\": {}, \"reloads\": {}, \"log_dropped\": {}, "
+                     "\"jitter_us\": {{\"p50\": {}, \"p99\": {}, \"max\": {}}}, "
+                     "\"final_position_rad\": {}, \"stopped_by_signal\": {}, \"udp\": {}}}\n",
+                     st.periods, st.periods * s.run.sample_time_s, st.wall_time_s, s.lockstep ? "true" : "false",
+                     st.overruns, st.faults, st.reloads, s.run.log_dropped, st.jitter_p50_us, st.jitter_p99_us,
+                     st.jitter_max_us, s.final_position_rad ? fmt::format("{}", *s.final_position_rad) : std::string("null"),
+                     s.stopped_by_signal ? "true" : "false", udp);
 }
 
 }  // namespace loopsmith::report

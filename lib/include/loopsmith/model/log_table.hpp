@@ -15,9 +15,9 @@ struct LogTable {
   int header_line = 0;                       ///< file line of the header row
   /// The column of that name, or nullptr.
   const std::vector<double>* find(const std::string& name) const;
-  /// The column of that name; InputError listing the columns found when it is missing.
-  /// `role` names what the column is for in the message ("the output column").
-  const std::vector<double>& get(const std::string& name, const std::string& role) const;
+  /// The column of that name; InputError listing the columns found when it is missing, with
+  /// `hint` (how to choose another) in parentheses when not empty.
+  const std::vector<double>& get(const std::string& name, const std::string& hint) const;
   std::size_t rows() const { return lines.size(); }
 };
 

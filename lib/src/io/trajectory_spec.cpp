@@ -1,0 +1,73 @@
+#include "loopsmith/io/trajectory_spec.hpp"
+
+#include <cmath>
+#include <fmt/format.h>
+#include <sstream>
+#include <vector>
+
+#include "loopsmith/error.hpp"
+#include "loopsmith/io/log_csv.hpp"
+#include "loopsmith/io/units.hpp"
+
+namespace loopsmith::io {
+
+runtime::Trajectory read_trajectory_csv(const std::string& path) {
+  const model::LogTable table = read_log_csv(path);
+  const auto& t = table.get("t", "");
+  const auto& r = table.get("r", "");
+  runtime::Trajectory traj;
+  traj.kind = runtime::Trajectory::Kind::kTable;
+  for (std::size_t k = 0; k < t.size(); ++k) {
+    if (!std::isfinite(t[k]) || !std::isfinite(r[k]))
+      throw InputError(path, table.lines[k], "a trajectory row is t,r (finite numbers)");
+    if (k > 0 && !(t[k] > t[k - 1])) throw InputError(path, table.lines[k], "times must increase");
+  }
+  traj.t = t;
+  traj.r = r;
+  return traj;
+}
+
+runtime::Trajectory parse_trajectory(const std::string& spec, const std::string& what) {
+  const auto c = spec.find(':');
+  const std::string kind = spec.substr(0, c);
+  const std::string args = c == std::string::npos ? "" : spec.substr(c + 1);
+  std::vector<std::string> a;
+  std::stringstream ss(args);
+  for (std::string item; std::getline(ss, item, ',');) a.push_back(item);
+  runtime::Trajectory t;
+  auto freq = [&](const std::string& s) {
+    std::string v = s;
+    if (v.size() > 2 && v.substr(v.size() - 2) == "Hz") v = v.substr(0, v.size() - 2);
+    try {
+      const double f = std::stod(v);
+      if (f > 0.0) return f;
+    } catch (...) {
+    }
+    throw UsageError(fmt::format("{} {}: `{}` is not a frequency (e.g. 0.1Hz)", what, spec, s));
+  };
+  auto need = [&](std::size_t n, const char* form) {
+    if (a.size() != n) throw UsageError(fmt::format("{} {}: write {}", what, spec, form));
+  };
+  if (kind == "step") {
+    need(1, "step:ANGLE, e.g. step:5deg");
+    t.kind = runtime::Trajectory::Kind::kStep;
+    t.amplitude_rad = parse_angle(a[0], what + " step");
+  } else if (kind == "ramp") {
+    need(1, "ramp:ANGLE (per second), e.g. ramp:1deg");
+    t.kind = runtime::Trajectory::Kind::kRamp;
+    t.rate_rad_s = parse_angle(a[0], what + " ramp");
+  } else if (kind == "triangle" || kind == "sine") {
+    need(2, "triangle:ANGLE,FREQ or sine:ANGLE,FREQ, e.g. sine:1deg,0.1Hz");
+    t.kind = kind == "sine" ? runtime::Trajectory::Kind::kSine : runtime::Trajectory::Kind::kTriangle;
+    t.amplitude_rad = parse_angle(a[0], what + " " + kind);
+    t.frequency_hz = freq(a[1]);
+  } else if (kind == "csv") {
+    need(1, "csv:FILE (columns t [s] and r [rad])");
+    t = read_trajectory_csv(a[0]);
+  } else {
+    throw UsageError(fmt::format("{} {}: use step:, ramp:, triangle:, sine: or csv:", what, spec));
+  }
+  return t;
+}
+
+}  // namespace loopsmith::io
