@@ -38,6 +38,7 @@ add_library(loopsmith_core
   src/io/log_csv.cpp
   src/io/nonlinearity_spec.cpp
   src/io/plant_set.cpp
+  src/io/signals_csv.cpp
   src/io/svg.cpp
   src/io/trajectory_spec.cpp
   src/io/toml_util.cpp

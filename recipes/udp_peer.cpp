@@ -39,9 +39,7 @@ int main(int argc, char** argv) {
   }
   try {
     const auto set = io::read_plant_set(plants);
-    const model::Plant* p = &set.plants.front();
-    for (const auto& q : set.plants)
-      if (q.name == name) p = &q;
+    const model::Plant* p = &model::pick_plant(set, name);
     sim::JointSimOptions so;
     so.sample_time_s = 1.0 / rate;
     sim::JointSim joint(p->tf, so);

@@ -6,7 +6,6 @@
 
 #include "common/tool.hpp"
 #include "loopsmith/analysis/drive.hpp"
-#include "loopsmith/analysis/nichols.hpp"
 #include "loopsmith/analysis/qft.hpp"
 #include "loopsmith/error.hpp"
 #include "loopsmith/io/atomic_file.hpp"
@@ -67,30 +66,22 @@ int main(int argc, char** argv) {
       [&]() -> int {
         analysis::DriveOptions d;
         d.theta_max_rad = io::parse_angle(o.theta_max, "--theta-max");
-        if (!(d.theta_max_rad > 0.0)) throw UsageError(fmt::format("--theta-max {} must be positive", o.theta_max));
-        if (!(o.limit > 0.0 && std::isfinite(o.limit)))
-          throw UsageError(fmt::format("--limit {} must be a positive number of counts", o.limit));
         app::check_sample_rate(o.sample_rate_hz);
-        if (!(o.w_min > 0.0 && o.w_max > o.w_min)) throw UsageError("--w-min and --w-max must satisfy 0 < min < max");
-        if (o.points < 2 || o.points > 1000000) throw UsageError("--points must be between 2 and 1000000");
-        for (double w : o.w_design)
-          if (!(w > 0.0 && std::isfinite(w))) throw UsageError(fmt::format("--w-design {}: frequencies must be positive", w));
-        const bool qft = o.mu_db || o.delta_db || o.effort || !o.qft_svg.empty();
-        if (!qft && (!o.w_design.empty() || !o.nominal.empty()))
-          throw UsageError("--w-design and --nominal need a QFT bound (--mu, --delta, --effort-bound or --qft-svg)");
-        if (qft && o.sample_rate_hz > 0.0)
-          throw UsageError("QFT bounds are for the continuous loop; drop --sample-rate or the QFT flags");
         d.limit_counts = o.limit;
         d.sample_rate_hz = o.sample_rate_hz;
         d.curves = !o.svg.empty();
         d.w_min_rad_s = o.w_min;
         d.w_max_rad_s = o.w_max;
         d.points = o.points;
+        d.validate();
+        const bool qft = o.mu_db || o.delta_db || o.effort || !o.qft_svg.empty();
+        if (!qft && (!o.w_design.empty() || !o.nominal.empty()))
+          throw UsageError("--w-design and --nominal need a QFT bound (--mu, --delta, --effort-bound or --qft-svg)");
+        if (qft && o.sample_rate_hz > 0.0)
+          throw UsageError("QFT bounds are for the continuous loop; drop --sample-rate or the QFT flags");
 
         std::vector<model::Plant> plants = io::read_plant_sets(o.plant_files);
         const model::Compensator comp = io::read_compensator(o.compensator_file);
-        const auto drive = analysis::analyze_drive(plants, comp.tf, d);
-
         std::optional<analysis::QftResult> q;
         if (qft) {
           analysis::QftOptions qo;
@@ -100,49 +91,38 @@ int main(int argc, char** argv) {
           qo.control_effort = o.effort;
           qo.theta_max_rad = d.theta_max_rad;
           qo.limit_counts = d.limit_counts;
+          qo.nominal_curve = !o.qft_svg.empty();
           if (!o.nominal.empty()) {
-            std::size_t i = 0;
-            while (i < plants.size() && plants[i].name != o.nominal) ++i;
-            if (i == plants.size()) throw UsageError(fmt::format("--nominal {:?}: no plant of that name", o.nominal));
-            qo.nominal = i;
+            const model::Plant* p0 = model::find_plant(plants, o.nominal);
+            if (!p0) throw UsageError(fmt::format("--nominal {:?}: no plant of that name", o.nominal));
+            qo.nominal = static_cast<std::size_t>(p0 - plants.data());
           }
+          qo.validate(plants.size());
           q = analysis::analyze_qft(plants, comp.tf, qo);
         }
+        const auto drive = analysis::analyze_drive(plants, comp.tf, d);
 
         std::string text = o.json ? report::drive_json(drive, q ? &*q : nullptr) : report::drive_table(drive);
         if (q && !o.json && !q->checks.empty()) text += "\n" + report::qft_table(*q);
-        if (!o.svg.empty()) {
-          std::string title = fmt::format("Drive signal bound: |Gc/(1+Gc P)| x {:.3g} deg", d.theta_max_rad * 57.29577951308232);
-          if (o.sample_rate_hz > 0) title += fmt::format(", {:g} Hz", o.sample_rate_hz);
-          io::write_file_atomically(o.svg, report::drive_svg(drive, title));
-        }
-        if (q && !o.qft_svg.empty()) {
-          const model::Plant& p0 = plants[q->options.nominal];
-          const analysis::LoopShape shape(lti::series(comp.tf, p0.tf).num(), lti::series(comp.tf, p0.tf).den(), 0.0);
-          std::vector<std::pair<double, double>> curve;
-          for (double w : lti::log_grid(1e-3, 1e3, 600)) {
-            auto pt = shape.at(w);
-            curve.emplace_back(pt.phase_deg, pt.gain_db);
-          }
-          io::write_file_atomically(o.qft_svg, report::qft_svg(*q, curve, "QFT bounds and templates, nominal " + p0.name));
-        }
+        if (!o.svg.empty()) io::write_file_atomically(o.svg, report::drive_svg(drive, report::drive_chart_title(drive)));
+        if (q && !o.qft_svg.empty())
+          io::write_file_atomically(o.qft_svg, report::qft_svg(*q, q->nominal_curve, "QFT bounds and templates, nominal " + q->nominal));
         app::emit(o.output, text);
 
-        bool ok = drive.all_pass();
+        auto fails = analysis::check_drive(drive);
+        if (q)
+          for (auto& f : analysis::check_qft(*q)) fails.push_back(std::move(f));
         if (!o.quiet)
-          for (const auto& p : drive.plants)
-            if (!p.pass)
-              app::warn(tool, p.closed_loop_stable
-                                  ? fmt::format("check failed: {}: drive peak {:.1f} counts > limit {:g} counts at {:.4g} rad/s",
-                                                p.name, p.peak_counts, o.limit, p.w_peak_rad_s)
-                                  : fmt::format("check failed: {}: closed loop is unstable", p.name));
-        if (q) {
-          for (const auto& c : q->checks)
-            if (!c.pass && !o.quiet)
-              app::warn(tool, fmt::format("check failed: {} at {:g} rad/s on {}: {:.2f} dB > {:.2f} dB",
-                                          analysis::to_string(c.spec), c.w_rad_s, c.plant, c.value_db, c.bound_db));
-          ok = ok && q->all_pass();
-        }
-        return ok ? app::kOk : app::kCheckFailed;
-      });
+          for (const auto& f : fails) app::warn(tool, "check failed: " + f);
+        return fails.empty() ? app::kOk : app::kCheckFailed;
+      },
+      {{"DriveOptions::theta_max_rad", "--theta-max"},
+       {"DriveOptions::limit_counts", "--limit"},
+       {"DriveOptions::sample_rate_hz", "--sample-rate"},
+       {"DriveOptions::w_min_rad_s", "--w-min"},
+       {"DriveOptions::w_max_rad_s", "--w-max"},
+       {"DriveOptions::points", "--points"},
+       {"QftOptions::w_design_rad_s", "--w-design"},
+       {"QftOptions::mu_db", "--mu"},
+       {"QftOptions::delta_db", "--delta"}});
 }

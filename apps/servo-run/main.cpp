@@ -112,8 +112,7 @@ int main(int argc, char** argv) {
         std::unique_ptr<runtime::UdpIo> udp;
         if (o.io == "sim") {
           const model::PlantSet set = io::read_plant_set(o.plant_file);
-          const model::Plant* plant = o.plant_name.empty() ? &set.plants.front() : model::find_plant(set.plants, o.plant_name);
-          if (!plant) throw UsageError(fmt::format("--plant-name {:?}: no such plant in {}", o.plant_name, o.plant_file));
+          const model::Plant* plant = &model::pick_plant(set, o.plant_name);
           sim::JointSimOptions so;
           so.sample_time_s = T;
           so.friction = !o.no_friction;

@@ -12,6 +12,7 @@
 #include "loopsmith/report/ident_report.hpp"
 #include "loopsmith/io/log_csv.hpp"
 #include "loopsmith/io/plant_set.hpp"
+#include "loopsmith/io/signals_csv.hpp"
 #include "loopsmith/io/frf_csv.hpp"
 #include "loopsmith/model/plant.hpp"
 
@@ -51,20 +52,6 @@ struct AnalyzeOptions {
   std::string output, svg;
 };
 
-std::string csv_number(double v) { return fmt::format("{:.10g}", v); }
-
-model::Plant pick_plant(const std::string& file, const std::string& name) {
-  const auto set = io::read_plant_set(file);
-  if (set.plants.empty()) throw InputError(file, 0, "no [[plant]] in the plant set");
-  if (name.empty()) return set.plants.front();
-  std::string names;
-  for (const auto& p : set.plants) {
-    if (p.name == name) return p;
-    names += (names.empty() ? "" : ", ") + p.name;
-  }
-  throw InputError(file, 0, fmt::format("no plant named `{}`; the plants are: {}", name, names));
-}
-
 std::string command_line(int argc, char** argv) {
   std::string s;
   for (int i = 0; i < argc; ++i) {
@@ -78,7 +65,7 @@ std::string command_line(int argc, char** argv) {
 
 int run_plan(PlanOptions& o, const std::string& made_by) {
   app::check_sample_rate(o.sample_rate_hz);
-  ident::Excitation e;
+  model::Excitation e;
   std::string what;
   const double limit = o.reference ? std::max(o.amplitude, o.limit > 0 && o.limit < o.amplitude ? o.limit : o.amplitude) : o.limit;
   if (o.kind == "stepped") {
@@ -91,7 +78,7 @@ int run_plan(PlanOptions& o, const std::string& made_by) {
     model::Plant plant;
     const lti::TransferFunction* model = nullptr;
     if (!o.plant_file.empty()) {
-      plant = pick_plant(o.plant_file, o.plant_name);
+      plant = model::pick_plant(io::read_plant_set(o.plant_file), o.plant_name);
       model = &plant.tf;
     }
     if (o.reference && s.target_amplitude_rad > 0.0)
@@ -110,22 +97,10 @@ int run_plan(PlanOptions& o, const std::string& made_by) {
   } else {
     throw UsageError(fmt::format("--kind {}: use stepped or chirp", o.kind));
   }
-  std::string out = fmt::format("# {}, {:g} Hz, {:.6g} s, {}\n# made by: {}\n", what, o.sample_rate_hz,
-                                e.t.empty() ? 0.0 : e.t.back() + 1.0 / o.sample_rate_hz,
-                                o.reference ? "reference r [rad]" : "command u [counts]", made_by);
-  const char* col = o.reference ? "r" : "u";
-  out += e.w_rad_s.empty() ? fmt::format("t,{}\n", col) : fmt::format("t,{},w_rad_s\n", col);
-  out.reserve(out.size() + e.t.size() * 40);
-  for (std::size_t k = 0; k < e.t.size(); ++k) {
-    out += csv_number(e.t[k]);
-    out += ',';
-    out += csv_number(e.u[k]);
-    if (!e.w_rad_s.empty()) {
-      out += ',';
-      out += csv_number(e.w_rad_s[k]);
-    }
-    out += '\n';
-  }
+  const std::string comment = fmt::format("{}, {:g} Hz, {:.6g} s, {}\nmade by: {}", what, o.sample_rate_hz,
+                                          e.t.empty() ? 0.0 : e.t.back() + 1.0 / o.sample_rate_hz,
+                                          o.reference ? "reference r [rad]" : "command u [counts]", made_by);
+  const std::string out = io::format_excitation_csv(e, o.reference ? "r" : "u", comment);
   app::emit(o.output, out);
   return app::kOk;
 }
@@ -134,7 +109,7 @@ int run_sim(SimOptions& o, const std::string& made_by) {
   app::check_sample_rate(o.sample_rate_hz);
   if (!(o.resolver_counts >= 0.0 && std::isfinite(o.resolver_counts)))
     throw UsageError(fmt::format("--resolver-counts {} must not be negative (0: no quantization)", o.resolver_counts));
-  const model::Plant plant = pick_plant(o.plant_file, o.plant_name);
+  const model::Plant plant = model::pick_plant(io::read_plant_set(o.plant_file), o.plant_name);
   const auto table = io::read_log_csv(o.excitation);
   const double T = io::check_uniform_time(table, "t");
   auto& rig = o.rig;
@@ -151,15 +126,9 @@ int run_sim(SimOptions& o, const std::string& made_by) {
   if (!plant.tf.is_strictly_proper())
     throw InputError(o.plant_file, plant.line, fmt::format("plant `{}` is not strictly proper", plant.name));
   const auto log = ident::simulate_rig(plant.tf, *e, rig);
-  std::string out = fmt::format("# rig log simulated from `{}` ({}), {:g} Hz\n# made by: {}\n", plant.name, o.plant_file,
-                                rig.sample_rate_hz, made_by);
-  out += closed ? "t,u,y,r\n" : "t,u,y\n";
-  out.reserve(out.size() + log.t.size() * 48);
-  for (std::size_t k = 0; k < log.t.size(); ++k) {
-    out += fmt::format("{:.10g},{:.0f},{:.10g}", log.t[k], log.u[k], log.y[k]);
-    if (closed) out += fmt::format(",{:.10g}", log.r[k]);
-    out += '\n';
-  }
+  const std::string out = io::format_rig_log_csv(
+      log, fmt::format("rig log simulated from `{}` ({}), {:g} Hz\nmade by: {}", plant.name, o.plant_file,
+                       rig.sample_rate_hz, made_by));
   app::emit(o.output, out);
   return app::kOk;
 }
@@ -261,5 +230,28 @@ int main(int argc, char** argv) {
         if (s->parsed()) return run_sim(sim, made_by);
         return run_analyze(an);
       },
-      app::FieldFlags{{"LogColumns::time", "--time-col"}, {"LogColumns::input", "--input-col"}, {"LogColumns::output", "--output-col"}, {"LogColumns::reference", "--reference-col"}});
+      app::FieldFlags{{"LogColumns::time", "--time-col"},
+                      {"LogColumns::input", "--input-col"},
+                      {"LogColumns::output", "--output-col"},
+                      {"LogColumns::reference", "--reference-col"},
+                      {"SteppedSineOptions::sample_rate_hz", "--sample-rate"},
+                      {"SteppedSineOptions::w_min_rad_s", "--w-min"},
+                      {"SteppedSineOptions::w_max_rad_s", "--w-max"},
+                      {"SteppedSineOptions::limit_counts", "--limit"},
+                      {"SteppedSineOptions::amplitude_counts", "--amplitude"},
+                      {"SteppedSineOptions::steps", "--steps"},
+                      {"SteppedSineOptions::ramp_cycles", "--ramp-cycles"},
+                      {"SteppedSineOptions::settle_cycles", "--settle-cycles"},
+                      {"schedule_plant", "--plant"},
+                      {"ChirpOptions::sample_rate_hz", "--sample-rate"},
+                      {"ChirpOptions::w_min_rad_s", "--w-min"},
+                      {"ChirpOptions::w_max_rad_s", "--w-max"},
+                      {"ChirpOptions::limit_counts", "--limit"},
+                      {"ChirpOptions::amplitude_counts", "--amplitude"},
+                      {"ChirpOptions::duration_s", "--duration"},
+                      {"ChirpOptions::taper_s", "--taper"},
+                      {"RigOptions::sample_rate_hz", "--sample-rate"},
+                      {"SteppedSineAnalysisOptions::discard_fraction", "--discard"},
+                      {"WelchOptions::segment", "--segment"},
+                      {"WelchOptions::overlap", "--overlap"}});
 }

@@ -27,8 +27,6 @@ struct Options {
   std::optional<double> require_improvement;
 };
 
-// Short names for --tasks, in paper_tasks()'s order.
-const char* const kTaskIds[] = {"triangle-1.5", "triangle-0.5", "sine", "sine-payload", "circle"};
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -77,13 +75,7 @@ int main(int argc, char** argv) {
         setup.arm.coulomb_fraction = o.coulomb;
         if (!o.plant_file.empty()) {
           const model::PlantSet set = io::read_plant_set(o.plant_file);
-          const model::Plant* chosen = nullptr;
-          for (const auto& p : set.plants)
-            if (o.plant_name.empty() || p.name == o.plant_name) {
-              chosen = &p;
-              break;
-            }
-          if (!chosen) throw InputError(o.plant_file, 0, fmt::format("no plant named \"{}\"", o.plant_name));
+          const model::Plant* chosen = &model::pick_plant(set, o.plant_name);
           try {
             (void)sim::from_plant(chosen->tf);
           } catch (const UsageError& e) {
@@ -97,16 +89,8 @@ int main(int argc, char** argv) {
         opt.pi_search_evaluations = o.pi_evaluations;
         opt.pi_grid_points = o.pi_grid;
         if (!o.tasks.empty()) {
-          const auto all = sim::paper_tasks();
           opt.tasks.clear();
-          for (const auto& id : o.tasks) {
-            std::size_t k = 0;
-            while (k < std::size(kTaskIds) && id != kTaskIds[k]) ++k;
-            if (k == std::size(kTaskIds))
-              throw UsageError(fmt::format("--tasks: unknown task `{}`: use triangle-1.5, triangle-0.5, sine, "
-                                           "sine-payload or circle", id));
-            opt.tasks.push_back(all[k]);
-          }
+          for (const auto& id : o.tasks) opt.tasks.push_back(sim::task_by_id(id));
         }
         if (!o.quiet && isatty(STDERR_FILENO))
           opt.progress = [&tool](const std::string& line) { app::warn(tool, line); };

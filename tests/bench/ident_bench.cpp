@@ -17,14 +17,14 @@ namespace {
 
 const lti::TransferFunction kPlant2(lti::Polynomial{0.0006001}, lti::Polynomial{0.0007029, 0.007587, 1.0, 0.0});
 
-std::string csv_of(const ident::RigLog& log) {
+std::string csv_of(const model::RigLog& log) {
   std::string out = "t,u,y\n";
   out.reserve(log.t.size() * 32);
   for (std::size_t k = 0; k < log.t.size(); ++k) out += fmt::format("{:.10g},{:.0f},{:.10g}\n", log.t[k], log.u[k], log.y[k]);
   return out;
 }
 
-ident::RigLog make_log(double fs, double duration_s) {
+model::RigLog make_log(double fs, double duration_s) {
   ident::SteppedSineOptions o;
   o.sample_rate_hz = fs;
   o.steps = 30;

@@ -29,14 +29,14 @@ Truth truth_of(const lti::TransferFunction& p) {
   return {p.num()[0] / p.den()[1], 1.0 / std::sqrt(a), b / (2.0 * std::sqrt(a))};
 }
 
-model::Signals to_signals(const ident::RigLog& log) { return io::load_signals(test::rig_log_table(log), {}); }
+model::Signals to_signals(const model::RigLog& log) { return io::load_signals(test::rig_log_table(log), {}); }
 
 enum class Kind { kStepped, kChirp };
 
 // The test plans as an engineer would: open-loop steps scheduled for 0.02 rad on a nominal model
 // (plant 1, whatever the joint), within 1000 counts; a 400-count chirp; closed loop, a 0.05 rad
 // reference through kp = 8000 counts/rad.
-ident::RigLog make_log(const lti::TransferFunction& plant, const lti::TransferFunction& nominal, Kind kind,
+model::RigLog make_log(const lti::TransferFunction& plant, const lti::TransferFunction& nominal, Kind kind,
                        bool closed, std::uint64_t seed) {
   ident::RigOptions rig;
   rig.bias_counts = 12.5;

@@ -31,7 +31,7 @@ model::FrequencyResponse exact_zoh(double fs) {
   return f;
 }
 
-model::Signals signals_of(const ident::RigLog& log) { return io::load_signals(test::rig_log_table(log), {}); }
+model::Signals signals_of(const model::RigLog& log) { return io::load_signals(test::rig_log_table(log), {}); }
 
 }  // namespace
 

@@ -21,7 +21,7 @@ namespace {
 constexpr double K = 0.0005311, A = 0.0007501, B = 0.01935;
 const lti::TransferFunction kPlant1({K}, {A, B, 1.0, 0.0});
 
-model::LogTable table_of(const ident::RigLog& log, const std::vector<double>* w = nullptr) {
+model::LogTable table_of(const model::RigLog& log, const std::vector<double>* w = nullptr) {
   return test::rig_log_table(log, w);
 }
 

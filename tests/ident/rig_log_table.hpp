@@ -10,7 +10,7 @@
 namespace loopsmith::test {
 
 /// Columns t, u, y, and r when the log has one, and w_rad_s when given; rows on lines 2...
-inline model::LogTable rig_log_table(const ident::RigLog& log, const std::vector<double>* w_step = nullptr,
+inline model::LogTable rig_log_table(const model::RigLog& log, const std::vector<double>* w_step = nullptr,
                                   const std::string& source = "log.csv") {
   model::LogTable t;
   t.source = source;

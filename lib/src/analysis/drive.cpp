@@ -1,13 +1,37 @@
 #include "loopsmith/analysis/drive.hpp"
 
 #include <cmath>
+#include <fmt/format.h>
 #include <numbers>
 #include "detail/parallel.hpp"
 
+#include "loopsmith/error.hpp"
 #include "loopsmith/lti/discretize.hpp"
 #include "loopsmith/lti/margins.hpp"
 
 namespace loopsmith::analysis {
+
+void DriveOptions::validate() const {
+  if (!(theta_max_rad > 0.0 && std::isfinite(theta_max_rad)))
+    throw UsageError(fmt::format("`DriveOptions::theta_max_rad` {} must be a positive angle", theta_max_rad));
+  if (!(limit_counts > 0.0 && std::isfinite(limit_counts)))
+    throw UsageError(fmt::format("`DriveOptions::limit_counts` {} must be a positive number of counts", limit_counts));
+  if (!(sample_rate_hz >= 0.0 && std::isfinite(sample_rate_hz)))
+    throw UsageError(fmt::format("`DriveOptions::sample_rate_hz` {} must be a positive number of Hz", sample_rate_hz));
+  if (!(w_min_rad_s > 0.0 && w_max_rad_s > w_min_rad_s && std::isfinite(w_max_rad_s)))
+    throw UsageError("`DriveOptions::w_min_rad_s` and `DriveOptions::w_max_rad_s` must satisfy 0 < min < max");
+  if (points < 2 || points > 1000000) throw UsageError("`DriveOptions::points` must be between 2 and 1000000");
+}
+
+std::vector<std::string> check_drive(const DriveResult& r) {
+  std::vector<std::string> fails;
+  for (const auto& p : r.plants)
+    if (!p.pass)
+      fails.push_back(p.closed_loop_stable ? fmt::format("{}: drive peak {:.1f} counts > limit {:g} counts at {:.4g} rad/s",
+                                                         p.name, p.peak_counts, r.options.limit_counts, p.w_peak_rad_s)
+                                           : fmt::format("{}: closed loop is unstable", p.name));
+  return fails;
+}
 
 bool DriveResult::all_pass() const {
   for (const auto& p : plants)
@@ -61,6 +85,7 @@ DrivePeak drive_peak(const lti::WPlaneTransferFunction& comp, const lti::Transfe
 
 DriveResult analyze_drive(const std::vector<model::Plant>& plants, const lti::TransferFunction& comp,
                           const DriveOptions& opt) {
+  opt.validate();
   DriveResult r;
   r.options = opt;
   r.plants.resize(plants.size());

@@ -1,5 +1,10 @@
 #include "loopsmith/analysis/qft.hpp"
 
+#include <fmt/format.h>
+
+#include "loopsmith/analysis/nichols.hpp"
+#include "loopsmith/error.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -81,106 +86,156 @@ bool QftResult::all_pass() const {
   return true;
 }
 
+namespace {
+
+struct Spec {
+  QftSpec spec;
+  double bound;     // linear
+  double bound_db;  // as given
+};
+
+// The nominal loop's point and every plant's template point at w, phases in (-360, 0] (where the
+// Nichols chart of a type-1 loop lives), each plant's continued from the nominal's so that a
+// template is one connected shape.
+std::vector<QftTemplatePoint> template_at(const std::vector<model::Plant>& plants, const model::Plant& nominal,
+                                          const lti::TransferFunction& comp, double w, std::pair<double, double>* l0_point) {
+  const std::complex<double> p0 = nominal.tf.at(w);
+  const std::complex<double> gc = comp.at(w);
+  const std::complex<double> l0 = gc * p0;
+  double ph0 = std::arg(l0) / kDeg;
+  if (ph0 > 0.0) ph0 -= 360.0;
+  *l0_point = {ph0, db(std::abs(l0))};
+  std::vector<QftTemplatePoint> tmpl;
+  for (const auto& p : plants)
+    tmpl.push_back({p.name, ph0 + std::arg(p.tf.at(w) / p0) / kDeg, db(std::abs(gc * p.tf.at(w)))});
+  return tmpl;
+}
+
+// The check, directly on every plant: the one closest to failing.
+QftCheck check_at(const std::vector<model::Plant>& plants, const lti::TransferFunction& comp, double w, const Spec& sp) {
+  const std::complex<double> gc = comp.at(w);
+  QftCheck chk{w, sp.spec, "", 0.0, sp.bound_db, true};
+  double worst = -kInf;
+  for (const auto& p : plants) {
+    const std::complex<double> li = gc * p.tf.at(w);
+    double v = 0.0;
+    switch (sp.spec) {
+      case QftSpec::kRobustStability: v = std::abs(li / (1.0 + li)); break;
+      case QftSpec::kSensitivity: v = std::abs(1.0 / (1.0 + li)); break;
+      case QftSpec::kControlEffort: v = std::abs(gc / (1.0 + li)); break;
+    }
+    if (db(v) - sp.bound_db > worst) {
+      worst = db(v) - sp.bound_db;
+      chk.plant = p.name;
+      chk.value_db = db(v);
+    }
+  }
+  chk.pass = worst <= 0.0;
+  return chk;
+}
+
+// The bound: for each nominal phase, the nominal gains that violate the spec on some plant.
+QftBound bound_at(const std::vector<model::Plant>& plants, const model::Plant& nominal, double w, const Spec& sp,
+                  int phase_points) {
+  const std::complex<double> p0 = nominal.tf.at(w);
+  const double bound = sp.bound;
+  QftBound b{w, sp.spec, {}, {}};
+  for (int k = 0; k < phase_points; ++k) {
+    const double phi = -360.0 + 360.0 * k / (phase_points - 1);
+    Intervals allowed_g{{0.0, kInf}};  // in nominal |L0| (linear)
+    for (const auto& p : plants) {
+      const std::complex<double> ratio = p.tf.at(w) / p0;  // L_i = L0 * ratio
+      const double rho = std::abs(ratio);
+      const double c = std::cos(phi * kDeg + std::arg(ratio));
+      Intervals m_ok;
+      switch (sp.spec) {
+        case QftSpec::kRobustStability:
+          m_ok = quadratic_le_zero(1.0 - bound * bound, -2.0 * bound * bound * c, -bound * bound);
+          break;
+        case QftSpec::kSensitivity:
+          m_ok = quadratic_le_zero(-bound * bound, -2.0 * bound * bound * c, 1.0 - bound * bound);
+          break;
+        case QftSpec::kControlEffort: {
+          const double pi_mag = std::abs(p.tf.at(w));
+          const double U = bound;  // counts per rad of reference
+          m_ok = quadratic_le_zero(1.0 / (pi_mag * pi_mag) - U * U, -2.0 * U * U * c, -U * U);
+          break;
+        }
+      }
+      for (auto& [lo, hi] : m_ok) {
+        lo /= rho;
+        hi /= rho;
+      }
+      allowed_g = intersect(allowed_g, m_ok);
+    }
+    // Complement in dB.
+    std::vector<std::pair<double, double>> forb;
+    double from = -kInf;
+    for (const auto& [lo, hi] : allowed_g) {
+      const double lo_db = lo > 0.0 ? db(lo) : -kInf;
+      if (lo_db > from) forb.emplace_back(from, lo_db);
+      from = std::isinf(hi) ? kInf : db(hi);
+    }
+    if (from < kInf) forb.emplace_back(from, kInf);
+    b.phase_deg.push_back(phi);
+    b.forbidden_db.push_back(std::move(forb));
+  }
+  return b;
+}
+
+}  // namespace
+
+void QftOptions::validate(std::size_t plants) const {
+  for (double w : w_design_rad_s)
+    if (!(w > 0.0 && std::isfinite(w)))
+      throw UsageError(fmt::format("`QftOptions::w_design_rad_s` {}: frequencies must be positive", w));
+  if (w_design_rad_s.empty()) throw UsageError("`QftOptions::w_design_rad_s` is empty");
+  if (nominal >= plants) throw UsageError("`QftOptions::nominal`: no plant of that name");
+  if ((mu_db && !std::isfinite(*mu_db)) || (delta_db && !std::isfinite(*delta_db)))
+    throw UsageError("`QftOptions::mu_db` and `QftOptions::delta_db` must be finite numbers of dB");
+  if (!(theta_max_rad > 0.0 && std::isfinite(theta_max_rad) && limit_counts > 0.0 && std::isfinite(limit_counts)))
+    throw UsageError("`QftOptions::theta_max_rad` and `QftOptions::limit_counts` must be positive");
+  if (phase_points < 2) throw UsageError("`QftOptions::phase_points` must be at least 2");
+}
+
 QftResult analyze_qft(const std::vector<model::Plant>& plants, const lti::TransferFunction& comp, const QftOptions& opt) {
+  opt.validate(plants.size());
   QftResult r;
   r.options = opt;
   const model::Plant& nominal = plants.at(opt.nominal);
   r.nominal = nominal.name;
-  struct Spec {
-    QftSpec spec;
-    double bound;     // linear
-    double bound_db;  // as given
-  };
   std::vector<Spec> specs;
   if (opt.mu_db) specs.push_back({QftSpec::kRobustStability, std::pow(10.0, *opt.mu_db / 20.0), *opt.mu_db});
   if (opt.delta_db) specs.push_back({QftSpec::kSensitivity, std::pow(10.0, *opt.delta_db / 20.0), *opt.delta_db});
   if (opt.control_effort)
     specs.push_back({QftSpec::kControlEffort, opt.limit_counts / opt.theta_max_rad, db(opt.limit_counts / opt.theta_max_rad)});
-
   for (double w : opt.w_design_rad_s) {
-    const std::complex<double> p0 = nominal.tf.at(w);
-    const std::complex<double> gc = comp.at(w);
-    const std::complex<double> l0 = gc * p0;
-    // Phases in (-360, 0], where the Nichols chart of a type-1 loop lives.
-    double ph0 = std::arg(l0) / kDeg;
-    if (ph0 > 0.0) ph0 -= 360.0;
-    r.nominal_points.emplace_back(ph0, db(std::abs(l0)));
-    std::vector<QftTemplatePoint> tmpl;
-    for (const auto& p : plants) {
-      const std::complex<double> li = gc * p.tf.at(w);
-      // Phase continued from the nominal's, so that a template is one connected shape.
-      const double ph = ph0 + std::arg(p.tf.at(w) / p0) / kDeg;
-      tmpl.push_back({p.name, ph, db(std::abs(li))});
+    std::pair<double, double> l0;
+    r.templates.push_back(template_at(plants, nominal, comp, w, &l0));
+    r.nominal_points.push_back(l0);
+    for (const auto& sp : specs) {
+      r.checks.push_back(check_at(plants, comp, w, sp));
+      r.bounds.push_back(bound_at(plants, nominal, w, sp, opt.phase_points));
     }
-    r.templates.push_back(std::move(tmpl));
-
-    for (const auto& [spec, bound, bound_db] : specs) {
-      // The check, directly on every plant.
-      QftCheck chk{w, spec, "", 0.0, bound_db, true};
-      double worst = -kInf;
-      for (const auto& p : plants) {
-        const std::complex<double> li = gc * p.tf.at(w);
-        double v = 0.0;
-        switch (spec) {
-          case QftSpec::kRobustStability: v = std::abs(li / (1.0 + li)); break;
-          case QftSpec::kSensitivity: v = std::abs(1.0 / (1.0 + li)); break;
-          case QftSpec::kControlEffort: v = std::abs(gc / (1.0 + li)) * 1.0; break;
-        }
-        if (db(v) - bound_db > worst) {
-          worst = db(v) - bound_db;
-          chk.plant = p.name;
-          chk.value_db = db(v);
-        }
-      }
-      chk.pass = worst <= 0.0;
-      r.checks.push_back(chk);
-
-      // The bound: for each nominal phase, the nominal gains that violate the spec on some plant.
-      QftBound b{w, spec, {}, {}};
-      for (int k = 0; k < opt.phase_points; ++k) {
-        const double phi = -360.0 + 360.0 * k / (opt.phase_points - 1);
-        Intervals allowed_g{{0.0, kInf}};  // in nominal |L0| (linear)
-        for (const auto& p : plants) {
-          const std::complex<double> ratio = p.tf.at(w) / p0;  // L_i = L0 * ratio
-          const double rho = std::abs(ratio);
-          const double c = std::cos(phi * kDeg + std::arg(ratio));
-          Intervals m_ok;
-          switch (spec) {
-            case QftSpec::kRobustStability:
-              m_ok = quadratic_le_zero(1.0 - bound * bound, -2.0 * bound * bound * c, -bound * bound);
-              break;
-            case QftSpec::kSensitivity:
-              m_ok = quadratic_le_zero(-bound * bound, -2.0 * bound * bound * c, 1.0 - bound * bound);
-              break;
-            case QftSpec::kControlEffort: {
-              const double pi_mag = std::abs(p.tf.at(w));
-              const double U = bound;  // counts per rad of reference
-              m_ok = quadratic_le_zero(1.0 / (pi_mag * pi_mag) - U * U, -2.0 * U * U * c, -U * U);
-              break;
-            }
-          }
-          for (auto& [lo, hi] : m_ok) {
-            lo /= rho;
-            hi /= rho;
-          }
-          allowed_g = intersect(allowed_g, m_ok);
-        }
-        // Complement in dB.
-        std::vector<std::pair<double, double>> forb;
-        double from = -kInf;
-        for (const auto& [lo, hi] : allowed_g) {
-          const double lo_db = lo > 0.0 ? db(lo) : -kInf;
-          if (lo_db > from) forb.emplace_back(from, lo_db);
-          from = std::isinf(hi) ? kInf : db(hi);
-        }
-        if (from < kInf) forb.emplace_back(from, kInf);
-        b.phase_deg.push_back(phi);
-        b.forbidden_db.push_back(std::move(forb));
-      }
-      r.bounds.push_back(std::move(b));
+  }
+  if (opt.nominal_curve) {
+    const auto l = lti::series(comp, nominal.tf);
+    const LoopShape shape(l.num(), l.den(), 0.0);
+    for (double w : lti::log_grid(1e-3, 1e3, 600)) {
+      const auto pt = shape.at(w);
+      r.nominal_curve.emplace_back(pt.phase_deg, pt.gain_db);
     }
   }
   return r;
+}
+
+std::vector<std::string> check_qft(const QftResult& q) {
+  std::vector<std::string> fails;
+  for (const auto& c : q.checks)
+    if (!c.pass)
+      fails.push_back(fmt::format("{} at {:g} rad/s on {}: {:.2f} dB > {:.2f} dB", to_string(c.spec), c.w_rad_s, c.plant,
+                                  c.value_db, c.bound_db));
+  return fails;
 }
 
 }  // namespace loopsmith::analysis

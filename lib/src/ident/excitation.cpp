@@ -8,21 +8,26 @@
 #include "loopsmith/error.hpp"
 
 namespace loopsmith::ident {
+
+using model::Excitation;
+using model::RigLog;
 namespace {
 
 constexpr double kPi = std::numbers::pi;
 
-void check_band(double fs, double w_min, double w_max, double limit) {
-  if (!(fs > 0.0 && std::isfinite(fs))) throw UsageError(fmt::format("sample rate {} Hz must be positive", fs));
-  if (!(w_min > 0.0 && std::isfinite(w_min))) throw UsageError(fmt::format("--w-min {} must be positive", w_min));
+void check_band(const char* of, double fs, double w_min, double w_max, double limit) {
+  if (!(fs > 0.0 && std::isfinite(fs)))
+    throw UsageError(fmt::format("`{}::sample_rate_hz` {} must be a positive number of Hz", of, fs));
+  if (!(w_min > 0.0 && std::isfinite(w_min)))
+    throw UsageError(fmt::format("`{}::w_min_rad_s` {} must be positive", of, w_min));
   if (!(w_max >= w_min && std::isfinite(w_max)))
-    throw UsageError(fmt::format("--w-max {} must be at least --w-min {}", w_max, w_min));
+    throw UsageError(fmt::format("`{0}::w_max_rad_s` {1} must be at least `{0}::w_min_rad_s` {2}", of, w_max, w_min));
   const double nyquist = kPi * fs;
   if (w_max >= nyquist)
-    throw UsageError(fmt::format("--w-max {} rad/s is at or above the Nyquist frequency {:.6g} rad/s of {} Hz",
-                                 w_max, nyquist, fs));
+    throw UsageError(fmt::format("`{}::w_max_rad_s` {} rad/s is at or above the Nyquist frequency {:.6g} rad/s of {} Hz",
+                                 of, w_max, nyquist, fs));
   if (!(limit > 0.0 && limit <= 2048.0))
-    throw UsageError(fmt::format("--limit {} must be in (0, 2048] counts", limit));
+    throw UsageError(fmt::format("`{}::limit_counts` {} must be in (0, 2048] counts", of, limit));
 }
 
 double raised_cosine(double x) { return x <= 0.0 ? 0.0 : x >= 1.0 ? 1.0 : 0.5 - 0.5 * std::cos(kPi * x); }
@@ -39,19 +44,20 @@ std::vector<double> step_frequencies(const SteppedSineOptions& o) {
 }
 
 Excitation stepped_sine(const SteppedSineOptions& o, const lti::TransferFunction* plant) {
-  check_band(o.sample_rate_hz, o.w_min_rad_s, o.w_max_rad_s, o.limit_counts);
-  if (o.steps < 1 || o.steps > 10000) throw UsageError(fmt::format("--steps {} must be in 1..10000", o.steps));
+  check_band("SteppedSineOptions", o.sample_rate_hz, o.w_min_rad_s, o.w_max_rad_s, o.limit_counts);
+  if (o.steps < 1 || o.steps > 10000) throw UsageError(fmt::format("`SteppedSineOptions::steps` {} must be in 1..10000", o.steps));
   if (!(o.dwell_cycles >= 1.0) || !(o.settle_cycles >= 0.0) || !(o.ramp_cycles >= 0.0) ||
       !(o.dwell_min_s >= 0.0) || !(o.settle_min_s >= 0.0))
     throw UsageError("dwell must be at least one cycle; settle, ramp and minimum times must not be negative");
   if (o.ramp_cycles > std::max(o.settle_cycles, 0.0) + 1e-12)
-    throw UsageError(fmt::format("--ramp-cycles {} must not exceed --settle-cycles {}", o.ramp_cycles, o.settle_cycles));
+    throw UsageError(fmt::format("`SteppedSineOptions::ramp_cycles` {} must not exceed `SteppedSineOptions::settle_cycles` {}", o.ramp_cycles, o.settle_cycles));
   if (o.settle_cycles > 0.4 / 0.6 * o.dwell_cycles + 1e-12 || o.settle_min_s > 0.4 / 0.6 * o.dwell_min_s + 1e-12)
     throw UsageError("settle must be at most 2/3 of dwell (40 % of a step), in cycles and in seconds");
   if (o.target_amplitude_rad > 0.0 && plant == nullptr)
-    throw UsageError("an amplitude schedule for a target position amplitude needs a plant model (--plant)");
+    throw UsageError("an amplitude schedule for a target position amplitude needs a plant model (`schedule_plant`)");
   if (!(o.amplitude_counts > 0.0 && o.amplitude_counts <= o.limit_counts) && o.target_amplitude_rad <= 0.0)
-    throw UsageError(fmt::format("--amplitude {} must be in (0, --limit {}]", o.amplitude_counts, o.limit_counts));
+    throw UsageError(fmt::format("`SteppedSineOptions::amplitude_counts` {} must be in (0, `SteppedSineOptions::limit_counts` {}]",
+                                 o.amplitude_counts, o.limit_counts));
 
   const double T = 1.0 / o.sample_rate_hz;
   Excitation e;
@@ -90,12 +96,13 @@ Excitation stepped_sine(const SteppedSineOptions& o, const lti::TransferFunction
 }
 
 Excitation log_chirp(const ChirpOptions& o) {
-  check_band(o.sample_rate_hz, o.w_min_rad_s, o.w_max_rad_s, o.limit_counts);
-  if (!(o.duration_s > 0.0 && o.duration_s <= 1e6)) throw UsageError(fmt::format("--duration {} s must be in (0, 1e6]", o.duration_s));
+  check_band("ChirpOptions", o.sample_rate_hz, o.w_min_rad_s, o.w_max_rad_s, o.limit_counts);
+  if (!(o.duration_s > 0.0 && o.duration_s <= 1e6)) throw UsageError(fmt::format("`ChirpOptions::duration_s` {} s must be in (0, 1e6]", o.duration_s));
   if (!(o.taper_s >= 0.0 && 2.0 * o.taper_s <= o.duration_s))
-    throw UsageError(fmt::format("--taper {} s must be in [0, duration/2]", o.taper_s));
+    throw UsageError(fmt::format("`ChirpOptions::taper_s` {} s must be in [0, duration/2]", o.taper_s));
   if (!(o.amplitude_counts > 0.0 && o.amplitude_counts <= o.limit_counts))
-    throw UsageError(fmt::format("--amplitude {} must be in (0, --limit {}]", o.amplitude_counts, o.limit_counts));
+    throw UsageError(fmt::format("`ChirpOptions::amplitude_counts` {} must be in (0, `ChirpOptions::limit_counts` {}]",
+                                 o.amplitude_counts, o.limit_counts));
   const double T = 1.0 / o.sample_rate_hz;
   const auto n = static_cast<long>(std::floor(o.duration_s / T + 1e-9)) + 1;
   const double ratio = o.w_max_rad_s / o.w_min_rad_s;

@@ -10,7 +10,10 @@
 #include <numbers>
 
 #include "loopsmith/error.hpp"
+#include "loopsmith/ident/frf.hpp"
 #include "loopsmith/ident/rig_sim.hpp"
+#include "loopsmith/io/frf_csv.hpp"
+#include "loopsmith/io/log_csv.hpp"
 #include "loopsmith/lti/discretize.hpp"
 
 namespace loopsmith::ident {
@@ -28,7 +31,8 @@ int parameter_count(const ModelStructure& m) { return m.zeros + 1 + m.poles; }
 
 void check_structure(const ModelStructure& m) {
   if (m.zeros < 0 || m.poles < 1 || m.integrators < 0 || m.zeros > 8 || m.poles > 8 || m.integrators > 2)
-    throw UsageError(fmt::format("model structure: --zeros {} in 0..8, --poles {} in 1..8, --integrators {} in 0..2",
+    throw UsageError(fmt::format("model structure: `ModelStructure::zeros` {} in 0..8, `ModelStructure::poles` {} in "
+                                 "1..8, `ModelStructure::integrators` {} in 0..2",
                                  m.zeros, m.poles, m.integrators));
   if (m.zeros >= m.poles + m.integrators)
     throw UsageError(fmt::format("model structure: {} zeros over {} poles is not strictly proper", m.zeros,
@@ -542,6 +546,50 @@ PlantFit fit_time_domain(const Signals& s, const PlantFit& start, const FitOptio
   const double sse = sigma2 * std::max<double>(1.0, static_cast<double>(s.y.size()) - P);
   fit.nrmse_fit_percent = ss > 0.0 ? 100.0 * (1.0 - std::sqrt(sse / ss)) : kNaN;
   return fit;
+}
+
+void PlantFitJob::validate() const {
+  check_structure(fit.structure);
+  if (method != "auto" && method != "stepped" && method != "welch")
+    throw UsageError(fmt::format("`PlantFitJob::method` {}: use auto, stepped or welch", method));
+  if (fit.max_iterations < 1 || fit.max_iterations > 100000)
+    throw UsageError(fmt::format("`FitOptions::max_iterations` {} must be in 1..100000", fit.max_iterations));
+  if (!(sample_rate_hz >= 0.0 && std::isfinite(sample_rate_hz)))
+    throw UsageError(fmt::format("`PlantFitJob::sample_rate_hz` {} must be a positive number of Hz", sample_rate_hz));
+  if (!(dac_limit_counts > 0.0)) throw UsageError("`PlantFitJob::dac_limit_counts` must be positive");
+}
+
+model::FittedPlant fit_plant(const model::LogTable& table, const std::string& text, const std::string& name,
+                             const PlantFitJob& job) {
+  job.validate();
+  model::FittedPlant p;
+  p.name = name;
+  p.source = table.source;
+  FitOptions fo = job.fit;
+  if (io::is_frf_table(table, job.columns.input)) {
+    if (fo.deadzone)
+      throw UsageError(fmt::format("{}: `FitOptions::deadzone` needs a log, not a frequency response", table.source));
+    p.frf = io::parse_frf_csv(table, text);
+    p.sample_rate_hz = job.continuous ? 0.0 : job.sample_rate_hz > 0 ? job.sample_rate_hz : p.frf.sample_rate_hz;
+    fo.sample_rate_hz = p.sample_rate_hz;
+    p.fit = fit_frequency_response(p.frf, fo);
+    return p;
+  }
+  const auto s = io::load_signals(table, job.columns, job.dac_limit_counts);
+  p.clipped_fraction = s.clipped_fraction;
+  std::string method = job.method;
+  if (method == "auto") method = looks_stepped(s) ? "stepped" : "welch";
+  p.frf = method == "stepped" ? analyze_stepped_sine(s) : analyze_welch(s);
+  p.sample_rate_hz = job.continuous ? 0.0 : 1.0 / s.sample_time_s;
+  fo.sample_rate_hz = p.sample_rate_hz;
+  p.fit = fit_frequency_response(p.frf, fo);
+  if (!job.frequency_only && p.fit.converged) {
+    if (job.continuous)
+      throw UsageError("`PlantFitJob::continuous` fits a frequency response only: add `PlantFitJob::frequency_only`");
+    p.fit = fit_time_domain(s, p.fit, fo);
+    score(p.fit, p.frf, p.sample_rate_hz);
+  }
+  return p;
 }
 
 }  // namespace loopsmith::ident

@@ -191,7 +191,7 @@ bool looks_stepped(const Signals& s, const SteppedSineAnalysisOptions& o) {
 
 FrequencyResponse analyze_stepped_sine(const Signals& s, const SteppedSineAnalysisOptions& o) {
   if (!(o.discard_fraction >= 0.0 && o.discard_fraction < 0.95))
-    throw UsageError(fmt::format("--discard {} must be in [0, 0.95)", o.discard_fraction));
+    throw UsageError(fmt::format("`SteppedSineAnalysisOptions::discard_fraction` {} must be in [0, 0.95)", o.discard_fraction));
   const auto steps = find_steps(s, o);
   if (steps.empty())
     throw InputError(s.source, 0,
@@ -239,8 +239,8 @@ FrequencyResponse analyze_welch(const Signals& s, const WelchOptions& o) {
     while (static_cast<double>(2 * L) <= 2.0 * static_cast<double>(N) / 9.0 && 2 * L * s.sample_time_s <= 20.0) L *= 2;
   }
   if (L < 16 || static_cast<std::size_t>(L) > N)
-    throw UsageError(fmt::format("--segment {} must be between 16 and the log's {} samples", L, N));
-  if (!(o.overlap >= 0.0 && o.overlap < 1.0)) throw UsageError(fmt::format("--overlap {} must be in [0, 1)", o.overlap));
+    throw UsageError(fmt::format("`WelchOptions::segment` {} must be between 16 and the log's {} samples", L, N));
+  if (!(o.overlap >= 0.0 && o.overlap < 1.0)) throw UsageError(fmt::format("`WelchOptions::overlap` {} must be in [0, 1)", o.overlap));
   const auto hop = std::max<std::size_t>(1, static_cast<std::size_t>(std::lround(L * (1.0 - o.overlap))));
   const bool closed = s.closed_loop();
   const auto& x = closed ? s.r : s.u;

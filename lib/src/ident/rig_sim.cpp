@@ -10,9 +10,12 @@
 
 namespace loopsmith::ident {
 
+using model::Excitation;
+using model::RigLog;
+
 RigLog simulate_rig(const lti::TransferFunction& plant, const std::vector<double>& e, const RigOptions& o) {
   if (!(o.sample_rate_hz > 0.0 && std::isfinite(o.sample_rate_hz)))
-    throw UsageError(fmt::format("--sample-rate {} must be positive", o.sample_rate_hz));
+    throw UsageError(fmt::format("`RigOptions::sample_rate_hz` {} must be a positive number of Hz", o.sample_rate_hz));
   if (!plant.is_strictly_proper()) throw UsageError("the rig's plant must be strictly proper");
   if (!(o.dac_min_counts < o.dac_max_counts)) throw UsageError("the DAC range is empty");
   if (!(o.deadzone_counts >= 0.0) || !(o.resolver_quantum_rad >= 0.0) || !(o.noise_rad >= 0.0) ||

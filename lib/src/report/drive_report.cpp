@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numbers>
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 
@@ -23,6 +24,12 @@ std::string num_or(double v, const char* spec) {
   return fmt::format(fmt::runtime(spec), v);
 }
 }  // namespace
+
+std::string drive_chart_title(const analysis::DriveResult& r) {
+  std::string title = fmt::format("Drive signal bound: |Gc/(1+Gc P)| x {:.3g} deg", r.options.theta_max_rad * 180.0 / std::numbers::pi);
+  if (r.options.sample_rate_hz > 0) title += fmt::format(", {:g} Hz", r.options.sample_rate_hz);
+  return title;
+}
 
 std::string drive_table(const analysis::DriveResult& r) {
   std::size_t wname = 5;

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 #include <nlohmann/json.hpp>
 #include <numbers>
 
@@ -33,6 +34,13 @@ std::string array(const std::vector<double>& v, std::string (*f)(double)) {
 std::string quoted(const std::string& s) { return nlohmann::json(s).dump(); }
 
 }  // namespace
+
+std::string describe_fit(const model::PlantFit& f) {
+  std::string s = fmt::format("num = [{:.8g}]", fmt::join(f.tf.num().descending(), ", "));
+  s += fmt::format(", den = [{:.8g}]", fmt::join(f.tf.den().descending(), ", "));
+  if (f.domain == "time") s += fmt::format(", bias = {:.6g} counts, y0 = {:.6g} rad", f.bias_counts, f.y0_rad);
+  return s;
+}
 
 std::string fitted_plants_json(const std::vector<model::FittedPlant>& plants) {
   std::string out = "{\n  \"plants\": [";

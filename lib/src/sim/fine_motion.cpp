@@ -1,5 +1,9 @@
 #include "loopsmith/sim/fine_motion.hpp"
 
+#include <fmt/format.h>
+
+#include "loopsmith/error.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <numbers>
@@ -150,6 +154,18 @@ std::vector<FineMotionTask> paper_tasks() {
       {"sine 1 deg, 210 N payload", "deg", TaskShape::sine, 1.0 * kDeg, 0.1, 210.0, 20.0},
       {"circle 15 mm", "mm", TaskShape::circle, 0.015, 1.0 / rev_s, 0.0, rev_s},
   };
+}
+
+const std::vector<std::string>& task_ids() {
+  static const std::vector<std::string> ids{"triangle-1.5", "triangle-0.5", "sine", "sine-payload", "circle"};
+  return ids;
+}
+
+FineMotionTask task_by_id(const std::string& id) {
+  const auto& ids = task_ids();
+  for (std::size_t k = 0; k < ids.size(); ++k)
+    if (ids[k] == id) return paper_tasks()[k];
+  throw UsageError(fmt::format("unknown task `{}`: use triangle-1.5, triangle-0.5, sine, sine-payload or circle", id));
 }
 
 Eigen::Vector3d reference_inertias(const FineMotionSetup& s) {

@@ -23,6 +23,8 @@ struct DriveOptions {
   double w_min_rad_s = 0.01;    ///< Unit: [rad/s]
   double w_max_rad_s = 1000.0;  ///< Unit: [rad/s]
   int points = 400;
+  /// Throws UsageError naming the field that breaks a rule.
+  void validate() const;
 };
 
 struct DrivePeak {
@@ -53,5 +55,9 @@ DrivePeak drive_peak(const lti::WPlaneTransferFunction& compensator, const lti::
 
 DriveResult analyze_drive(const std::vector<model::Plant>& plants, const lti::TransferFunction& compensator,
                           const DriveOptions& options);
+
+/// One line per plant that fails ("plant 1: drive peak 274.7 counts > limit 272 counts at 1.6 rad/s",
+/// "plant 2: closed loop is unstable").
+std::vector<std::string> check_drive(const DriveResult& r);
 
 }  // namespace loopsmith::analysis

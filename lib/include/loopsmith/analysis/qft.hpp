@@ -35,6 +35,9 @@ struct QftOptions {
   double limit_counts = 1000.0;                        ///< Unit: [counts]
   std::size_t nominal = 0;         ///< index of the nominal plant in the set
   int phase_points = 361;          ///< phase grid over [-360, 0] deg
+  bool nominal_curve = false;      ///< also the nominal loop's Nichols curve (for a chart)
+  /// Throws UsageError naming the field that breaks a rule (for a set of `plants` plants).
+  void validate(std::size_t plants) const;
 };
 
 /// One specification at one design frequency.
@@ -69,10 +72,14 @@ struct QftResult {
   std::vector<std::vector<QftTemplatePoint>> templates;  ///< per design frequency, every plant's L_i
   std::vector<std::pair<double, double>> nominal_points;  ///< L0 at each design w: (phase deg, gain dB)
   std::vector<QftCheck> checks;
+  std::vector<std::pair<double, double>> nominal_curve;  ///< with nominal_curve: (phase deg, gain dB)
   bool all_pass() const;
 };
 
 QftResult analyze_qft(const std::vector<model::Plant>& plants, const lti::TransferFunction& compensator,
                       const QftOptions& options);
+
+/// One line per failed check ("sensitivity at 10 rad/s on plant 1: 0.88 dB > 0.50 dB").
+std::vector<std::string> check_qft(const QftResult& q);
 
 }  // namespace loopsmith::analysis

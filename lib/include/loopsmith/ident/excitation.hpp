@@ -17,6 +17,7 @@
 #include <vector>
 
 #include "loopsmith/lti/transfer_function.hpp"
+#include "loopsmith/model/signals.hpp"
 
 namespace loopsmith::ident {
 
@@ -46,16 +47,9 @@ struct ChirpOptions {
   double limit_counts = 1000.0;     ///< Unit: [counts]
 };
 
-struct Excitation {
-  std::vector<double> t;        ///< sample times from 0. Unit: [s]
-  std::vector<double> u;        ///< command. Unit: [counts] (or [rad] for a reference)
-  std::vector<double> w_rad_s;  ///< step frequency of each sample; empty for a chirp
-  std::vector<double> step_amplitude;  ///< amplitude of each step (stepped sine only)
-};
-
 /// Throws UsageError on options that break a rule (range, counts, rates).
-Excitation stepped_sine(const SteppedSineOptions& o, const lti::TransferFunction* schedule_plant = nullptr);
-Excitation log_chirp(const ChirpOptions& o);
+model::Excitation stepped_sine(const SteppedSineOptions& o, const lti::TransferFunction* schedule_plant = nullptr);
+model::Excitation log_chirp(const ChirpOptions& o);
 
 /// The log-spaced step frequencies of o. Unit: [rad/s]
 std::vector<double> step_frequencies(const SteppedSineOptions& o);

@@ -26,6 +26,7 @@
 #include <string>
 #include <vector>
 
+#include "loopsmith/model/log_table.hpp"
 #include "loopsmith/model/plant_fit.hpp"
 #include "loopsmith/model/signals.hpp"
 #include "loopsmith/lti/transfer_function.hpp"
@@ -63,5 +64,24 @@ std::vector<std::complex<double>> model_response(const lti::TransferFunction& g,
 
 /// Fills mag_error_db and phase_error_deg of fit against f.
 void score(model::PlantFit& fit, const model::FrequencyResponse& f, double sample_rate_hz);
+
+/// What fit-plant does with one input: a frequency response (an FRF table) fitted as it is, or a
+/// log analyzed into one (stepped sine or Welch, `method` "auto" telling them apart) and fitted,
+/// then refined in the time domain unless frequency_only.
+struct PlantFitJob {
+  FitOptions fit;
+  model::LogColumns columns;
+  std::string method = "auto";     ///< log analysis: auto, stepped or welch
+  bool frequency_only = false;     ///< from a log, stop after the frequency-domain fit
+  bool continuous = false;         ///< fit the continuous model, ignoring the sampling
+  double sample_rate_hz = 0.0;     ///< a frequency response's data rate; 0: its file's. Unit: [Hz]
+  double dac_limit_counts = 2047.0;  ///< |u| at this is clipped (reported). Unit: [counts]
+  /// Throws UsageError naming the field that breaks a rule.
+  void validate() const;
+};
+
+/// text: the file's content (for an FRF's comment lines); table: it parsed as a log CSV.
+model::FittedPlant fit_plant(const model::LogTable& table, const std::string& text, const std::string& name,
+                             const PlantFitJob& job);
 
 }  // namespace loopsmith::ident

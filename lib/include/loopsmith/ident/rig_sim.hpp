@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "loopsmith/lti/transfer_function.hpp"
+#include "loopsmith/model/signals.hpp"
 
 namespace loopsmith::ident {
 
@@ -31,15 +32,8 @@ struct RigOptions {
   std::uint64_t seed = 1;                        ///< noise generator seed
 };
 
-struct RigLog {
-  std::vector<double> t;  ///< Unit: [s]
-  std::vector<double> u;  ///< command as sent to the DAC. Unit: [counts]
-  std::vector<double> y;  ///< measured position. Unit: [rad]
-  std::vector<double> r;  ///< reference (closed loop only). Unit: [rad]
-};
-
 /// Throws UsageError on options that break a rule; the plant must be strictly proper.
-RigLog simulate_rig(const lti::TransferFunction& plant, const std::vector<double>& excitation, const RigOptions& o);
+model::RigLog simulate_rig(const lti::TransferFunction& plant, const std::vector<double>& excitation, const RigOptions& o);
 
 /// The deadzone nonlinearity above.
 inline double deadzone(double s, double d) { return s > d ? s - d : s < -d ? s + d : 0.0; }

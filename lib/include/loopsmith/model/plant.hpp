@@ -27,4 +27,8 @@ struct PlantSet {
 /// The plant of that name, or nullptr: the one way every tool picks a plant by name.
 const Plant* find_plant(const std::vector<Plant>& plants, const std::string& name);
 
+/// The plant of that name in a set (the first when name is empty); InputError naming the set's
+/// file and listing its plants when there is none.
+const Plant& pick_plant(const PlantSet& set, const std::string& name);
+
 }  // namespace loopsmith::model

@@ -40,4 +40,20 @@ struct FrequencyResponse {
   std::string source;
 };
 
+/// An excitation a rig plays (ident/excitation.hpp plans it).
+struct Excitation {
+  std::vector<double> t;        ///< sample times from 0. Unit: [s]
+  std::vector<double> u;        ///< command. Unit: [counts] (or [rad] for a reference)
+  std::vector<double> w_rad_s;  ///< step frequency of each sample; empty for a chirp
+  std::vector<double> step_amplitude;  ///< amplitude of each step (stepped sine only)
+};
+
+/// A test as the rig logs it (ident/rig_sim.hpp rehearses one).
+struct RigLog {
+  std::vector<double> t;  ///< Unit: [s]
+  std::vector<double> u;  ///< command as sent to the DAC. Unit: [counts]
+  std::vector<double> y;  ///< measured position. Unit: [rad]
+  std::vector<double> r;  ///< reference (closed loop only). Unit: [rad]
+};
+
 }  // namespace loopsmith::model

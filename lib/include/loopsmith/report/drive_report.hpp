@@ -13,6 +13,8 @@ namespace loopsmith::report {
 std::string drive_table(const analysis::DriveResult& r);
 std::string qft_table(const analysis::QftResult& q);
 std::string drive_json(const analysis::DriveResult& r, const analysis::QftResult* q);
+/// "Drive signal bound: |Gc/(1+Gc P)| x 5 deg, 120 Hz"
+std::string drive_chart_title(const analysis::DriveResult& r);
 /// Needs DriveOptions::curves.
 std::string drive_svg(const analysis::DriveResult& r, const std::string& title);
 /// Templates, bounds and the nominal loop (its curve from nominal_curve: phase, gain in dB).

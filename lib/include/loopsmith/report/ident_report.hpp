@@ -16,6 +16,8 @@ std::string fitted_plants_json(const std::vector<model::FittedPlant>& plants);
 /// One row a plant; with reference plants (same order), each fit beside its reference and the
 /// differences in percent.
 std::string fitted_plants_table(const std::vector<model::FittedPlant>& plants, const std::vector<model::Plant>* reference = nullptr);
+/// A fit in one line: num, den (and the time-domain bias and start), for a message.
+std::string describe_fit(const model::PlantFit& f);
 /// Bode chart (magnitude over phase) of each plant's data (markers) and model (line).
 std::string fit_bode_svg(const std::vector<model::FittedPlant>& plants);
 /// Bode chart of frequency responses alone (`sweep analyze --svg`).

@@ -42,6 +42,11 @@ struct FineMotionTask {
 /// payload (its name contains "payload"), the circle (one revolution, 361 s).
 std::vector<FineMotionTask> paper_tasks();
 
+/// The short names of paper_tasks(), in its order: triangle-1.5, triangle-0.5, sine, sine-payload, circle.
+const std::vector<std::string>& task_ids();
+/// The paper's task of that short name; UsageError listing the names otherwise.
+FineMotionTask task_by_id(const std::string& id);
+
 /// The same controller by what sets its loop. Linearized in motion (tau_est = J qdd, gravity's
 /// change neglected) on the joint K / (s (a s^2 + b s + 1)), Eq. 8 is V = (K_ff + K_int / s) K_p e
 /// - K_int J qd, and the closed loop's characteristic polynomial is
