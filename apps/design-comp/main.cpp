@@ -9,6 +9,7 @@
 #include <optional>
 
 #include "common/tool.hpp"
+#include "loopsmith/runtime/hardware.hpp"
 #include "loopsmith/model/discrete_compensator.hpp"
 #include "loopsmith/design/compensator_design.hpp"
 #include "loopsmith/report/design_report.hpp"
@@ -41,7 +42,7 @@ struct Options {
   int evaluations = 6000;
   std::string discretization = "fit";
   std::string prewarp;
-  double output_limit = 2047.0, integral_limit = 1000.0, sign_change_factor = 0.0;
+  double output_limit = runtime::kDacMaxCounts, integral_limit = 1000.0, sign_change_factor = 0.0;
   std::string joint = "joint";
   bool update = false, force = false, quiet = false;
 };

@@ -1,9 +1,11 @@
 // sweep: the identification experiment: plan the excitation, rehearse it on a plant model,
 // analyze a log into a frequency response (man/sweep.1).
 #include <cmath>
+#include <numbers>
 #include <fmt/format.h>
 
 #include "common/tool.hpp"
+#include "loopsmith/runtime/hardware.hpp"
 #include "loopsmith/error.hpp"
 #include "loopsmith/ident/excitation.hpp"
 #include "loopsmith/ident/frf.hpp"
@@ -48,7 +50,7 @@ struct AnalyzeOptions {
   std::string method = "auto";
   ident::SteppedSineAnalysisOptions stepped;
   ident::WelchOptions welch;
-  double dac_limit = 2047.0;
+  double dac_limit = runtime::kDacMaxCounts;
   std::string output, svg;
 };
 
@@ -114,7 +116,7 @@ int run_sim(SimOptions& o, const std::string& made_by) {
   const double T = io::check_uniform_time(table, "t");
   auto& rig = o.rig;
   rig.sample_rate_hz = o.sample_rate_hz > 0 ? o.sample_rate_hz : 1.0 / T;
-  rig.resolver_quantum_rad = o.resolver_counts > 0 ? 2.0 * M_PI / o.resolver_counts : 0.0;
+  rig.resolver_count_rad = o.resolver_counts > 0 ? 2.0 * std::numbers::pi / o.resolver_counts : 0.0;
   const bool closed = rig.kp_counts_per_rad > 0.0;
   const std::vector<double>* e = nullptr;
   if (closed) {

@@ -36,7 +36,7 @@ model::RigLog make_log(double fs, double duration_s) {
   rig.sample_rate_hz = fs;
   rig.bias_counts = 12.0;
   rig.noise_rad = 3e-4;
-  rig.resolver_quantum_rad = 2.0 * 3.141592653589793 / 4096.0;
+  rig.resolver_count_rad = 2.0 * 3.141592653589793 / 4096.0;
   return ident::simulate_rig(kPlant2, ident::stepped_sine(o).u, rig);
 }
 

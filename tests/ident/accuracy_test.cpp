@@ -40,7 +40,7 @@ model::RigLog make_log(const lti::TransferFunction& plant, const lti::TransferFu
                        bool closed, std::uint64_t seed) {
   ident::RigOptions rig;
   rig.bias_counts = 12.5;
-  rig.resolver_quantum_rad = 2.0 * std::numbers::pi / 4096.0;
+  rig.resolver_count_rad = 2.0 * std::numbers::pi / 4096.0;
   rig.noise_rad = 5e-4;
   rig.seed = seed;
   std::vector<double> e;

@@ -42,7 +42,7 @@ TEST_CASE("the proportional loop settles where kp e + bias = 0", "[ident][rig]")
 
 TEST_CASE("DAC and resolver quantization, clipping, and a reproducible seed", "[ident][rig]") {
   ident::RigOptions o;
-  o.resolver_quantum_rad = 2.0 * std::numbers::pi / 4096.0;
+  o.resolver_count_rad = 2.0 * std::numbers::pi / 4096.0;
   o.noise_rad = 1e-3;
   o.seed = 7;
   std::vector<double> e(600);
@@ -50,7 +50,7 @@ TEST_CASE("DAC and resolver quantization, clipping, and a reproducible seed", "[
   const auto a = ident::simulate_rig(kPlant1, e, o);
   for (std::size_t k = 0; k < e.size(); ++k) {
     CHECK(a.u[k] == std::clamp(std::round(e[k]), -2048.0, 2047.0));
-    const double counts = a.y[k] / o.resolver_quantum_rad;
+    const double counts = a.y[k] / o.resolver_count_rad;
     CHECK(std::abs(counts - std::round(counts)) < 1e-6);
   }
   const auto same = ident::simulate_rig(kPlant1, e, o);

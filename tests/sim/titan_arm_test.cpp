@@ -59,7 +59,7 @@ TEST_CASE("Titan II arm: a PI position loop settles the elbow on a 1 deg step", 
   // 11.5 counts): stiction stops it short, and the integral creeps on, the PI behaviour the
   // seed's Fig. 4 shows.
   for (int i = 0; i < 3; ++i) {
-    const double err = (arm.q()(i) - target[static_cast<std::size_t>(i)]) / o.resolver_rad;
+    const double err = (arm.q()(i) - target[static_cast<std::size_t>(i)]) / o.resolver_count_rad;
     INFO("joint " << i + 1 << ": " << err << " counts");
     CHECK(std::abs(err) < (i == 2 ? 0.25 * 11.5 : 2.0));
   }

@@ -1,5 +1,7 @@
 #include "loopsmith/analysis/limit_cycle.hpp"
 
+#include "loopsmith/units.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -14,7 +16,6 @@ namespace loopsmith::analysis {
 namespace {
 using C = std::complex<double>;
 constexpr double kPi = std::numbers::pi;
-constexpr double kDeg = 180.0 / kPi;
 }  // namespace
 
 C LoopFunction::at(double w) const {
@@ -90,7 +91,7 @@ std::vector<Point> loop_curve(const LoopFunction& L, const LimitCycleOptions& op
   for (int i = 0; i < opt.w_points; ++i) {
     const double w = opt.w_min_rad_s * std::pow(w_hi / opt.w_min_rad_s, static_cast<double>(i) / (opt.w_points - 1));
     const C l = L.at(w);
-    lc.push_back({std::arg(l) * kDeg, 20.0 * std::log10(std::abs(l)), w});
+    lc.push_back({std::arg(l) * kDegPerRad, 20.0 * std::log10(std::abs(l)), w});
   }
   return unwrap(std::move(lc));
 }
@@ -103,7 +104,7 @@ std::vector<Point> locus(const model::Nonlinearity& e, double a0, double span, i
     const C n = df(e, A);
     if (std::abs(n) == 0.0) continue;
     const C c = -1.0 / n;
-    cc.push_back({std::arg(c) * kDeg, 20.0 * std::log10(std::abs(c)), A});
+    cc.push_back({std::arg(c) * kDegPerRad, 20.0 * std::log10(std::abs(c)), A});
   }
   return unwrap(std::move(cc));
 }

@@ -1,5 +1,7 @@
 #include "loopsmith/analysis/nichols.hpp"
 
+#include "loopsmith/units.hpp"
+
 #include <cmath>
 #include <fmt/format.h>
 #include <numbers>
@@ -10,7 +12,6 @@
 namespace loopsmith::analysis {
 
 namespace {
-constexpr double kRadToDeg = 180.0 / std::numbers::pi;
 }
 
 LoopShape::LoopShape(const lti::Polynomial& num, const lti::Polynomial& den, double T)
@@ -32,8 +33,8 @@ NicholsPoint LoopShape::at(double w) const {
   const double y = T_ > 0.0 ? std::tan(0.5 * w * T_) : w;
   const std::complex<double> lam(0.0, y);
   double phase = sign_phase_deg_;
-  for (const auto& z : zeros_) phase += std::arg(1.0 - lam / z) * kRadToDeg;
-  for (const auto& p : poles_) phase -= std::arg(1.0 - lam / p) * kRadToDeg;
+  for (const auto& z : zeros_) phase += std::arg(1.0 - lam / z) * kDegPerRad;
+  for (const auto& p : poles_) phase -= std::arg(1.0 - lam / p) * kDegPerRad;
   const double gain = 20.0 * std::log10(std::abs(num_(lam) / den_(lam)));
   return {w, gain, phase};
 }

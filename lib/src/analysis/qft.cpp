@@ -1,5 +1,7 @@
 #include "loopsmith/analysis/qft.hpp"
 
+#include "loopsmith/units.hpp"
+
 #include <fmt/format.h>
 
 #include "loopsmith/analysis/nichols.hpp"
@@ -14,7 +16,6 @@ namespace loopsmith::analysis {
 
 namespace {
 constexpr double kInf = std::numeric_limits<double>::infinity();
-constexpr double kDeg = std::numbers::pi / 180.0;
 
 using Intervals = std::vector<std::pair<double, double>>;  // in m (linear), sorted, disjoint
 
@@ -102,12 +103,12 @@ std::vector<QftTemplatePoint> template_at(const std::vector<model::Plant>& plant
   const std::complex<double> p0 = nominal.tf.at(w);
   const std::complex<double> gc = comp.at(w);
   const std::complex<double> l0 = gc * p0;
-  double ph0 = std::arg(l0) / kDeg;
+  double ph0 = std::arg(l0) / kRadPerDeg;
   if (ph0 > 0.0) ph0 -= 360.0;
   *l0_point = {ph0, db(std::abs(l0))};
   std::vector<QftTemplatePoint> tmpl;
   for (const auto& p : plants)
-    tmpl.push_back({p.name, ph0 + std::arg(p.tf.at(w) / p0) / kDeg, db(std::abs(gc * p.tf.at(w)))});
+    tmpl.push_back({p.name, ph0 + std::arg(p.tf.at(w) / p0) / kRadPerDeg, db(std::abs(gc * p.tf.at(w)))});
   return tmpl;
 }
 
@@ -146,7 +147,7 @@ QftBound bound_at(const std::vector<model::Plant>& plants, const model::Plant& n
     for (const auto& p : plants) {
       const std::complex<double> ratio = p.tf.at(w) / p0;  // L_i = L0 * ratio
       const double rho = std::abs(ratio);
-      const double c = std::cos(phi * kDeg + std::arg(ratio));
+      const double c = std::cos(phi * kRadPerDeg + std::arg(ratio));
       Intervals m_ok;
       switch (sp.spec) {
         case QftSpec::kRobustStability:

@@ -1,3 +1,4 @@
+#include "loopsmith/runtime/hardware.hpp"
 #include "loopsmith/ident/excitation.hpp"
 
 #include <algorithm>
@@ -26,8 +27,9 @@ void check_band(const char* of, double fs, double w_min, double w_max, double li
   if (w_max >= nyquist)
     throw UsageError(fmt::format("`{}::w_max_rad_s` {} rad/s is at or above the Nyquist frequency {:.6g} rad/s of {} Hz",
                                  of, w_max, nyquist, fs));
-  if (!(limit > 0.0 && limit <= 2048.0))
-    throw UsageError(fmt::format("`{}::limit_counts` {} must be in (0, 2048] counts", of, limit));
+  if (!(limit > 0.0 && limit <= runtime::kDacMaxCounts))
+    throw UsageError(fmt::format("`{}::limit_counts` {} must be in (0, {}] counts (the DAC's range)", of, limit,
+                                 runtime::kDacMaxCounts));
 }
 
 double raised_cosine(double x) { return x <= 0.0 ? 0.0 : x >= 1.0 ? 1.0 : 0.5 - 0.5 * std::cos(kPi * x); }

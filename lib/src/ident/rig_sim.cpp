@@ -7,6 +7,7 @@
 
 #include "loopsmith/error.hpp"
 #include "loopsmith/lti/discretize.hpp"
+#include "loopsmith/runtime/hardware.hpp"
 
 namespace loopsmith::ident {
 
@@ -17,10 +18,9 @@ RigLog simulate_rig(const lti::TransferFunction& plant, const std::vector<double
   if (!(o.sample_rate_hz > 0.0 && std::isfinite(o.sample_rate_hz)))
     throw UsageError(fmt::format("`RigOptions::sample_rate_hz` {} must be a positive number of Hz", o.sample_rate_hz));
   if (!plant.is_strictly_proper()) throw UsageError("the rig's plant must be strictly proper");
-  if (!(o.dac_min_counts < o.dac_max_counts)) throw UsageError("the DAC range is empty");
-  if (!(o.deadzone_counts >= 0.0) || !(o.resolver_quantum_rad >= 0.0) || !(o.noise_rad >= 0.0) ||
+  if (!(o.deadzone_counts >= 0.0) || !(o.resolver_count_rad >= 0.0) || !(o.noise_rad >= 0.0) ||
       !(o.kp_counts_per_rad >= 0.0) || !std::isfinite(o.bias_counts) || !std::isfinite(o.deadzone_counts) ||
-      !std::isfinite(o.resolver_quantum_rad) || !std::isfinite(o.noise_rad) || !std::isfinite(o.kp_counts_per_rad))
+      !std::isfinite(o.resolver_count_rad) || !std::isfinite(o.noise_rad) || !std::isfinite(o.kp_counts_per_rad))
     throw UsageError("deadzone, resolver quantum, noise and kp must be finite and not negative; bias finite");
   const double T = 1.0 / o.sample_rate_hz;
   const auto d = lti::zoh_state_space(plant, T);
@@ -39,9 +39,9 @@ RigLog simulate_rig(const lti::TransferFunction& plant, const std::vector<double
   for (std::size_t k = 0; k < N; ++k) {
     const double y = d.C.dot(x);
     double ym = y + (o.noise_rad > 0.0 ? o.noise_rad * noise(gen) : 0.0);
-    if (o.resolver_quantum_rad > 0.0) ym = o.resolver_quantum_rad * std::round(ym / o.resolver_quantum_rad);
+    if (o.resolver_count_rad > 0.0) ym = o.resolver_count_rad * std::round(ym / o.resolver_count_rad);
     const double cmd = closed ? o.kp_counts_per_rad * (e[k] - ym) : e[k];
-    const double u = std::clamp(std::round(cmd), o.dac_min_counts, o.dac_max_counts);
+    const double u = runtime::dac_output(cmd);
     const double v = deadzone(u + o.bias_counts, o.deadzone_counts);
     next.noalias() = d.Phi * x;
     next += d.Gamma * v;

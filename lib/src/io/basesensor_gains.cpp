@@ -1,3 +1,4 @@
+#include "loopsmith/runtime/hardware.hpp"
 #include "loopsmith/io/basesensor_gains.hpp"
 
 #include <cmath>
@@ -61,7 +62,7 @@ BaseSensorGainFile parse_basesensor_gains(std::string_view text, const std::stri
                      fmt::format("sample_time_s = {} must be in (0, 1] s", g.sample_time_s));
   for (auto [key, field] : {std::pair{"integral_limit_counts", &g.joints.integral_limit_counts},
                             std::pair{"output_limit_counts", &g.joints.output_limit_counts}}) {
-    *field = detail::get_number_or(root, key, 2047.0, source, "the gain file");
+    *field = detail::get_number_or(root, key, runtime::kDacMaxCounts, source, "the gain file");
     if (!(*field > 0.0))
       throw InputError(source, detail::line_of(*root.get(key)), fmt::format("{} = {} must be positive", key, *field));
   }

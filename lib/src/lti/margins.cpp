@@ -1,5 +1,7 @@
 #include "loopsmith/lti/margins.hpp"
 
+#include "loopsmith/units.hpp"
+
 #include <algorithm>
 #include <cassert>
 #include <cmath>
@@ -12,7 +14,6 @@
 namespace loopsmith::lti {
 namespace {
 
-constexpr double kRadToDeg = 180.0 / std::numbers::pi;
 
 // Ascending coefficient vectors in x = y^2: small and short-lived, so kept inline (a loop of
 // degree up to 20 never touches the heap here; larger ones fall back to it).
@@ -234,7 +235,7 @@ Margins compute(const Polynomial& N, const Polynomial& D, Axis axis) {
       const std::complex<double> d = D(at(y));
       if (d == 0.0) continue;
       const std::complex<double> l = N(at(y)) / d;
-      m.gain_crossings.push_back({axis.to_w(y), wrap_deg(180.0 + std::arg(l) * kRadToDeg)});
+      m.gain_crossings.push_back({axis.to_w(y), wrap_deg(180.0 + std::arg(l) * kDegPerRad)});
     }
 
     // Phase crossovers: at y = 0, inside, and at y = infinity.
@@ -286,7 +287,7 @@ Margins compute(const Polynomial& N, const Polynomial& D, Axis axis) {
     if (c.w_rad_s > 0.0) {
       double lag = std::fmod(c.phase_margin_deg, 360.0);
       if (lag < 0.0) lag += 360.0;
-      m.delay_margin_s = std::min(m.delay_margin_s, lag / kRadToDeg / c.w_rad_s);
+      m.delay_margin_s = std::min(m.delay_margin_s, lag / kDegPerRad / c.w_rad_s);
     }
   }
   if (!m.closed_loop_stable) m.delay_margin_s = 0.0;

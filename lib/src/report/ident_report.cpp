@@ -1,5 +1,7 @@
 #include "loopsmith/report/ident_report.hpp"
 
+#include "loopsmith/units.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <fmt/format.h>
@@ -19,7 +21,6 @@ using io::palette;
 using io::xml_escape;
 namespace {
 
-constexpr double kDeg = 180.0 / std::numbers::pi;
 
 std::string jnum(double v) { return std::isfinite(v) ? fmt::format("{:.12g}", v) : "null"; }
 // Standard deviations: six digits are more than they know.
@@ -121,7 +122,7 @@ struct BodeCurve {
 std::vector<double> unwrap_deg(const std::vector<std::complex<double>>& h) {
   std::vector<double> ph(h.size());
   for (std::size_t i = 0; i < h.size(); ++i) {
-    ph[i] = std::arg(h[i]) * kDeg;
+    ph[i] = std::arg(h[i]) * kDegPerRad;
     if (i > 0) ph[i] += 360.0 * std::round((ph[i - 1] - ph[i]) / 360.0);
   }
   return ph;

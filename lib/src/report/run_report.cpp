@@ -1,5 +1,7 @@
 #include "loopsmith/report/run_report.hpp"
 
+#include "loopsmith/units.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <fmt/format.h>
@@ -20,10 +22,9 @@ std::string run_log_svg(const model::LogTable& log, const std::string& title) {
   const auto& r = log.get("r", "");
   const auto& y = log.get("y", "");
   const auto& u = log.get("u", "");
-  constexpr double kDeg = 180.0 / std::numbers::pi;
   std::vector<double> rd(r.size()), yd(y.size());
-  std::transform(r.begin(), r.end(), rd.begin(), [](double v) { return v * kDeg; });
-  std::transform(y.begin(), y.end(), yd.begin(), [](double v) { return v * kDeg; });
+  std::transform(r.begin(), r.end(), rd.begin(), [](double v) { return v * kDegPerRad; });
+  std::transform(y.begin(), y.end(), yd.begin(), [](double v) { return v * kDegPerRad; });
   auto range = [](const std::vector<double>& a, const std::vector<double>& b) {
     double lo = INFINITY, hi = -INFINITY;
     for (const auto* v : {&a, &b})

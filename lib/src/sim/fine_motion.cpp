@@ -1,4 +1,7 @@
+#include "loopsmith/runtime/hardware.hpp"
 #include "loopsmith/sim/fine_motion.hpp"
+
+#include "loopsmith/units.hpp"
 
 #include <fmt/format.h>
 
@@ -12,7 +15,6 @@ namespace loopsmith::sim {
 
 namespace {
 
-constexpr double kDeg = std::numbers::pi / 180.0;
 
 // K of the plant K / (a s^3 + b s^2 + s): the joint's velocity gain. Unit: [rad/(counts s)]
 double velocity_gain(const FineMotionSetup& s) { return s.arm.plant.num()[0] / s.arm.plant.den()[1]; }
@@ -62,7 +64,7 @@ struct PiLoop {
     for (std::size_t i = 0; i < 3; ++i) {
       const double e = qd[i] - q[i];
       integral[i] = std::clamp(integral[i] + g.k_i * e * T, -limit, limit);
-      u[i] = std::clamp(g.k_p * e + integral[i], -2047.0, 2047.0);
+      u[i] = std::clamp(g.k_p * e + integral[i], -runtime::kDacMaxCounts, runtime::kDacMaxCounts);
     }
   }
 };
@@ -101,7 +103,7 @@ TaskRun run(const FineMotionSetup& s, const FineMotionTask& t, const std::vector
     loop.step(d, q, arm.base_sensor(), u);
     arm.step(u);
     // The error at the end of the period, against the reference of that instant's period.
-    const double e = mm ? 1e3 * (arm.tool_point(qd) - arm.tool_point(arm.q())).norm() : (qd(2) - arm.q()(2)) / kDeg;
+    const double e = mm ? 1e3 * (arm.tool_point(qd) - arm.tool_point(arm.q())).norm() : (qd(2) - arm.q()(2)) / kRadPerDeg;
     sum += e * e;
     r.max = std::max(r.max, std::abs(e));
   }
@@ -148,10 +150,10 @@ RestMotion rest(const FineMotionSetup& s, const Gains& g, const RestTest& rt) {
 std::vector<FineMotionTask> paper_tasks() {
   const double rev_s = 60.0 / 0.166;
   return {
-      {"triangle 1.5 deg", "deg", TaskShape::triangle, 1.5 * kDeg, 0.1, 0.0, 20.0},
-      {"triangle 0.5 deg", "deg", TaskShape::triangle, 0.5 * kDeg, 0.1, 0.0, 20.0},
-      {"sine 1 deg", "deg", TaskShape::sine, 1.0 * kDeg, 0.1, 0.0, 20.0},
-      {"sine 1 deg, 210 N payload", "deg", TaskShape::sine, 1.0 * kDeg, 0.1, 210.0, 20.0},
+      {"triangle 1.5 deg", "deg", TaskShape::triangle, 1.5 * kRadPerDeg, 0.1, 0.0, 20.0},
+      {"triangle 0.5 deg", "deg", TaskShape::triangle, 0.5 * kRadPerDeg, 0.1, 0.0, 20.0},
+      {"sine 1 deg", "deg", TaskShape::sine, 1.0 * kRadPerDeg, 0.1, 0.0, 20.0},
+      {"sine 1 deg, 210 N payload", "deg", TaskShape::sine, 1.0 * kRadPerDeg, 0.1, 210.0, 20.0},
       {"circle 15 mm", "mm", TaskShape::circle, 0.015, 1.0 / rev_s, 0.0, rev_s},
   };
 }

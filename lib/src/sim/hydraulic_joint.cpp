@@ -5,6 +5,7 @@
 #include <fmt/format.h>
 
 #include "loopsmith/error.hpp"
+#include "loopsmith/runtime/hardware.hpp"
 
 namespace loopsmith::sim {
 
@@ -62,7 +63,7 @@ lti::TransferFunction linearization(const HydraulicJointParams& p) {
 HydraulicJoint::HydraulicJoint(const HydraulicJointParams& p, double substep_s) : p_(p), h_(substep_s) {}
 
 void HydraulicJoint::step(double u, double dt, double tau_ext) noexcept {
-  u = std::clamp(u, -p_.dac_limit_counts, p_.dac_limit_counts);
+  u = std::clamp(u, runtime::kDacMinCounts, runtime::kDacMaxCounts);  // the valve sees no more than the DAC puts out
   const double D = p_.displacement_m3_rad, c = p_.volume_m3 / (4.0 * p_.bulk_modulus_pa);
   const double Ps = p_.supply_pressure_pa;
   auto flow = [&](double P) {

@@ -22,8 +22,7 @@ double JointSim::measure() const noexcept {
 }
 
 void JointSim::apply(double u) noexcept {
-  if (opt_.quantize_command) u = std::round(u);
-  u = std::clamp(u, -opt_.dac_limit_counts, opt_.dac_limit_counts - 1.0);
+  u = opt_.quantize_command ? runtime::dac_output(u) : std::clamp(u, runtime::kDacMinCounts, runtime::kDacMaxCounts);
   scratch_.noalias() = ss_.Phi * x_;
   x_ = scratch_ + ss_.Gamma * u;
   const double xa = actuator_position();

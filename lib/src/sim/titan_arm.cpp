@@ -1,5 +1,7 @@
 #include "loopsmith/sim/titan_arm.hpp"
 
+#include "loopsmith/runtime/hardware.hpp"
+
 #include <algorithm>
 #include <cmath>
 
@@ -62,7 +64,7 @@ void TitanArm::step(const std::array<double, 3>& u_in) {
   const int n = std::max(1, static_cast<int>(std::lround(o_.control_period_s / o_.substep_s)));
   const double h = o_.control_period_s / n;
   std::array<double, 3> u{};
-  for (int i = 0; i < 3; ++i) u[static_cast<std::size_t>(i)] = std::clamp(std::round(u_in[static_cast<std::size_t>(i)]), -2048.0, 2047.0);
+  for (int i = 0; i < 3; ++i) u[static_cast<std::size_t>(i)] = runtime::dac_output(u_in[static_cast<std::size_t>(i)]);
   for (int s = 0; s < n; ++s) {
     Eigen::Vector3d ta, tf_slip;
     for (int i = 0; i < 3; ++i) {
@@ -139,7 +141,7 @@ void TitanArm::step(const std::array<double, 3>& u_in) {
 std::array<double, 3> TitanArm::resolver() const {
   std::array<double, 3> r{};
   for (int i = 0; i < 3; ++i)
-    r[static_cast<std::size_t>(i)] = o_.resolver_rad > 0 ? o_.resolver_rad * std::round(q_(i) / o_.resolver_rad) : q_(i);
+    r[static_cast<std::size_t>(i)] = o_.resolver_count_rad > 0 ? o_.resolver_count_rad * std::round(q_(i) / o_.resolver_count_rad) : q_(i);
   return r;
 }
 

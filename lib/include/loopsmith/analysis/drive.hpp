@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include "loopsmith/units.hpp"
 #include "loopsmith/model/plant.hpp"
 #include "loopsmith/lti/discrete_transfer_function.hpp"
 #include "loopsmith/lti/transfer_function.hpp"
@@ -16,7 +17,7 @@
 namespace loopsmith::analysis {
 
 struct DriveOptions {
-  double theta_max_rad = 5.0 * 0.017453292519943295;  ///< reference amplitude. Unit: [rad]
+  double theta_max_rad = 5.0 * kRadPerDeg;  ///< reference amplitude. Unit: [rad]
   double limit_counts = 1000.0;                        ///< allowed command peak. Unit: [counts]
   double sample_rate_hz = 0.0;  ///< 0: continuous; else Tustin compensator, ZOH plant. Unit: [Hz]
   bool curves = false;          ///< also tabulate |Gc/(1+Gc P)| theta_max on a grid (SVG)

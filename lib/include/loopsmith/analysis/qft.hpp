@@ -18,6 +18,7 @@
 #include <utility>
 #include <vector>
 
+#include "loopsmith/units.hpp"
 #include "loopsmith/model/plant.hpp"
 #include "loopsmith/lti/transfer_function.hpp"
 
@@ -31,7 +32,7 @@ struct QftOptions {
   std::optional<double> mu_db;     ///< robust stability bound on |L/(1+L)|. Unit: [dB]
   std::optional<double> delta_db;  ///< sensitivity bound on |1/(1+L)|. Unit: [dB]
   bool control_effort = false;     ///< the drive bound, with theta_max and limit below
-  double theta_max_rad = 5.0 * 0.017453292519943295;  ///< Unit: [rad]
+  double theta_max_rad = 5.0 * kRadPerDeg;  ///< Unit: [rad]
   double limit_counts = 1000.0;                        ///< Unit: [counts]
   std::size_t nominal = 0;         ///< index of the nominal plant in the set
   int phase_points = 361;          ///< phase grid over [-360, 0] deg

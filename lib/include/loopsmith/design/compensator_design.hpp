@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "loopsmith/runtime/hardware.hpp"
 #include "loopsmith/design/synthesis.hpp"
 #include "loopsmith/model/compensator.hpp"
 #include "loopsmith/model/discrete_compensator.hpp"
@@ -17,7 +18,7 @@ namespace loopsmith::design {
 
 /// The runtime settings a gain file's joint carries beside its compensator.
 struct RuntimeSettings {
-  double output_limit_counts = 2047.0;       ///< the command saturates here. Unit: [counts]
+  double output_limit_counts = runtime::kDacMaxCounts;  ///< the command saturates here. Unit: [counts]
   double integral_limit_counts = 1000.0;     ///< clamp on the integral term. Unit: [counts]
   double integral_sign_change_factor = 0.0;  ///< the integral is multiplied by this when the error changes sign
   /// Throws UsageError naming the field that breaks a rule.

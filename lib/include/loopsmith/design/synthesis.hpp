@@ -20,6 +20,7 @@
 #include <string>
 #include <vector>
 
+#include "loopsmith/units.hpp"
 #include "loopsmith/model/compensator.hpp"
 #include "loopsmith/model/discrete_compensator.hpp"
 #include "loopsmith/model/gains.hpp"
@@ -31,7 +32,7 @@ struct DesignSpecs {
   double stiffness_counts_per_rad = 10000.0;  ///< DC gain of the lead-lag part at least this
   double gm_min_db = 20.0;                    ///< on every plant. Unit: [dB]
   double pm_min_deg = 60.0;                   ///< on every plant. Unit: [deg]
-  double theta_max_rad = 5.0 * 0.017453292519943295;  ///< drive bound's reference step. Unit: [rad]
+  double theta_max_rad = 5.0 * kRadPerDeg;  ///< drive bound's reference step. Unit: [rad]
   double drive_limit_counts = 1000.0;         ///< drive bound. Unit: [counts]
   double sample_rate_hz = 0.0;                ///< judge the sampled loop; 0: continuous. Unit: [Hz]
   /// The friction the limit-cycle objective predicts cycles for (stick-slip with compliance).

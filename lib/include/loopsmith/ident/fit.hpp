@@ -26,6 +26,7 @@
 #include <string>
 #include <vector>
 
+#include "loopsmith/runtime/hardware.hpp"
 #include "loopsmith/model/log_table.hpp"
 #include "loopsmith/model/plant_fit.hpp"
 #include "loopsmith/model/signals.hpp"
@@ -75,7 +76,7 @@ struct PlantFitJob {
   bool frequency_only = false;     ///< from a log, stop after the frequency-domain fit
   bool continuous = false;         ///< fit the continuous model, ignoring the sampling
   double sample_rate_hz = 0.0;     ///< a frequency response's data rate; 0: its file's. Unit: [Hz]
-  double dac_limit_counts = 2047.0;  ///< |u| at this is clipped (reported). Unit: [counts]
+  double dac_limit_counts = runtime::kDacMaxCounts;  ///< |u| at this is clipped (reported). Unit: [counts]
   /// Throws UsageError naming the field that breaks a rule.
   void validate() const;
 };

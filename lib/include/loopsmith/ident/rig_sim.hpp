@@ -22,11 +22,9 @@ namespace loopsmith::ident {
 
 struct RigOptions {
   double sample_rate_hz = 120.0;                 ///< Unit: [Hz]
-  double dac_min_counts = -2048.0;               ///< DAC range, low end. Unit: [counts]
-  double dac_max_counts = 2047.0;                ///< DAC range, high end. Unit: [counts]
   double bias_counts = 0.0;                      ///< valve null bias. Unit: [counts]
   double deadzone_counts = 0.0;                  ///< valve overlap, half width. Unit: [counts]
-  double resolver_quantum_rad = 0.0;             ///< 0: no quantization. Unit: [rad]
+  double resolver_count_rad = 0.0;             ///< 0: no quantization. Unit: [rad]
   double noise_rad = 0.0;                        ///< position noise standard deviation. Unit: [rad]
   double kp_counts_per_rad = 0.0;                ///< > 0: closed loop, excitation is r. Unit: [counts/rad]
   std::uint64_t seed = 1;                        ///< noise generator seed

@@ -6,6 +6,7 @@
 #include <string>
 #include <string_view>
 
+#include "loopsmith/runtime/hardware.hpp"
 #include "loopsmith/model/log_table.hpp"
 #include "loopsmith/model/signals.hpp"
 
@@ -22,6 +23,6 @@ double check_uniform_time(const model::LogTable& log, const std::string& time);
 /// or is not uniform, fewer than 64 rows, or an excitation column that is constant.
 /// |u| >= dac_limit_counts is clipped (reported in clipped_fraction).
 model::Signals load_signals(const model::LogTable& log, const model::LogColumns& columns,
-                            double dac_limit_counts = 2047.0);
+                            double dac_limit_counts = runtime::kDacMaxCounts);
 
 }  // namespace loopsmith::io

@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "loopsmith/runtime/hardware.hpp"
 #include "loopsmith/model/compensator.hpp"
 #include "loopsmith/model/discrete_compensator.hpp"
 #include "loopsmith/runtime/servo_config.hpp"
@@ -43,7 +44,7 @@ struct GainFileJoint {
   double sample_rate_hz = 120.0;               ///< Unit: [Hz]
   Compensator compensator;                     ///< the continuous design
   DiscreteCompensator discrete;                ///< what the loop runs
-  double output_limit_counts = 2047.0;         ///< Unit: [counts]
+  double output_limit_counts = runtime::kDacMaxCounts;  ///< Unit: [counts]
   double integral_limit_counts = 1000.0;       ///< Unit: [counts]
   double integral_sign_change_factor = 0.0;    ///< the integral is multiplied by this when the error changes sign
   DesignRecord design;

@@ -13,6 +13,7 @@
 #include <algorithm>
 #include <array>
 
+#include "loopsmith/runtime/hardware.hpp"
 #include "loopsmith/runtime/base_sensor.hpp"
 
 namespace loopsmith::runtime {
@@ -22,8 +23,8 @@ struct BaseSensorGains {
   std::array<double, N> K_p{};    ///< position to torque. Unit: [Nm/rad]
   std::array<double, N> K_ff{};   ///< torque feedforward. Unit: [counts/Nm]
   std::array<double, N> K_int{};  ///< torque integral. Unit: [counts/(Nm s)]
-  double integral_limit_counts = 2047.0;  ///< clamp on each integral term. Unit: [counts]
-  double output_limit_counts = 2047.0;    ///< Unit: [counts]
+  double integral_limit_counts = kDacMaxCounts;  ///< clamp on each integral term. Unit: [counts]
+  double output_limit_counts = kDacMaxCounts;    ///< Unit: [counts]
 };
 
 template <int N>

@@ -10,6 +10,7 @@
 #include <array>
 #include <cstddef>
 
+#include "loopsmith/runtime/hardware.hpp"
 #include "loopsmith/runtime/biquad.hpp"
 
 namespace loopsmith::runtime {
@@ -31,11 +32,11 @@ struct ServoCompConfig {
   double ki = 0.0;
   IntegralRule integral_rule = IntegralRule::kTrapezoidal;
   /// Clamp on the integral term's magnitude. Unit: [counts]
-  double integral_limit_counts = 2047.0;
+  double integral_limit_counts = kDacMaxCounts;
   /// On a change of sign of the error, the integral is multiplied by this (0: cleared).
   double integral_sign_change_factor = 0.0;
   /// The command saturates at +- this. Unit: [counts]
-  double output_limit_counts = 2047.0;
+  double output_limit_counts = kDacMaxCounts;
 };
 
 }  // namespace loopsmith::runtime

@@ -20,6 +20,8 @@
 #include <string>
 #include <vector>
 
+#include "loopsmith/runtime/hardware.hpp"
+#include "loopsmith/units.hpp"
 #include "loopsmith/model/basesensor_gains.hpp"
 #include "loopsmith/runtime/base_sensor_control.hpp"
 #include "loopsmith/sim/titan_arm.hpp"
@@ -63,7 +65,7 @@ struct BaseSensorLoop {
 struct FineMotionSetup {
   TitanArmOptions arm;                          ///< payload_n is the task's
   Eigen::Vector3d q0{0.0, 0.5, -1.0};           ///< start and centre posture. Unit: [rad]
-  double integral_limit_counts = 2047.0;        ///< both controllers' integral clamp. Unit: [counts]
+  double integral_limit_counts = runtime::kDacMaxCounts;  ///< both controllers' integral clamp. Unit: [counts]
 };
 
 /// The per-joint gains for the runtime: joint 3's, carried to joints 1 and 2 by inertia.
@@ -99,12 +101,12 @@ TaskRun run_task(const FineMotionSetup& s, const FineMotionTask& t, const model:
 /// (peak to peak of the true angles, largest joint) tells a joint that keeps oscillating from
 /// one that has settled, stuck or not.
 struct RestTest {
-  double step_rad = 0.2 * 3.14159265358979323846 / 180.0;  ///< Unit: [rad]
+  double step_rad = 0.2 * kRadPerDeg;  ///< Unit: [rad]
   double settle_s = 4.0;    ///< Unit: [s]
   double window_s = 6.0;    ///< Unit: [s]
   double payload_n = 0.0;   ///< Unit: [N]
   /// Oscillating: peak to peak over the window above this (two resolver quanta). Unit: [rad]
-  double threshold_rad = 2.0 * 0.087 * 3.14159265358979323846 / 180.0;
+  double threshold_rad = 2.0 * 0.087 * kRadPerDeg;
 };
 
 /// The joints' motion over the window, the largest joint's each.

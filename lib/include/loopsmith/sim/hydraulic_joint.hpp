@@ -6,7 +6,7 @@
 //   joint       J dw/dt = D P_L - tau_f - tau_g(theta) + tau_ext, dtheta/dt = w
 //   friction    slipping: tau_f = tau_c sign(w) + b w; sticking (|w| < w_stick) while the net
 //               torque is within tau_s: w = 0 (Karnopp)
-// u in DAC counts (clipped at +-2048), P_L the load pressure, D the displacement [m^3/rad].
+// u in DAC counts (clipped to the DAC's range, runtime/hardware.hpp), P_L the load pressure, D the displacement [m^3/rad].
 //
 // Linearized in motion (slipping, P_L near 0, tau_c constant), with K_q = K_v sqrt(P_s) and
 // K_ce = K_c + C_l (K_c = 0 at u = 0):
@@ -41,7 +41,6 @@ struct HydraulicJointParams {
   double coulomb_nm = 0.0;               ///< tau_c. Unit: [Nm]
   double stiction_nm = 0.0;              ///< tau_s >= tau_c. Unit: [Nm]
   double stick_velocity = 1e-4;          ///< Karnopp band. Unit: [rad/s]
-  double dac_limit_counts = 2048.0;      ///< Unit: [counts]
   double torque_capacity_nm() const { return supply_pressure_pa * displacement_m3_rad; }
 };
 

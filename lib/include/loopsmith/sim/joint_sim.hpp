@@ -11,6 +11,7 @@
 #include "loopsmith/lti/discretize.hpp"
 #include "loopsmith/lti/transfer_function.hpp"
 #include "loopsmith/runtime/executive.hpp"
+#include "loopsmith/runtime/hardware.hpp"
 
 namespace loopsmith::sim {
 
@@ -19,9 +20,8 @@ struct JointSimOptions {
   bool friction = true;
   double coulomb_deflection_rad = 0.001;  ///< d = F_c / k. Unit: [rad]
   double stiction_ratio = 1.5;            ///< F_s / F_c
-  bool quantize_command = true;           ///< integer DAC counts
-  double dac_limit_counts = 2048.0;       ///< Unit: [counts]
-  double resolver_count_rad = 2.0 * 3.14159265358979323846 / 4096.0;  ///< 0 disables. Unit: [rad]
+  bool quantize_command = true;           ///< whole DAC counts (runtime::dac_output); else only clipped to its range
+  double resolver_count_rad = runtime::kResolverCountRad;  ///< 0 disables. Unit: [rad]
 };
 
 class JointSim {

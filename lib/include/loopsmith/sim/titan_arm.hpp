@@ -22,6 +22,7 @@
 #include <utility>
 
 #include "loopsmith/lti/transfer_function.hpp"
+#include "loopsmith/units.hpp"
 #include "loopsmith/runtime/base_sensor.hpp"
 #include "loopsmith/sim/hydraulic_joint.hpp"
 #include "loopsmith/sim/serial_arm.hpp"
@@ -31,7 +32,9 @@ namespace loopsmith::sim {
 struct TitanArmOptions {
   double control_period_s = 0.007;                ///< Unit: [s]
   double substep_s = 0.001;                       ///< Unit: [s]
-  double resolver_rad = 0.087 * 3.14159265358979323846 / 180.0;  ///< effective quantum. Unit: [rad]
+  /// The resolver's count as [MFBS] section 4 gives it (0.087 deg: the 12-bit resolver's 0.0879 deg,
+  /// rounded in the paper; kept as printed). Unit: [rad]
+  double resolver_count_rad = 0.087 * kRadPerDeg;
   double force_noise_n = 0.5;                     ///< base sensor noise, std. Unit: [N]
   double moment_noise_nm = 0.2;                   ///< Unit: [Nm]
   std::uint64_t seed = 1;
