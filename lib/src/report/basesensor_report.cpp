@@ -1,3 +1,4 @@
+#include "report/json.hpp"
 #include "loopsmith/report/basesensor_report.hpp"
 
 #include <fmt/format.h>
@@ -31,28 +32,28 @@ std::string format_basesensor_json(const design::BaseSensorTuningResult& r, cons
   for (const auto& t : r.tasks)
     j["tasks"].push_back({{"name", t.name},
                           {"unit", t.unit},
-                          {"pi_rms", t.pi.rms},
-                          {"pi_max", t.pi.max},
-                          {"pi_searched_rms", t.pi_searched.rms},
-                          {"pi_searched_max", t.pi_searched.max},
-                          {"bs_rms", t.bs.rms},
-                          {"bs_max", t.bs.max},
-                          {"improvement", t.improvement}});
+                          {"pi_rms", detail::json_value(t.pi.rms)},
+                          {"pi_max", detail::json_value(t.pi.max)},
+                          {"pi_searched_rms", detail::json_value(t.pi_searched.rms)},
+                          {"pi_searched_max", detail::json_value(t.pi_searched.max)},
+                          {"bs_rms", detail::json_value(t.bs.rms)},
+                          {"bs_max", detail::json_value(t.bs.max)},
+                          {"improvement", detail::json_value(t.improvement)}});
   nlohmann::ordered_json per_joint = nlohmann::ordered_json::array();
   for (std::size_t i = 0; i < 3; ++i)
     per_joint.push_back({{"name", fmt::format("joint{}", i + 1)},
-                         {"K_p", joints.K_p[i]},
-                         {"K_ff", joints.K_ff[i]},
-                         {"K_int", joints.K_int[i]}});
-  j["gains"] = {{"K_p", r.gains.K_p}, {"K_ff", r.gains.K_ff}, {"K_int", r.gains.K_int}, {"joints", per_joint}};
-  j["pi"] = {{"k_p", r.pi_rule.gains.k_p},
-             {"k_i", r.pi_rule.gains.k_i},
-             {"onset_k_p", r.pi_rule.critical.k_p},
-             {"onset_k_i", r.pi_rule.critical.k_i},
+                         {"K_p", detail::json_value(joints.K_p[i])},
+                         {"K_ff", detail::json_value(joints.K_ff[i])},
+                         {"K_int", detail::json_value(joints.K_int[i])}});
+  j["gains"] = {{"K_p", detail::json_value(r.gains.K_p)}, {"K_ff", detail::json_value(r.gains.K_ff)}, {"K_int", detail::json_value(r.gains.K_int)}, {"joints", per_joint}};
+  j["pi"] = {{"k_p", detail::json_value(r.pi_rule.gains.k_p)},
+             {"k_i", detail::json_value(r.pi_rule.gains.k_i)},
+             {"onset_k_p", detail::json_value(r.pi_rule.critical.k_p)},
+             {"onset_k_i", detail::json_value(r.pi_rule.critical.k_i)},
              {"found", r.pi_rule.found}};
-  j["pi_searched"] = {{"k_p", r.pi_searched.k_p}, {"k_i", r.pi_searched.k_i}};
-  j["rest"] = {{"moving_fraction", r.rest_moving_fraction}, {"oscillating", !r.rest_ok}};
-  j["objective"] = r.objective;
+  j["pi_searched"] = {{"k_p", detail::json_value(r.pi_searched.k_p)}, {"k_i", detail::json_value(r.pi_searched.k_i)}};
+  j["rest"] = {{"moving_fraction", detail::json_value(r.rest_moving_fraction)}, {"oscillating", !r.rest_ok}};
+  j["objective"] = detail::json_value(r.objective);
   j["evaluations"] = r.evaluations;
   return j.dump(2) + "\n";
 }

@@ -1,3 +1,4 @@
+#include "report/json.hpp"
 #include "loopsmith/report/design_report.hpp"
 
 #include <cmath>
@@ -25,32 +26,31 @@ std::string fig(double v, const char* spec) {
   return fmt::format(fmt::runtime(spec), v);
 }
 
-nlohmann::ordered_json jnum(double v) { return std::isfinite(v) ? nlohmann::ordered_json(v) : nlohmann::ordered_json(nullptr); }
 
 nlohmann::ordered_json design_json(const Compensator& c, const Evaluation& e) {
   nlohmann::ordered_json j;
   j["name"] = c.name;
-  j["gain"] = c.gain;
+  j["gain"] = detail::json_value(c.gain);
   j["zeros_rad_s"] = c.zeros_rad_s;
   j["poles_rad_s"] = c.poles_rad_s;
-  j["ki"] = c.ki;
+  j["ki"] = detail::json_value(c.ki);
   j["feasible"] = e.feasible;
   j["binding"] = e.binding;
-  j["objective_value"] = jnum(e.objective);
-  j["worst_gain_margin_db"] = jnum(e.worst_gm_db);
-  j["worst_phase_margin_deg"] = jnum(e.worst_pm_deg);
-  j["worst_ms_db"] = jnum(e.worst_ms_db);
-  j["min_w_gain_crossover_rad_s"] = jnum(e.min_crossover_rad_s);
-  j["max_drive_peak_counts"] = jnum(e.max_drive_counts);
-  j["max_limit_cycle_rad"] = jnum(e.max_limit_cycle_rad);
+  j["objective_value"] = detail::json_value(e.objective);
+  j["worst_gain_margin_db"] = detail::json_value(e.worst_gm_db);
+  j["worst_phase_margin_deg"] = detail::json_value(e.worst_pm_deg);
+  j["worst_ms_db"] = detail::json_value(e.worst_ms_db);
+  j["min_w_gain_crossover_rad_s"] = detail::json_value(e.min_crossover_rad_s);
+  j["max_drive_peak_counts"] = detail::json_value(e.max_drive_counts);
+  j["max_limit_cycle_rad"] = detail::json_value(e.max_limit_cycle_rad);
   nlohmann::ordered_json ps = nlohmann::ordered_json::array();
   for (const auto& p : e.plants)
     ps.push_back({{"name", p.name},
-                  {"gain_margin_db", jnum(p.gain_margin_db)},
-                  {"phase_margin_deg", jnum(p.phase_margin_deg)},
-                  {"ms_db", jnum(p.ms_db)},
-                  {"w_gain_crossover_rad_s", jnum(p.w_gain_crossover_rad_s)},
-                  {"drive_peak_counts", jnum(p.drive_peak_counts)},
+                  {"gain_margin_db", detail::json_value(p.gain_margin_db)},
+                  {"phase_margin_deg", detail::json_value(p.phase_margin_deg)},
+                  {"ms_db", detail::json_value(p.ms_db)},
+                  {"w_gain_crossover_rad_s", detail::json_value(p.w_gain_crossover_rad_s)},
+                  {"drive_peak_counts", detail::json_value(p.drive_peak_counts)},
                   {"closed_loop_stable", p.closed_loop_stable}});
   j["plants"] = ps;
   return j;
@@ -72,12 +72,12 @@ std::string design_json(const design::CompensatorDesign& d, const design::Compen
   const auto& specs = o.specs;
   nlohmann::ordered_json j;
   j["plant_set"] = plant_set;
-  j["sample_rate_hz"] = specs.sample_rate_hz > 0 ? nlohmann::ordered_json(specs.sample_rate_hz) : nlohmann::ordered_json(nullptr);
-  j["specs"] = {{"stiffness_counts_per_rad", specs.stiffness_counts_per_rad},
-                {"gm_min_db", specs.gm_min_db},
-                {"pm_min_deg", specs.pm_min_deg},
-                {"theta_max_rad", specs.theta_max_rad},
-                {"drive_limit_counts", specs.drive_limit_counts}};
+  j["sample_rate_hz"] = specs.sample_rate_hz > 0 ? detail::json_value(specs.sample_rate_hz) : nlohmann::ordered_json(nullptr);
+  j["specs"] = {{"stiffness_counts_per_rad", detail::json_value(specs.stiffness_counts_per_rad)},
+                {"gm_min_db", detail::json_value(specs.gm_min_db)},
+                {"pm_min_deg", detail::json_value(specs.pm_min_deg)},
+                {"theta_max_rad", detail::json_value(specs.theta_max_rad)},
+                {"drive_limit_counts", detail::json_value(specs.drive_limit_counts)}};
   j["objective"] = d.synthesized ? design::to_string(o.objective) : "given";
   j["evaluations"] = d.evaluations;
   if (d.baseline) j["baseline"] = design_json(*d.baseline, *d.baseline_evaluation);
@@ -85,11 +85,11 @@ std::string design_json(const design::CompensatorDesign& d, const design::Compen
   if (d.discrete) {
     const auto& e = d.discretization_error;
     j["discrete"] = {{"method", model::to_string(d.discrete->method)},
-                     {"prewarp_rad_s", d.discrete->prewarp_rad_s},
+                     {"prewarp_rad_s", detail::json_value(d.discrete->prewarp_rad_s)},
                      {"sections", d.discrete->sections.size()},
-                     {"max_gain_error_db", e.max_gain_db},
-                     {"max_phase_error_deg", e.max_phase_deg},
-                     {"up_to_rad_s", e.w_max_rad_s}};
+                     {"max_gain_error_db", detail::json_value(e.max_gain_db)},
+                     {"max_phase_error_deg", detail::json_value(e.max_phase_deg)},
+                     {"up_to_rad_s", detail::json_value(e.w_max_rad_s)}};
   }
   j["pass"] = d.pass();
   j["gain_file"] = gains.written ? nlohmann::ordered_json(gains.path) : nlohmann::ordered_json(nullptr);

@@ -1,3 +1,4 @@
+#include "report/json.hpp"
 #include "loopsmith/report/drive_report.hpp"
 
 #include <algorithm>
@@ -17,7 +18,6 @@ using io::palette;
 using io::xml_escape;
 
 namespace {
-std::string jnum(double v) { return std::isfinite(v) ? fmt::format("{}", v) : "null"; }
 std::string num_or(double v, const char* spec) {
   if (std::isnan(v)) return "-";
   if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
@@ -58,27 +58,27 @@ std::string drive_json(const analysis::DriveResult& r, const analysis::QftResult
   out.reserve(256 + 300 * r.plants.size());
   auto o = std::back_inserter(out);
   fmt::format_to(o, "{{\n  \"theta_max_rad\": {},\n  \"limit_counts\": {},\n  \"sample_rate_hz\": {},\n  \"plants\": [",
-                 jnum(r.options.theta_max_rad), jnum(r.options.limit_counts),
-                 r.options.sample_rate_hz > 0 ? jnum(r.options.sample_rate_hz) : "null");
+                 detail::json_number(r.options.theta_max_rad), detail::json_number(r.options.limit_counts),
+                 r.options.sample_rate_hz > 0 ? detail::json_number(r.options.sample_rate_hz) : "null");
   for (std::size_t i = 0; i < r.plants.size(); ++i) {
     const auto& p = r.plants[i];
     fmt::format_to(o,
                    "{}\n    {{\"name\": {}, \"peak_counts\": {}, \"peak_db\": {}, \"w_peak_rad_s\": {}, "
                    "\"limit_counts\": {}, \"margin_db\": {}, \"closed_loop_stable\": {}, \"pass\": {}}}",
-                   i ? "," : "", nlohmann::json(p.name).dump(), jnum(p.peak_counts), jnum(p.peak_db),
-                   jnum(p.w_peak_rad_s), jnum(r.options.limit_counts), jnum(p.margin_db),
+                   i ? "," : "", detail::json_string(p.name), detail::json_number(p.peak_counts), detail::json_number(p.peak_db),
+                   detail::json_number(p.w_peak_rad_s), detail::json_number(r.options.limit_counts), detail::json_number(p.margin_db),
                    p.closed_loop_stable ? "true" : "false", p.pass ? "true" : "false");
   }
   out += r.plants.empty() ? "]" : "\n  ]";
   if (q) {
-    fmt::format_to(o, ",\n  \"qft\": {{\n    \"nominal\": {},\n    \"checks\": [", nlohmann::json(q->nominal).dump());
+    fmt::format_to(o, ",\n  \"qft\": {{\n    \"nominal\": {},\n    \"checks\": [", detail::json_string(q->nominal));
     for (std::size_t i = 0; i < q->checks.size(); ++i) {
       const auto& c = q->checks[i];
       fmt::format_to(o,
                      "{}\n      {{\"w_rad_s\": {}, \"spec\": \"{}\", \"worst_db\": {}, \"bound_db\": {}, "
                      "\"worst_plant\": {}, \"pass\": {}}}",
-                     i ? "," : "", jnum(c.w_rad_s), analysis::to_string(c.spec), jnum(c.value_db), jnum(c.bound_db),
-                     nlohmann::json(c.plant).dump(), c.pass ? "true" : "false");
+                     i ? "," : "", detail::json_number(c.w_rad_s), analysis::to_string(c.spec), detail::json_number(c.value_db), detail::json_number(c.bound_db),
+                     detail::json_string(c.plant), c.pass ? "true" : "false");
     }
     out += q->checks.empty() ? "]\n  }" : "\n    ]\n  }";
   }

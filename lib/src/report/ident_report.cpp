@@ -1,3 +1,4 @@
+#include "report/json.hpp"
 #include "loopsmith/report/ident_report.hpp"
 
 #include "loopsmith/units.hpp"
@@ -22,9 +23,9 @@ using io::xml_escape;
 namespace {
 
 
-std::string jnum(double v) { return std::isfinite(v) ? fmt::format("{:.12g}", v) : "null"; }
+std::string jnum(double v) { return detail::json_number(v, 12); }
 // Standard deviations: six digits are more than they know.
-std::string jsd(double v) { return std::isfinite(v) ? fmt::format("{:.6g}", v) : "null"; }
+std::string jsd(double v) { return detail::json_number(v, 6); }
 
 std::string array(const std::vector<double>& v, std::string (*f)(double)) {
   std::string s = "[";
@@ -32,7 +33,6 @@ std::string array(const std::vector<double>& v, std::string (*f)(double)) {
   return s + "]";
 }
 
-std::string quoted(const std::string& s) { return nlohmann::json(s).dump(); }
 
 }  // namespace
 
@@ -49,7 +49,7 @@ std::string fitted_plants_json(const std::vector<model::FittedPlant>& plants) {
     const auto& p = plants[i];
     const auto& f = p.fit;
     out += fmt::format("{}\n    {{\n      \"name\": {},\n      \"num\": {},\n      \"den\": {},\n      \"poles\": [",
-                       i ? "," : "", quoted(p.name), array(f.tf.num().descending(), jnum), array(f.tf.den().descending(), jnum));
+                       i ? "," : "", detail::json_string(p.name), array(f.tf.num().descending(), jnum), array(f.tf.den().descending(), jnum));
     const auto poles = model::sorted_poles(f);
     for (std::size_t k = 0; k < poles.size(); ++k)
       out += fmt::format("{}[{}, {}]", k ? ", " : "", jnum(poles[k].real()), jnum(poles[k].imag()));
@@ -59,7 +59,7 @@ std::string fitted_plants_json(const std::vector<model::FittedPlant>& plants) {
                        "\"iterations\": {}, \"converged\": {}, \"mag_error_db\": {}, \"phase_error_deg\": {}, "
                        "\"nrmse_fit_percent\": {}, \"bias_counts\": {}, \"y0_rad\": {}, \"deadzone_counts\": {}, "
                        "\"clipped_fraction\": {}}},\n",
-                       quoted(p.source), quoted(p.frf.method), quoted(f.domain), jnum(p.sample_rate_hz), f.points,
+                       detail::json_string(p.source), detail::json_string(p.frf.method), detail::json_string(f.domain), jnum(p.sample_rate_hz), f.points,
                        f.iterations, f.converged ? "true" : "false", jnum(f.mag_error_db), jnum(f.phase_error_deg),
                        jnum(f.nrmse_fit_percent), jnum(f.bias_counts), jnum(f.y0_rad), jnum(f.deadzone_counts),
                        jnum(p.clipped_fraction));

@@ -1,3 +1,4 @@
+#include "report/json.hpp"
 #include "loopsmith/report/limit_cycle_report.hpp"
 
 #include <algorithm>
@@ -21,15 +22,14 @@ using io::xml_escape;
 
 namespace {
 constexpr double kCount = 2.0 * std::numbers::pi / 4096.0;  // one resolver count [rad]
-std::string jnum(double v) { return std::isfinite(v) ? fmt::format("{}", v) : "null"; }
 
 std::string cycle_json(const analysis::ExactCycle& e, double) {
-  if (!e.found) return fmt::format("{{\"found\": false, \"note\": {}}}", nlohmann::json(e.note).dump());
+  if (!e.found) return fmt::format("{{\"found\": false, \"note\": {}}}", detail::json_string(e.note));
   return fmt::format(
       "{{\"found\": true, \"amplitude_rad\": {}, \"joint_amplitude_rad\": {}, \"w_rad_s\": {}, \"period_s\": {}, "
       "\"stable\": {}, \"max_floquet_multiplier\": {}, \"period_samples\": {}, \"note\": {}}}",
-      jnum(e.amplitude_rad), jnum(e.joint_amplitude_rad), jnum(e.w_rad_s), jnum(2 * std::numbers::pi / e.w_rad_s),
-      e.stable ? "true" : "false", jnum(e.max_multiplier), e.period_samples, nlohmann::json(e.note).dump());
+      detail::json_number(e.amplitude_rad), detail::json_number(e.joint_amplitude_rad), detail::json_number(e.w_rad_s), detail::json_number(2 * std::numbers::pi / e.w_rad_s),
+      e.stable ? "true" : "false", detail::json_number(e.max_multiplier), e.period_samples, detail::json_string(e.note));
 }
 }  // namespace
 
@@ -73,25 +73,25 @@ std::string limit_cycle_table(const std::vector<LimitCycleCase>& cases, bool exa
 }
 
 std::string limit_cycle_json(const std::vector<LimitCycleCase>& cases, double fs) {
-  std::string out = fmt::format("{{\n  \"sample_rate_hz\": {},\n  \"cases\": [", fs > 0 ? jnum(fs) : "null");
+  std::string out = fmt::format("{{\n  \"sample_rate_hz\": {},\n  \"cases\": [", fs > 0 ? detail::json_number(fs) : "null");
   for (std::size_t i = 0; i < cases.size(); ++i) {
     const auto& c = cases[i];
     out += fmt::format("{}\n    {{\"plant\": {}, \"ratio\": {}, \"nonlinearity\": {}, \"limit_cycles\": [", i ? "," : "",
-                       nlohmann::json(c.plant).dump(), c.ratio > 0 ? jnum(c.ratio) : "null", nlohmann::json(c.element).dump());
+                       detail::json_string(c.plant), c.ratio > 0 ? detail::json_number(c.ratio) : "null", detail::json_string(c.element));
     for (std::size_t k = 0; k < c.result.cycles.size(); ++k) {
       const auto& y = c.result.cycles[k];
       out += fmt::format(
           "{}\n      {{\"amplitude_rad\": {}, \"joint_amplitude_rad\": {}, \"joint_amplitude_counts\": {}, \"w_rad_s\": {}, "
           "\"frequency_hz\": {}, \"period_s\": {}, \"stable\": {}, \"residual\": {}, \"exact\": {}, \"simulated\": {}}}",
-          k ? "," : "", jnum(y.amplitude_rad), jnum(y.joint_amplitude_rad), jnum(y.joint_amplitude_rad / kCount),
-          jnum(y.w_rad_s), jnum(y.w_rad_s / (2 * std::numbers::pi)), jnum(2 * std::numbers::pi / y.w_rad_s),
-          y.stable ? "true" : "false", jnum(y.residual), y.exact ? cycle_json(*y.exact, fs) : "null",
+          k ? "," : "", detail::json_number(y.amplitude_rad), detail::json_number(y.joint_amplitude_rad), detail::json_number(y.joint_amplitude_rad / kCount),
+          detail::json_number(y.w_rad_s), detail::json_number(y.w_rad_s / (2 * std::numbers::pi)), detail::json_number(2 * std::numbers::pi / y.w_rad_s),
+          y.stable ? "true" : "false", detail::json_number(y.residual), y.exact ? cycle_json(*y.exact, fs) : "null",
           y.simulated ? cycle_json(*y.simulated, fs) : "null");
     }
     out += c.result.cycles.empty() ? "]" : "\n    ]";
     if (c.result.cycles.empty())
-      out += fmt::format(", \"closest_approach_db\": {}, \"closest_w_rad_s\": {}", jnum(c.result.closest_approach_db),
-                         jnum(c.result.closest_w_rad_s));
+      out += fmt::format(", \"closest_approach_db\": {}, \"closest_w_rad_s\": {}", detail::json_number(c.result.closest_approach_db),
+                         detail::json_number(c.result.closest_w_rad_s));
     out += "}";
   }
   out += cases.empty() ? "]\n}\n" : "\n  ]\n}\n";

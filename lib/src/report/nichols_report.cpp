@@ -1,3 +1,4 @@
+#include "report/json.hpp"
 #include "loopsmith/report/nichols_report.hpp"
 
 #include <algorithm>
@@ -57,7 +58,6 @@ std::string margins_table(const analysis::NicholsResult& r) {
 
 namespace {
 // JSON numbers: the shortest text that reads back as the same double; null if not finite.
-std::string jnum(double v) { return std::isfinite(v) ? fmt::format("{}", v) : "null"; }
 }  // namespace
 
 std::string margins_json(const analysis::NicholsResult& r) {
@@ -66,7 +66,7 @@ std::string margins_json(const analysis::NicholsResult& r) {
   std::string out;
   out.reserve(256 + 600 * r.loops.size());
   fmt::format_to(std::back_inserter(out), "{{\n  \"sample_rate_hz\": {},\n  \"compensator\": {},\n  \"plants\": [",
-                 r.sample_rate_hz > 0 ? jnum(r.sample_rate_hz) : "null", r.has_compensator ? "true" : "false");
+                 r.sample_rate_hz > 0 ? detail::json_number(r.sample_rate_hz) : "null", r.has_compensator ? "true" : "false");
   for (std::size_t i = 0; i < r.loops.size(); ++i) {
     const auto& l = r.loops[i];
     const auto& m = l.margins;
@@ -75,16 +75,16 @@ std::string margins_json(const analysis::NicholsResult& r) {
                    "\n      \"phase_margin_deg\": {},\n      \"w_gain_crossover_rad_s\": {},\n      \"delay_margin_s\": {},"
                    "\n      \"ms_db\": {},\n      \"w_ms_rad_s\": {},\n      \"closed_loop_stable\": {},"
                    "\n      \"crossings\": {{\n        \"gain\": [",
-                   i ? "," : "", nlohmann::json(l.name).dump(), jnum(m.gain_margin_db), jnum(m.w_phase_crossover_rad_s),
-                   jnum(m.phase_margin_deg), jnum(m.w_gain_crossover_rad_s), jnum(m.delay_margin_s), jnum(m.ms_db),
-                   jnum(m.w_ms_rad_s), m.closed_loop_stable ? "true" : "false");
+                   i ? "," : "", detail::json_string(l.name), detail::json_number(m.gain_margin_db), detail::json_number(m.w_phase_crossover_rad_s),
+                   detail::json_number(m.phase_margin_deg), detail::json_number(m.w_gain_crossover_rad_s), detail::json_number(m.delay_margin_s), detail::json_number(m.ms_db),
+                   detail::json_number(m.w_ms_rad_s), m.closed_loop_stable ? "true" : "false");
     for (std::size_t k = 0; k < m.gain_crossings.size(); ++k)
       fmt::format_to(std::back_inserter(out), "{}{{\"w_rad_s\": {}, \"phase_margin_deg\": {}}}", k ? ", " : "",
-                     jnum(m.gain_crossings[k].w_rad_s), jnum(m.gain_crossings[k].phase_margin_deg));
+                     detail::json_number(m.gain_crossings[k].w_rad_s), detail::json_number(m.gain_crossings[k].phase_margin_deg));
     out += "],\n        \"phase\": [";
     for (std::size_t k = 0; k < m.phase_crossings.size(); ++k)
       fmt::format_to(std::back_inserter(out), "{}{{\"w_rad_s\": {}, \"gain_margin_db\": {}}}", k ? ", " : "",
-                     jnum(m.phase_crossings[k].w_rad_s), jnum(m.phase_crossings[k].gain_margin_db));
+                     detail::json_number(m.phase_crossings[k].w_rad_s), detail::json_number(m.phase_crossings[k].gain_margin_db));
     out += "]\n      }\n    }";
   }
   out += r.loops.empty() ? "]\n}\n" : "\n  ]\n}\n";

@@ -1,3 +1,4 @@
+#include "report/json.hpp"
 #include "loopsmith/report/run_report.hpp"
 
 #include "loopsmith/units.hpp"
@@ -70,9 +71,10 @@ std::string run_stats_json(const RunSummary& s) {
                      "\"overruns\": {}, \"faults\": {}, \"reloads\": {}, \"log_dropped\": {}, "
                      "\"jitter_us\": {{\"p50\": {}, \"p99\": {}, \"max\": {}}}, "
                      "\"final_position_rad\": {}, \"stopped_by_signal\": {}, \"udp\": {}}}\n",
-                     st.periods, st.periods * s.run.sample_time_s, st.wall_time_s, s.lockstep ? "true" : "false",
-                     st.overruns, st.faults, st.reloads, s.run.log_dropped, st.jitter_p50_us, st.jitter_p99_us,
-                     st.jitter_max_us, s.final_position_rad ? fmt::format("{}", *s.final_position_rad) : std::string("null"),
+                     st.periods, detail::json_number(static_cast<double>(st.periods) * s.run.sample_time_s),
+                     detail::json_number(st.wall_time_s), s.lockstep ? "true" : "false", st.overruns, st.faults, st.reloads,
+                     s.run.log_dropped, detail::json_number(st.jitter_p50_us), detail::json_number(st.jitter_p99_us),
+                     detail::json_number(st.jitter_max_us), detail::json_number(s.final_position_rad ? *s.final_position_rad : NAN),
                      s.stopped_by_signal ? "true" : "false", udp);
 }
 
