@@ -9,6 +9,7 @@
 
 #include "loopsmith/error.hpp"
 #include "loopsmith/io/atomic_file.hpp"
+#include "loopsmith/runtime/error.hpp"
 
 #ifndef LOOPSMITH_VERSION
 #define LOOPSMITH_VERSION "unknown"
@@ -76,6 +77,9 @@ int run_tool(const std::string& name, const std::string& description, int argc, 
     }
     code = run();
   } catch (const Error& e) {  // InputError, UsageError: bad input or usage
+    warn(name, translate(e.what(), flags));
+    return kBadInput;
+  } catch (const runtime::SetupError& e) {  // the runtime's: a part that cannot be set up as asked
     warn(name, translate(e.what(), flags));
     return kBadInput;
   } catch (const std::bad_alloc&) {

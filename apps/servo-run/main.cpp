@@ -127,11 +127,7 @@ int main(int argc, char** argv) {
           ro.lockstep = true;  // a replay has no clock
           backend = std::make_unique<sim::ReplayIo>(std::move(replay.y));
         } else {
-          try {
-            udp = std::make_unique<runtime::UdpIo>(o.bind, o.peer, o.watchdog_periods);
-          } catch (const std::runtime_error& e) {
-            throw UsageError(e.what());
-          }
+          udp = std::make_unique<runtime::UdpIo>(o.bind, o.peer, o.watchdog_periods);
         }
         runtime::JointIo& jio = udp ? static_cast<runtime::JointIo&>(*udp) : *backend;
 
@@ -194,5 +190,8 @@ int main(int argc, char** argv) {
         if (o.json) app::emit("", report::run_stats_json(sum));
         return app::kOk;
       },
-      {{"ServoRunOptions::duration_s", "--duration"}, {"Replay::measurement_column", "--output-col"}});
+      {{"ServoRunOptions::duration_s", "--duration"},
+       {"Replay::measurement_column", "--output-col"},
+       {"UdpIo::bind", "--bind"},
+       {"UdpIo::peer", "--peer"}});
 }

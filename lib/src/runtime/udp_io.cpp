@@ -1,5 +1,7 @@
 #include "loopsmith/runtime/udp_io.hpp"
 
+#include "loopsmith/runtime/error.hpp"
+
 #include <arpa/inet.h>
 #include <fcntl.h>
 #include <sys/socket.h>
@@ -27,17 +29,17 @@ bool parse_endpoint(const std::string& s, sockaddr_in* out) noexcept {
 
 UdpIo::UdpIo(const std::string& bind_to, const std::string& peer, int watchdog_periods) : watchdog_(watchdog_periods) {
   sockaddr_in addr{};
-  if (!parse_endpoint(bind_to, &addr)) throw std::runtime_error("--bind " + bind_to + ": not an IPv4 ADDR:PORT");
+  if (!parse_endpoint(bind_to, &addr)) throw SetupError("`UdpIo::bind` " + bind_to + ": not an IPv4 ADDR:PORT");
   if (!peer.empty()) {
-    if (!parse_endpoint(peer, &peer_)) throw std::runtime_error("--peer " + peer + ": not an IPv4 ADDR:PORT");
+    if (!parse_endpoint(peer, &peer_)) throw SetupError("`UdpIo::peer` " + peer + ": not an IPv4 ADDR:PORT");
     have_peer_ = fixed_peer_ = true;
   }
   fd_ = ::socket(AF_INET, SOCK_DGRAM | SOCK_NONBLOCK, 0);
-  if (fd_ < 0) throw std::runtime_error(std::string("socket: ") + std::strerror(errno));
+  if (fd_ < 0) throw SetupError(std::string("socket: ") + std::strerror(errno));
   if (::bind(fd_, reinterpret_cast<const sockaddr*>(&addr), sizeof addr) != 0) {
     const int e = errno;
     ::close(fd_);
-    throw std::runtime_error("--bind " + bind_to + ": " + std::strerror(e));
+    throw SetupError("`UdpIo::bind` " + bind_to + ": " + std::strerror(e));
   }
 }
 

@@ -30,7 +30,7 @@ struct UdpCounters {
 class UdpIo final : public JointIo {
  public:
   /// bind "ADDR:PORT" (port 0: any free one); peer "" answers whoever sent the last valid
-  /// packet. Throws std::runtime_error when the socket cannot be made (before the loop).
+  /// packet. Throws SetupError when the socket cannot be made (before the loop).
   UdpIo(const std::string& bind, const std::string& peer, int watchdog_periods);
   ~UdpIo() override;
   UdpIo(const UdpIo&) = delete;
