@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <utility>
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
 #include <numbers>
@@ -100,36 +101,33 @@ std::string nichols_csv(const analysis::NicholsResult& r) {
   return out;
 }
 
-std::string nichols_svg(const analysis::NicholsResult& r, const std::string& title) {
-  constexpr double kGainLo = -50.0;
-  constexpr double kGainHi = 50.0;
-  // Phase window: what the curves span while their gain is in view, in 45 deg steps.
-  double ph_lo = -180.0;
-  double ph_hi = -180.0;
+namespace {
+
+constexpr double kGainLo = -50.0;
+constexpr double kGainHi = 50.0;
+
+// The phase window: what the curves span while their gain is in view, in 45 deg steps.
+std::pair<double, double> phase_window(const analysis::NicholsResult& r) {
+  double lo = -180.0, hi = -180.0;
   for (const auto& l : r.loops)
     for (const auto& p : l.curve)
       if (p.gain_db >= kGainLo && p.gain_db <= kGainHi && std::isfinite(p.phase_deg)) {
-        ph_lo = std::min(ph_lo, p.phase_deg);
-        ph_hi = std::max(ph_hi, p.phase_deg);
+        lo = std::min(lo, p.phase_deg);
+        hi = std::max(hi, p.phase_deg);
       }
-  ph_lo = std::max(std::floor(ph_lo / 45.0) * 45.0, -540.0);
-  ph_hi = std::min(std::ceil(ph_hi / 45.0) * 45.0, 180.0);
-  if (ph_hi - ph_lo < 180.0) {
-    ph_lo = std::min(ph_lo, -270.0);
-    ph_hi = std::max(ph_hi, -90.0);
+  lo = std::max(std::floor(lo / 45.0) * 45.0, -540.0);
+  hi = std::min(std::ceil(hi / 45.0) * 45.0, 180.0);
+  if (hi - lo < 180.0) {
+    lo = std::min(lo, -270.0);
+    hi = std::max(hi, -90.0);
   }
-  PlotAxis x{ph_lo, ph_hi, false, "open-loop phase (deg)", {}};
-  for (double v = ph_lo; v <= ph_hi + 1e-9; v += 45.0) x.ticks.push_back(v);
-  PlotAxis y{kGainLo, kGainHi, false, "open-loop gain (dB)", {}};
-  for (double v = kGainLo; v <= kGainHi + 1e-9; v += 10.0) y.ticks.push_back(v);
+  return {lo, hi};
+}
 
-  std::string full_title = title;
-  const std::size_t n_total = r.loops.size();
-  const std::size_t n_shown = std::min<std::size_t>(n_total, 200);
-  if (n_shown < n_total) full_title += fmt::format(" ({} of {} loops shown)", n_shown, n_total);
-  SvgPlot plot(x, y, full_title);
-
-  // Closed-loop M-contours |L/(1+L)| = M: for L = r e^{j phi}, r^2 (1 - M^2) - 2 M^2 r cos(phi) - M^2 = 0.
+// Closed-loop M-contours |L/(1+L)| = M: for L = r e^{j phi}, r^2 (1 - M^2) - 2 M^2 r cos(phi) - M^2 = 0;
+// labelled, a closed contour (M > 1) at its top on the -180 deg line nearest the middle, an open one
+// (M < 1) where it enters at the left edge.
+void m_contours(SvgPlot& plot, double ph_lo, double ph_hi) {
   const LineStyle contour{"#9aa7b8", 0.8, "3 3", 1.0};
   for (double mdb : {12.0, 6.0, 3.0, 1.0, 0.5, 0.25, -1.0, -3.0, -6.0, -12.0, -20.0}) {
     const double M = std::pow(10.0, mdb / 20.0);
@@ -158,8 +156,6 @@ std::string nichols_svg(const analysis::NicholsResult& r, const std::string& tit
       }
     }
     for (int k = 0; k < 2; ++k) plot.polyline(xs[k], ys[k], contour);
-    // Label: a closed contour (M > 1) at its top on the -180 deg line nearest the middle, an
-    // open one (M < 1) where it enters at the left edge.
     double lphi = -180.0 + 360.0 * std::round((0.5 * (ph_lo + ph_hi) + 180.0) / 360.0);
     if (M < 1.0) lphi = ph_lo + 2.0;
     const double c = std::cos(lphi * std::numbers::pi / 180.0);
@@ -175,7 +171,10 @@ std::string nichols_svg(const analysis::NicholsResult& r, const std::string& tit
       }
     }
   }
-  // Reference lines and the critical point(s).
+}
+
+// The 0 dB line, the -180 deg lines and the critical points, and the legend's notes on them.
+void reference_lines(SvgPlot& plot, double ph_lo, double ph_hi) {
   const LineStyle ref{"#444", 1.0, "6 4", 1.0};
   plot.side_note("dashed grey: closed-loop |L/(1+L)|", "#7c8a9c");
   plot.side_note("contours in dB; x: critical point", "#7c8a9c");
@@ -187,14 +186,57 @@ std::string nichols_svg(const analysis::NicholsResult& r, const std::string& tit
     plot.vline(c, ref);
     plot.marker(c, 0.0, "#d62728", "", "cross");
   }
+}
 
+// A loop's margins: GM as a vertical bar at the phase crossover, PM as a horizontal bar at 0 dB,
+// and both in the side panel.
+void margin_marks(SvgPlot& plot, const analysis::LoopResult& l, const std::string& col) {
+  const auto& m = l.margins;
+  if (std::isfinite(m.gain_margin_db) && std::isfinite(m.w_phase_crossover_rad_s) && m.w_phase_crossover_rad_s > 0) {
+    const auto pt = l.shape.at(m.w_phase_crossover_rad_s);
+    const double gx[] = {pt.phase_deg, pt.phase_deg};
+    const double gy[] = {0.0, -m.gain_margin_db};
+    plot.polyline(gx, gy, LineStyle{col, 2.4, "", 0.7});
+    plot.marker(pt.phase_deg, -m.gain_margin_db, col, "", "diamond");
+  }
+  if (std::isfinite(m.phase_margin_deg) && std::isfinite(m.w_gain_crossover_rad_s)) {
+    const auto pt = l.shape.at(m.w_gain_crossover_rad_s);
+    const double crit = pt.phase_deg - m.phase_margin_deg;
+    const double px[] = {crit, pt.phase_deg};
+    const double py[] = {0.0, 0.0};
+    plot.polyline(px, py, LineStyle{col, 2.4, "", 0.7});
+    plot.marker(pt.phase_deg, 0.0, col, "", "diamond");
+  }
+  plot.side_note(l.name.size() > 26 ? l.name.substr(0, 25) + "…" : l.name, col);
+  plot.side_note(fmt::format("  GM {} dB @ {} rad/s", fmt_or_inf(m.gain_margin_db, "{:.1f}"),
+                             fmt_or_inf(m.w_phase_crossover_rad_s, "{:.3g}")),
+                 col);
+  plot.side_note(fmt::format("  PM {}° @ {} rad/s", fmt_or_inf(m.phase_margin_deg, "{:.1f}"),
+                             fmt_or_inf(m.w_gain_crossover_rad_s, "{:.3g}")),
+                 col);
+  if (!m.closed_loop_stable) plot.side_note("  closed loop UNSTABLE", "#d62728");
+}
+
+}  // namespace
+
+std::string nichols_svg(const analysis::NicholsResult& r, const std::string& title) {
+  const auto [ph_lo, ph_hi] = phase_window(r);
+  PlotAxis x{ph_lo, ph_hi, false, "open-loop phase (deg)", {}};
+  for (double v = ph_lo; v <= ph_hi + 1e-9; v += 45.0) x.ticks.push_back(v);
+  PlotAxis y{kGainLo, kGainHi, false, "open-loop gain (dB)", {}};
+  for (double v = kGainLo; v <= kGainHi + 1e-9; v += 10.0) y.ticks.push_back(v);
+  std::string full_title = title;
+  const std::size_t n_total = r.loops.size();
+  const std::size_t n_shown = std::min<std::size_t>(n_total, 200);  // a chart of more is a blur
+  if (n_shown < n_total) full_title += fmt::format(" ({} of {} loops shown)", n_shown, n_total);
+  SvgPlot plot(x, y, full_title);
+  m_contours(plot, ph_lo, ph_hi);
+  reference_lines(plot, ph_lo, ph_hi);
   const std::size_t stride = n_total > n_shown ? n_total / n_shown : 1;
   std::size_t color = 0;
   for (std::size_t i = 0; i < n_total && color < n_shown; i += stride, ++color) {
     const auto& l = r.loops[i];
     std::vector<double> xs, ys;
-    xs.reserve(l.curve.size());
-    ys.reserve(l.curve.size());
     for (const auto& p : l.curve) {
       xs.push_back(p.phase_deg);
       ys.push_back(p.gain_db);
@@ -205,32 +247,7 @@ std::string nichols_svg(const analysis::NicholsResult& r, const std::string& tit
       plot.series(xs, ys, st, l.name);
     else
       plot.polyline(xs, ys, st);
-    if (n_shown > 12) continue;
-    // Margins: GM as a vertical bar at the phase crossover, PM as a horizontal bar at 0 dB.
-    const auto& m = l.margins;
-    if (std::isfinite(m.gain_margin_db) && std::isfinite(m.w_phase_crossover_rad_s) && m.w_phase_crossover_rad_s > 0) {
-      const auto pt = l.shape.at(m.w_phase_crossover_rad_s);
-      const double gx[] = {pt.phase_deg, pt.phase_deg};
-      const double gy[] = {0.0, -m.gain_margin_db};
-      plot.polyline(gx, gy, LineStyle{col, 2.4, "", 0.7});
-      plot.marker(pt.phase_deg, -m.gain_margin_db, col, "", "diamond");
-    }
-    if (std::isfinite(m.phase_margin_deg) && std::isfinite(m.w_gain_crossover_rad_s)) {
-      const auto pt = l.shape.at(m.w_gain_crossover_rad_s);
-      const double crit = pt.phase_deg - m.phase_margin_deg;
-      const double px[] = {crit, pt.phase_deg};
-      const double py[] = {0.0, 0.0};
-      plot.polyline(px, py, LineStyle{col, 2.4, "", 0.7});
-      plot.marker(pt.phase_deg, 0.0, col, "", "diamond");
-    }
-    plot.side_note(l.name.size() > 26 ? l.name.substr(0, 25) + "…" : l.name, col);
-    plot.side_note(fmt::format("  GM {} dB @ {} rad/s", fmt_or_inf(m.gain_margin_db, "{:.1f}"),
-                               fmt_or_inf(m.w_phase_crossover_rad_s, "{:.3g}")),
-                   col);
-    plot.side_note(fmt::format("  PM {}° @ {} rad/s", fmt_or_inf(m.phase_margin_deg, "{:.1f}"),
-                               fmt_or_inf(m.w_gain_crossover_rad_s, "{:.3g}")),
-                   col);
-    if (!m.closed_loop_stable) plot.side_note("  closed loop UNSTABLE", "#d62728");
+    if (n_shown <= 12) margin_marks(plot, l, col);
   }
   return plot.str();
 }
