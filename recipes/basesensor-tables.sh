@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Seed 001's Tables 1-3 beside ours: P + base sensor against PI on the simulated Titan II
+# [MFBS]'s Tables 1-3 beside ours: P + base sensor against PI on the simulated Titan II
 # (tune-basesensor with no arguments: the bundled defaults, all five tasks, tuned). Prints the
 # paper's RMS and maximum errors and improvement next to the simulation's, and the searched PI.
 # The paper gives no table for the sines (its payload result is a figure: "substantially").

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The main job on the bundled elbow-joint data (seed 000: Table 1 plants, Eq. 1 compensator):
+# The main job on the bundled elbow-joint data ([HDTS]: Table 1 plants, Eq. 1 compensator):
 # installs what is missing, builds, then runs the chain (recipes/run-main-job.sh): the plants
 # fitted from the sweep logs, then nichols, qft-drive, df-limitcycle, design-comp and servo-run
 # on them; one summary table at the end and a static HTML report with every table and chart.

@@ -12,7 +12,7 @@
 #   4. design-comp: Eq. 1 checked as it runs and a synthesized design beside it, and the gain
 #      file of the elbow joint written from Eq. 1;
 #   5. servo-run: that gain file run in simulation on each plant, a 5 deg step with friction;
-#   6. tune-basesensor: fine motion (seed 001): the bundled P + base-sensor gains evaluated on a
+#   6. tune-basesensor: fine motion ([MFBS]): the bundled P + base-sensor gains evaluated on a
 #      Titan II built from the fitted plant 1, against PI by the paper's 75 % rule and a searched
 #      PI on the paper's tasks: at least 30 % lower RMS error on every task, at rest.
 # Ends with one summary table (every check, passed or FAILED) and writes report.html, one static
@@ -143,9 +143,9 @@ table { border-collapse: collapse; font-size: 0.9em; } td, th { border: 1px soli
 .failed { color: #b00; font-weight: bold; } .passed { color: #070; }
 </style></head><body>
 <h1>The elbow joint of the Titan II, from sweep logs to a running gain file</h1>
-<p>Seed 000 (joint servo design): the four plants of the elbow fitted from its swept-sine logs, the Eq. 1
+<p>[HDTS] (joint servo design): the four plants of the elbow fitted from its swept-sine logs, the Eq. 1
 compensator checked on all of them, continuous and as it runs at 120 Hz, its friction limit cycles and
-drive bound, a synthesized design beside it, and the gain file run in simulation; then seed 001's
+drive bound, a synthesized design beside it, and the gain file run in simulation; then [MFBS]'s
 base-sensor fine-motion control evaluated on an arm built from the fitted plant. Made by
 <code>recipes/main-job.sh</code>.</p>
 <h2>Summary</h2>
@@ -179,7 +179,7 @@ HTML
   echo "<h2>6. The gain file run on each plant (servo-run, simulation)</h2>"
   pre servo.txt
   for f in "$out"/run_plant*.svg; do [[ -f "$f" ]] && fig "$(basename "$f")" "Step response: $(basename "$f" .svg)"; done
-  echo "<h2>7. Fine motion: P + base sensor against PI (tune-basesensor, seed 001)</h2>"
+  echo "<h2>7. Fine motion: P + base sensor against PI (tune-basesensor, [MFBS])</h2>"
   echo "<p>The bundled base-sensor gains on a simulated Titan II whose joints are built from the fitted plant 1;"
   echo "the paper's Tables 1-3 give 77 %, 54 % and 74 % (recipes/basesensor-tables.sh prints them side by side).</p>"
   pre basesensor.txt

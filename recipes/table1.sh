@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Table 1 of seed 000 from the bundled sweep logs: fit K / (a s^3 + b s^2 + s) to each
+# Table 1 of [HDTS] from the bundled sweep logs: fit K / (a s^3 + b s^2 + s) to each
 # posture's stepped-sine log (data/titan2/logs, made by sweep sim from the paper's plants) and
 # print the fitted coefficients beside the paper's, with the differences in K, wn and zeta.
 # Also fits the chirp and the closed-loop logs. Usage: recipes/table1.sh [BIN_DIR]

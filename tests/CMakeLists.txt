@@ -38,12 +38,12 @@ add_test(NAME "install: find_package(loopsmith) in a consumer project"
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/install/run_install_test.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
 set_tests_properties("install: find_package(loopsmith) in a consumer project" PROPERTIES TIMEOUT 300)
 
-# Issue 8's report: the main job into a scratch folder, its HTML page rendered in headless Chromium.
+# The report: the main job into a scratch folder, its HTML page rendered in headless Chromium.
 add_test(NAME "report: the main job's HTML report renders in headless Chromium"
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/report/run_report_test.sh ${PROJECT_BINARY_DIR}/bin ${PROJECT_SOURCE_DIR})
 set_tests_properties("report: the main job's HTML report renders in headless Chromium" PROPERTIES TIMEOUT 600)
 
-# Issue 8's malformed-input corpus through every tool that reads files.
+# The malformed-input corpus through every tool that reads files.
 add_test(NAME "malformed inputs: exit 2 naming the file, nothing left behind"
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/malformed/run_malformed.sh ${PROJECT_BINARY_DIR}/bin ${PROJECT_SOURCE_DIR}/data
                  ${CMAKE_CURRENT_SOURCE_DIR}/apps/servo-run/inputs/eq1_gains.toml)

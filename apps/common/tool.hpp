@@ -1,7 +1,7 @@
 // The one wrapper every loopsmith tool runs in: CLI11 parse errors and bad input become exit
 // 2 with `tool: message` on stderr; --help and --version print to stdout and exit 0; stdout is
 // checked before exiting 0 (a full disk must not pass for success). Exit codes are the
-// project's (DESIGN.md), not CLI11's.
+// project's (loopsmith(7)), not CLI11's.
 #pragma once
 
 #include <CLI/CLI.hpp>

@@ -1,4 +1,4 @@
-// df-limitcycle: friction limit cycles by describing functions (seed 000, Fig. 8), their
+// df-limitcycle: friction limit cycles by describing functions ([HDTS] Fig. 8), their
 // stability, and the true cycle they approximate (man/df-limitcycle.1).
 #include <cmath>
 #include <fmt/format.h>

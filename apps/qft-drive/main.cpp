@@ -1,4 +1,4 @@
-// qft-drive: the drive constraint (seed 000, Eq. 2) on every plant, exact, and QFT bounds on the
+// qft-drive: the drive constraint ([HDTS] Eq. 2) on every plant, exact, and QFT bounds on the
 // Nichols chart (man/qft-drive.1).
 #include <cmath>
 #include <fmt/format.h>

@@ -1,4 +1,4 @@
-// tune-basesensor: P + base-sensor control (seed 001, Eqs. 8-9) tuned on the simulated Titan II's
+// tune-basesensor: P + base-sensor control ([MFBS] Eqs. 8-9) tuned on the simulated Titan II's
 // fine-motion tasks against PI by the paper's 75 % rule and a searched PI (man/tune-basesensor.1).
 #include <cmath>
 #include <fmt/format.h>
@@ -34,7 +34,7 @@ int main(int argc, char** argv) {
   Options o;
   const std::string tool = "tune-basesensor";
   return app::run_tool(
-      tool, "Tune P + base-sensor control (seed 001) on the simulated Titan II against PI", argc, argv,
+      tool, "Tune P + base-sensor control ([MFBS]) on the simulated Titan II against PI", argc, argv,
       [&](CLI::App& a) {
         a.add_option("--plant", o.plant_file, "build the joints from this plant set (fit-plant's output), first plant");
         a.add_option("--plant-name", o.plant_name, "the plant of --plant to use, by name");

@@ -1,4 +1,4 @@
-// The paper's data the benchmarks run on: Eq. 1 and the Table 1 plants (seed 000).
+// The paper's data the benchmarks run on: Eq. 1 and the Table 1 plants ([HDTS]).
 #pragma once
 
 #include <vector>

@@ -1,4 +1,4 @@
-// Issue 5's figures: qft-drive's analysis of 100,000 plants (target under 2 s, the whole tool
+// qft-drive's analysis of 100,000 plants (target under 2 s, the whole tool
 // with parsing is timed by hand), and design-comp's synthesis on the four Table 1 plants at
 // 120 Hz (target under 10 s).
 #include <benchmark/benchmark.h>

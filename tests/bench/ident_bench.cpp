@@ -1,4 +1,4 @@
-// Issue 3's figures: a one-hour 1 kHz log (3.6 million rows) parsed, analyzed and fitted in
+// a one-hour 1 kHz log (3.6 million rows) parsed, analyzed and fitted in
 // under 3 s on one core, CSV parsing above 300 MB/s, and a two-minute 120 Hz sweep fitted in the
 // time domain in under 0.1 s.
 #include <benchmark/benchmark.h>

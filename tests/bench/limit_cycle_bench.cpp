@@ -1,4 +1,4 @@
-// Issue 4's figures: the Fig. 8 family (8 ratios x 4 plants) without --exact (target 50 ms)
+// the Fig. 8 family (8 ratios x 4 plants) without --exact (target 50 ms)
 // and with the exact and simulated cycles (target 5 s).
 #include <benchmark/benchmark.h>
 

@@ -1,6 +1,6 @@
 // Full margins (all crossings, GM, PM, delay margin, Ms, stability) of random loops: Eq. 1
 // times third-order type-1 plants with coefficients within +-50 % of Table 1's first plant
-// (issue 2's benchmark; target under 4 us a loop on one core). Also the eigenvalue route for
+// (target under 4 us a loop on one core). Also the eigenvalue route for
 // comparison, and the nichols analysis of a 100,000-plant set from TOML text.
 #include <benchmark/benchmark.h>
 

@@ -1,4 +1,4 @@
-// Issue 6's figures: ServoComp::step (target under 50 ns) and the simulated loop in lockstep
+// ServoComp::step (target under 50 ns) and the simulated loop in lockstep
 // (target above a million periods per second).
 #include <benchmark/benchmark.h>
 

@@ -1,4 +1,4 @@
-// Issue 7's figures: one 20 s fine-motion task on the simulated Titan II (three hydraulic joints,
+// one 20 s fine-motion task on the simulated Titan II (three hydraulic joints,
 // Newton-Euler arm, stick-slip friction, base sensor, 7 ms control period) in under 20 ms, and a
 // whole tuning run (the 75 % rule, the searched PI, the base-sensor gains on all five tasks) in
 // under 60 s.

@@ -1,4 +1,4 @@
-// Issue 7's acceptance on the bundled Titan II simulation (15 % stiction, 10 % Coulomb of
+// The acceptance on the bundled Titan II simulation (15 % stiction, 10 % Coulomb of
 // capacity): P + base sensor tuned by tune_base_sensor against the PI of the paper's 75 % rule
 // and against the searched PI. One tuning run (about 17 s) serves the sections of the case; the cases are
 // named "acceptance" so that the sanitizer pass, where it would take minutes, leaves them out

@@ -1,4 +1,4 @@
-# Fuzz targets of every reader (issue 8). In the normal build each is linked with
+# Fuzz targets of every reader. In the normal build each is linked with
 # replay_main.cpp and run by ctest over its corpus (seeds and every input a fuzzer found);
 # scripts/fuzz.sh builds them with clang's libFuzzer and ASan/UBSan and fuzzes each for a while.
 set(LOOPSMITH_FUZZ_TARGETS log_csv plant_set compensator gain_file udp_packet basesensor_gains)

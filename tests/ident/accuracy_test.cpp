@@ -1,4 +1,4 @@
-// Issue 3's accuracy: logs made by the rig simulation from each Table 1 plant at 120 Hz,
+// Identification accuracy: logs made by the rig simulation from each Table 1 plant at 120 Hz,
 // stepped and chirp, open and closed loop, with DAC and resolver quantization, noise and valve
 // bias, fitted back: K within 0.5 %, natural frequency within 1 %, damping within 5 %.
 // The truth is the plant the log was made from (Table 1, data/titan2/elbow_plants.toml).

@@ -1,4 +1,4 @@
-// Issue 8: numerically hostile but valid loops get the right answer or a clear verdict.
+// numerically hostile but valid loops get the right answer or a clear verdict.
 // References: closed forms worked by hand, bisection on L(jw) itself, and invariances (a loop
 // scaled in frequency has the same margins at scaled frequencies).
 #include <catch2/catch.hpp>

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Issue 8's corpus of malformed inputs, through every tool that reads them: each must exit 2
+# The corpus of malformed inputs, through every tool that reads them: each must exit 2
 # with `tool: FILE...` on stderr (naming the file, and its line where one applies), not crash,
 # not hang, and leave no output file behind.
 set -uo pipefail

@@ -91,7 +91,7 @@ TEST_CASE("discretize: ZOH equals the step-invariant transform of the lead-lag p
   }
 }
 
-TEST_CASE("discretize: accuracy against the continuous design (issue 5's figure)") {
+TEST_CASE("discretize: accuracy against the continuous design") {
   const auto c = eq1();
   const double nyq = std::numbers::pi / kT;
   // Plain Tustin warps the 1/w roll-off above 15 rad/s by ln(tan(x)/x), x = wT/2: within
@@ -137,7 +137,7 @@ TEST_CASE("split_integral: a num/den compensator with a pole at 0 gives its resi
   }
 }
 
-TEST_CASE("discretize: the fit meets 0.1 dB and 1 deg to a fifth of Nyquist (issue 5)") {
+TEST_CASE("discretize: the fit meets 0.1 dB and 1 deg to a fifth of Nyquist") {
   // Checked by hand: the emitted biquads evaluated as their difference equations' responses,
   // sum b_k z^-k / sum a_k z^-k, and the integral path ki T (z + 1) / (2 (z - 1)), against
   // Eq. 1 evaluated from its corners, on a grid of its own.

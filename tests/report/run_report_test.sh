@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Issue 8: the main job's report renders in headless Chromium (Debian's chromium): every chart
+# the main job's report renders in headless Chromium (Debian's chromium): every chart
 # loads, and nothing is wider than a 1366-pixel laptop screen. A wrapper page (test-only; the
 # report itself has no scripts) loads the report in a frame and records what it finds.
 #   run_report_test.sh BIN_DIR SOURCE_DIR [KEEP_DIR]

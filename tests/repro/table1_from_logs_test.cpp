@@ -1,4 +1,4 @@
-// Table 1 of seed 000 back from the bundled sweep logs (data/titan2/logs, made by
+// Table 1 of [HDTS] back from the bundled sweep logs (data/titan2/logs, made by
 // make-logs.sh with `sweep sim` from the Table 1 plants): what recipes/table1.sh prints,
 // checked against the paper's coefficients. The fitted plant set also reads back as a plant set.
 #include <catch2/catch.hpp>

@@ -1,4 +1,4 @@
-// Seed 000, Table 1: the pole locations printed beside the four elbow plants. The listed
+// [HDTS], Table 1: the pole locations printed beside the four elbow plants. The listed
 // coefficients are rounded to four significant digits, so poles computed from them can agree
 // with the printed ones only to about 0.005: each printed number (real part, imaginary part)
 // is checked to that. (Plant 4 is off by 0.0036 in both parts, 0.0051 as a complex distance.)

@@ -133,7 +133,7 @@ TEST_CASE("the Titan II closed form agrees with the general estimate", "[runtime
     est.estimate(q, w, tau);
     const auto closed = titan_ii_torques(q[0], q[1], links[1].a, w);
     for (int i = 0; i < 3; ++i) CHECK(closed[static_cast<std::size_t>(i)] == Approx(tau[static_cast<std::size_t>(i)]).margin(1e-9));
-    // Joint 3's torque does not depend on q3: the estimate needs only a2, as the seed says.
+    // Joint 3's torque does not depend on q3: the estimate needs only a2, as [MFBS] says.
     std::array<double, 3> q_other = q;
     q_other[2] += 1.0;
     std::array<double, 3> tau_other{};

@@ -1,4 +1,4 @@
-// Issue 6: Eq. 1's gain file on each Table 1 plant, friction off, tracks a 5 deg step with the
+// Eq. 1's gain file on each Table 1 plant, friction off, tracks a 5 deg step with the
 // overshoot and settling time that the sampled linear closed loop predicts, within the
 // resolver's quantization. The prediction is independent of the runtime: the closed loop
 // T(z) = L/(1 + L) as z-polynomials, stepped by its difference equation.

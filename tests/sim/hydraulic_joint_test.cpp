@@ -1,4 +1,4 @@
-// The hydraulic joint (seed 000, Fig. 6) built from a Table 1 plant: its linearization in
+// The hydraulic joint ([HDTS] Fig. 6) built from a Table 1 plant: its linearization in
 // motion is the plant; simulated around a sliding operating point, its measured frequency
 // response is the local linearization worked by hand; stalled, it settles at the pressure the
 // square-root valve law and the leakage give in closed form.

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
-# Makes the bundled sweep logs of the elbow joint with `sweep` (issue 3): the swept-sine tests
-# of seed 000, section 3, rehearsed on the Table 1 plants as the 120 Hz slave rig would record
+# Makes the bundled sweep logs of the elbow joint with `sweep`: the swept-sine tests
+# of [HDTS], section 3, rehearsed on the Table 1 plants as the 120 Hz slave rig would record
 # them: 12-bit DAC counts (quantized, clipped), a 12-count valve null bias, resolver quantization
 # (4096 counts a turn) and 0.3 mrad of position noise, each log with its own seed. Every log
 # carries the command that made it in its `# made by:` line. Run from anywhere:

@@ -33,7 +33,7 @@ double gain(const toml::table& t, std::string_view key, bool zero_ok, const std:
 
 std::string format_basesensor_gains(const BaseSensorGainFile& g) {
   std::string o =
-      "# loopsmith base-sensor gains: P + base-sensor control (seed 001, Eqs. 8-9), written by tune-basesensor\n"
+      "# loopsmith base-sensor gains: P + base-sensor control ([MFBS] Eqs. 8-9), written by tune-basesensor\n"
       "# K_p [Nm/rad], K_ff [counts/Nm], K_int [counts/(Nm s)]\n"
       "format = \"loopsmith-basesensor-gains\"\nversion = 1\n";
   o += fmt::format("sample_time_s = {}\nintegral_limit_counts = {}\noutput_limit_counts = {}\n", g.sample_time_s,

@@ -7,7 +7,7 @@
 namespace loopsmith::report {
 
 std::string format_basesensor_table(const design::BaseSensorTuningResult& r) {
-  std::string o = "# P + base sensor against PI, simulated Titan II (seed 001, Tables 1-3)\n";
+  std::string o = "# P + base sensor against PI, simulated Titan II ([MFBS] Tables 1-3)\n";
   o += fmt::format("# PI, 75 % rule:  k_p {:.6g} counts/rad, k_i {:.6g} counts/(rad s) (oscillation at {:.6g}, {:.6g}){}\n",
                    r.pi_rule.gains.k_p, r.pi_rule.gains.k_i, r.pi_rule.critical.k_p, r.pi_rule.critical.k_i,
                    r.pi_rule.found ? "" : " NOT FOUND");

@@ -1,4 +1,4 @@
-// The true cycle that a describing-function prediction approximates (issue 4): the closed loop
+// The true cycle that a describing-function prediction approximates: the closed loop
 // as it runs, the compensator discrete (Tustin sections and the trapezoidal integral path), the
 // plant integrated exactly between samples (ZOH), the element between the plant's output x
 // (actuator side) and the fed-back joint position y; no reference.

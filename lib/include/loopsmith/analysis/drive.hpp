@@ -1,4 +1,4 @@
-// The drive constraint of seed 000, Eq. 2 (section 4, step 5; Fig. 10): the command a joint's
+// The drive constraint of [HDTS], Eq. 2 (section 4, step 5; Fig. 10): the command a joint's
 // reference can ask of the valve must stay inside the DAC,
 //   |Gc / (1 + Gc P)|(jw) * theta_max <= 1000 counts   for every w and every plant P,
 // with theta_max = 5 deg the largest reference step (1000 counts is half the 12-bit range, for

@@ -1,4 +1,4 @@
-// Limit cycles predicted by the describing function (seed 000, section 4, step 1; Fig. 8):
+// Limit cycles predicted by the describing function ([HDTS] section 4, step 1; Fig. 8):
 // the solutions (A, w) of
 //   1 + N(A) L(jw) = 0
 // for a loop L (compensator times plant, continuous, or sampled in the w-plane) and an element N.

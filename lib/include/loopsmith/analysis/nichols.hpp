@@ -1,4 +1,4 @@
-// The robustness check of a compensator on a whole plant set (seed 000, section 4, Fig. 9):
+// The robustness check of a compensator on a whole plant set ([HDTS] section 4, Fig. 9):
 // for every plant P the loop L = Gc P (or P alone), its exact margins (lti/margins.hpp),
 // continuous or as it runs at a sample rate, and on request its Nichols curve (gain in dB
 // against phase in degrees, the phase continuous in w).

@@ -1,4 +1,4 @@
-// Tuning P + base-sensor control (seed 001, Eqs. 8-9) against PI on the simulated Titan II's
+// Tuning P + base-sensor control ([MFBS] Eqs. 8-9) against PI on the simulated Titan II's
 // fine-motion tasks (sim/fine_motion.hpp), as the paper compared them (Tables 1-3).
 //
 // PI by the paper's rule: "gains tuned to be at 75 % of the level causing structural

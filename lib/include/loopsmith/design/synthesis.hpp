@@ -1,6 +1,6 @@
-// Compensator synthesis for a whole plant set (issue 5), in the paper's structure
+// Compensator synthesis for a whole plant set, in the paper's structure
 //   Gc(s) = gain prod_i (s/z_i + 1) / prod_j (s/p_j + 1) + ki / s
-// (seed 000, Eq. 1: one lead zero, two lag poles, a small integral gain), against the paper's
+// ([HDTS] Eq. 1: one lead zero, two lag poles, a small integral gain), against the paper's
 // specs on every plant: DC gain >= the stiffness requirement (10,000 counts/rad), gain margin
 // >= 20 dB, phase margin >= a minimum, the drive bound of Eq. 2, closed-loop stability. The
 // loop is judged as it runs when a sample rate is given (Tustin compensator, ZOH plant).

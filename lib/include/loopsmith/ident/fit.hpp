@@ -1,4 +1,4 @@
-// Plant model fitting (`fit-plant`): the "group of linear models" of seed 000, section 3.
+// Plant model fitting (`fit-plant`): the "group of linear models" of [HDTS], section 3.
 //
 // Structure: P(s) = N(s) / (s^I D(s)), N(s) = b_0 s^m + ... + b_m, D(s) = a_n s^n + ... +
 // a_1 s + 1; the paper's K / (a s^3 + b s^2 + s) is m = 0, n = 2, I = 1 (theta = [K, a, b]).

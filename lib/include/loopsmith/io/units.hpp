@@ -1,4 +1,4 @@
-// Quantities with units on the command line (DESIGN.md, "Units"): an angle is written with its
+// Quantities with units on the command line (loopsmith(7), "Units"): an angle is written with its
 // unit, `5deg`, `0.087rad` or `87mrad`; a bare number is refused, since 5 could be degrees or
 // radians and the difference is a factor of 57. Inside, angles are rad.
 #pragma once

@@ -1,6 +1,6 @@
 // Real polynomials p(s) = a_n s^n + ... + a_1 s + a_0.
 //
-// Files and constructors speak in descending powers (the MATLAB / DESIGN.md convention:
+// Files and constructors speak in descending powers (the MATLAB convention, loopsmith-files(5):
 // `den = [0.0007501, 0.01935, 1.0, 0.0]`); inside, coefficients are stored ascending, so that
 // coefficient k is the one of s^k. Roots come from the eigenvalues of the companion matrix,
 // each then polished by Newton's method on the polynomial itself.

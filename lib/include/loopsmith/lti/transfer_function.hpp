@@ -1,6 +1,6 @@
 // Continuous-time transfer functions G(s) = num(s) / den(s).
 //
-// Also the paper's compensator form (seed 000, Eq. 1, in the reading of DESIGN.md):
+// Also the paper's compensator form ([HDTS] Eq. 1, as we read it (the transcription garbles it)):
 //   Gc(s) = gain * prod_i (s/z_i + 1) / prod_j (s/p_j + 1) + ki / s,
 // whose Eq. 1 instance is gain 10000, zeros {0.2}, poles {0.06, 15}, ki 100 (rad/s).
 #pragma once

@@ -9,7 +9,7 @@
 // integrates each smooth piece by Gauss-Legendre quadrature, so it is accurate to about 1e-12
 // for any element, a user's included. Elements with a closed form also give it.
 //
-// Stick-slip friction with compliance (issue 4; Merritt's joint friction through drive-train
+// Stick-slip friction with compliance (Merritt's joint friction through drive-train
 // compliance): the load is tied to the actuator by a spring k; friction holds it while the
 // spring force is within the breakaway force F_s and lets it slide at the Coulomb force F_c.
 // Load mass neglected. With x the actuator-side position, y the joint position, d = F_c / k the

@@ -1,5 +1,5 @@
 // tune-basesensor's report: per task, the RMS and maximum errors of PI (the 75 % rule), of the
-// searched PI and of P + base sensor, and the improvement 1 - bs_rms / pi_rms, as seed 001's
+// searched PI and of P + base sensor, and the improvement 1 - bs_rms / pi_rms, as [MFBS]'s
 // Tables 1-3 give them; as a table or as JSON (man/tune-basesensor.1).
 #pragma once
 

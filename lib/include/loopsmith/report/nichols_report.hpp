@@ -1,4 +1,4 @@
-// What `nichols` prints and writes: the margins table, the JSON document (DESIGN.md's keys,
+// What `nichols` prints and writes: the margins table, the JSON document (loopsmith-files(5)'s keys,
 // an infinite margin as null), the Nichols curves as CSV, and the Nichols chart as SVG.
 #pragma once
 

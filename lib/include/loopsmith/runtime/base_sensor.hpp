@@ -1,4 +1,4 @@
-// Joint torques from a six-axis force/torque sensor under the arm's base (seed 001, Eqs. 6-7,
+// Joint torques from a six-axis force/torque sensor under the arm's base ([MFBS] Eqs. 6-7,
 // 10): with the dynamic wrenches of slow, fine motion neglected, the wrench link i passes to
 // link i+1 is minus the base wrench, so the torque of joint i+1 is its projection
 //     tau_{i+1} = -z_i . M_base^{O_i},   M_base^{O_i} = M_base + (O_s - O_i) x F_base      (Eq. 6)
@@ -10,13 +10,13 @@
 // subtracted (W_base - W_gravity): what is left are the torques the joints pass on for the
 // payload, the contact and the motion, which the base-sensor controller regulates.
 //
-// Titan II closed form (joints 1-3). Eq. 10 of the seed is garbled in transcription; derived
+// Titan II closed form (joints 1-3). Eq. 10 of [MFBS] is garbled in transcription; derived
 // here from Eq. 6 with the frames of titan_ii_links(): z0 vertical, alpha_1 = 90 deg,
 // z1 = z2 = (s1, -c1, 0), O1 = O0 = O_s, O2 = O1 + a2 (c1 c2, s1 c2, s2):
 //     tau_1 = -M_z
 //     tau_2 = -s1 M_x + c1 M_y
 //     tau_3 = -s1 M_x + c1 M_y + a2 (-c1 s2 F_x - s1 s2 F_y + c2 F_z)
-// (z1 x x2 = y2 = (-c1 s2, -s1 s2, c2)): only a2 is needed, as the seed says. A test checks it
+// (z1 x x2 = y2 = (-c1 s2, -s1 s2, c2)): only a2 is needed, as [MFBS] says. A test checks it
 // against the general form.
 // Real-time: fixed sizes, no allocation, noexcept.
 #pragma once
@@ -101,7 +101,7 @@ class BaseSensorEstimator {
   Eigen::Vector3d sensor_;
 };
 
-/// The Titan II's first three joints (seed 000, section 2.2: links of 33.5 and 19 in): base
+/// The Titan II's first three joints ([HDTS] section 2.2: links of 33.5 and 19 in): base
 /// yaw about the vertical, shoulder and elbow pitch about parallel horizontal axes.
 inline std::array<DhLink, 3> titan_ii_links() {
   constexpr double kIn = 0.0254;

@@ -1,11 +1,11 @@
-// P + base-sensor control (seed 001, Eqs. 8-9): an outer proportional position loop sets the
+// P + base-sensor control ([MFBS] Eqs. 8-9): an outer proportional position loop sets the
 // joint torque wanted, an inner integral torque loop drives the valve until the torque the
 // base sensor reads through the joint (Eq. 6) is that torque:
 //     tau_des = K_p (q_d - q)                                                     (Eq. 9)
 //     V       = K_ff tau_des + K_int * integral of (tau_des - tau_est) dt           (Eq. 8)
 //     tau_est = A(q) (W_base - W_gravity)
 // with W_gravity the base wrench latched at the start of the motion (fine motion: gravity is
-// taken as constant, seed 001 section 2). Friction never reaches the base sensor, so the torque
+// taken as constant, [MFBS] section 2). Friction never reaches the base sensor, so the torque
 // loop does not see it and drives through it.
 // Real-time: fixed sizes, no allocation, noexcept; the integral is clamped at +-integral_limit.
 // A reference, position or wrench that is not finite (or a command that would not be) puts the

@@ -1,4 +1,4 @@
-// servo_comp(): the joint servo at the heart of every loop of the slave arms (seed 000,
+// servo_comp(): the joint servo at the heart of every loop of the slave arms ([HDTS],
 // section 2, Fig. 5), run at 120 Hz: the discrete compensator of a gain file,
 //   u = cascade of second-order sections (e) + I,   e = reference - measurement,
 // with the paper's anti-windup on the integral path I (section 4, step 3): I is clamped to
@@ -79,7 +79,7 @@ class ServoComp {
   ServoFault fault_ = ServoFault::kNone;
 };
 
-/// The 4 Hz force filter of seed 000 (force_filter(), section 2.2, item 10): a critically
+/// The 4 Hz force filter of [HDTS] (force_filter(), section 2.2, item 10): a critically
 /// damped second-order lag, H(s) = wn^2 / (s + wn)^2, with wn set so that the -3 dB point is
 /// at the bandwidth (wn = w_3dB / sqrt(sqrt(2) - 1)), discretized by Tustin prewarped there.
 class SecondOrderLag {
@@ -93,7 +93,7 @@ class SecondOrderLag {
   Biquad biquad_;
 };
 
-/// jr3_calibration() of seed 000 (item 12): the least-squares bias and scale of a sensor
+/// jr3_calibration() of [HDTS] (item 12): the least-squares bias and scale of a sensor
 /// channel from readings at known loads, measured = scale * true + bias. Start-up code, not
 /// loop code (it may take its time, never allocates either).
 struct Calibration {

@@ -2,7 +2,7 @@
 // to allocate. core/io reads a gain file (loopsmith-files(5)) and hands this over; the
 // runtime never parses a file.
 //
-// The compensator has the paper's structure (seed 000, Eq. 1 and step 3): a lead-lag part as
+// The compensator has the paper's structure ([HDTS] Eq. 1 and step 3): a lead-lag part as
 // a cascade of second-order sections, plus a parallel integral path ki/s with the paper's
 // anti-windup: the integral is clamped, and reduced at once when the error changes sign.
 #pragma once

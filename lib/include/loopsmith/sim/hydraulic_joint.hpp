@@ -1,4 +1,4 @@
-// A hydraulic joint after seed 000, Fig. 6: a servovalve feeding a rotary-equivalent actuator
+// A hydraulic joint after [HDTS], Fig. 6: a servovalve feeding a rotary-equivalent actuator
 // that moves the joint's inertia against gravity, payload and friction that sticks and slips.
 //
 //   valve       Q_L = K_v u sqrt(P_s - sign(u) P_L)            (the square-root pressure drop)

@@ -1,5 +1,5 @@
-// The Schilling Titan II's first three joints as a simulated hydraulic arm (seed 001's test bed):
-// base yaw, shoulder and elbow pitch (parallel axes), links of 33.5 and 19 in (seed 000,
+// The Schilling Titan II's first three joints as a simulated hydraulic arm ([MFBS]'s test bed):
+// base yaw, shoulder and elbow pitch (parallel axes), links of 33.5 and 19 in ([HDTS],
 // section 2.2) and a wrist and tool reaching 1.9 m, 77 kg in all; the six-axis base sensor
 // under joint 1; a hydraulic actuator at each joint (sim/hydraulic_joint.hpp) with friction that
 // sticks and slips; resolver quantization; a 7 ms control period.
@@ -13,7 +13,7 @@
 // Each joint's actuator is built from a plant (Table 1's plant 1 by default, the elbow's) with
 // sim::from_plant, at its torque capacity, the joint's own inertia at the reference posture
 // taken from the arm (so the oil's effective bulk modulus follows), 15 % stiction and 10 %
-// Coulomb friction of capacity (issue 7's defaults; joint 3 carries 1200 Nm).
+// Coulomb friction of capacity (the defaults; joint 3 carries 1200 Nm).
 #pragma once
 
 #include <array>
