@@ -3,6 +3,9 @@ include(Catch)
 
 add_library(loopsmith_catch_main OBJECT catch_main.cpp)
 target_link_libraries(loopsmith_catch_main PUBLIC Catch2::Catch2)
+# Catch2's own runner is not what the tests test: built plain and unoptimized, it costs a tenth
+# of the sanitizer build instead of a minute and a half of it.
+target_compile_options(loopsmith_catch_main PRIVATE -O0 $<$<CXX_COMPILER_ID:GNU,Clang>:-fno-sanitize=all>)
 
 # One executable per area, mirroring lib/ (tests/<area>/<concept>_test.cpp).
 function(loopsmith_test_area area)

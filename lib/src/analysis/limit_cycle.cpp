@@ -15,7 +15,6 @@ namespace loopsmith::analysis {
 
 namespace {
 using C = std::complex<double>;
-constexpr double kPi = std::numbers::pi;
 }  // namespace
 
 C LoopFunction::at(double w) const {
@@ -33,7 +32,7 @@ C LoopFunction::d_dw(double w) const {
 }
 
 double LoopFunction::w_end() const {
-  return sample_time_s > 0.0 ? kPi / sample_time_s : std::numeric_limits<double>::infinity();
+  return sample_time_s > 0.0 ? std::numbers::pi / sample_time_s : std::numeric_limits<double>::infinity();
 }
 
 LoopFunction make_loop(const lti::TransferFunction& comp, const lti::TransferFunction& plant, double T) {

@@ -110,7 +110,7 @@ double onset(const sim::FineMotionSetup& s, const BaseSensorTuningOptions& o, do
 
 // One search: the objective in the coordinates `decode` reads, and the best point seen.
 template <class Decode>
-struct Problem {
+struct TuningProblem {
   const Context& c;
   const std::vector<double>& ref;  // the rule PI's RMS, per task
   Decode decode;
@@ -119,7 +119,7 @@ struct Problem {
   double best_f = 1e300;
   std::vector<double> best_x;
 
-  Problem(const Context& context, const std::vector<double>& rule_rms, Decode d, unsigned n)
+  TuningProblem(const Context& context, const std::vector<double>& rule_rms, Decode d, unsigned n)
       : c(context), ref(rule_rms), decode(d), dims(n) {}
 
   double eval(const double* x) {
@@ -136,7 +136,7 @@ struct Problem {
 };
 
 template <class Decode>
-void subplex(Problem<Decode>& pb, std::vector<double> x, const std::vector<double>& lo, const std::vector<double>& hi,
+void subplex(TuningProblem<Decode>& pb, std::vector<double> x, const std::vector<double>& lo, const std::vector<double>& hi,
              int evaluations) {
   detail::NloptProblem l(nlopt::LN_SBPLX, static_cast<unsigned>(x.size()));
   l.opt().set_lower_bounds(lo);
@@ -205,7 +205,7 @@ std::vector<double> rule_rms(const std::vector<sim::TaskRun>& runs) {
 }
 
 model::PiGains search_pi(const Context& c, const PiRule& rule, const std::vector<double>& ref, int& evaluations) {
-  Problem pb{c, ref, decode_pi, 2};
+  TuningProblem pb{c, ref, decode_pi, 2};
   const std::vector<double> lo{2.0, 0.0}, hi{7.0, 8.0};
   std::vector<double> x{std::log10(std::max(rule.gains.k_p, 1.0)), std::log10(std::max(rule.gains.k_i, 1.0))};
   for (std::size_t i = 0; i < 2; ++i) x[i] = std::clamp(x[i], lo[i], hi[i]);
@@ -280,7 +280,7 @@ BaseSensorTuningResult tune_base_sensor(const sim::FineMotionSetup& s, const Bas
   const Context c(s, o);
   const PiReferences pi = pi_references(c);
 
-  Problem pb{c, pi.rms, decode_bs, 3};
+  TuningProblem pb{c, pi.rms, decode_bs, 3};
   const std::vector<double> lo{std::log10(o.lower.P), std::log10(o.lower.I), std::log10(o.lower.g)};
   const std::vector<double> hi{std::log10(o.upper.P), std::log10(o.upper.I), std::log10(o.upper.g)};
   // The start: the best few of a screened log grid over the box.

@@ -208,7 +208,7 @@ Evaluation evaluate(const model::DiscreteCompensator& d, double dc_gain, const s
 
 namespace {
 
-struct Problem {
+struct SynthesisProblem {
   const std::vector<model::Plant>* plants;
   DesignSpecs specs;
   SynthesisOptions opt;
@@ -298,7 +298,7 @@ SynthesisResult synthesize(const std::vector<model::Plant>& plants, const Design
   specs.validate();
   opt.validate();
   if (plants.empty()) throw UsageError("no plants to design for");
-  Problem pb;
+  SynthesisProblem pb;
   pb.plants = &plants;
   pb.specs = specs;
   pb.opt = opt;

@@ -14,8 +14,6 @@ using model::Excitation;
 using model::RigLog;
 namespace {
 
-constexpr double kPi = std::numbers::pi;
-
 void check_band(const char* of, double fs, double w_min, double w_max, double limit) {
   if (!(fs > 0.0 && std::isfinite(fs)))
     throw UsageError(fmt::format("`{}::sample_rate_hz` {} must be a positive number of Hz", of, fs));
@@ -23,7 +21,7 @@ void check_band(const char* of, double fs, double w_min, double w_max, double li
     throw UsageError(fmt::format("`{}::w_min_rad_s` {} must be positive", of, w_min));
   if (!(w_max >= w_min && std::isfinite(w_max)))
     throw UsageError(fmt::format("`{0}::w_max_rad_s` {1} must be at least `{0}::w_min_rad_s` {2}", of, w_max, w_min));
-  const double nyquist = kPi * fs;
+  const double nyquist = std::numbers::pi * fs;
   if (w_max >= nyquist)
     throw UsageError(fmt::format("`{}::w_max_rad_s` {} rad/s is at or above the Nyquist frequency {:.6g} rad/s of {} Hz",
                                  of, w_max, nyquist, fs));
@@ -32,7 +30,7 @@ void check_band(const char* of, double fs, double w_min, double w_max, double li
                                  runtime::kDacMaxCounts));
 }
 
-double raised_cosine(double x) { return x <= 0.0 ? 0.0 : x >= 1.0 ? 1.0 : 0.5 - 0.5 * std::cos(kPi * x); }
+double raised_cosine(double x) { return x <= 0.0 ? 0.0 : x >= 1.0 ? 1.0 : 0.5 - 0.5 * std::cos(std::numbers::pi * x); }
 
 }  // namespace
 
@@ -73,7 +71,7 @@ Excitation stepped_sine(const SteppedSineOptions& o, const lti::TransferFunction
       amp = g > 0.0 ? o.target_amplitude_rad / g : o.limit_counts;
       amp = std::clamp(amp, std::min(o.min_amplitude_counts, o.limit_counts), o.limit_counts);
     }
-    const double period = 2.0 * kPi / w;
+    const double period = 2.0 * std::numbers::pi / w;
     const double settle = std::ceil(std::max(o.settle_cycles, o.settle_min_s / period) - 1e-9);
     const double dwell = std::ceil(std::max(o.dwell_cycles, o.dwell_min_s / period) - 1e-9);
     const double duration = (settle + dwell) * period;
@@ -90,7 +88,7 @@ Excitation stepped_sine(const SteppedSineOptions& o, const lti::TransferFunction
       e.w_rad_s.push_back(w);
     }
     e.step_amplitude.push_back(amp);
-    phase = std::fmod(phase + w * duration, 2.0 * kPi);
+    phase = std::fmod(phase + w * duration, 2.0 * std::numbers::pi);
     t0 += duration;
     last_amp = amp;
   }

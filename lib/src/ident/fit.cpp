@@ -25,7 +25,6 @@ namespace {
 
 using cd = std::complex<double>;
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-constexpr double kPi = std::numbers::pi;
 
 int parameter_count(const ModelStructure& m) { return m.zeros + 1 + m.poles; }
 
@@ -438,7 +437,7 @@ void score(PlantFit& fit, const FrequencyResponse& f, double fs) {
     const cd q = resp[i] / f.h[i];
     const double w = std::pow(point_weight(f, i), 2);
     m2 += w * std::pow(20.0 * std::log10(std::abs(q)), 2);
-    p2 += w * std::pow(std::arg(q) * 180.0 / kPi, 2);
+    p2 += w * std::pow(std::arg(q) * 180.0 / std::numbers::pi, 2);
     wsum += w;
   }
   fit.mag_error_db = wsum > 0 ? std::sqrt(m2 / wsum) : kNaN;

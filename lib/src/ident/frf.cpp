@@ -15,8 +15,6 @@ namespace loopsmith::ident {
 using model::FrequencyResponse;
 using model::Signals;
 namespace {
-
-constexpr double kPi = std::numbers::pi;
 using cd = std::complex<double>;
 
 // --- stepped sine ---------------------------------------------------------------------------
@@ -51,7 +49,7 @@ std::vector<Step> find_steps(const Signals& s, const SteppedSineAnalysisOptions&
     for (std::size_t k = 1; k <= N; ++k)
       if (k == N || s.w_step[k] != s.w_step[a]) {
         const double w = s.w_step[a];
-        if (w > 0.0 && static_cast<double>(k - a) * s.sample_time_s * w >= 2.0 * kPi * o.min_cycles)
+        if (w > 0.0 && static_cast<double>(k - a) * s.sample_time_s * w >= 2.0 * std::numbers::pi * o.min_cycles)
           steps.push_back({a, k, w, true});
         a = k;
       }
@@ -73,7 +71,7 @@ std::vector<Step> find_steps(const Signals& s, const SteppedSineAnalysisOptions&
     }
     const auto halves = static_cast<double>(j - i);
     if (halves >= 2.0 * o.min_cycles) {
-      const double w = kPi * halves / (c[j] - c[i]);
+      const double w = std::numbers::pi * halves / (c[j] - c[i]);
       steps.push_back({index_at(c[i]), index_at(c[j]), w, false});
     }
     i = j;
@@ -171,7 +169,7 @@ double refine_frequency(const std::vector<double>& t, const std::vector<double>&
       return std::arg(cd(cf[0], cf[1]));
     };
     const double p1 = phase_of(a, mid), p2 = phase_of(mid, b);
-    double dp = std::remainder(p2 - p1, 2.0 * kPi);
+    double dp = std::remainder(p2 - p1, 2.0 * std::numbers::pi);
     const double dt = 0.5 * (t[b - 1] - t[a]);
     const double dw = dp / dt;
     w += dw;
@@ -246,7 +244,7 @@ FrequencyResponse analyze_welch(const Signals& s, const WelchOptions& o) {
   const auto& x = closed ? s.r : s.u;
 
   std::vector<double> win(static_cast<std::size_t>(L));
-  for (int k = 0; k < L; ++k) win[static_cast<std::size_t>(k)] = 0.5 - 0.5 * std::cos(2.0 * kPi * k / L);
+  for (int k = 0; k < L; ++k) win[static_cast<std::size_t>(k)] = 0.5 - 0.5 * std::cos(2.0 * std::numbers::pi * k / L);
   const std::size_t bins = static_cast<std::size_t>(L / 2);
   std::vector<double> Sxx(bins, 0.0), Sdd(bins, 0.0);
   std::vector<cd> Sxd(bins, 0.0), Sxu(bins, 0.0);
@@ -288,7 +286,7 @@ FrequencyResponse analyze_welch(const Signals& s, const WelchOptions& o) {
   const double T = s.sample_time_s;
   for (std::size_t b = 1; b < bins; ++b) {
     if (!(Sxx[b] >= o.min_relative_input_power * peak) || std::abs(Sxu[b]) == 0.0) continue;
-    const double w = 2.0 * kPi * static_cast<double>(b) / (L * T);
+    const double w = 2.0 * std::numbers::pi * static_cast<double>(b) / (L * T);
     const cd diff = 1.0 - std::exp(cd(0.0, -w * T));
     f.w_rad_s.push_back(w);
     f.h.push_back(Sxd[b] / Sxu[b] / diff);

@@ -13,8 +13,6 @@ namespace loopsmith::model {
 
 namespace {
 
-constexpr double kPi = std::numbers::pi;
-
 // ---- elements ---------------------------------------------------------------------------
 
 class Relay final : public Nonlinearity {
@@ -23,7 +21,7 @@ class Relay final : public Nonlinearity {
   std::string name() const override { return fmt::format("relay:{}", M_); }
   ElementState rest(double x) const override { return {x, x >= 0 ? M_ : -M_, x >= 0 ? 1 : -1}; }
   ElementState step(const ElementState&, double x) const override { return rest(x); }
-  std::optional<std::complex<double>> analytic_df(double A) const override { return 4.0 * M_ / (kPi * A); }
+  std::optional<std::complex<double>> analytic_df(double A) const override { return 4.0 * M_ / (std::numbers::pi * A); }
 
  private:
   double M_;
@@ -44,7 +42,7 @@ class HysteresisRelay final : public Nonlinearity {
   std::optional<std::complex<double>> analytic_df(double A) const override {
     if (A <= h_) return 0.0;
     const double q = h_ / A;
-    return 4.0 * M_ / (kPi * A) * std::complex<double>(std::sqrt(1.0 - q * q), -q);
+    return 4.0 * M_ / (std::numbers::pi * A) * std::complex<double>(std::sqrt(1.0 - q * q), -q);
   }
   double threshold() const override { return h_; }
 
@@ -65,7 +63,7 @@ class Deadzone final : public Nonlinearity {
   std::optional<std::complex<double>> analytic_df(double A) const override {
     if (A <= d_) return 0.0;
     const double q = d_ / A;
-    return 1.0 - 2.0 / kPi * (std::asin(q) + q * std::sqrt(1.0 - q * q));
+    return 1.0 - 2.0 / std::numbers::pi * (std::asin(q) + q * std::sqrt(1.0 - q * q));
   }
   double threshold() const override { return d_; }
 
@@ -86,7 +84,7 @@ class Saturation final : public Nonlinearity {
   std::optional<std::complex<double>> analytic_df(double A) const override {
     if (A <= a_) return 1.0;
     const double q = a_ / A;
-    return 2.0 / kPi * (std::asin(q) + q * std::sqrt(1.0 - q * q));
+    return 2.0 / std::numbers::pi * (std::asin(q) + q * std::sqrt(1.0 - q * q));
   }
 
  private:
@@ -135,8 +133,8 @@ class StickSlip : public Nonlinearity {
     const double s1 = -1.0 + (1.0 + r_) * beta;
     const double t1 = std::asin(s1);
     const double c1 = std::sqrt(std::max(0.0, 1.0 - s1 * s1));
-    const double re = 2.0 / kPi * ((1.0 - 2.0 * beta) * c1 + kPi / 4.0 - t1 / 2.0 + std::sin(2.0 * t1) / 4.0);
-    const double im = 2.0 / kPi * (2.0 * beta * s1 - 0.5 * (1.0 + s1) * (1.0 + s1));
+    const double re = 2.0 / std::numbers::pi * ((1.0 - 2.0 * beta) * c1 + std::numbers::pi / 4.0 - t1 / 2.0 + std::sin(2.0 * t1) / 4.0);
+    const double im = 2.0 / std::numbers::pi * (2.0 * beta * s1 - 0.5 * (1.0 + s1) * (1.0 + s1));
     return std::complex<double>(re, im);
   }
   double threshold() const override { return 0.5 * (1.0 + r_) * d_; }
@@ -197,7 +195,7 @@ double Nonlinearity::output_amplitude(double A) const {
   const int n = 4096;
   for (int pass = 0; pass < 2; ++pass)
     for (int k = 1; k <= n; ++k) {
-      s = step(s, A * std::sin(-kPi / 2 + 2 * kPi * k / n));
+      s = step(s, A * std::sin(-std::numbers::pi / 2 + 2 * std::numbers::pi * k / n));
       if (pass == 1) {
         lo = std::min(lo, s.y);
         hi = std::max(hi, s.y);
@@ -213,7 +211,7 @@ std::complex<double> numeric_describing_function(const Nonlinearity& e, double A
   auto x_of = [&](double th) { return A * std::sin(th); };
   ElementState s = e.rest(-A);
   // Settle: one full period.
-  for (int k = 1; k <= 2 * per_half; ++k) s = e.step(s, x_of(-kPi / 2 + kPi * k / per_half));
+  for (int k = 1; k <= 2 * per_half; ++k) s = e.step(s, x_of(-std::numbers::pi / 2 + std::numbers::pi * k / per_half));
   double a1 = 0.0, b1 = 0.0;
   auto integrate = [&](const ElementState& from, double ta, double tb) {
     // The output on [ta, tb] stays on from's branch: evaluate it by stepping from `from`.
@@ -227,8 +225,8 @@ std::complex<double> numeric_describing_function(const Nonlinearity& e, double A
       }
   };
   for (int k = 0; k < 2 * per_half; ++k) {
-    double ta = -kPi / 2 + kPi * k / per_half;
-    const double tb = -kPi / 2 + kPi * (k + 1) / per_half;
+    double ta = -std::numbers::pi / 2 + std::numbers::pi * k / per_half;
+    const double tb = -std::numbers::pi / 2 + std::numbers::pi * (k + 1) / per_half;
     for (int events = 0; events < 16; ++events) {
       const ElementState end = e.step(s, x_of(tb));
       if (end.mode == s.mode) {
@@ -248,7 +246,7 @@ std::complex<double> numeric_describing_function(const Nonlinearity& e, double A
       ta = hi;
     }
   }
-  return std::complex<double>(a1, b1) / (kPi * A);
+  return std::complex<double>(a1, b1) / (std::numbers::pi * A);
 }
 
 std::complex<double> describing_function(const Nonlinearity& e, double A) {
