@@ -18,12 +18,15 @@ target_link_libraries(loopsmith_runtime PUBLIC Eigen3::Eigen PRIVATE $<BUILD_INT
 # loopsmith::core: everything offline.
 add_library(loopsmith_core
   src/error.cpp
+  src/lti/axis_search.cpp
   src/lti/discrete_transfer_function.cpp
   src/lti/discretize.cpp
   src/lti/margins.cpp
   src/lti/polynomial.cpp
   src/lti/real_roots.cpp
+  src/lti/state_space.cpp
   src/lti/transfer_function.cpp
+  src/lti/zpk.cpp
   src/model/discrete_compensator.cpp
   src/model/gains.cpp
   src/model/log_table.cpp

@@ -76,6 +76,9 @@ int run_tool(const std::string& name, const std::string& description, int argc, 
       return kBadInput;
     }
     code = run();
+  } catch (const NumericalError& e) {
+    warn(name, translate(e.what(), flags));
+    return kNumerical;
   } catch (const Error& e) {  // InputError, UsageError: bad input or usage
     warn(name, translate(e.what(), flags));
     return kBadInput;

@@ -18,7 +18,7 @@ model::PlantSet table1() { return io::read_plant_set(test::data_path("titan2/elb
 model::Compensator eq1() { return io::read_compensator(test::data_path("titan2/eq1_compensator.toml")); }
 analysis::LoopFunction third(double K) {
   // K / (s (s + 1)(s + 2)): the classic relay / saturation example, phase -180 at sqrt(2), |L| = K/6 there.
-  return {lti::Polynomial{K}, lti::Polynomial{1.0, 3.0, 2.0, 0.0}, 0.0};
+  return analysis::LoopFunction(lti::zpk(lti::TransferFunction(lti::Polynomial{K}, lti::Polynomial{1.0, 3.0, 2.0, 0.0})));
 }
 }  // namespace
 

@@ -30,9 +30,17 @@ TEST_CASE("nichols: curves are L(jw), their phase continuous and equal to arg L 
       const auto& curve = r.loops[i].curve;
       REQUIRE(curve.size() == 2000);
       const auto L = lti::series(comp.tf, set.plants[i].tf);
-      const auto Lw = lti::series(lti::tustin_w_plane(comp.tf, 1.0 / 120.0), lti::zoh_w_plane(set.plants[i].tf, 1.0 / 120.0));
+      // Sampled: the plant's ZOH in partial fractions worked by hand, the compensator at Tustin's
+      // s = (2/T)(z - 1)/(z + 1).
+      const double T = 1.0 / 120.0;
+      const auto& pd = set.plants[i].tf.den();
+      auto sampled = [&](double w) {
+        const std::complex<double> z = std::polar(1.0, w * T);
+        return comp.tf(2.0 / T * (z - 1.0) / (z + 1.0)) *
+               test::zoh_third_order_by_hand(set.plants[i].tf.num()[0] / pd[1], pd[3] / pd[1], pd[2] / pd[1], T, z);
+      };
       for (std::size_t k = 0; k < curve.size(); ++k) {
-        const auto l = fs > 0 ? Lw.at(curve[k].w_rad_s) : L.at(curve[k].w_rad_s);
+        const auto l = fs > 0 ? sampled(curve[k].w_rad_s) : L.at(curve[k].w_rad_s);
         CHECK(curve[k].gain_db == Approx(20 * std::log10(std::abs(l))).margin(1e-9));
         CHECK(wrap180(curve[k].phase_deg - std::arg(l) * 180 / std::numbers::pi) == Approx(0.0).margin(1e-7));
         if (k > 0) CHECK(std::abs(curve[k].phase_deg - curve[k - 1].phase_deg) < 10.0);

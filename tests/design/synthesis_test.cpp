@@ -1,3 +1,4 @@
+#include "loopsmith/lti/state_space.hpp"
 #include "loopsmith/design/synthesis.hpp"
 
 #include <catch2/catch.hpp>
@@ -65,10 +66,12 @@ TEST_CASE("synthesis: the synthesized design passes every check, independently v
     CHECK(m.closed_loop_stable);
     CHECK(m.gain_margin_db >= specs.gm_min_db - 1e-6);
     CHECK(m.phase_margin_deg >= specs.pm_min_deg - 1e-6);
-    // Closed-loop poles by the eigenvalue route (not Routh), in the w-plane: Re v < 0 is |z| < 1.
-    // (In z itself the cluster at z = 1 of the two integrators and the slow lag loses the digits.)
-    const auto loop_w = lti::series(lti::tustin_w_plane(r.design.tf, T), lti::zoh_w_plane(p.tf, T));
-    for (const auto& v : (loop_w.den() + loop_w.num()).roots()) CHECK(v.real() < 0.0);
+    // Closed-loop poles as the roots of the characteristic polynomial (not the library's
+    // eigenvalues), in the scaled w-plane: Re lambda < 0 is |z| < 1. (In z itself the cluster at
+    // z = 1 of the two integrators and the slow lag loses the digits.)
+    const auto e = lti::expand(lti::series(lti::tustin(lti::zpk(r.design.tf), T), lti::sampled_plant(lti::zpk(p.tf), T)));
+    const double ratio = std::exp(e.log_ratio) * (e.negative ? -1.0 : 1.0);
+    for (const auto& v : (e.den + ratio * e.num).roots()) CHECK(v.real() < 0.0);
     CHECK(drive_peak_by_grid(r.design.tf, p.tf, T, specs.theta_max_rad) <= specs.drive_limit_counts * (1 + 1e-6));
   }
 }

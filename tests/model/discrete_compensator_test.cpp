@@ -1,3 +1,4 @@
+#include "loopsmith/lti/state_space.hpp"
 #include "loopsmith/model/discrete_compensator.hpp"
 
 #include <catch2/catch.hpp>
@@ -81,12 +82,14 @@ TEST_CASE("discretize: matched pole-zero puts the roots at exp(sT)") {
 
 TEST_CASE("discretize: ZOH equals the step-invariant transform of the lead-lag part") {
   const auto d = model::discretize(eq1(), kT, {model::Discretization::kZoh, 0.0, false});
-  const auto ll = lti::TransferFunction::from_compensator_form(10000.0, std::vector<double>{0.2},
-                                                               std::vector<double>{0.06, 15.0}, 0.0);
-  const auto h = lti::c2d_zoh(ll, kT);
+  // The lead-lag part K'(s + z0)/((s + p1)(s + p2)), K' = 10000 p1 p2 / z0, in partial fractions;
+  // the ZOH of r/(s + p) is r (1 - e^{-pT}) / (p (z - e^{-pT})).
+  const double z0 = 0.2, p1 = 0.06, p2 = 15.0, K = 10000.0 * p1 * p2 / z0;
+  const double r1 = K * (z0 - p1) / (p2 - p1), r2 = K * (z0 - p2) / (p1 - p2);
+  auto zoh_term = [&](double r, double p, C z) { return r * (1.0 - std::exp(-p * kT)) / (p * (z - std::exp(-p * kT))); };
   for (double w : {0.01, 1.0, 50.0}) {
     const C z = std::polar(1.0, w * kT);
-    const C expected = h(z) + 100.0 * kT / (z - 1.0);
+    const C expected = zoh_term(r1, p1, z) + zoh_term(r2, p2, z) + 100.0 * kT / (z - 1.0);
     CHECK(std::abs(d.at(w) - expected) <= 1e-8 * std::abs(expected));
   }
 }
@@ -120,7 +123,7 @@ TEST_CASE("discretize: the w-plane form is the same function") {
   }
   // And its margins on plant 1 at 120 Hz are nichols' sampled margins (Tustin is exact there).
   const lti::TransferFunction p1(lti::Polynomial{0.0005311}, lti::Polynomial{0.0007501, 0.01935, 1.0, 0.0});
-  const auto m = lti::margins(lti::series(model::to_w_plane(model::discretize(eq1(), kT, {})), lti::zoh_w_plane(p1, kT)));
+  const auto m = lti::margins(lti::series(model::to_w_plane(model::discretize(eq1(), kT, {})), lti::sampled_plant(lti::zpk(p1), kT)));
   CHECK(m.gain_margin_db == Approx(24.825).epsilon(1e-4));
   CHECK(m.phase_margin_deg == Approx(75.604).epsilon(1e-4));
 }

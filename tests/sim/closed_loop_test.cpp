@@ -6,6 +6,7 @@
 #include <cmath>
 #include <numbers>
 
+#include "loopsmith/lti/state_space.hpp"
 #include "loopsmith/analysis/limit_cycle.hpp"
 #include "loopsmith/model/discrete_compensator.hpp"
 #include "loopsmith/io/compensator_file.hpp"
@@ -66,7 +67,7 @@ TEST_CASE("closed loop: the simulated 5 deg step has the predicted overshoot and
     INFO(p.name);
     // Prediction: the sampled linear loop as z-polynomials. The loop's output is the plant's
     // position sampled, one sample after the command (the runtime measures, then commands).
-    const auto Lz = lti::series(model::to_w_plane(d), lti::zoh_w_plane(p.tf, T)).to_z();
+    const auto Lz = lti::to_z(lti::series(model::to_w_plane(d), lti::sampled_plant(lti::zpk(p.tf), T)));
     // y = L/(1+L) r with the measurement one step behind: y[k] measured before u[k] is applied
     // equals the output of L r/(1 + L) delayed by nothing extra (ZOH already delays one step).
     const auto pred = z_step(Lz.num(), Lz.den() + Lz.num(), step, n);

@@ -41,4 +41,12 @@ class UsageError : public Error {
   using Error::Error;
 };
 
+/// A computation that cannot stand behind its answer: a figure that disagreed with its
+/// independent check where the caller needed one (tools exit 3). Outcomes a caller can use (no
+/// crossover, did not converge) stay values in the result structs.
+class NumericalError : public Error {
+ public:
+  using Error::Error;
+};
+
 }  // namespace loopsmith

@@ -7,6 +7,7 @@
 
 #include "loopsmith/model/discrete_compensator.hpp"
 #include "loopsmith/lti/discretize.hpp"
+#include "loopsmith/lti/state_space.hpp"
 
 namespace loopsmith::analysis {
 
@@ -69,15 +70,12 @@ class Loop {
     const C N = model::describing_function(el_, A);
     const C E = -N * A;                   // error phasor (x = Im(A e^{jwt}))
     const C U = comp.tf.at(w) * E;        // command phasor
-    // Plant state phasor in the controllable canonical realization: [1, s, s^2, ...] U / den(s).
-    const auto ss = lti::realize(plant);
+    // Plant state phasor (jw I - A)^-1 B U in the realization the discrete plant was made from.
+    const auto ss = lti::realize(lti::zpk(plant));
     const C sw(0.0, w);
-    const C base = U / (plant.den()(sw) / plant.den().leading());
-    C pw = 1.0;
-    for (int i = 0; i < n_; ++i) {
-      s.v(i) = (base * pw).imag();
-      pw *= sw;
-    }
+    const Eigen::VectorXcd X =
+        (sw * Eigen::MatrixXcd::Identity(n_, n_) - ss.A.cast<C>()).partialPivLu().solve(ss.B.cast<C>() * U);
+    for (int i = 0; i < n_; ++i) s.v(i) = X(i).imag();
     lti::TransferFunction ll;
     double ki = 0.0;
     model::split_integral(comp, &ll, &ki);

@@ -6,7 +6,8 @@
 #include "detail/parallel.hpp"
 
 #include "loopsmith/error.hpp"
-#include "loopsmith/lti/discretize.hpp"
+#include "loopsmith/lti/axis_search.hpp"
+#include "loopsmith/lti/state_space.hpp"
 #include "loopsmith/lti/margins.hpp"
 
 namespace loopsmith::analysis {
@@ -39,48 +40,47 @@ bool DriveResult::all_pass() const {
   return true;
 }
 
-namespace {
-
-// Gc/(1 + Gc P) = Nc Dp / (Dc Dp + Nc Np), in s (T = 0) or in the w-plane variable v.
-DrivePeak peak_of(const lti::Polynomial& nc, const lti::Polynomial& dc, const lti::Polynomial& np,
-                  const lti::Polynomial& dp, double T, const DriveOptions& opt) {
-  const bool sampled = T > 0.0;
-  const lti::Polynomial top = dc * dp + nc * np;  // the closed-loop characteristic polynomial
-  const lti::Polynomial bottom = nc * dp;
+DrivePeak drive_peak(const lti::Zpk& comp, const lti::Zpk& plant, const DriveOptions& opt) {
+  const lti::Zpk L = lti::series(comp, plant);
+  const lti::AxisLoop AL(L), AW(comp);
   DrivePeak r;
-  const int n = std::max(top.degree(), bottom.degree());
-  r.closed_loop_stable = top.degree() == n && lti::is_hurwitz(top);
-  const auto m = lti::min_ratio_on_axis(top, bottom, {});
+  const auto st = lti::closed_loop_stability(L);
+  r.closed_loop_stable = st.stable;
+  if (!st.verified) r.verified = false, r.disagreement = st.disagreement;
+  const lti::AxisMinimum m = lti::return_difference_minimum(L, &comp);
   const double peak_gain = m.value > 0.0 ? 1.0 / m.value : lti::Margins::kInf;
   r.peak_counts = peak_gain * opt.theta_max_rad;
   r.peak_db = 20.0 * std::log10(r.peak_counts);
-  r.w_peak_rad_s = m.at_infinity ? (sampled ? std::numbers::pi / T : lti::Margins::kInf)
-                                 : (sampled ? 2.0 / T * std::atan(m.y) : m.y);
+  r.w_peak_rad_s = m.at_infinity ? L.w_end() : L.w_of(m.y);
   r.margin_db = 20.0 * std::log10(opt.limit_counts) - r.peak_db;
   r.pass = r.closed_loop_stable && r.peak_counts <= opt.limit_counts;
+  // The check: no point of a plain grid above the peak.
+  const double y0 = 1e-3 * AL.min_root_modulus(), y1 = 1e3 * AL.max_root_modulus();
+  const double grid = opt.verify ? lti::grid_min_return_difference(AL, &AW, y0, y1, 400) : m.value;
+  if (!m.complete || grid < m.value * (1.0 - 1e-9)) {
+    r.verified = false;
+    r.disagreement += (r.disagreement.empty() ? "" : "; ") +
+                      fmt::format("the drive peak: a grid finds {:.9g} counts, above the exact {:.9g}",
+                                  opt.theta_max_rad / grid, r.peak_counts);
+  }
   if (opt.curves) {
     double w_max = opt.w_max_rad_s;
-    if (sampled) w_max = std::min(w_max, 0.999 * std::numbers::pi / T);
+    if (L.sampled()) w_max = std::min(w_max, 0.999 * L.w_end());
     r.w_rad_s = lti::log_grid(opt.w_min_rad_s, w_max, opt.points);
     for (double w : r.w_rad_s) {
-      const std::complex<double> lam(0.0, sampled ? std::tan(0.5 * w * T) : w);
-      r.counts_db.push_back(20.0 * std::log10(std::abs(bottom(lam) / top(lam)) * opt.theta_max_rad));
+      const double y = L.y_of(w);
+      r.counts_db.push_back(20.0 * std::log10(std::exp(AW.log_mag(y)) / std::abs(1.0 + AL.value(y)) * opt.theta_max_rad));
     }
   }
   return r;
 }
 
-}  // namespace
-
 DrivePeak drive_peak(const lti::TransferFunction& comp, const lti::TransferFunction& plant, const DriveOptions& opt) {
-  if (opt.sample_rate_hz > 0.0) return drive_peak(lti::tustin_w_plane(comp, 1.0 / opt.sample_rate_hz), plant, opt);
-  return peak_of(comp.num(), comp.den(), plant.num(), plant.den(), 0.0, opt);
-}
-
-DrivePeak drive_peak(const lti::WPlaneTransferFunction& comp, const lti::TransferFunction& plant, const DriveOptions& opt) {
-  const double T = comp.sample_time();
-  const auto pw = lti::zoh_w_plane(plant, T);
-  return peak_of(comp.num(), comp.den(), pw.num(), pw.den(), T, opt);
+  if (opt.sample_rate_hz > 0.0) {
+    const double T = 1.0 / opt.sample_rate_hz;
+    return drive_peak(lti::tustin(lti::zpk(comp), T), lti::sampled_plant(lti::zpk(plant), T), opt);
+  }
+  return drive_peak(lti::zpk(comp), lti::zpk(plant), opt);
 }
 
 DriveResult analyze_drive(const std::vector<model::Plant>& plants, const lti::TransferFunction& comp,

@@ -9,7 +9,7 @@
 #include <optional>
 #include <utility>
 
-#include "loopsmith/lti/discretize.hpp"
+#include "loopsmith/lti/state_space.hpp"
 
 namespace loopsmith::analysis {
 
@@ -17,31 +17,18 @@ namespace {
 using C = std::complex<double>;
 }  // namespace
 
-C LoopFunction::at(double w) const {
-  const C lam(0.0, sample_time_s > 0.0 ? std::tan(0.5 * w * sample_time_s) : w);
-  return num(lam) / den(lam);
-}
+C LoopFunction::at(double w) const { return axis.value(zpk.y_of(w)); }
 
 C LoopFunction::d_dw(double w) const {
-  const double T = sample_time_s;
-  const C lam(0.0, T > 0.0 ? std::tan(0.5 * w * T) : w);
-  const C n = num(lam), d = den(lam);
-  const C dl = (num.derivative()(lam) * d - n * den.derivative()(lam)) / (d * d);  // dL/dlambda
-  const double dy = T > 0.0 ? 0.5 * T / std::pow(std::cos(0.5 * w * T), 2) : 1.0;  // dy/dw
-  return dl * C(0.0, dy);
-}
-
-double LoopFunction::w_end() const {
-  return sample_time_s > 0.0 ? std::numbers::pi / sample_time_s : std::numeric_limits<double>::infinity();
+  const double y = zpk.y_of(w);
+  const double T = zpk.sample_time_s;
+  const double dy = T > 0.0 ? 1.0 / std::pow(std::cos(0.5 * w * T), 2) : 1.0;  // dy/dw
+  return axis.value(y) * C(axis.dlog_mag(y), axis.dphase(y)) * dy;
 }
 
 LoopFunction make_loop(const lti::TransferFunction& comp, const lti::TransferFunction& plant, double T) {
-  if (T > 0.0) {
-    const auto l = lti::series(lti::tustin_w_plane(comp, T), lti::zoh_w_plane(plant, T));
-    return {l.num(), l.den(), T};
-  }
-  const auto l = lti::series(comp, plant);
-  return {l.num(), l.den(), 0.0};
+  if (T > 0.0) return LoopFunction(lti::series(lti::tustin(lti::zpk(comp), T), lti::sampled_plant(lti::zpk(plant), T)));
+  return LoopFunction(lti::series(lti::zpk(comp), lti::zpk(plant)));
 }
 
 namespace {

@@ -34,7 +34,7 @@ LimitCycleAnalysis analyze_limit_cycles(const std::vector<model::Plant>& plants,
   LimitCycleAnalysis a;
   for (const auto& p : plants) {
     const auto L = make_loop(comp.tf, p.tf, T);
-    const LoopShape shape(L.num, L.den, T);
+    const LoopShape shape(L.zpk);
     for (const auto& el : elements) {
       LimitCycleCase c;
       c.plant = p.name;

@@ -7,36 +7,13 @@
 #include <numbers>
 #include "detail/parallel.hpp"
 
-#include "loopsmith/lti/discretize.hpp"
+#include "loopsmith/lti/state_space.hpp"
 
 namespace loopsmith::analysis {
 
-namespace {
-}
-
-LoopShape::LoopShape(const lti::Polynomial& num, const lti::Polynomial& den, double T)
-    : num_(num), den_(den), T_(T) {
-  // Factor as K lambda^(nz - np) prod (1 - lambda/z) / prod (1 - lambda/p): each factor's angle
-  // is 0 at w = 0, so the phase starts at the textbook value (-90 deg per net integrator, -180
-  // more for a negative low-frequency gain) and stays continuous in w.
-  const int nz0 = num.roots_at_origin();
-  const int np0 = den.roots_at_origin();
-  for (const auto& z : num.roots())
-    if (z != 0.0) zeros_.push_back(z);
-  for (const auto& p : den.roots())
-    if (p != 0.0) poles_.push_back(p);
-  const double k_low = num[nz0] / den[np0];
-  sign_phase_deg_ = 90.0 * (nz0 - np0) + (k_low < 0.0 ? -180.0 : 0.0);
-}
-
 NicholsPoint LoopShape::at(double w) const {
-  const double y = T_ > 0.0 ? std::tan(0.5 * w * T_) : w;
-  const std::complex<double> lam(0.0, y);
-  double phase = sign_phase_deg_;
-  for (const auto& z : zeros_) phase += std::arg(1.0 - lam / z) * kDegPerRad;
-  for (const auto& p : poles_) phase -= std::arg(1.0 - lam / p) * kDegPerRad;
-  const double gain = 20.0 * std::log10(std::abs(num_(lam) / den_(lam)));
-  return {w, gain, phase};
+  const double y = zpk_.y_of(w);
+  return {w, 20.0 * axis_.log_mag(y) / std::log(10.0), axis_.phase(y) * kDegPerRad};
 }
 
 NicholsResult analyze_nichols(const std::vector<model::Plant>& plants, const lti::TransferFunction* comp,
@@ -52,8 +29,8 @@ NicholsResult analyze_nichols(const std::vector<model::Plant>& plants, const lti
     if (sampled) w_max = std::min(w_max, 0.999 * std::numbers::pi / T);
     grid = lti::log_grid(opt.w_min_rad_s, w_max, opt.points);
   }
-  std::optional<lti::WPlaneTransferFunction> comp_w;
-  if (sampled && comp) comp_w = lti::tustin_w_plane(*comp, T);
+  const std::optional<lti::Zpk> comp_zpk =
+      comp ? std::optional<lti::Zpk>(sampled ? lti::tustin(lti::zpk(*comp), T) : lti::zpk(*comp)) : std::nullopt;
 
   r.loops.resize(plants.size());
   auto work = [&](std::size_t begin, std::size_t end) {
@@ -61,16 +38,10 @@ NicholsResult analyze_nichols(const std::vector<model::Plant>& plants, const lti
       const model::Plant& p = plants[i];
       LoopResult& lr = r.loops[i];
       lr.name = p.name;
-      if (sampled) {
-        lti::WPlaneTransferFunction loop = lti::zoh_w_plane(p.tf, T);
-        if (comp_w) loop = lti::series(*comp_w, loop);
-        lr.margins = lti::margins(loop);
-        if (opt.curves) lr.shape = LoopShape(loop.num(), loop.den(), T);
-      } else {
-        const lti::TransferFunction loop = comp ? lti::series(*comp, p.tf) : p.tf;
-        lr.margins = lti::margins(loop);
-        if (opt.curves) lr.shape = LoopShape(loop.num(), loop.den(), 0.0);
-      }
+      lti::Zpk loop = sampled ? lti::sampled_plant(lti::zpk(p.tf), T) : lti::zpk(p.tf);
+      if (comp_zpk) loop = lti::series(*comp_zpk, loop);
+      lr.margins = lti::margins(loop);
+      if (opt.curves) lr.shape = LoopShape(loop);
       if (opt.curves) {
         lr.curve.reserve(grid.size());
         for (double w : grid) lr.curve.push_back(lr.shape.at(w));

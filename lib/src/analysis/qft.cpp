@@ -220,8 +220,7 @@ QftResult analyze_qft(const std::vector<model::Plant>& plants, const lti::Transf
     }
   }
   if (opt.nominal_curve) {
-    const auto l = lti::series(comp, nominal.tf);
-    const LoopShape shape(l.num(), l.den(), 0.0);
+    const LoopShape shape(lti::series(lti::zpk(comp), lti::zpk(nominal.tf)));
     for (double w : lti::log_grid(1e-3, 1e3, 600)) {
       const auto pt = shape.at(w);
       r.nominal_curve.emplace_back(pt.phase_deg, pt.gain_db);

@@ -11,7 +11,7 @@
 #include "loopsmith/analysis/limit_cycle.hpp"
 #include "loopsmith/model/discrete_compensator.hpp"
 #include "loopsmith/error.hpp"
-#include "loopsmith/lti/discretize.hpp"
+#include "loopsmith/lti/state_space.hpp"
 #include "loopsmith/lti/margins.hpp"
 
 namespace loopsmith::design {
@@ -116,12 +116,6 @@ Evaluation summarize(std::vector<model::PlantFigures> figs, double dc_gain, cons
   return e;
 }
 
-std::function<analysis::LoopFunction(const model::Plant&)> continuous_or_tustin(const lti::TransferFunction& gc,
-                                                                            const DesignSpecs& specs) {
-  const double T = specs.sample_rate_hz > 0.0 ? 1.0 / specs.sample_rate_hz : 0.0;
-  return [gc, T](const model::Plant& p) { return analysis::make_loop(gc, p.tf, T); };
-}
-
 // The largest stable predicted limit cycle over the plants (a coarser scan inside the search).
 void add_limit_cycles(Evaluation& e, const std::function<analysis::LoopFunction(const model::Plant&)>& loop_of,
                       const std::vector<model::Plant>& plants, const DesignSpecs& specs, bool coarse) {
@@ -157,59 +151,65 @@ model::PlantFigures figures_of(const std::string& name, const lti::Margins& m, d
 
 }  // namespace
 
-Evaluation evaluate(const model::Compensator& c, const std::vector<model::Plant>& plants, const DesignSpecs& specs,
-                    Objective objective) {
-  analysis::DriveOptions dopt;
-  dopt.theta_max_rad = specs.theta_max_rad;
-  dopt.limit_counts = specs.drive_limit_counts;
-  std::vector<model::PlantFigures> figs;
-  figs.reserve(plants.size());
-  if (specs.sample_rate_hz > 0.0) {
-    const double T = 1.0 / specs.sample_rate_hz;
-    const auto cw = lti::tustin_w_plane(c.tf, T);
-    for (const auto& p : plants) {
-      const auto m = lti::margins(lti::series(cw, lti::zoh_w_plane(p.tf, T)));
-      figs.push_back(figures_of(p.name, m, analysis::drive_peak(cw, p.tf, dopt).peak_counts));
-    }
-  } else {
-    for (const auto& p : plants) {
-      const auto m = lti::margins(lti::series(c.tf, p.tf));
-      figs.push_back(figures_of(p.name, m, analysis::drive_peak(c.tf, p.tf, dopt).peak_counts));
-    }
-  }
-  const double dc = c.form == model::Compensator::Form::kPaper ? c.gain : c.tf.static_gain();
-  Evaluation e = summarize(std::move(figs), dc, specs, objective);
-  if (objective == Objective::kLimitCycle) add_limit_cycles(e, continuous_or_tustin(c.tf, specs), plants, specs, false);
-  return e;
+namespace {
+
+// The plants on the loop's axis, factored once: continuous, or under the ZOH at the rate (the
+// matrix exponentials and the zeros' eigenproblem are a synthesis's cost otherwise).
+std::vector<lti::Zpk> prepared(const std::vector<model::Plant>& plants, double T) {
+  std::vector<lti::Zpk> v;
+  for (const auto& p : plants) v.push_back(T > 0.0 ? lti::sampled_plant(lti::zpk(p.tf), T) : lti::zpk(p.tf));
+  return v;
 }
 
-Evaluation evaluate(const model::DiscreteCompensator& d, double dc_gain, const std::vector<model::Plant>& plants,
-                    const DesignSpecs& specs, Objective objective) {
+// A compensator on the loop's axis judged on the prepared plants.
+Evaluation evaluate_on(const lti::Zpk& comp, double dc_gain, const std::vector<model::Plant>& plants,
+                       const std::vector<lti::Zpk>& pz, const DesignSpecs& specs, Objective objective, bool verify) {
   analysis::DriveOptions dopt;
   dopt.theta_max_rad = specs.theta_max_rad;
   dopt.limit_counts = specs.drive_limit_counts;
-  const auto cw = model::to_w_plane(d);
+  dopt.verify = verify;
   std::vector<model::PlantFigures> figs;
-  for (const auto& p : plants) {
-    const auto m = lti::margins(lti::series(cw, lti::zoh_w_plane(p.tf, d.sample_time_s)));
-    figs.push_back(figures_of(p.name, m, analysis::drive_peak(cw, p.tf, dopt).peak_counts));
+  figs.reserve(plants.size());
+  lti::MarginsOptions mo;
+  mo.verify = verify;
+  for (std::size_t i = 0; i < plants.size(); ++i) {
+    const lti::Zpk L = lti::series(comp, pz[i]);
+    const auto m = lti::margins(L, mo);
+    if (verify && !m.verified)
+      throw NumericalError(fmt::format("{}: the loop's figures disagree with their check: {}", plants[i].name, m.disagreement));
+    const analysis::DrivePeak d = analysis::drive_peak(comp, pz[i], dopt);
+    if (verify && !d.verified)
+      throw NumericalError(fmt::format("{}: the drive peak disagrees with its check: {}", plants[i].name, d.disagreement));
+    figs.push_back(figures_of(plants[i].name, m, d.peak_counts));
   }
   Evaluation e = summarize(std::move(figs), dc_gain, specs, objective);
   if (objective == Objective::kLimitCycle)
     add_limit_cycles(
-        e,
-        [&](const model::Plant& p) {
-          const auto l = lti::series(cw, lti::zoh_w_plane(p.tf, d.sample_time_s));
-          return analysis::LoopFunction{l.num(), l.den(), d.sample_time_s};
-        },
+        e, [&](const model::Plant& p) { return analysis::LoopFunction(lti::series(comp, pz[static_cast<std::size_t>(&p - plants.data())])); },
         plants, specs, false);
   return e;
+}
+
+lti::Zpk on_axis(const model::Compensator& c, double T) { return T > 0.0 ? lti::tustin(lti::zpk(c.tf), T) : lti::zpk(c.tf); }
+
+}  // namespace
+
+Evaluation evaluate(const model::Compensator& c, const std::vector<model::Plant>& plants, const DesignSpecs& specs,
+                    Objective objective) {
+  const double T = specs.sample_rate_hz > 0.0 ? 1.0 / specs.sample_rate_hz : 0.0;
+  return evaluate_on(on_axis(c, T), c.lead_lag_dc_gain(), plants, prepared(plants, T), specs, objective, true);
+}
+
+Evaluation evaluate(const model::DiscreteCompensator& d, double dc_gain, const std::vector<model::Plant>& plants,
+                    const DesignSpecs& specs, Objective objective) {
+  return evaluate_on(model::to_w_plane(d), dc_gain, plants, prepared(plants, d.sample_time_s), specs, objective, true);
 }
 
 namespace {
 
 struct SynthesisProblem {
   const std::vector<model::Plant>* plants;
+  std::vector<lti::Zpk> plant_zpk;  // the plants on the loop's axis, prepared once
   DesignSpecs specs;
   SynthesisOptions opt;
   int n = 0;  // parameters
@@ -239,9 +239,16 @@ struct SynthesisProblem {
     if (cached_x.size() == static_cast<std::size_t>(n) && std::equal(cached_x.begin(), cached_x.end(), x)) return cached;
     cached_x.assign(x, x + n);
     const model::Compensator c = decode(x);
-    cached = evaluate(c, *plants, specs, opt.objective == Objective::kLimitCycle ? Objective::kCrossover : opt.objective);
+    const double T = specs.sample_rate_hz > 0.0 ? 1.0 / specs.sample_rate_hz : 0.0;
+    cached = evaluate_on(on_axis(c, T), c.lead_lag_dc_gain(), *plants, plant_zpk, specs,
+                         opt.objective == Objective::kLimitCycle ? Objective::kCrossover : opt.objective, false);
     if (opt.objective == Objective::kLimitCycle)
-      add_limit_cycles(cached, continuous_or_tustin(c.tf, specs), *plants, specs, true);
+      add_limit_cycles(
+          cached,
+          [&](const model::Plant& p) {
+            return analysis::LoopFunction(lti::series(on_axis(c, T), plant_zpk[static_cast<std::size_t>(&p - plants->data())]));
+          },
+          *plants, specs, true);
     ++evaluations;
     const double obj = objective_value(cached);
     const double viol = violation(cached);
@@ -300,6 +307,7 @@ SynthesisResult synthesize(const std::vector<model::Plant>& plants, const Design
   if (plants.empty()) throw UsageError("no plants to design for");
   SynthesisProblem pb;
   pb.plants = &plants;
+  pb.plant_zpk = prepared(plants, specs.sample_rate_hz > 0.0 ? 1.0 / specs.sample_rate_hz : 0.0);
   pb.specs = specs;
   pb.opt = opt;
   pb.n = 1 + opt.zeros + opt.poles + (opt.integral ? 1 : 0);

@@ -3,13 +3,16 @@
 #include "loopsmith/units.hpp"
 
 #include <algorithm>
+#include <fmt/format.h>
 #include <cassert>
 #include <cmath>
 #include <numbers>
+#include <optional>
 #include <span>
 
-#include "loopsmith/lti/discretize.hpp"
+#include "loopsmith/lti/axis_search.hpp"
 #include "loopsmith/lti/real_roots.hpp"
+#include "loopsmith/lti/state_space.hpp"
 
 namespace loopsmith::lti {
 namespace {
@@ -207,95 +210,6 @@ RatioMinimum min_ratio_on_axis(const Polynomial& top, const Polynomial& bottom, 
   return best;
 }
 
-namespace {
-
-Margins compute(const Polynomial& N, const Polynomial& D, Axis axis) {
-  Margins m;
-  Vec en, on, ed, od;
-  split(N, en, on);
-  split(D, ed, od);
-
-  const Polynomial S = D + N;
-  const int n_loop = std::max(N.degree(), D.degree());
-  m.closed_loop_stable = S.degree() == n_loop && is_hurwitz(S);
-
-  Vec roots_buf(static_cast<std::size_t>(4 * n_loop + 4), 0.0);
-  std::span<double> roots(&roots_buf[0], roots_buf.size());
-  auto at = [&](double y) { return std::complex<double>(0.0, y); };
-
-  if (!N.is_zero()) {
-    // Gain crossovers.
-    Vec g = squared_magnitude(en, on);
-    const Vec md = squared_magnitude(ed, od);
-    if (g.size() < md.size()) g.resize(md.size(), 0.0);
-    for (std::size_t k = 0; k < md.size(); ++k) g[k] -= md[k];
-    int nr = positive_real_roots(g.span(), roots);
-    for (int i = 0; i < nr; ++i) {
-      const double y = std::sqrt(roots[static_cast<std::size_t>(i)]);
-      const std::complex<double> d = D(at(y));
-      if (d == 0.0) continue;
-      const std::complex<double> l = N(at(y)) / d;
-      m.gain_crossings.push_back({axis.to_w(y), wrap_deg(180.0 + std::arg(l) * kDegPerRad)});
-    }
-
-    // Phase crossovers: at y = 0, inside, and at y = infinity.
-    auto add_phase = [&](double w, std::complex<double> l) {
-      if (!(l.real() < 0.0) || l == 0.0) return;
-      m.phase_crossings.push_back({w, -20.0 * std::log10(std::abs(l))});
-    };
-    if (D[0] != 0.0 && N[0] != 0.0) add_phase(0.0, N[0] / D[0]);
-    Vec h;
-    add_product(h, on, ed, 1.0);
-    add_product(h, en, od, -1.0);
-    nr = positive_real_roots(h.span(), roots);
-    for (int i = 0; i < nr; ++i) {
-      const double y = std::sqrt(roots[static_cast<std::size_t>(i)]);
-      const std::complex<double> d = D(at(y));
-      const std::complex<double> nn = N(at(y));
-      if (d == 0.0 || nn == 0.0) continue;
-      add_phase(axis.to_w(y), nn / d);
-    }
-    if (axis.w_plane && N.degree() == D.degree()) add_phase(axis.w_at_infinity(), N.leading() / D.leading());
-  }
-
-  // Peak sensitivity: the minimum of |1 + L| = |S| / |D| over y in [0, inf], started from
-  // its values at the crossings (where it usually is).
-  {
-    std::vector<double> ys;
-    auto y_of = [&](double w) { return axis.w_plane ? std::tan(0.5 * w * axis.T) : w; };
-    for (const auto& c : m.gain_crossings) ys.push_back(y_of(c.w_rad_s));
-    for (const auto& c : m.phase_crossings)
-      if (std::isfinite(c.w_rad_s) && c.w_rad_s < axis.w_at_infinity()) ys.push_back(y_of(c.w_rad_s));
-    const RatioMinimum r = min_ratio_on_axis(S, D, ys);
-    m.ms_db = r.value > 0.0 ? -20.0 * std::log10(r.value) : Margins::kInf;
-    m.w_ms_rad_s = r.at_infinity ? axis.w_at_infinity() : axis.to_w(r.y);
-  }
-
-  // The margins chosen among the crossings.
-  for (const auto& c : m.phase_crossings) {
-    if (std::isnan(m.w_phase_crossover_rad_s) || std::abs(c.gain_margin_db) < std::abs(m.gain_margin_db)) {
-      m.gain_margin_db = c.gain_margin_db;
-      m.w_phase_crossover_rad_s = c.w_rad_s;
-    }
-  }
-  for (const auto& c : m.gain_crossings) {
-    if (std::isnan(m.w_gain_crossover_rad_s) ||
-        std::abs(c.phase_margin_deg) < std::abs(m.phase_margin_deg)) {
-      m.phase_margin_deg = c.phase_margin_deg;
-      m.w_gain_crossover_rad_s = c.w_rad_s;
-    }
-    if (c.w_rad_s > 0.0) {
-      double lag = std::fmod(c.phase_margin_deg, 360.0);
-      if (lag < 0.0) lag += 360.0;
-      m.delay_margin_s = std::min(m.delay_margin_s, lag / kDegPerRad / c.w_rad_s);
-    }
-  }
-  if (!m.closed_loop_stable) m.delay_margin_s = 0.0;
-  return m;
-}
-
-}  // namespace
-
 bool is_hurwitz(const Polynomial& p) {
   const int n = p.degree();
   if (n < 0) return false;
@@ -330,17 +244,412 @@ bool is_hurwitz(const Polynomial& p) {
   return true;
 }
 
-Margins margins(const TransferFunction& loop) {
+namespace {
+
+constexpr double kLn10 = 2.302585092994046;
+
+double db_of(double log_mag) { return 20.0 * log_mag / kLn10; }
+
+// The Nyquist count on the shifted axis Re lambda = -eps: Z = N + P, the closed-loop poles with
+// Re > -eps, N the clockwise encirclements of -1, P the open-loop poles with Re > -eps.
+// Crossings of the ray (-inf, -1) at y > 0 count twice (the mirrored half of the contour), at
+// y = 0 and at y = infinity once; clockwise when the phase falls there. Returns false when the
+// count cannot be made (the curve through -1, a tangency, a biproper loop with a delay).
+bool nyquist_count(const Zpk& l, double eps, int* Z, std::string* why) {
+  Zpk s = l;
+  for (auto& r : s.zeros) r += eps;
+  for (auto& r : s.poles) r += eps;
+  if (!s.sampled()) s.log_gain += eps * s.delay_s;
+  int P = 0;
+  for (const auto& p : s.poles) P += p.real() > 0.0;
+  const AxisLoop S(s);
+  if (s.delay_s > 0.0 && S.relative_degree() == 0) {
+    *why = "a biproper loop with a delay (a neutral closed loop) has no Nyquist count here";
+    return false;
+  }
+  int N = 0;
+  auto count = [&](double y, int weight) {
+    const double d = S.dphase(y);
+    if (d == 0.0 || !std::isfinite(d)) return false;
+    N += d < 0.0 ? weight : -weight;
+    return true;
+  };
+  const auto pts = negative_real_points(S, 0.0);  // only where |L| can exceed 1
+  if (!pts.complete || pts.truncated) {
+    *why = "the Nyquist curve's crossings of the negative real axis could not all be resolved";
+    return false;
+  }
+  for (const double y : pts.y) {
+    const double g = S.log_mag(y);
+    if (std::abs(g) <= 1e-12) {
+      *why = "the Nyquist curve passes through -1";
+      return false;
+    }
+    if (g > 0.0 && !count(y, 2)) {
+      *why = "the Nyquist curve is tangent to the negative real axis";
+      return false;
+    }
+  }
+  // y = 0: L(0) = K, real (no root is on the shifted axis).
+  if (S.bode_gain_negative() && S.log_bode_gain() > 0.0 && !count(0.0, 1)) {
+    *why = "the Nyquist curve is tangent to the negative real axis at w = 0";
+    return false;
+  }
+  // y = infinity: L(inf) = k when biproper.
+  if (S.relative_degree() == 0 && s.negative && s.log_gain > 0.0 && !count(1e6 * S.max_root_modulus(), 1)) {
+    *why = "the Nyquist curve is tangent to the negative real axis at the end of the axis";
+    return false;
+  }
+  *Z = N + P;
+  if (*Z < 0) {
+    *why = "the Nyquist count came out negative";
+    return false;
+  }
+  return true;
+}
+
+void disagree(Margins& m, const std::string& what) {
+  if (m.verified) m.disagreement = what;
+  else m.disagreement += "; " + what;
+  m.verified = false;
+}
+
+// The figures against a plain log grid of the frequency response: every sign change of ln|L|
+// between two grid points must hold a reported gain crossover, every odd multiple of pi that the
+// phase passes must hold a reported phase crossover (where |L| >= the floor), and no grid point
+// may have |1 + L| below the reported minimum.
+void verify_on_grid(const AxisLoop& L, const Zpk& l, double floor, const std::vector<double>& gain_y,
+                    const std::vector<double>& phase_y, double min_rd, Margins& m) {
+  const double y0 = L.min_root_modulus() * 1e-3, y1 = L.max_root_modulus() * 1e3;
+  const int n = 600;
+  std::vector<double> ys;
+  for (int i = 0; i < n; ++i) ys.push_back(y0 * std::pow(y1 / y0, static_cast<double>(i) / (n - 1)));
+  auto singular_between = [&](double a, double b) {
+    for (double s : L.axis_singularities())
+      if (s >= a && s <= b) return true;
+    return false;
+  };
+  auto found_in = [](const std::vector<double>& v, double a, double b) {
+    int c = 0;
+    for (double y : v) c += y >= a * (1 - 1e-12) && y <= b * (1 + 1e-12);
+    return c;
+  };
+  double g_prev = L.log_mag(ys[0]), p_prev = L.phase(ys[0]);
+  for (int i = 1; i < n; ++i) {
+    const double a = ys[static_cast<std::size_t>(i - 1)], b = ys[static_cast<std::size_t>(i)];
+    const double g = L.log_mag(b), p = L.phase(b);
+    if (!singular_between(a, b)) {
+      if ((g > 0.0) != (g_prev > 0.0) && found_in(gain_y, a, b) == 0)
+        disagree(m, fmt::format("|L| crosses 1 between {:.6g} and {:.6g} rad/s on a grid, where the exact search found no "
+                                "gain crossover",
+                                l.w_of(a), l.w_of(b)));
+      const long crossed = std::abs(static_cast<long>(std::floor((p - std::numbers::pi) / (2 * std::numbers::pi))) -
+                                    static_cast<long>(std::floor((p_prev - std::numbers::pi) / (2 * std::numbers::pi))));
+      if (crossed > found_in(phase_y, a, b) && std::max(g, g_prev) >= floor)
+        disagree(m, fmt::format("the phase passes -180 deg between {:.6g} and {:.6g} rad/s on a grid, more often than "
+                                "the exact search found",
+                                l.w_of(a), l.w_of(b)));
+    }
+    g_prev = g;
+    p_prev = p;
+  }
+  for (double y : gain_y)
+    if (!(std::abs(L.log_mag(y)) <= 1e-8))
+      disagree(m, fmt::format("the gain crossover at {:.6g} rad/s has |L| = {:.6g}", l.w_of(y), std::exp(L.log_mag(y))));
+  const double grid = grid_min_return_difference(L, nullptr, y0, y1, n);
+  if (grid < min_rd * (1.0 - 1e-9))
+    disagree(m, fmt::format("a grid finds |1 + L| = {:.9g}, below the exact minimum {:.9g}", grid, min_rd));
+}
+
+}  // namespace
+
+StabilityVerdict closed_loop_stability(const Zpk& l) {
+  StabilityVerdict v;
+  const AxisLoop L(l);
+  const double eps = 1e-9 * L.min_root_modulus();
+  int Z = 0;
+  std::string why;
+  if (l.delay_s > 0.0 && !l.sampled()) {
+    const bool counted = nyquist_count(l, eps, &Z, &why);
+    v.stable = counted && Z == 0;
+    if (!counted) v.verified = false, v.disagreement = "closed-loop stability: " + why;
+    return v;
+  }
+  // The eigenvalues of the closed loop (a pole within eps of the axis is not stable).
+  std::vector<std::complex<double>> cl;
+  const bool proper = closed_loop_poles(l, &cl);
+  bool stable = proper;
+  for (const auto& p : cl) stable = stable && p.real() < -eps;
+  v.stable = stable;
+  // Beside them, cheaply, Routh-Hurwitz on the characteristic polynomial of a low-degree loop;
+  // when the two differ (or the loop is not low-degree), the Nyquist count decides whether the
+  // eigenvalues stand.
+  if (l.degree() <= 12 && !l.is_zero()) {
+    const ExpandedLoop e = expand(l);
+    if (std::abs(e.log_ratio) < 600.0) {
+      const Polynomial S = e.den + e.num * (std::exp(e.log_ratio) * (e.negative ? -1.0 : 1.0));
+      const bool routh = S.degree() == std::max(e.num.degree(), e.den.degree()) && is_hurwitz(S);
+      if (routh == stable) return v;
+    }
+  }
+  if (!nyquist_count(l, eps, &Z, &why)) {
+    v.verified = false;
+    v.disagreement = "closed-loop stability: " + why;
+  } else if ((Z == 0) != stable) {
+    v.verified = false;
+    v.disagreement = fmt::format("closed-loop stability: the closed loop's eigenvalues say {}, the Nyquist count says "
+                                 "{} closed-loop pole(s) in the right half plane",
+                                 stable ? "stable" : "unstable", Z);
+  }
+  return v;
+}
+
+namespace {
+
+// The crossings as the certified searches find them (lti/axis_search.hpp).
+struct Crossings {
+  std::vector<double> gain_y, phase_y;
+  bool complete = true;
+};
+
+Crossings certified_crossings(const AxisLoop& L, double floor) {
+  Crossings c;
+  const AxisPoints gp = unit_gain_points(L);
+  const AxisPoints pp = negative_real_points(L, floor, 10000);
+  c.gain_y = gp.y;
+  c.phase_y = pp.y;
+  c.complete = gp.complete && pp.complete;
+  return c;
+}
+
+// The crossings from the expanded polynomials in x = y^2 (a low-degree, delay-free loop: the
+// common case, and fast), each polished on the factored form and the whole set checked there:
+// ln|L| must change sign across each gain crossing and nowhere between them, the phase must pass
+// one odd multiple of pi across each phase crossing and none between. False: the polynomials
+// lost the digits; the certified searches are used instead.
+bool polynomial_crossings(const Zpk& l, const AxisLoop& L, Crossings* out) {
+  const ExpandedLoop e = expand(l);
+  if (!(std::abs(e.log_ratio) < 600.0)) return false;
+  const Polynomial N = e.num * (std::exp(e.log_ratio) * (e.negative ? -1.0 : 1.0));
+  const Polynomial& D = e.den;
+  Vec en, on, ed, od;
+  split(N, en, on);
+  split(D, ed, od);
+  const int n = std::max(N.degree(), D.degree());
+  Vec buf(static_cast<std::size_t>(4 * n + 4), 0.0);
+  std::span<double> roots(&buf[0], buf.size());
+  Crossings c;
+  // |N|^2 - |D|^2 and Im(N conj D) / y, polynomials in x.
+  Vec g = squared_magnitude(en, on);
+  const Vec md = squared_magnitude(ed, od);
+  if (g.size() < md.size()) g.resize(md.size(), 0.0);
+  for (std::size_t k = 0; k < md.size(); ++k) g[k] -= md[k];
+  int nr = positive_real_roots(g.span(), roots);
+  for (int i = 0; i < nr; ++i) c.gain_y.push_back(e.scale * std::sqrt(roots[static_cast<std::size_t>(i)]));
+  Vec h;
+  add_product(h, on, ed, 1.0);
+  add_product(h, en, od, -1.0);
+  nr = positive_real_roots(h.span(), roots);
+  for (int i = 0; i < nr; ++i) {
+    const double y = e.scale * std::sqrt(roots[static_cast<std::size_t>(i)]);
+    if (L.value(y).real() < 0.0) c.phase_y.push_back(y);  // Im L = 0 with Re L < 0
+  }
+  // Polish on the factored form: Newton, which must barely move.
+  for (double& y : c.gain_y) {
+    for (int it = 0; it < 3; ++it) {
+      const double d = L.dlog_mag(y);
+      if (d == 0.0) return false;
+      const double step = L.log_mag(y) / d;
+      if (!(std::abs(step) <= 1e-6 * y)) return false;
+      y -= step;
+    }
+  }
+  for (double& y : c.phase_y) {
+    const double t = std::numbers::pi * (2.0 * std::round((L.phase(y) - std::numbers::pi) / (2.0 * std::numbers::pi)) + 1.0);
+    for (int it = 0; it < 3; ++it) {
+      const double d = L.dphase(y);
+      if (d == 0.0) return false;
+      const double step = (L.phase(y) - t) / d;
+      if (!(std::abs(step) <= 1e-6 * y)) return false;
+      y -= step;
+    }
+  }
+  std::sort(c.gain_y.begin(), c.gain_y.end());
+  std::sort(c.phase_y.begin(), c.phase_y.end());
+  // The set checked: sample points at the ends and between consecutive crossings.
+  const double y_lo = 1e-9 * L.min_root_modulus(), y_hi = 1e9 * L.max_root_modulus();
+  auto samples = [&](const std::vector<double>& v) {
+    std::vector<double> s{y_lo};
+    for (std::size_t i = 0; i + 1 < v.size(); ++i) s.push_back(std::sqrt(v[i] * v[i + 1]));
+    s.push_back(y_hi);
+    return s;
+  };
+  if (c.gain_y.empty()) {
+    if ((L.log_mag(y_lo) > 0.0) != (L.log_mag(y_hi) > 0.0)) return false;
+  } else {
+    const auto s = samples(c.gain_y);
+    for (std::size_t i = 0; i + 1 < s.size(); ++i)
+      if (!(s[i] < c.gain_y[i] && c.gain_y[i] < s[i + 1])) return false;
+    for (std::size_t i = 0; i + 1 < s.size(); ++i)
+      if ((L.log_mag(s[i]) > 0.0) == (L.log_mag(s[i + 1]) > 0.0)) return false;
+  }
+  {
+    auto turns = [](double p) { return std::floor((p - std::numbers::pi) / (2.0 * std::numbers::pi)); };
+    const auto s = samples(c.phase_y);
+    std::vector<double> p;
+    for (double y : s) p.push_back(L.phase(y));
+    // Near the ends the phase may sit on a multiple of pi (a double integrator): those ends
+    // are left out of the count, as the certified search leaves the tails' limits out.
+    auto near_target = [](double v) { return std::abs(std::remainder(v - std::numbers::pi, 2.0 * std::numbers::pi)) < 1e-7; };
+    for (std::size_t i = 0; i + 1 < s.size(); ++i) {
+      if ((i == 0 && near_target(p[0])) || (i + 2 == s.size() && near_target(p.back()))) continue;
+      const double crossed = std::abs(turns(p[i + 1]) - turns(p[i]));
+      if (crossed != (c.phase_y.empty() ? 0.0 : 1.0)) return false;
+    }
+  }
+  *out = std::move(c);
+  return true;
+}
+
+// min |1 + L| / |W| from the expanded polynomials on one variable mu = lambda / scale:
+// |D_L + N_L| |D_W| / (|D_L| |N_W|) (W = 1: |D + N| / |D|) in x = y^2, the candidates as seeds,
+// the point polished on the factored forms by a secant on the slope of (|1 + L| / |W|)^2 and
+// the value taken there. False: the polynomial value and the factored one disagree (lost
+// digits), and the certified search is left to decide.
+bool polynomial_minimum(const Zpk& l, const AxisLoop& L, const Zpk* w, const AxisLoop* W,
+                        const std::vector<double>& candidates_y, AxisMinimum* out) {
+  const ExpandedLoop e = expand(l);
+  if (!(std::abs(e.log_ratio) < 600.0)) return false;
+  const Polynomial N = e.num * (std::exp(e.log_ratio) * (e.negative ? -1.0 : 1.0));
+  Polynomial top = e.den + N, bottom = e.den;
+  if (w) {
+    const ExpandedLoop ew = expand(*w, e.scale);
+    if (!(std::abs(ew.log_ratio) < 600.0)) return false;
+    top = top * ew.den;
+    bottom = bottom * (ew.num * (std::exp(ew.log_ratio) * (ew.negative ? -1.0 : 1.0)));
+  }
+  std::vector<double> candidates;
+  for (double y : candidates_y) candidates.push_back(y / e.scale);
+  const RatioMinimum m = min_ratio_on_axis(top, bottom, candidates);
+  if (!(m.value < Margins::kInf)) return false;
+  auto value = [&](double y) {
+    const double d = std::abs(1.0 + L.value(y));
+    return W ? d * std::exp(-W->log_mag(y)) : d;
+  };
+  const auto close = [&](double v) { return std::abs(v - m.value) <= 1e-6 * std::max(m.value, 1e-300); };
+  if (m.at_infinity) {
+    if (!close(value(1e9 * L.max_root_modulus()))) return false;
+    *out = {m.value, Margins::kInf, true, true};
+    return true;
+  }
+  double y = m.y * e.scale;
+  if (y == 0.0) {
+    if (!close(value(1e-9 * L.min_root_modulus()))) return false;
+    *out = {m.value, 0.0, false, true};
+    return true;
+  }
+  // d/dy of |1 + L|^2 / |W|^2 (up to the positive factor 1/|W|^2):
+  // 2 Re(conj(1 + L) L (g' + j phi')) - 2 gW' |1 + L|^2.
+  auto slope = [&](double v) {
+    const std::complex<double> lv = L.value(v);
+    double s = 2.0 * std::real(std::conj(1.0 + lv) * lv * std::complex<double>(L.dlog_mag(v), L.dphase(v)));
+    if (W) s -= 2.0 * W->dlog_mag(v) * std::norm(1.0 + lv);
+    return s;
+  };
+  double a = y * (1.0 - 1e-6), b = y * (1.0 + 1e-6);
+  double fa = slope(a), fb = slope(b);
+  if (fa < 0.0 && fb > 0.0) {
+    for (int it = 0; it < 60 && b - a > 4.0 * std::numeric_limits<double>::epsilon() * b; ++it) {
+      double x = a - fa * (b - a) / (fb - fa);
+      if (!(x > a && x < b) || it % 3 == 2) x = 0.5 * (a + b);
+      const double fx = slope(x);
+      if (fx == 0.0) {
+        a = b = x;
+        break;
+      }
+      if (fx < 0.0) a = x, fa = fx;
+      else b = x, fb = fx;
+    }
+    y = 0.5 * (a + b);
+  }
+  const double v = value(y);
+  if (!close(v) || !(v <= std::min(value(a), value(b)) * (1.0 + 1e-12))) return false;
+  *out = {v, y, false, true};
+  return true;
+}
+
+}  // namespace
+
+Margins margins(const Zpk& l, const MarginsOptions& o) {
+  Margins m;
+  const AxisLoop L(l);
+  const bool delayed = l.delay_s > 0.0 && !l.sampled();
+  const double floor = delayed ? std::log(1e-6) : -1e300;
+  Crossings c;
+  if (delayed || l.degree() > 12 || l.is_zero() || !polynomial_crossings(l, L, &c)) c = certified_crossings(L, floor);
+  if (!c.complete) disagree(m, "a crossover could not be resolved (|L| or the phase touches its value at a point of ill "
+                               "conditioning)");
+  for (const double y : c.gain_y) m.gain_crossings.push_back({l.w_of(y), wrap_deg(180.0 + L.phase(y) * kDegPerRad)});
+  // Phase crossovers: at w = 0 (a negative low-frequency gain), inside, and at Nyquist.
+  if (L.nu() == 0 && L.bode_gain_negative()) m.phase_crossings.push_back({0.0, -db_of(L.log_bode_gain())});
+  for (const double y : c.phase_y) m.phase_crossings.push_back({l.w_of(y), -db_of(L.log_mag(y))});
+  if (l.sampled() && L.relative_degree() == 0 && l.negative) m.phase_crossings.push_back({l.w_end(), -db_of(l.log_gain)});
+  // Peak sensitivity: 1 / min |1 + L|.
+  std::vector<double> seeds = c.gain_y;
+  seeds.insert(seeds.end(), c.phase_y.begin(), c.phase_y.end());
+  AxisMinimum r;
+  if (delayed || l.degree() > 12 || l.is_zero() || !polynomial_minimum(l, L, nullptr, nullptr, seeds, &r))
+    r = min_return_difference(L);
+  if (!r.complete) disagree(m, "the peak sensitivity's search did not converge");
+  m.ms_db = r.value > 0.0 ? -20.0 * std::log10(r.value) : Margins::kInf;
+  m.w_ms_rad_s = r.at_infinity ? l.w_end() : l.w_of(r.y);
+  // The margins chosen among the crossings.
+  for (const auto& pc : m.phase_crossings)
+    if (std::isnan(m.w_phase_crossover_rad_s) || std::abs(pc.gain_margin_db) < std::abs(m.gain_margin_db)) {
+      m.gain_margin_db = pc.gain_margin_db;
+      m.w_phase_crossover_rad_s = pc.w_rad_s;
+    }
+  for (const auto& gc : m.gain_crossings) {
+    if (std::isnan(m.w_gain_crossover_rad_s) || std::abs(gc.phase_margin_deg) < std::abs(m.phase_margin_deg)) {
+      m.phase_margin_deg = gc.phase_margin_deg;
+      m.w_gain_crossover_rad_s = gc.w_rad_s;
+    }
+    if (gc.w_rad_s > 0.0) {
+      double lag = std::fmod(gc.phase_margin_deg, 360.0);
+      if (lag < 0.0) lag += 360.0;
+      m.delay_margin_s = std::min(m.delay_margin_s, lag / kDegPerRad / gc.w_rad_s);
+    }
+  }
+  // Closed-loop stability: the eigenvalues and the Nyquist count.
+  const StabilityVerdict v = closed_loop_stability(l);
+  m.closed_loop_stable = v.stable;
+  if (!v.verified) disagree(m, v.disagreement);
+  if (!m.closed_loop_stable) m.delay_margin_s = 0.0;
+  if (o.verify) verify_on_grid(L, l, floor, c.gain_y, c.phase_y, r.value, m);
+  return m;
+}
+
+AxisMinimum return_difference_minimum(const Zpk& loop, const Zpk* weight) {
+  const AxisLoop L(loop);
+  std::optional<AxisLoop> W;
+  if (weight) W.emplace(*weight);
+  const bool delayed = (loop.delay_s > 0.0 && !loop.sampled()) || (weight && weight->delay_s > 0.0 && !weight->sampled());
+  const int degree = loop.degree() + (weight ? weight->degree() : 0);
+  AxisMinimum r;
+  if (!delayed && degree <= 16 && !loop.is_zero() &&
+      polynomial_minimum(loop, L, weight, W ? &*W : nullptr, {}, &r))
+    return r;
+  return min_return_difference(L, W ? &*W : nullptr);
+}
+
+Margins margins(const TransferFunction& loop, const MarginsOptions& o) {
   assert(loop.is_proper());
-  return compute(loop.num(), loop.den(), Axis{});
+  return margins(zpk(loop), o);
 }
 
-Margins margins(const WPlaneTransferFunction& loop) {
-  return compute(loop.num(), loop.den(), Axis{true, loop.sample_time()});
-}
-
-Margins sampled_margins(const TransferFunction& compensator, const TransferFunction& plant, double T) {
-  return margins(series(tustin_w_plane(compensator, T), zoh_w_plane(plant, T)));
+Margins sampled_margins(const TransferFunction& compensator, const TransferFunction& plant, double T, double delay,
+                        const MarginsOptions& o) {
+  return margins(series(tustin(zpk(compensator), T), sampled_plant(zpk(plant), T, delay)), o);
 }
 
 }  // namespace loopsmith::lti

@@ -1,9 +1,12 @@
 #include "loopsmith/lti/polynomial.hpp"
 
+#include "lti/balance.hpp"
+
 #include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cassert>
 #include <cmath>
+#include <limits>
 
 namespace loopsmith::lti {
 
@@ -104,6 +107,7 @@ std::complex<double> polish_root(const Polynomial& p, std::complex<double> z, in
   return best;
 }
 
+
 std::vector<std::complex<double>> Polynomial::roots() const {
   std::vector<std::complex<double>> r;
   const int n0 = roots_at_origin();
@@ -115,17 +119,50 @@ std::vector<std::complex<double>> Polynomial::roots() const {
     r.emplace_back(-q[0] / q[1], 0.0);
     return r;
   }
-  // Companion matrix of the monic polynomial, balanced by Eigen's Hessenberg QR.
+  // The variable scaled, s = sigma t, sigma the geometric mean of the root moduli (|q_0/q_n|^(1/n)),
+  // by logarithms so that no coefficient overflows: the scaled coefficients are balanced about 1.
+  const double log_sigma = (std::log(std::abs(q[0])) - std::log(std::abs(q[n]))) / n;
+  std::vector<double> b(static_cast<std::size_t>(n) + 1);
+  double log_max = -std::numeric_limits<double>::infinity();
+  for (int k = 0; k <= n; ++k)
+    if (q[k] != 0.0) log_max = std::max(log_max, std::log(std::abs(q[k])) + k * log_sigma);
+  for (int k = 0; k <= n; ++k)
+    b[static_cast<std::size_t>(k)] =
+        q[k] == 0.0 ? 0.0 : std::copysign(std::exp(std::log(std::abs(q[k])) + k * log_sigma - log_max), q[k]);
+  // Companion matrix of the monic scaled polynomial, balanced, then its eigenvalues.
   Eigen::MatrixXd c = Eigen::MatrixXd::Zero(n, n);
   for (int i = 1; i < n; ++i) c(i, i - 1) = 1.0;
-  for (int i = 0; i < n; ++i) c(i, n - 1) = -q[i] / q[n];
+  for (int i = 0; i < n; ++i) c(i, n - 1) = -b[static_cast<std::size_t>(i)] / b[static_cast<std::size_t>(n)];
+  detail::balance(c);
   Eigen::EigenSolver<Eigen::MatrixXd> es(c, false);
   const auto ev = es.eigenvalues();
+  const double sigma = std::exp(log_sigma);
+  const Polynomial scaled = Polynomial::from_ascending(b);
+  std::vector<std::complex<double>> found;
   for (int i = 0; i < n; ++i) {
-    std::complex<double> z = polish_root(q, ev[i]);
-    if (std::abs(z.imag()) <= 1e-14 * std::abs(z)) z = {z.real(), 0.0};
-    r.push_back(z);
+    // Newton-polished on the scaled polynomial (balanced: its evaluation keeps the digits).
+    std::complex<double> t = polish_root(scaled, ev[i]);
+    if (std::abs(t.imag()) <= 1e-14 * std::abs(t)) t = {t.real(), 0.0};
+    found.push_back(t * sigma);
   }
+  // Conjugate pairs made exact: each complex root and its mate share their parts.
+  std::vector<bool> used(found.size(), false);
+  for (std::size_t i = 0; i < found.size(); ++i) {
+    if (used[i] || found[i].imag() <= 0.0) continue;
+    std::size_t best = found.size();
+    double d = std::numeric_limits<double>::infinity();
+    for (std::size_t j = 0; j < found.size(); ++j)
+      if (!used[j] && j != i && found[j].imag() < 0.0 && std::abs(found[j] - std::conj(found[i])) < d) {
+        d = std::abs(found[j] - std::conj(found[i]));
+        best = j;
+      }
+    if (best == found.size()) continue;
+    const std::complex<double> m(0.5 * (found[i].real() + found[best].real()), 0.5 * (found[i].imag() - found[best].imag()));
+    found[i] = m;
+    found[best] = std::conj(m);
+    used[i] = used[best] = true;
+  }
+  r.insert(r.end(), found.begin(), found.end());
   // A stable order: by real part, then imaginary part.
   std::sort(r.begin(), r.end(), [](auto x, auto y) {
     return x.real() != y.real() ? x.real() < y.real() : x.imag() < y.imag();

@@ -8,6 +8,7 @@
 #include "detail/nlopt_problem.hpp"
 #include "loopsmith/error.hpp"
 #include "loopsmith/lti/discretize.hpp"
+#include "loopsmith/lti/state_space.hpp"
 
 namespace loopsmith::model {
 
@@ -300,10 +301,10 @@ DiscreteCompensator discretize(const model::Compensator& c, double T, const Disc
         for (std::size_t k = zs.size(); k < ps.size(); ++k) zd.push_back(-1.0);
         break;
       }
-      const auto h = lti::c2d_zoh(ll, T);
-      for (const C& z : h.num().roots()) zd.push_back(z);
+      const auto h = lti::zoh_zeros(ll, T);
+      for (const C& z : h.zeros) zd.push_back(z);
       for (const C& s : ps) pd.push_back(std::exp(s * T));
-      delay = h.den().degree() - h.num().degree();
+      delay = h.relative_degree;
       break;
     }
   }
@@ -321,27 +322,98 @@ DiscreteCompensator discretize(const model::Compensator& c, double T, const Disc
   return d;
 }
 
-lti::WPlaneTransferFunction to_w_plane(const DiscreteCompensator& d) {
-  const lti::Polynomial opv{1.0, 1.0};   // 1 + v
-  const lti::Polynomial omv{-1.0, 1.0};  // 1 - v
-  const lti::Polynomial opv2 = opv * opv, omv2 = omv * omv, omv_opv = omv * opv;
-  lti::Polynomial num = lti::Polynomial::constant(1.0);
-  lti::Polynomial den = lti::Polynomial::constant(1.0);
+namespace {
+
+// a + b + c with the rounding of the first sum recovered (Knuth's TwoSum): the sums 1 + a1 + a2
+// and b0 + b1 + b2 of a section near z = 1 are small differences of numbers near 1.
+double sum3(double a, double b, double c) {
+  const double s = a + b;
+  const double bb = s - a;
+  const double err = (a - (s - bb)) + (b - bb);
+  return s + (c + err);
+}
+
+// The roots u of alpha u^2 + beta u + gamma (the stable quadratic formula).
+std::vector<C> quadratic_roots(double alpha, double beta, double gamma) {
+  if (alpha == 0.0) return beta == 0.0 ? std::vector<C>{} : std::vector<C>{C(-gamma / beta, 0.0)};
+  const double disc = std::fma(beta, beta, -4.0 * alpha * gamma);
+  if (disc >= 0.0) {
+    const double q = -0.5 * (beta + std::copysign(std::sqrt(disc), beta));
+    if (q == 0.0) return {C(0.0), C(0.0)};
+    return {C(q / alpha, 0.0), C(gamma / q, 0.0)};
+  }
+  const double re = -beta / (2.0 * alpha), im = std::sqrt(-disc) / (2.0 * std::abs(alpha));
+  return {C(re, im), C(re, -im)};
+}
+
+// One z-polynomial's roots, as u = z - 1, mapped to the scaled w-plane: lambda = (2/T) u/(2 + u)
+// with z - z_i = (T/2)(2 + u_i)(lambda - lambda_i) / (1 - lambda T/2); a root at z = -1 is at
+// lambda = infinity and gives z + 1 = 2 / (1 - lambda T/2). Adds the finite roots to `roots`
+// and ln|constant| to log_k (its sign to neg); returns the polynomial's degree in z.
+int map_roots(double alpha, double beta, double gamma, double T, std::vector<C>& roots, double& log_k, bool& neg) {
+  int degree = 0;
+  for (const C& u : quadratic_roots(alpha, beta, gamma)) {
+    ++degree;
+    const C two_u = 2.0 + u;
+    if (std::abs(two_u) <= 1e-12) {
+      log_k += std::log(2.0);
+      continue;
+    }
+    roots.push_back(2.0 / T * u / two_u);
+    const C f = 0.5 * T * two_u;
+    log_k += std::log(std::abs(f));
+    if (u.imag() == 0.0 && f.real() < 0.0) neg = !neg;
+  }
+  return degree;
+}
+
+}  // namespace
+
+lti::Zpk to_w_plane(const DiscreteCompensator& d) {
+  const double T = d.sample_time_s;
+  lti::Zpk l = lti::zpk_gain(1.0, T);
   for (const auto& s : d.sections) {
-    // q = 1/z = (1 - v)/(1 + v); multiply through by (1 + v)^2.
-    num = num * (s.b0 * opv2 + s.b1 * omv_opv + s.b2 * omv2);
-    den = den * (opv2 + s.a1 * omv_opv + s.a2 * omv2);
+    // num: b0 z^2 + b1 z + b2 -> in u: b0 u^2 + (2 b0 + b1) u + (b0 + b1 + b2); den likewise, monic.
+    const double lead = s.b0 != 0.0 ? s.b0 : s.b1 != 0.0 ? s.b1 : s.b2;
+    if (lead == 0.0) return lti::zpk_gain(0.0, T);
+    double log_k = std::log(std::abs(lead));
+    bool neg = lead < 0.0;
+    std::vector<C> zs, ps;
+    const int m = s.b0 != 0.0 ? map_roots(s.b0, 2.0 * s.b0 + s.b1, sum3(s.b0, s.b1, s.b2), T, zs, log_k, neg)
+                  : s.b1 != 0.0 ? map_roots(0.0, s.b1, s.b1 + s.b2, T, zs, log_k, neg)
+                                : 0;
+    double den_log = 0.0;
+    bool den_neg = false;
+    map_roots(1.0, 2.0 + s.a1, sum3(1.0, s.a1, s.a2), T, ps, den_log, den_neg);
+    log_k -= den_log;
+    neg = neg != den_neg;
+    // (1 - lambda T/2)^(2 - m) = (-T/2)^(2 - m) (lambda - 2/T)^(2 - m): the section's delays.
+    for (int e = 0; e < 2 - m; ++e) {
+      zs.emplace_back(2.0 / T, 0.0);
+      log_k += std::log(0.5 * T);
+      neg = !neg;
+    }
+    lti::Zpk sec;
+    sec.zeros = std::move(zs);
+    sec.poles = std::move(ps);
+    sec.log_gain = log_k;
+    sec.negative = neg;
+    sec.sample_time_s = T;
+    l = lti::series(l, sec);
   }
   if (d.ki != 0.0) {
-    const double T = d.sample_time_s;
-    const lti::Polynomial inum = d.integral_rule == runtime::IntegralRule::kTrapezoidal
-                                     ? lti::Polynomial::constant(d.ki * T)
-                                     : d.ki * T * omv;
-    const lti::Polynomial iden = lti::Polynomial{2.0, 0.0};  // 2 v
-    num = num * iden + inum * den;
-    den = den * iden;
+    // Trapezoidal: ki T/2 (z + 1)/(z - 1) = ki / lambda; forward Euler: ki T / (z - 1) =
+    // ki (1 - lambda T/2) / lambda.
+    lti::Zpk in = lti::zpk_gain(d.ki, T);
+    in.poles = {C(0.0)};
+    if (d.integral_rule == runtime::IntegralRule::kForwardEuler) {
+      in.zeros = {C(2.0 / T, 0.0)};
+      in.log_gain += std::log(0.5 * T);
+      in.negative = !in.negative;
+    }
+    l = lti::parallel(l, in);
   }
-  return {num, den, d.sample_time_s};
+  return l;
 }
 
 runtime::ServoCompConfig to_servo_config(const DiscreteCompensator& d, double output_limit_counts,

@@ -2,8 +2,9 @@
 // reference can ask of the valve must stay inside the DAC,
 //   |Gc / (1 + Gc P)|(jw) * theta_max <= 1000 counts   for every w and every plant P,
 // with theta_max = 5 deg the largest reference step (1000 counts is half the 12-bit range, for
-// conservatism). The peak over w is exact: the minimum of |1 + Gc P| / |Gc| found as in
-// lti::min_ratio_on_axis, not read off a grid.
+// conservatism). The peak over w is exact: the minimum of |1 + Gc P| / |Gc| found by the
+// certified search of lti/axis_search.hpp on the factored loop, not read off a grid, and checked
+// against a grid.
 #pragma once
 
 #include <string>
@@ -11,7 +12,7 @@
 
 #include "loopsmith/units.hpp"
 #include "loopsmith/model/plant.hpp"
-#include "loopsmith/lti/discrete_transfer_function.hpp"
+#include "loopsmith/lti/zpk.hpp"
 #include "loopsmith/lti/transfer_function.hpp"
 
 namespace loopsmith::analysis {
@@ -24,6 +25,7 @@ struct DriveOptions {
   double w_min_rad_s = 0.01;    ///< Unit: [rad/s]
   double w_max_rad_s = 1000.0;  ///< Unit: [rad/s]
   int points = 400;
+  bool verify = true;           ///< check the peak against a 400-point grid (off inside searches)
   /// Throws UsageError naming the field that breaks a rule.
   void validate() const;
 };
@@ -36,6 +38,8 @@ struct DrivePeak {
   double margin_db = 0.0;      ///< 20 log10(limit / peak); negative when over. Unit: [dB]
   bool closed_loop_stable = false;
   bool pass = false;           ///< stable and peak <= limit
+  bool verified = true;        ///< the peak and the stability agreed with their independent checks
+  std::string disagreement;    ///< what did not, when not verified
   std::vector<double> w_rad_s, counts_db;  ///< the curve, with DriveOptions::curves
 };
 
@@ -49,10 +53,9 @@ struct DriveResult {
 DrivePeak drive_peak(const lti::TransferFunction& compensator, const lti::TransferFunction& plant,
                      const DriveOptions& options);
 
-/// The same for a sampled loop given in the w-plane: the compensator as it runs (a discrete
-/// compensator's w-plane form), the plant under ZOH at the same sample time.
-DrivePeak drive_peak(const lti::WPlaneTransferFunction& compensator, const lti::TransferFunction& plant,
-                     const DriveOptions& options);
+/// The same for a compensator and a plant in factored form on the same axis (continuous, or the
+/// scaled w-plane of a loop as it runs: a discrete compensator's to_w_plane, the sampled plant).
+DrivePeak drive_peak(const lti::Zpk& compensator, const lti::Zpk& plant, const DriveOptions& options);
 
 DriveResult analyze_drive(const std::vector<model::Plant>& plants, const lti::TransferFunction& compensator,
                           const DriveOptions& options);

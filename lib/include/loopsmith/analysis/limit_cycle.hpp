@@ -20,18 +20,21 @@
 #include "loopsmith/model/plant.hpp"
 #include "loopsmith/lti/polynomial.hpp"
 #include "loopsmith/lti/transfer_function.hpp"
+#include "loopsmith/lti/zpk.hpp"
 
 namespace loopsmith::analysis {
 
-/// A loop evaluated on the frequency axis: num/den in s (T = 0) or in the w-plane (T > 0).
+/// A loop evaluated on the frequency axis, from its factored form: continuous, or sampled (the
+/// scaled w-plane, w below Nyquist).
 struct LoopFunction {
-  lti::Polynomial num, den;
-  double sample_time_s = 0.0;
+  explicit LoopFunction(lti::Zpk l) : zpk(std::move(l)), axis(zpk) {}
+  lti::Zpk zpk;
+  lti::AxisLoop axis;
   std::complex<double> at(double w) const;
   /// dL/dw
   std::complex<double> d_dw(double w) const;
   /// The highest frequency on the axis: infinity, or Nyquist when sampled.
-  double w_end() const;
+  double w_end() const { return zpk.w_end(); }
 };
 
 /// Gc P, continuous; or sampled at T (Tustin compensator, ZOH plant) when T > 0.

@@ -11,6 +11,7 @@
 #include "loopsmith/model/plant.hpp"
 #include "loopsmith/lti/margins.hpp"
 #include "loopsmith/lti/transfer_function.hpp"
+#include "loopsmith/lti/zpk.hpp"
 
 namespace loopsmith::analysis {
 
@@ -30,19 +31,17 @@ struct NicholsPoint {
   double phase_deg = 0.0;  ///< arg L, continuous along w. Unit: [deg]
 };
 
-/// A loop as a product of first-order factors, for its phase continuous in w: the sum of the
-/// factors' angles never wraps (an integrator is -90 deg at every w, not +270).
+/// A loop on the Nichols plane: gain in dB and phase in degrees, continuous in w (an
+/// integrator is -90 deg at every w, not +270), from its factored form (lti::AxisLoop).
 class LoopShape {
  public:
-  LoopShape() = default;
-  LoopShape(const lti::Polynomial& num, const lti::Polynomial& den, double sample_time_s);
+  LoopShape() : axis_(lti::Zpk{}) {}
+  explicit LoopShape(const lti::Zpk& loop) : zpk_(loop), axis_(loop) {}
   NicholsPoint at(double w_rad_s) const;
 
  private:
-  lti::Polynomial num_, den_;
-  std::vector<std::complex<double>> zeros_, poles_;
-  double sign_phase_deg_ = 0.0;
-  double T_ = 0.0;  // 0: continuous (lambda = jw); else the w-plane (lambda = j tan(wT/2))
+  lti::Zpk zpk_;
+  lti::AxisLoop axis_;
 };
 
 struct LoopResult {

@@ -1,12 +1,6 @@
-// Discrete-time transfer functions H(z) = num(z) / den(z) with a sample time, and their
-// w-plane form.
-//
-// The w-plane variable is v = (z - 1) / (z + 1), the inverse of the bilinear map: the unit
-// circle z = exp(j w T) maps to the imaginary axis v = j tan(w T / 2), so the margins of a
-// sampled loop are the margins of a rational function of v on the imaginary axis, computed like
-// the continuous ones. The w-plane keeps the digits that z-polynomials lose: an integrator
-// (z = 1) is v = 0 exactly, and a slow pole z = exp(pT) ~ 0.9995 is v = tanh(pT/2) ~ -2.5e-4,
-// not a difference of two numbers near 1. (Tustin's s = (2/T)(z-1)/(z+1) is s = 2v/T.)
+// Discrete-time transfer functions H(z) = num(z) / den(z) with a sample time: for reference
+// simulations and tests. Every figure of a sampled loop is computed from its factored form in
+// the scaled w-plane instead (lti/zpk.hpp), which keeps the digits z-polynomials lose near z = 1.
 #pragma once
 
 #include <complex>
@@ -40,31 +34,5 @@ class DiscreteTransferFunction {
   Polynomial den_;
   double T_;
 };
-
-/// H(v) = num(v) / den(v) in the w-plane variable v = (z - 1)/(z + 1).
-class WPlaneTransferFunction {
- public:
-  WPlaneTransferFunction(Polynomial num, Polynomial den, double sample_time_s);
-
-  const Polynomial& num() const noexcept { return num_; }
-  const Polynomial& den() const noexcept { return den_; }
-  /// Sample time. Unit: [s]
-  double sample_time() const noexcept { return T_; }
-  std::complex<double> operator()(std::complex<double> v) const noexcept { return num_(v) / den_(v); }
-  /// H at z = exp(j w T), i.e. v = j tan(w T / 2).
-  std::complex<double> at(double w_rad_s) const noexcept;
-
-  /// The same function as a polynomial ratio in z (digits near z = 1 are lost there, not here).
-  DiscreteTransferFunction to_z() const;
-
-  friend WPlaneTransferFunction series(const WPlaneTransferFunction& a, const WPlaneTransferFunction& b);
-
- private:
-  Polynomial num_;
-  Polynomial den_;
-  double T_;
-};
-
-WPlaneTransferFunction series(const WPlaneTransferFunction& a, const WPlaneTransferFunction& b);
 
 }  // namespace loopsmith::lti

@@ -1,47 +1,56 @@
-// Discretization of continuous transfer functions at a sample time T.
+// Discretization of continuous plants under the zero-order hold: the state-space forms that
+// simulations and fits step, and the discrete zeros.
 //
-// - Tustin: s = (2/T)(z - 1)/(z + 1); in the w-plane simply s = 2v/T, exact.
-// - Zero-order hold: H(z) = (1 - 1/z) Z{G(s)/s}, the plant as a sampled rig sees it through
-//   its DAC. Computed from a state-space realization (A, B, C, D): with Phi = exp(AT) and
-//   Psi = int_0^T exp(As) ds (from one matrix exponential of [[A, I], [0, 0]] T),
-//   Gamma = Psi B and Phi - I = A Psi without cancellation, and in the w-plane
-//     H(v) = (1 - v) C X(v)^-1 Gamma + D,   X(v) = (I - Phi) + v (I + Phi),
-//   whose numerator and denominator det X(v) are sampled on a circle and recovered by an
-//   inverse DFT (well conditioned: the DFT is unitary). Poles of G at s = 0 map to v = 0
-//   exactly.
+// zoh_state_space() discretizes the cascade realization (lti/state_space.hpp): right at any
+// degree. zoh_state_space_companion() discretizes the controllable canonical form instead:
+// smooth in the transfer function's coefficients, which the time-domain fit's finite
+// differences need, and only for its low degrees.
 #pragma once
 
 #include <Eigen/Dense>
+#include <complex>
+#include <vector>
 
 #include "loopsmith/lti/discrete_transfer_function.hpp"
 #include "loopsmith/lti/transfer_function.hpp"
+#include "loopsmith/lti/zpk.hpp"
 
 namespace loopsmith::lti {
 
-WPlaneTransferFunction tustin_w_plane(const TransferFunction& g, double sample_time_s);
-WPlaneTransferFunction zoh_w_plane(const TransferFunction& g, double sample_time_s);
-
-DiscreteTransferFunction c2d_tustin(const TransferFunction& g, double sample_time_s);
-DiscreteTransferFunction c2d_zoh(const TransferFunction& g, double sample_time_s);
-
 /// Controllable canonical realization of a proper G (monic denominator).
-struct StateSpace {
+struct CompanionRealization {
   std::vector<double> A;  ///< n x n, row-major
   std::vector<double> B;  ///< n
   std::vector<double> C;  ///< n
   double D = 0.0;
   int n = 0;
 };
-StateSpace realize(const TransferFunction& g);
+CompanionRealization companion_realization(const TransferFunction& g);
 
-/// The exact ZOH discretization of a realization: x[k+1] = Phi x[k] + Gamma u[k],
-/// y[k] = C x[k] + D u[k], Phi = exp(AT), Gamma = int_0^T exp(As) ds B.
+/// x[k+1] = Phi x[k] + Gamma u[k], y[k] = C x[k] + D u[k].
 struct DiscreteStateSpace {
   Eigen::MatrixXd Phi;
   Eigen::VectorXd Gamma;
   Eigen::RowVectorXd C;
   double D = 0.0;
 };
-DiscreteStateSpace zoh_state_space(const TransferFunction& g, double sample_time_s);
+
+/// The exact ZOH discretization at T of a proper G whose input arrives delay_s late.
+DiscreteStateSpace zoh_state_space(const TransferFunction& g, double sample_time_s, double delay_s = 0.0);
+
+/// The same from the companion realization (see above).
+DiscreteStateSpace zoh_state_space_companion(const TransferFunction& g, double sample_time_s);
+
+/// The finite zeros in z of G under a ZOH at T, and the relative degree of H(z) (the whole
+/// samples of delay the hold adds: 1 for a strictly proper G, 0 for a biproper one).
+struct ZohZeros {
+  std::vector<std::complex<double>> zeros;
+  int relative_degree = 0;
+};
+ZohZeros zoh_zeros(const TransferFunction& g, double sample_time_s);
+
+/// A sampled loop (a Zpk of the scaled w-plane) as polynomials in z, for reference
+/// simulations: each root mapped by z = (1 + lambda T/2)/(1 - lambda T/2).
+DiscreteTransferFunction to_z(const Zpk& sampled);
 
 }  // namespace loopsmith::lti

@@ -1,32 +1,32 @@
-// Stability margins of a loop L, exact: every crossover is a root of a polynomial, not a point
-// of a frequency grid.
-//
-// Write L = N/D and evaluate on the imaginary axis, lambda = j y (lambda = s, y = w for a
-// continuous loop; lambda = v, y = tan(wT/2) in the w-plane for a sampled one). Any real
-// polynomial splits there as P(jy) = E_P(x) + j y O_P(x) with x = y^2, E and O real
-// polynomials. Then
-//   gain crossovers  |N|^2 - |D|^2 = E_N^2 + x O_N^2 - E_D^2 - x O_D^2 = 0,
-//   phase crossovers Im(N conj D) / y = O_N E_D - E_N O_D = 0   with Re(N conj D) < 0,
-//   peak sensitivity stationary points of |D + N|^2 / |D|^2,
-// all polynomials in x whose positive real roots (real_roots.hpp) are the crossings.
+// Stability margins of a loop L, exact: every crossover is found by a certified search along
+// the frequency axis of L's factored form (lti/axis_search.hpp), never read off a grid.
 //
 // The gain and phase margins are chosen as python-control and MATLAB choose them: of all phase
 // crossovers the one with the smallest |log GM|, of all gain crossovers the one with the
-// smallest |PM|; every crossing is listed too. The delay margin is the smallest delay that puts
-// a gain crossover on -1: min over crossovers of (PM mod 360 deg, in rad) / w. Closed-loop
-// stability comes from the characteristic polynomial D + N (Routh-Hurwitz, with the
-// closed-loop poles as the fallback when the Routh array is ill-conditioned). An unstable
-// closed loop is flagged as such; its delay margin is 0.
+// smallest |PM|; every crossing is listed too. The delay margin is the smallest added delay
+// that puts a gain crossover on -1: min over crossovers of (PM mod 360 deg, in rad) / w. A loop
+// with its own delay has infinitely many phase crossovers: those where |L| >= -120 dB are
+// listed (GM beyond 120 dB is not one a design is judged by).
+//
+// Closed-loop stability two ways that must agree: the eigenvalues of the closed loop's
+// state-space realization (lti/state_space.hpp), and the Nyquist criterion counted on the
+// shifted axis Re lambda = -eps (every pole of L on the axis, an integrator, then lies to its
+// right, so no indentation is needed; eps = 1e-9 of the smallest root modulus). A closed-loop
+// pole within eps of the axis is not stable. With a continuous delay only the Nyquist count
+// applies. Where the two disagree, or a figure disagrees with a plain grid of the frequency
+// response (`verify`), the result says so (verified = false) instead of answering.
 #pragma once
 
 #include <complex>
+#include <string>
 #include <limits>
 #include <span>
 #include <vector>
 
-#include "loopsmith/lti/discrete_transfer_function.hpp"
 #include "loopsmith/lti/polynomial.hpp"
+#include "loopsmith/lti/axis_search.hpp"
 #include "loopsmith/lti/transfer_function.hpp"
+#include "loopsmith/lti/zpk.hpp"
 
 namespace loopsmith::lti {
 
@@ -64,19 +64,43 @@ struct Margins {
   bool closed_loop_stable = false;
   std::vector<GainCrossing> gain_crossings;    ///< increasing frequency
   std::vector<PhaseCrossing> phase_crossings;  ///< increasing frequency
+  /// Every figure agreed with its independent check; false: `disagreement` says which did not,
+  /// and no figure may be trusted.
+  bool verified = true;
+  std::string disagreement;
 };
 
-/// Margins of a continuous loop L(s) (proper).
-Margins margins(const TransferFunction& loop);
+struct MarginsOptions {
+  /// Check every figure against an independent method: a plain grid of the frequency response
+  /// for the crossings and the peak sensitivity (the closed-loop eigenvalues and the Nyquist
+  /// count are always compared).
+  bool verify = true;
+};
 
-/// Margins of a sampled loop given in the w-plane (frequencies reported in rad/s, below the
-/// Nyquist frequency pi/T).
-Margins margins(const WPlaneTransferFunction& loop);
+/// Margins of a loop in factored form, continuous or sampled (the scaled w-plane).
+Margins margins(const Zpk& loop, const MarginsOptions& options = {});
+
+/// Closed-loop stability alone (the eigenvalues beside the Nyquist count, as in margins()).
+struct StabilityVerdict {
+  bool stable = false;
+  bool verified = true;  ///< false: the two methods disagreed, or the count could not be made
+  std::string disagreement;
+};
+StabilityVerdict closed_loop_stability(const Zpk& loop);
+
+/// Margins of a continuous loop L(s) (proper).
+Margins margins(const TransferFunction& loop, const MarginsOptions& options = {});
 
 /// The loop as it runs at sample time T: the compensator discretized by Tustin, the plant
-/// under a zero-order hold, worked in the w-plane.
-Margins sampled_margins(const TransferFunction& compensator, const TransferFunction& plant,
-                        double sample_time_s);
+/// under a zero-order hold (its input delay_s late).
+Margins sampled_margins(const TransferFunction& compensator, const TransferFunction& plant, double sample_time_s,
+                        double delay_s = 0.0, const MarginsOptions& options = {});
+
+/// min over the axis of |1 + loop| / |weight| (weight null: 1): from the expanded polynomials
+/// where the degree is low and their value agrees with the factored form's, else by the
+/// certified branch and bound of lti/axis_search.hpp. The drive peak is its inverse with the
+/// compensator as weight.
+AxisMinimum return_difference_minimum(const Zpk& loop, const Zpk* weight = nullptr);
 
 /// The minimum over y >= 0 (and y -> infinity) of |top(jy) / bottom(jy)|, exactly: seeded by
 /// the values at y = 0 and at y_candidates, certified from the roots of |top|^2 - mu |bottom|^2

@@ -22,6 +22,7 @@
 
 #include "loopsmith/model/compensator.hpp"
 #include "loopsmith/lti/discrete_transfer_function.hpp"
+#include "loopsmith/lti/zpk.hpp"
 #include "loopsmith/lti/transfer_function.hpp"
 #include "loopsmith/runtime/servo_config.hpp"
 
@@ -61,10 +62,11 @@ void split_integral(const model::Compensator& c, lti::TransferFunction* lead_lag
 
 DiscreteCompensator discretize(const model::Compensator& c, double sample_time_s, const DiscretizeOptions& options);
 
-/// The discrete compensator in the w-plane v = (z - 1)/(z + 1), for the margins of the loop
-/// exactly as it will run (each section times (1 + v)^2 / (1 + v)^2; the trapezoidal
-/// integrator is ki T / (2 v), the forward-Euler one ki T (1 - v) / (2 v)).
-lti::WPlaneTransferFunction to_w_plane(const DiscreteCompensator& d);
+/// The discrete compensator in the scaled w-plane lambda = (2/T)(z - 1)/(z + 1), factored, for
+/// the figures of the loop exactly as it will run: each section's roots computed as u = z - 1
+/// (the sums of a section near z = 1 recovered exactly) and mapped one by one; the trapezoidal
+/// integrator is ki / lambda, the forward-Euler one ki (1 - lambda T/2) / lambda.
+lti::Zpk to_w_plane(const DiscreteCompensator& d);
 
 /// The runtime's view: sections, integral path, limits.
 runtime::ServoCompConfig to_servo_config(const DiscreteCompensator& d, double output_limit_counts,
