@@ -55,3 +55,14 @@ set_tests_properties("malformed inputs: exit 2 naming the file, nothing left beh
 # The layers: every include of the library runs down them (ARCHITECTURE.md).
 add_test(NAME "layers: the library's includes run one way"
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/layers/check_layers.sh ${PROJECT_SOURCE_DIR}/lib)
+
+# The numerics against independent references in mpmath (80 digits): Debian's python3 with
+# python3-numpy and python3-mpmath (scripts/install-deps.sh installs them).
+find_program(LOOPSMITH_PYTHON3 python3 PATHS /usr/bin NO_DEFAULT_PATH)
+if(NOT LOOPSMITH_PYTHON3)
+  find_program(LOOPSMITH_PYTHON3 python3 REQUIRED)
+endif()
+add_test(NAME "numerics: 1000 random loops of degree 3 to 20, continuous and sampled, against mpmath"
+         COMMAND ${LOOPSMITH_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/numerics/margins_reference.py ${PROJECT_BINARY_DIR}/bin/nichols 1000 1)
+set_tests_properties("numerics: 1000 random loops of degree 3 to 20, continuous and sampled, against mpmath"
+                     PROPERTIES TIMEOUT 1800)

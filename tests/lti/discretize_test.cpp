@@ -190,14 +190,15 @@ TEST_CASE("realize: the cascade of a degree-20 plant with modes from 1 to 10^4 r
         CLD ref = static_cast<LD>(s.D);
         for (int k = 0; k < n; ++k) ref += static_cast<LD>(s.C(k)) * x(k);
         const C expected(static_cast<double>(ref.real()), static_cast<double>(ref.imag()));
-        // Measured: the double discrete model within 1.1e-7 of the long double one (at 120 Hz,
-        // where |p T| reaches 80 and the response at 0.3 rad/s sums terms 1e4 times its size),
-        // its w-plane form likewise, the factored form (zeros of the pencil) within 1.6e-8.
+        // Measured (the exponential taken in long double and rounded, the cascade balanced): the
+        // discrete model and its w-plane form within 1e-10 of the long double reference, the
+        // factored form within 1.1e-10 (a double exponential of the unbalanced cascade was 1e-7
+        // off here, and 3e-3 on a degree-11 plant at 8 kHz).
         INFO("T = " << T << ", om = " << om);
-        CHECK(std::abs(discrete_at(zoh(s, T), om * T) / expected - 1.0) <= 3e-7);
-        CHECK(std::abs(w.at(om) / expected - 1.0) <= 1e-7);
+        CHECK(std::abs(discrete_at(zoh(s, T), om * T) / expected - 1.0) <= 1e-10);
+        CHECK(std::abs(w.at(om) / expected - 1.0) <= 1e-9);
         const C lam(0.0, (2.0 / T) * std::tan(0.5 * om * T));
-        CHECK(std::abs(evaluate(w_plane(zoh(s, T), T), lam) / expected - 1.0) <= 3e-7);
+        CHECK(std::abs(evaluate(w_plane(zoh(s, T), T), lam) / expected - 1.0) <= 1e-10);
       }
     }
   }

@@ -4,6 +4,7 @@
 
 #include "io/toml_util.hpp"
 #include "loopsmith/error.hpp"
+#include "loopsmith/lti/zpk.hpp"
 #include "loopsmith/io/atomic_file.hpp"
 #include "loopsmith/io/plant_set.hpp"
 
@@ -53,6 +54,11 @@ model::Compensator detail::compensator_from_table(const toml::table& table, cons
   };
   check_corners(c.zeros_rad_s, "zeros_rad_s");
   check_corners(c.poles_rad_s, "poles_rad_s");
+  if (c.poles_rad_s.size() + (c.ki != 0.0 ? 1 : 0) > static_cast<std::size_t>(lti::kMaxDegree))
+    throw InputError(source, c.line,
+                     fmt::format("{}: {} poles{} are over the limit of degree {} (the numerics are tested and "
+                                 "timed to it)",
+                                 where, c.poles_rad_s.size(), c.ki != 0.0 ? " and the integral" : "", lti::kMaxDegree));
   if (c.zeros_rad_s.size() > c.poles_rad_s.size())
     throw InputError(source, c.line,
                      fmt::format("{}: improper: {} zeros over {} poles (a proper compensator has no more "

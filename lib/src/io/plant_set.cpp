@@ -11,6 +11,7 @@
 #include "io/toml_util.hpp"
 #include "loopsmith/error.hpp"
 #include "loopsmith/io/atomic_file.hpp"
+#include "loopsmith/lti/zpk.hpp"
 
 namespace loopsmith::io {
 
@@ -32,6 +33,11 @@ lti::TransferFunction checked_transfer_function(const std::vector<double>& num, 
                                  where));
   const auto n = lti::Polynomial::from_descending(num);
   const auto d = lti::Polynomial::from_descending(den);
+  if (d.degree() > lti::kMaxDegree)
+    throw InputError(source, line,
+                     fmt::format("{}: degree {} is over the limit of {} (the numerics are tested and timed to it; "
+                                 "reduce the model, e.g. by balanced truncation)",
+                                 where, d.degree(), lti::kMaxDegree));
   if (n.degree() > d.degree())
     throw InputError(source, line,
                      fmt::format("{}: improper transfer function: numerator degree {} exceeds denominator "

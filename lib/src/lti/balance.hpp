@@ -9,7 +9,9 @@ namespace loopsmith::lti::detail {
 // Parlett-Reinsch balancing by powers of two (exact): a similarity D^-1 M D whose rows and
 // columns have comparable norms, so that the eigenvalues of a companion matrix of a polynomial
 // whose coefficients span many decades come out with their digits.
-inline void balance(Eigen::MatrixXd& m) {
+// With scale: the similarity's diagonal D accumulated there (m becomes D^-1 m D).
+inline void balance(Eigen::MatrixXd& m, Eigen::VectorXd* scale = nullptr) {
+  if (scale) *scale = Eigen::VectorXd::Ones(m.rows());
   const Eigen::Index n = m.rows();
   bool done = false;
   for (int sweep = 0; sweep < 100 && !done; ++sweep) {
@@ -30,6 +32,7 @@ inline void balance(Eigen::MatrixXd& m) {
         done = false;
         m.row(i) /= f;
         m.col(i) *= f;
+        if (scale) (*scale)(i) *= f;
       }
     }
   }

@@ -1,6 +1,7 @@
 #include "loopsmith/lti/state_space.hpp"
 
 #include <Eigen/Eigenvalues>
+#include <fmt/format.h>
 #include <unsupported/Eigen/MatrixFunctions>
 #include <algorithm>
 #include <cassert>
@@ -8,6 +9,7 @@
 #include <limits>
 #include <numbers>
 
+#include "loopsmith/error.hpp"
 #include "lti/balance.hpp"
 
 namespace loopsmith::lti {
@@ -176,12 +178,32 @@ StateSpaceModel realize(const Zpk& l) {
   s.C = Eigen::RowVectorXd(0);
   s.D = 1.0;
   bool first = true;
-  // The gain spread over the sections (a loop of extreme scale stays representable).
-  const double per = groups.empty() ? l.log_gain : l.log_gain / static_cast<double>(groups.size());
+  // Each section scaled to unit gain at its own pole's frequency, so that the couplings between
+  // sections (B of one times C of the one before) are of the sections' own size; the loop's gain
+  // then at the output where it is representable, spread over the sections only beyond double's
+  // range. (Spread evenly always, a gain of 1e102 over 10 sections made couplings of 2e7 that the
+  // exponential of a 342 kHz sample could not keep; a cascade is block triangular, and balancing
+  // cannot shrink its couplings.)
+  std::vector<StateSpaceModel> secs;
+  double residual = l.log_gain;
   for (const auto& g : groups) {
     StateSpaceModel sec = g.complex_poles        ? pair_section(g.poles[0], g.zeros)
                           : g.poles.size() == 2 ? real_pair_section(g.poles[0].real(), g.poles[1].real(), g.zeros)
                                                 : real_section(g.poles[0].real(), g.zeros);
+    const double w = std::abs(g.poles[0]) > 0.0 ? std::abs(g.poles[0]) : 1.0;
+    double lg = 0.0;
+    for (const C& z : g.zeros) lg += std::log(std::abs(C(0.0, w) - z));
+    for (const C& p : g.poles) lg -= std::log(std::abs(C(0.0, w) - p));
+    if (std::isfinite(lg)) {
+      sec.C *= std::exp(-lg);
+      sec.D *= std::exp(-lg);
+      residual += lg;
+    }
+    secs.push_back(std::move(sec));
+  }
+  const bool spread = !(std::abs(residual) < 600.0);
+  const double per = spread && !secs.empty() ? residual / static_cast<double>(secs.size()) : 0.0;
+  for (auto& sec : secs) {
     const double k = std::exp(per);
     sec.C *= k;
     sec.D *= k;
@@ -189,27 +211,74 @@ StateSpaceModel realize(const Zpk& l) {
     first = false;
   }
   if (groups.empty()) s.D = std::exp(l.log_gain);
+  else if (!spread) {
+    s.C *= std::exp(residual);
+    s.D *= std::exp(residual);
+  }
   if (l.negative) {
     s.C = -s.C;
     s.D = -s.D;
+  }
+  // Balanced (a diagonal similarity by powers of two, exact): the couplings between sections,
+  // which carry the sections' gains, come to the size of the sections' own entries, and the
+  // matrix exponential of zoh() keeps its digits (unbalanced, a degree-11 plant at 8 kHz lost
+  // four of them).
+  if (s.order() > 1) {
+    Eigen::VectorXd d;
+    detail::balance(s.A, &d);
+    s.B = s.B.cwiseQuotient(d);
+    s.C = s.C.cwiseProduct(d.transpose());
   }
   return s;
 }
 
 namespace {
 
+// The discretization's working forms, in double or (for the sampled plant's factored form)
+// long double: 64-bit mantissas keep three more digits of a ZOH near Nyquist, where a plant of
+// high relative degree responds with a small difference of large terms.
+template <class S>
+using Mat = Eigen::Matrix<S, Eigen::Dynamic, Eigen::Dynamic>;
+template <class S>
+using Vec = Eigen::Matrix<S, Eigen::Dynamic, 1>;
+template <class S>
+using Row = Eigen::Matrix<S, 1, Eigen::Dynamic>;
+
+template <class S>
+struct Ss {
+  Mat<S> A;
+  Vec<S> B;
+  Row<S> C;
+  S D = 0;
+  int order() const noexcept { return static_cast<int>(A.rows()); }
+};
+
+template <class S>
+struct Dm {
+  Mat<S> PhiMinusI;
+  Vec<S> Gamma;
+  Row<S> C;
+  S D = 0;
+  int order() const noexcept { return static_cast<int>(PhiMinusI.rows()); }
+};
+
+template <class S>
+Ss<S> cast_ss(const StateSpaceModel& s) {
+  return {s.A.cast<S>(), s.B.cast<S>(), s.C.cast<S>(), static_cast<S>(s.D)};
+}
+
 // Psi(t) = int_0^t exp(A s) ds, from exp([[A t, I t], [0, 0]]).
-MatrixXd psi(const MatrixXd& A, double t) {
+template <class S>
+Mat<S> psi(const Mat<S>& A, S t) {
   const int n = static_cast<int>(A.rows());
-  MatrixXd M = MatrixXd::Zero(2 * n, 2 * n);
+  Mat<S> M = Mat<S>::Zero(2 * n, 2 * n);
   M.topLeftCorner(n, n) = A * t;
-  M.topRightCorner(n, n) = MatrixXd::Identity(n, n) * t;
+  M.topRightCorner(n, n) = Mat<S>::Identity(n, n) * t;
   return M.exp().topRightCorner(n, n);
 }
 
-}  // namespace
-
-DiscreteModel zoh(const StateSpaceModel& s, double T, double delay) {
+template <class S>
+Dm<S> zoh_of(const Ss<S>& s, double T, double delay) {
   assert(T > 0.0 && delay >= 0.0);
   const int n = s.order();
   const double q_real = std::floor(delay / T + 1e-12);
@@ -217,24 +286,24 @@ DiscreteModel zoh(const StateSpaceModel& s, double T, double delay) {
   double r = delay - q_real * T;
   if (r < 1e-12 * T) r = 0.0;
   const int m = q + (r > 0.0 ? 1 : 0);  // delay states: u[k-1] .. u[k-m]
-  const MatrixXd I = MatrixXd::Identity(n, n);
-  const MatrixXd psiT = psi(s.A, T);
-  const MatrixXd E = s.A * psiT;  // Phi - I
-  VectorXd gamma_b, gamma_a;
+  const Mat<S> I = Mat<S>::Identity(n, n);
+  const Mat<S> psiT = psi<S>(s.A, static_cast<S>(T));
+  const Mat<S> E = s.A * psiT;  // Phi - I
+  Vec<S> gamma_b, gamma_a;
   if (r == 0.0) {
     gamma_b = psiT * s.B;
-    gamma_a = VectorXd::Zero(n);
+    gamma_a = Vec<S>::Zero(n);
   } else {
-    const MatrixXd psi_late = psi(s.A, T - r), psi_early = psi(s.A, r);
+    const Mat<S> psi_late = psi<S>(s.A, static_cast<S>(T - r)), psi_early = psi<S>(s.A, static_cast<S>(r));
     gamma_b = psi_late * s.B;
     gamma_a = (I + s.A * psi_late) * (psi_early * s.B);
   }
-  DiscreteModel d;
+  Dm<S> d;
   const int N = n + m;
-  d.PhiMinusI = MatrixXd::Zero(N, N);
+  d.PhiMinusI = Mat<S>::Zero(N, N);
   d.PhiMinusI.topLeftCorner(n, n) = E;
-  d.Gamma = VectorXd::Zero(N);
-  d.C = Eigen::RowVectorXd::Zero(N);
+  d.Gamma = Vec<S>::Zero(N);
+  d.C = Row<S>::Zero(N);
   d.C.head(n) = s.C;
   // The input that reaches the plant now (u[k-q] in the late part of a period, u[k-q-1] early)
   // and where it is held.
@@ -242,31 +311,51 @@ DiscreteModel zoh(const StateSpaceModel& s, double T, double delay) {
   else d.PhiMinusI.block(0, n + q - 1, n, 1) = gamma_b;
   if (r > 0.0) d.PhiMinusI.block(0, n + q, n, 1) = gamma_a;
   if (m > 0) {
-    d.Gamma(n) = 1.0;  // u[k-1] <- u[k]
-    for (int i = 1; i < m; ++i) d.PhiMinusI(n + i, n + i - 1) = 1.0;  // u[k-i-1] <- u[k-i]
-    for (int i = 0; i < m; ++i) d.PhiMinusI(n + i, n + i) -= 1.0;     // the shift has Phi = 0 there
+    d.Gamma(n) = 1;  // u[k-1] <- u[k]
+    for (int i = 1; i < m; ++i) d.PhiMinusI(n + i, n + i - 1) = 1;  // u[k-i-1] <- u[k-i]
+    for (int i = 0; i < m; ++i) d.PhiMinusI(n + i, n + i) -= 1;     // the shift has Phi = 0 there
   }
   // y[k] = C x[k] + D (the input applied at t = kT).
   if (r > 0.0) d.C(n + q) = s.D;
   else if (q > 0) d.C(n + q - 1) = s.D;
   else d.D = s.D;
-  d.Phi = d.PhiMinusI + MatrixXd::Identity(N, N);
+  return d;
+}
+
+template <class S>
+Ss<S> w_plane_of(const Dm<S>& d, double T) {
+  const int n = d.order();
+  const Mat<S> IpPhi = d.PhiMinusI + 2 * Mat<S>::Identity(n, n);
+  const Eigen::PartialPivLU<Mat<S>> lu(IpPhi);
+  Ss<S> w;
+  w.A = (2 / static_cast<S>(T)) * lu.solve(d.PhiMinusI);
+  w.B = lu.solve(d.Gamma);
+  // C (I + Phi)^-1 = ((I + Phi)^-T C^T)^T
+  const Eigen::PartialPivLU<Mat<S>> lut(IpPhi.transpose());
+  const Row<S> cinv = lut.solve(d.C.transpose()).transpose();
+  w.C = (4 / static_cast<S>(T)) * cinv;
+  w.D = d.D - cinv.dot(d.Gamma);
+  return w;
+}
+
+}  // namespace
+
+// Computed in long double and rounded: the simulations step it in double, and a degree-11 plant
+// at 8 kHz whose exponential is taken in double responds 3e-3 off at 400 rad/s (1e-14 so).
+DiscreteModel zoh(const StateSpaceModel& s, double T, double delay) {
+  const Dm<long double> m = zoh_of(cast_ss<long double>(s), T, delay);
+  DiscreteModel d;
+  d.PhiMinusI = m.PhiMinusI.cast<double>();
+  d.Gamma = m.Gamma.cast<double>();
+  d.C = m.C.cast<double>();
+  d.D = static_cast<double>(m.D);
+  d.Phi = d.PhiMinusI + MatrixXd::Identity(d.PhiMinusI.rows(), d.PhiMinusI.cols());
   return d;
 }
 
 StateSpaceModel w_plane(const DiscreteModel& d, double T) {
-  const int n = d.order();
-  const MatrixXd IpPhi = d.PhiMinusI + 2.0 * MatrixXd::Identity(n, n);
-  const Eigen::PartialPivLU<MatrixXd> lu(IpPhi);
-  StateSpaceModel w;
-  w.A = (2.0 / T) * lu.solve(d.PhiMinusI);
-  w.B = lu.solve(d.Gamma);
-  // C (I + Phi)^-1 = ((I + Phi)^-T C^T)^T
-  const Eigen::PartialPivLU<MatrixXd> lut(IpPhi.transpose());
-  const Eigen::RowVectorXd cinv = lut.solve(d.C.transpose()).transpose();
-  w.C = (4.0 / T) * cinv;
-  w.D = d.D - cinv.dot(d.Gamma);
-  return w;
+  const Ss<double> w = w_plane_of(Dm<double>{d.PhiMinusI, d.Gamma, d.C, d.D}, T);
+  return {w.A, w.B, w.C, w.D};
 }
 
 std::vector<C> eigenvalues(const MatrixXd& A) {
@@ -278,31 +367,36 @@ std::vector<C> eigenvalues(const MatrixXd& A) {
   return v;
 }
 
-std::vector<C> invariant_zeros(const StateSpaceModel& s) {
+namespace {
+
+template <class S>
+std::vector<C> zeros_of(const Ss<S>& s) {
   const int n = s.order();
   if (n == 0) return {};
   // Scale B and C to the size of A, so that the pencil is balanced.
   // The frequency scale: |A|, or where A = 0 (integrators alone), the zero of the direct path
   // |B| |C| / |D| (1/s held at T has its w-plane zero at 2/T = |B||C|/|D|).
-  const double bn = std::max(s.B.cwiseAbs().maxCoeff(), 1e-300), cn = std::max(s.C.cwiseAbs().maxCoeff(), 1e-300);
-  double a = s.A.cwiseAbs().maxCoeff();
-  if (a == 0.0 && s.D != 0.0) a = bn * cn / std::abs(s.D);
-  if (!(a > 0.0) || !std::isfinite(a)) a = 1.0;
-  const double fb = a / bn, fc = a / cn;
-  MatrixXd M(n + 1, n + 1), N = MatrixXd::Zero(n + 1, n + 1);
+  using std::abs;
+  const S bn = std::max<S>(s.B.cwiseAbs().maxCoeff(), S(1e-300)), cn = std::max<S>(s.C.cwiseAbs().maxCoeff(), S(1e-300));
+  S a = s.A.cwiseAbs().maxCoeff();
+  if (a == 0 && s.D != 0) a = bn * cn / abs(s.D);
+  if (!(a > 0) || !std::isfinite(static_cast<double>(a))) a = 1;
+  const S fb = a / bn, fc = a / cn;
+  Mat<S> M(n + 1, n + 1), N = Mat<S>::Zero(n + 1, n + 1);
   M.topLeftCorner(n, n) = s.A;
   M.topRightCorner(n, 1) = s.B * fb;
   M.bottomLeftCorner(1, n) = s.C * fc;
   M(n, n) = s.D * fb * fc;
   N.topLeftCorner(n, n).setIdentity();
-  Eigen::GeneralizedEigenSolver<MatrixXd> ges(M, N, false);
+  Eigen::GeneralizedEigenSolver<Mat<S>> ges(M, N, false);
   const auto alpha = ges.alphas();
   const auto beta = ges.betas();
   std::vector<C> z;
-  const double big = a * 1e12;
+  const double big = static_cast<double>(a) * 1e12;
   for (int i = 0; i < alpha.size(); ++i) {
-    if (std::abs(beta(i)) <= 1e-14 * std::abs(alpha(i))) continue;  // an infinite eigenvalue
-    const C v = alpha(i) / beta(i);
+    if (abs(beta(i)) <= S(1e-14) * abs(alpha(i))) continue;  // an infinite eigenvalue
+    const std::complex<S> vs = alpha(i) / beta(i);
+    const C v(static_cast<double>(vs.real()), static_cast<double>(vs.imag()));
     if (!(std::abs(v) < big * 1e6) || !std::isfinite(v.real())) continue;
     z.push_back(v);
   }
@@ -325,21 +419,31 @@ std::vector<C> invariant_zeros(const StateSpaceModel& s) {
   return z;
 }
 
-std::complex<double> evaluate(const StateSpaceModel& s, C lambda) {
+}  // namespace
+
+std::vector<C> invariant_zeros(const StateSpaceModel& s) { return zeros_of(cast_ss<double>(s)); }
+
+namespace {
+
+template <class S>
+C evaluate_of(const Ss<S>& s, C lambda) {
+  using CS = std::complex<S>;
   const int n = s.order();
-  if (n == 0) return s.D;
-  const Eigen::MatrixXcd M = lambda * Eigen::MatrixXcd::Identity(n, n) - s.A.cast<C>();
-  const Eigen::VectorXcd x = M.partialPivLu().solve(s.B.cast<C>());
-  C y = s.D;
+  if (n == 0) return static_cast<double>(s.D);
+  const CS l(static_cast<S>(lambda.real()), static_cast<S>(lambda.imag()));
+  const Mat<CS> M = l * Mat<CS>::Identity(n, n) - s.A.template cast<CS>();
+  const Vec<CS> x = M.partialPivLu().solve(s.B.template cast<CS>());
+  CS y = s.D;
   for (int i = 0; i < n; ++i) y += s.C(i) * x(i);
-  return y;
+  return {static_cast<double>(y.real()), static_cast<double>(y.imag())};
 }
 
-Zpk zpk_of(const StateSpaceModel& s, std::vector<C> poles, double T) {
+template <class S>
+Zpk zpk_from(const Ss<S>& s, std::vector<C> poles, double T) {
   Zpk l;
   l.sample_time_s = T;
   l.poles = std::move(poles);
-  l.zeros = invariant_zeros(s);
+  l.zeros = zeros_of(s);
   // The gain at a point of the axis away from every root: the geometric mean of their moduli.
   double sum = 0.0;
   int cnt = 0;
@@ -348,7 +452,7 @@ Zpk zpk_of(const StateSpaceModel& s, std::vector<C> poles, double T) {
       if (r != 0.0) sum += std::log(std::abs(r)), ++cnt;
   const double y0 = (cnt ? std::exp(sum / cnt) : 1.0) * 1.2345;
   const C lambda(0.0, y0);
-  const C h = evaluate(s, lambda);
+  const C h = evaluate_of(s, lambda);
   C lg = std::log(h);
   for (const C& z : l.zeros) lg -= std::log(lambda - z);
   for (const C& p : l.poles) lg += std::log(lambda - p);
@@ -358,6 +462,12 @@ Zpk zpk_of(const StateSpaceModel& s, std::vector<C> poles, double T) {
   if (h == 0.0) l.log_gain = -kInf;
   return l;
 }
+
+}  // namespace
+
+std::complex<double> evaluate(const StateSpaceModel& s, C lambda) { return evaluate_of(cast_ss<double>(s), lambda); }
+
+Zpk zpk_of(const StateSpaceModel& s, std::vector<C> poles, double T) { return zpk_from(cast_ss<double>(s), std::move(poles), T); }
 
 Zpk parallel(const Zpk& a, const Zpk& b) {
   assert(a.sample_time_s == b.sample_time_s && a.delay_s == 0.0 && b.delay_s == 0.0);
@@ -380,13 +490,24 @@ Zpk parallel(const Zpk& a, const Zpk& b) {
 }
 
 Zpk sampled_plant(const Zpk& p, double T, double delay) {
+  // An unstable mode that grows by e^{pT} per sample maps to lambda = (2/T)(1 - 2e^{-pT}), which
+  // the w-plane tells from the hold's zero at 2/T with about e^{pT} eps of relative error: beyond
+  // Re(p) T = 12 (growth 1.6e5 per sample, no loop can catch it) the figures would lose their
+  // 1e-7, and the sampled loop is refused.
+  for (const C& c : p.poles)
+    if (c.real() * T > 12.0)
+      throw NumericalError(fmt::format(
+          "the plant's unstable pole at {:.6g}{:+.6g}j rad/s grows by a factor e^{:.3g} per sample at {:.6g} Hz: "
+          "the sampled loop cannot be resolved (sample faster than {:.3g} Hz)",
+          c.real(), c.imag(), c.real() * T, 1.0 / T, c.real() / 12.0));
+  using LD = long double;
   const StateSpaceModel s = realize(p);
-  const DiscreteModel d = zoh(s, T, delay);
-  const StateSpaceModel w = w_plane(d, T);
+  const Dm<LD> d = zoh_of(cast_ss<LD>(s), T, delay);
+  const Ss<LD> w = w_plane_of(d, T);
   std::vector<C> poles;
   for (const C& c : p.poles) poles.push_back(c == 0.0 ? C(0.0) : (2.0 / T) * std::tanh(0.5 * T * c));
   for (int i = s.order(); i < d.order(); ++i) poles.emplace_back(-2.0 / T, 0.0);  // z = 0: a held command
-  Zpk l = zpk_of(w, poles, T);
+  Zpk l = zpk_from(w, poles, T);
   // Snap roots onto the axis as zpk() does for continuous ones.
   for (auto* v : {&l.zeros, &l.poles})
     for (C& r : *v) {

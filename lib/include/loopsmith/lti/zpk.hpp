@@ -134,6 +134,11 @@ class AxisLoop {
   std::vector<double> singular_;
 };
 
+/// The largest degree of a plant or a compensator the tools accept: every figure is tested to
+/// it (tests/numerics) and a loop of two such, continuous or sampled, is analysed in well under a
+/// second. The readers refuse more.
+inline constexpr int kMaxDegree = 40;
+
 /// A root on the imaginary axis to this relative tolerance is taken as on it (its real part is
 /// the rounding of an exact zero: an undamped mode, an integrator).
 inline constexpr double kAxisTolerance = 1e-13;
