@@ -111,6 +111,35 @@ TEST_CASE("limit cycles: the exact orbit and the simulation agree; the predictio
   }
 }
 
+TEST_CASE("limit cycles: an exact orbit far from the cycle it refines is not reported as found") {
+  // Once reported as found: a relay of 1 rad, an orbit of 2,336,919 rad (the describing function
+  // 0.073, the simulation 0.0727); ratio 1e6, an orbit of 2.8e-14 rad (530 rad simulated).
+  const auto set = table1();
+  const auto c = eq1();
+  const double T = 1.0 / 120.0;
+  analysis::CycleSimOptions so;
+  so.sample_rate_hz = 120.0;
+  const auto& p = set.plants[0];
+  const auto L = analysis::make_loop(c.tf, p.tf, T);
+  for (const auto& e : {model::make_relay(1.0), model::make_stick_slip(0.001, 1e6)}) {
+    const auto res = analysis::find_limit_cycles(*e, L, {});
+    REQUIRE_FALSE(res.cycles.empty());
+    const auto& df = res.cycles[0];
+    const auto sim = analysis::simulate_cycle(c, p.tf, *e, df, so);
+    const auto ex = analysis::exact_cycle(c, p.tf, *e, df, so);
+    INFO(e->name() << ": DF " << df.amplitude_rad << ", sim " << sim.amplitude_rad << ", exact " << ex.amplitude_rad
+                   << " (" << ex.note << ")");
+    if (ex.found) {
+      CHECK(ex.amplitude_rad < 5.0 * df.amplitude_rad);
+      CHECK(ex.amplitude_rad > df.amplitude_rad / 5.0);
+      CHECK(ex.amplitude_rad < 5.0 * sim.amplitude_rad);
+      CHECK(ex.amplitude_rad > sim.amplitude_rad / 5.0);
+    } else {
+      CHECK_FALSE(ex.note.empty());
+    }
+  }
+}
+
 TEST_CASE("limit cycles: with backlash the true cycle is smaller and a third slower than predicted") {
   const auto set = table1();
   const auto c = eq1();

@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <numbers>
+#include <fmt/format.h>
 
 #include "loopsmith/model/discrete_compensator.hpp"
 #include "loopsmith/lti/discretize.hpp"
@@ -174,6 +175,7 @@ ExactCycle exact_cycle(const model::Compensator& comp, const lti::TransferFuncti
   Loop::State s = loop.on_cycle(p, plant, comp);
   const double period = 2.0 * std::numbers::pi / p.w_rad_s;
   double period_samples = period / T;
+  double seed_amplitude = 0.0;  // the simulated orbit's, when there is one
   if (p.stable) {
     const long settle = static_cast<long>(std::max(300.0, opt.settle_periods * period) / T);
     for (long k = 0; k < settle; ++k) loop.step(s);
@@ -184,7 +186,9 @@ ExactCycle exact_cycle(const model::Compensator& comp, const lti::TransferFuncti
       return r;
     }
     period_samples = m.period_samples;
+    seed_amplitude = m.ax;
   }
+  const double seed_scale = s.v.norm();
   // Align the seed with an upward crossing of x, where the element slides and the map is smooth.
   for (int k = 0; k < static_cast<int>(2 * period_samples) + 2; ++k) {
     const double x0 = loop.x_of(s);
@@ -202,6 +206,7 @@ ExactCycle exact_cycle(const model::Compensator& comp, const lti::TransferFuncti
   };
   const int n0 = static_cast<int>(std::lround(period_samples));
   double best_res = 1e300;
+  std::string rejected;  // why the last orbit that closed was not taken
   for (int dn : {0, 1, -1, 2, -2, 3, -3}) {
     const int N = n0 + dn;
     if (N < 4) continue;
@@ -234,6 +239,14 @@ ExactCycle exact_cycle(const model::Compensator& comp, const lti::TransferFuncti
       x.el.y = x.v(dim - 1);
     }
     best_res = std::min(best_res, res);
+    // Closed in absolute terms too: against the seed's size, not the orbit's own (a Newton run
+    // off to a huge state closes "relatively" on nothing).
+    const double abs_res = (flow(x, N).v - x.v).norm() / std::max(1e-300, seed_scale);
+    if (res < 1e-9 && !(abs_res < 1e-7)) {
+      rejected = fmt::format("the orbit of {} samples closes only relative to its own size (residual {:.2g} of the "
+                             "seed's)", N, abs_res);
+      continue;
+    }
     if (res < 1e-9) {
       // Converged: measure it, and its Floquet multipliers.
       Loop::State o = x;
@@ -244,6 +257,18 @@ ExactCycle exact_cycle(const model::Compensator& comp, const lti::TransferFuncti
         xmax = std::max(xmax, loop.x_of(o));
         ymin = std::min(ymin, o.el.y);
         ymax = std::max(ymax, o.el.y);
+      }
+      // A true cycle of this loop: its amplitude within a factor of 5 of the describing
+      // function's and of the simulation's, its frequency within a factor of 2 of the predicted.
+      const double a = 0.5 * (xmax - xmin), w = 2.0 * std::numbers::pi / (N * T);
+      auto off = [](double v, double ref, double f) { return !(v <= f * ref && v >= ref / f); };
+      if (off(a, p.amplitude_rad, 5.0) || (seed_amplitude > 0.0 && off(a, seed_amplitude, 5.0)) ||
+          off(w, p.w_rad_s, 2.0)) {
+        rejected = fmt::format("the orbit that closes ({:.4g} rad at {:.4g} rad/s) is not this cycle: the describing "
+                               "function gives {:.4g} rad at {:.4g} rad/s{}",
+                               a, w, p.amplitude_rad, p.w_rad_s,
+                               seed_amplitude > 0.0 ? fmt::format(", the simulation {:.4g} rad", seed_amplitude) : "");
+        continue;
       }
       const Eigen::VectorXcd ev = M.eigenvalues();
       double mx = 0.0;
@@ -258,8 +283,9 @@ ExactCycle exact_cycle(const model::Compensator& comp, const lti::TransferFuncti
       return r;
     }
   }
-  r.note = "no orbit closes after a whole number of samples near the simulated period (quasi-periodic); "
-           "the simulated figures stand";
+  r.note = !rejected.empty() ? rejected
+                              : "no orbit closes after a whole number of samples near the simulated period "
+                                "(quasi-periodic); the simulated figures stand";
   (void)best_res;
   return r;
 }

@@ -93,6 +93,9 @@ DriveResult analyze_drive(const std::vector<model::Plant>& plants, const lti::Tr
     for (std::size_t i = b; i < e; ++i) {
       r.plants[i] = drive_peak(comp, plants[i].tf, opt);
       r.plants[i].name = plants[i].name;
+      if (!r.plants[i].verified)
+        throw NumericalError(fmt::format("{}: the drive figures disagree with their independent check: {}",
+                                         plants[i].name, r.plants[i].disagreement));
     }
   };
   detail::parallel_for(plants.size(), work);  // every loop is independent

@@ -7,6 +7,7 @@
 #include <numbers>
 #include "detail/parallel.hpp"
 
+#include "loopsmith/error.hpp"
 #include "loopsmith/lti/state_space.hpp"
 
 namespace loopsmith::analysis {
@@ -41,6 +42,9 @@ NicholsResult analyze_nichols(const std::vector<model::Plant>& plants, const lti
       lti::Zpk loop = sampled ? lti::sampled_plant(lti::zpk(p.tf), T) : lti::zpk(p.tf);
       if (comp_zpk) loop = lti::series(*comp_zpk, loop);
       lr.margins = lti::margins(loop);
+      if (!lr.margins.verified)
+        throw NumericalError(fmt::format("{}: the loop's figures disagree with their independent check: {}", p.name,
+                                         lr.margins.disagreement));
       if (opt.curves) lr.shape = LoopShape(loop);
       if (opt.curves) {
         lr.curve.reserve(grid.size());

@@ -5,12 +5,37 @@
 #include <algorithm>
 #include <atomic>
 #include <cstddef>
+#include <exception>
+#include <mutex>
 #include <thread>
 #include <vector>
 
 namespace loopsmith::analysis::detail {
 
-/// Calls work(begin, end) over [0, n), split among the cores when n >= min_parallel.
+// The first exception a worker threw, rethrown on the calling thread once all have joined (an
+// exception escaping a std::thread would terminate the process).
+class FirstError {
+ public:
+  template <typename F>
+  void run(F&& f) noexcept {
+    try {
+      f();
+    } catch (...) {
+      const std::lock_guard<std::mutex> lock(m_);
+      if (!e_) e_ = std::current_exception();
+    }
+  }
+  void rethrow() const {
+    if (e_) std::rethrow_exception(e_);
+  }
+
+ private:
+  std::mutex m_;
+  std::exception_ptr e_;
+};
+
+/// Calls work(begin, end) over [0, n), split among the cores when n >= min_parallel. An
+/// exception from any part is rethrown here after every part has ended.
 template <typename Work>
 void parallel_for(std::size_t n, Work&& work, std::size_t min_parallel = 4096) {
   const unsigned threads = n >= min_parallel ? std::max(1u, std::min(8u, std::thread::hardware_concurrency())) : 1u;
@@ -18,9 +43,12 @@ void parallel_for(std::size_t n, Work&& work, std::size_t min_parallel = 4096) {
     work(std::size_t{0}, n);
     return;
   }
+  FirstError error;
   std::vector<std::thread> pool;
-  for (unsigned k = 0; k < threads; ++k) pool.emplace_back(work, n * k / threads, n * (k + 1) / threads);
+  for (unsigned k = 0; k < threads; ++k)
+    pool.emplace_back([&, k] { error.run([&] { work(n * k / threads, n * (k + 1) / threads); }); });
   for (auto& t : pool) t.join();
+  error.rethrow();
 }
 
 /// Calls work(i) for every i in [0, n), each core taking the next index when it is free (for
@@ -30,13 +58,17 @@ void parallel_each(std::size_t n, Work&& work) {
   const unsigned threads =
       static_cast<unsigned>(std::min<std::size_t>(std::max(1u, std::thread::hardware_concurrency()), n));
   std::atomic<std::size_t> next{0};
+  FirstError error;
   const auto loop = [&] {
-    for (std::size_t i; (i = next.fetch_add(1)) < n;) work(i);
+    error.run([&] {
+      for (std::size_t i; (i = next.fetch_add(1)) < n;) work(i);
+    });
   };
   std::vector<std::thread> pool;
   for (unsigned k = 1; k < threads; ++k) pool.emplace_back(loop);
   loop();
   for (auto& t : pool) t.join();
+  error.rethrow();
 }
 
 }  // namespace loopsmith::analysis::detail
