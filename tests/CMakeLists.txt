@@ -66,3 +66,5 @@ add_test(NAME "numerics: 1000 random loops of degree 3 to 20, continuous and sam
          COMMAND ${LOOPSMITH_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/numerics/margins_reference.py ${PROJECT_BINARY_DIR}/bin/nichols 1000 1)
 set_tests_properties("numerics: 1000 random loops of degree 3 to 20, continuous and sampled, against mpmath"
                      PROPERTIES TIMEOUT 1800)
+add_test(NAME "numerics: sweep sim of a degree-21 plant against an exact modal simulation in mpmath"
+         COMMAND ${LOOPSMITH_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/numerics/sim_reference.py ${PROJECT_BINARY_DIR}/bin/sweep)

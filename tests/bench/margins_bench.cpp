@@ -1,10 +1,11 @@
 // Full margins (all crossings, GM, PM, delay margin, Ms, stability) of random loops: Eq. 1
 // times third-order type-1 plants with coefficients within +-50 % of Table 1's first plant
-// (target under 4 us a loop on one core). Also the eigenvalue route for
+// (with the grid check on, ~90 us a loop on one core; 20 us without). Also the eigenvalue route for
 // comparison, and the nichols analysis of a 100,000-plant set from TOML text.
 #include <benchmark/benchmark.h>
 
 #include <fmt/format.h>
+#include <cmath>
 #include <random>
 
 #include "loopsmith/analysis/nichols.hpp"
@@ -63,6 +64,30 @@ void BM_sampled_margins(benchmark::State& state) {
   for (auto _ : state) benchmark::DoNotOptimize(lti::sampled_margins(gc, p, 1.0 / 120.0));
 }
 BENCHMARK(BM_sampled_margins)->Unit(benchmark::kMicrosecond)->Repetitions(5)->ReportAggregatesOnly(true);
+
+// The degree-31 case that once ran past 60 s: the elbow times 14 resonant sections from 100 to
+// 3000 rad/s (zeta 0.05), with Eq. 1, sampled at 120 Hz and continuous (target: well under 1 s).
+lti::TransferFunction degree31() {
+  lti::Polynomial den{0.0007501, 0.01935, 1.0, 0.0};
+  for (int i = 0; i < 14; ++i) {
+    const double w = 100.0 * std::pow(30.0, i / 13.0);
+    den = den * lti::Polynomial{1.0 / (w * w), 0.1 / w, 1.0};
+  }
+  return {lti::Polynomial{0.0005311}, den};
+}
+
+void BM_degree31_sampled(benchmark::State& state) {
+  const auto gc = eq1();
+  const auto p = degree31();
+  for (auto _ : state) benchmark::DoNotOptimize(lti::sampled_margins(gc, p, 1.0 / 120.0));
+}
+BENCHMARK(BM_degree31_sampled)->Unit(benchmark::kMillisecond)->Repetitions(5)->ReportAggregatesOnly(true);
+
+void BM_degree31_continuous(benchmark::State& state) {
+  const auto l = lti::series(eq1(), degree31());
+  for (auto _ : state) benchmark::DoNotOptimize(lti::margins(l));
+}
+BENCHMARK(BM_degree31_continuous)->Unit(benchmark::kMillisecond)->Repetitions(5)->ReportAggregatesOnly(true);
 
 void BM_companion_roots_two_problems(benchmark::State& state) {
   // What a general eigenvalue route costs: the roots of |N|^2 - |D|^2 and Im(N conj D) / w.

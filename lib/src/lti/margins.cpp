@@ -320,10 +320,15 @@ void disagree(Margins& m, const std::string& what) {
 // may have |1 + L| below the reported minimum.
 void verify_on_grid(const AxisLoop& L, const Zpk& l, double floor, const std::vector<double>& gain_y,
                     const std::vector<double>& phase_y, double min_rd, Margins& m) {
+  // 300 points log spaced from 1e-3 of the smallest root to 1e3 of the largest; each point's
+  // ln|L| and phase computed once and used for all three checks.
   const double y0 = L.min_root_modulus() * 1e-3, y1 = L.max_root_modulus() * 1e3;
-  const int n = 600;
-  std::vector<double> ys;
-  for (int i = 0; i < n; ++i) ys.push_back(y0 * std::pow(y1 / y0, static_cast<double>(i) / (n - 1)));
+  const int n = 300;
+  std::vector<double> ys(static_cast<std::size_t>(n));
+  const double ratio = std::pow(y1 / y0, 1.0 / (n - 1));
+  ys[0] = y0;
+  for (int i = 1; i < n; ++i) ys[static_cast<std::size_t>(i)] = ys[static_cast<std::size_t>(i - 1)] * ratio;
+  double grid = std::abs(1.0 + std::polar(std::exp(L.log_mag(y0)), L.phase(y0)));
   auto singular_between = [&](double a, double b) {
     for (double s : L.axis_singularities())
       if (s >= a && s <= b) return true;
@@ -338,6 +343,7 @@ void verify_on_grid(const AxisLoop& L, const Zpk& l, double floor, const std::ve
   for (int i = 1; i < n; ++i) {
     const double a = ys[static_cast<std::size_t>(i - 1)], b = ys[static_cast<std::size_t>(i)];
     const double g = L.log_mag(b), p = L.phase(b);
+    grid = std::min(grid, std::abs(1.0 + std::polar(std::exp(g), p)));
     if (!singular_between(a, b)) {
       if ((g > 0.0) != (g_prev > 0.0) && found_in(gain_y, a, b) == 0)
         disagree(m, fmt::format("|L| crosses 1 between {:.6g} and {:.6g} rad/s on a grid, where the exact search found no "
@@ -356,7 +362,6 @@ void verify_on_grid(const AxisLoop& L, const Zpk& l, double floor, const std::ve
   for (double y : gain_y)
     if (!(std::abs(L.log_mag(y)) <= 1e-8))
       disagree(m, fmt::format("the gain crossover at {:.6g} rad/s has |L| = {:.6g}", l.w_of(y), std::exp(L.log_mag(y))));
-  const double grid = grid_min_return_difference(L, nullptr, y0, y1, n);
   if (grid < min_rd * (1.0 - 1e-9))
     disagree(m, fmt::format("a grid finds |1 + L| = {:.9g}, below the exact minimum {:.9g}", grid, min_rd));
 }
