@@ -6,6 +6,7 @@
 #include <fast_float/fast_float.h>
 #include <fmt/format.h>
 #include <new>
+#include <signal.h>
 
 #include "loopsmith/error.hpp"
 #include "loopsmith/io/atomic_file.hpp"
@@ -17,9 +18,17 @@
 
 namespace loopsmith::app {
 
-void check_sample_rate(double hz) {
-  if (hz != 0.0 && !(hz > 0.0 && std::isfinite(hz)))
-    throw UsageError(fmt::format("--sample-rate {} must be a positive number of Hz", hz));
+CLI::Validator positive_rate() {
+  return CLI::Validator(
+      [](std::string& text) -> std::string {
+        double v = 0.0;
+        const char* end = text.data() + text.size();
+        const auto r = fast_float::from_chars(text.data(), end, v);
+        if (text.empty() || r.ec != std::errc() || r.ptr != end || !(v > 0.0 && std::isfinite(v)))
+          return fmt::format("{} must be a positive number of Hz (leave the flag out for the continuous loop)", text);
+        return {};
+      },
+      "HZ > 0");
 }
 
 void warn(const std::string& tool, const std::string& message) {
@@ -52,8 +61,33 @@ double parse_number(const std::string& text, const std::string& flag, const std:
   return v;
 }
 
+namespace {
+
+// A signal that would end the process removes its temporary output files first, then ends it
+// as the signal would have (SA_RESETHAND restores the default; the signal, blocked while the
+// handler runs, is delivered again when it returns).
+extern "C" void remove_temps_and_die(int sig) {
+  io::remove_temp_files();
+  raise(sig);
+}
+
+void install_cleanup_handlers() {
+  for (const int sig : {SIGINT, SIGTERM, SIGHUP, SIGQUIT, SIGUSR1, SIGPIPE}) {
+    struct sigaction old {};
+    if (sigaction(sig, nullptr, &old) != 0 || old.sa_handler == SIG_IGN) continue;  // nohup's SIGHUP stays ignored
+    struct sigaction sa {};
+    sa.sa_handler = remove_temps_and_die;
+    sigemptyset(&sa.sa_mask);
+    sa.sa_flags = SA_RESETHAND;
+    sigaction(sig, &sa, nullptr);
+  }
+}
+
+}  // namespace
+
 int run_tool(const std::string& name, const std::string& description, int argc, char** argv,
              const std::function<void(CLI::App&)>& setup, const std::function<int()>& run, const FieldFlags& flags) {
+  install_cleanup_handlers();
   CLI::App app(description, name);
   app.set_version_flag("--version", std::string(name) + " (loopsmith) " + LOOPSMITH_VERSION);
   int code = kOk;

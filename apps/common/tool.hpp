@@ -32,8 +32,10 @@ std::string translate(std::string message, const FieldFlags& flags);
 /// A plain number for a flag, all of the text; UsageError "FLAG TEXT: WHAT" otherwise.
 double parse_number(const std::string& text, const std::string& flag, const std::string& what);
 
-/// A --sample-rate value: 0 (not given) or a positive finite number of Hz; UsageError otherwise.
-void check_sample_rate(double hz);
+/// The validator of every --sample-rate: a positive, finite number of Hz. It runs only when the
+/// flag is given; leaving the flag out is how a loop is analysed continuous, and 0 is refused (a
+/// script's empty or zero variable must not turn a sampled check into a continuous one).
+CLI::Validator positive_rate();
 
 /// Diagnostics on stderr, prefixed "tool: ".
 void warn(const std::string& tool, const std::string& message);

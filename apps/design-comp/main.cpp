@@ -60,7 +60,7 @@ int main(int argc, char** argv) {
         a.add_option("plants", o.plant_file, "plant set TOML")->required();
         a.add_option("--from", o.from, "skip synthesis: check, discretize and emit this compensator");
         a.add_option("--baseline", o.baseline, "a design to show beside (and start the search from), e.g. Eq. 1");
-        a.add_option("--sample-rate", o.sample_rate_hz, "the loop's rate [Hz]; the design is judged as it runs there");
+        a.add_option("--sample-rate", o.sample_rate_hz, "the loop's rate [Hz]; the design is judged as it runs there")->check(app::positive_rate());
         a.add_option("-o,--output", o.output, "write the gain file here (needs --sample-rate)");
         a.add_flag("--json", o.json, "print the report as one JSON document");
         a.add_option("--stiffness", o.stiffness, "DC gain at least this [counts/rad]")->capture_default_str();
@@ -104,7 +104,6 @@ int main(int argc, char** argv) {
         specs.sample_rate_hz = o.sample_rate_hz;
         specs.coulomb_deflection_rad = io::parse_angle(o.deflection, "--coulomb-deflection");
         specs.stiction_ratio = o.stiction_ratio;
-        app::check_sample_rate(o.sample_rate_hz);
         if (!o.output.empty() && o.sample_rate_hz <= 0.0)
           throw UsageError("-o writes a gain file for the loop as it runs: give --sample-rate");
         if (o.update && o.output.empty()) throw UsageError("--update needs -o");

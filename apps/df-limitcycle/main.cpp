@@ -47,7 +47,7 @@ int main(int argc, char** argv) {
         a.add_option("--nonlinearity", o.nonlinearity,
                      "another element instead: relay:M, hysteresis:M,h, deadzone:D, saturation:A, backlash:B, "
                      "stick-slip:D,R, table:x:y,...");
-        a.add_option("--sample-rate", o.sample_rate_hz, "analyze the loop as it runs at this rate [Hz]");
+        a.add_option("--sample-rate", o.sample_rate_hz, "analyze the loop as it runs at this rate [Hz]")->check(app::positive_rate());
         a.add_flag("--exact", o.exact, "also solve for the true periodic orbit (shooting; needs --sample-rate)");
         a.add_flag("--simulate", o.simulate, "also run the loop in time from each cycle and measure it (needs --sample-rate)");
         a.add_flag("--json", o.json, "print one JSON document instead of the table");
@@ -71,7 +71,6 @@ int main(int argc, char** argv) {
         for (double r : o.ratios)
           if (!(r >= 1.0 && std::isfinite(r)))
             throw UsageError(fmt::format("--ratios: {} is below 1 (stiction is at least the Coulomb friction)", r));
-        app::check_sample_rate(o.sample_rate_hz);
         if (!o.nonlinearity.empty() && (ap->count("--ratios") || ap->count("--coulomb-deflection")))
           throw UsageError("--nonlinearity replaces the stick-slip family: drop --ratios and --coulomb-deflection");
         if (o.require_max_amplitude && !(*o.require_max_amplitude > 0.0))

@@ -50,7 +50,7 @@ int main(int argc, char** argv) {
         a.add_flag("--frequency-domain", o.job.frequency_only, "from a log, stop after the frequency-domain fit");
         a.add_flag("--deadzone", o.job.fit.deadzone, "time domain: also estimate an input deadzone");
         a.add_flag("--continuous", o.job.continuous, "fit the continuous model, ignoring the sampling (biased for rig data)");
-        a.add_option("--sample-rate", o.job.sample_rate_hz, "rate of a frequency response's data [Hz] (default: its file's)");
+        a.add_option("--sample-rate", o.job.sample_rate_hz, "rate of a frequency response's data [Hz] (default: its file's)")->check(app::positive_rate());
         a.add_option("--dac-limit", o.job.dac_limit_counts, "warn when |u| reaches this [counts]")->capture_default_str();
         a.add_option("--max-iterations", o.job.fit.max_iterations, "Levenberg-Marquardt iterations a stage")->capture_default_str();
         a.add_flag("--json", o.json, "print one JSON document instead of the plant set");
@@ -60,7 +60,6 @@ int main(int argc, char** argv) {
         a.add_option("--svg", o.svg, "write the data-vs-model Bode chart to FILE");
       },
       [&]() -> int {
-        app::check_sample_rate(o.job.sample_rate_hz);
         if (!o.names.empty() && o.names.size() != o.inputs.size())
           throw UsageError(fmt::format("{} --name for {} inputs: give one a input or none", o.names.size(), o.inputs.size()));
         if (o.json && o.table) throw UsageError("--json and --table: choose one");

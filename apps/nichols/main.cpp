@@ -42,7 +42,7 @@ int main(int argc, char** argv) {
         a.add_option("plants", o.plant_files, "plant set TOML file(s)")->required();
         a.add_option("-c,--compensator", o.compensator_file, "compensator TOML; without it, the plants alone");
         a.add_option("--sample-rate", o.sample_rate_hz,
-                     "analyze the loop as it runs at this rate [Hz]: compensator by Tustin, plant under ZOH");
+                     "analyze the loop as it runs at this rate [Hz]: compensator by Tustin, plant under ZOH")->check(app::positive_rate());
         a.add_flag("--json", o.json, "print one JSON document instead of the table");
         a.add_option("-o,--output", o.output, "write the table or JSON here instead of stdout");
         a.add_option("--csv", o.csv, "write the Nichols curves (plant, w_rad_s, gain_db, phase_deg) to FILE");
@@ -56,7 +56,6 @@ int main(int argc, char** argv) {
         a.add_flag("-q,--quiet", o.quiet, "do not list failed checks on stderr");
       },
       [&]() -> int {
-        app::check_sample_rate(o.sample_rate_hz);
         if (!(o.w_min > 0.0 && std::isfinite(o.w_min)))
           throw UsageError(fmt::format("--w-min {} must be positive", o.w_min));
         if (!(o.w_max > o.w_min && std::isfinite(o.w_max)))

@@ -48,7 +48,7 @@ int main(int argc, char** argv) {
         a.add_option("--theta-max", o.theta_max, "largest reference step, with its unit (5deg, 0.087rad)")
             ->capture_default_str();
         a.add_option("--limit", o.limit, "allowed command peak [counts]")->capture_default_str();
-        a.add_option("--sample-rate", o.sample_rate_hz, "check the loop as it runs at this rate [Hz]");
+        a.add_option("--sample-rate", o.sample_rate_hz, "check the loop as it runs at this rate [Hz]")->check(app::positive_rate());
         a.add_flag("--json", o.json, "print one JSON document instead of the table");
         a.add_option("-o,--output", o.output, "write the table or JSON here instead of stdout");
         a.add_option("--svg", o.svg, "write the drive chart (Fig. 10) to FILE");
@@ -66,7 +66,6 @@ int main(int argc, char** argv) {
       [&]() -> int {
         analysis::DriveOptions d;
         d.theta_max_rad = io::parse_angle(o.theta_max, "--theta-max");
-        app::check_sample_rate(o.sample_rate_hz);
         d.limit_counts = o.limit;
         d.sample_rate_hz = o.sample_rate_hz;
         d.curves = !o.svg.empty();

@@ -66,7 +66,6 @@ std::string command_line(int argc, char** argv) {
 }
 
 int run_plan(PlanOptions& o, const std::string& made_by) {
-  app::check_sample_rate(o.sample_rate_hz);
   model::Excitation e;
   std::string what;
   const double limit = o.reference ? std::max(o.amplitude, o.limit > 0 && o.limit < o.amplitude ? o.limit : o.amplitude) : o.limit;
@@ -108,7 +107,6 @@ int run_plan(PlanOptions& o, const std::string& made_by) {
 }
 
 int run_sim(SimOptions& o, const std::string& made_by) {
-  app::check_sample_rate(o.sample_rate_hz);
   if (!(o.resolver_counts >= 0.0 && std::isfinite(o.resolver_counts)))
     throw UsageError(fmt::format("--resolver-counts {} must not be negative (0: no quantization)", o.resolver_counts));
   const model::Plant plant = model::pick_plant(io::read_plant_set(o.plant_file), o.plant_name);
@@ -178,7 +176,7 @@ int main(int argc, char** argv) {
         a.require_subcommand(1);
         p = a.add_subcommand("plan", "write the excitation a rig plays (CSV t,u[,w_rad_s])");
         p->add_option("--kind", plan.kind, "stepped or chirp")->capture_default_str();
-        p->add_option("--sample-rate", plan.sample_rate_hz, "rig sample rate [Hz]")->capture_default_str();
+        p->add_option("--sample-rate", plan.sample_rate_hz, "rig sample rate [Hz]")->check(app::positive_rate())->capture_default_str();
         p->add_option("--w-min", plan.w_min, "lowest frequency [rad/s]")->capture_default_str();
         p->add_option("--w-max", plan.w_max, "highest frequency [rad/s]")->capture_default_str();
         p->add_option("--amplitude", plan.amplitude, "amplitude [counts] ([rad] with --reference)")->capture_default_str();
@@ -204,7 +202,7 @@ int main(int argc, char** argv) {
         s->add_option("excitation", sim.excitation, "excitation CSV (sweep plan)")->required();
         s->add_option("--plant", sim.plant_file, "plant set TOML")->required();
         s->add_option("--plant-name", sim.plant_name, "which plant (default: the first)");
-        s->add_option("--sample-rate", sim.sample_rate_hz, "rig rate [Hz] (default: the excitation's)");
+        s->add_option("--sample-rate", sim.sample_rate_hz, "rig rate [Hz] (default: the excitation's)")->check(app::positive_rate());
         s->add_option("--bias", sim.rig.bias_counts, "valve null bias [counts]")->capture_default_str();
         s->add_option("--deadzone", sim.rig.deadzone_counts, "valve overlap, half width [counts]")->capture_default_str();
         s->add_option("--resolver-counts", sim.resolver_counts, "resolver counts a turn (0: no quantization)")

@@ -35,3 +35,8 @@ add_test(NAME "apps: servo-run replay, SIGINT and SIGHUP"
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/servo_run_process_test.sh $<TARGET_FILE_DIR:servo-run> ${PROJECT_SOURCE_DIR}/data
                  ${CMAKE_CURRENT_SOURCE_DIR}/servo-run/inputs/eq1_gains.toml)
 set_tests_properties("apps: servo-run replay, SIGINT and SIGHUP" PROPERTIES TIMEOUT 60)
+
+# A signal while an output is written leaves nothing behind.
+add_test(NAME "apps: a signal while writing leaves no temporary file"
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/signal_cleanup_test.sh $<TARGET_FILE:nichols> ${PROJECT_SOURCE_DIR}/data)
+set_tests_properties("apps: a signal while writing leaves no temporary file" PROPERTIES TIMEOUT 300)
