@@ -1,4 +1,5 @@
 #include "loopsmith/io/compensator_file.hpp"
+#include "loopsmith/io/gain_file.hpp"
 
 #include <catch2/catch.hpp>
 
@@ -45,4 +46,31 @@ TEST_CASE("compensator: bad input") {
              Catch::Contains("improper"));
   CHECK_THAT(msg("[compensator]\ngain = \"big\"\n"), Catch::Contains("must be a number"));
   CHECK_THAT(msg("[compensator]\ngain = 1e400\n"), Catch::Contains("c.toml:2"));
+}
+
+TEST_CASE("compensator file: an unknown key is refused, with the key it was likely meant to be") {
+  try {
+    io::parse_compensator("[compensator]\ngain = 10.0\nzero_rad_s = [0.2]\npoles_rad_s = [15.0]\n", "c.toml");
+    FAIL("a misspelt zeros_rad_s was read as no zeros");
+  } catch (const InputError& e) {
+    CHECK(e.line() == 3);
+    CHECK_THAT(std::string(e.what()), Catch::Contains("did you mean `zeros_rad_s`?"));
+  }
+}
+
+TEST_CASE("gain file: an unknown key in [joint.runtime] is refused") {
+  const std::string text =
+      "format = \"loopsmith-gains\"\nversion = 1\n[[joint]]\nname = \"elbow\"\nsample_rate_hz = 120\n"
+      "[joint.compensator]\ngain = 10000\nzeros_rad_s = [0.2]\npoles_rad_s = [0.06, 15]\nki = 100\n"
+      "[joint.discrete]\nmethod = \"tustin\"\nsections = [[176.57350368299117, 0.2940441360249526, -176.27945954696622, "
+      "-1.8818530661452284, 0.8819118749724334]]\nki = 100\n"
+      "[joint.runtime]\noutput_limit_counts = 2047\nintegral_limit_counts = 1000\nintegral_limit_count = 10\n";
+  try {
+    io::parse_gain_file(text, "g.toml");
+    FAIL("integral_limit_count (a typo) was ignored");
+  } catch (const InputError& e) {
+    CHECK(e.line() == 18);
+    CHECK_THAT(std::string(e.what()), Catch::Contains("unknown key `integral_limit_count`") &&
+                                          Catch::Contains("did you mean `integral_limit_counts`?"));
+  }
 }

@@ -132,3 +132,17 @@ TEST_CASE("plant set: a large set read in pieces equals the set read whole") {
     CHECK_THAT(e.what(), Catch::Contains("plant 40001 has no `den`"));
   }
 }
+
+TEST_CASE("plant set: an unknown key is refused at its line, with the key it was likely meant to be") {
+  // A typo'd `den` once meant a plant read without... nothing: the reader now names it.
+  const auto e = error_of("[[plant]]\nname = \"p\"\nnum = [1.0]\nden = [1.0, 1.0]\ndne = [1.0, 2.0, 0.0]\n");
+  CHECK(e.line() == 5);
+  CHECK_THAT(std::string(e.what()), Catch::Contains("unknown key `dne`") && Catch::Contains("did you mean `den`?"));
+  const auto r = error_of("plants = 3\n[[plant]]\nnum = [1.0]\nden = [1.0, 1.0]\n");
+  CHECK(r.line() == 1);
+  CHECK_THAT(std::string(r.what()), Catch::Contains("unknown key `plants`") && Catch::Contains("did you mean `plant`?"));
+  // fit-plant's record of the fit is accepted.
+  CHECK_NOTHROW(io::parse_plant_set("[[plant]]\nnum = [1.0]\nden = [1.0, 1.0, 0.0]\npoles = [[0.0, 0.0], [-1.0, 0.0]]\n"
+                                    "velocity_gain = 1.0\n[plant.fit]\nsource = \"x\"\n[plant.stddev]\nnum = [0.1]\n",
+                                    "fit.toml"));
+}

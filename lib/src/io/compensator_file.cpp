@@ -20,6 +20,7 @@ model::Compensator detail::compensator_from_table(const toml::table& table, cons
     if (!nn->is_string()) throw InputError(source, detail::line_of(*nn), "`name` of " + where + " must be a string");
     c.name = nn->as_string()->get();
   }
+  detail::check_keys(*t, {"name", "gain", "zeros_rad_s", "poles_rad_s", "ki", "num", "den"}, source, where);
   const bool paper = detail::has(*t, "gain") || detail::has(*t, "zeros_rad_s") || detail::has(*t, "poles_rad_s") ||
                      detail::has(*t, "ki");
   const bool poly = detail::has(*t, "num") || detail::has(*t, "den");
@@ -71,6 +72,7 @@ model::Compensator detail::compensator_from_table(const toml::table& table, cons
 model::Compensator parse_compensator(std::string_view text, const std::string& source) {
   const toml::table root = detail::parse_toml(text, source);
   if (const toml::node* cn = root.get("compensator")) {
+    detail::check_keys(root, {"compensator"}, source, "the compensator file");
     const toml::table* t = cn->as_table();
     if (!t) throw InputError(source, detail::line_of(*cn), "`compensator` must be a table, written [compensator]");
     return detail::compensator_from_table(*t, source, "[compensator]");

@@ -97,6 +97,7 @@ GainFile parse_gain_file(std::string_view text, const std::string& source) {
     throw InputError(source, f ? detail::line_of(*f) : 0, "not a gain file: `format = \"loopsmith-gains\"` is missing");
   const double version = detail::get_number(root, "version", source, 0, "the gain file");
   if (version != 1.0) throw InputError(source, detail::line_of(*root.get("version")), fmt::format("gain file version {} is not 1", version));
+  detail::check_keys(root, {"format", "version", "joint"}, source, "the gain file");
   const toml::node* jn = root.get("joint");
   if (!jn || !jn->is_array_of_tables()) throw InputError(source, 0, "no [[joint]] table");
   GainFile g;
@@ -109,6 +110,7 @@ GainFile parse_gain_file(std::string_view text, const std::string& source) {
     std::string where = fmt::format("joint {}", index);
     j.name = get_string(t, "name", source, j.line, where);
     where = fmt::format("joint {} (\"{}\")", index, j.name);
+    detail::check_keys(t, {"name", "sample_rate_hz", "compensator", "discrete", "runtime", "design"}, source, where);
     j.sample_rate_hz = detail::get_number(t, "sample_rate_hz", source, j.line, where);
     if (!(j.sample_rate_hz > 0.0))
       throw InputError(source, detail::line_of(*t.get("sample_rate_hz")), fmt::format("{}: sample_rate_hz must be positive", where));
@@ -117,6 +119,7 @@ GainFile parse_gain_file(std::string_view text, const std::string& source) {
     j.compensator = detail::compensator_from_table(ct, source, where + " [compensator]");
 
     const toml::table& dt = sub_table(t, "discrete", source, j.line, where + ".");
+    detail::check_keys(dt, {"method", "prewarp_rad_s", "sections", "ki", "integral_rule"}, source, where + " [discrete]");
     const std::string dwhere = where + " [discrete]";
     try {
       j.discrete.method = model::discretization_from_string(get_string(dt, "method", source, detail::line_of(dt), dwhere));
@@ -169,6 +172,7 @@ GainFile parse_gain_file(std::string_view text, const std::string& source) {
 
     const toml::table& rt = sub_table(t, "runtime", source, j.line, where);
     const std::string rwhere = where + " [runtime]";
+    detail::check_keys(rt, {"output_limit_counts", "integral_limit_counts", "integral_sign_change_factor"}, source, rwhere);
     j.output_limit_counts = detail::get_number(rt, "output_limit_counts", source, detail::line_of(rt), rwhere);
     j.integral_limit_counts = detail::get_number(rt, "integral_limit_counts", source, detail::line_of(rt), rwhere);
     j.integral_sign_change_factor = detail::get_number_or(rt, "integral_sign_change_factor", 0.0, source, rwhere);
@@ -179,6 +183,9 @@ GainFile parse_gain_file(std::string_view text, const std::string& source) {
 
     if (const toml::node* dn = t.get("design"); dn && dn->is_table()) {
       const toml::table& ds = *dn->as_table();
+      detail::check_keys(ds, {"plant_set", "objective", "stiffness_counts_per_rad", "gm_min_db", "pm_min_deg", "theta_max_rad",
+                              "drive_limit_counts", "discretization_max_gain_db", "discretization_max_phase_deg", "plant"},
+                         source, where + " [design]");
       auto str = [&](std::string_view k) {
         const toml::node* n = ds.get(k);
         return n && n->is_string() ? n->as_string()->get() : std::string();

@@ -66,6 +66,11 @@ Piece parse_piece(std::string_view text, const std::string& source, int index_ba
   }
   PlantSet& set = piece.set;
   set.source = source;
+  try {
+    detail::check_keys(root, {"plant"}, source, "the plant set");
+  } catch (const InputError& e) {
+    throw InputError(e.file(), e.line() > 0 ? e.line() + line_base : 0, e.message());
+  }
   const toml::node* pn = root.get("plant");
   if (!pn && allow_empty) return piece;
   if (!pn) throw InputError(source, 0, "no [[plant]] table: a plant set holds one [[plant]] per plant");
@@ -80,6 +85,10 @@ Piece parse_piece(std::string_view text, const std::string& source, int index_ba
     Plant p;
     p.line = detail::line_of(node);
     std::string where = fmt::format("plant {}", index);
+    // What fit-plant writes beside num and den (poles, velocity_gain, wn_rad_s, zeta, [fit],
+    // [stddev]) is a record of the fit: accepted, not read.
+    detail::check_keys(t, {"name", "num", "den", "reference_poles", "poles", "velocity_gain", "wn_rad_s", "zeta", "fit", "stddev"},
+                       source, where);
     if (const toml::node* nn = t.get("name")) {
       const auto* s = nn->as_string();
       if (!s) throw InputError(source, detail::line_of(*nn), fmt::format("`name` of {} must be a string", where));

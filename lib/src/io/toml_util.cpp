@@ -1,5 +1,7 @@
 #include "io/toml_util.hpp"
 
+#include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <fmt/format.h>
 
@@ -19,6 +21,45 @@ toml::table parse_toml(std::string_view text, const std::string& source) {
 int line_of(const toml::node& n) { return static_cast<int>(n.source().begin.line); }
 
 bool has(const toml::table& t, std::string_view key) { return t.get(key) != nullptr; }
+
+namespace {
+
+// Edit distance (insertions, deletions, substitutions; case ignored).
+std::size_t distance(std::string_view a, std::string_view b) {
+  std::vector<std::size_t> row(b.size() + 1);
+  for (std::size_t j = 0; j <= b.size(); ++j) row[j] = j;
+  for (std::size_t i = 1; i <= a.size(); ++i) {
+    std::size_t diag = row[0];
+    row[0] = i;
+    for (std::size_t j = 1; j <= b.size(); ++j) {
+      const std::size_t up = row[j];
+      const bool same = std::tolower(static_cast<unsigned char>(a[i - 1])) == std::tolower(static_cast<unsigned char>(b[j - 1]));
+      row[j] = std::min({row[j] + 1, row[j - 1] + 1, diag + (same ? 0 : 1)});
+      diag = up;
+    }
+  }
+  return row[b.size()];
+}
+
+}  // namespace
+
+void check_keys(const toml::table& t, std::initializer_list<std::string_view> known, const std::string& source,
+                const std::string& where) {
+  for (const auto& [key, node] : t) {
+    const std::string_view k = key.str();
+    if (std::find(known.begin(), known.end(), k) != known.end()) continue;
+    std::string_view best;
+    std::size_t best_d = 3;  // suggest within two edits
+    for (const std::string_view c : known)
+      if (const std::size_t d = distance(k, c); d < best_d) best_d = d, best = c;
+    std::string list;
+    for (const std::string_view c : known) list += fmt::format("{}{}", list.empty() ? "" : ", ", c);
+    throw InputError(source, line_of(node),
+                     fmt::format("{}: unknown key `{}`{} (the keys here are: {}); a key not read is a setting not "
+                                 "applied, so it is refused",
+                                 where, k, best.empty() ? "" : fmt::format(", did you mean `{}`?", best), list));
+  }
+}
 
 std::string type_name(const toml::node& n) {
   switch (n.type()) {

@@ -1,6 +1,7 @@
 // Reading typed values out of toml++ nodes with messages that name the file, line and field.
 #pragma once
 
+#include <initializer_list>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -30,6 +31,11 @@ std::vector<double> get_number_array(const toml::table& t, std::string_view key,
                                      int table_line, const std::string& where, bool allow_empty);
 
 bool has(const toml::table& t, std::string_view key);
+
+/// Every key of t must be one of known: an unknown one (a typo, a setting of another version)
+/// throws InputError at its line, with the nearest known key when one is within two edits.
+void check_keys(const toml::table& t, std::initializer_list<std::string_view> known, const std::string& source,
+                const std::string& where);
 
 }  // namespace loopsmith::io::detail
 
