@@ -146,3 +146,9 @@ TEST_CASE("plant set: an unknown key is refused at its line, with the key it was
                                     "velocity_gain = 1.0\n[plant.fit]\nsource = \"x\"\n[plant.stddev]\nnum = [0.1]\n",
                                     "fit.toml"));
 }
+
+TEST_CASE("plant set: two plants of one name are refused, naming both lines") {
+  const auto e = error_of("[[plant]]\nname = \"a\"\nnum = [1.0]\nden = [1.0, 1.0]\n[[plant]]\nname = \"a\"\nnum = [2.0]\nden = [1.0, 2.0]\n");
+  CHECK(e.line() == 5);
+  CHECK_THAT(std::string(e.what()), Catch::Contains("a second plant named \"a\"") && Catch::Contains("line 1"));
+}

@@ -140,6 +140,31 @@ TEST_CASE("ServoComp: a bad measurement gives the safe output in the same step a
   CHECK(s.step(std::numeric_limits<double>::infinity(), 0.0).status == runtime::ServoStatus::kFault);
 }
 
+TEST_CASE("ServoComp: a command that would not be finite gives the safe output and latches") {
+  // Once sent as NaN with status ok: a reference of 1e306 rad (the sections overflow), and
+  // sections of 1e308.
+  runtime::ServoComp s(model::to_servo_config(eq1_discrete(), 2047.0, 1000.0, 0.0));
+  runtime::ServoOutput o;
+  for (int k = 0; k < 4; ++k) o = s.step(1e306, 0.0);
+  CHECK(std::isfinite(o.command_counts));
+  CHECK(o.command_counts == 0.0);
+  CHECK(o.status == runtime::ServoStatus::kFault);
+  CHECK(s.fault() == runtime::ServoFault::kNonFiniteCommand);
+  CHECK(s.step(0.0, 0.0).command_counts == 0.0);  // latched
+  s.reset();
+  CHECK(s.step(0.01, 0.0).command_counts != 0.0);
+  auto cfg = model::to_servo_config(eq1_discrete(), 2047.0, 1000.0, 0.0);
+  cfg.sections[0] = {1e308, 1e308, 1e308, 0.0, 0.0};
+  runtime::ServoComp big(cfg);
+  bool faulted = false;
+  for (int k = 0; k < 10; ++k) {
+    o = big.step(1.0, 0.0);
+    CHECK(std::isfinite(o.command_counts));
+    faulted = faulted || o.status == runtime::ServoStatus::kFault;
+  }
+  CHECK(faulted);
+}
+
 TEST_CASE("ServoComp: switching gains is bumpless") {
   const auto d = eq1_discrete();
   auto a = model::to_servo_config(d, 2047.0, 2000.0, 1.0);

@@ -8,6 +8,7 @@
 #include "loopsmith/analysis/limit_cycle.hpp"
 #include "loopsmith/analysis/nichols.hpp"
 #include "loopsmith/error.hpp"
+#include "loopsmith/lti/margins.hpp"
 
 namespace loopsmith::analysis {
 
@@ -35,11 +36,15 @@ LimitCycleAnalysis analyze_limit_cycles(const std::vector<model::Plant>& plants,
   for (const auto& p : plants) {
     const auto L = make_loop(comp.tf, p.tf, T);
     const LoopShape shape(L.zpk);
+    const lti::StabilityVerdict linear = lti::closed_loop_stability(L.zpk);
+    if (!linear.verified)
+      throw NumericalError(fmt::format("{}: the linear loop's stability: {}", p.name, linear.disagreement));
     for (const auto& el : elements) {
       LimitCycleCase c;
       c.plant = p.name;
       c.ratio = el.ratio;
       c.element = el.element->name();
+      c.linear_stable = linear.stable;
       c.result = find_limit_cycles(*el.element, L, o.search);
       for (auto& y : c.result.cycles) {
         if (o.simulate) y.simulated = simulate_cycle(comp, p.tf, *el.element, y, so);
@@ -76,6 +81,14 @@ LimitCycleAnalysis analyze_limit_cycles(const std::vector<model::Plant>& plants,
 
 std::vector<std::string> check_limit_cycles(const LimitCycleAnalysis& a, double max_amplitude_rad) {
   std::vector<std::string> fails;
+  std::string last_unstable;
+  for (const auto& c : a.cases)
+    if (!c.linear_stable && c.plant != last_unstable) {
+      fails.push_back(fmt::format("{}: the linear loop is unstable (the element as a unit gain): no cycle amplitude "
+                                  "can be vouched for",
+                                  c.plant));
+      last_unstable = c.plant;
+    }
   for (const auto& c : a.cases)
     for (const auto& y : c.result.cycles)
       if (y.stable && y.amplitude_rad > max_amplitude_rad)

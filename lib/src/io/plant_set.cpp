@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <exception>
 #include <thread>
+#include <unordered_map>
 #include <cmath>
 #include <nlohmann/json.hpp>
 
@@ -47,6 +48,20 @@ lti::TransferFunction checked_transfer_function(const std::vector<double>& num, 
 }
 
 namespace {
+
+// Two plants of one name make every report and check ambiguous (which "plant 2" failed?), and
+// --plant-name could not pick one: refused, naming both lines.
+void check_unique_names(const PlantSet& set, const std::string& source) {
+  std::unordered_map<std::string, int> seen;
+  seen.reserve(set.plants.size());
+  for (const Plant& p : set.plants) {
+    const auto [it, fresh] = seen.emplace(p.name, p.line);
+    if (!fresh)
+      throw InputError(source, p.line,
+                       fmt::format("a second plant named \"{}\" (the first is at line {}): names must be unique", p.name,
+                                   it->second));
+  }
+}
 
 // One piece of a plant set: its plants are numbered from index_base + 1 and its line numbers
 // are shifted by line_base (so that messages name the lines of the whole file).
@@ -182,12 +197,14 @@ PlantSet parse_plant_set(std::string_view text, const std::string& source) {
           }
         }
         if (set.plants.empty()) throw InputError(source, 0, "the plant set is empty");
+        check_unique_names(set, source);
         return set;
       }
     }
   }
   PlantSet set = std::move(parse_piece(text, source, 0, 0, false).set);
   if (set.plants.empty()) throw InputError(source, 0, "the plant set is empty");
+  check_unique_names(set, source);
   return set;
 }
 

@@ -43,6 +43,9 @@ std::string limit_cycle_table(const std::vector<LimitCycleCase>& cases, bool exa
   out += "\n";
   for (const auto& c : cases) {
     const std::string ratio = c.ratio > 0 ? fmt::format("{:g}", c.ratio) : "-";
+    if (!c.linear_stable)
+      out += fmt::format("{:<{}}  {:>6}  the linear loop is unstable (the element as a unit gain): no cycle analysis holds\n",
+                         c.plant, wn, ratio);
     if (c.result.cycles.empty()) {
       out += fmt::format("{:<{}}  {:>6}  no limit cycle: the curves come within {:.2f} dB (at {:.4g} rad/s, A = {:.4g} mrad)\n",
                          c.plant, wn, ratio, c.result.closest_approach_db, c.result.closest_w_rad_s,
@@ -76,8 +79,9 @@ std::string limit_cycle_json(const std::vector<LimitCycleCase>& cases, double fs
   std::string out = fmt::format("{{\n  \"sample_rate_hz\": {},\n  \"cases\": [", fs > 0 ? detail::json_number(fs) : "null");
   for (std::size_t i = 0; i < cases.size(); ++i) {
     const auto& c = cases[i];
-    out += fmt::format("{}\n    {{\"plant\": {}, \"ratio\": {}, \"nonlinearity\": {}, \"limit_cycles\": [", i ? "," : "",
-                       detail::json_string(c.plant), c.ratio > 0 ? detail::json_number(c.ratio) : "null", detail::json_string(c.element));
+    out += fmt::format("{}\n    {{\"plant\": {}, \"ratio\": {}, \"nonlinearity\": {}, \"linear_loop_stable\": {}, \"limit_cycles\": [",
+                       i ? "," : "", detail::json_string(c.plant), c.ratio > 0 ? detail::json_number(c.ratio) : "null",
+                       detail::json_string(c.element), c.linear_stable ? "true" : "false");
     for (std::size_t k = 0; k < c.result.cycles.size(); ++k) {
       const auto& y = c.result.cycles[k];
       out += fmt::format(

@@ -52,8 +52,15 @@ ServoOutput ServoComp::step(double reference, double measured) noexcept {
       out.status = ServoStatus::kIntegralClamped;
     }
   }
-  e_prev_ = e;
   double u = v + integral_;
+  if (!std::isfinite(e) || !std::isfinite(v) || !std::isfinite(integral_) || !std::isfinite(u)) {
+    fault_ = ServoFault::kNonFiniteCommand;
+    out = ServoOutput{};
+    out.status = ServoStatus::kFault;
+    last_command_ = 0.0;
+    return out;
+  }
+  e_prev_ = e;
   if (u > cfg_.output_limit_counts) {
     u = cfg_.output_limit_counts;
     out.status = ServoStatus::kSaturated;

@@ -86,6 +86,9 @@ struct LimitCycleCase {
   double ratio = 0.0;  ///< stiction / Coulomb (0 when another element is used)
   std::string element;
   analysis::LimitCycleResult result;
+  /// The loop with the element taken as a unit gain is stable under unity feedback. When not,
+  /// no cycle analysis holds: the report says so and every check fails.
+  bool linear_stable = true;
   /// Where each cycle sits on the Nichols chart (the loop's phase branch): (phase deg, gain dB).
   std::vector<std::pair<double, double>> markers;
 };

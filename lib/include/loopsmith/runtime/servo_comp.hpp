@@ -8,7 +8,9 @@
 // Real-time rules (STYLE.md): sizes fixed at compile time, nothing allocated after
 // construction, step() noexcept, returning a status. A measurement or reference that is not
 // finite, or a measurement outside [position_min, position_max], puts the servo in its safe
-// state in the same step (command 0, states held) and latches a fault that only reset() clears.
+// state in the same step (command 0, states held) and latches a fault that only reset() clears;
+// so does a command that would not be finite (a reference of 1e306 rad, sections that overflow):
+// a non-finite command never leaves step().
 // switch_gains() changes to another gain set without a step in the command.
 #pragma once
 
@@ -32,6 +34,7 @@ enum class ServoFault : std::uint8_t {
   kNonFiniteMeasurement,
   kMeasurementOutOfRange,
   kNonFiniteReference,
+  kNonFiniteCommand,  ///< the error, a section's output or the command overflowed (not finite)
 };
 
 struct ServoRange {
