@@ -1,6 +1,7 @@
 // nichols: margins of a compensator on a plant set, the Nichols chart, and checks that fail a
 // script (man/nichols.1).
 #include <cmath>
+#include <filesystem>
 #include <fmt/format.h>
 #include <optional>
 
@@ -73,6 +74,7 @@ int main(int argc, char** argv) {
         opt.w_min_rad_s = o.w_min;
         opt.w_max_rad_s = o.w_max;
         opt.points = o.points;
+        if (comp) opt.compensator_name = comp->name.empty() ? std::filesystem::path(o.compensator_file).stem().string() : comp->name;
         const auto result = analysis::analyze_nichols(plants, comp ? &comp->tf : nullptr, opt);
 
         const std::string text = o.json ? report::margins_json(result) : report::margins_table(result);

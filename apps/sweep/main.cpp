@@ -175,6 +175,7 @@ int main(int argc, char** argv) {
       [&](CLI::App& a) {
         a.require_subcommand(1);
         p = a.add_subcommand("plan", "write the excitation a rig plays (CSV t,u[,w_rad_s])");
+        p->fallthrough();  // --version (the tool's) works after the subcommand too
         p->add_option("--kind", plan.kind, "stepped or chirp")->capture_default_str();
         p->add_option("--sample-rate", plan.sample_rate_hz, "rig sample rate [Hz]")->check(app::positive_rate())->capture_default_str();
         p->add_option("--w-min", plan.w_min, "lowest frequency [rad/s]")->capture_default_str();
@@ -199,6 +200,8 @@ int main(int argc, char** argv) {
         p->add_option("-o,--output", plan.output, "write the CSV here instead of stdout");
 
         s = a.add_subcommand("sim", "play an excitation through a plant model as the rig records it");
+
+        s->fallthrough();  // --version (the tool's) works after the subcommand too
         s->add_option("excitation", sim.excitation, "excitation CSV (sweep plan)")->required();
         s->add_option("--plant", sim.plant_file, "plant set TOML")->required();
         s->add_option("--plant-name", sim.plant_name, "which plant (default: the first)");
@@ -213,6 +216,8 @@ int main(int argc, char** argv) {
         s->add_option("-o,--output", sim.output, "write the log here instead of stdout");
 
         z = a.add_subcommand("analyze", "frequency response of a sweep log (CSV w_rad_s,mag_db,phase_deg,coherence,re,im)");
+
+        z->fallthrough();  // --version (the tool's) works after the subcommand too
         z->add_option("log", an.log, "sweep log CSV")->required();
         add_columns(z, an.columns);
         z->add_option("--method", an.method, "auto, stepped or welch")->capture_default_str();

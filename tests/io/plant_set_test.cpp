@@ -152,3 +152,10 @@ TEST_CASE("plant set: two plants of one name are refused, naming both lines") {
   CHECK(e.line() == 5);
   CHECK_THAT(std::string(e.what()), Catch::Contains("a second plant named \"a\"") && Catch::Contains("line 1"));
 }
+
+TEST_CASE("plant set: a numerator of [0.0] is refused as [0, 0] is") {
+  const auto e = error_of("[[plant]]\nnum = [0.0]\nden = [1.0, 1.0]\n");
+  CHECK_THAT(std::string(e.what()), Catch::Contains("`num` is [0]"));
+  const auto f = error_of("[[plant]]\nnum = [0, 0]\nden = [1.0, 1.0]\n");
+  CHECK_THAT(std::string(f.what()), Catch::Contains("leading coefficient of `num` is 0"));
+}

@@ -22,6 +22,7 @@ NicholsResult analyze_nichols(const std::vector<model::Plant>& plants, const lti
   NicholsResult r;
   r.sample_rate_hz = opt.sample_rate_hz;
   r.has_compensator = comp != nullptr;
+  if (comp) r.compensator_name = opt.compensator_name.empty() ? "compensator" : opt.compensator_name;
   const bool sampled = opt.sample_rate_hz > 0.0;
   const double T = sampled ? 1.0 / opt.sample_rate_hz : 0.0;
   std::vector<double> grid;

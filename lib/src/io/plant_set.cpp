@@ -27,6 +27,11 @@ lti::TransferFunction checked_transfer_function(const std::vector<double>& num, 
                      fmt::format("{}: the leading coefficient of `den` is 0 (coefficients are in descending "
                                  "powers of s; drop leading zeros)",
                                  where));
+  if (num.size() == 1 && num.front() == 0.0)
+    throw InputError(source, line,
+                     fmt::format("{}: `num` is [0]: a transfer function that is zero everywhere (no input ever "
+                                 "moves the joint)",
+                                 where));
   if (num.front() == 0.0 && num.size() > 1)
     throw InputError(source, line,
                      fmt::format("{}: the leading coefficient of `num` is 0 (coefficients are in descending "

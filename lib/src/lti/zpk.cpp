@@ -210,19 +210,46 @@ void add_range(double& lo, double& hi, double flo, double fhi, double sign) noex
 }  // namespace
 
 std::pair<double, double> AxisLoop::log_mag_range(double y0, double y1) const noexcept {
+  // Above a root's modulus its term is taken as ln y plus its departure from that asymptote,
+  // 0.5 ln(a^2 + (y - b)^2) - ln y, whose range is narrow; the ln y parts of all such terms are
+  // summed first and ranged once. Ranged term by term, 13 zeros and 13 poles far above their
+  // moduli (a sampled loop near Nyquist) gave an enclosure 26 times the interval's width in ln y
+  // wide where the loop is flat, and the peak search could not close.
   double lo = log_k_, hi = log_k_;
-  if (nu_ != 0) {
-    const double a = nu_ * std::log(y0), b = nu_ * std::log(y1);
-    lo += std::min(a, b);
-    hi += std::max(a, b);
-  }
+  int slope = nu_;  // the coefficient of ln y
   for (const auto& f : f_) {
     const double t0 = y0 - f.b, t1 = y1 - f.b;
     const double q0 = f.a * f.a + t0 * t0, q1 = f.a * f.a + t1 * t1;
-    const double qmin = (t0 <= 0.0 && t1 >= 0.0) ? f.a * f.a : std::min(q0, q1);
-    const double qmax = std::max(q0, q1);
-    const double mlo = 0.5 * std::log(qmin) - f.log_abs, mhi = 0.5 * std::log(qmax) - f.log_abs;
+    double mlo, mhi;
+    if (y0 * y0 >= f.abs2) {
+      // h(y) = 0.5 ln q - ln y; h' = (y b - |c|^2) / (y q): an extremum at y = |c|^2 / b.
+      const double h0 = 0.5 * std::log(q0) - std::log(y0), h1 = 0.5 * std::log(q1) - std::log(y1);
+      mlo = std::min(h0, h1);
+      mhi = std::max(h0, h1);
+      if (f.b > 0.0) {
+        const double ys = f.abs2 / f.b;
+        if (ys > y0 && ys < y1) {
+          const double ts = ys - f.b;
+          const double hs = 0.5 * std::log(f.a * f.a + ts * ts) - std::log(ys);
+          mlo = std::min(mlo, hs);
+          mhi = std::max(mhi, hs);
+        }
+      }
+      mlo -= f.log_abs;
+      mhi -= f.log_abs;
+      slope += static_cast<int>(f.sign);
+    } else {
+      const double qmin = (t0 <= 0.0 && t1 >= 0.0) ? f.a * f.a : std::min(q0, q1);
+      const double qmax = std::max(q0, q1);
+      mlo = 0.5 * std::log(qmin) - f.log_abs;
+      mhi = 0.5 * std::log(qmax) - f.log_abs;
+    }
     add_range(lo, hi, mlo, mhi, f.sign);
+  }
+  if (slope != 0) {
+    const double a = slope * std::log(y0), b = slope * std::log(y1);
+    lo += std::min(a, b);
+    hi += std::max(a, b);
   }
   return padded(lo, hi, static_cast<double>(f_.size()));
 }

@@ -67,7 +67,7 @@ std::string margins_json(const analysis::NicholsResult& r) {
   std::string out;
   out.reserve(256 + 600 * r.loops.size());
   fmt::format_to(std::back_inserter(out), "{{\n  \"sample_rate_hz\": {},\n  \"compensator\": {},\n  \"plants\": [",
-                 r.sample_rate_hz > 0 ? detail::json_number(r.sample_rate_hz) : "null", r.has_compensator ? "true" : "false");
+                 r.sample_rate_hz > 0 ? detail::json_number(r.sample_rate_hz) : "null", r.has_compensator ? detail::json_string(r.compensator_name) : "null");
   for (std::size_t i = 0; i < r.loops.size(); ++i) {
     const auto& l = r.loops[i];
     const auto& m = l.margins;

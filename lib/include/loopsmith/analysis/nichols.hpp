@@ -23,6 +23,8 @@ struct NicholsOptions {
   double w_min_rad_s = 0.01;  ///< curve grid start. Unit: [rad/s]
   double w_max_rad_s = 1000;  ///< curve grid end (clipped below Nyquist when sampled). Unit: [rad/s]
   int points = 500;           ///< curve grid points, log spaced
+  /// What the reports call the compensator (its `name`, else its file's stem).
+  std::string compensator_name;
 };
 
 struct NicholsPoint {
@@ -54,6 +56,7 @@ struct LoopResult {
 struct NicholsResult {
   double sample_rate_hz = 0.0;  ///< 0 for the continuous loop. Unit: [Hz]
   bool has_compensator = false;
+  std::string compensator_name;  ///< NicholsOptions::compensator_name, with a compensator
   std::vector<LoopResult> loops;
 };
 
