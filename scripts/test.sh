@@ -12,7 +12,8 @@ ctest --test-dir "$build_dir" --output-on-failure --parallel "$(nproc)" "$@"
 if [[ "${LOOPSMITH_SANITIZERS:-1}" == 1 ]]; then
   echo "== the same tests under AddressSanitizer and UndefinedBehaviorSanitizer (build-asan/)" >&2
   LOOPSMITH_BUILD_DIR="$root/build-asan" LOOPSMITH_BUILD_TYPE=RelWithDebInfo LOOPSMITH_SANITIZE=1 "$root/scripts/build.sh"
-  # The install test links an uninstrumented consumer against the libraries: not here.
+  # The install test links an uninstrumented consumer against the libraries, and the numerics
+  # references (minutes of 80-digit Python per run) test figures, not memory: not here.
   ASAN_OPTIONS=detect_leaks=1:abort_on_error=0 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
-    ctest --test-dir "$root/build-asan" --output-on-failure --parallel "$(nproc)" -E "^(install|report):|acceptance" "$@"
+    ctest --test-dir "$root/build-asan" --output-on-failure --parallel "$(nproc)" -E "^(install|report|numerics):|acceptance" "$@"
 fi
