@@ -127,6 +127,20 @@ def poly_add(a, b):
     return [x + y for x, y in zip(a, b)]
 
 
+def residues_over_s(k, zeros, poles, at_origin):
+    """Residues of k prod(s - z) / (s^(1 + at_origin) prod(s - p)) at the poles p (simple, nonzero)."""
+    res = []
+    for i, p in enumerate(poles):
+        v = k / p ** (1 + at_origin)
+        for z in zeros:
+            v *= p - z
+        for j, q in enumerate(poles):
+            if j != i:
+                v /= p - q
+        res.append(v)
+    return res
+
+
 class Loop:
     """k prod(lam - z) / prod(lam - p) on lambda = s (continuous) or the w-plane (sampled)."""
 
@@ -164,17 +178,7 @@ def reference_loop(case):
         return v
 
     # P(s)/s = sum r_i/(s - p_i) + c1/s + c2/s^2.
-    res = []
-    for i, p in enumerate(nonzero):
-        v = k / p
-        for z in zp:
-            v *= p - z
-        for j, q in enumerate(nonzero):
-            if j != i:
-                v /= p - q
-        for q in zero:
-            v /= p
-        res.append(v)
+    res = residues_over_s(k, zp, nonzero, len(zero))
     if zero:
         q0 = k
         for z in zp:

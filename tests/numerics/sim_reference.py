@@ -21,6 +21,9 @@ import tempfile
 import mpmath as mp
 import numpy as np
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from margins_reference import residues_over_s  # noqa: E402
+
 mp.mp.dps = 60
 
 
@@ -65,15 +68,7 @@ def main():
         r0 *= -z
     for p in poles:
         r0 /= -p
-    res = []
-    for i, p in enumerate(poles):
-        v = k / p
-        for z in zeros:
-            v *= p - z
-        for j, q in enumerate(poles):
-            if j != i:
-                v /= p - q
-        res.append(v)
+    res = residues_over_s(k, zeros, poles, 0)  # P's own residues (its 1/s is the integrator)
     E = [mp.exp(p * T) for p in poles]
     G = [(e - 1) / p for e, p in zip(E, poles)]
     x0 = mp.mpf(0)

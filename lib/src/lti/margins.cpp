@@ -432,8 +432,7 @@ Crossings certified_crossings(const AxisLoop& L, double floor) {
 // ln|L| must change sign across each gain crossing and nowhere between them, the phase must pass
 // one odd multiple of pi across each phase crossing and none between. False: the polynomials
 // lost the digits; the certified searches are used instead.
-bool polynomial_crossings(const Zpk& l, const AxisLoop& L, Crossings* out) {
-  const ExpandedLoop e = expand(l);
+bool polynomial_crossings(const ExpandedLoop& e, const AxisLoop& L, Crossings* out) {
   if (!(std::abs(e.log_ratio) < 600.0)) return false;
   const Polynomial N = e.num * (std::exp(e.log_ratio) * (e.negative ? -1.0 : 1.0));
   const Polynomial& D = e.den;
@@ -521,9 +520,8 @@ bool polynomial_crossings(const Zpk& l, const AxisLoop& L, Crossings* out) {
 // the point polished on the factored forms by a secant on the slope of (|1 + L| / |W|)^2 and
 // the value taken there. False: the polynomial value and the factored one disagree (lost
 // digits), and the certified search is left to decide.
-bool polynomial_minimum(const Zpk& l, const AxisLoop& L, const Zpk* w, const AxisLoop* W,
+bool polynomial_minimum(const ExpandedLoop& e, const AxisLoop& L, const Zpk* w, const AxisLoop* W,
                         const std::vector<double>& candidates_y, AxisMinimum* out) {
-  const ExpandedLoop e = expand(l);
   if (!(std::abs(e.log_ratio) < 600.0)) return false;
   const Polynomial N = e.num * (std::exp(e.log_ratio) * (e.negative ? -1.0 : 1.0));
   Polynomial top = e.den + N, bottom = e.den;
@@ -590,8 +588,12 @@ Margins margins(const Zpk& l, const MarginsOptions& o) {
   const AxisLoop L(l);
   const bool delayed = l.delay_s > 0.0 && !l.sampled();
   const double floor = delayed ? std::log(1e-6) : -1e300;
+  // The polynomial route for a low-degree, delay-free loop: expanded once, for the crossings
+  // and the peak alike.
+  std::optional<ExpandedLoop> e;
+  if (!delayed && l.degree() <= 12 && !l.is_zero()) e = expand(l);
   Crossings c;
-  if (delayed || l.degree() > 12 || l.is_zero() || !polynomial_crossings(l, L, &c)) c = certified_crossings(L, floor);
+  if (!e || !polynomial_crossings(*e, L, &c)) c = certified_crossings(L, floor);
   if (!c.complete) disagree(m, "a crossover could not be resolved (|L| or the phase touches its value at a point of ill "
                                "conditioning)");
   for (const double y : c.gain_y) m.gain_crossings.push_back({l.w_of(y), wrap_deg(180.0 + L.phase(y) * kDegPerRad)});
@@ -603,8 +605,7 @@ Margins margins(const Zpk& l, const MarginsOptions& o) {
   std::vector<double> seeds = c.gain_y;
   seeds.insert(seeds.end(), c.phase_y.begin(), c.phase_y.end());
   AxisMinimum r;
-  if (delayed || l.degree() > 12 || l.is_zero() || !polynomial_minimum(l, L, nullptr, nullptr, seeds, &r))
-    r = min_return_difference(L);
+  if (!e || !polynomial_minimum(*e, L, nullptr, nullptr, seeds, &r)) r = min_return_difference(L);
   if (!r.complete) disagree(m, "the peak sensitivity's search did not converge");
   m.ms_db = r.value > 0.0 ? -20.0 * std::log10(r.value) : Margins::kInf;
   m.w_ms_rad_s = r.at_infinity ? l.w_end() : l.w_of(r.y);
@@ -642,7 +643,7 @@ AxisMinimum return_difference_minimum(const Zpk& loop, const Zpk* weight) {
   const int degree = loop.degree() + (weight ? weight->degree() : 0);
   AxisMinimum r;
   if (!delayed && degree <= 16 && !loop.is_zero() &&
-      polynomial_minimum(loop, L, weight, W ? &*W : nullptr, {}, &r))
+      polynomial_minimum(expand(loop), L, weight, W ? &*W : nullptr, {}, &r))
     return r;
   return min_return_difference(L, W ? &*W : nullptr);
 }
