@@ -90,6 +90,49 @@ def write_case(d, case):
         f.write("[compensator]\ngain = 1.0\nzeros_rad_s = [%r]\npoles_rad_s = [%r]\n" % (case["kz"], case["kp"]))
 
 
+def polyroots(c, maxsteps, extraprec):
+    """The roots of c[0] x^n + ... + c[n] to the working precision: Durand-Kerner's iteration at
+    80 + 20 digits from numpy's double roots (a few steps where mpmath.polyroots, from its generic
+    start, takes hundreds at 80 digits + extraprec bits); where it does not converge in 60 steps
+    (clustered roots, coefficients beyond double's range), mpmath.polyroots itself."""
+    n = len(c) - 1
+    if n < 1:
+        return []
+    try:
+        seeds = np.roots([complex(x) for x in c])
+    except (OverflowError, ValueError, np.linalg.LinAlgError):
+        seeds = None
+    tol = mp.mpf(10) ** -(mp.mp.dps - 20)
+    if seeds is not None and len(seeds) == n and np.all(np.isfinite(seeds)):
+        with mp.workdps(mp.mp.dps + 20):
+            a = [mp.mpc(x) / c[0] for x in c]
+            z = [mp.mpc(complex(x)) for x in seeds]
+            for _ in range(60):
+                worst = mp.mpf(0)
+                for i in range(n):
+                    num = a[0]
+                    for x in a[1:]:
+                        num = num * z[i] + x
+                    den = mp.mpc(1)
+                    for j in range(n):
+                        if j != i:
+                            den *= z[i] - z[j]
+                    if den == 0:
+                        break
+                    dz = num / den
+                    z[i] -= dz
+                    worst = max(worst, abs(dz) / max(abs(z[i]), mp.mpf(10) ** -300))
+                else:
+                    if worst < tol:
+                        # Real coefficients: a real root's imaginary part is rounding, made 0 (as
+                        # polyroots gives it).
+                        real = all(mp.im(x) == 0 for x in c)
+                        return [mp.mpf(mp.re(x)) if real and abs(mp.im(x)) <= tol * abs(x) else +x for x in z]
+                    continue
+                break
+    return mp.polyroots(c, maxsteps=maxsteps, extraprec=extraprec)
+
+
 def mp_roots(coeffs):
     """Roots and leading coefficient; roots at the origin (trailing zero coefficients) exact."""
     c = [mp.mpf(x) for x in coeffs]
@@ -97,7 +140,7 @@ def mp_roots(coeffs):
     while len(c) > 1 and c[-1] == 0:
         c.pop()
         at_origin += 1
-    r = mp.polyroots(c, maxsteps=400, extraprec=600) if len(c) > 1 else []
+    r = polyroots(c, maxsteps=400, extraprec=600) if len(c) > 1 else []
     return [mp.mpc(x) for x in r] + [mp.mpc(0)] * at_origin, c[0]
 
 
@@ -214,19 +257,32 @@ def reference_loop(case):
         if abs(N[0]) * sc ** n > mp.mpf(10) ** -60 * size:
             break
         N = N[1:]
-    hz = mp.polyroots(N, maxsteps=600, extraprec=800) if len(N) > 1 else []
+    hz = polyroots(N, maxsteps=600, extraprec=800) if len(N) > 1 else []
     return Loop(N[0] * kp / kz, [mp.mpc(x) for x in hz] + [-kz], den_roots + [-kp])
 
 
 def bisect(f, a, b, it=200):
-    fa = f(a)
+    """A sign change of f in [a, b], to 1e-30 relative: regula falsi with the Illinois rule (the
+    bracket is kept, and shrinks superlinearly from both ends), bisection where a step falls out."""
+    fa, fb = f(a), f(b)
+    side = 0
     for _ in range(it):
-        m = (a + b) / 2
+        m = (a * fb - b * fa) / (fb - fa) if fb != fa else (a + b) / 2
+        if not a < m < b:
+            m = (a + b) / 2
         fm = f(m)
-        if (fm < 0) == (fa < 0):
-            a, fa = m, fm
+        if fm == 0:
+            return m
+        if (fm < 0) == (fb < 0):
+            b, fb = m, fm
+            if side == -1:
+                fa /= 2
+            side = -1
         else:
-            b = m
+            a, fa = m, fm
+            if side == 1:
+                fb /= 2
+            side = 1
         if b - a <= mp.mpf(10) ** -30 * b:
             break
     return (a + b) / 2
@@ -307,7 +363,7 @@ def reference_figures(L, rate):
     h = lambda y: abs(1 + L(1j * y))
     g = (mp.sqrt(5) - 1) / 2
     c, d = b - g * (b - a), a + g * (b - a)
-    for _ in range(150):
+    for _ in range(100):
         if h(c) < h(d):
             b, d = d, c
             c = b - g * (b - a)
@@ -318,7 +374,7 @@ def reference_figures(L, rate):
     # Stability: the closed loop's poles, D + N in lambda.
     D = poly_from_roots(L.poles)
     N = [L.k * x for x in poly_from_roots(L.zeros)]
-    cl = mp.polyroots(poly_add(D, N), maxsteps=600, extraprec=800)
+    cl = polyroots(poly_add(D, N), maxsteps=600, extraprec=800)
     margin = min(abs(mp.re(p)) / max(abs(p), mp.mpf(10) ** -30) for p in cl)
     if margin < 1e-9:
         raise ValueError("a closed-loop pole on the boundary")
