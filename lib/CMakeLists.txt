@@ -18,6 +18,7 @@ target_link_libraries(loopsmith_runtime PUBLIC Eigen3::Eigen PRIVATE $<BUILD_INT
 # loopsmith::core: everything offline.
 add_library(loopsmith_core
   src/error.cpp
+  src/detail/dense.cpp
   src/lti/axis_search.cpp
   src/lti/discrete_transfer_function.cpp
   src/lti/discretize.cpp
@@ -85,6 +86,13 @@ target_link_libraries(loopsmith_core
   PRIVATE Ceres::ceres ${NLOPT_LIBRARIES} tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json
           FastFloat::fast_float $<BUILD_INTERFACE:loopsmith_warnings>)
 target_compile_definitions(loopsmith_core PRIVATE LOOPSMITH_VERSION="${PROJECT_VERSION}")
+# src/detail/dense.cpp holds nothing but the one instantiation of each of Eigen's dense
+# decompositions (QZ, Schur, Pade exponential, LU, QR, SVD). In a sanitizer build it keeps
+# AddressSanitizer but not UBSan: UBSan's checks in Eigen's own templates cost a minute and a half
+# of build and test none of our code (the callers, in their own files, keep every check).
+if(CMAKE_CXX_FLAGS MATCHES "-fsanitize=[^ ]*undefined")
+  set_source_files_properties(src/detail/dense.cpp PROPERTIES COMPILE_OPTIONS "-fno-sanitize=undefined")
+endif()
 
 install(TARGETS loopsmith_runtime loopsmith_core EXPORT loopsmithTargets
         ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}

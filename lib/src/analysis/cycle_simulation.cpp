@@ -9,8 +9,11 @@
 #include "loopsmith/model/discrete_compensator.hpp"
 #include "loopsmith/lti/discretize.hpp"
 #include "loopsmith/lti/state_space.hpp"
+#include "detail/dense.hpp"
 
 namespace loopsmith::analysis {
+
+namespace dense = ::loopsmith::detail::dense;
 
 namespace {
 
@@ -75,7 +78,8 @@ class Loop {
     const auto ss = lti::realize(lti::zpk(plant));
     const C sw(0.0, w);
     const Eigen::VectorXcd X =
-        (sw * Eigen::MatrixXcd::Identity(n_, n_) - ss.A.cast<C>()).partialPivLu().solve(ss.B.cast<C>() * U);
+        dense::lu_solve(Eigen::MatrixXcd(sw * Eigen::MatrixXcd::Identity(n_, n_) - ss.A.cast<C>()),
+                             Eigen::VectorXcd(ss.B.cast<C>() * U));
     for (int i = 0; i < n_; ++i) s.v(i) = X(i).imag();
     lti::TransferFunction ll;
     double ki = 0.0;
@@ -233,7 +237,7 @@ ExactCycle exact_cycle(const model::Compensator& comp, const lti::TransferFuncti
         if (j == dim - 1) xp.el.y = xp.v(j);
         M.col(j) = (flow(xp, N).v - fx.v) / h;
       }
-      const VectorXd dx = (M - MatrixXd::Identity(dim, dim)).colPivHouseholderQr().solve(-g);
+      const VectorXd dx = dense::least_squares(M - MatrixXd::Identity(dim, dim), -g);
       if (!dx.allFinite()) break;
       x.v += dx;
       x.el.y = x.v(dim - 1);
@@ -270,9 +274,8 @@ ExactCycle exact_cycle(const model::Compensator& comp, const lti::TransferFuncti
                                seed_amplitude > 0.0 ? fmt::format(", the simulation {:.4g} rad", seed_amplitude) : "");
         continue;
       }
-      const Eigen::VectorXcd ev = M.eigenvalues();
       double mx = 0.0;
-      for (int i = 0; i < ev.size(); ++i) mx = std::max(mx, std::abs(ev(i)));
+      for (const auto& m : lti::eigenvalues(M, false)) mx = std::max(mx, std::abs(m));
       r.found = true;
       r.amplitude_rad = 0.5 * (xmax - xmin);
       r.joint_amplitude_rad = 0.5 * (ymax - ymin);

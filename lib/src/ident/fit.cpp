@@ -15,8 +15,11 @@
 #include "loopsmith/io/frf_csv.hpp"
 #include "loopsmith/io/log_csv.hpp"
 #include "loopsmith/lti/discretize.hpp"
+#include "detail/dense.hpp"
 
 namespace loopsmith::ident {
+
+namespace dense = ::loopsmith::detail::dense;
 
 using model::FrequencyResponse;
 using model::Signals;
@@ -115,11 +118,7 @@ Eigen::MatrixXd covariance(ceres::Problem& problem, int params, int rows, double
   const double sigma2 = 2.0 * cost / dof;
   if (sigma2_out) *sigma2_out = sigma2;
   // Pseudo-inverse: a parameter the data do not determine gets a huge, not a NaN, variance.
-  const Eigen::JacobiSVD<Eigen::MatrixXd> svd(JtJ, Eigen::ComputeFullU | Eigen::ComputeFullV);
-  Eigen::VectorXd inv = svd.singularValues();
-  const double tol = inv.size() ? inv[0] * 1e-15 : 0.0;
-  for (Eigen::Index i = 0; i < inv.size(); ++i) inv[i] = inv[i] > tol ? 1.0 / inv[i] : 0.0;
-  return sigma2 * svd.matrixV() * inv.asDiagonal() * svd.matrixU().transpose();
+  return dense::scaled_pseudo_inverse(JtJ, sigma2, 1e-15);
 }
 
 ceres::Solver::Options solver_options(int max_iterations) {
@@ -190,7 +189,7 @@ std::vector<double> levy_sk(const FrequencyResponse& f, const ModelStructure& m,
     Eigen::VectorXd scale = A.colwise().norm().transpose();
     for (Eigen::Index j = 0; j < p; ++j)
       if (!(scale[j] > 0.0)) scale[j] = 1.0;
-    const Eigen::VectorXd x = (A * scale.cwiseInverse().asDiagonal()).colPivHouseholderQr().solve(rhs);
+    const Eigen::VectorXd x = dense::least_squares(A * scale.cwiseInverse().asDiagonal(), rhs);
     std::vector<double> next(static_cast<std::size_t>(p));
     double change = 0.0;
     for (int j = 0; j < p; ++j) {

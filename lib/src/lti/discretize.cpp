@@ -1,13 +1,15 @@
 #include "loopsmith/lti/discretize.hpp"
 
 #include <Eigen/Dense>
-#include <unsupported/Eigen/MatrixFunctions>
 #include <cassert>
 #include <cmath>
 
 #include "loopsmith/lti/state_space.hpp"
+#include "detail/dense.hpp"
 
 namespace loopsmith::lti {
+
+namespace dense = ::loopsmith::detail::dense;
 
 CompanionRealization companion_realization(const TransferFunction& g) {
   assert(g.is_proper());
@@ -45,7 +47,7 @@ DiscreteStateSpace zoh_state_space_companion(const TransferFunction& g, double T
   for (int i = 0; i < n; ++i)
     for (int j = 0; j < n; ++j) M(i, j) = ss.A[static_cast<std::size_t>(i * n + j)] * T;
   for (int i = 0; i < n; ++i) M(i, n) = ss.B[static_cast<std::size_t>(i)] * T;
-  const Eigen::MatrixXd E = M.exp();
+  const Eigen::MatrixXd E = dense::exp(M);
   d.Phi = E.topLeftCorner(n, n);
   d.Gamma = E.topRightCorner(n, 1);
   d.C = Eigen::Map<const Eigen::VectorXd>(ss.C.data(), n).transpose();

@@ -1,12 +1,12 @@
 #include "loopsmith/lti/polynomial.hpp"
 
-#include "lti/balance.hpp"
-
-#include <Eigen/Eigenvalues>
+#include <Eigen/Core>
 #include <algorithm>
 #include <cassert>
 #include <cmath>
 #include <limits>
+
+#include "loopsmith/lti/state_space.hpp"
 
 namespace loopsmith::lti {
 
@@ -133,9 +133,7 @@ std::vector<std::complex<double>> Polynomial::roots() const {
   Eigen::MatrixXd c = Eigen::MatrixXd::Zero(n, n);
   for (int i = 1; i < n; ++i) c(i, i - 1) = 1.0;
   for (int i = 0; i < n; ++i) c(i, n - 1) = -b[static_cast<std::size_t>(i)] / b[static_cast<std::size_t>(n)];
-  detail::balance(c);
-  Eigen::EigenSolver<Eigen::MatrixXd> es(c, false);
-  const auto ev = es.eigenvalues();
+  const std::vector<std::complex<double>> ev = eigenvalues(c);  // balanced
   const double sigma = std::exp(log_sigma);
   const Polynomial scaled = Polynomial::from_ascending(b);
   std::vector<std::complex<double>> found;

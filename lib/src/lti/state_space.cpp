@@ -1,8 +1,6 @@
 #include "loopsmith/lti/state_space.hpp"
 
-#include <Eigen/Eigenvalues>
 #include <fmt/format.h>
-#include <unsupported/Eigen/MatrixFunctions>
 #include <algorithm>
 #include <cassert>
 #include <cmath>
@@ -11,8 +9,12 @@
 
 #include "loopsmith/error.hpp"
 #include "lti/balance.hpp"
+#include "detail/dense.hpp"
 
 namespace loopsmith::lti {
+
+namespace dense = ::loopsmith::detail::dense;
+
 namespace {
 
 using C = std::complex<double>;
@@ -274,7 +276,7 @@ Mat<S> psi(const Mat<S>& A, S t) {
   Mat<S> M = Mat<S>::Zero(2 * n, 2 * n);
   M.topLeftCorner(n, n) = A * t;
   M.topRightCorner(n, n) = Mat<S>::Identity(n, n) * t;
-  return M.exp().topRightCorner(n, n);
+  return dense::exp(M).topRightCorner(n, n);
 }
 
 template <class S>
@@ -326,13 +328,11 @@ template <class S>
 Ss<S> w_plane_of(const Dm<S>& d, double T) {
   const int n = d.order();
   const Mat<S> IpPhi = d.PhiMinusI + 2 * Mat<S>::Identity(n, n);
-  const Eigen::PartialPivLU<Mat<S>> lu(IpPhi);
   Ss<S> w;
-  w.A = (2 / static_cast<S>(T)) * lu.solve(d.PhiMinusI);
-  w.B = lu.solve(d.Gamma);
+  w.A = (2 / static_cast<S>(T)) * dense::lu_solve(IpPhi, d.PhiMinusI);
+  w.B = dense::lu_solve(IpPhi, Mat<S>(d.Gamma));
   // C (I + Phi)^-1 = ((I + Phi)^-T C^T)^T
-  const Eigen::PartialPivLU<Mat<S>> lut(IpPhi.transpose());
-  const Row<S> cinv = lut.solve(d.C.transpose()).transpose();
+  const Row<S> cinv = dense::lu_solve(Mat<S>(IpPhi.transpose()), Mat<S>(d.C.transpose())).transpose();
   w.C = (4 / static_cast<S>(T)) * cinv;
   w.D = d.D - cinv.dot(d.Gamma);
   return w;
@@ -358,13 +358,12 @@ StateSpaceModel w_plane(const DiscreteModel& d, double T) {
   return {w.A, w.B, w.C, w.D};
 }
 
-std::vector<C> eigenvalues(const MatrixXd& A) {
+std::vector<C> eigenvalues(const MatrixXd& A, bool balanced) {
   if (A.rows() == 0) return {};
   MatrixXd b = A;
-  detail::balance(b);
-  Eigen::EigenSolver<MatrixXd> es(b, false);
-  std::vector<C> v(es.eigenvalues().data(), es.eigenvalues().data() + es.eigenvalues().size());
-  return v;
+  if (balanced) detail::balance(b);
+  const Eigen::VectorXcd e = dense::eigenvalues(b);
+  return {e.data(), e.data() + e.size()};
 }
 
 namespace {
@@ -388,9 +387,9 @@ std::vector<C> zeros_of(const Ss<S>& s) {
   M.bottomLeftCorner(1, n) = s.C * fc;
   M(n, n) = s.D * fb * fc;
   N.topLeftCorner(n, n).setIdentity();
-  Eigen::GeneralizedEigenSolver<Mat<S>> ges(M, N, false);
-  const auto alpha = ges.alphas();
-  const auto beta = ges.betas();
+  const dense::PencilEigenvalues<S> ges = dense::generalized_eigenvalues(M, N);
+  const auto& alpha = ges.alphas;
+  const auto& beta = ges.betas;
   std::vector<C> z;
   const double big = static_cast<double>(a) * 1e12;
   for (int i = 0; i < alpha.size(); ++i) {
@@ -432,7 +431,7 @@ C evaluate_of(const Ss<S>& s, C lambda) {
   if (n == 0) return static_cast<double>(s.D);
   const CS l(static_cast<S>(lambda.real()), static_cast<S>(lambda.imag()));
   const Mat<CS> M = l * Mat<CS>::Identity(n, n) - s.A.template cast<CS>();
-  const Vec<CS> x = M.partialPivLu().solve(s.B.template cast<CS>());
+  const Vec<CS> x = dense::lu_solve(M, Vec<CS>(s.B.template cast<CS>()));
   CS y = s.D;
   for (int i = 0; i < n; ++i) y += s.C(i) * x(i);
   return {static_cast<double>(y.real()), static_cast<double>(y.imag())};

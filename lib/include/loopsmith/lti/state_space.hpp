@@ -60,8 +60,9 @@ StateSpaceModel w_plane(const DiscreteModel& d, double sample_time_s);
 /// The plant under a zero-order hold at T with its input delay, as a Zpk of the scaled w-plane.
 Zpk sampled_plant(const Zpk& continuous_plant, double sample_time_s, double delay_s = 0.0);
 
-/// Eigenvalues of A after balancing.
-std::vector<std::complex<double>> eigenvalues(const Eigen::MatrixXd& A);
+/// Eigenvalues of A after balancing (`balanced = false`: of A as it is). The library's one
+/// instantiation of Eigen's real eigensolver: polynomial roots and Floquet multipliers come here.
+std::vector<std::complex<double>> eigenvalues(const Eigen::MatrixXd& A, bool balanced = true);
 
 /// The invariant zeros of a SISO system: the finite generalized eigenvalues of
 /// [[A, B], [C, D]] - lambda [[I, 0], [0, 0]].
