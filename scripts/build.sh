@@ -19,6 +19,8 @@ if [[ ! -f "$build_dir/CMakeCache.txt" ]]; then
     args+=(-DCMAKE_CXX_FLAGS="$san" -DCMAKE_EXE_LINKER_FLAGS="-fsanitize=address,undefined" -DLOOPSMITH_BUILD_BENCH=OFF
            -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1")
   fi
-  cmake -S "$root" -B "$build_dir" "${args[@]}" >/dev/null
+  # Ninja schedules every object file as soon as its headers exist (Make waits for each target's
+  # dependencies to link first, and leaves a core idle at every library boundary).
+  cmake -S "$root" -B "$build_dir" -G Ninja "${args[@]}" >/dev/null
 fi
-cmake --build "$build_dir" --parallel "$(nproc)" -- --no-print-directory >&2
+cmake --build "$build_dir" --parallel "$(nproc)" >&2

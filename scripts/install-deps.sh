@@ -5,7 +5,7 @@
 set -euo pipefail
 
 packages=(
-  build-essential cmake pkg-config
+  build-essential cmake ninja-build pkg-config
   libeigen3-dev libceres-dev libnlopt-cxx-dev libcli11-dev libfmt-dev catch2
   libtomlplusplus-dev nlohmann-json3-dev libfast-float-dev libbenchmark-dev
   clang-14 libclang-rt-14-dev chromium fonts-dejavu-core

@@ -46,11 +46,14 @@ add_test(NAME "report: the main job's HTML report renders in headless Chromium"
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/report/run_report_test.sh ${PROJECT_BINARY_DIR}/bin ${PROJECT_SOURCE_DIR})
 set_tests_properties("report: the main job's HTML report renders in headless Chromium" PROPERTIES TIMEOUT 600)
 
-# The malformed-input corpus through every tool that reads files.
-add_test(NAME "malformed inputs: exit 2 naming the file, nothing left behind"
-         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/malformed/run_malformed.sh ${PROJECT_BINARY_DIR}/bin ${PROJECT_SOURCE_DIR}/data
-                 ${CMAKE_CURRENT_SOURCE_DIR}/apps/servo-run/inputs/eq1_gains.toml)
-set_tests_properties("malformed inputs: exit 2 naming the file, nothing left behind" PROPERTIES TIMEOUT 600)
+# The malformed-input corpus through every tool that reads files, in four groups that ctest
+# runs side by side (five hundred tool runs, two minutes in one piece under the sanitizers).
+foreach(group analysis files chain logs)
+  add_test(NAME "malformed inputs (${group}): exit 2 naming the file, nothing left behind"
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/malformed/run_malformed.sh ${PROJECT_BINARY_DIR}/bin ${PROJECT_SOURCE_DIR}/data
+                   ${CMAKE_CURRENT_SOURCE_DIR}/apps/servo-run/inputs/eq1_gains.toml ${group})
+  set_tests_properties("malformed inputs (${group}): exit 2 naming the file, nothing left behind" PROPERTIES TIMEOUT 600 COST 30)
+endforeach()
 
 # The layers: every include of the library runs down them (ARCHITECTURE.md).
 add_test(NAME "layers: the library's includes run one way"
@@ -65,6 +68,6 @@ endif()
 add_test(NAME "numerics: 1000 random loops of degree 3 to 20, continuous and sampled, against mpmath"
          COMMAND ${LOOPSMITH_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/numerics/margins_reference.py ${PROJECT_BINARY_DIR}/bin/nichols 1000 1)
 set_tests_properties("numerics: 1000 random loops of degree 3 to 20, continuous and sampled, against mpmath"
-                     PROPERTIES TIMEOUT 1800)
+                     PROPERTIES TIMEOUT 1800 COST 100)
 add_test(NAME "numerics: sweep sim of a degree-21 plant against an exact modal simulation in mpmath"
          COMMAND ${LOOPSMITH_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/numerics/sim_reference.py ${PROJECT_BINARY_DIR}/bin/sweep)

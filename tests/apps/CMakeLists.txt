@@ -16,6 +16,11 @@ foreach(tool_dir ${_tools})
                COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run_case.sh $<TARGET_FILE_DIR:${tool}>
                        ${PROJECT_SOURCE_DIR}/data ${case_dir} $<TARGET_FILE:golden_diff>)
       set_tests_properties("apps: ${tool} ${case}" PROPERTIES TIMEOUT 120)
+      # The slow ones first (ctest starts the highest COST first): the tools that simulate or
+      # synthesize for tens of seconds under the sanitizers should not be the last to start.
+      if(tool MATCHES "^(tune-basesensor|design-comp)$")
+        set_tests_properties("apps: ${tool} ${case}" PROPERTIES COST 20)
+      endif()
     endif()
   endforeach()
 endforeach()
@@ -39,4 +44,4 @@ set_tests_properties("apps: servo-run replay, SIGINT and SIGHUP" PROPERTIES TIME
 # A signal while an output is written leaves nothing behind.
 add_test(NAME "apps: a signal while writing leaves no temporary file"
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/signal_cleanup_test.sh $<TARGET_FILE:nichols> ${PROJECT_SOURCE_DIR}/data)
-set_tests_properties("apps: a signal while writing leaves no temporary file" PROPERTIES TIMEOUT 300)
+set_tests_properties("apps: a signal while writing leaves no temporary file" PROPERTIES TIMEOUT 300 COST 50)

@@ -3,7 +3,8 @@
 # with `tool: FILE...` on stderr (naming the file, and its line where one applies), not crash,
 # not hang, and leave no output file behind.
 set -uo pipefail
-bin=$1 data=$2 gains_ok=$3
+bin=$1 data=$2 gains_ok=$3 group=${4:-all}  # analysis, files, chain, logs or all (ctest runs the four apart)
+[[ $group =~ ^(all|analysis|files|chain|logs)$ ]] || { echo "unknown group $group"; exit 2; }
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 in="$work/in"
@@ -136,45 +137,53 @@ run() {  # expected-file command...
     echo "FAILED: $tool on $(basename "$file"): left $(ls -A "$work/out")"; fail=1
   fi
 }
-for f in "$in"/p*.toml; do
-  run "$f" nichols "$f" -c "$C" --svg "$work/out/n.svg" -o "$work/out/t.txt"
-  run "$f" qft-drive "$f" -c "$C" --svg "$work/out/d.svg"
-  run "$f" df-limitcycle "$f" -c "$C" --svg "$work/out/l.svg"
-  run "$f" design-comp "$f" --from "$C" --sample-rate 120 -o "$work/out/g.toml"
-  run "$f" servo-run "$gains_ok" --io sim --plant "$f" --log "$work/out/r.csv"
-done
-for f in "$in"/c*.toml; do
-  run "$f" nichols "$P" -c "$f" --svg "$work/out/n.svg"
-  run "$f" qft-drive "$P" -c "$f"
-  run "$f" df-limitcycle "$P" -c "$f"
-  run "$f" design-comp "$P" --from "$f" --sample-rate 120 -o "$work/out/g.toml"
-done
-for f in "$in"/g*.toml "$in"/b*.toml; do
-  run "$f" tune-basesensor --evaluate "$f" --tasks triangle-0.5 -g "$work/out/bs.toml" -o "$work/out/t.txt"
-done
-for f in "$in"/g*.toml; do
-  run "$f" servo-run "$f" --io sim --plant "$P" --log "$work/out/r.csv"
-done
-for f in "$in"/l*.csv; do
-  run "$f" servo-run "$gains_ok" --io replay --log-in "$f" --log "$work/out/r.csv"
-done
-for f in "$in"/p*.toml; do
-  run "$f" tune-basesensor --plant "$f" --tasks triangle-0.5 -g "$work/out/bs.toml" -o "$work/out/t.txt"
-  run "$f" sweep sim "$data/titan2/logs/plan_stepped.csv" --plant "$f" -o "$work/out/log.csv"
-  run "$f" sweep plan --target-amplitude 0.02 --plant "$f" -o "$work/out/plan.csv"
-  run "$f" fit-plant "$LOG" --table --reference "$f" -o "$work/out/t.txt"
-done
-for f in "$in"/s*.csv "$in"/l*.csv; do
-  run "$f" sweep analyze "$f" -o "$work/out/frf.csv" --svg "$work/out/b.svg"
-  run "$f" fit-plant "$f" -o "$work/out/p.toml" --svg "$work/out/f.svg"
-done
-for f in "$in"/f*.csv; do
-  run "$f" fit-plant "$f" -o "$work/out/p.toml"
-done
-for f in "$in"/e*.csv "$in"/s01_time_back.csv "$in"/s10_garbage.csv; do
-  run "$f" sweep sim "$f" --plant "$P" -o "$work/out/log.csv"
-done
+if [[ $group == all || $group == analysis ]]; then
+  for f in "$in"/p*.toml; do
+    run "$f" nichols "$f" -c "$C" --svg "$work/out/n.svg" -o "$work/out/t.txt"
+    run "$f" qft-drive "$f" -c "$C" --svg "$work/out/d.svg"
+    run "$f" df-limitcycle "$f" -c "$C" --svg "$work/out/l.svg"
+    run "$f" design-comp "$f" --from "$C" --sample-rate 120 -o "$work/out/g.toml"
+    run "$f" servo-run "$gains_ok" --io sim --plant "$f" --log "$work/out/r.csv"
+  done
+fi
+if [[ $group == all || $group == files ]]; then
+  for f in "$in"/c*.toml; do
+    run "$f" nichols "$P" -c "$f" --svg "$work/out/n.svg"
+    run "$f" qft-drive "$P" -c "$f"
+    run "$f" df-limitcycle "$P" -c "$f"
+    run "$f" design-comp "$P" --from "$f" --sample-rate 120 -o "$work/out/g.toml"
+  done
+  for f in "$in"/g*.toml "$in"/b*.toml; do
+    run "$f" tune-basesensor --evaluate "$f" --tasks triangle-0.5 -g "$work/out/bs.toml" -o "$work/out/t.txt"
+  done
+  for f in "$in"/g*.toml; do
+    run "$f" servo-run "$f" --io sim --plant "$P" --log "$work/out/r.csv"
+  done
+  for f in "$in"/l*.csv; do
+    run "$f" servo-run "$gains_ok" --io replay --log-in "$f" --log "$work/out/r.csv"
+  done
+fi
+if [[ $group == all || $group == chain ]]; then
+  for f in "$in"/p*.toml; do
+    run "$f" tune-basesensor --plant "$f" --tasks triangle-0.5 -g "$work/out/bs.toml" -o "$work/out/t.txt"
+    run "$f" sweep sim "$data/titan2/logs/plan_stepped.csv" --plant "$f" -o "$work/out/log.csv"
+    run "$f" sweep plan --target-amplitude 0.02 --plant "$f" -o "$work/out/plan.csv"
+    run "$f" fit-plant "$LOG" --table --reference "$f" -o "$work/out/t.txt"
+  done
+fi
+if [[ $group == all || $group == logs ]]; then
+  for f in "$in"/s*.csv "$in"/l*.csv; do
+    run "$f" sweep analyze "$f" -o "$work/out/frf.csv" --svg "$work/out/b.svg"
+    run "$f" fit-plant "$f" -o "$work/out/p.toml" --svg "$work/out/f.svg"
+  done
+  for f in "$in"/f*.csv; do
+    run "$f" fit-plant "$f" -o "$work/out/p.toml"
+  done
+  for f in "$in"/e*.csv "$in"/s01_time_back.csv "$in"/s10_garbage.csv; do
+    run "$f" sweep sim "$f" --plant "$P" -o "$work/out/log.csv"
+  done
+fi
 inputs=$(ls "$in" | wc -l)
-echo "$inputs malformed inputs, $n runs"
+echo "$inputs malformed inputs, $n runs ($group)"
 [[ $inputs -ge 40 ]] || { echo "FAILED: fewer than 40 inputs"; fail=1; }
 exit $fail
