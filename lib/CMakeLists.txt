@@ -93,6 +93,13 @@ target_compile_definitions(loopsmith_core PRIVATE LOOPSMITH_VERSION="${PROJECT_V
 if(CMAKE_CXX_FLAGS MATCHES "-fsanitize=[^ ]*undefined")
   set_source_files_properties(src/detail/dense.cpp PROPERTIES COMPILE_OPTIONS "-fno-sanitize=undefined")
 endif()
+if(LOOPSMITH_PCH)
+  target_precompile_headers(loopsmith_core PRIVATE
+    <Eigen/Dense> <fmt/format.h> <nlohmann/json.hpp> <toml++/toml.h>
+    <algorithm> <cmath> <complex> <functional> <limits> <numbers> <optional> <string> <vector>)
+  # Its flags differ from the target's (no UBSan in a sanitizer build): its own headers.
+  set_source_files_properties(src/detail/dense.cpp PROPERTIES SKIP_PRECOMPILE_HEADERS ON)
+endif()
 
 install(TARGETS loopsmith_runtime loopsmith_core EXPORT loopsmithTargets
         ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR}

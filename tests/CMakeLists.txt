@@ -18,6 +18,21 @@ function(loopsmith_test_area area)
   target_include_directories(${area}_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/lib/src)
   target_compile_definitions(${area}_tests PRIVATE LOOPSMITH_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
   catch_discover_tests(${area}_tests TEST_PREFIX "${area}: " PROPERTIES TIMEOUT 300)
+  if(LOOPSMITH_PCH)
+    # One precompiled header for every test area (the first one builds it).
+    if(TARGET loopsmith_test_pch_owner)
+      target_precompile_headers(${area}_tests REUSE_FROM loopsmith_test_pch_owner)
+    else()
+      add_library(loopsmith_test_pch_owner OBJECT ${CMAKE_CURRENT_SOURCE_DIR}/pch_owner.cpp)
+      target_link_libraries(loopsmith_test_pch_owner PRIVATE Catch2::Catch2 loopsmith::core loopsmith_warnings)
+      target_include_directories(loopsmith_test_pch_owner PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/lib/src)
+      target_compile_definitions(loopsmith_test_pch_owner PRIVATE LOOPSMITH_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
+      target_precompile_headers(loopsmith_test_pch_owner PRIVATE
+        <catch2/catch.hpp> <Eigen/Dense> <fmt/format.h> <algorithm> <cmath> <complex> <functional> <numbers>
+        <random> <string> <vector>)
+      target_precompile_headers(${area}_tests REUSE_FROM loopsmith_test_pch_owner)
+    endif()
+  endif()
 endfunction()
 
 foreach(area detail lti model io analysis design report runtime sim ident repro)
@@ -71,3 +86,9 @@ set_tests_properties("numerics: 1000 random loops of degree 3 to 20, continuous 
                      PROPERTIES TIMEOUT 1800 COST 100)
 add_test(NAME "numerics: sweep sim of a degree-21 plant against an exact modal simulation in mpmath"
          COMMAND ${LOOPSMITH_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/numerics/sim_reference.py ${PROJECT_BINARY_DIR}/bin/sweep)
+
+# Two tools, one loop: nichols and qft-drive on a gain file find the figures design-comp recorded
+# for its sections (fit, matched, prewarped Tustin).
+add_test(NAME "apps: a gain file is checked as it runs, as design-comp recorded it"
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/apps/gain_file_record_test.sh ${PROJECT_BINARY_DIR}/bin ${PROJECT_SOURCE_DIR}/data
+                 ${LOOPSMITH_PYTHON3})

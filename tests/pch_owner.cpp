@@ -1,0 +1,1 @@
+// Owns the precompiled header every test area reuses (tests/CMakeLists.txt); no code.
