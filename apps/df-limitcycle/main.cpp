@@ -4,6 +4,7 @@
 #include <fmt/format.h>
 #include <optional>
 
+#include "common/loop_compensator.hpp"
 #include "common/tool.hpp"
 #include "loopsmith/analysis/limit_cycle.hpp"
 #include "loopsmith/model/nonlinearity.hpp"
@@ -20,6 +21,7 @@ namespace {
 struct Options {
   std::vector<std::string> plant_files;
   std::string compensator_file;
+  std::string joint;
   std::string deflection = "0.001";
   std::vector<double> ratios{1.0, 1.1, 1.25, 1.5, 2.0, 3.0, 5.0, 10.0};
   std::string nonlinearity;
@@ -40,7 +42,9 @@ int main(int argc, char** argv) {
       [&](CLI::App& a) {
         ap = &a;
         a.add_option("plants", o.plant_files, "plant set TOML file(s)")->required();
-        a.add_option("-c,--compensator", o.compensator_file, "compensator TOML (or a gain file)")->required();
+        a.add_option("-c,--compensator", o.compensator_file,
+                     "compensator TOML, or a gain file (its sections are checked, at its rate)")->required();
+        a.add_option("--joint", o.joint, "with a gain file as -c: the joint whose sections are checked (default: the only one)");
         a.add_option("--coulomb-deflection", o.deflection, "Coulomb deflection d = F_c/k [rad] (or with a unit: 1mrad)")
             ->capture_default_str();
         a.add_option("--ratios", o.ratios, "stiction/Coulomb ratios, comma separated (>= 1)")->delimiter(',');
@@ -79,13 +83,14 @@ int main(int argc, char** argv) {
                                   ? analysis::stick_slip_family(d, o.ratios)
                                   : std::vector<analysis::ElementCase>{{io::parse_nonlinearity(o.nonlinearity, "--nonlinearity"), 0.0}};
         std::vector<model::Plant> plants = io::read_plant_sets(o.plant_files);
-        const model::Compensator comp = io::read_compensator(o.compensator_file);
+        const io::LoopCompensator comp = app::read_loop_compensator(o.compensator_file, o.joint, &o.sample_rate_hz);
         analysis::LimitCycleAnalysisOptions ao;
         ao.sample_rate_hz = o.sample_rate_hz;
+        ao.discrete = comp.discrete;
         ao.exact = o.exact;
         ao.simulate = o.simulate;
         ao.curves = !o.svg.empty();
-        const auto a = analysis::analyze_limit_cycles(plants, comp, elements, ao);
+        const auto a = analysis::analyze_limit_cycles(plants, comp.continuous, elements, ao);
         if (!o.svg.empty())
           io::write_file_atomically(o.svg, report::limit_cycle_svg(a.loops, a.critical, a.cases,
                                                                     "Friction limit cycles: loops and -1/N(A), d = " +

@@ -1,10 +1,10 @@
 // nichols: margins of a compensator on a plant set, the Nichols chart, and checks that fail a
 // script (man/nichols.1).
 #include <cmath>
-#include <filesystem>
 #include <fmt/format.h>
 #include <optional>
 
+#include "common/loop_compensator.hpp"
 #include "common/tool.hpp"
 #include "loopsmith/analysis/nichols.hpp"
 #include "loopsmith/error.hpp"
@@ -19,6 +19,7 @@ namespace {
 struct Options {
   std::vector<std::string> plant_files;
   std::string compensator_file;
+  std::string joint;
   double sample_rate_hz = 0.0;
   bool json = false;
   std::string output;
@@ -41,7 +42,9 @@ int main(int argc, char** argv) {
       tool, "Stability margins and Nichols chart of a compensator on a plant set", argc, argv,
       [&](CLI::App& a) {
         a.add_option("plants", o.plant_files, "plant set TOML file(s)")->required();
-        a.add_option("-c,--compensator", o.compensator_file, "compensator TOML; without it, the plants alone");
+        a.add_option("-c,--compensator", o.compensator_file,
+                     "compensator TOML, or a gain file (its sections are checked, at its rate); without it, the plants alone");
+        a.add_option("--joint", o.joint, "with a gain file as -c: the joint whose sections are checked (default: the only one)");
         a.add_option("--sample-rate", o.sample_rate_hz,
                      "analyze the loop as it runs at this rate [Hz]: compensator by Tustin, plant under ZOH")->check(app::positive_rate());
         a.add_flag("--json", o.json, "print one JSON document instead of the table");
@@ -65,17 +68,19 @@ int main(int argc, char** argv) {
           throw UsageError(fmt::format("--points {} must be between 2 and 1000000", o.points));
 
         std::vector<model::Plant> plants = io::read_plant_sets(o.plant_files);
-        std::optional<model::Compensator> comp;
-        if (!o.compensator_file.empty()) comp = io::read_compensator(o.compensator_file);
+        std::optional<io::LoopCompensator> comp;
+        if (!o.compensator_file.empty()) comp = app::read_loop_compensator(o.compensator_file, o.joint, &o.sample_rate_hz);
+        else if (!o.joint.empty()) throw UsageError("--joint needs a gain file as -c");
 
         analysis::NicholsOptions opt;
         opt.sample_rate_hz = o.sample_rate_hz;
+        if (comp) opt.discrete = comp->discrete;
         opt.curves = !o.csv.empty() || !o.svg.empty();
         opt.w_min_rad_s = o.w_min;
         opt.w_max_rad_s = o.w_max;
         opt.points = o.points;
-        if (comp) opt.compensator_name = comp->name.empty() ? std::filesystem::path(o.compensator_file).stem().string() : comp->name;
-        const auto result = analysis::analyze_nichols(plants, comp ? &comp->tf : nullptr, opt);
+        if (comp) opt.compensator_name = comp->name;
+        const auto result = analysis::analyze_nichols(plants, comp ? &comp->continuous.tf : nullptr, opt);
 
         const std::string text = o.json ? report::margins_json(result) : report::margins_table(result);
         if (!o.svg.empty()) {

@@ -4,6 +4,7 @@
 #include <fmt/format.h>
 #include <optional>
 
+#include "common/loop_compensator.hpp"
 #include "common/tool.hpp"
 #include "loopsmith/analysis/drive.hpp"
 #include "loopsmith/analysis/qft.hpp"
@@ -20,6 +21,7 @@ namespace {
 struct Options {
   std::vector<std::string> plant_files;
   std::string compensator_file;
+  std::string joint;
   std::string theta_max = "5deg";
   double limit = 1000.0;
   double sample_rate_hz = 0.0;
@@ -44,7 +46,9 @@ int main(int argc, char** argv) {
       tool, "Drive-signal bound |Gc/(1+Gc P)| theta_max <= limit on a plant set, and QFT bounds", argc, argv,
       [&](CLI::App& a) {
         a.add_option("plants", o.plant_files, "plant set TOML file(s)")->required();
-        a.add_option("-c,--compensator", o.compensator_file, "compensator TOML (or a gain file)")->required();
+        a.add_option("-c,--compensator", o.compensator_file,
+                     "compensator TOML, or a gain file (its sections are checked, at its rate)")->required();
+        a.add_option("--joint", o.joint, "with a gain file as -c: the joint whose sections are checked (default: the only one)");
         a.add_option("--theta-max", o.theta_max, "largest reference step, with its unit (5deg, 0.087rad)")
             ->capture_default_str();
         a.add_option("--limit", o.limit, "allowed command peak [counts]")->capture_default_str();
@@ -64,7 +68,9 @@ int main(int argc, char** argv) {
         a.add_flag("-q,--quiet", o.quiet, "do not list failed checks on stderr");
       },
       [&]() -> int {
+        const io::LoopCompensator comp = app::read_loop_compensator(o.compensator_file, o.joint, &o.sample_rate_hz);
         analysis::DriveOptions d;
+        d.discrete = comp.discrete;
         d.theta_max_rad = io::parse_angle(o.theta_max, "--theta-max");
         d.limit_counts = o.limit;
         d.sample_rate_hz = o.sample_rate_hz;
@@ -77,10 +83,11 @@ int main(int argc, char** argv) {
         if (!qft && (!o.w_design.empty() || !o.nominal.empty()))
           throw UsageError("--w-design and --nominal need a QFT bound (--mu, --delta, --effort-bound or --qft-svg)");
         if (qft && o.sample_rate_hz > 0.0)
-          throw UsageError("QFT bounds are for the continuous loop; drop --sample-rate or the QFT flags");
+          throw UsageError(comp.discrete ? "QFT bounds are for the continuous loop, and a gain file's joint runs sampled: give "
+                                           "its continuous design as a compensator file, or drop the QFT flags"
+                                         : "QFT bounds are for the continuous loop; drop --sample-rate or the QFT flags");
 
         std::vector<model::Plant> plants = io::read_plant_sets(o.plant_files);
-        const model::Compensator comp = io::read_compensator(o.compensator_file);
         std::optional<analysis::QftResult> q;
         if (qft) {
           analysis::QftOptions qo;
@@ -97,9 +104,9 @@ int main(int argc, char** argv) {
             qo.nominal = static_cast<std::size_t>(p0 - plants.data());
           }
           qo.validate(plants.size());
-          q = analysis::analyze_qft(plants, comp.tf, qo);
+          q = analysis::analyze_qft(plants, comp.continuous.tf, qo);
         }
-        const auto drive = analysis::analyze_drive(plants, comp.tf, d);
+        const auto drive = analysis::analyze_drive(plants, comp.continuous.tf, d);
 
         std::string text = o.json ? report::drive_json(drive, q ? &*q : nullptr) : report::drive_table(drive);
         if (q && !o.json && !q->checks.empty()) text += "\n" + report::qft_table(*q);

@@ -6,6 +6,7 @@
 #include <numbers>
 #include <fmt/format.h>
 
+#include "loopsmith/error.hpp"
 #include "loopsmith/model/discrete_compensator.hpp"
 #include "loopsmith/lti/discretize.hpp"
 #include "loopsmith/lti/state_space.hpp"
@@ -25,8 +26,8 @@ using C = std::complex<double>;
 // integral, previous error, element output y], the element's branch and input alongside.
 class Loop {
  public:
-  Loop(const model::Compensator& comp, const lti::TransferFunction& plant, const model::Nonlinearity& el, double T)
-      : el_(el), T_(T), disc_(model::discretize(comp, T, {})), pss_(lti::zoh_state_space(plant, T)) {
+  Loop(model::DiscreteCompensator disc, const lti::TransferFunction& plant, const model::Nonlinearity& el, double T)
+      : el_(el), T_(T), disc_(std::move(disc)), pss_(lti::zoh_state_space(plant, T)) {
     n_ = static_cast<int>(pss_.Phi.rows());
     ns_ = static_cast<int>(disc_.sections.size());
   }
@@ -143,12 +144,22 @@ Measured measure(const Loop& loop, Loop::State& s, long samples, double T, doubl
   return m;
 }
 
+// The sections the simulated loop runs: the given ones (at the options' rate), or Tustin's.
+model::DiscreteCompensator runs(const model::Compensator& comp, const CycleSimOptions& opt) {
+  if (!opt.discrete) return model::discretize(comp, 1.0 / opt.sample_rate_hz, {});
+  if (!model::runs_at(*opt.discrete, opt.sample_rate_hz))
+    throw UsageError(fmt::format("`CycleSimOptions::sample_rate_hz` {:g} Hz is not the rate of the sections the loop runs "
+                                 "({:g} Hz)",
+                                 opt.sample_rate_hz, 1.0 / opt.discrete->sample_time_s));
+  return *opt.discrete;
+}
+
 }  // namespace
 
 ExactCycle simulate_cycle(const model::Compensator& comp, const lti::TransferFunction& plant, const model::Nonlinearity& el,
                           const LimitCycle& p, const CycleSimOptions& opt) {
   const double T = 1.0 / opt.sample_rate_hz;
-  const Loop loop(comp, plant, el, T);
+  const Loop loop(runs(comp, opt), plant, el, T);
   Loop::State s = loop.on_cycle(p, plant, comp);
   const double period = 2.0 * std::numbers::pi / p.w_rad_s;
   const long settle = static_cast<long>(std::max(300.0, opt.settle_periods * period) / T);
@@ -172,7 +183,7 @@ ExactCycle simulate_cycle(const model::Compensator& comp, const lti::TransferFun
 ExactCycle exact_cycle(const model::Compensator& comp, const lti::TransferFunction& plant, const model::Nonlinearity& el,
                        const LimitCycle& p, const CycleSimOptions& opt) {
   const double T = 1.0 / opt.sample_rate_hz;
-  const Loop loop(comp, plant, el, T);
+  const Loop loop(runs(comp, opt), plant, el, T);
   ExactCycle r;
   // Seed: the simulated orbit (for an unstable prediction the simulation drifts away; then the
   // predicted cycle itself is the seed).

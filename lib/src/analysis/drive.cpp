@@ -22,6 +22,10 @@ void DriveOptions::validate() const {
   if (!(w_min_rad_s > 0.0 && w_max_rad_s > w_min_rad_s && std::isfinite(w_max_rad_s)))
     throw UsageError("`DriveOptions::w_min_rad_s` and `DriveOptions::w_max_rad_s` must satisfy 0 < min < max");
   if (points < 2 || points > 1000000) throw UsageError("`DriveOptions::points` must be between 2 and 1000000");
+  if (discrete && !model::runs_at(*discrete, sample_rate_hz))
+    throw UsageError(fmt::format("`DriveOptions::sample_rate_hz` {:g} Hz is not the rate of the sections the loop runs "
+                                 "({:g} Hz)",
+                                 sample_rate_hz, 1.0 / discrete->sample_time_s));
 }
 
 std::vector<std::string> check_drive(const DriveResult& r) {
@@ -78,7 +82,8 @@ DrivePeak drive_peak(const lti::Zpk& comp, const lti::Zpk& plant, const DriveOpt
 DrivePeak drive_peak(const lti::TransferFunction& comp, const lti::TransferFunction& plant, const DriveOptions& opt) {
   if (opt.sample_rate_hz > 0.0) {
     const double T = 1.0 / opt.sample_rate_hz;
-    return drive_peak(lti::tustin(lti::zpk(comp), T), lti::sampled_plant(lti::zpk(plant), T), opt);
+    const lti::Zpk c = opt.discrete ? model::to_w_plane(*opt.discrete) : lti::tustin(lti::zpk(comp), T);
+    return drive_peak(c, lti::sampled_plant(lti::zpk(plant), T), opt);
   }
   return drive_peak(lti::zpk(comp), lti::zpk(plant), opt);
 }

@@ -9,6 +9,7 @@
 #include "loopsmith/analysis/nichols.hpp"
 #include "loopsmith/error.hpp"
 #include "loopsmith/lti/margins.hpp"
+#include "loopsmith/lti/state_space.hpp"
 
 namespace loopsmith::analysis {
 
@@ -22,6 +23,10 @@ void LimitCycleAnalysisOptions::validate() const {
   if (!(sample_rate_hz >= 0.0 && std::isfinite(sample_rate_hz)))
     throw UsageError(fmt::format("`LimitCycleAnalysisOptions::sample_rate_hz` {} must be a positive number of Hz",
                                  sample_rate_hz));
+  if (discrete && !model::runs_at(*discrete, sample_rate_hz))
+    throw UsageError(fmt::format("`LimitCycleAnalysisOptions::sample_rate_hz` {:g} Hz is not the rate of the sections "
+                                 "the loop runs ({:g} Hz)",
+                                 sample_rate_hz, 1.0 / discrete->sample_time_s));
   if ((exact || simulate) && sample_rate_hz <= 0.0)
     throw UsageError("the exact and simulated cycles run the loop as it runs: give `LimitCycleAnalysisOptions::sample_rate_hz`");
 }
@@ -32,9 +37,11 @@ LimitCycleAnalysis analyze_limit_cycles(const std::vector<model::Plant>& plants,
   const double T = o.sample_rate_hz > 0.0 ? 1.0 / o.sample_rate_hz : 0.0;
   CycleSimOptions so;
   so.sample_rate_hz = o.sample_rate_hz;
+  so.discrete = o.discrete;
   LimitCycleAnalysis a;
   for (const auto& p : plants) {
-    const auto L = make_loop(comp.tf, p.tf, T);
+    const auto L = o.discrete ? LoopFunction(lti::series(model::to_w_plane(*o.discrete), lti::sampled_plant(lti::zpk(p.tf), T)))
+                              : make_loop(comp.tf, p.tf, T);
     const LoopShape shape(L.zpk);
     const lti::StabilityVerdict linear = lti::closed_loop_stability(L.zpk);
     if (!linear.verified)

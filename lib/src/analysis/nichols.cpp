@@ -25,14 +25,19 @@ NicholsResult analyze_nichols(const std::vector<model::Plant>& plants, const lti
   if (comp) r.compensator_name = opt.compensator_name.empty() ? "compensator" : opt.compensator_name;
   const bool sampled = opt.sample_rate_hz > 0.0;
   const double T = sampled ? 1.0 / opt.sample_rate_hz : 0.0;
+  if (opt.discrete && !(comp && model::runs_at(*opt.discrete, opt.sample_rate_hz)))
+    throw UsageError(fmt::format("`NicholsOptions::sample_rate_hz` {:g} Hz is not the rate of the sections the loop runs "
+                                 "({:g} Hz)",
+                                 opt.sample_rate_hz, 1.0 / opt.discrete->sample_time_s));
   std::vector<double> grid;
   if (opt.curves) {
     double w_max = opt.w_max_rad_s;
     if (sampled) w_max = std::min(w_max, 0.999 * std::numbers::pi / T);
     grid = lti::log_grid(opt.w_min_rad_s, w_max, opt.points);
   }
-  const std::optional<lti::Zpk> comp_zpk =
-      comp ? std::optional<lti::Zpk>(sampled ? lti::tustin(lti::zpk(*comp), T) : lti::zpk(*comp)) : std::nullopt;
+  std::optional<lti::Zpk> comp_zpk;
+  if (opt.discrete) comp_zpk = model::to_w_plane(*opt.discrete);
+  else if (comp) comp_zpk = sampled ? lti::tustin(lti::zpk(*comp), T) : lti::zpk(*comp);
 
   r.loops.resize(plants.size());
   auto work = [&](std::size_t begin, std::size_t end) {

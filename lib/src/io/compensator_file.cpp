@@ -1,11 +1,13 @@
 #include "loopsmith/io/compensator_file.hpp"
 
+#include <filesystem>
 #include <fmt/format.h>
 
 #include "io/toml_util.hpp"
 #include "loopsmith/error.hpp"
 #include "loopsmith/lti/zpk.hpp"
 #include "loopsmith/io/atomic_file.hpp"
+#include "loopsmith/io/gain_file.hpp"
 #include "loopsmith/io/plant_set.hpp"
 
 namespace loopsmith::io {
@@ -87,5 +89,34 @@ model::Compensator parse_compensator(std::string_view text, const std::string& s
 }
 
 model::Compensator read_compensator(const std::string& path) { return parse_compensator(read_file(path), path); }
+
+LoopCompensator read_loop_compensator(const std::string& path, const std::string& joint) {
+  const std::string text = read_file(path);
+  const toml::table root = detail::parse_toml(text, path);
+  LoopCompensator lc;
+  if (!root.contains("format") && !root.contains("joint")) {
+    lc.continuous = parse_compensator(text, path);
+    lc.name = lc.continuous.name.empty() ? std::filesystem::path(path).stem().string() : lc.continuous.name;
+    return lc;
+  }
+  const model::GainFile g = parse_gain_file(text, path);
+  for (const auto& j : g.joints) lc.joints.push_back(j.name);
+  const model::GainFileJoint* j = nullptr;
+  if (!joint.empty()) {
+    j = g.find(joint);
+    if (!j) throw InputError(path, 0, fmt::format("no joint '{}' (the file's joints: {})", joint, fmt::join(lc.joints, ", ")));
+  } else if (g.joints.size() == 1) {
+    j = &g.joints[0];
+  } else {
+    throw InputError(path, 0, fmt::format("holds {} joints ({}): which one is to be checked must be named",
+                                          g.joints.size(), fmt::join(lc.joints, ", ")));
+  }
+  lc.continuous = j->compensator;
+  lc.discrete = j->discrete;
+  lc.sample_rate_hz = j->sample_rate_hz;
+  lc.joint = j->name;
+  lc.name = j->name;
+  return lc;
+}
 
 }  // namespace loopsmith::io

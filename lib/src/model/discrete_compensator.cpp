@@ -416,6 +416,10 @@ lti::Zpk to_w_plane(const DiscreteCompensator& d) {
   return l;
 }
 
+bool runs_at(const DiscreteCompensator& d, double rate_hz) {
+  return rate_hz > 0.0 && std::abs(d.sample_time_s * rate_hz - 1.0) <= 1e-12;
+}
+
 runtime::ServoCompConfig to_servo_config(const DiscreteCompensator& d, double output_limit_counts,
                                          double integral_limit_counts, double integral_sign_change_factor) {
   runtime::ServoCompConfig c;

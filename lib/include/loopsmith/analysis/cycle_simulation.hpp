@@ -16,7 +16,10 @@
 #pragma once
 
 #include "loopsmith/analysis/limit_cycle.hpp"
+#include <optional>
+
 #include "loopsmith/model/compensator.hpp"
+#include "loopsmith/model/discrete_compensator.hpp"
 
 namespace loopsmith::analysis {
 
@@ -24,6 +27,8 @@ struct CycleSimOptions {
   double sample_rate_hz = 120.0;  ///< the loop's rate. Unit: [Hz]
   double settle_periods = 60.0;   ///< periods of the predicted cycle to settle (at least 300 s)
   double measure_periods = 10.0;  ///< periods over which the settled cycle is measured
+  /// The sections the loop runs, at sample_rate_hz; without them, the compensator by Tustin.
+  std::optional<model::DiscreteCompensator> discrete;
 };
 
 /// The settled oscillation from the predicted cycle (found = false: it came to rest).

@@ -7,10 +7,12 @@
 // against a grid.
 #pragma once
 
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "loopsmith/units.hpp"
+#include "loopsmith/model/discrete_compensator.hpp"
 #include "loopsmith/model/plant.hpp"
 #include "loopsmith/lti/zpk.hpp"
 #include "loopsmith/lti/transfer_function.hpp"
@@ -26,6 +28,9 @@ struct DriveOptions {
   double w_max_rad_s = 1000.0;  ///< Unit: [rad/s]
   int points = 400;
   bool verify = true;           ///< check the peak against a 400-point grid (off inside searches)
+  /// The sections the loop runs (a gain file's [joint.discrete]), checked as they are at their
+  /// own rate, which sample_rate_hz must equal; without them, the compensator by Tustin.
+  std::optional<model::DiscreteCompensator> discrete;
   /// Throws UsageError naming the field that breaks a rule.
   void validate() const;
 };

@@ -16,6 +16,7 @@
 #include <vector>
 
 #include "loopsmith/model/compensator.hpp"
+#include "loopsmith/model/discrete_compensator.hpp"
 #include "loopsmith/model/nonlinearity.hpp"
 #include "loopsmith/model/plant.hpp"
 #include "loopsmith/lti/polynomial.hpp"
@@ -120,6 +121,10 @@ struct LimitCycleAnalysisOptions {
   bool simulate = false;        ///< also the settled oscillation of a time simulation (needs a sample rate)
   bool curves = false;          ///< the loops' and the critical loci's curves, for a chart
   LimitCycleOptions search;
+  /// The sections the loop runs (a gain file's [joint.discrete]): the describing-function loop,
+  /// the exact orbit and the simulation all use them, at their own rate, which sample_rate_hz
+  /// must equal. Without them, the compensator by Tustin.
+  std::optional<model::DiscreteCompensator> discrete;
   /// Throws UsageError naming the field that breaks a rule.
   void validate() const;
 };

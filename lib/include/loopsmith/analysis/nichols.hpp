@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "loopsmith/model/discrete_compensator.hpp"
 #include "loopsmith/model/plant.hpp"
 #include "loopsmith/lti/margins.hpp"
 #include "loopsmith/lti/transfer_function.hpp"
@@ -25,6 +26,9 @@ struct NicholsOptions {
   int points = 500;           ///< curve grid points, log spaced
   /// What the reports call the compensator (its `name`, else its file's stem).
   std::string compensator_name;
+  /// The sections the loop runs (a gain file's [joint.discrete]): checked as they are, at their
+  /// own rate, which sample_rate_hz must equal. Without them, the compensator by Tustin.
+  std::optional<model::DiscreteCompensator> discrete;
 };
 
 struct NicholsPoint {

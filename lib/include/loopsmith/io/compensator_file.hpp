@@ -4,14 +4,33 @@
 // or `num` / `den` in descending powers of s. Exactly one of the two forms.
 #pragma once
 
+#include <optional>
 #include <string>
 #include <string_view>
 
 #include "loopsmith/model/compensator.hpp"
+#include "loopsmith/model/discrete_compensator.hpp"
 
 namespace loopsmith::io {
 
 model::Compensator parse_compensator(std::string_view text, const std::string& source);
 model::Compensator read_compensator(const std::string& path);
+
+/// The compensator of a loop to check, from a compensator file or from one joint of a gain file
+/// (a file with `format` or [[joint]] is read as a gain file, in full, and nothing else). From a
+/// gain file it carries the sections that loop runs, at the joint's rate: those are checked, not
+/// a new discretization of the continuous design.
+struct LoopCompensator {
+  model::Compensator continuous;                       ///< the design (a gain file's [joint.compensator])
+  std::optional<model::DiscreteCompensator> discrete;  ///< a gain file's [joint.discrete]
+  double sample_rate_hz = 0.0;                         ///< a gain file's joint rate; 0 otherwise. Unit: [Hz]
+  std::string joint;                                   ///< a gain file's joint name
+  std::vector<std::string> joints;                     ///< every joint of the gain file
+  /// What reports call it: the joint's name, else the compensator's `name`, else the file's stem.
+  std::string name;
+};
+/// joint: the gain file's joint to take; empty takes the only one. InputError (naming the file)
+/// when a gain file has no such joint or holds several and none is named.
+LoopCompensator read_loop_compensator(const std::string& path, const std::string& joint);
 
 }  // namespace loopsmith::io

@@ -62,6 +62,9 @@ void split_integral(const model::Compensator& c, lti::TransferFunction* lead_lag
 
 DiscreteCompensator discretize(const model::Compensator& c, double sample_time_s, const DiscretizeOptions& options);
 
+/// True when the compensator runs at rate_hz (its sample time 1/rate_hz to 1e-12).
+bool runs_at(const DiscreteCompensator& d, double rate_hz);
+
 /// The discrete compensator in the scaled w-plane lambda = (2/T)(z - 1)/(z + 1), factored, for
 /// the figures of the loop exactly as it will run: each section's roots computed as u = z - 1
 /// (the sums of a section near z = 1 recovered exactly) and mapped one by one; the trapezoidal
