@@ -19,9 +19,6 @@ option(LOOPSMITH_BUILD_BENCH "Build the benchmarks" ${_loopsmith_top})
 # scripts/fuzz.sh: the library and the fuzz targets only, with clang's libFuzzer, ASan and UBSan.
 option(LOOPSMITH_FUZZ "Build the libFuzzer targets (clang) instead of the tools and tests" OFF)
 option(LOOPSMITH_WERROR "Treat the project's warnings as errors" ON)
-# Eigen, fmt, nlohmann-json, toml++, Catch2 and CLI11 parsed once per target instead of once per
-# file (Eigen/Dense alone costs two to four seconds a file; CI builds the project twice).
-option(LOOPSMITH_PCH "Precompile the third-party headers" ON)
 if(LOOPSMITH_FUZZ)
   set(LOOPSMITH_BUILD_TESTS OFF)
   set(LOOPSMITH_BUILD_BENCH OFF)
@@ -44,10 +41,8 @@ find_package(Threads REQUIRED)
 # Warnings as errors for the project's own targets only; never exported to consumers.
 add_library(loopsmith_warnings INTERFACE)
 target_compile_options(loopsmith_warnings INTERFACE -Wall -Wextra -Wpedantic $<$<BOOL:${LOOPSMITH_WERROR}>:-Werror>
-  # GCC 12 reports -Wrestrict inside libstdc++'s own std::string operator+ (GCC bug 105329), and
-  # -Warray-bounds / -Wstringop-overflow there too once inlining differs (bugs 105651, 107138: with
-  # the precompiled headers, in three report files). AddressSanitizer checks our bounds instead.
-  $<$<AND:$<CXX_COMPILER_ID:GNU>,$<VERSION_LESS:$<CXX_COMPILER_VERSION>,13>>:-Wno-restrict -Wno-array-bounds -Wno-stringop-overflow>)
+  # GCC 12 reports -Wrestrict inside libstdc++'s own std::string operator+ (GCC bug 105329).
+  $<$<AND:$<CXX_COMPILER_ID:GNU>,$<VERSION_LESS:$<CXX_COMPILER_VERSION>,13>>:-Wno-restrict>)
 
 add_subdirectory(lib)
 if(LOOPSMITH_FUZZ)

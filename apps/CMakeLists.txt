@@ -2,19 +2,11 @@
 add_library(loopsmith_app STATIC common/tool.cpp common/loop_compensator.cpp)
 target_include_directories(loopsmith_app PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(loopsmith_app PUBLIC loopsmith::core CLI11::CLI11 fmt::fmt PRIVATE FastFloat::fast_float loopsmith_warnings)
-# On the one file that prints it: the tools reuse this target's precompiled header, and a
-# definition the tools lack would make it unusable for them.
-set_source_files_properties(common/tool.cpp PROPERTIES COMPILE_DEFINITIONS LOOPSMITH_VERSION="${PROJECT_VERSION}")
-if(LOOPSMITH_PCH)
-  target_precompile_headers(loopsmith_app PRIVATE <CLI/CLI.hpp> <Eigen/Dense> <fmt/format.h> <cmath> <optional> <string> <vector>)
-endif()
+target_compile_definitions(loopsmith_app PRIVATE LOOPSMITH_VERSION="${PROJECT_VERSION}")
 
 function(loopsmith_tool name)
   add_executable(${name} ${name}/main.cpp)
   target_link_libraries(${name} PRIVATE loopsmith_app loopsmith_warnings)
-  if(LOOPSMITH_PCH)
-    target_precompile_headers(${name} REUSE_FROM loopsmith_app)
-  endif()
   set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bin)
   install(TARGETS ${name} RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 endfunction()

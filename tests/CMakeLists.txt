@@ -18,21 +18,6 @@ function(loopsmith_test_area area)
   target_include_directories(${area}_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/lib/src)
   target_compile_definitions(${area}_tests PRIVATE LOOPSMITH_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
   catch_discover_tests(${area}_tests TEST_PREFIX "${area}: " PROPERTIES TIMEOUT 300)
-  if(LOOPSMITH_PCH)
-    # One precompiled header for every test area (the first one builds it).
-    if(TARGET loopsmith_test_pch_owner)
-      target_precompile_headers(${area}_tests REUSE_FROM loopsmith_test_pch_owner)
-    else()
-      add_library(loopsmith_test_pch_owner OBJECT ${CMAKE_CURRENT_SOURCE_DIR}/pch_owner.cpp)
-      target_link_libraries(loopsmith_test_pch_owner PRIVATE Catch2::Catch2 loopsmith::core loopsmith_warnings)
-      target_include_directories(loopsmith_test_pch_owner PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/lib/src)
-      target_compile_definitions(loopsmith_test_pch_owner PRIVATE LOOPSMITH_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
-      target_precompile_headers(loopsmith_test_pch_owner PRIVATE
-        <catch2/catch.hpp> <Eigen/Dense> <fmt/format.h> <algorithm> <cmath> <complex> <functional> <numbers>
-        <random> <string> <vector>)
-      target_precompile_headers(${area}_tests REUSE_FROM loopsmith_test_pch_owner)
-    endif()
-  endif()
 endfunction()
 
 foreach(area detail lti model io analysis design report runtime sim ident repro)

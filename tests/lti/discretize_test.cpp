@@ -5,8 +5,8 @@
 #include <catch2/catch.hpp>
 #include <numbers>
 #include <random>
-#include <unsupported/Eigen/MatrixFunctions>
 
+#include "detail/dense.hpp"  // Eigen's exponential and LU, instantiated once by the library
 #include "loopsmith/lti/state_space.hpp"
 #include "test_util.hpp"
 
@@ -175,7 +175,7 @@ TEST_CASE("realize: the cascade of a degree-20 plant with modes from 1 to 10^4 r
       MLD M = MLD::Zero(2 * n, 2 * n);
       M.topLeftCorner(n, n) = s.A.cast<LD>() * static_cast<LD>(T);
       M.topRightCorner(n, n) = MLD::Identity(n, n) * static_cast<LD>(T);
-      const MLD Psi = M.exp().topRightCorner(n, n);
+      const MLD Psi = loopsmith::detail::dense::exp(M).topRightCorner(n, n);
       const MLD PhiMinusI = s.A.cast<LD>() * Psi;
       const Eigen::Matrix<LD, Eigen::Dynamic, 1> Gamma = Psi * s.B.cast<LD>();
       const Zpk w = sampled_plant(l, T);
@@ -184,9 +184,10 @@ TEST_CASE("realize: the cascade of a degree-20 plant with modes from 1 to 10^4 r
         const LD h = static_cast<LD>(0.5 * om * T);
         const CLD zm1 = CLD(0.0L, 2.0L * std::sin(h)) * std::polar(1.0L, h);
         const Eigen::Matrix<CLD, Eigen::Dynamic, 1> x =
-            (zm1 * Eigen::Matrix<CLD, Eigen::Dynamic, Eigen::Dynamic>::Identity(n, n) - PhiMinusI.cast<CLD>())
-                .partialPivLu()
-                .solve(Gamma.cast<CLD>());
+            loopsmith::detail::dense::lu_solve(
+                Eigen::Matrix<CLD, Eigen::Dynamic, Eigen::Dynamic>(
+                    zm1 * Eigen::Matrix<CLD, Eigen::Dynamic, Eigen::Dynamic>::Identity(n, n) - PhiMinusI.cast<CLD>()),
+                Eigen::Matrix<CLD, Eigen::Dynamic, 1>(Gamma.cast<CLD>()));
         CLD ref = static_cast<LD>(s.D);
         for (int k = 0; k < n; ++k) ref += static_cast<LD>(s.C(k)) * x(k);
         const C expected(static_cast<double>(ref.real()), static_cast<double>(ref.imag()));
