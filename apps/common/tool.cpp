@@ -3,6 +3,7 @@
 #include <cmath>
 #include <cstdio>
 #include <exception>
+#include <filesystem>
 #include <fast_float/fast_float.h>
 #include <fmt/format.h>
 #include <new>
@@ -85,6 +86,54 @@ void install_cleanup_handlers() {
 
 }  // namespace
 
+namespace {
+
+// The flags that name an output file, in every tool (long names).
+bool is_output_flag(const CLI::Option& o) {
+  for (const std::string& l : o.get_lnames())
+    if (l == "output" || l == "svg" || l == "csv" || l == "qft-svg" || l == "log" || l == "gains") return true;
+  return false;
+}
+
+// Before any work: an output that is one of the inputs, or two outputs that are one file, are
+// refused (the output would replace what is being read, or one output the other). Compared by
+// the file itself (std::filesystem::equivalent: a symlink or another spelling is the same file)
+// and, for outputs not yet created, by their normalized path. Standard output ("-") and devices
+// such as /dev/null are not files that can be clobbered, and may be named twice.
+void check_output_paths(const CLI::App& app) {
+  namespace fs = std::filesystem;
+  struct Named {
+    std::string flag, path;
+  };
+  std::vector<Named> outputs, inputs;
+  std::vector<const CLI::App*> apps{&app};
+  for (const CLI::App* sub : app.get_subcommands()) apps.push_back(sub);
+  for (const CLI::App* a : apps)
+    for (const CLI::Option* o : a->get_options()) {
+      if (o->count() == 0) continue;
+      for (const std::string& v : o->results())
+        (is_output_flag(*o) ? outputs : inputs).push_back({o->get_name(), v});
+    }
+  std::error_code ec;
+  auto key = [&](const std::string& p) { return fs::weakly_canonical(fs::absolute(p, ec), ec).string(); };
+  auto clobberable = [&](const std::string& p) { return !p.empty() && p != "-" && !io::is_special_file(p); };
+  for (std::size_t i = 0; i < outputs.size(); ++i) {
+    const Named& out = outputs[i];
+    if (!clobberable(out.path)) continue;
+    for (std::size_t j = i + 1; j < outputs.size(); ++j)
+      if (clobberable(outputs[j].path) && key(out.path) == key(outputs[j].path))
+        throw UsageError(fmt::format("{} and {} both name {}: two outputs cannot share one file", out.flag,
+                                     outputs[j].flag, out.path));
+    if (!fs::is_regular_file(out.path, ec)) continue;
+    for (const Named& in : inputs)
+      if (fs::is_regular_file(in.path, ec) && fs::equivalent(in.path, out.path, ec))
+        throw UsageError(fmt::format("{} {} is also this run's input ({} {}): it is not overwritten", out.flag, out.path,
+                                     in.flag, in.path));
+  }
+}
+
+}  // namespace
+
 int run_tool(const std::string& name, const std::string& description, int argc, char** argv,
              const std::function<void(CLI::App&)>& setup, const std::function<int()>& run, const FieldFlags& flags) {
   install_cleanup_handlers();
@@ -109,6 +158,7 @@ int run_tool(const std::string& name, const std::string& description, int argc, 
       warn(name, "try '" + name + " --help'");
       return kBadInput;
     }
+    check_output_paths(app);
     code = run();
   } catch (const NumericalError& e) {
     warn(name, translate(e.what(), flags));

@@ -45,3 +45,8 @@ set_tests_properties("apps: servo-run replay, SIGINT and SIGHUP" PROPERTIES TIME
 add_test(NAME "apps: a signal while writing leaves no temporary file"
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/signal_cleanup_test.sh $<TARGET_FILE:nichols> ${PROJECT_SOURCE_DIR}/data)
 set_tests_properties("apps: a signal while writing leaves no temporary file" PROPERTIES TIMEOUT 300 COST 50)
+
+# An output that is an input, or two outputs that are one file: refused before any work.
+add_test(NAME "apps: an output that is an input, or two outputs in one file, is refused"
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/output_paths_test.sh $<TARGET_FILE_DIR:nichols> ${PROJECT_SOURCE_DIR}/data
+                 ${CMAKE_CURRENT_SOURCE_DIR}/servo-run/inputs/eq1_gains.toml)
