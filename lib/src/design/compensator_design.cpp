@@ -3,6 +3,8 @@
 #include <cmath>
 #include <fmt/format.h>
 #include <numbers>
+#include <string>
+#include <vector>
 
 #include "loopsmith/error.hpp"
 
@@ -29,6 +31,30 @@ void CompensatorDesignOptions::validate() const {
   }
 }
 
+namespace {
+
+// What makes the loop run by a's sections worse than by b's on a checked figure ("" when none):
+// the worst GM, PM and Ms over the plants, the largest drive peak, stability, and the limit
+// cycle when it is the objective. Differences under half the reports' last digit do not count.
+std::string worse_than(const Evaluation& a, const Evaluation& b) {
+  std::vector<std::string> w;
+  if (!a.all_stable && b.all_stable) w.push_back("a closed loop unstable");
+  if (a.worst_gm_db < b.worst_gm_db - 5e-4) w.push_back(fmt::format("the worst GM {:.3f} dB against {:.3f}", a.worst_gm_db, b.worst_gm_db));
+  if (a.worst_pm_deg < b.worst_pm_deg - 5e-4)
+    w.push_back(fmt::format("the worst PM {:.3f} deg against {:.3f}", a.worst_pm_deg, b.worst_pm_deg));
+  if (a.worst_ms_db > b.worst_ms_db + 5e-4) w.push_back(fmt::format("the worst Ms {:.3f} dB against {:.3f}", a.worst_ms_db, b.worst_ms_db));
+  if (a.max_drive_counts > b.max_drive_counts * (1.0 + 1e-4) + 0.05)
+    w.push_back(fmt::format("the drive peak {:.1f} counts against {:.1f}", a.max_drive_counts, b.max_drive_counts));
+  if (std::isfinite(a.max_limit_cycle_rad) && std::isfinite(b.max_limit_cycle_rad) &&
+      a.max_limit_cycle_rad > b.max_limit_cycle_rad * (1.0 + 1e-4))
+    w.push_back(fmt::format("the limit cycle {:.4g} rad against {:.4g}", a.max_limit_cycle_rad, b.max_limit_cycle_rad));
+  std::string s;
+  for (std::size_t i = 0; i < w.size(); ++i) s += (i ? (i + 1 == w.size() ? " and " : ", ") : "") + w[i];
+  return s;
+}
+
+}  // namespace
+
 CompensatorDesign design_compensator(const std::vector<model::Plant>& plants, const CompensatorDesignOptions& o,
                                      const model::Compensator* given, const model::Compensator* baseline) {
   o.validate();
@@ -53,6 +79,20 @@ CompensatorDesign design_compensator(const std::vector<model::Plant>& plants, co
     const double T = 1.0 / o.specs.sample_rate_hz;
     r.discrete = model::discretize(r.design, T, o.discretize);
     r.running = evaluate(*r.discrete, r.design.lead_lag_dc_gain(), plants, o.specs, o.objective);
+    // A discrete form never makes the running loop worse than Tustin's plain map does.
+    const bool plain_tustin = o.discretize.method == model::Discretization::kTustin && o.discretize.prewarp_rad_s == 0.0 &&
+                              !o.discretize.auto_prewarp;
+    if (!plain_tustin) {
+      const model::DiscreteCompensator t = model::discretize(r.design, T, {});
+      const Evaluation te = evaluate(t, r.design.lead_lag_dc_gain(), plants, o.specs, o.objective);
+      const std::string worse = worse_than(*r.running, te);
+      if (!worse.empty()) {
+        r.discretization_fallback =
+            fmt::format("the {} map made {} (Tustin's map); Tustin's is used", model::to_string(r.discrete->method), worse);
+        r.discrete = t;
+        r.running = te;
+      }
+    }
     r.discretization_error = model::discretization_error(r.design, *r.discrete, 1e-3, 0.2 * std::numbers::pi / T);
   }
   return r;

@@ -80,7 +80,7 @@ std::string design_json(const design::CompensatorDesign& d, const design::Compen
                 {"drive_limit_counts", detail::json_value(specs.drive_limit_counts)}};
   j["objective"] = d.synthesized ? design::to_string(o.objective) : "given";
   j["evaluations"] = d.evaluations;
-  if (d.baseline) j["baseline"] = design_json(*d.baseline, *d.baseline_evaluation);
+  j["baseline"] = d.baseline ? design_json(*d.baseline, *d.baseline_evaluation) : nlohmann::ordered_json(nullptr);
   j["design"] = design_json(d.design, d.verdict());
   if (d.discrete) {
     const auto& e = d.discretization_error;
@@ -89,7 +89,9 @@ std::string design_json(const design::CompensatorDesign& d, const design::Compen
                      {"sections", d.discrete->sections.size()},
                      {"max_gain_error_db", detail::json_value(e.max_gain_db)},
                      {"max_phase_error_deg", detail::json_value(e.max_phase_deg)},
-                     {"up_to_rad_s", detail::json_value(e.w_max_rad_s)}};
+                     {"up_to_rad_s", detail::json_value(e.w_max_rad_s)},
+                     {"fallback", d.discretization_fallback.empty() ? nlohmann::ordered_json(nullptr)
+                                                                    : nlohmann::ordered_json(d.discretization_fallback)}};
   }
   j["pass"] = d.pass();
   j["gain_file"] = gains.written ? nlohmann::ordered_json(gains.path) : nlohmann::ordered_json(nullptr);
@@ -115,7 +117,8 @@ std::string design_table(const design::CompensatorDesign& d, const design::Compe
                        : std::string("design given (--from)\n\n");
   std::vector<std::pair<std::string, std::pair<const Compensator*, const Evaluation*>>> cols;
   if (d.baseline) cols.push_back({d.baseline->name + " (baseline)", {&*d.baseline, &*d.baseline_evaluation}});
-  cols.push_back({d.synthesized ? std::string("synthesized") : d.design.name, {&d.design, &d.evaluation}});
+  // The design's figures as it runs (the sections at the rate), as in JSON and the gain file.
+  cols.push_back({d.synthesized ? std::string("synthesized") : d.design.name, {&d.design, &d.verdict()}});
   auto row = [&](const std::string& label, auto f) {
     std::string r = fmt::format("{:<26}", label);
     for (const auto& c : cols) r += fmt::format("  {:<24}", f(*c.second.first, *c.second.second));
@@ -150,7 +153,7 @@ std::string design_table(const design::CompensatorDesign& d, const design::Compe
                                        : std::string("none");
     });
   row("meets specs", [](const Compensator&, const Evaluation& e) { return std::string(e.feasible ? "yes" : "NO"); });
-  if (!d.evaluation.feasible) out += fmt::format("\nbinding: {}\n", d.evaluation.binding);
+  if (!d.verdict().feasible) out += fmt::format("\nbinding: {}\n", d.verdict().binding);
   if (d.discrete) {
     const auto& disc = *d.discrete;
     const auto& derr = d.discretization_error;
@@ -159,6 +162,7 @@ std::string design_table(const design::CompensatorDesign& d, const design::Compe
                        disc.prewarp_rad_s > 0 ? fmt::format(" prewarped at {:.4g} rad/s", disc.prewarp_rad_s) : "",
                        specs.sample_rate_hz, disc.sections.size(), disc.ki != 0.0 ? " + integral" : "", derr.w_max_rad_s,
                        derr.max_gain_db, derr.max_phase_deg);
+    if (!d.discretization_fallback.empty()) out += "note: " + d.discretization_fallback + "\n";
     out += fmt::format("{:<12}  {:>8}  {:>8}  {:>7}  {:>10}  {:>12}  {}\n", "plant", "GM_dB", "PM_deg", "Ms_dB",
                        "w_gc_rad/s", "drive_counts", "stable");
     for (const auto& p : d.running->plants)

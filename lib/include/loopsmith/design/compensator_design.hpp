@@ -44,6 +44,9 @@ struct CompensatorDesign {
   std::optional<model::DiscreteCompensator> discrete;     ///< with a sample rate: what the loop runs
   std::optional<Evaluation> running;                      ///< ... and its figures
   model::DiscretizationError discretization_error;        ///< discrete against continuous
+  /// Not empty when the map asked for made the running loop worse than Tustin's on a checked
+  /// figure, and Tustin's was taken instead: what was worse, by how much.
+  std::string discretization_fallback;
   /// The figures the verdict is on: the running loop's when there is one.
   const Evaluation& verdict() const { return running ? *running : evaluation; }
   bool pass() const { return verdict().feasible; }
