@@ -37,6 +37,7 @@ w p20_den_zero.toml '[[plant]]\nnum = [1.0]\nden = [0.0]\n'
 w p21_unclosed.toml '[[plant]\nnum = [1.0]\nden = [1.0, 0.0]\n'
 w p22_crlf_error.toml '[[plant]]\r\nnum = [1.0]\r\nden = [1.0, "x"]\r\n'
 w p23_wrong_units.toml '[[plant]]\nnum = [1.0]\nden = ["5deg", 1.0, 0.0]\n'
+w s13_static_plant.toml '[[plant]]\nname = "static"\nnum = [1.0]\nden = [1.0]\n'
 w p24_reference_poles_bad.toml '[[plant]]\nnum = [1.0]\nden = [1.0, 1.0, 0.0]\nreference_poles = [[1.0]]\n'
 # ---- compensators ----------------------------------------------------------------------------
 w c01_empty.toml ''
@@ -164,6 +165,9 @@ if [[ $group == all || $group == files ]]; then
   done
 fi
 if [[ $group == all || $group == chain ]]; then
+  # Not strictly proper: what can run no joint (the analyses take it, as a loop they can judge).
+  run "$in/s13_static_plant.toml" servo-run "$gains_ok" --io sim --plant "$in/s13_static_plant.toml" --log "$work/out/r.csv"
+  run "$in/s13_static_plant.toml" sweep sim "$data/titan2/logs/plan_stepped.csv" --plant "$in/s13_static_plant.toml" -o "$work/out/log.csv"
   for f in "$in"/p*.toml; do
     run "$f" tune-basesensor --plant "$f" --tasks triangle-0.5 -g "$work/out/bs.toml" -o "$work/out/t.txt"
     run "$f" sweep sim "$data/titan2/logs/plan_stepped.csv" --plant "$f" -o "$work/out/log.csv"
