@@ -87,12 +87,13 @@ target_link_libraries(loopsmith_core
           FastFloat::fast_float $<BUILD_INTERFACE:loopsmith_warnings>)
 target_compile_definitions(loopsmith_core PRIVATE LOOPSMITH_VERSION="${PROJECT_VERSION}")
 # src/detail/dense.cpp holds nothing but the one instantiation of each of Eigen's dense
-# decompositions (QZ, Schur, Pade exponential, LU, QR, SVD). A sanitizer build compiles it
-# without the sanitizers: instrumenting Eigen's own templates costs two and a half minutes of
-# that build and tests none of our code, while Eigen's assertions (on in that build) still check
-# every call's dimensions and the callers, in their own files, keep every check.
-if(CMAKE_CXX_FLAGS MATCHES "-fsanitize=")
-  set_source_files_properties(src/detail/dense.cpp PROPERTIES COMPILE_OPTIONS "-fno-sanitize=all")
+# decompositions (QZ, Schur, Pade exponential, LU, QR, SVD). A sanitizer build compiles it with
+# AddressSanitizer but without UBSan: UBSan's checks in Eigen's own templates cost a minute and a
+# half of that build and test none of our code (the callers, in their own files, keep every
+# check). ASan must stay: Eigen's aligned allocation differs with and without it (a matrix made in
+# one file and freed in another would not match).
+if(CMAKE_CXX_FLAGS MATCHES "-fsanitize=[^ ]*undefined")
+  set_source_files_properties(src/detail/dense.cpp PROPERTIES COMPILE_OPTIONS "-fno-sanitize=undefined")
 endif()
 
 install(TARGETS loopsmith_runtime loopsmith_core EXPORT loopsmithTargets
