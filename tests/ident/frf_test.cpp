@@ -154,6 +154,11 @@ TEST_CASE("bad logs: where, and what is wrong", "[ident][frf][bad]") {
     for (int k = 0; k < 100; ++k) s += std::to_string(k * 0.01) + ",5,0\n";
     return s;
   }(), "no excitation: column `u` is constant");
+  check("t,u,y\n" + [] {
+    std::string s;
+    for (int k = 0; k < 100; ++k) s += std::to_string(k * 0.01) + "," + std::to_string(std::sin(0.3 * k) * 100) + ",0.25\n";
+    return s;
+  }(), "no motion: column `y` is constant (0.25)");
   check("t,u,q\n0,1,2\n", "no column `y` (choose another with `LogColumns::output`); the columns are: t, u, q");
   CHECK_THROWS_WITH(io::parse_log_csv("t,u,y\n0,1,2\n0.1,x,3\n", "log.csv"),
                     Catch::Contains("log.csv:3: column 2 (`u`), character 5: not a number"));
@@ -164,7 +169,7 @@ TEST_CASE("the clipped fraction of the command is measured", "[ident][frf][bad]"
   std::string s = "t,u,y\n";
   for (int k = 0; k < 200; ++k) {
     const double u = std::clamp(3000.0 * std::sin(0.1 * k), -2048.0, 2047.0);
-    s += std::to_string(k * 0.01) + "," + std::to_string(u) + ",0\n";
+    s += std::to_string(k * 0.01) + "," + std::to_string(u) + "," + std::to_string(1e-3 * k) + "\n";  // y moves
   }
   const auto sig = io::load_signals(io::parse_log_csv(s, "log.csv"), {});
   int clipped = 0;

@@ -104,6 +104,7 @@ rows 100 | sed 's/^t,u,y$/t,u,pos/' > "$in/s09_no_y.csv"
 w s10_garbage.csv '\x7fELF\x02\x01\x01\x00\x00\x00\x00\x00'
 rows 100 40 "0.4,,0" > "$in/s11_empty_field.csv"
 rows 100 40 "0.4,5,0,9" > "$in/s12_extra_field.csv"
+rows 100 | sed 's/^t,u,y$/t,u,y,u/; s/^\([0-9.]*,[-0-9]*\),\(.*\)$/\1,\2,0/' > "$in/s14_repeated_column.csv"
 # ---- frequency responses (fit-plant) ---------------------------------------------------------
 F='# sample_rate_hz = 120\nw_rad_s,mag_db,phase_deg,coherence,re,im\n'
 w f01_decreasing.csv "${F}2,0,0,1,1e-4,-1e-3\n1,0,0,1,1e-4,-1e-3\n3,0,0,1,1e-4,-1e-3\n"
@@ -112,6 +113,7 @@ w f03_negative_w.csv "${F}-1,0,0,1,1e-4,-1e-3\n2,0,0,1,1e-4,-1e-3\n3,0,0,1,1e-4,
 w f04_zero.csv "${F}1,0,0,1,0,0\n2,0,0,1,1e-4,-1e-3\n3,0,0,1,1e-4,-1e-3\n"
 w f05_rate.csv '# sample_rate_hz = fast\nw_rad_s,mag_db,phase_deg,coherence,re,im\n1,0,0,1,1e-4,-1e-3\n2,0,0,1,1e-4,-1e-3\n3,0,0,1,1e-4,-1e-3\n'
 w f06_two_points.csv "${F}1,0,0,1,1e-4,-1e-3\n2,0,0,1,1e-4,-1e-3\n"
+w f07_above_nyquist.csv "${F}1,0,0,1,1e-4,-1e-3\n2,0,0,1,1e-4,-1e-3\n400,0,0,1,1e-4,-1e-3\n"
 # ---- excitations (sweep sim) ------------------------------------------------------------------
 w e01_no_t.csv 'time,u\n0,1\n0.01,2\n'
 w e02_time_back.csv 't,u\n0,1\n0.01,2\n0.005,3\n'

@@ -86,7 +86,8 @@ struct Chunk {
 model::LogTable parse_log_csv(std::string_view text, const std::string& source) {
   model::LogTable t;
   t.source = source;
-  std::size_t pos = 0;
+  // A UTF-8 byte-order mark (spreadsheets write one) is skipped, as the TOML reader skips it.
+  std::size_t pos = text.substr(0, 3) == "\xEF\xBB\xBF" ? 3 : 0;
   int line = 0;
   while (pos < text.size() && t.names.empty()) {
     std::size_t end = text.find('\n', pos);
@@ -105,6 +106,11 @@ model::LogTable parse_log_csv(std::string_view text, const std::string& source) 
       while (!name.empty() && name.front() == ' ') name.erase(0, 1);
       while (!name.empty() && name.back() == ' ') name.pop_back();
       if (name.empty()) throw InputError(source, line, fmt::format("column {} of the header has no name", t.names.size() + 1));
+      // A repeated name would leave which column is read to the order of a search.
+      for (std::size_t k = 0; k < t.names.size(); ++k)
+        if (t.names[k] == name)
+          throw InputError(source, line, fmt::format("column {} of the header, `{}`, repeats column {}", t.names.size() + 1,
+                                                     name, k + 1));
       t.names.push_back(name);
       a = b + 1;
     }
@@ -227,6 +233,10 @@ model::Signals load_signals(const model::LogTable& log, const model::LogColumns&
     throw InputError(log.source, 0,
                      fmt::format("no excitation: column `{}` is constant ({})",
                                  s.closed_loop() ? cols.reference : cols.input, *lo));
+  // A position that never moves has no response to measure: refused here, before it becomes a
+  // gain of -inf dB and a phase of NaN in the frequency response.
+  if (const auto [ylo, yhi] = std::minmax_element(s.y.begin(), s.y.end()); *ylo == *yhi)
+    throw InputError(log.source, 0, fmt::format("no motion: column `{}` is constant ({})", cols.output, *ylo));
   std::size_t clipped = 0;
   for (const double u : s.u)
     if (std::abs(u) >= dac_limit) ++clipped;

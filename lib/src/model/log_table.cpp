@@ -16,7 +16,7 @@ const std::vector<double>& LogTable::get(const std::string& name, const std::str
   if (const auto* c = find(name)) return *c;
   std::string found;
   for (const auto& n : names) found += (found.empty() ? "" : ", ") + n;
-  throw InputError(source, 1,
+  throw InputError(source, header_line > 0 ? header_line : 1,
                    fmt::format("no column `{}`{}; the columns are: {}", name, hint.empty() ? "" : " (" + hint + ")", found));
 }
 
