@@ -108,7 +108,8 @@ int main(int argc, char** argv) {
           throw UsageError("-o writes a gain file for the loop as it runs: give --sample-rate");
         if (o.update && o.output.empty()) throw UsageError("--update needs -o");
         if (!o.from.empty())
-          for (const char* f : {"--zeros", "--poles", "--no-integral", "--seed", "--evaluations"})
+          for (const char* f : {"--zeros", "--poles", "--no-integral", "--seed", "--evaluations", "--objective",
+                                "--coulomb-deflection", "--stiction-ratio"})
             if (a.count(f) > 0) throw UsageError(fmt::format("--from takes a design as it is; {} is for synthesis", f));
         opt.objective = design::objective_from_string(o.objective);
         opt.synthesis.zeros = o.zeros;

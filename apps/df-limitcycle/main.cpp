@@ -72,9 +72,12 @@ int main(int argc, char** argv) {
         }
         if (!(d > 0.0 && std::isfinite(d)))
           throw UsageError(fmt::format("--coulomb-deflection {} must be a positive angle", o.deflection));
-        for (double r : o.ratios)
-          if (!(r >= 1.0 && std::isfinite(r)))
+        if (ap->count("--ratios") && o.ratios.empty()) throw UsageError("--ratios is empty: give at least one ratio");
+        for (double r : o.ratios) {
+          if (!std::isfinite(r)) throw UsageError(fmt::format("--ratios: {} is not a finite ratio", r));
+          if (!(r >= 1.0))
             throw UsageError(fmt::format("--ratios: {} is below 1 (stiction is at least the Coulomb friction)", r));
+        }
         if (!o.nonlinearity.empty() && (ap->count("--ratios") || ap->count("--coulomb-deflection")))
           throw UsageError("--nonlinearity replaces the stick-slip family: drop --ratios and --coulomb-deflection");
         if (o.require_max_amplitude && !(*o.require_max_amplitude > 0.0))

@@ -109,6 +109,9 @@ int run_plan(PlanOptions& o, const std::string& made_by) {
 int run_sim(SimOptions& o, const std::string& made_by) {
   if (!(o.resolver_counts >= 0.0 && std::isfinite(o.resolver_counts)))
     throw UsageError(fmt::format("--resolver-counts {} must not be negative (0: no quantization)", o.resolver_counts));
+  if (!(o.rig.kp_counts_per_rad >= 0.0 && std::isfinite(o.rig.kp_counts_per_rad)))
+    throw UsageError(fmt::format("--kp {} must be a finite gain, positive for a closed loop (counts/rad)",
+                                 o.rig.kp_counts_per_rad));
   const model::Plant plant = model::pick_plant(io::read_plant_set(o.plant_file), o.plant_name);
   const auto table = io::read_log_csv(o.excitation);
   const double T = io::check_uniform_time(table, "t");

@@ -76,7 +76,9 @@ TEST_CASE("other structures: a lead-lag plant with a zero and no integrator", "[
   REQUIRE(fit.converged);
   const std::vector<double> truth = {0.2, 2.0, 0.01, 0.05};
   for (std::size_t i = 0; i < truth.size(); ++i) CHECK(fit.theta[i] == Approx(truth[i]).epsilon(1e-7));
-  CHECK(fit.velocity_gain == Approx(2.0));
+  // No integrator: no velocity gain (its static gain 2 is in num/den), null in JSON.
+  CHECK(std::isnan(fit.velocity_gain));
+  CHECK(std::isnan(fit.velocity_gain_stddev));
   CHECK_THROWS(ident::fit_frequency_response(f, {{3, 2, 0}}));  // not strictly proper
 }
 

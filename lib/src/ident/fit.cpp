@@ -67,7 +67,9 @@ bool finite_all(const std::vector<double>& v) {
 
 void fill_derived(PlantFit& f, const ModelStructure& m) {
   f.tf = model_of(m, f.theta);
-  f.velocity_gain = f.theta[static_cast<std::size_t>(m.zeros)];
+  // K of K/s (...): a velocity gain only where there is exactly one integrator (none: a static
+  // gain, two: an acceleration gain, neither is this figure); NaN otherwise, null in JSON.
+  f.velocity_gain = m.integrators == 1 ? f.theta[static_cast<std::size_t>(m.zeros)] : kNaN;
   f.wn_rad_s = f.zeta = kNaN;
   double best = 0.0;
   for (const cd p : d_of(m, f.theta.data()).roots())
@@ -94,7 +96,7 @@ void derived_stddev(PlantFit& f, const ModelStructure& m, const Eigen::MatrixXd&
     G(2, j) = (a.zeta - b.zeta) / (2 * h);
   }
   const Eigen::MatrixXd C = G * cov.topLeftCorner(p, p) * G.transpose();
-  f.velocity_gain_stddev = std::sqrt(std::max(C(0, 0), 0.0));
+  f.velocity_gain_stddev = std::isnan(f.velocity_gain) ? kNaN : std::sqrt(std::max(C(0, 0), 0.0));
   f.wn_stddev = std::isnan(f.wn_rad_s) ? kNaN : std::sqrt(std::max(C(1, 1), 0.0));
   f.zeta_stddev = std::isnan(f.zeta) ? kNaN : std::sqrt(std::max(C(2, 2), 0.0));
 }
