@@ -113,10 +113,7 @@ int main(int argc, char** argv) {
         if (o.io == "sim") {
           const model::PlantSet set = io::read_plant_set(o.plant_file);
           const model::Plant* plant = &model::pick_plant(set, o.plant_name);
-          // A plant with a direct feedthrough (den = [1]) would answer the command in the same
-          // period: not a joint, and the loop's algebraic loop has no meaning here.
-          if (!plant->tf.is_strictly_proper())
-            throw InputError(o.plant_file, plant->line, fmt::format("plant `{}` is not strictly proper", plant->name));
+          model::require_strictly_proper(*plant, o.plant_file);
           sim::JointSimOptions so;
           so.sample_time_s = T;
           so.friction = !o.no_friction;

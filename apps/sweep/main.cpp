@@ -126,8 +126,7 @@ int run_sim(SimOptions& o, const std::string& made_by) {
   } else {
     e = &table.get("u", "");
   }
-  if (!plant.tf.is_strictly_proper())
-    throw InputError(o.plant_file, plant.line, fmt::format("plant `{}` is not strictly proper", plant.name));
+  model::require_strictly_proper(plant, o.plant_file);
   const auto log = ident::simulate_rig(plant.tf, *e, rig);
   const std::string out = io::format_rig_log_csv(
       log, fmt::format("rig log simulated from `{}` ({}), {:g} Hz\nmade by: {}", plant.name, o.plant_file,

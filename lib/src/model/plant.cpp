@@ -19,4 +19,9 @@ const Plant& pick_plant(const PlantSet& set, const std::string& name) {
   throw InputError(set.source, 0, "no plant named `" + name + "`; the plants are: " + names);
 }
 
+void require_strictly_proper(const Plant& plant, const std::string& source) {
+  if (!plant.tf.is_strictly_proper())
+    throw InputError(source, plant.line, "plant `" + plant.name + "` is not strictly proper");
+}
+
 }  // namespace loopsmith::model

@@ -31,4 +31,9 @@ const Plant* find_plant(const std::vector<Plant>& plants, const std::string& nam
 /// file and listing its plants when there is none.
 const Plant& pick_plant(const PlantSet& set, const std::string& name);
 
+/// A plant that is to run as a joint in a simulation must be strictly proper (a direct
+/// feedthrough, den = [1], would answer the command in the same period): InputError naming
+/// source and the plant's line otherwise.
+void require_strictly_proper(const Plant& plant, const std::string& source);
+
 }  // namespace loopsmith::model
