@@ -76,7 +76,7 @@ check qft-drive "QFT bounds: mu 3 dB, delta 6 dB, effort" \
 echo
 echo "== Friction limit cycles, d = 1 mrad, at 120 Hz: prediction and simulation (df-limitcycle)"
 check df-limitcycle "friction family predicted and simulated" \
-  "$bin/df-limitcycle" "$plants" -c "$comp" --coulomb-deflection 0.001 --sample-rate 120 --simulate \
+  "$bin/df-limitcycle" "$plants" -c "$comp" --coulomb-deflection 1mrad --sample-rate 120 --simulate \
   --svg "$out/limit_cycles.svg" -o "$out/limit_cycles.txt"
 head -n 9 "$out/limit_cycles.txt"
 echo "   ... (all four plants in $out/limit_cycles.txt)"

@@ -32,6 +32,19 @@ CLI::Validator positive_rate() {
       "HZ > 0");
 }
 
+CLI::Option* add_quantity(CLI::App& app, const std::string& names, double& target, io::Quantity q,
+                          const std::string& help) {
+  const std::string flag = names.substr(names.rfind(',') == std::string::npos ? 0 : names.rfind(',') + 1);
+  CLI::Option* o = app.add_option_function<std::string>(
+      names, [&target, q, flag](const std::string& text) { target = io::parse_quantity(text, q, flag); }, help);
+  o->type_name(q == io::Quantity::kAngle          ? "ANGLE"
+               : q == io::Quantity::kDuration     ? "TIME"
+               : q == io::Quantity::kAngularRate  ? "RATE"
+                                                  : "FREQ");
+  if (target != 0.0) o->default_str(fmt::format("{:g}{}", target, io::base_unit(q)));
+  return o;
+}
+
 void warn(const std::string& tool, const std::string& message) {
   std::fprintf(stderr, "%s: %s\n", tool.c_str(), message.c_str());
 }

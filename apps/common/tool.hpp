@@ -10,6 +10,8 @@
 #include <utility>
 #include <vector>
 
+#include "loopsmith/io/units.hpp"
+
 namespace loopsmith::app {
 
 /// 0 success, 1 a check asked for failed, 2 bad usage or input, 3 a numerical failure; 70 (the
@@ -36,6 +38,12 @@ double parse_number(const std::string& text, const std::string& flag, const std:
 /// flag is given; leaving the flag out is how a loop is analysed continuous, and 0 is refused (a
 /// script's empty or zero variable must not turn a sampled check into a continuous one).
 CLI::Validator positive_rate();
+
+/// A flag that carries a physical quantity (loopsmith(7), "Units"): its text is read by
+/// io::parse_quantity into `target` (in the quantity's base unit) when the flag is given, so a
+/// bare number or a wrong unit is exit 2 at parse time. The help shows the default with its unit.
+CLI::Option* add_quantity(CLI::App& app, const std::string& names, double& target, io::Quantity q,
+                          const std::string& help);
 
 /// Diagnostics on stderr, prefixed "tool: ".
 void warn(const std::string& tool, const std::string& message);

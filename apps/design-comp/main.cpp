@@ -81,7 +81,7 @@ int main(int argc, char** argv) {
         a.add_option("--seed", o.seed, "seed of the global search")->capture_default_str();
         a.add_option("--evaluations", o.evaluations, "evaluations of the global search")->capture_default_str();
         a.add_option("--discretization", o.discretization, "fit (the default: within 0.1 dB and 1 deg to Nyquist/5), tustin, matched or zoh")->capture_default_str();
-        a.add_option("--prewarp", o.prewarp, "Tustin prewarping frequency [rad/s], or auto");
+        a.add_option("--prewarp", o.prewarp, "Tustin prewarping frequency with its unit (15rad/s, 2.4Hz), or auto");
         a.add_option("--output-limit", o.output_limit, "runtime command saturation [counts]")->capture_default_str();
         a.add_option("--integral-limit", o.integral_limit, "clamp on the integral term [counts]")->capture_default_str();
         a.add_option("--sign-change-factor", o.sign_change_factor,
@@ -124,7 +124,7 @@ int main(int argc, char** argv) {
           if (o.prewarp == "auto")
             opt.discretize.auto_prewarp = true;
           else
-            opt.discretize.prewarp_rad_s = app::parse_number(o.prewarp, "--prewarp", "a frequency in rad/s, or auto");
+            opt.discretize.prewarp_rad_s = io::parse_quantity(o.prewarp, io::Quantity::kAngularFrequency, "--prewarp");
         }
         design::RuntimeSettings runtime{o.output_limit, o.integral_limit, o.sign_change_factor};
         runtime.validate();

@@ -22,13 +22,13 @@ struct Options {
   std::vector<std::string> plant_files;
   std::string compensator_file;
   std::string joint;
-  std::string deflection = "0.001";
+  double deflection_rad = 0.001;
   std::vector<double> ratios{1.0, 1.1, 1.25, 1.5, 2.0, 3.0, 5.0, 10.0};
   std::string nonlinearity;
   double sample_rate_hz = 0.0;
   bool exact = false, simulate = false, json = false, quiet = false;
   std::string output, svg;
-  std::optional<double> require_max_amplitude;
+  double require_max_amplitude_rad = 0.0;
 };
 }  // namespace
 
@@ -45,8 +45,8 @@ int main(int argc, char** argv) {
         a.add_option("-c,--compensator", o.compensator_file,
                      "compensator TOML, or a gain file (its sections are checked, at its rate)")->required();
         a.add_option("--joint", o.joint, "with a gain file as -c: the joint whose sections are checked (default: the only one)");
-        a.add_option("--coulomb-deflection", o.deflection, "Coulomb deflection d = F_c/k [rad] (or with a unit: 1mrad)")
-            ->capture_default_str();
+        app::add_quantity(a, "--coulomb-deflection", o.deflection_rad, io::Quantity::kAngle,
+                          "Coulomb deflection d = F_c/k, with its unit (1mrad, 0.057deg)");
         a.add_option("--ratios", o.ratios, "stiction/Coulomb ratios, comma separated (>= 1)")->delimiter(',');
         a.add_option("--nonlinearity", o.nonlinearity,
                      "another element instead: relay:M, hysteresis:M,h, deadzone:D, saturation:A, backlash:B, "
@@ -57,21 +57,14 @@ int main(int argc, char** argv) {
         a.add_flag("--json", o.json, "print one JSON document instead of the table");
         a.add_option("-o,--output", o.output, "write the table or JSON here instead of stdout");
         a.add_option("--svg", o.svg, "write the Nichols chart with the -1/N curves (Fig. 8, 9) to FILE");
-        a.add_option("--require-max-amplitude", o.require_max_amplitude,
-                     "exit 1 when a stable cycle's amplitude at the element input exceeds RAD");
+        app::add_quantity(a, "--require-max-amplitude", o.require_max_amplitude_rad, io::Quantity::kAngle,
+                          "exit 1 when a stable cycle's amplitude at the element input exceeds ANGLE (e.g. 2mrad)");
         a.add_flag("-q,--quiet", o.quiet, "do not list failed checks on stderr");
       },
       [&]() -> int {
-        double d = 0.0;
-        try {
-          std::size_t used = 0;
-          d = std::stod(o.deflection, &used);
-          if (used != o.deflection.size()) d = io::parse_angle(o.deflection, "--coulomb-deflection");
-        } catch (const std::invalid_argument&) {
-          d = io::parse_angle(o.deflection, "--coulomb-deflection");
-        }
+        const double d = o.deflection_rad;
         if (!(d > 0.0 && std::isfinite(d)))
-          throw UsageError(fmt::format("--coulomb-deflection {} must be a positive angle", o.deflection));
+          throw UsageError(fmt::format("--coulomb-deflection {:g}rad must be a positive angle", d));
         if (ap->count("--ratios") && o.ratios.empty()) throw UsageError("--ratios is empty: give at least one ratio");
         for (double r : o.ratios) {
           if (!std::isfinite(r)) throw UsageError(fmt::format("--ratios: {} is not a finite ratio", r));
@@ -80,7 +73,8 @@ int main(int argc, char** argv) {
         }
         if (!o.nonlinearity.empty() && (ap->count("--ratios") || ap->count("--coulomb-deflection")))
           throw UsageError("--nonlinearity replaces the stick-slip family: drop --ratios and --coulomb-deflection");
-        if (o.require_max_amplitude && !(*o.require_max_amplitude > 0.0))
+        const bool check_amplitude = ap->count("--require-max-amplitude") > 0;
+        if (check_amplitude && !(o.require_max_amplitude_rad > 0.0))
           throw UsageError("--require-max-amplitude must be positive");
         const auto elements = o.nonlinearity.empty()
                                   ? analysis::stick_slip_family(d, o.ratios)
@@ -100,7 +94,7 @@ int main(int argc, char** argv) {
                                                                         fmt::format("{:g} mrad", d * 1e3)));
         app::emit(o.output, o.json ? report::limit_cycle_json(a.cases, o.sample_rate_hz)
                                    : report::limit_cycle_table(a.cases, o.exact, o.simulate));
-        const auto fails = o.require_max_amplitude ? analysis::check_limit_cycles(a, *o.require_max_amplitude)
+        const auto fails = check_amplitude ? analysis::check_limit_cycles(a, o.require_max_amplitude_rad)
                                                    : std::vector<std::string>{};
         if (!o.quiet)
           for (const auto& f : fails) app::warn(tool, "check failed: " + f);

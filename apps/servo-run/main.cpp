@@ -54,9 +54,11 @@ struct Options {
 int main(int argc, char** argv) {
   Options o;
   const std::string tool = "servo-run";
+  CLI::App* ap = nullptr;
   return app::run_tool(
       tool, "Run a gain file on a joint at its sample rate", argc, argv,
       [&](CLI::App& a) {
+        ap = &a;
         a.add_option("gains", o.gains, "gain file TOML")->required();
         a.add_option("--io", o.io, "I/O backend: sim, udp or replay")->capture_default_str();
         a.add_option("--log-in", o.log_in, "replay: the recorded log whose measurements are replayed");
@@ -74,7 +76,7 @@ int main(int argc, char** argv) {
         a.add_option("--coulomb-deflection", o.coulomb_deflection, "sim: friction's Coulomb deflection, with its unit")
             ->capture_default_str();
         a.add_option("--stiction-ratio", o.stiction_ratio, "sim: stiction / Coulomb friction (>= 1)")->capture_default_str();
-        a.add_option("--trajectory", o.trajectory, "step:ANGLE, ramp:ANGLE, triangle:ANGLE,FREQ, sine:ANGLE,FREQ, csv:FILE")
+        a.add_option("--trajectory", o.trajectory, "step:ANGLE, ramp:RATE, triangle:ANGLE,FREQ, sine:ANGLE,FREQ, csv:FILE")
             ->capture_default_str();
         a.add_option("--duration", o.duration, "how long, with its unit (20s, 500ms, 2min)")->capture_default_str();
         a.add_flag("--as-fast-as-possible", o.afap, "sim: lockstep, no clock");
@@ -110,6 +112,7 @@ int main(int argc, char** argv) {
         std::unique_ptr<sim::JointSim> joint;
         std::unique_ptr<runtime::JointIo> backend;
         std::unique_ptr<runtime::UdpIo> udp;
+        const sim::ReplayIo* replay_io = nullptr;
         if (o.io == "sim") {
           const model::PlantSet set = io::read_plant_set(o.plant_file);
           const model::Plant* plant = &model::pick_plant(set, o.plant_name);
@@ -124,9 +127,19 @@ int main(int argc, char** argv) {
         } else if (o.io == "replay") {
           auto replay = sim::load_replay(io::read_log_csv(o.log_in), o.y_col, o.r_col, T);
           if (replay.reference) traj = std::move(*replay.reference);
-          ro.duration_s = replay.duration_s;
+          // A replay runs the log's length; a --duration asks for a part of it, never for more
+          // (the periods past the end would all read the last measurement).
+          if (ap->count("--duration") > 0) {
+            if (ro.duration_s > replay.duration_s * (1.0 + 1e-9))
+              throw UsageError(fmt::format("--duration {} is longer than the replayed log {} ({:g} s at {:g} Hz)",
+                                           o.duration, o.log_in, replay.duration_s, j->sample_rate_hz));
+          } else {
+            ro.duration_s = replay.duration_s;
+          }
           ro.lockstep = true;  // a replay has no clock
-          backend = std::make_unique<sim::ReplayIo>(std::move(replay.y));
+          auto r = std::make_unique<sim::ReplayIo>(std::move(replay.y));
+          replay_io = r.get();
+          backend = std::move(r);
         } else {
           udp = std::make_unique<runtime::UdpIo>(o.bind, o.peer, o.watchdog_periods);
         }
@@ -185,7 +198,8 @@ int main(int argc, char** argv) {
           io::write_file_atomically(o.svg, report::run_log_svg(io::read_log_csv(o.log), "servo-run: " + o.trajectory));
         sum.lockstep = ro.lockstep;
         sum.stopped_by_signal = stop.load();
-        if (!udp) sum.final_position_rad = joint ? joint->joint_position() : 0.0;
+        if (joint) sum.final_position_rad = joint->joint_position();
+        if (replay_io) sum.final_position_rad = replay_io->last_read();
         sum.udp = udp ? &udp->counters() : nullptr;
         if (!o.quiet) app::warn(tool, report::run_stats_line(sum));
         if (o.json) app::emit("", report::run_stats_json(sum));

@@ -16,6 +16,7 @@
 #include "loopsmith/io/plant_set.hpp"
 #include "loopsmith/io/signals_csv.hpp"
 #include "loopsmith/io/frf_csv.hpp"
+#include "loopsmith/io/units.hpp"
 #include "loopsmith/model/plant.hpp"
 
 namespace {
@@ -26,7 +27,8 @@ struct PlanOptions {
   std::string kind = "stepped";
   ident::SteppedSineOptions stepped;
   ident::ChirpOptions chirp;
-  double amplitude = 200.0;
+  std::string amplitude_text = "200";  ///< counts, or an angle with its unit with --reference
+  double amplitude = 0.0;
   double limit = 1000.0;
   double sample_rate_hz = 120.0;
   double w_min = 2.0, w_max = 150.0;
@@ -66,6 +68,10 @@ std::string command_line(int argc, char** argv) {
 }
 
 int run_plan(PlanOptions& o, const std::string& made_by) {
+  // A command's amplitude is counts (a plain number); a reference's is an angle, with its unit.
+  o.amplitude = o.reference ? io::parse_angle(o.amplitude_text, "--amplitude (a reference, --reference)")
+                            : app::parse_number(o.amplitude_text, "--amplitude",
+                                                "a command amplitude in counts (a plain number; with --reference, an angle)");
   model::Excitation e;
   std::string what;
   const double limit = o.reference ? std::max(o.amplitude, o.limit > 0 && o.limit < o.amplitude ? o.limit : o.amplitude) : o.limit;
@@ -182,22 +188,23 @@ int main(int argc, char** argv) {
         p->add_option("--sample-rate", plan.sample_rate_hz, "rig sample rate [Hz]")->check(app::positive_rate())->capture_default_str();
         p->add_option("--w-min", plan.w_min, "lowest frequency [rad/s]")->capture_default_str();
         p->add_option("--w-max", plan.w_max, "highest frequency [rad/s]")->capture_default_str();
-        p->add_option("--amplitude", plan.amplitude, "amplitude [counts] ([rad] with --reference)")->capture_default_str();
+        p->add_option("--amplitude", plan.amplitude_text, "amplitude [counts]; with --reference an angle with its unit (2mrad)")
+            ->capture_default_str();
         p->add_option("--limit", plan.limit, "|u| never exceeds this [counts]")->capture_default_str();
         p->add_option("--steps", plan.stepped.steps, "stepped: number of frequencies")->capture_default_str();
         p->add_option("--settle-cycles", plan.stepped.settle_cycles, "stepped: settle cycles")->capture_default_str();
-        p->add_option("--settle-min", plan.stepped.settle_min_s, "stepped: shortest settle [s]")->capture_default_str();
+        app::add_quantity(*p, "--settle-min", plan.stepped.settle_min_s, io::Quantity::kDuration, "stepped: shortest settle, with its unit");
         p->add_option("--dwell-cycles", plan.stepped.dwell_cycles, "stepped: measured cycles")->capture_default_str();
-        p->add_option("--dwell-min", plan.stepped.dwell_min_s, "stepped: shortest dwell [s]")->capture_default_str();
+        app::add_quantity(*p, "--dwell-min", plan.stepped.dwell_min_s, io::Quantity::kDuration, "stepped: shortest dwell, with its unit");
         p->add_option("--ramp-cycles", plan.stepped.ramp_cycles, "stepped: amplitude ramp [cycles]")->capture_default_str();
-        p->add_option("--target-amplitude", plan.stepped.target_amplitude_rad,
-                      "stepped: schedule the amplitude for this position amplitude on --plant [rad]");
+        app::add_quantity(*p, "--target-amplitude", plan.stepped.target_amplitude_rad, io::Quantity::kAngle,
+                          "stepped: schedule the amplitude for this position amplitude on --plant (e.g. 20mrad)");
         p->add_option("--min-amplitude", plan.stepped.min_amplitude_counts, "stepped: floor of the schedule [counts]")
             ->capture_default_str();
         p->add_option("--plant", plan.plant_file, "plant set TOML for the schedule");
         p->add_option("--plant-name", plan.plant_name, "which plant of --plant (default: the first)");
-        p->add_option("--duration", plan.chirp.duration_s, "chirp: length [s]")->capture_default_str();
-        p->add_option("--taper", plan.chirp.taper_s, "chirp: raised-cosine taper at each end [s]")->capture_default_str();
+        app::add_quantity(*p, "--duration", plan.chirp.duration_s, io::Quantity::kDuration, "chirp: length, with its unit");
+        app::add_quantity(*p, "--taper", plan.chirp.taper_s, io::Quantity::kDuration, "chirp: raised-cosine taper at each end, with its unit");
         p->add_flag("--reference", plan.reference, "write a closed-loop reference r [rad] instead of u");
         p->add_option("-o,--output", plan.output, "write the CSV here instead of stdout");
 
@@ -212,7 +219,8 @@ int main(int argc, char** argv) {
         s->add_option("--deadzone", sim.rig.deadzone_counts, "valve overlap, half width [counts]")->capture_default_str();
         s->add_option("--resolver-counts", sim.resolver_counts, "resolver counts a turn (0: no quantization)")
             ->capture_default_str();
-        s->add_option("--noise", sim.rig.noise_rad, "position noise, standard deviation [rad]")->capture_default_str();
+        app::add_quantity(*s, "--noise", sim.rig.noise_rad, io::Quantity::kAngle,
+                          "position noise, standard deviation, with its unit (0.3mrad)");
         s->add_option("--seed", sim.rig.seed, "noise seed")->capture_default_str();
         s->add_option("--kp", sim.rig.kp_counts_per_rad, "closed loop: proportional gain [counts/rad] around the plant");
         s->add_option("-o,--output", sim.output, "write the log here instead of stdout");

@@ -11,7 +11,7 @@ dir=$(mktemp -d)
 trap 'rm -rf "$dir"' EXIT
 P="$data/titan2/elbow_plants.toml"
 fail=0
-for disc in fit matched "tustin --prewarp 15"; do
+for disc in fit matched "tustin --prewarp 15rad/s"; do
   g="$dir/gains.toml"
   # shellcheck disable=SC2086
   "$bin/design-comp" "$P" --from "$data/titan2/eq1_compensator.toml" --sample-rate 120 --discretization $disc \

@@ -173,7 +173,7 @@ if [[ $group == all || $group == chain ]]; then
   for f in "$in"/p*.toml; do
     run "$f" tune-basesensor --plant "$f" --tasks triangle-0.5 -g "$work/out/bs.toml" -o "$work/out/t.txt"
     run "$f" sweep sim "$data/titan2/logs/plan_stepped.csv" --plant "$f" -o "$work/out/log.csv"
-    run "$f" sweep plan --target-amplitude 0.02 --plant "$f" -o "$work/out/plan.csv"
+    run "$f" sweep plan --target-amplitude 20mrad --plant "$f" -o "$work/out/plan.csv"
     run "$f" fit-plant "$LOG" --table --reference "$f" -o "$work/out/t.txt"
   done
 fi

@@ -84,11 +84,16 @@ TEST_CASE("describing functions: a user's table element, numeric only") {
 }
 
 TEST_CASE("describing functions: element specs") {
-  CHECK(parse_nonlinearity("stick-slip:0.001,2", "--nonlinearity")->threshold() == Approx(0.0015));
-  CHECK(parse_nonlinearity("backlash:0.5", "--nonlinearity")->name() == "backlash:0.5");
-  CHECK_THROWS_WITH(parse_nonlinearity("stick-slip:0.001", "--nonlinearity"), Catch::Contains("takes 2 parameters"));
-  CHECK_THROWS_WITH(parse_nonlinearity("stick-slip:0.001,0.5", "--nonlinearity"), Catch::Contains("at least 1"));
-  CHECK_THROWS_WITH(parse_nonlinearity("backlash:-1", "--nonlinearity"), Catch::Contains("must be positive"));
+  CHECK(parse_nonlinearity("stick-slip:1mrad,2", "--nonlinearity")->threshold() == Approx(0.0015));
+  CHECK(parse_nonlinearity("backlash:0.5rad", "--nonlinearity")->name() == "backlash:0.5");
+  CHECK_THROWS_WITH(parse_nonlinearity("stick-slip:1mrad", "--nonlinearity"), Catch::Contains("takes 2 parameters"));
+  CHECK_THROWS_WITH(parse_nonlinearity("stick-slip:1mrad,0.5", "--nonlinearity"), Catch::Contains("at least 1"));
+  CHECK_THROWS_WITH(parse_nonlinearity("backlash:-1rad", "--nonlinearity"), Catch::Contains("must be positive"));
   CHECK_THROWS_WITH(parse_nonlinearity("gearbox:1", "--nonlinearity"), Catch::Contains("unknown element `gearbox`"));
-  CHECK_THROWS_AS(parse_nonlinearity("table:2:1,1:1", "x"), loopsmith::UsageError);
+  CHECK_THROWS_AS(parse_nonlinearity("table:2rad:1rad,1rad:1rad", "x"), loopsmith::UsageError);
+  // Every element parameter but stick-slip's ratio is an angle with its unit, as on every flag.
+  CHECK(parse_nonlinearity("deadzone:2mrad", "x")->name() == parse_nonlinearity("deadzone:0.002rad", "x")->name());
+  CHECK_THROWS_WITH(parse_nonlinearity("relay:1", "--nonlinearity"), Catch::Contains("a bare number is refused"));
+  CHECK_THROWS_WITH(parse_nonlinearity("table:1:1", "--nonlinearity"), Catch::Contains("a bare number is refused"));
+  CHECK_THROWS_WITH(parse_nonlinearity("stick-slip:1mrad,2deg", "x"), Catch::Contains("`2deg` is not a number"));
 }

@@ -47,7 +47,7 @@ def main():
             f.write("[[plant]]\nname = \"deg21\"\nnum = [%s]\nden = [%s]\n" %
                     (", ".join(repr(x) for x in num), ", ".join(repr(x) for x in den)))
         ex, log = os.path.join(d, "ex.csv"), os.path.join(d, "log.csv")
-        subprocess.run([sweep, "plan", "--kind", "chirp", "--duration", "3", "--taper", "0.5", "--sample-rate",
+        subprocess.run([sweep, "plan", "--kind", "chirp", "--duration", "3s", "--taper", "0.5s", "--sample-rate",
                         repr(rate), "--w-min", "1", "--w-max", "2000", "-o", ex], check=True)
         subprocess.run([sweep, "sim", ex, "--plant", os.path.join(d, "p.toml"), "--resolver-counts", "0", "-o", log],
                        check=True)

@@ -106,14 +106,24 @@ model::LogTable parse_log_csv(std::string_view text, const std::string& source) 
       while (!name.empty() && name.front() == ' ') name.erase(0, 1);
       while (!name.empty() && name.back() == ' ') name.pop_back();
       if (name.empty()) throw InputError(source, line, fmt::format("column {} of the header has no name", t.names.size() + 1));
-      // A repeated name would leave which column is read to the order of a search.
-      for (std::size_t k = 0; k < t.names.size(); ++k)
-        if (t.names[k] == name)
-          throw InputError(source, line, fmt::format("column {} of the header, `{}`, repeats column {}", t.names.size() + 1,
-                                                     name, k + 1));
       t.names.push_back(name);
       a = b + 1;
     }
+    // Columns are read by name, never by position: a file without a header (its first row
+    // numbers) is refused rather than having its first row taken for names.
+    const bool all_numbers = std::all_of(t.names.begin(), t.names.end(), [](const std::string& n) {
+      double v = 0.0;
+      const auto r = fast_float::from_chars(n.data(), n.data() + n.size(), v);
+      return r.ec == std::errc() && r.ptr == n.data() + n.size();
+    });
+    if (all_numbers)
+      throw InputError(source, line, "the first row is numbers: a header row of column names is needed (e.g. t,u,y)");
+    // A repeated name would leave which column is read to the order of a search.
+    for (std::size_t j = 0; j < t.names.size(); ++j)
+      for (std::size_t k = 0; k < j; ++k)
+        if (t.names[k] == t.names[j])
+          throw InputError(source, line, fmt::format("column {} of the header, `{}`, repeats column {}", j + 1,
+                                                     t.names[j], k + 1));
   }
   if (t.names.empty()) throw InputError(source, 0, "empty log: no header row");
   t.columns.resize(t.names.size());

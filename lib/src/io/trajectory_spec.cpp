@@ -36,14 +36,9 @@ runtime::Trajectory parse_trajectory(const std::string& spec, const std::string&
   for (std::string item; std::getline(ss, item, ',');) a.push_back(item);
   runtime::Trajectory t;
   auto freq = [&](const std::string& s) {
-    std::string v = s;
-    if (v.size() > 2 && v.substr(v.size() - 2) == "Hz") v = v.substr(0, v.size() - 2);
-    try {
-      const double f = std::stod(v);
-      if (f > 0.0) return f;
-    } catch (...) {
-    }
-    throw UsageError(fmt::format("{} {}: `{}` is not a frequency (e.g. 0.1Hz)", what, spec, s));
+    const double f = parse_quantity(s, Quantity::kFrequency, what + " " + kind);
+    if (!(f > 0.0)) throw UsageError(fmt::format("{} {}: the frequency {} must be positive", what, spec, s));
+    return f;
   };
   auto need = [&](std::size_t n, const char* form) {
     if (a.size() != n) throw UsageError(fmt::format("{} {}: write {}", what, spec, form));
@@ -53,11 +48,11 @@ runtime::Trajectory parse_trajectory(const std::string& spec, const std::string&
     t.kind = runtime::Trajectory::Kind::kStep;
     t.amplitude_rad = parse_angle(a[0], what + " step");
   } else if (kind == "ramp") {
-    need(1, "ramp:ANGLE (per second), e.g. ramp:1deg");
+    need(1, "ramp:RATE, e.g. ramp:1deg/s");
     t.kind = runtime::Trajectory::Kind::kRamp;
-    t.rate_rad_s = parse_angle(a[0], what + " ramp");
+    t.rate_rad_s = parse_quantity(a[0], Quantity::kAngularRate, what + " ramp");
   } else if (kind == "triangle" || kind == "sine") {
-    need(2, "triangle:ANGLE,FREQ or sine:ANGLE,FREQ, e.g. sine:1deg,0.1Hz");
+    need(2, "triangle:ANGLE,FREQ or sine:ANGLE,FREQ, e.g. sine:1deg,0.1Hz (FREQ in Hz, kHz or rad/s)");
     t.kind = kind == "sine" ? runtime::Trajectory::Kind::kSine : runtime::Trajectory::Kind::kTriangle;
     t.amplitude_rad = parse_angle(a[0], what + " " + kind);
     t.frequency_hz = freq(a[1]);

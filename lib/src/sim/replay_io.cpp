@@ -1,10 +1,25 @@
 #include "loopsmith/sim/replay_io.hpp"
 
+#include <cmath>
+#include <fmt/format.h>
+
+#include "loopsmith/error.hpp"
+#include "loopsmith/io/log_csv.hpp"
+
 namespace loopsmith::sim {
 
 Replay load_replay(const model::LogTable& log, const std::string& y_col, const std::string& r_col, double T) {
   Replay r;
   r.y = log.get(y_col, "choose another with `Replay::measurement_column`");
+  // The log's own clock is checked against the loop's: a log taken at 200 Hz replayed by a
+  // 120 Hz gain file would feed each period a measurement from another time.
+  log.get("t", "a replayed log needs its time column `t` (s), to be checked against the gain file's rate");
+  const double logged_T = io::check_uniform_time(log, "t");
+  if (!(std::abs(logged_T - T) <= 1e-3 * T))
+    throw InputError(log.source, log.header_line,
+                     fmt::format("the log's period is {:.6g} s ({:.6g} Hz), the gain file's {:.6g} s ({:.6g} Hz): "
+                                 "replayed at the gain file's rate, every measurement would come at the wrong time",
+                                 logged_T, 1.0 / logged_T, T, 1.0 / T));
   if (const auto* ref = log.find(r_col)) {
     runtime::Trajectory t;
     t.kind = runtime::Trajectory::Kind::kTable;

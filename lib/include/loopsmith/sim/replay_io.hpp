@@ -17,13 +17,16 @@ class ReplayIo final : public runtime::JointIo {
  public:
   /// y: the measurements, one a period; held at its last value after the end.
   explicit ReplayIo(std::vector<double> y) : y_(std::move(y)) {}
-  double read() noexcept override { return k_ < y_.size() ? y_[k_++] : y_.back(); }
+  double read() noexcept override { return last_ = k_ < y_.size() ? y_[k_++] : y_.back(); }
   void write(double) noexcept override {}
   std::size_t periods() const noexcept { return y_.size(); }
+  /// The measurement the loop read last: where the replayed joint ended. Unit: [rad]
+  double last_read() const noexcept { return last_; }
 
  private:
   std::vector<double> y_;
   std::size_t k_ = 0;
+  double last_ = 0.0;
 };
 
 struct Replay {
@@ -33,7 +36,9 @@ struct Replay {
 };
 
 /// The measurement column (and the reference column, when the log has it) of a recorded log,
-/// at the loop's sample time. InputError naming the column when the measurement is missing.
+/// at the loop's sample time. InputError naming the column when the measurement is missing, and
+/// when the log's time column `t` is missing, not uniform, or of another period than the loop's
+/// (to 1e-3 relative).
 Replay load_replay(const model::LogTable& log, const std::string& measurement_column,
                    const std::string& reference_column, double sample_time_s);
 
