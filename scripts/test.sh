@@ -13,7 +13,11 @@ if [[ "${LOOPSMITH_SANITIZERS:-1}" == 1 ]]; then
   echo "== the same tests under AddressSanitizer and UndefinedBehaviorSanitizer (build-asan/)" >&2
   LOOPSMITH_BUILD_DIR="$root/build-asan" LOOPSMITH_BUILD_TYPE=RelWithDebInfo LOOPSMITH_SANITIZE=1 "$root/scripts/build.sh"
   # The install test links an uninstrumented consumer against the libraries, and the numerics
-  # references (minutes of 80-digit Python per run) test figures, not memory: not here.
+  # references (minutes of 80-digit Python per run) test figures, not memory: not here. Nor
+  # what only runs the same code again at ASan's cost: the flag spellings (the unit parser's
+  # unit tests run here), the signal test (process signals, no memory of its own), and the
+  # tune-basesensor runs that repeat the base-sensor simulation the design and sim tests run.
   ASAN_OPTIONS=detect_leaks=1:abort_on_error=0 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
-    ctest --test-dir "$root/build-asan" --output-on-failure --parallel "$(nproc)" -E "^(install|report|numerics):|acceptance" "$@"
+    ctest --test-dir "$root/build-asan" --output-on-failure --parallel "$(nproc)" \
+      -E "^(install|report|numerics|flags):|acceptance|a signal while writing|tune-basesensor (tune_writes_gains|plant_from_fit|require_improvement_fails)" "$@"
 fi

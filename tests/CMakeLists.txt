@@ -54,6 +54,12 @@ foreach(group analysis files chain logs)
                    ${CMAKE_CURRENT_SOURCE_DIR}/apps/servo-run/inputs/eq1_gains.toml ${group})
   set_tests_properties("malformed inputs (${group}): exit 2 naming the file, nothing left behind" PROPERTIES TIMEOUT 600 COST 30)
 endforeach()
+# Bare numbers and misspelled units on every flag that carries a quantity (loopsmith(7), UNITS).
+add_test(NAME "flags: a bare number or a misspelled unit on any quantity flag is exit 2 naming the flag"
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/malformed/run_malformed.sh ${PROJECT_BINARY_DIR}/bin ${PROJECT_SOURCE_DIR}/data
+                 ${CMAKE_CURRENT_SOURCE_DIR}/apps/servo-run/inputs/eq1_gains.toml flags)
+set_tests_properties("flags: a bare number or a misspelled unit on any quantity flag is exit 2 naming the flag"
+                     PROPERTIES TIMEOUT 600 COST 20)
 
 # The layers: every include of the library runs down them (ARCHITECTURE.md).
 add_test(NAME "layers: the library's includes run one way"

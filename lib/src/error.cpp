@@ -1,5 +1,7 @@
 #include "loopsmith/error.hpp"
 
+#include <cstdio>
+
 namespace loopsmith {
 namespace {
 std::string located(const std::string& file, int line, const std::string& message) {
@@ -7,7 +9,26 @@ std::string located(const std::string& file, int line, const std::string& messag
   if (line <= 0) return file + ": " + message;
   return file + ":" + std::to_string(line) + ": " + message;
 }
+
+// Control characters (but the newline and tab of a multi-line message) as \xNN.
+std::string shown(const std::string& message) {
+  std::string out;
+  out.reserve(message.size());
+  for (const char ch : message) {
+    const auto c = static_cast<unsigned char>(ch);
+    if ((c < 0x20 && c != '\n' && c != '\t') || c == 0x7f) {
+      char buf[8];
+      std::snprintf(buf, sizeof buf, "\\x%02x", static_cast<unsigned>(c));
+      out += buf;
+    } else {
+      out += ch;
+    }
+  }
+  return out;
+}
 }  // namespace
+
+Error::Error(const std::string& message) : std::runtime_error(shown(message)) {}
 
 InputError::InputError(std::string file, int line, const std::string& message)
     : Error(located(file, line, message)), file_(std::move(file)), line_(line), message_(message) {}

@@ -54,6 +54,16 @@ TEST_CASE("base-sensor gains: bad files name the line and the rule", "[io][bases
   bad = good;
   bad.replace(bad.find("sample_time_s = 0.007"), 21, "sample_time_s = 0");
   fails(bad, ":5: sample_time_s = 0 must be in (0, 1] s");
+  // Unknown keys, in every table: a key not read is a setting not applied.
+  bad = good;
+  bad.replace(bad.find("output_limit_counts"), 19, "output_limit_count");
+  fails(bad, ":7: the gain file: unknown key `output_limit_count`, did you mean `output_limit_counts`?");
+  bad = good;
+  bad.replace(bad.find("K_int", bad.find("[tuning]")), 5, "K_i");
+  fails(bad, "[tuning]: unknown key `K_i`, did you mean `K_p`?");
+  bad = good;
+  bad.replace(bad.rfind("K_ff"), 4, "Kff");
+  fails(bad, "joint 3: unknown key `Kff`, did you mean `K_ff`?");
 }
 
 TEST_CASE("base-sensor gains: gains the controller cannot keep finite are refused", "[io][basesensor]") {

@@ -3,8 +3,8 @@
 # with `tool: FILE...` on stderr (naming the file, and its line where one applies), not crash,
 # not hang, and leave no output file behind.
 set -uo pipefail
-bin=$1 data=$2 gains_ok=$3 group=${4:-all}  # analysis, files, chain, logs or all (ctest runs the four apart)
-[[ $group =~ ^(all|analysis|files|chain|logs)$ ]] || { echo "unknown group $group"; exit 2; }
+bin=$1 data=$2 gains_ok=$3 group=${4:-all}  # analysis, files, chain, logs, flags or all (ctest runs them apart)
+[[ $group =~ ^(all|analysis|files|chain|logs|flags)$ ]] || { echo "unknown group $group"; exit 2; }
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 in="$work/in"
@@ -74,6 +74,8 @@ w b06_nan.toml "${B}[tuning]\nK_p = nan\nK_ff = 1\nK_int = 1\n${J}${J}${J}"
 w b07_period.toml 'format = "loopsmith-basesensor-gains"\nversion = 1\nsample_time_s = 0.01\n[tuning]\nK_p = 1\nK_ff = 1\nK_int = 1\n'"${J}${J}${J}"
 w b08_garbage.toml '\x00\xff\x10garbage'
 w b09_string_gain.toml "${B}[tuning]\nK_p = \"1\"\nK_ff = 1\nK_int = 1\n${J}${J}${J}"
+w b10_unknown_tuning_key.toml "${B}[tuning]\nK_p = 1\nK_ff = 1\nK_int = 1\nK_d = 1\n${J}${J}${J}"
+w b11_unknown_root_key.toml "${B}integral_limit = 100\n[tuning]\nK_p = 1\nK_ff = 1\nK_int = 1\n${J}${J}${J}"
 # ---- logs (servo-run --io replay) ------------------------------------------------------------
 w l01_empty.csv ''
 w l02_header_only.csv 't,r,y,u\n'
@@ -105,6 +107,9 @@ w s10_garbage.csv '\x7fELF\x02\x01\x01\x00\x00\x00\x00\x00'
 rows 100 40 "0.4,,0" > "$in/s11_empty_field.csv"
 rows 100 40 "0.4,5,0,9" > "$in/s12_extra_field.csv"
 rows 100 | sed 's/^t,u,y$/t,u,y,u/; s/^\([0-9.]*,[-0-9]*\),\(.*\)$/\1,\2,0/' > "$in/s14_repeated_column.csv"
+# 64 rows (the fewest a log may have), too few for Welch's automatic segment: blamed on the log,
+# not on a --segment the user never gave.
+{ echo "t,u,y"; for k in $(seq 0 63); do echo "$k.0e-2,$(( (k * 37) % 200 - 100 )),$(( (k * 53) % 17 ))e-3"; done; } > "$in/s15_64_rows.csv"
 # ---- frequency responses (fit-plant) ---------------------------------------------------------
 F='# sample_rate_hz = 120\nw_rad_s,mag_db,phase_deg,coherence,re,im\n'
 w f01_decreasing.csv "${F}2,0,0,1,1e-4,-1e-3\n1,0,0,1,1e-4,-1e-3\n3,0,0,1,1e-4,-1e-3\n"
@@ -165,6 +170,55 @@ if [[ $group == all || $group == files ]]; then
   for f in "$in"/l*.csv; do
     run "$f" servo-run "$gains_ok" --io replay --log-in "$f" --log "$work/out/r.csv"
   done
+fi
+if [[ $group == all || $group == flags ]]; then
+  # Misspelled units and bare numbers on every flag that carries a quantity: exit 2 naming the
+  # flag, nothing written (loopsmith(7), UNITS).
+  flag_run() {  # flag command...
+    local flag=$1
+    shift
+    n=$((n + 1))
+    rm -rf "$work/out"
+    mkdir -p "$work/out"
+    timeout 20 "$bin/$@" > "$work/stdout" 2> "$work/stderr"
+    local st=$? first
+    first=$(head -n 1 "$work/stderr")
+    if [[ $st != 2 ]]; then
+      echo "FAILED: $* : exit $st, expected 2 ($first)"; fail=1
+    elif [[ "$first" != "$1: "*"$flag"* ]]; then
+      echo "FAILED: $* : message does not name $flag: $first"; fail=1
+    elif [[ -n "$(ls -A "$work/out")" ]]; then
+      echo "FAILED: $* : left $(ls -A "$work/out")"; fail=1
+    fi
+  }
+  for v in 5 5grad 5DEG 5deg/s nan 1e999deg ''; do
+    flag_run --theta-max qft-drive "$P" -c "$C" --theta-max "$v" -o "$work/out/t.txt"
+    flag_run --theta-max design-comp "$P" --from "$C" --sample-rate 120 --theta-max "$v" -o "$work/out/g.toml"
+  done
+  for v in 0.001 1mrd 1e-3Rad; do
+    flag_run --coulomb-deflection df-limitcycle "$P" -c "$C" --coulomb-deflection "$v" -o "$work/out/t.txt"
+    flag_run --coulomb-deflection servo-run "$gains_ok" --io sim --plant "$P" --coulomb-deflection "$v" --log "$work/out/r.csv"
+    flag_run --coulomb-deflection design-comp "$P" --objective limit-cycle --coulomb-deflection "$v" -o "$work/out/g.toml" --sample-rate 120
+  done
+  flag_run --require-max-amplitude df-limitcycle "$P" -c "$C" --require-max-amplitude 100 -o "$work/out/t.txt"
+  for v in relay:1 backlash:2mm table:1:1 stick-slip:1,2; do
+    flag_run --nonlinearity df-limitcycle "$P" -c "$C" --nonlinearity "$v" -o "$work/out/t.txt"
+  done
+  flag_run --prewarp design-comp "$P" --from "$C" --sample-rate 120 --discretization tustin --prewarp 15 -o "$work/out/g.toml"
+  for v in 20 2h 20sec; do
+    flag_run --duration servo-run "$gains_ok" --io sim --plant "$P" --duration "$v" --log "$work/out/r.csv"
+    flag_run --duration sweep plan --kind chirp --duration "$v" -o "$work/out/plan.csv"
+  done
+  for v in step:5 sine:5deg,2 sine:5deg,2foo sine:5deg,2hz ramp:1deg ramp:1 triangle:1deg,-1Hz; do
+    flag_run --trajectory servo-run "$gains_ok" --io sim --plant "$P" --trajectory "$v" --log "$work/out/r.csv"
+  done
+  flag_run --settle-min sweep plan --settle-min 0.6 -o "$work/out/plan.csv"
+  flag_run --dwell-min sweep plan --dwell-min 1.5x -o "$work/out/plan.csv"
+  flag_run --taper sweep plan --kind chirp --taper 1 -o "$work/out/plan.csv"
+  flag_run --target-amplitude sweep plan --target-amplitude 0.02 --plant "$P" -o "$work/out/plan.csv"
+  flag_run --amplitude sweep plan --reference --amplitude 0.05 -o "$work/out/plan.csv"
+  flag_run --amplitude sweep plan --amplitude 5deg -o "$work/out/plan.csv"
+  flag_run --noise sweep sim "$data/titan2/logs/plan_stepped.csv" --plant "$P" --noise 3e-4 -o "$work/out/log.csv"
 fi
 if [[ $group == all || $group == chain ]]; then
   # Not strictly proper: what can run no joint (the analyses take it, as a loop they can judge).

@@ -39,7 +39,12 @@ TEST_CASE("a joint built from a plant linearizes to that plant", "[sim][hydrauli
   // A plant damped less than the leakage alone would damp it cannot be built this way.
   sim::FromPlantOptions leaky;
   leaky.stall_counts = 5000.0;
-  CHECK_THROWS_AS(sim::from_plant(lti::TransferFunction({0.0006}, {0.0007, 0.0005, 1.0, 0.0}), leaky), UsageError);
+  CHECK_THROWS_WITH(sim::from_plant(lti::TransferFunction({0.0006}, {0.0007, 0.0005, 1.0, 0.0}), leaky),
+                    Catch::Contains("is damped less than the valve's leakage"));
+  // One damped far beyond any valve and cylinder (zeta 5e+149) is refused for that reason, not
+  // as "damped less" (its fixed point runs away to inf - inf).
+  CHECK_THROWS_WITH(sim::from_plant(lti::TransferFunction({1.0}, {1.0, 1e150, 1.0, 0.0})),
+                    Catch::Contains("zeta 5e+149, wn 1 rad/s) cannot be built as a hydraulic joint"));
 }
 
 TEST_CASE("stalled, the joint settles at the pressure of the valve law", "[sim][hydraulic]") {

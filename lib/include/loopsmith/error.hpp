@@ -11,10 +11,12 @@
 
 namespace loopsmith {
 
-/// Base class of every exception loopsmith throws on purpose.
+/// Base class of every exception loopsmith throws on purpose. Its message shows control
+/// characters as \xNN: a message echoes input (a key, a name, a column), and a NUL in it would
+/// end what() there, an escape sequence would reach the user's terminal.
 class Error : public std::runtime_error {
  public:
-  using std::runtime_error::runtime_error;
+  explicit Error(const std::string& message);
 };
 
 /// Bad input found while reading or validating a file. what() is "file:line: message"

@@ -234,6 +234,11 @@ FrequencyResponse analyze_welch(const Signals& s, const WelchOptions& o) {
     // The longest power of two that leaves >= 8 averages and spans at most 20 s (0.31 rad/s
     // resolution): longer logs buy more averages, not finer bins.
     L = 64;
+    if (N < static_cast<std::size_t>(L))  // a flag the user never gave is not to blame
+      throw InputError(s.source, 0,
+                       fmt::format("the log is too short for a Welch estimate: {} samples after differencing, fewer "
+                                   "than the automatic segment of {}",
+                                   N, L));
     while (static_cast<double>(2 * L) <= 2.0 * static_cast<double>(N) / 9.0 && 2 * L * s.sample_time_s <= 20.0) L *= 2;
   }
   if (L < 16 || static_cast<std::size_t>(L) > N)

@@ -55,6 +55,8 @@ BaseSensorGainFile parse_basesensor_gains(std::string_view text, const std::stri
   const double version = detail::get_number(root, "version", source, 0, "the gain file");
   if (version != 1.0)
     throw InputError(source, detail::line_of(*root.get("version")), fmt::format("gain file version {} is not 1", version));
+  detail::check_keys(root, {"format", "version", "sample_time_s", "integral_limit_counts", "output_limit_counts", "tuning", "joint"},
+                     source, "the gain file");
   BaseSensorGainFile g;
   g.sample_time_s = detail::get_number(root, "sample_time_s", source, 0, "the gain file");
   if (!(g.sample_time_s > 0.0 && g.sample_time_s <= 1.0))
@@ -70,6 +72,7 @@ BaseSensorGainFile parse_basesensor_gains(std::string_view text, const std::stri
   if (!tn || !tn->is_table()) throw InputError(source, 0, "the gain file has no [tuning] table");
   const toml::table& tt = *tn->as_table();
   const int tl = detail::line_of(*tn);
+  detail::check_keys(tt, {"K_p", "K_ff", "K_int"}, source, "[tuning]");
   g.tuning = {gain(tt, "K_p", false, source, tl, "[tuning]"), gain(tt, "K_ff", false, source, tl, "[tuning]"),
               gain(tt, "K_int", true, source, tl, "[tuning]")};
   const toml::node* jn = root.get("joint");
@@ -80,6 +83,7 @@ BaseSensorGainFile parse_basesensor_gains(std::string_view text, const std::stri
     const toml::table& t = *node.as_table();
     const int line = detail::line_of(node);
     const std::string where = fmt::format("joint {}", i + 1);
+    detail::check_keys(t, {"name", "K_p", "K_ff", "K_int"}, source, where);
     g.joints.K_p[i] = gain(t, "K_p", false, source, line, where);
     g.joints.K_ff[i] = gain(t, "K_ff", false, source, line, where);
     g.joints.K_int[i] = gain(t, "K_int", true, source, line, where);

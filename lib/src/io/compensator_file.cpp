@@ -19,8 +19,7 @@ model::Compensator detail::compensator_from_table(const toml::table& table, cons
   Compensator c;
   c.line = detail::line_of(table);
   if (const toml::node* nn = t->get("name")) {
-    if (!nn->is_string()) throw InputError(source, detail::line_of(*nn), "`name` of " + where + " must be a string");
-    c.name = nn->as_string()->get();
+    c.name = detail::get_name(*nn, source, where);
   }
   detail::check_keys(*t, {"name", "gain", "zeros_rad_s", "poles_rad_s", "ki", "num", "den"}, source, where);
   const bool paper = detail::has(*t, "gain") || detail::has(*t, "zeros_rad_s") || detail::has(*t, "poles_rad_s") ||

@@ -108,7 +108,8 @@ GainFile parse_gain_file(std::string_view text, const std::string& source) {
     GainFileJoint j;
     j.line = detail::line_of(node);
     std::string where = fmt::format("joint {}", index);
-    j.name = get_string(t, "name", source, j.line, where);
+    if (!t.get("name")) throw InputError(source, j.line, fmt::format("{} has no `name`", where));
+    j.name = detail::get_name(*t.get("name"), source, where);
     where = fmt::format("joint {} (\"{}\")", index, j.name);
     detail::check_keys(t, {"name", "sample_rate_hz", "compensator", "discrete", "runtime", "design"}, source, where);
     j.sample_rate_hz = detail::get_number(t, "sample_rate_hz", source, j.line, where);

@@ -110,9 +110,7 @@ Piece parse_piece(std::string_view text, const std::string& source, int index_ba
     detail::check_keys(t, {"name", "num", "den", "reference_poles", "poles", "velocity_gain", "wn_rad_s", "zeta", "fit", "stddev"},
                        source, where);
     if (const toml::node* nn = t.get("name")) {
-      const auto* s = nn->as_string();
-      if (!s) throw InputError(source, detail::line_of(*nn), fmt::format("`name` of {} must be a string", where));
-      p.name = s->get();
+      p.name = detail::get_name(*nn, source, where);
       where = fmt::format("plant {} (\"{}\")", index, p.name);
     } else {
       p.name = fmt::format("plant {}", index);

@@ -61,6 +61,20 @@ void check_keys(const toml::table& t, std::initializer_list<std::string_view> kn
   }
 }
 
+std::string get_name(const toml::node& n, const std::string& source, const std::string& where) {
+  if (!n.is_string()) throw InputError(source, line_of(n), fmt::format("`name` of {} must be a string", where));
+  const std::string& s = n.as_string()->get();
+  for (std::size_t i = 0; i < s.size(); ++i) {
+    const auto c = static_cast<unsigned char>(s[i]);
+    if (c < 0x20 || c == 0x7f)
+      throw InputError(source, line_of(n),
+                       fmt::format("`name` of {} has a control character (code {}) at byte {}: names are printed in "
+                                   "tables, CSV and SVG",
+                                   where, static_cast<int>(c), i + 1));
+  }
+  return s;
+}
+
 std::string type_name(const toml::node& n) {
   switch (n.type()) {
     case toml::node_type::string: return "string";

@@ -32,6 +32,11 @@ std::vector<double> get_number_array(const toml::table& t, std::string_view key,
 
 bool has(const toml::table& t, std::string_view key);
 
+/// A name (of a plant, compensator or joint): a string without control characters, which would
+/// cut or garble the tables, CSV and SVG it is printed in (a NUL ends a C string). InputError at
+/// its line otherwise.
+std::string get_name(const toml::node& n, const std::string& source, const std::string& where);
+
 /// Every key of t must be one of known: an unknown one (a typo, a setting of another version)
 /// throws InputError at its line, with the nearest known key when one is within two edits.
 void check_keys(const toml::table& t, std::initializer_list<std::string_view> known, const std::string& source,

@@ -25,7 +25,8 @@ HydraulicJointParams from_plant(const lti::TransferFunction& plant, const FromPl
   double c = p.volume_m3 / (4.0 * p.bulk_modulus_pa);
   // Fixed point on N = D^2 + K_ce b (K_ce b is a small correction).
   double N = D * D, Kq = 0.0, Kce = 0.0, J = 0.0, b = 0.0;
-  for (int it = 0; it < 100; ++it) {
+  bool settled = false;
+  for (int it = 0; it < 100 && !settled; ++it) {
     Kq = K * N / D;
     Kce = Kq * o.stall_counts / o.supply_pressure_pa;
     if (o.inertia > 0.0) {
@@ -35,14 +36,24 @@ HydraulicJointParams from_plant(const lti::TransferFunction& plant, const FromPl
       J = a * N / c;
     }
     b = (bf * N - J * Kce) / c;
+    if (!(b > 0.0)) break;  // the leakage alone damps more than the plant: no joint (below)
     const double next = D * D + Kce * b;
-    if (std::abs(next - N) <= 1e-15 * N) break;
+    settled = std::abs(next - N) <= 1e-15 * N;
     N = next;
   }
-  if (!(b > 0.0))
+  const double zeta = bf / (2.0 * std::sqrt(a));
+  if (std::isfinite(b) && !(b > 0.0))
     throw UsageError(fmt::format("the plant (zeta {:.3g}) is damped less than the valve's leakage alone would damp "
                                  "it: raise the valve's stiffness (a smaller stall command than {} counts)",
-                                 bf / (2.0 * std::sqrt(a)), o.stall_counts));
+                                 zeta, o.stall_counts));
+  // The fixed point settles when the leakage's share K_ce b of N is small, as in every real
+  // joint; a plant damped far beyond what a valve and cylinder give (zeta 1e+149) makes it run
+  // away to inf, which is not the "damped too little" above.
+  if (!(settled && std::isfinite(N) && std::isfinite(b) && std::isfinite(J)))
+    throw UsageError(fmt::format("the plant (zeta {:.3g}, wn {:.3g} rad/s) cannot be built as a hydraulic joint: its "
+                                 "damping is beyond what the valve's leakage and the cylinder give (the parameters do "
+                                 "not settle)",
+                                 zeta, 1.0 / std::sqrt(a)));
   p.bulk_modulus_pa = p.volume_m3 / (4.0 * c);
   p.valve_gain = Kq / std::sqrt(p.supply_pressure_pa);
   p.leakage = Kce;  // K_c = 0 at u = 0: the pressure-flow slope in motion is the leakage
