@@ -3,6 +3,8 @@
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <numbers>
+#include <tuple>
+#include <vector>
 
 #include "loopsmith/error.hpp"
 #include "loopsmith/ident/excitation.hpp"
@@ -176,4 +178,62 @@ TEST_CASE("the clipped fraction of the command is measured", "[ident][frf][bad]"
   for (int k = 0; k < 200; ++k) clipped += std::abs(3000.0 * std::sin(0.1 * k)) >= 2047.0;
   CHECK(sig.clipped_fraction == Approx(clipped / 200.0));
   CHECK(sig.clipped_fraction > 0.2);
+}
+
+namespace {
+// The command alone, as a log: t and u (and y, which the detection does not read).
+model::Signals command_only(const std::vector<double>& u, double fs) {
+  model::Signals s;
+  s.sample_time_s = 1.0 / fs;
+  for (std::size_t k = 0; k < u.size(); ++k) {
+    s.t.push_back(static_cast<double>(k) / fs);
+    s.u.push_back(u[k]);
+    s.y.push_back(0.0);
+  }
+  return s;
+}
+}  // namespace
+
+TEST_CASE("method auto tells a chirp from a stepped sine, of several shapes", "[ident][frf]") {
+  // Stepped sines: the default plan, few and many steps, short dwells, other rates and ranges.
+  for (const auto& [steps, dwell, fs, wmin, wmax] :
+       std::vector<std::tuple<int, double, double, double, double>>{{30, 4.0, 120.0, 2.0, 150.0},
+                                                                    {8, 3.0, 120.0, 1.0, 60.0},
+                                                                    {60, 4.0, 200.0, 2.0, 300.0},
+                                                                    {15, 10.0, 1000.0, 5.0, 1500.0},
+                                                                    {4, 3.0, 50.0, 0.5, 20.0}}) {
+    ident::SteppedSineOptions p;
+    p.steps = steps;
+    p.dwell_cycles = dwell;
+    p.sample_rate_hz = fs;
+    p.w_min_rad_s = wmin;
+    p.w_max_rad_s = wmax;
+    const auto e = ident::stepped_sine(p);
+    INFO("stepped: " << steps << " steps, " << fs << " Hz, " << wmin << ".." << wmax << " rad/s");
+    CHECK(ident::looks_stepped(command_only(e.u, fs)));
+  }
+  // Chirps: the bundled one's shape, fast and very slow sweeps, narrow and wide ranges, and a
+  // linear chirp made here (the library's are logarithmic).
+  for (const auto& [duration, fs, wmin, wmax] : std::vector<std::tuple<double, double, double, double>>{
+           {120.0, 120.0, 2.0, 150.0}, {30.0, 120.0, 2.0, 150.0}, {1200.0, 120.0, 2.0, 150.0},
+           {120.0, 120.0, 20.0, 40.0}, {300.0, 1000.0, 1.0, 2000.0}}) {
+    ident::ChirpOptions c;
+    c.duration_s = duration;
+    c.sample_rate_hz = fs;
+    c.w_min_rad_s = wmin;
+    c.w_max_rad_s = wmax;
+    const auto e = ident::log_chirp(c);
+    INFO("log chirp: " << duration << " s, " << fs << " Hz, " << wmin << ".." << wmax << " rad/s");
+    CHECK_FALSE(ident::looks_stepped(command_only(e.u, fs)));
+  }
+  std::vector<double> lin;
+  const double fs = 120.0, T = 200.0, w0 = 1.0, w1 = 100.0;
+  for (double t = 0.0; t < T; t += 1.0 / fs) lin.push_back(300.0 * std::sin(w0 * t + 0.5 * (w1 - w0) / T * t * t));
+  CHECK_FALSE(ident::looks_stepped(command_only(lin, fs)));
+}
+
+TEST_CASE("method auto on the bundled logs: the chirp is a chirp, the stepped sines are stepped", "[ident][frf]") {
+  for (const char* f : {"posture1_stepped.csv", "posture2_stepped.csv", "posture2_closed_loop.csv"})
+    CHECK(ident::looks_stepped(io::load_signals(io::read_log_csv(test::data_path(std::string("titan2/logs/") + f)), {})));
+  CHECK_FALSE(ident::looks_stepped(io::load_signals(io::read_log_csv(test::data_path("titan2/logs/posture1_chirp.csv")), {})));
 }

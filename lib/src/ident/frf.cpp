@@ -23,6 +23,10 @@ struct Step {
   std::size_t begin = 0, end = 0;  // samples [begin, end)
   double w = 0.0;
   bool exact = false;  // w from a column
+  // Trend of the half periods across the step, relative: |slope| (halves - 1) / mean. A step of
+  // a stepped sine holds one frequency (drift ~1e-3 from the crossings' interpolation); a run of
+  // a chirp's half periods grows until it breaks the tolerance, so its drift is near it.
+  double drift = 0.0;
 };
 
 std::vector<double> zero_crossings(const std::vector<double>& t, const std::vector<double>& x) {
@@ -72,7 +76,17 @@ std::vector<Step> find_steps(const Signals& s, const SteppedSineAnalysisOptions&
     const auto halves = static_cast<double>(j - i);
     if (halves >= 2.0 * o.min_cycles) {
       const double w = std::numbers::pi * halves / (c[j] - c[i]);
-      steps.push_back({index_at(c[i]), index_at(c[j]), w, false});
+      // Least-squares slope of the half periods h_m = c[m+1] - c[m] against m.
+      const double mid = 0.5 * static_cast<double>(j - i - 1);
+      double shk = 0.0, skk = 0.0;
+      for (std::size_t m = i; m < j; ++m) {
+        const double km = static_cast<double>(m - i) - mid;
+        shk += (c[m + 1] - c[m]) * km;
+        skk += km * km;
+      }
+      const double mean = (c[j] - c[i]) / halves;
+      const double drift = skk > 0.0 ? std::abs(shk / skk) * (halves - 1.0) / mean : 0.0;
+      steps.push_back({index_at(c[i]), index_at(c[j]), w, false, drift});
     }
     i = j;
   }
@@ -182,8 +196,11 @@ double refine_frequency(const std::vector<double>& t, const std::vector<double>&
 
 bool looks_stepped(const Signals& s, const SteppedSineAnalysisOptions& o) {
   if (!s.w_step.empty()) return true;
+  // Only steady steps count: a slow chirp is locally periodic too, and its runs of half periods
+  // would otherwise cover the log (the bundled chirp was read as 33 steps).
   std::size_t covered = 0;
-  for (const auto& st : find_steps(s, o)) covered += st.end - st.begin;
+  for (const auto& st : find_steps(s, o))
+    if (st.drift < 0.25 * o.tolerance) covered += st.end - st.begin;
   return static_cast<double>(covered) > 0.5 * static_cast<double>(s.t.size());
 }
 
