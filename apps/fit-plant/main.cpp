@@ -72,7 +72,7 @@ int main(int argc, char** argv) {
         for (std::size_t i = 0; i < o.inputs.size(); ++i) {
           const std::string& path = o.inputs[i];
           const std::string name = o.names.empty() ? std::filesystem::path(path).stem().string() : o.names[i];
-          const std::string text = io::read_file(path);
+          const std::string text = io::read_file(path, io::kMaxCsvBytes);
           fits.push_back(ident::fit_plant(io::parse_log_csv(text, path), text, name, o.job));
           const auto& p = fits.back();
           if (p.clipped_fraction > 0.0)

@@ -111,3 +111,21 @@ TEST_CASE("excitation options that break a rule are usage errors", "[ident][exci
   c.sample_rate_hz = 0.0;
   CHECK_THROWS_AS(ident::log_chirp(c), UsageError);
 }
+
+TEST_CASE("a plan past the sample limit is refused before any of it is made", "[ident][excitation][bad]") {
+  // The issue: --sample-rate 1e9 grew past 1.3 GB, --w-min 1e-5 past 3 GB before bad_alloc.
+  // The stepped plan's length by hand: 30 steps, each ceil(max(2, 0.6 s/P)) + ceil(max(4, 1.5 s/P))
+  // periods; at 1e9 Hz that is 155 s, 1.55e11 samples.
+  ident::SteppedSineOptions fast;
+  fast.sample_rate_hz = 1e9;
+  CHECK_THROWS_WITH(ident::stepped_sine(fast), Catch::Contains("1.55e+11 samples: more than the 20000000"));
+  ident::SteppedSineOptions slow;
+  slow.w_min_rad_s = 1e-5;
+  CHECK_THROWS_AS(ident::stepped_sine(slow), UsageError);
+  ident::ChirpOptions chirp;
+  chirp.sample_rate_hz = 1000.0;
+  chirp.duration_s = 20001.0;  // 2.0001e7 samples
+  CHECK_THROWS_WITH(ident::log_chirp(chirp), Catch::Contains("the chirp plan"));
+  chirp.duration_s = 19999.0;  // just under: made (20 million samples at 1 kHz are 5.6 h)
+  CHECK(ident::log_chirp(chirp).t.size() == 19'999'001);
+}

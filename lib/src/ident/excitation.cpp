@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <string_view>
 #include <fmt/format.h>
 #include <numbers>
 
@@ -32,6 +33,15 @@ void check_band(const char* of, double fs, double w_min, double w_max, double li
 
 double raised_cosine(double x) { return x <= 0.0 ? 0.0 : x >= 1.0 ? 1.0 : 0.5 - 0.5 * std::cos(std::numbers::pi * x); }
 
+void check_samples(const char* of, double duration_s, double fs, const char* hint) {
+  const double samples = duration_s * fs;
+  if (!(samples <= static_cast<double>(kMaxExcitationSamples)))
+    throw UsageError(fmt::format("the {} plan is {:.4g} s at {:g} Hz, {:.3g} samples: more than the {} a plan may have "
+                                 "({})",
+                                 of == std::string_view("ChirpOptions") ? "chirp" : "stepped-sine", duration_s, fs,
+                                 samples, kMaxExcitationSamples, hint));
+}
+
 }  // namespace
 
 std::vector<double> step_frequencies(const SteppedSineOptions& o) {
@@ -58,6 +68,18 @@ Excitation stepped_sine(const SteppedSineOptions& o, const lti::TransferFunction
   if (!(o.amplitude_counts > 0.0 && o.amplitude_counts <= o.limit_counts) && o.target_amplitude_rad <= 0.0)
     throw UsageError(fmt::format("`SteppedSineOptions::amplitude_counts` {} must be in (0, `SteppedSineOptions::limit_counts` {}]",
                                  o.amplitude_counts, o.limit_counts));
+
+  // The plan's length before any of it is made: a plan past the limit (a rate of 1e9 Hz, a
+  // lowest frequency of 1e-5 rad/s) is refused, not grown until memory runs out.
+  double total_s = 0.0;
+  for (const double w : step_frequencies(o)) {
+    const double period = 2.0 * std::numbers::pi / w;
+    total_s += (std::ceil(std::max(o.settle_cycles, o.settle_min_s / period) - 1e-9) +
+                std::ceil(std::max(o.dwell_cycles, o.dwell_min_s / period) - 1e-9)) *
+               period;
+  }
+  check_samples("SteppedSineOptions", total_s, o.sample_rate_hz,
+                "a lower `SteppedSineOptions::sample_rate_hz`, a higher `SteppedSineOptions::w_min_rad_s` or fewer cycles");
 
   const double T = 1.0 / o.sample_rate_hz;
   Excitation e;
@@ -103,6 +125,8 @@ Excitation log_chirp(const ChirpOptions& o) {
   if (!(o.amplitude_counts > 0.0 && o.amplitude_counts <= o.limit_counts))
     throw UsageError(fmt::format("`ChirpOptions::amplitude_counts` {} must be in (0, `ChirpOptions::limit_counts` {}]",
                                  o.amplitude_counts, o.limit_counts));
+  check_samples("ChirpOptions", o.duration_s, o.sample_rate_hz,
+                "a lower `ChirpOptions::sample_rate_hz` or a shorter `ChirpOptions::duration_s`");
   const double T = 1.0 / o.sample_rate_hz;
   const auto n = static_cast<long>(std::floor(o.duration_s / T + 1e-9)) + 1;
   const double ratio = o.w_max_rad_s / o.w_min_rad_s;

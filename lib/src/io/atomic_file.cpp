@@ -13,6 +13,7 @@
 #include <fstream>
 #include <sstream>
 #include <utility>
+#include <vector>
 
 #include "loopsmith/error.hpp"
 
@@ -177,15 +178,31 @@ void remove_temp_files() noexcept {
     if (s.ready.load()) ::unlink(s.path);
 }
 
-std::string read_file(const std::string& path) {
+std::string read_file(const std::string& path, std::size_t max_bytes) {
   std::error_code ec;
   if (std::filesystem::is_directory(path, ec)) throw InputError(path, 0, "is a directory, not a file");
   std::ifstream in(path, std::ios::binary);
   if (!in) throw InputError(path, 0, std::string("cannot open: ") + std::strerror(errno));
-  std::ostringstream ss;
-  ss << in.rdbuf();
+  const auto too_large = [&] {
+    return InputError(path, 0, fmt::format("larger than the {} MiB a file of this kind may be (loopsmith-files(5), "
+                                           "\"Limits\")",
+                                           max_bytes >> 20));
+  };
+  if (std::filesystem::is_regular_file(path, ec)) {
+    const auto size = std::filesystem::file_size(path, ec);
+    if (!ec && size > max_bytes) throw too_large();
+  }
+  // Read in blocks up to the limit: a device or FIFO has no size to check first.
+  std::string text;
+  std::vector<char> block(std::size_t{1} << 20);
+  while (in) {
+    in.read(block.data(), static_cast<std::streamsize>(block.size()));
+    const auto got = static_cast<std::size_t>(in.gcount());
+    if (text.size() + got > max_bytes) throw too_large();
+    text.append(block.data(), got);
+  }
   if (in.bad()) throw InputError(path, 0, "cannot read");
-  return ss.str();
+  return text;
 }
 
 }  // namespace loopsmith::io

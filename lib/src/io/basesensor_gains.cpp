@@ -93,7 +93,7 @@ BaseSensorGainFile parse_basesensor_gains(std::string_view text, const std::stri
 }
 
 BaseSensorGainFile read_basesensor_gains(const std::string& path) {
-  return parse_basesensor_gains(read_file(path), path);
+  return parse_basesensor_gains(read_file(path, kMaxTomlBytes), path);
 }
 
 }  // namespace loopsmith::io

@@ -87,10 +87,10 @@ model::Compensator parse_compensator(std::string_view text, const std::string& s
   throw InputError(source, 0, "no [compensator] table");
 }
 
-model::Compensator read_compensator(const std::string& path) { return parse_compensator(read_file(path), path); }
+model::Compensator read_compensator(const std::string& path) { return parse_compensator(read_file(path, kMaxTomlBytes), path); }
 
 LoopCompensator read_loop_compensator(const std::string& path, const std::string& joint) {
-  const std::string text = read_file(path);
+  const std::string text = read_file(path, kMaxTomlBytes);
   const toml::table root = detail::parse_toml(text, path);
   LoopCompensator lc;
   if (!root.contains("format") && !root.contains("joint")) {

@@ -224,6 +224,6 @@ GainFile parse_gain_file(std::string_view text, const std::string& source) {
   return g;
 }
 
-GainFile read_gain_file(const std::string& path) { return parse_gain_file(read_file(path), path); }
+GainFile read_gain_file(const std::string& path) { return parse_gain_file(read_file(path, kMaxTomlBytes), path); }
 
 }  // namespace loopsmith::io

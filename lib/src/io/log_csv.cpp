@@ -191,7 +191,7 @@ model::LogTable parse_log_csv(std::string_view text, const std::string& source) 
   return t;
 }
 
-model::LogTable read_log_csv(const std::string& path) { return parse_log_csv(read_file(path), path); }
+model::LogTable read_log_csv(const std::string& path) { return parse_log_csv(read_file(path, kMaxCsvBytes), path); }
 
 namespace {
 

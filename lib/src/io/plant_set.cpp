@@ -212,7 +212,7 @@ PlantSet parse_plant_set(std::string_view text, const std::string& source) {
 }
 
 
-PlantSet read_plant_set(const std::string& path) { return parse_plant_set(read_file(path), path); }
+PlantSet read_plant_set(const std::string& path) { return parse_plant_set(read_file(path, kMaxTomlBytes), path); }
 
 std::vector<Plant> read_plant_sets(const std::vector<std::string>& paths) {
   std::vector<Plant> plants;

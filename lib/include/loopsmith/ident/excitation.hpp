@@ -21,6 +21,10 @@
 
 namespace loopsmith::ident {
 
+/// The most samples a plan may have (20 million: 46 h at 120 Hz, 5.6 h at 1 kHz; its CSV stays
+/// under the 1 GiB a log may be). A longer plan is a UsageError before any of it is made.
+inline constexpr long kMaxExcitationSamples = 20'000'000;
+
 struct SteppedSineOptions {
   double sample_rate_hz = 120.0;       ///< rig sample rate. Unit: [Hz]
   double w_min_rad_s = 2.0;            ///< first step. Unit: [rad/s]

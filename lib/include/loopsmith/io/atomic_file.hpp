@@ -11,6 +11,7 @@
 // the system's reason: a truncated output never passes for a written one.
 #pragma once
 
+#include <cstddef>
 #include <string>
 #include <string_view>
 
@@ -58,7 +59,15 @@ void remove_temp_files() noexcept;
 /// Whether path names an existing device, FIFO or socket (written through, never replaced).
 bool is_special_file(const std::string& path);
 
-/// The whole content of a file; throws loopsmith::InputError (file: reason) when unreadable.
-std::string read_file(const std::string& path);
+/// The largest file a reader takes (loopsmith-files(5), "Limits"): a TOML file (plant set,
+/// compensator, gain file) of 256 MiB, a CSV (log, frequency response, trajectory) of 1 GiB. A
+/// larger one, or a device that never ends (/dev/zero), is refused when the limit is reached,
+/// not read until memory runs out.
+inline constexpr std::size_t kMaxTomlBytes = std::size_t{256} << 20;
+inline constexpr std::size_t kMaxCsvBytes = std::size_t{1} << 30;
+
+/// The whole content of a file, at most max_bytes; throws loopsmith::InputError (file: reason)
+/// when unreadable or larger.
+std::string read_file(const std::string& path, std::size_t max_bytes);
 
 }  // namespace loopsmith::io
