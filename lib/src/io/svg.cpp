@@ -13,6 +13,15 @@ const std::string& palette(std::size_t i) {
   return colors[i % colors.size()];
 }
 
+namespace {
+// The first at most n bytes of s, cut before a UTF-8 continuation byte, never inside a character.
+std::string utf8_prefix(const std::string& s, std::size_t n) {
+  if (n >= s.size()) return s;
+  while (n > 0 && (static_cast<unsigned char>(s[n]) & 0xC0) == 0x80) --n;
+  return s.substr(0, n);
+}
+}  // namespace
+
 std::string xml_escape(const std::string& s) {
   std::string r;
   r.reserve(s.size());
@@ -22,7 +31,13 @@ std::string xml_escape(const std::string& s) {
       case '<': r += "&lt;"; break;
       case '>': r += "&gt;"; break;
       case '"': r += "&quot;"; break;
-      default: r += c;
+      default:
+        // XML 1.0 allows no control character but tab, newline and return, not even as a
+        // reference: one in a text (a name read from a file) is shown as U+FFFD.
+        if ((static_cast<unsigned char>(c) < 0x20 && c != '\t' && c != '\n' && c != '\r') || c == 0x7f)
+          r += "\xEF\xBF\xBD";
+        else
+          r += c;
     }
   }
   return r;
@@ -217,7 +232,7 @@ std::string SvgPlot::str() const {
     s += fmt::format(R"(<line x1="{:.1f}" y1="{:.1f}" x2="{:.1f}" y2="{:.1f}"{}/>)", lx, ly, lx + 24, ly,
                      dash_attr(style));
     s += fmt::format(R"(<text x="{:.1f}" y="{:.1f}" font-size="12">{}</text>)", lx + 30, ly + 4,
-                     xml_escape(name.size() > 22 ? name.substr(0, 21) + "…" : name));
+                     xml_escape(name.size() > 22 ? utf8_prefix(name, 21) + "…" : name));
     s += "\n";
     ly += 18;
   }
