@@ -17,7 +17,7 @@ std::string commented(const std::string& comment) {
   return out;
 }
 
-std::string csv_number(double v) { return fmt::format("{:.10g}", v); }
+std::string csv_number(double v) { return fmt::format("{:.10g}", v == 0.0 ? 0.0 : v); }  // -0 written as 0
 
 }  // namespace
 

@@ -1,4 +1,5 @@
 #include "report/json.hpp"
+#include "report/shown.hpp"
 #include "loopsmith/report/basesensor_report.hpp"
 
 #include <fmt/format.h>
@@ -21,8 +22,9 @@ std::string format_basesensor_table(const design::BaseSensorTuningResult& r) {
                    "pi*_rms", "pi*_max", "bs_rms", "bs_max", "improvement");
   for (const auto& t : r.tasks)
     o += fmt::format("{:<28} {:<4} {:>9.4f} {:>9.4f} {:>9.4f} {:>9.4f} {:>9.4f} {:>9.4f} {:>10.1f}%\n", t.name, t.unit,
-                     t.pi.rms, t.pi.max, t.pi_searched.rms, t.pi_searched.max, t.bs.rms, t.bs.max,
-                     100.0 * t.improvement);
+                     detail::Shown{t.pi.rms}, detail::Shown{t.pi.max}, detail::Shown{t.pi_searched.rms},
+                     detail::Shown{t.pi_searched.max}, detail::Shown{t.bs.rms}, detail::Shown{t.bs.max},
+                     detail::Shown{100.0 * t.improvement});
   return o;
 }
 

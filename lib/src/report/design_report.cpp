@@ -1,4 +1,5 @@
 #include "report/json.hpp"
+#include "report/shown.hpp"
 #include "loopsmith/report/design_report.hpp"
 
 #include <cmath>
@@ -20,11 +21,7 @@ std::string list(const std::vector<double>& v) {
   return s.empty() ? "-" : s;
 }
 
-std::string fig(double v, const char* spec) {
-  if (std::isnan(v)) return "-";
-  if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
-  return fmt::format(fmt::runtime(spec), v);
-}
+std::string fig(double v, const char* spec) { return detail::cell(v, spec); }
 
 
 nlohmann::ordered_json design_json(const Compensator& c, const Evaluation& e) {

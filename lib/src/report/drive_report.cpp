@@ -1,4 +1,5 @@
 #include "report/json.hpp"
+#include "report/shown.hpp"
 #include "loopsmith/report/drive_report.hpp"
 
 #include <algorithm>
@@ -18,11 +19,7 @@ using io::palette;
 using io::xml_escape;
 
 namespace {
-std::string num_or(double v, const char* spec) {
-  if (std::isnan(v)) return "-";
-  if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
-  return fmt::format(fmt::runtime(spec), v);
-}
+std::string num_or(double v, const char* spec) { return detail::cell(v, spec); }
 }  // namespace
 
 std::string drive_chart_title(const analysis::DriveResult& r) {
@@ -49,7 +46,7 @@ std::string qft_table(const analysis::QftResult& q) {
                                 "worst_plant", "pass");
   for (const auto& c : q.checks)
     out += fmt::format("{:>10.4g}  {:<17}  {:>9.2f}  {:>9.2f}  {:<12}  {}\n", c.w_rad_s, analysis::to_string(c.spec),
-                       c.value_db, c.bound_db, c.plant, c.pass ? "yes" : "NO");
+                       detail::Shown{c.value_db}, detail::Shown{c.bound_db}, c.plant, c.pass ? "yes" : "NO");
   return out;
 }
 

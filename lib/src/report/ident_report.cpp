@@ -1,4 +1,5 @@
 #include "report/json.hpp"
+#include "report/shown.hpp"
 #include "loopsmith/report/ident_report.hpp"
 
 #include "loopsmith/units.hpp"
@@ -87,7 +88,8 @@ std::string fitted_plants_table(const std::vector<model::FittedPlant>& plants, c
   for (std::size_t i = 0; i < plants.size(); ++i) {
     const auto& f = plants[i].fit;
     out += fmt::format("{:<{}}  {:>12.7g}  {:>40}  {:>9.5g}  {:>7.4f}  {:>7.3f}  {:>8.3f}  {:>6}\n", plants[i].name, wn,
-                       f.velocity_gain, den_text(f.tf), f.wn_rad_s, f.zeta, f.mag_error_db, f.phase_error_deg,
+                       f.velocity_gain, den_text(f.tf), f.wn_rad_s, detail::Shown{f.zeta}, detail::Shown{f.mag_error_db},
+                       detail::Shown{f.phase_error_deg},
                        std::isfinite(f.nrmse_fit_percent) ? fmt::format("{:.2f}", f.nrmse_fit_percent) : "-");
     if (reference && i < reference->size()) {
       const auto& r = (*reference)[i];
@@ -103,8 +105,9 @@ std::string fitted_plants_table(const std::vector<model::FittedPlant>& plants, c
       std::string rden;
       for (const double c : den.descending()) rden += (rden.empty() ? "" : " ") + fmt::format("{:.4g}", c / d0);
       out += fmt::format("{:<{}}  {:>12.7g}  {:>40}  {:>9.5g}  {:>7.4f}\n", "  " + r.name, wn, K, rden, w, z);
-      out += fmt::format("{:<{}}  {:>11.3f}%  {:>40}  {:>8.3f}%  {:>6.2f}%\n", "  diff", wn, 100.0 * (f.velocity_gain / K - 1.0),
-                         "", 100.0 * (f.wn_rad_s / w - 1.0), 100.0 * (f.zeta / z - 1.0));
+      out += fmt::format("{:<{}}  {:>11.3f}%  {:>40}  {:>8.3f}%  {:>6.2f}%\n", "  diff", wn,
+                         detail::Shown{100.0 * (f.velocity_gain / K - 1.0)}, "", detail::Shown{100.0 * (f.wn_rad_s / w - 1.0)},
+                         detail::Shown{100.0 * (f.zeta / z - 1.0)});
     }
   }
   return out;

@@ -1,4 +1,5 @@
 #include "report/json.hpp"
+#include "report/shown.hpp"
 #include "loopsmith/report/limit_cycle_report.hpp"
 
 #include <algorithm>
@@ -48,7 +49,7 @@ std::string limit_cycle_table(const std::vector<LimitCycleCase>& cases, bool exa
                          c.plant, wn, ratio);
     if (c.result.cycles.empty()) {
       out += fmt::format("{:<{}}  {:>6}  no limit cycle: the curves come within {:.2f} dB (at {:.4g} rad/s, A = {:.4g} mrad)\n",
-                         c.plant, wn, ratio, c.result.closest_approach_db, c.result.closest_w_rad_s,
+                         c.plant, wn, ratio, detail::Shown{c.result.closest_approach_db}, c.result.closest_w_rad_s,
                          c.result.closest_amplitude_rad * 1e3);
       continue;
     }

@@ -1,4 +1,5 @@
 #include "report/json.hpp"
+#include "report/shown.hpp"
 #include "loopsmith/report/nichols_report.hpp"
 
 #include <algorithm>
@@ -20,11 +21,7 @@ using io::xml_escape;
 
 namespace {
 
-std::string num_or(double v, const char* fmtspec, const char* none = "-") {
-  if (std::isnan(v)) return none;
-  if (std::isinf(v)) return v > 0 ? "inf" : "-inf";
-  return fmt::format(fmt::runtime(fmtspec), v);
-}
+std::string num_or(double v, const char* fmtspec, const char* none = "-") { return detail::cell(v, fmtspec, none); }
 
 std::string fmt_or_inf(double v, const char* spec) { return num_or(v, spec, "-"); }
 

@@ -1,4 +1,5 @@
 #include "report/json.hpp"
+#include "report/shown.hpp"
 #include "loopsmith/report/run_report.hpp"
 
 #include "loopsmith/units.hpp"

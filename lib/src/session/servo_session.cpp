@@ -53,8 +53,9 @@ class LogWriter {
       fmt::memory_buffer buf;
       auto drain = [&] {
         while (ring_.pop(rec)) {
-          fmt::format_to(std::back_inserter(buf), "{},{},{},{},{},{}\n", rec.t, rec.r, rec.y, rec.u, rec.integral,
-                         static_cast<int>(rec.status));
+          const auto nz = [](double v) { return v == 0.0 ? 0.0 : v; };  // -0 written as 0 (the same value)
+          fmt::format_to(std::back_inserter(buf), "{},{},{},{},{},{}\n", nz(rec.t), nz(rec.r), nz(rec.y), nz(rec.u),
+                         nz(rec.integral), static_cast<int>(rec.status));
           if (buf.size() > (1 << 16)) {
             file_.write({buf.data(), buf.size()});
             buf.clear();
