@@ -9,6 +9,7 @@
 #include "loopsmith/io/plant_set.hpp"
 #include "loopsmith/model/nonlinearity.hpp"
 #include "loopsmith/model/plant.hpp"
+#include "loopsmith/report/limit_cycle_report.hpp"
 #include "test_util.hpp"
 
 using namespace loopsmith;
@@ -150,4 +151,26 @@ TEST_CASE("limit cycles: with backlash the true cycle is smaller and a third slo
   REQUIRE(sim.found);
   CHECK(sim.amplitude_rad == Approx(0.935 * df.amplitude_rad).epsilon(0.02));  // 6.5 % smaller
   CHECK(sim.w_rad_s == Approx(0.65 * df.w_rad_s).epsilon(0.05));              // 35 % lower
+}
+
+TEST_CASE("limit cycles: a relay's output is a level, not the joint: no joint amplitude is reported") {
+  // The issue: a relay's "joint amplitude" was reported as if the relay were a friction case.
+  const auto set = table1();
+  const std::vector<model::Plant> one{set.plants[0]};
+  const auto relay = analysis::analyze_limit_cycles(one, eq1(), {{std::shared_ptr<const model::Nonlinearity>(model::make_relay(1e-3)), 0.0}}, {});
+  REQUIRE(relay.cases.size() == 1);
+  CHECK_FALSE(relay.cases[0].joint_output);
+  const auto stick = analysis::analyze_limit_cycles(one, eq1(), analysis::stick_slip_family(1e-3, {1.0, 2.0}), {});
+  for (const auto& c : stick.cases) CHECK(c.joint_output);
+  const auto table = report::limit_cycle_table(relay.cases, false, false);
+  const auto json = report::limit_cycle_json(relay.cases, 0.0);
+  INFO(table);
+  CHECK(json.find("\"joint_amplitude_rad\": null, \"joint_amplitude_counts\": null") != std::string::npos);
+  // The relay's cycle itself by hand: N(A) = 4M/(pi A) real, so w is the phase crossover and
+  // A = 4 M |L(w_pc)| / pi.
+  REQUIRE(relay.cases[0].result.cycles.size() == 1);
+  const auto& y = relay.cases[0].result.cycles[0];
+  const std::complex<double> L = eq1().tf.at(y.w_rad_s) * set.plants[0].tf.at(y.w_rad_s);
+  CHECK(std::abs(std::arg(L)) == Approx(std::numbers::pi).epsilon(1e-9));
+  CHECK(y.amplitude_rad == Approx(4e-3 * std::abs(L) / std::numbers::pi).epsilon(1e-9));
 }

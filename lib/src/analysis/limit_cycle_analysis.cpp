@@ -51,6 +51,7 @@ LimitCycleAnalysis analyze_limit_cycles(const std::vector<model::Plant>& plants,
       c.plant = p.name;
       c.ratio = el.ratio;
       c.element = el.element->name();
+      c.joint_output = el.element->output_is_joint();
       c.linear_stable = linear.stable;
       c.result = find_limit_cycles(*el.element, L, o.search);
       for (auto& y : c.result.cycles) {

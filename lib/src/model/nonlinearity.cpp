@@ -98,6 +98,7 @@ class StickSlip : public Nonlinearity {
   StickSlip(double d, double r) : d_(d), r_(r) {}
   std::string name() const override { return r_ == 1.0 ? fmt::format("backlash:{}", d_) : fmt::format("stick-slip:{},{}", d_, r_); }
   ElementState rest(double x) const override { return {x, x - d_, 1}; }
+  bool output_is_joint() const override { return true; }
   ElementState step(const ElementState& s, double x) const override {
     ElementState n = s;
     n.x = x;

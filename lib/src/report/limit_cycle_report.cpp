@@ -24,12 +24,12 @@ using io::xml_escape;
 namespace {
 constexpr double kCount = 2.0 * std::numbers::pi / 4096.0;  // one resolver count [rad]
 
-std::string cycle_json(const analysis::ExactCycle& e, double) {
+std::string cycle_json(const analysis::ExactCycle& e, bool joint) {
   if (!e.found) return fmt::format("{{\"found\": false, \"note\": {}}}", detail::json_string(e.note));
   return fmt::format(
       "{{\"found\": true, \"amplitude_rad\": {}, \"joint_amplitude_rad\": {}, \"w_rad_s\": {}, \"period_s\": {}, "
       "\"stable\": {}, \"max_floquet_multiplier\": {}, \"period_samples\": {}, \"note\": {}}}",
-      detail::json_number(e.amplitude_rad), detail::json_number(e.joint_amplitude_rad), detail::json_number(e.w_rad_s), detail::json_number(2 * std::numbers::pi / e.w_rad_s),
+      detail::json_number(e.amplitude_rad), joint ? detail::json_number(e.joint_amplitude_rad) : "null", detail::json_number(e.w_rad_s), detail::json_number(2 * std::numbers::pi / e.w_rad_s),
       e.stable ? "true" : "false", detail::json_number(e.max_multiplier), e.period_samples, detail::json_string(e.note));
 }
 }  // namespace
@@ -54,8 +54,11 @@ std::string limit_cycle_table(const std::vector<LimitCycleCase>& cases, bool exa
       continue;
     }
     for (const auto& y : c.result.cycles) {
-      out += fmt::format("{:<{}}  {:>6}  {:>9.4f}  {:>10.4f}  {:>8.2f}  {:>9.4f}  {:>8.4f}  {:>9.3f}  {:<8}", c.plant, wn, ratio,
-                         y.amplitude_rad * 1e3, y.joint_amplitude_rad * 1e3, y.joint_amplitude_rad / kCount, y.w_rad_s,
+      // A relay's or a saturation's output is a level, not the joint's position: no joint columns.
+      const std::string joint_mrad = c.joint_output ? fmt::format("{:.4f}", y.joint_amplitude_rad * 1e3) : "-";
+      const std::string joint_ct = c.joint_output ? fmt::format("{:.2f}", y.joint_amplitude_rad / kCount) : "-";
+      out += fmt::format("{:<{}}  {:>6}  {:>9.4f}  {:>10}  {:>8}  {:>9.4f}  {:>8.4f}  {:>9.3f}  {:<8}", c.plant, wn, ratio,
+                         y.amplitude_rad * 1e3, joint_mrad, joint_ct, y.w_rad_s,
                          y.w_rad_s / (2 * std::numbers::pi), 2 * std::numbers::pi / y.w_rad_s, y.stable ? "yes" : "no");
       if (exact) {
         if (y.exact && y.exact->found)
@@ -88,10 +91,11 @@ std::string limit_cycle_json(const std::vector<LimitCycleCase>& cases, double fs
       out += fmt::format(
           "{}\n      {{\"amplitude_rad\": {}, \"joint_amplitude_rad\": {}, \"joint_amplitude_counts\": {}, \"w_rad_s\": {}, "
           "\"frequency_hz\": {}, \"period_s\": {}, \"stable\": {}, \"residual\": {}, \"exact\": {}, \"simulated\": {}}}",
-          k ? "," : "", detail::json_number(y.amplitude_rad), detail::json_number(y.joint_amplitude_rad), detail::json_number(y.joint_amplitude_rad / kCount),
+          k ? "," : "", detail::json_number(y.amplitude_rad), c.joint_output ? detail::json_number(y.joint_amplitude_rad) : "null",
+          c.joint_output ? detail::json_number(y.joint_amplitude_rad / kCount) : "null",
           detail::json_number(y.w_rad_s), detail::json_number(y.w_rad_s / (2 * std::numbers::pi)), detail::json_number(2 * std::numbers::pi / y.w_rad_s),
-          y.stable ? "true" : "false", detail::json_number(y.residual), y.exact ? cycle_json(*y.exact, fs) : "null",
-          y.simulated ? cycle_json(*y.simulated, fs) : "null");
+          y.stable ? "true" : "false", detail::json_number(y.residual), y.exact ? cycle_json(*y.exact, c.joint_output) : "null",
+          y.simulated ? cycle_json(*y.simulated, c.joint_output) : "null");
     }
     out += c.result.cycles.empty() ? "]" : "\n    ]";
     if (c.result.cycles.empty())

@@ -86,6 +86,9 @@ struct LimitCycleCase {
   std::string plant;
   double ratio = 0.0;  ///< stiction / Coulomb (0 when another element is used)
   std::string element;
+  /// The element's output is the joint's position (Nonlinearity::output_is_joint): only then are
+  /// the cycles' joint amplitudes reported.
+  bool joint_output = true;
   analysis::LimitCycleResult result;
   /// The loop with the element taken as a unit gain is stable under unity feedback. When not,
   /// no cycle analysis holds: the report says so and every check fails.

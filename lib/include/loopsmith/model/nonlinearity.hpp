@@ -56,6 +56,10 @@ class Nonlinearity {
   virtual double threshold() const { return 0.0; }
   /// The amplitude of the output for input amplitude A (half its peak-to-peak), periodic state.
   virtual double output_amplitude(double A) const;
+  /// Whether the output is the joint's position (the load moved through a compliance: stick-slip,
+  /// backlash), so that its amplitude is the joint's. A relay's or a saturation's output is a
+  /// level, not where the joint is.
+  virtual bool output_is_joint() const { return false; }
 };
 
 /// N(A): the analytic form when the element has one, else the numeric one.
