@@ -5,6 +5,7 @@
 #   exit    the expected exit status
 #   stdout  (optional) the expected standard output, compared by golden_diff
 #   stderr  (optional) an extended regular expression that standard error must match
+#   stderr_lines (optional) how many lines standard error must have (nothing else on it)
 #   stdout_match (optional) an extended regular expression that standard output must match
 #   files   (optional) lines "PATH GOLDEN" (a file in @OUT@ compared by golden_diff),
 #           "PATH ~REGEX" (the file must exist and match), or "!PATH" (must not exist)
@@ -39,6 +40,12 @@ fi
 if [[ -f "$case_dir/stderr" ]]; then
   if ! grep -Eq -- "$(cat "$case_dir/stderr")" "$out_dir/.stderr"; then
     echo "stderr does not match /$(cat "$case_dir/stderr")/"; fail=1
+  fi
+fi
+if [[ -f "$case_dir/stderr_lines" ]]; then
+  lines=$(wc -l < "$out_dir/.stderr")
+  if [[ $lines != "$(cat "$case_dir/stderr_lines")" ]]; then
+    echo "stderr has $lines lines, expected $(cat "$case_dir/stderr_lines"):"; cat "$out_dir/.stderr"; fail=1
   fi
 fi
 if [[ -f "$case_dir/stdout_match" ]]; then

@@ -9,6 +9,7 @@
 #include "loopsmith/ident/fit.hpp"
 #include "loopsmith/ident/frf.hpp"
 #include "loopsmith/ident/rig_sim.hpp"
+#include "loopsmith/io/atomic_file.hpp"
 #include "loopsmith/io/log_csv.hpp"
 #include "test_util.hpp"
 #include "rig_log_table.hpp"
@@ -158,4 +159,20 @@ TEST_CASE("a fit that cannot converge says so and keeps its best parameters", "[
   CHECK_FALSE(fit.message.empty());
   CHECK(fit.theta.size() == 3);
   for (const double v : fit.theta) CHECK(std::isfinite(v));
+}
+
+TEST_CASE("an over-parameterized fit reports the joint's mode, not a spurious pair", "[ident][fit]") {
+  // Two extra poles on the bundled third-order log: the fit's extra pair went to 1160 rad/s
+  // (past Nyquist, zeta 0.04) and was reported as wn and zeta. They are the lowest complex pair's,
+  // the joint's: Table 1's plant 1 is 36.51 rad/s, zeta 0.3533, and the default fit agrees.
+  const std::string path = test::data_path("titan2/logs/posture1_stepped.csv");
+  const std::string text = io::read_file(path, io::kMaxCsvBytes);
+  ident::PlantFitJob job;
+  const auto plain = ident::fit_plant(io::parse_log_csv(text, path), text, "p", job);
+  job.fit.structure.poles = 4;
+  const auto over = ident::fit_plant(io::parse_log_csv(text, path), text, "p", job);
+  INFO("wn " << over.fit.wn_rad_s << ", zeta " << over.fit.zeta);
+  CHECK(over.fit.wn_rad_s == Approx(plain.fit.wn_rad_s).epsilon(2e-3));
+  CHECK(over.fit.zeta == Approx(plain.fit.zeta).epsilon(1e-2));
+  CHECK(plain.fit.wn_rad_s == Approx(36.512).epsilon(2e-3));
 }

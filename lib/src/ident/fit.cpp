@@ -6,6 +6,7 @@
 #include <ceres/ceres.h>
 #include <cmath>
 #include <fmt/format.h>
+#include <glog/logging.h>
 #include <limits>
 #include <numbers>
 
@@ -70,11 +71,12 @@ void fill_derived(PlantFit& f, const ModelStructure& m) {
   // K of K/s (...): a velocity gain only where there is exactly one integrator (none: a static
   // gain, two: an acceleration gain, neither is this figure); NaN otherwise, null in JSON.
   f.velocity_gain = m.integrators == 1 ? f.theta[static_cast<std::size_t>(m.zeros)] : kNaN;
+  // wn, zeta: the complex pair of lowest natural frequency, the joint's dominant mode. (The
+  // pair of largest imaginary part was taken before: with --poles 4 on a third-order joint the
+  // fit's spurious pair at 1160 rad/s, past Nyquist, hid the mode at 36.6 rad/s.)
   f.wn_rad_s = f.zeta = kNaN;
-  double best = 0.0;
   for (const cd p : d_of(m, f.theta.data()).roots())
-    if (p.imag() > best) {
-      best = p.imag();
+    if (p.imag() > 0.0 && !(std::abs(p) >= f.wn_rad_s)) {
       f.wn_rad_s = std::abs(p);
       f.zeta = -p.real() / std::abs(p);
     }
@@ -124,6 +126,14 @@ Eigen::MatrixXd covariance(ceres::Problem& problem, int params, int rows, double
 }
 
 ceres::Solver::Options solver_options(int max_iterations) {
+  // Ceres reports through glog whatever logging_type says ("Terminating: Residual and Jacobian
+  // evaluation failed." when a trial step leaves the stable region): the fit reports its own
+  // outcome, so below FATAL nothing of glog's reaches the tool's stderr.
+  static const bool quiet = [] {
+    FLAGS_minloglevel = google::GLOG_FATAL;
+    return true;
+  }();
+  (void)quiet;
   ceres::Solver::Options so;
   so.minimizer_type = ceres::TRUST_REGION;
   so.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;

@@ -99,9 +99,9 @@ std::string fitted_plants_table(const std::vector<model::FittedPlant>& plants, c
       while (I < den.degree() && den[I] == 0.0) ++I;
       const double d0 = den[I];
       const double K = r.tf.num()[0] / d0;
-      double w = NAN, z = NAN, best = 0.0;
+      double w = NAN, z = NAN;  // the lowest complex pair, as the fit's (fill_derived)
       for (const auto p : r.tf.poles())
-        if (p.imag() > best) best = p.imag(), w = std::abs(p), z = -p.real() / std::abs(p);
+        if (p.imag() > 0.0 && !(std::abs(p) >= w)) w = std::abs(p), z = -p.real() / std::abs(p);
       std::string rden;
       for (const double c : den.descending()) rden += (rden.empty() ? "" : " ") + fmt::format("{:.4g}", c / d0);
       out += fmt::format("{:<{}}  {:>12.7g}  {:>40}  {:>9.5g}  {:>7.4f}\n", "  " + r.name, wn, K, rden, w, z);

@@ -22,7 +22,7 @@ struct PlantFit {
   std::vector<std::string> names;  ///< b0.., a<n>..a1
   std::vector<double> theta_stddev;
   double velocity_gain = 0.0, velocity_gain_stddev = 0.0;  ///< b_m. Unit: [rad/s/counts] for I = 1
-  double wn_rad_s = 0.0, wn_stddev = 0.0;  ///< complex pair's natural frequency, NaN if none
+  double wn_rad_s = 0.0, wn_stddev = 0.0;  ///< the lowest complex pair's natural frequency, NaN if none
   double zeta = 0.0, zeta_stddev = 0.0;    ///< its damping ratio, NaN if none
   double bias_counts = 0.0, bias_stddev = 0.0;          ///< time domain. Unit: [counts]
   double y0_rad = 0.0, y0_stddev = 0.0;                 ///< time domain. Unit: [rad]
