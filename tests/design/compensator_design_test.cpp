@@ -3,6 +3,8 @@
 
 #include <catch2/catch.hpp>
 #include <cmath>
+#include <numbers>
+#include <cmath>
 
 #include "loopsmith/model/compensator.hpp"
 #include "loopsmith/model/plant.hpp"
@@ -54,5 +56,16 @@ TEST_CASE("design: every map's running loop is at least as good as Tustin's, at 
       // A fallback says so and runs Tustin's sections.
       if (!d.discretization_fallback.empty()) CHECK(d.discrete->method == model::Discretization::kTustin);
       else CHECK(d.discrete->method == method);
+      // Judged to Nyquist, not to a fifth of it: the sections that run never rise more than 1 dB
+      // above the continuous lead anywhere below Nyquist (measured here on a grid of its own;
+      // the fit's pole at z = -0.9989 once gave |C| 958 at Nyquist against 20).
+      const double nyq = std::numbers::pi * rate;
+      double excess = -1e9;
+      for (int k = 0; k <= 4000; ++k) {
+        const double w = 1e-2 * std::pow(nyq / 1e-2, k / 4000.0);
+        excess = std::max(excess, 20.0 * std::log10(std::abs(d.discrete->at(w)) / std::abs(c.tf.at(w))));
+      }
+      CHECK(excess < 1.0);
+      CHECK(d.discretization_error_nyquist.max_gain_excess_db == Approx(std::max(excess, 0.0)).margin(0.05));
     }
 }

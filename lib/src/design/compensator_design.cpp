@@ -36,7 +36,9 @@ namespace {
 // What makes the loop run by a's sections worse than by b's on a checked figure ("" when none):
 // the worst GM, PM and Ms over the plants, the largest drive peak, stability, and the limit
 // cycle when it is the objective. Differences under half the reports' last digit do not count.
-std::string worse_than(const Evaluation& a, const Evaluation& b) {
+// What is worse in a than in b (the running loop of a map against Tustin's), with the gain
+// excess over the continuous design to Nyquist of each (ea, eb, dB), as one phrase.
+std::string worse_than(const Evaluation& a, const Evaluation& b, double ea, double eb) {
   std::vector<std::string> w;
   if (!a.all_stable && b.all_stable) w.push_back("a closed loop unstable");
   if (a.worst_gm_db < b.worst_gm_db - 5e-4) w.push_back(fmt::format("the worst GM {:.3f} dB against {:.3f}", a.worst_gm_db, b.worst_gm_db));
@@ -48,6 +50,9 @@ std::string worse_than(const Evaluation& a, const Evaluation& b) {
   if (std::isfinite(a.max_limit_cycle_rad) && std::isfinite(b.max_limit_cycle_rad) &&
       a.max_limit_cycle_rad > b.max_limit_cycle_rad * (1.0 + 1e-4))
     w.push_back(fmt::format("the limit cycle {:.4g} rad against {:.4g}", a.max_limit_cycle_rad, b.max_limit_cycle_rad));
+  // The loop that runs sees every frequency up to Nyquist: a gain peak above the design's band
+  // (a fit pole near z = -1) is drive and noise even where no checked figure falls.
+  if (ea > eb + 1.0) w.push_back(fmt::format("the gain up to {:.1f} dB above the continuous design's below Nyquist against {:.1f}", ea, eb));
   std::string s;
   for (std::size_t i = 0; i < w.size(); ++i) s += (i ? (i + 1 == w.size() ? " and " : ", ") : "") + w[i];
   return s;
@@ -85,7 +90,9 @@ CompensatorDesign design_compensator(const std::vector<model::Plant>& plants, co
     if (!plain_tustin) {
       const model::DiscreteCompensator t = model::discretize(r.design, T, {});
       const Evaluation te = evaluate(t, r.design.lead_lag_dc_gain(), plants, o.specs, o.objective);
-      const std::string worse = worse_than(*r.running, te);
+      const double excess = model::discretization_error(r.design, *r.discrete, 1e-3, std::numbers::pi / T).max_gain_excess_db;
+      const double tustin_excess = model::discretization_error(r.design, t, 1e-3, std::numbers::pi / T).max_gain_excess_db;
+      const std::string worse = worse_than(*r.running, te, excess, tustin_excess);
       if (!worse.empty()) {
         r.discretization_fallback =
             fmt::format("the {} map made {} (Tustin's map); Tustin's is used", model::to_string(r.discrete->method), worse);
@@ -94,6 +101,9 @@ CompensatorDesign design_compensator(const std::vector<model::Plant>& plants, co
       }
     }
     r.discretization_error = model::discretization_error(r.design, *r.discrete, 1e-3, 0.2 * std::numbers::pi / T);
+    // Judged to Nyquist too: a map exact to a fifth of it may peak above (the fit's pole at
+    // z = -0.9989 gave |C| 958 at Nyquist against the continuous 20).
+    r.discretization_error_nyquist = model::discretization_error(r.design, *r.discrete, 1e-3, std::numbers::pi / T);
   }
   return r;
 }
@@ -120,6 +130,8 @@ model::GainFileJoint gain_file_joint(const CompensatorDesign& d, const Compensat
   rec.drive_limit_counts = o.specs.drive_limit_counts;
   rec.discretization_max_gain_db = d.discretization_error.max_gain_db;
   rec.discretization_max_phase_deg = d.discretization_error.max_phase_deg;
+  rec.discretization_nyquist_gain_excess_db = d.discretization_error_nyquist.max_gain_excess_db;
+  rec.discretization_nyquist_phase_deg = d.discretization_error_nyquist.max_phase_deg;
   rec.plants = d.running->plants;
   return j;
 }

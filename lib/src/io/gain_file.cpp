@@ -59,9 +59,10 @@ std::string format_gain_file(const GainFile& g) {
     o += fmt::format(
         "\n[joint.design]\nplant_set = {}\nobjective = {}\nstiffness_counts_per_rad = {}\ngm_min_db = {}\n"
         "pm_min_deg = {}\ntheta_max_rad = {}\ndrive_limit_counts = {}\ndiscretization_max_gain_db = {}\n"
-        "discretization_max_phase_deg = {}\n",
+        "discretization_max_phase_deg = {}\ndiscretization_nyquist_gain_excess_db = {}\ndiscretization_nyquist_phase_deg = {}\n",
         q(r.plant_set), q(r.objective), r.stiffness_counts_per_rad, r.gm_min_db, r.pm_min_deg, r.theta_max_rad,
-        r.drive_limit_counts, r.discretization_max_gain_db, r.discretization_max_phase_deg);
+        r.drive_limit_counts, r.discretization_max_gain_db, r.discretization_max_phase_deg,
+        r.discretization_nyquist_gain_excess_db, r.discretization_nyquist_phase_deg);
     for (const auto& p : r.plants)
       o += fmt::format(
           "\n[[joint.design.plant]]\nname = {}\ngain_margin_db = {}\nphase_margin_deg = {}\nms_db = {}\n"
@@ -185,7 +186,8 @@ GainFile parse_gain_file(std::string_view text, const std::string& source) {
     if (const toml::node* dn = t.get("design"); dn && dn->is_table()) {
       const toml::table& ds = *dn->as_table();
       detail::check_keys(ds, {"plant_set", "objective", "stiffness_counts_per_rad", "gm_min_db", "pm_min_deg", "theta_max_rad",
-                              "drive_limit_counts", "discretization_max_gain_db", "discretization_max_phase_deg", "plant"},
+                              "drive_limit_counts", "discretization_max_gain_db", "discretization_max_phase_deg",
+                              "discretization_nyquist_gain_excess_db", "discretization_nyquist_phase_deg", "plant"},
                          source, where + " [design]");
       auto str = [&](std::string_view k) {
         const toml::node* n = ds.get(k);
@@ -201,6 +203,8 @@ GainFile parse_gain_file(std::string_view text, const std::string& source) {
       j.design.drive_limit_counts = num("drive_limit_counts");
       j.design.discretization_max_gain_db = num("discretization_max_gain_db");
       j.design.discretization_max_phase_deg = num("discretization_max_phase_deg");
+      j.design.discretization_nyquist_gain_excess_db = num("discretization_nyquist_gain_excess_db");
+      j.design.discretization_nyquist_phase_deg = num("discretization_nyquist_phase_deg");
       if (const toml::node* pn = ds.get("plant"); pn && pn->is_array_of_tables())
         for (const toml::node& pp : *pn->as_array()) {
           const toml::table& pt = *pp.as_table();

@@ -444,7 +444,9 @@ DiscretizationError discretization_error(const model::Compensator& c, const Disc
   for (double w : lti::log_grid(w_min, w_max, 2000)) {
     const C hc = c.tf.at(w);
     const C hd = d.at(w);
-    e.max_gain_db = std::max(e.max_gain_db, std::abs(20.0 * std::log10(std::abs(hd) / std::abs(hc))));
+    const double db = 20.0 * std::log10(std::abs(hd) / std::abs(hc));
+    e.max_gain_db = std::max(e.max_gain_db, std::abs(db));
+    if (db > e.max_gain_excess_db) e.max_gain_excess_db = db;
     e.max_phase_deg = std::max(e.max_phase_deg, std::abs(std::arg(hd / hc)) * 180.0 / std::numbers::pi);
   }
   return e;

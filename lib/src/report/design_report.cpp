@@ -87,6 +87,9 @@ std::string design_json(const design::CompensatorDesign& d, const design::Compen
                      {"max_gain_error_db", detail::json_value(e.max_gain_db)},
                      {"max_phase_error_deg", detail::json_value(e.max_phase_deg)},
                      {"up_to_rad_s", detail::json_value(e.w_max_rad_s)},
+                     {"to_nyquist", {{"max_gain_excess_db", detail::json_value(d.discretization_error_nyquist.max_gain_excess_db)},
+                                     {"max_phase_error_deg", detail::json_value(d.discretization_error_nyquist.max_phase_deg)},
+                                     {"up_to_rad_s", detail::json_value(d.discretization_error_nyquist.w_max_rad_s)}}},
                      {"fallback", d.discretization_fallback.empty() ? nlohmann::ordered_json(nullptr)
                                                                     : nlohmann::ordered_json(d.discretization_fallback)}};
   }
@@ -154,11 +157,14 @@ std::string design_table(const design::CompensatorDesign& d, const design::Compe
   if (d.discrete) {
     const auto& disc = *d.discrete;
     const auto& derr = d.discretization_error;
-    out += fmt::format("\nas it runs: {}{} at {:g} Hz, {} section(s){}; discretization error to {:.4g} rad/s: {:.3f} dB, {:.3f} deg\n",
+    const auto& nerr = d.discretization_error_nyquist;
+    out += fmt::format("\nas it runs: {}{} at {:g} Hz, {} section(s){}; discretization error to {:.4g} rad/s: {:.3f} dB, {:.3f} deg; "
+                       "to Nyquist ({:.4g} rad/s): gain at most {:.3f} dB above, {:.3f} deg\n",
                        model::to_string(disc.method),
                        disc.prewarp_rad_s > 0 ? fmt::format(" prewarped at {:.4g} rad/s", disc.prewarp_rad_s) : "",
                        specs.sample_rate_hz, disc.sections.size(), disc.ki != 0.0 ? " + integral" : "", derr.w_max_rad_s,
-                       derr.max_gain_db, derr.max_phase_deg);
+                       detail::Shown{derr.max_gain_db}, detail::Shown{derr.max_phase_deg}, nerr.w_max_rad_s,
+                       detail::Shown{nerr.max_gain_excess_db}, detail::Shown{nerr.max_phase_deg});
     if (!d.discretization_fallback.empty()) out += "note: " + d.discretization_fallback + "\n";
     out += fmt::format("{:<12}  {:>8}  {:>8}  {:>7}  {:>10}  {:>12}  {}\n", "plant", "GM_dB", "PM_deg", "Ms_dB",
                        "w_gc_rad/s", "drive_counts", "stable");

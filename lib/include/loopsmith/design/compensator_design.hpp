@@ -43,7 +43,8 @@ struct CompensatorDesign {
   std::optional<Evaluation> baseline_evaluation;
   std::optional<model::DiscreteCompensator> discrete;     ///< with a sample rate: what the loop runs
   std::optional<Evaluation> running;                      ///< ... and its figures
-  model::DiscretizationError discretization_error;        ///< discrete against continuous
+  model::DiscretizationError discretization_error;        ///< discrete against continuous, to Nyquist/5
+  model::DiscretizationError discretization_error_nyquist;  ///< ... to Nyquist, where a map can go wrong
   /// Not empty when the map asked for made the running loop worse than Tustin's on a checked
   /// figure, and Tustin's was taken instead: what was worse, by how much.
   std::string discretization_fallback;

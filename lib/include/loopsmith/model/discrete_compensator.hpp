@@ -80,6 +80,11 @@ runtime::ServoCompConfig to_servo_config(const DiscreteCompensator& d, double ou
 struct DiscretizationError {
   double max_gain_db = 0.0;
   double max_phase_deg = 0.0;
+  /// The most the discrete gain rises above the continuous one (0 when it never does), the error
+  /// that raises the drive and lowers the gain margin. To Nyquist this is the figure to read: a
+  /// strictly proper compensator's Tustin form falls to 0 at Nyquist, an infinite |dB| error that
+  /// costs nothing, while a pole near z = -1 peaks there. Unit: [dB]
+  double max_gain_excess_db = 0.0;
   double w_max_rad_s = 0.0;  ///< the upper end checked
 };
 DiscretizationError discretization_error(const model::Compensator& c, const DiscreteCompensator& d, double w_min,

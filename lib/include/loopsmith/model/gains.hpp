@@ -34,8 +34,10 @@ struct DesignRecord {
   double theta_max_rad = 0.0;                 ///< drive bound's reference step. Unit: [rad]
   double drive_limit_counts = 0.0;            ///< Unit: [counts]
   std::string objective;                      ///< "crossover", "ms", "limit-cycle", or "given" (--from)
-  double discretization_max_gain_db = 0.0;    ///< discrete against continuous, over the checked band. Unit: [dB]
+  double discretization_max_gain_db = 0.0;    ///< discrete against continuous, to a fifth of Nyquist. Unit: [dB]
   double discretization_max_phase_deg = 0.0;  ///< ... Unit: [deg]
+  double discretization_nyquist_gain_excess_db = 0.0;  ///< to Nyquist: most the gain rises above the continuous. Unit: [dB]
+  double discretization_nyquist_phase_deg = 0.0;        ///< to Nyquist: largest phase error. Unit: [deg]
   std::vector<PlantFigures> plants;           ///< the sampled loop's figures, per plant
 };
 
