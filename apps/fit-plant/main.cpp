@@ -58,6 +58,14 @@ int main(int argc, char** argv) {
         a.add_option("--reference", o.reference, "with --table: plant set to print beside the fits, in order");
         a.add_option("-o,--output", o.output, "write the plant set (or JSON, table) here instead of stdout");
         a.add_option("--svg", o.svg, "write the data-vs-model Bode chart to FILE");
+        auto& fc = o.job.frf_columns;
+        a.add_option("--frf-frequency-col", fc.frequency, "an analyser's response: its frequency column");
+        a.add_option("--frf-frequency-unit", fc.frequency_unit, "... in Hz or rad/s (required with the column)");
+        a.add_option("--frf-magnitude-col", fc.magnitude, "... its magnitude column");
+        a.add_option("--frf-magnitude-unit", fc.magnitude_unit, "... in dB or linear (required with the column)");
+        a.add_option("--frf-phase-col", fc.phase, "... its phase column");
+        a.add_option("--frf-phase-unit", fc.phase_unit, "... in deg or rad (required with the column)");
+        a.add_option("--frf-coherence-col", fc.coherence, "... its coherence column (optional; weights the fit)");
       },
       [&]() -> int {
         if (!o.names.empty() && o.names.size() != o.inputs.size())
@@ -106,5 +114,12 @@ int main(int argc, char** argv) {
                       {"PlantFitJob::continuous", "--continuous"},
                       {"PlantFitJob::frequency_only", "--frequency-domain"},
                       {"FitOptions::deadzone", "--deadzone"},
-                      {"FitOptions::max_iterations", "--max-iterations"}});
+                      {"FitOptions::max_iterations", "--max-iterations"},
+                      {"FrfColumns::frequency_unit", "--frf-frequency-unit"},
+                      {"FrfColumns::magnitude_unit", "--frf-magnitude-unit"},
+                      {"FrfColumns::phase_unit", "--frf-phase-unit"},
+                      {"FrfColumns::frequency", "--frf-frequency-col"},
+                      {"FrfColumns::magnitude", "--frf-magnitude-col"},
+                      {"FrfColumns::phase", "--frf-phase-col"},
+                      {"FrfColumns::coherence", "--frf-coherence-col"}});
 }

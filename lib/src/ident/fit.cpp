@@ -567,6 +567,13 @@ void PlantFitJob::validate() const {
   if (!(sample_rate_hz >= 0.0 && std::isfinite(sample_rate_hz)))
     throw UsageError(fmt::format("`PlantFitJob::sample_rate_hz` {} must be a positive number of Hz", sample_rate_hz));
   if (!(dac_limit_counts > 0.0)) throw UsageError("`PlantFitJob::dac_limit_counts` must be positive");
+  if (frf_columns.given()) {
+    frf_columns.validate();
+    if (!(sample_rate_hz > 0.0) && !continuous)
+      throw UsageError("an analyser's frequency response carries no sample rate: give the rate of the loop it was "
+                       "measured on (`PlantFitJob::sample_rate_hz`), or fit the continuous model (`PlantFitJob::continuous`)");
+    if (fit.deadzone) throw UsageError("`FitOptions::deadzone` needs a log, not a frequency response");
+  }
 }
 
 model::FittedPlant fit_plant(const model::LogTable& table, const std::string& text, const std::string& name,
@@ -576,6 +583,20 @@ model::FittedPlant fit_plant(const model::LogTable& table, const std::string& te
   p.name = name;
   p.source = table.source;
   FitOptions fo = job.fit;
+  if (job.frf_columns.given()) {
+    p.frf = io::parse_named_frf(table, job.frf_columns);
+    p.sample_rate_hz = job.continuous ? 0.0 : job.sample_rate_hz;
+    // Sampled data say nothing at or above Nyquist (they fold back there).
+    for (std::size_t i = 0; p.sample_rate_hz > 0.0 && i < p.frf.w_rad_s.size(); ++i)
+      if (!(p.frf.w_rad_s[i] < std::numbers::pi * p.sample_rate_hz))
+        throw InputError(table.source, table.lines[i],
+                         fmt::format("frequency {:g} rad/s is at or above the Nyquist frequency of the {:g} Hz loop",
+                                     p.frf.w_rad_s[i], p.sample_rate_hz));
+    p.frf.sample_rate_hz = p.sample_rate_hz;
+    fo.sample_rate_hz = p.sample_rate_hz;
+    p.fit = fit_frequency_response(p.frf, fo);
+    return p;
+  }
   if (io::is_frf_table(table, job.columns.input)) {
     if (fo.deadzone)
       throw UsageError(fmt::format("{}: `FitOptions::deadzone` needs a log, not a frequency response", table.source));

@@ -1,6 +1,7 @@
 #include "loopsmith/io/frf_csv.hpp"
 
 #include <cmath>
+#include <complex>
 #include <fmt/format.h>
 #include <numbers>
 #include <string_view>
@@ -93,6 +94,49 @@ model::FrequencyResponse parse_frf_csv(const model::LogTable& table, const std::
                          fmt::format("frequency {:g} rad/s is at or above the Nyquist frequency {:g} rad/s of the "
                                      "{:g} Hz sampling",
                                      f.w_rad_s[i], std::numbers::pi * f.sample_rate_hz, f.sample_rate_hz));
+  return f;
+}
+
+void FrfColumns::validate() const {
+  if (frequency.empty() || magnitude.empty() || phase.empty())
+    throw UsageError("an analyser's frequency response needs its frequency, magnitude and phase columns named "
+                     "(`FrfColumns::frequency`, `FrfColumns::magnitude`, `FrfColumns::phase`)");
+  if (frequency_unit != "Hz" && frequency_unit != "rad/s")
+    throw UsageError(fmt::format("`FrfColumns::frequency_unit` {:?}: give Hz or rad/s", frequency_unit));
+  if (magnitude_unit != "dB" && magnitude_unit != "linear")
+    throw UsageError(fmt::format("`FrfColumns::magnitude_unit` {:?}: give dB or linear", magnitude_unit));
+  if (phase_unit != "deg" && phase_unit != "rad")
+    throw UsageError(fmt::format("`FrfColumns::phase_unit` {:?}: give deg or rad", phase_unit));
+}
+
+model::FrequencyResponse parse_named_frf(const model::LogTable& table, const FrfColumns& c) {
+  c.validate();
+  model::FrequencyResponse f;
+  f.source = table.source;
+  f.method = "external";
+  const auto& fq = table.get(c.frequency, "choose another with `FrfColumns::frequency`");
+  const auto& mag = table.get(c.magnitude, "choose another with `FrfColumns::magnitude`");
+  const auto& ph = table.get(c.phase, "choose another with `FrfColumns::phase`");
+  const auto* coh = c.coherence.empty() ? nullptr : &table.get(c.coherence, "choose another with `FrfColumns::coherence`");
+  const double to_rad_s = c.frequency_unit == "Hz" ? 2.0 * std::numbers::pi : 1.0;
+  const double to_rad = c.phase_unit == "deg" ? std::numbers::pi / 180.0 : 1.0;
+  for (std::size_t i = 0; i < fq.size(); ++i) {
+    const int line = table.lines[i];
+    const double w = fq[i] * to_rad_s;
+    if (!(w > 0.0) || !std::isfinite(w)) throw InputError(table.source, line, fmt::format("frequency {} must be positive", fq[i]));
+    if (i > 0 && !(w > f.w_rad_s.back())) throw InputError(table.source, line, "frequencies must increase");
+    const double m = c.magnitude_unit == "dB" ? std::pow(10.0, mag[i] / 20.0) : mag[i];
+    if (!(m > 0.0) || !std::isfinite(m))
+      throw InputError(table.source, line,
+                       fmt::format("magnitude {} {} is not a positive finite gain", mag[i], c.magnitude_unit));
+    if (!std::isfinite(ph[i])) throw InputError(table.source, line, fmt::format("phase {} is not finite", ph[i]));
+    const double g = coh ? (*coh)[i] : 1.0;
+    if (!(g >= 0.0 && g <= 1.0)) throw InputError(table.source, line, fmt::format("coherence {} is not in [0, 1]", g));
+    f.w_rad_s.push_back(w);
+    f.h.push_back(std::polar(m, ph[i] * to_rad));
+    f.coherence.push_back(g);
+  }
+  if (f.w_rad_s.size() < 3) throw InputError(table.source, 0, "a frequency response needs at least 3 points");
   return f;
 }
 

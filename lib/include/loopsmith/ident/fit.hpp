@@ -27,6 +27,7 @@
 #include <vector>
 
 #include "loopsmith/runtime/hardware.hpp"
+#include "loopsmith/io/frf_csv.hpp"
 #include "loopsmith/model/log_table.hpp"
 #include "loopsmith/model/plant_fit.hpp"
 #include "loopsmith/model/signals.hpp"
@@ -77,6 +78,9 @@ struct PlantFitJob {
   bool continuous = false;         ///< fit the continuous model, ignoring the sampling
   double sample_rate_hz = 0.0;     ///< a frequency response's data rate; 0: its file's. Unit: [Hz]
   double dac_limit_counts = runtime::kDacMaxCounts;  ///< |u| at this is clipped (reported). Unit: [counts]
+  /// An analyser's response by named columns (every input is then read as one); it has no
+  /// sample rate of its own: `sample_rate_hz` or `continuous` must say how it was measured.
+  io::FrfColumns frf_columns;
   /// Throws UsageError naming the field that breaks a rule.
   void validate() const;
 };
