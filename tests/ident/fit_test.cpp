@@ -176,3 +176,59 @@ TEST_CASE("an over-parameterized fit reports the joint's mode, not a spurious pa
   CHECK(over.fit.zeta == Approx(plain.fit.zeta).epsilon(1e-2));
   CHECK(plain.fit.wn_rad_s == Approx(36.512).epsilon(2e-3));
 }
+
+TEST_CASE("closed loop: reported standard deviations match the scatter over noise seeds", "[ident][fit]") {
+  // The issue: closed-loop bias 4.99822 +- 0.000054 against a truth of 5, 33 sigma off. Over 24
+  // seeds of closed-loop chirp logs (a P loop of 8000 counts/rad around the plant, white sensor
+  // noise), the scatter of each estimate over the mean reported standard deviation is between
+  // 0.7 and 1.4 (a 24-sample standard deviation is within about +-30 % of the true one), and the
+  // mean estimate is within 3 reported sigma / sqrt(24) ... of the truth: no bias the stddev hides.
+  const lti::TransferFunction p({K}, {A, B, 1.0, 0.0});
+  ident::ChirpOptions plan;
+  plan.amplitude_counts = 0.05;  // a reference [rad]
+  plan.limit_counts = 1.0;
+  plan.duration_s = 60.0;
+  const auto e = ident::log_chirp(plan);
+  struct Est {
+    std::vector<double> v, sd;
+  } k, wn, zeta, bias;
+  for (std::uint64_t seed = 1; seed <= 24; ++seed) {
+    ident::RigOptions rig;
+    rig.noise_rad = 2e-3;
+    rig.bias_counts = 5.0;
+    rig.kp_counts_per_rad = 8000.0;
+    rig.seed = seed;
+    const auto s = signals_of(ident::simulate_rig(p, e.u, rig));
+    ident::FitOptions o;
+    o.sample_rate_hz = 120.0;
+    const auto fit = ident::fit_time_domain(s, ident::fit_frequency_response(ident::analyze_welch(s), o), o);
+    REQUIRE(fit.converged);
+    k.v.push_back(fit.velocity_gain), k.sd.push_back(fit.velocity_gain_stddev);
+    wn.v.push_back(fit.wn_rad_s), wn.sd.push_back(fit.wn_stddev);
+    zeta.v.push_back(fit.zeta), zeta.sd.push_back(fit.zeta_stddev);
+    bias.v.push_back(fit.bias_counts), bias.sd.push_back(fit.bias_stddev);
+  }
+  auto mean = [](const std::vector<double>& v) {
+    double m = 0;
+    for (double x : v) m += x;
+    return m / static_cast<double>(v.size());
+  };
+  auto stddev = [&](const std::vector<double>& v) {
+    const double m = mean(v);
+    double s = 0;
+    for (double x : v) s += (x - m) * (x - m);
+    return std::sqrt(s / static_cast<double>(v.size() - 1));
+  };
+  const std::pair<const char*, const Est*> all[] = {{"K", &k}, {"wn", &wn}, {"zeta", &zeta}, {"bias", &bias}};
+  const double truth[] = {K, 1.0 / std::sqrt(A), B / (2.0 * std::sqrt(A)), 5.0};
+  for (std::size_t i = 0; i < 4; ++i) {
+    const auto& [name, est] = all[i];
+    const double ratio = stddev(est->v) / mean(est->sd);
+    const double off = (mean(est->v) - truth[i]) / (mean(est->sd) / std::sqrt(24.0));
+    INFO(fmt::format("{}: mean {:.8g} (truth {:.8g}), scatter {:.3g}, reported {:.3g}, ratio {:.3f}, mean off by {:.2f} sigma_mean",
+                     name, mean(est->v), truth[i], stddev(est->v), mean(est->sd), ratio, off));
+    CHECK(ratio > 0.7);
+    CHECK(ratio < 1.4);
+    CHECK(std::abs(off) < 4.0);
+  }
+}
