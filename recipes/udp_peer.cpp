@@ -12,6 +12,7 @@
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <random>
 #include <string>
 
 #include "loopsmith/io/plant_set.hpp"
@@ -50,6 +51,10 @@ int main(int argc, char** argv) {
     clock_gettime(CLOCK_MONOTONIC, &next);
     const long period_ns = static_cast<long>(1e9 / rate);
     std::uint32_t seq = 0;
+    // A stream epoch drawn anew at every start, nonzero: servo-run tells this peer's restart
+    // (sequences from 1 again) from late packets by it (loopsmith-files(5), UDP packets).
+    std::random_device rd;
+    const auto epoch = static_cast<std::uint16_t>(1 + rd() % 65535);
     long commands = 0;
     for (long k = 0; k < static_cast<long>(seconds * rate); ++k) {
       std::uint8_t b[runtime::kSensorPacketSize];
@@ -57,7 +62,7 @@ int main(int argc, char** argv) {
       clock_gettime(CLOCK_MONOTONIC, &now);
       runtime::encode(runtime::SensorPacket{++seq, static_cast<std::uint64_t>(now.tv_sec) * 1000000000ULL +
                                                        static_cast<std::uint64_t>(now.tv_nsec),
-                                            joint.measure()},
+                                            joint.measure(), epoch},
                       b);
       ::sendto(fd, b, sizeof b, 0, reinterpret_cast<sockaddr*>(&dst), sizeof dst);
       next.tv_nsec += period_ns;

@@ -215,3 +215,50 @@ TEST_CASE("udp backend: an out-of-range measurement gets the safe output in the 
   CHECK(at);
   CHECK_THROWS(UdpIo("not-an-address", "", 3));
 }
+
+TEST_CASE("udp backend: an I/O process restart is followed, an old stream's packet never re-arms") {
+  // The issue: after the I/O process restarted (sequences from 1 again), every packet counted as
+  // late and the servo stayed in its safe state for ever.
+  UdpIo io("127.0.0.1:0", "", 3);
+  const int fd = ::socket(AF_INET, SOCK_DGRAM, 0);
+  REQUIRE(fd >= 0);
+  sockaddr_in to{};
+  to.sin_family = AF_INET;
+  to.sin_port = htons(static_cast<std::uint16_t>(io.port()));
+  to.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  auto send = [&](std::uint16_t epoch, std::uint32_t seq, double pos) {
+    std::uint8_t b[kSensorPacketSize];
+    encode(SensorPacket{seq, 0, pos, epoch}, b);
+    ::sendto(fd, b, sizeof b, 0, reinterpret_cast<sockaddr*>(&to), sizeof to);
+    std::this_thread::sleep_for(2ms);  // loopback delivery before the read
+  };
+  // The first stream runs to sequence 500, then goes silent: starved.
+  send(0x1234, 500, 0.1);
+  CHECK(io.read() == 0.1);
+  CHECK_FALSE(io.starved());
+  for (int k = 0; k < 3; ++k) io.read();
+  CHECK(io.starved());
+  // The I/O process restarts with a new epoch and sequence 1: followed at once, re-armed.
+  send(0x5a5a, 1, 0.2);
+  CHECK(io.read() == 0.2);
+  CHECK_FALSE(io.starved());
+  send(0x5a5a, 2, 0.3);
+  CHECK(io.read() == 0.3);
+  CHECK(io.counters().restarts == 1);
+  CHECK(io.counters().late == 0);
+  // A replayed packet of the old stream (even with a higher sequence) is stale, never followed.
+  for (int k = 0; k < 4; ++k) io.read();
+  REQUIRE(io.starved());
+  send(0x1234, 501, 9.9);
+  CHECK(io.read() == 0.3);
+  CHECK(io.starved());
+  CHECK(io.counters().stale == 1);
+  CHECK(io.counters().restarts == 1);
+  // Within a stream, a lower sequence is still late.
+  send(0x5a5a, 3, 0.4);
+  CHECK(io.read() == 0.4);
+  send(0x5a5a, 2, 0.5);
+  CHECK(io.read() == 0.4);
+  CHECK(io.counters().late == 1);
+  ::close(fd);
+}

@@ -55,8 +55,9 @@ std::string run_stats_line(const RunSummary& s) {
       st.periods, st.wall_time_s, st.periods / std::max(st.wall_time_s, 1e-9), s.lockstep ? " lockstep" : "",
       st.overruns, st.faults, st.reloads, s.run.log_dropped, st.jitter_p50_us, st.jitter_p99_us, st.jitter_max_us);
   if (s.udp)
-    line += fmt::format("; udp valid {}, malformed {}, duplicate {}, late {}, lost {}, starved periods {}", s.udp->valid,
-                        s.udp->malformed, s.udp->duplicate, s.udp->late, s.udp->lost, s.udp->starved_periods);
+    line += fmt::format("; udp valid {}, malformed {}, duplicate {}, late {}, lost {}, restarts {}, stale {}, starved periods {}",
+                        s.udp->valid, s.udp->malformed, s.udp->duplicate, s.udp->late, s.udp->lost, s.udp->restarts,
+                        s.udp->stale, s.udp->starved_periods);
   return line;
 }
 
@@ -65,9 +66,9 @@ std::string run_stats_json(const RunSummary& s) {
   std::string udp = "null";
   if (s.udp)
     udp = fmt::format("{{\"valid\": {}, \"malformed\": {}, \"duplicate\": {}, \"late\": {}, \"lost\": {}, "
-                      "\"starved_periods\": {}, \"commands_sent\": {}}}",
-                      s.udp->valid, s.udp->malformed, s.udp->duplicate, s.udp->late, s.udp->lost, s.udp->starved_periods,
-                      s.udp->commands_sent);
+                      "\"restarts\": {}, \"stale\": {}, \"starved_periods\": {}, \"commands_sent\": {}}}",
+                      s.udp->valid, s.udp->malformed, s.udp->duplicate, s.udp->late, s.udp->lost, s.udp->restarts,
+                      s.udp->stale, s.udp->starved_periods, s.udp->commands_sent);
   return fmt::format("{{\"periods\": {}, \"duration_s\": {}, \"wall_time_s\": {}, \"lockstep\": {}, "
                      "\"overruns\": {}, \"faults\": {}, \"reloads\": {}, \"log_dropped\": {}, "
                      "\"jitter_us\": {{\"p50\": {}, \"p99\": {}, \"max\": {}}}, "

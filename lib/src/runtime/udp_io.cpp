@@ -8,6 +8,7 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <algorithm>
 #include <cstring>
 #include <stdexcept>
 
@@ -67,6 +68,17 @@ double UdpIo::read() noexcept {
       ++c_.malformed;  // an oversize datagram reports its full size (MSG_TRUNC) and lands here
       continue;
     }
+    if (have_seq_ && p.epoch != epoch_) {
+      bool left = false;
+      for (int k = 0; k < std::min(left_count_, 64); ++k) left = left || left_[k] == p.epoch;
+      if (left) {
+        ++c_.stale;  // an old stream's packet: never re-arms
+        continue;
+      }
+      left_[left_count_++ % 64] = epoch_;  // the I/O process restarted: follow its new stream
+      have_seq_ = false;
+      ++c_.restarts;
+    }
     if (have_seq_) {
       const std::int32_t d = static_cast<std::int32_t>(p.sequence - last_seq_);
       if (d == 0) {
@@ -80,6 +92,7 @@ double UdpIo::read() noexcept {
       c_.lost += d - 1;
     }
     have_seq_ = true;
+    epoch_ = p.epoch;
     last_seq_ = p.sequence;
     position_ = p.position_rad;
     fresh = true;

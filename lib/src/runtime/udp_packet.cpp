@@ -63,7 +63,7 @@ std::uint32_t crc32(const std::uint8_t* data, std::size_t n) noexcept {
 void encode(const SensorPacket& p, std::uint8_t out[kSensorPacketSize]) noexcept {
   std::memcpy(out, "LSMS", 4);
   put16(out + 4, kPacketVersion);
-  put16(out + 6, 0);
+  put16(out + 6, p.epoch);
   put32(out + 8, p.sequence);
   put64(out + 12, p.time_ns);
   put_double(out + 20, p.position_rad);
@@ -84,6 +84,7 @@ PacketError decode(const std::uint8_t* d, std::size_t n, SensorPacket* out) noex
   if (std::memcmp(d, "LSMS", 4) != 0) return PacketError::kMagic;
   if (get16(d + 4) != kPacketVersion) return PacketError::kVersion;
   if (get32(d + 28) != crc32(d, 28)) return PacketError::kChecksum;
+  out->epoch = get16(d + 6);
   out->sequence = get32(d + 8);
   out->time_ns = get64(d + 12);
   out->position_rad = get_double(d + 20);

@@ -4,6 +4,11 @@
 // checksum), duplicates and late ones (a sequence at or below the last accepted), and counts
 // the sequence gaps as lost. When no valid packet has come for watchdog_periods periods, the
 // joint is starved: the executive commands the safe output (0) until packets return.
+// Restarts: a packet of a new epoch (SensorPacket::epoch) is the I/O process started again; it
+// is followed from that packet on (its sequence numbers start afresh) and counted as a restart.
+// A packet of an epoch already left (an old stream's packet replayed or delayed) is refused and
+// counted as stale: only a new stream re-arms the servo, never an old one. The epochs left are
+// remembered (the last 64); a sender that keeps epoch 0 gets no restart detection.
 // The socket is made in the constructor; read() and write() never allocate or block.
 #pragma once
 
@@ -23,6 +28,8 @@ struct UdpCounters {
   long duplicate = 0;
   long late = 0;
   long lost = 0;       ///< sequence numbers skipped
+  long restarts = 0;   ///< new epochs followed
+  long stale = 0;      ///< packets of an epoch already left
   long starved_periods = 0;
   long commands_sent = 0;
 };
@@ -53,6 +60,9 @@ class UdpIo final : public JointIo {
   int periods_without_packet_ = 1 << 20;  // starved until the first packet
   bool have_seq_ = false;
   std::uint32_t last_seq_ = 0;
+  std::uint16_t epoch_ = 0;
+  std::uint16_t left_[64] = {};  // epochs left, a ring
+  int left_count_ = 0;
   double position_ = 0.0;
   std::uint16_t status_ = 0;
   UdpCounters c_;

@@ -3,7 +3,7 @@
 // never allocate; a datagram that is not exactly a valid packet is rejected with a reason.
 //
 //   sensor  (I/O process -> servo-run), 32 bytes:
-//     0 magic "LSMS" | 4 u16 version = 1 | 6 u16 flags (0) | 8 u32 sequence | 12 u64 time_ns
+//     0 magic "LSMS" | 4 u16 version = 1 | 6 u16 epoch | 8 u32 sequence | 12 u64 time_ns
 //     20 f64 position_rad | 28 u32 crc32 of bytes 0..27
 //   command (servo-run -> I/O process), 24 bytes:
 //     0 magic "LSCM" | 4 u16 version = 1 | 6 u16 status | 8 u32 sequence (of the sensor
@@ -23,6 +23,10 @@ struct SensorPacket {
   std::uint32_t sequence = 0;
   std::uint64_t time_ns = 0;
   double position_rad = 0.0;
+  /// The I/O process's stream: a value it draws anew each time it starts (nonzero, random), so
+  /// that its restart (sequence numbers from 1 again) is told from late packets, and an old
+  /// stream's packet replayed is told from a restart (udp_io.hpp). 0: a sender without epochs.
+  std::uint16_t epoch = 0;
 };
 
 struct CommandPacket {
