@@ -40,12 +40,36 @@ struct Options {
   bool no_integral = false;
   unsigned seed = 1;
   int evaluations = 6000;
+  design::SynthesisOptions bounds;  // the search box: corners, gain factor, ki
   std::string discretization = "fit";
   std::string prewarp;
   double output_limit = runtime::kDacMaxCounts, integral_limit = 1000.0, sign_change_factor = 0.0;
   std::string joint = "joint";
   bool update = false, force = false, quiet = false;
 };
+
+// The library's fields, as this tool's flags (in messages and in the report's notes).
+const app::FieldFlags kFieldFlags = {{"DesignSpecs::stiffness_counts_per_rad", "--stiffness"},
+       {"DesignSpecs::gm_min_db", "--gm"},
+       {"DesignSpecs::pm_min_deg", "--pm"},
+       {"DesignSpecs::theta_max_rad", "--theta-max"},
+       {"DesignSpecs::drive_limit_counts", "--limit"},
+       {"DesignSpecs::sample_rate_hz", "--sample-rate"},
+       {"DesignSpecs::coulomb_deflection_rad", "--coulomb-deflection"},
+       {"DesignSpecs::stiction_ratio", "--stiction-ratio"},
+       {"CompensatorDesignOptions::objective", "--objective"},
+       {"SynthesisOptions::zeros", "--zeros"},
+       {"SynthesisOptions::poles", "--poles"},
+       {"SynthesisOptions::global_evaluations", "--evaluations"},
+       {"SynthesisOptions::corner_min_rad_s", "--corner-min"},
+       {"SynthesisOptions::corner_max_rad_s", "--corner-max"},
+       {"SynthesisOptions::gain_max_factor", "--gain-max-factor"},
+       {"SynthesisOptions::ki_min", "--ki-min"},
+       {"SynthesisOptions::ki_max", "--ki-max"},
+       {"DiscretizeOptions::prewarp_rad_s", "--prewarp"},
+       {"RuntimeSettings::output_limit_counts", "--output-limit"},
+       {"RuntimeSettings::integral_limit_counts", "--integral-limit"},
+       {"RuntimeSettings::integral_sign_change_factor", "--sign-change-factor"}};
 
 }  // namespace
 
@@ -80,6 +104,14 @@ int main(int argc, char** argv) {
         a.add_flag("--no-integral", o.no_integral, "no parallel ki/s path");
         a.add_option("--seed", o.seed, "seed of the global search")->capture_default_str();
         a.add_option("--evaluations", o.evaluations, "evaluations of the global search")->capture_default_str();
+        app::add_quantity(a, "--corner-min", o.bounds.corner_min_rad_s, io::Quantity::kAngularFrequency,
+                          "synthesis: lowest corner (zero or pole) searched, with its unit");
+        app::add_quantity(a, "--corner-max", o.bounds.corner_max_rad_s, io::Quantity::kAngularFrequency,
+                          "synthesis: highest corner searched, with its unit");
+        a.add_option("--gain-max-factor", o.bounds.gain_max_factor, "synthesis: gain at most this times --stiffness")
+            ->capture_default_str();
+        a.add_option("--ki-min", o.bounds.ki_min, "synthesis: smallest ki searched [counts/(rad s)]")->capture_default_str();
+        a.add_option("--ki-max", o.bounds.ki_max, "synthesis: largest ki searched [counts/(rad s)]")->capture_default_str();
         a.add_option("--discretization", o.discretization, "fit (the default: within 0.1 dB and 1 deg to Nyquist/5), tustin, matched or zoh")->capture_default_str();
         a.add_option("--prewarp", o.prewarp, "Tustin prewarping frequency with its unit (15rad/s, 2.4Hz), or auto");
         a.add_option("--output-limit", o.output_limit, "runtime command saturation [counts]")->capture_default_str();
@@ -109,9 +141,15 @@ int main(int argc, char** argv) {
         if (o.update && o.output.empty()) throw UsageError("--update needs -o");
         if (!o.from.empty())
           for (const char* f : {"--zeros", "--poles", "--no-integral", "--seed", "--evaluations", "--objective",
-                                "--coulomb-deflection", "--stiction-ratio"})
+                                "--coulomb-deflection", "--stiction-ratio", "--corner-min", "--corner-max",
+                                "--gain-max-factor", "--ki-min", "--ki-max"})
             if (a.count(f) > 0) throw UsageError(fmt::format("--from takes a design as it is; {} is for synthesis", f));
         opt.objective = design::objective_from_string(o.objective);
+        opt.synthesis.corner_min_rad_s = o.bounds.corner_min_rad_s;
+        opt.synthesis.corner_max_rad_s = o.bounds.corner_max_rad_s;
+        opt.synthesis.gain_max_factor = o.bounds.gain_max_factor;
+        opt.synthesis.ki_min = o.bounds.ki_min;
+        opt.synthesis.ki_max = o.bounds.ki_max;
         opt.synthesis.zeros = o.zeros;
         opt.synthesis.poles = o.poles;
         opt.synthesis.integral = !o.no_integral;
@@ -157,8 +195,10 @@ int main(int argc, char** argv) {
           design::put_joint(g, design::gain_file_joint(d, opt, runtime, o.joint, o.plant_file));
           io::write_file_atomically(o.output, io::format_gain_file(g));
         }
-        app::emit("", o.json ? report::design_json(d, opt, o.plant_file, note)
-                             : report::design_table(d, opt, o.plant_file, set.plants.size(), o.seed, note));
+        // The report names the search bounds by their fields (SynthesisResult::on_bounds): the flags here.
+        app::emit("", app::translate(o.json ? report::design_json(d, opt, o.plant_file, note)
+                                            : report::design_table(d, opt, o.plant_file, set.plants.size(), o.seed, note),
+                                     kFieldFlags));
 
         if (!d.pass() && !o.quiet) app::warn(tool, "check failed: " + d.verdict().binding);
         if (d.pass()) return app::kOk;
@@ -166,20 +206,5 @@ int main(int argc, char** argv) {
         // fails is a failed check (1).
         return d.synthesized ? app::kNumerical : app::kCheckFailed;
       },
-      {{"DesignSpecs::stiffness_counts_per_rad", "--stiffness"},
-       {"DesignSpecs::gm_min_db", "--gm"},
-       {"DesignSpecs::pm_min_deg", "--pm"},
-       {"DesignSpecs::theta_max_rad", "--theta-max"},
-       {"DesignSpecs::drive_limit_counts", "--limit"},
-       {"DesignSpecs::sample_rate_hz", "--sample-rate"},
-       {"DesignSpecs::coulomb_deflection_rad", "--coulomb-deflection"},
-       {"DesignSpecs::stiction_ratio", "--stiction-ratio"},
-       {"CompensatorDesignOptions::objective", "--objective"},
-       {"SynthesisOptions::zeros", "--zeros"},
-       {"SynthesisOptions::poles", "--poles"},
-       {"SynthesisOptions::global_evaluations", "--evaluations"},
-       {"DiscretizeOptions::prewarp_rad_s", "--prewarp"},
-       {"RuntimeSettings::output_limit_counts", "--output-limit"},
-       {"RuntimeSettings::integral_limit_counts", "--integral-limit"},
-       {"RuntimeSettings::integral_sign_change_factor", "--sign-change-factor"}});
+      kFieldFlags);
 }

@@ -5,6 +5,8 @@
 #include <fmt/format.h>
 #include <cmath>
 #include <numbers>
+#include <string>
+#include <vector>
 
 #include "loopsmith/model/discrete_compensator.hpp"
 #include "loopsmith/error.hpp"
@@ -173,4 +175,32 @@ TEST_CASE("synthesis: the limit-cycle objective shrinks the predicted friction c
   CHECK(r.evaluation.max_limit_cycle_rad <= e0.max_limit_cycle_rad);
   // Never below the breakaway amplitude (1 + r) d / 2, where the load starts to move at all.
   CHECK(r.evaluation.max_limit_cycle_rad >= 0.5 * (1.0 + 3.0) * 0.001);
+}
+
+TEST_CASE("synthesis: a parameter that ends on its search bound is reported, with the option that sets it") {
+  // Each parameter is checked against its box here, from the design itself: a parameter on a
+  // bound (within 0.1 %) is reported, one inside is not. The default search at 120 Hz ends with
+  // the second lag pole on the corners' lower end (0.003 rad/s), so at least one is.
+  const auto set = table1();
+  design::DesignSpecs specs;
+  specs.sample_rate_hz = 120.0;
+  const design::SynthesisOptions opt;
+  const auto r = design::synthesize(set.plants, specs, opt, nullptr);
+  const auto on = [](double v, double bound) { return std::abs(std::log10(v / bound)) < 4.3e-4; };
+  std::vector<std::string> expected;
+  if (on(r.design.gain, specs.stiffness_counts_per_rad * opt.gain_max_factor)) expected.push_back("the gain");
+  for (std::size_t k = 0; k < r.design.zeros_rad_s.size(); ++k)
+    if (on(r.design.zeros_rad_s[k], opt.corner_min_rad_s) || on(r.design.zeros_rad_s[k], opt.corner_max_rad_s))
+      expected.push_back(fmt::format("zero {}", k + 1));
+  for (std::size_t k = 0; k < r.design.poles_rad_s.size(); ++k)
+    if (on(r.design.poles_rad_s[k], opt.corner_min_rad_s) || on(r.design.poles_rad_s[k], opt.corner_max_rad_s))
+      expected.push_back(fmt::format("pole {}", k + 1));
+  if (on(r.design.ki, opt.ki_min) || on(r.design.ki, opt.ki_max)) expected.push_back("ki");
+  REQUIRE(r.on_bounds.size() == expected.size());
+  for (std::size_t k = 0; k < expected.size(); ++k) {
+    INFO(r.on_bounds[k]);
+    CHECK(r.on_bounds[k].rfind(expected[k], 0) == 0);
+    CHECK(r.on_bounds[k].find("`SynthesisOptions::") != std::string::npos);
+  }
+  CHECK_FALSE(expected.empty());
 }

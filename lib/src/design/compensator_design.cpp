@@ -79,6 +79,7 @@ CompensatorDesign design_compensator(const std::vector<model::Plant>& plants, co
     r.design = s.design;
     r.evaluation = s.evaluation;
     r.evaluations = s.evaluations;
+    r.on_bounds = s.on_bounds;
   }
   if (o.specs.sample_rate_hz > 0.0) {
     const double T = 1.0 / o.specs.sample_rate_hz;

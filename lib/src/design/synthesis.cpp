@@ -386,6 +386,27 @@ SynthesisResult synthesize(const std::vector<model::Plant>& plants, const Design
   r.design.name = "synthesized";
   r.evaluation = evaluate(r.design, plants, specs, opt.objective);
   r.feasible = r.evaluation.feasible;
+  // Parameters on the box: the search could not go further, and the user should know.
+  for (unsigned i = 0; i < n; ++i) {
+    const double x = pb.best_x[i];
+    const bool at_lo = x <= lo[i] + 4.3e-4, at_hi = x >= hi[i] - 4.3e-4;  // 0.1 % in log10
+    // The gain's lower bound is the stiffness spec itself, not a limit of the search.
+    if ((!at_lo && !at_hi) || (i == 0 && !at_hi)) continue;
+    std::string what, field;
+    const int zi = static_cast<int>(i) - 1;
+    if (i == 0) {
+      what = fmt::format("the gain {:.6g} counts/rad", std::pow(10.0, x));
+      field = "`SynthesisOptions::gain_max_factor`";
+    } else if (zi < opt.zeros + opt.poles) {
+      what = zi < opt.zeros ? fmt::format("zero {} = {:.6g} rad/s", zi + 1, std::pow(10.0, x))
+                            : fmt::format("pole {} = {:.6g} rad/s", zi - opt.zeros + 1, std::pow(10.0, x));
+      field = at_lo ? "`SynthesisOptions::corner_min_rad_s`" : "`SynthesisOptions::corner_max_rad_s`";
+    } else {
+      what = fmt::format("ki = {:.6g} counts/(rad s)", std::pow(10.0, x));
+      field = at_lo ? "`SynthesisOptions::ki_min`" : "`SynthesisOptions::ki_max`";
+    }
+    r.on_bounds.push_back(fmt::format("{} is on the {} bound of the search ({})", what, at_lo ? "lower" : "upper", field));
+  }
   return r;
 }
 

@@ -77,6 +77,7 @@ std::string design_json(const design::CompensatorDesign& d, const design::Compen
                 {"drive_limit_counts", detail::json_value(specs.drive_limit_counts)}};
   j["objective"] = d.synthesized ? design::to_string(o.objective) : "given";
   j["evaluations"] = d.evaluations;
+  j["on_bounds"] = d.on_bounds;
   j["baseline"] = d.baseline ? design_json(*d.baseline, *d.baseline_evaluation) : nlohmann::ordered_json(nullptr);
   j["design"] = design_json(d.design, d.verdict());
   if (d.discrete) {
@@ -154,6 +155,7 @@ std::string design_table(const design::CompensatorDesign& d, const design::Compe
     });
   row("meets specs", [](const Compensator&, const Evaluation& e) { return std::string(e.feasible ? "yes" : "NO"); });
   if (!d.verdict().feasible) out += fmt::format("\nbinding: {}\n", d.verdict().binding);
+  for (const auto& b : d.on_bounds) out += fmt::format("note: {}: the best design may lie beyond it\n", b);
   if (d.discrete) {
     const auto& disc = *d.discrete;
     const auto& derr = d.discretization_error;

@@ -35,6 +35,8 @@ struct CompensatorDesignOptions {
 };
 
 struct CompensatorDesign {
+  /// Synthesized parameters that ended on a bound of the search (SynthesisResult::on_bounds).
+  std::vector<std::string> on_bounds;
   bool synthesized = false;      ///< false: the design was given
   int evaluations = 0;           ///< of the synthesis
   model::Compensator design;     ///< the chosen compensator (continuous)

@@ -93,6 +93,10 @@ struct SynthesisResult {
   model::Compensator design;  ///< the best design found (feasible, or the least infeasible)
   Evaluation evaluation;
   int evaluations = 0;
+  /// Each parameter that ended on a bound of the search box (within 0.1 % of it), said with the
+  /// option that sets the bound: the optimum may lie beyond it ("zero 1 = 300 rad/s is on the
+  /// upper bound of the corners, `SynthesisOptions::corner_max_rad_s`").
+  std::vector<std::string> on_bounds;
 };
 
 SynthesisResult synthesize(const std::vector<model::Plant>& plants, const DesignSpecs& specs,
