@@ -77,6 +77,9 @@ set_tests_properties("numerics: 1000 random loops of degree 3 to 20, continuous 
                      PROPERTIES TIMEOUT 1800 COST 100)
 add_test(NAME "numerics: sweep sim of a degree-21 plant against an exact modal simulation in mpmath"
          COMMAND ${LOOPSMITH_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/numerics/sim_reference.py ${PROJECT_BINARY_DIR}/bin/sweep)
+add_test(NAME "numerics: servo-run --io sim of a degree-20 plant against an independent closed-loop simulation in mpmath"
+         COMMAND ${LOOPSMITH_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/numerics/servo_run_reference.py ${PROJECT_BINARY_DIR}/bin
+                 ${PROJECT_SOURCE_DIR}/data)
 
 # Two tools, one loop: nichols and qft-drive on a gain file find the figures design-comp recorded
 # for its sections (fit, matched, prewarped Tustin).

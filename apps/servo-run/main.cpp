@@ -38,6 +38,7 @@ struct Options {
   std::string io = "sim";
   std::string plant_file, plant_name, joint;
   bool no_friction = false;
+  bool exact_io = false;
   std::string coulomb_deflection = "1mrad";
   double stiction_ratio = 1.5;
   std::string trajectory = "step:5deg";
@@ -73,6 +74,8 @@ int main(int argc, char** argv) {
         a.add_option("--plant-name", o.plant_name, "sim: which plant of the set (default: the first)");
         a.add_option("--joint", o.joint, "which joint of the gain file (default: the first)");
         a.add_flag("--no-friction", o.no_friction, "sim: no stick-slip friction");
+        a.add_flag("--exact-io", o.exact_io,
+                   "sim: no DAC rounding and no resolver quantization (the linear loop, for checking against a model)");
         a.add_option("--coulomb-deflection", o.coulomb_deflection, "sim: friction's Coulomb deflection, with its unit")
             ->capture_default_str();
         a.add_option("--stiction-ratio", o.stiction_ratio, "sim: stiction / Coulomb friction (>= 1)")->capture_default_str();
@@ -96,6 +99,7 @@ int main(int argc, char** argv) {
         if (o.io == "udp" && (!o.plant_file.empty() || o.afap))
           throw UsageError("--io udp runs against a real peer: --plant and --as-fast-as-possible are for --io sim");
         if (o.io == "replay" && !o.plant_file.empty()) throw UsageError("--plant is for --io sim");
+        if (o.io != "sim" && o.exact_io) throw UsageError("--exact-io is for --io sim");
         if (o.watchdog_periods < 1) throw UsageError("--watchdog-periods must be at least 1");
         if (!(o.stiction_ratio >= 1.0)) throw UsageError("--stiction-ratio must be at least 1");
         session::ServoRunOptions ro;
@@ -120,6 +124,10 @@ int main(int argc, char** argv) {
           sim::JointSimOptions so;
           so.sample_time_s = T;
           so.friction = !o.no_friction;
+          if (o.exact_io) {
+            so.quantize_command = false;  // still clipped at the DAC's range
+            so.resolver_count_rad = 0.0;
+          }
           so.coulomb_deflection_rad = io::parse_angle(o.coulomb_deflection, "--coulomb-deflection");
           so.stiction_ratio = o.stiction_ratio;
           joint = std::make_unique<sim::JointSim>(plant->tf, so);
