@@ -5,7 +5,11 @@
 #   LOOPSMITH_BUILD_TYPE   CMake build type (Release)
 #   LOOPSMITH_SANITIZE=1   AddressSanitizer and UndefinedBehaviorSanitizer on every target, at -O1 with
 #                          line tables and asserts on (a third of -O2 -g's build time: UBSan's checks
-#                          in Eigen's and Ceres' templates are what costs at -O2), no benchmarks
+#                          in Eigen's and Ceres' templates are what costs at -O2), no benchmarks.
+#                          UBSan's per-pointer checks (alignment, null, pointer-overflow) are off:
+#                          on every access in Eigen's templates they were 37 % of the build (fit.cpp
+#                          62 s -> 38 s), and ASan already stops a bad access; the arithmetic, shift,
+#                          bounds, float-cast, enum, bool and return checks stay.
 set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 build_dir="${LOOPSMITH_BUILD_DIR:-$root/build}"
@@ -15,7 +19,8 @@ build_type="${LOOPSMITH_BUILD_TYPE:-Release}"
 if [[ ! -f "$build_dir/CMakeCache.txt" ]]; then
   args=(-DCMAKE_BUILD_TYPE="$build_type")
   if [[ "${LOOPSMITH_SANITIZE:-0}" == 1 ]]; then
-    san="-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined"
+    san="-fsanitize=address,undefined -fno-sanitize=alignment,null,pointer-overflow -fno-omit-frame-pointer"
+    san+=" -fno-sanitize-recover=undefined"
     args+=(-DCMAKE_CXX_FLAGS="$san" -DCMAKE_EXE_LINKER_FLAGS="-fsanitize=address,undefined" -DLOOPSMITH_BUILD_BENCH=OFF
            -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1")
   fi

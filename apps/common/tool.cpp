@@ -46,17 +46,8 @@ CLI::Option* add_quantity(CLI::App& app, const std::string& names, double& targe
 }
 
 void warn(const std::string& tool, const std::string& message) {
-  // Written whole, with control characters shown (\x00): a NUL from an input must not cut the
-  // message short, nor an escape sequence reach the terminal. Newlines of a multi-line message stay.
-  std::string out = tool + ": ";
-  for (const char ch : message) {
-    const auto c = static_cast<unsigned char>(ch);
-    if ((c < 0x20 && c != '\n' && c != '\t') || c == 0x7f)
-      out += fmt::format("\\x{:02x}", static_cast<int>(c));
-    else
-      out += ch;
-  }
-  out += '\n';
+  // Written whole, control characters shown (a message may echo a CLI11 error's argument).
+  const std::string out = tool + ": " + printable(message) + "\n";
   std::fwrite(out.data(), 1, out.size(), stderr);
 }
 

@@ -9,9 +9,9 @@ std::string located(const std::string& file, int line, const std::string& messag
   if (line <= 0) return file + ": " + message;
   return file + ":" + std::to_string(line) + ": " + message;
 }
+}  // namespace
 
-// Control characters (but the newline and tab of a multi-line message) as \xNN.
-std::string shown(const std::string& message) {
+std::string printable(std::string_view message) {
   std::string out;
   out.reserve(message.size());
   for (const char ch : message) {
@@ -26,9 +26,8 @@ std::string shown(const std::string& message) {
   }
   return out;
 }
-}  // namespace
 
-Error::Error(const std::string& message) : std::runtime_error(shown(message)) {}
+Error::Error(const std::string& message) : std::runtime_error(printable(message)) {}
 
 InputError::InputError(std::string file, int line, const std::string& message)
     : Error(located(file, line, message)), file_(std::move(file)), line_(line), message_(message) {}

@@ -8,8 +8,13 @@
 
 #include <stdexcept>
 #include <string>
+#include <string_view>
 
 namespace loopsmith {
+
+/// Text as a message may show it: control characters (but newline and tab) as \xNN, so that a
+/// NUL from an input does not end the message there nor an escape sequence reach a terminal.
+std::string printable(std::string_view text);
 
 /// Base class of every exception loopsmith throws on purpose. Its message shows control
 /// characters as \xNN: a message echoes input (a key, a name, a column), and a NUL in it would
