@@ -3,6 +3,7 @@
 #include <cmath>
 #include <fmt/format.h>
 
+#include "common/tool.hpp"
 #include "loopsmith/error.hpp"
 
 namespace loopsmith::app {
@@ -12,10 +13,8 @@ io::LoopCompensator read_loop_compensator(const std::string& path, const std::st
   try {
     lc = io::read_loop_compensator(path, joint);
   } catch (const InputError& e) {
-    // The library says a joint must be named; the tool says how.
-    if (joint.empty() && e.message().find("must be named") != std::string::npos)
-      throw InputError(e.file(), e.line(), e.message() + " with --joint NAME");
-    throw;
+    // The library names its field; every tool that calls this names it by its flag.
+    throw InputError(e.file(), e.line(), translate(e.message(), {{"LoopCompensator::joint", "--joint NAME"}}));
   }
   if (!lc.discrete) {
     if (!joint.empty())

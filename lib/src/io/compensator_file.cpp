@@ -107,7 +107,8 @@ LoopCompensator read_loop_compensator(const std::string& path, const std::string
   } else if (g.joints.size() == 1) {
     j = &g.joints[0];
   } else {
-    throw InputError(path, 0, fmt::format("holds {} joints ({}): which one is to be checked must be named",
+    throw InputError(path, 0, fmt::format("holds {} joints ({}): which one is to be checked must be named with "
+                                          "`LoopCompensator::joint`",
                                           g.joints.size(), fmt::join(lc.joints, ", ")));
   }
   lc.continuous = j->compensator;
