@@ -36,11 +36,8 @@ struct Options {
   std::string objective = "crossover";
   std::string deflection = "1mrad";
   double stiction_ratio = 10.0;
-  int zeros = 1, poles = 2;
   bool no_integral = false;
-  unsigned seed = 1;
-  int evaluations = 6000;
-  design::SynthesisOptions bounds;  // the search box: corners, gain factor, ki
+  design::SynthesisOptions synthesis;  // structure, seed, evaluations and the search box, as the flags set them
   std::string discretization = "fit";
   std::string prewarp;
   double output_limit = runtime::kDacMaxCounts, integral_limit = 1000.0, sign_change_factor = 0.0;
@@ -99,19 +96,19 @@ int main(int argc, char** argv) {
             ->capture_default_str();
         a.add_option("--stiction-ratio", o.stiction_ratio, "limit-cycle objective: stiction / Coulomb (>= 1)")
             ->capture_default_str();
-        a.add_option("--zeros", o.zeros, "lead zeros")->capture_default_str();
-        a.add_option("--poles", o.poles, "lag poles")->capture_default_str();
+        a.add_option("--zeros", o.synthesis.zeros, "lead zeros")->capture_default_str();
+        a.add_option("--poles", o.synthesis.poles, "lag poles")->capture_default_str();
         a.add_flag("--no-integral", o.no_integral, "no parallel ki/s path");
-        a.add_option("--seed", o.seed, "seed of the global search")->capture_default_str();
-        a.add_option("--evaluations", o.evaluations, "evaluations of the global search")->capture_default_str();
-        app::add_quantity(a, "--corner-min", o.bounds.corner_min_rad_s, io::Quantity::kAngularFrequency,
+        a.add_option("--seed", o.synthesis.seed, "seed of the global search")->capture_default_str();
+        a.add_option("--evaluations", o.synthesis.global_evaluations, "evaluations of the global search")->capture_default_str();
+        app::add_quantity(a, "--corner-min", o.synthesis.corner_min_rad_s, io::Quantity::kAngularFrequency,
                           "synthesis: lowest corner (zero or pole) searched, with its unit");
-        app::add_quantity(a, "--corner-max", o.bounds.corner_max_rad_s, io::Quantity::kAngularFrequency,
+        app::add_quantity(a, "--corner-max", o.synthesis.corner_max_rad_s, io::Quantity::kAngularFrequency,
                           "synthesis: highest corner searched, with its unit");
-        a.add_option("--gain-max-factor", o.bounds.gain_max_factor, "synthesis: gain at most this times --stiffness")
+        a.add_option("--gain-max-factor", o.synthesis.gain_max_factor, "synthesis: gain at most this times --stiffness")
             ->capture_default_str();
-        a.add_option("--ki-min", o.bounds.ki_min, "synthesis: smallest ki searched [counts/(rad s)]")->capture_default_str();
-        a.add_option("--ki-max", o.bounds.ki_max, "synthesis: largest ki searched [counts/(rad s)]")->capture_default_str();
+        a.add_option("--ki-min", o.synthesis.ki_min, "synthesis: smallest ki searched [counts/(rad s)]")->capture_default_str();
+        a.add_option("--ki-max", o.synthesis.ki_max, "synthesis: largest ki searched [counts/(rad s)]")->capture_default_str();
         a.add_option("--discretization", o.discretization, "fit (the default: within 0.1 dB and 1 deg to Nyquist/5), tustin, matched or zoh")->capture_default_str();
         a.add_option("--prewarp", o.prewarp, "Tustin prewarping frequency with its unit (15rad/s, 2.4Hz), or auto");
         a.add_option("--output-limit", o.output_limit, "runtime command saturation [counts]")->capture_default_str();
@@ -145,16 +142,8 @@ int main(int argc, char** argv) {
                                 "--gain-max-factor", "--ki-min", "--ki-max"})
             if (a.count(f) > 0) throw UsageError(fmt::format("--from takes a design as it is; {} is for synthesis", f));
         opt.objective = design::objective_from_string(o.objective);
-        opt.synthesis.corner_min_rad_s = o.bounds.corner_min_rad_s;
-        opt.synthesis.corner_max_rad_s = o.bounds.corner_max_rad_s;
-        opt.synthesis.gain_max_factor = o.bounds.gain_max_factor;
-        opt.synthesis.ki_min = o.bounds.ki_min;
-        opt.synthesis.ki_max = o.bounds.ki_max;
-        opt.synthesis.zeros = o.zeros;
-        opt.synthesis.poles = o.poles;
+        opt.synthesis = o.synthesis;
         opt.synthesis.integral = !o.no_integral;
-        opt.synthesis.seed = o.seed;
-        opt.synthesis.global_evaluations = o.evaluations;
         opt.discretize.method = model::discretization_from_string(o.discretization);
         if (!o.prewarp.empty()) {
           if (opt.discretize.method != model::Discretization::kTustin)
@@ -197,7 +186,7 @@ int main(int argc, char** argv) {
         }
         // The report names the search bounds by their fields (SynthesisResult::on_bounds): the flags here.
         app::emit("", app::translate(o.json ? report::design_json(d, opt, o.plant_file, note)
-                                            : report::design_table(d, opt, o.plant_file, set.plants.size(), o.seed, note),
+                                            : report::design_table(d, opt, o.plant_file, set.plants.size(), o.synthesis.seed, note),
                                      kFieldFlags));
 
         if (!d.pass() && !o.quiet) app::warn(tool, "check failed: " + d.verdict().binding);

@@ -586,13 +586,8 @@ model::FittedPlant fit_plant(const model::LogTable& table, const std::string& te
   if (job.frf_columns.given()) {
     p.frf = io::parse_named_frf(table, job.frf_columns);
     p.sample_rate_hz = job.continuous ? 0.0 : job.sample_rate_hz;
-    // Sampled data say nothing at or above Nyquist (they fold back there).
-    for (std::size_t i = 0; p.sample_rate_hz > 0.0 && i < p.frf.w_rad_s.size(); ++i)
-      if (!(p.frf.w_rad_s[i] < std::numbers::pi * p.sample_rate_hz))
-        throw InputError(table.source, table.lines[i],
-                         fmt::format("frequency {:g} rad/s is at or above the Nyquist frequency of the {:g} Hz loop",
-                                     p.frf.w_rad_s[i], p.sample_rate_hz));
     p.frf.sample_rate_hz = p.sample_rate_hz;
+    io::check_below_nyquist(p.frf, table);
     fo.sample_rate_hz = p.sample_rate_hz;
     p.fit = fit_frequency_response(p.frf, fo);
     return p;

@@ -86,6 +86,11 @@ model::FrequencyResponse parse_frf_csv(const model::LogTable& table, const std::
     }
   }
   if (f.w_rad_s.size() < 3) throw InputError(table.source, 0, "a frequency response needs at least 3 points");
+  check_below_nyquist(f, table);
+  return f;
+}
+
+void check_below_nyquist(const model::FrequencyResponse& f, const model::LogTable& table) {
   // A sampled response says nothing at or above the Nyquist frequency (it folds back there).
   if (f.sample_rate_hz > 0.0)
     for (std::size_t i = 0; i < f.w_rad_s.size(); ++i)
@@ -94,7 +99,6 @@ model::FrequencyResponse parse_frf_csv(const model::LogTable& table, const std::
                          fmt::format("frequency {:g} rad/s is at or above the Nyquist frequency {:g} rad/s of the "
                                      "{:g} Hz sampling",
                                      f.w_rad_s[i], std::numbers::pi * f.sample_rate_hz, f.sample_rate_hz));
-  return f;
 }
 
 void FrfColumns::validate() const {

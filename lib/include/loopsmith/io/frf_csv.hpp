@@ -20,6 +20,9 @@ bool is_frf_table(const model::LogTable& table, const std::string& input_column 
 /// Reads what format_frf_csv writes (re, im and coherence; sample rate from the comment).
 model::FrequencyResponse parse_frf_csv(const model::LogTable& table, const std::string& text);
 
+/// InputError at the row of the first point at or above f's Nyquist frequency (when sampled).
+void check_below_nyquist(const model::FrequencyResponse& f, const model::LogTable& table);
+
 /// An analyser's frequency response (a CSV of its own columns) named by the user: each column
 /// with its unit stated, never guessed (a Hz column read as rad/s is a factor of 6.28 in every
 /// pole). Empty `frequency`: not given.
