@@ -36,6 +36,7 @@ struct Options {
   std::string objective = "crossover";
   std::string deflection = "1mrad";
   double stiction_ratio = 10.0;
+  int compute_delay_samples = 0;
   bool no_integral = false;
   design::SynthesisOptions synthesis;  // structure, seed, evaluations and the search box, as the flags set them
   std::string discretization = "fit";
@@ -52,6 +53,7 @@ const app::FieldFlags kFieldFlags = {{"DesignSpecs::stiffness_counts_per_rad", "
        {"DesignSpecs::theta_max_rad", "--theta-max"},
        {"DesignSpecs::drive_limit_counts", "--limit"},
        {"DesignSpecs::sample_rate_hz", "--sample-rate"},
+       {"DesignSpecs::compute_delay_samples", "--compute-delay-samples"},
        {"DesignSpecs::coulomb_deflection_rad", "--coulomb-deflection"},
        {"DesignSpecs::stiction_ratio", "--stiction-ratio"},
        {"CompensatorDesignOptions::objective", "--objective"},
@@ -82,6 +84,9 @@ int main(int argc, char** argv) {
         a.add_option("--from", o.from, "skip synthesis: check, discretize and emit this compensator");
         a.add_option("--baseline", o.baseline, "a design to show beside (and start the search from), e.g. Eq. 1");
         a.add_option("--sample-rate", o.sample_rate_hz, "the loop's rate [Hz]; the design is judged as it runs there")->check(app::positive_rate());
+        a.add_option("--compute-delay-samples", o.compute_delay_samples,
+                     "the command computed from sample k is applied at k + this (0 or 1); judged so, and written to the gain file")
+            ->capture_default_str();
         a.add_option("-o,--output", o.output, "write the gain file here (needs --sample-rate)");
         a.add_flag("--json", o.json, "print the report as one JSON document");
         a.add_option("--stiffness", o.stiffness, "DC gain at least this [counts/rad]")->capture_default_str();
@@ -133,6 +138,7 @@ int main(int argc, char** argv) {
         specs.sample_rate_hz = o.sample_rate_hz;
         specs.coulomb_deflection_rad = io::parse_angle(o.deflection, "--coulomb-deflection");
         specs.stiction_ratio = o.stiction_ratio;
+        specs.compute_delay_samples = o.compute_delay_samples;
         if (!o.output.empty() && o.sample_rate_hz <= 0.0)
           throw UsageError("-o writes a gain file for the loop as it runs: give --sample-rate");
         if (o.update && o.output.empty()) throw UsageError("--update needs -o");

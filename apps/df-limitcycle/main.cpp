@@ -87,6 +87,7 @@ int main(int argc, char** argv) {
         ao.exact = o.exact;
         ao.simulate = o.simulate;
         ao.curves = !o.svg.empty();
+        ao.loop_delay_s = comp.loop_delay_s(o.sample_rate_hz);
         const auto a = analysis::analyze_limit_cycles(plants, comp.continuous, elements, ao);
         if (!o.svg.empty())
           io::write_file_atomically(o.svg, report::limit_cycle_svg(a.loops, a.critical, a.cases,

@@ -75,6 +75,7 @@ int main(int argc, char** argv) {
         analysis::NicholsOptions opt;
         opt.sample_rate_hz = o.sample_rate_hz;
         if (comp) opt.discrete = comp->discrete;
+        if (comp) opt.loop_delay_s = comp->loop_delay_s(o.sample_rate_hz);
         opt.curves = !o.csv.empty() || !o.svg.empty();
         opt.w_min_rad_s = o.w_min;
         opt.w_max_rad_s = o.w_max;

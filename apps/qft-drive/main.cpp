@@ -78,6 +78,7 @@ int main(int argc, char** argv) {
         d.w_min_rad_s = o.w_min;
         d.w_max_rad_s = o.w_max;
         d.points = o.points;
+        d.loop_delay_s = comp.loop_delay_s(o.sample_rate_hz);
         d.validate();
         const bool qft = o.mu_db || o.delta_db || o.effort || !o.qft_svg.empty();
         if (!qft && (!o.w_design.empty() || !o.nominal.empty()))
@@ -98,6 +99,7 @@ int main(int argc, char** argv) {
           qo.theta_max_rad = d.theta_max_rad;
           qo.limit_counts = d.limit_counts;
           qo.nominal_curve = !o.qft_svg.empty();
+          qo.loop_delay_s = comp.loop_delay_s(0.0);
           if (!o.nominal.empty()) {
             const model::Plant* p0 = model::find_plant(plants, o.nominal);
             if (!p0) throw UsageError(fmt::format("--nominal {:?}: no plant of that name", o.nominal));

@@ -130,6 +130,7 @@ int main(int argc, char** argv) {
           }
           so.coulomb_deflection_rad = io::parse_angle(o.coulomb_deflection, "--coulomb-deflection");
           so.stiction_ratio = o.stiction_ratio;
+          so.input_delay_s = plant->delay_s;
           joint = std::make_unique<sim::JointSim>(plant->tf, so);
           backend = std::make_unique<sim::JointSimIo>(*joint);
         } else if (o.io == "replay") {

@@ -133,6 +133,7 @@ int run_sim(SimOptions& o, const std::string& made_by) {
     e = &table.get("u", "");
   }
   model::require_strictly_proper(plant, o.plant_file);
+  rig.input_delay_s = plant.delay_s;
   const auto log = ident::simulate_rig(plant.tf, *e, rig);
   const std::string out = io::format_rig_log_csv(
       log, fmt::format("rig log simulated from `{}` ({}), {:g} Hz\nmade by: {}", plant.name, o.plant_file,

@@ -4,14 +4,18 @@
 // (their biquads at z = e^{jwT}) against the plant's ZOH worked by hand, on a dense grid.
 #include <catch2/catch.hpp>
 #include <cmath>
+#include <filesystem>
+#include <fstream>
 #include <functional>
 #include <numbers>
+#include <unistd.h>
 
 #include "loopsmith/analysis/drive.hpp"
 #include "loopsmith/analysis/limit_cycle.hpp"
 #include "loopsmith/analysis/nichols.hpp"
 #include "loopsmith/error.hpp"
 #include "loopsmith/io/compensator_file.hpp"
+#include "loopsmith/io/gain_file.hpp"
 #include "loopsmith/io/plant_set.hpp"
 #include "loopsmith/model/discrete_compensator.hpp"
 #include "test_util.hpp"
@@ -41,10 +45,11 @@ struct Reference {
 
 // The sampled loop L = D(z) P(z) on a log grid up to Nyquist: its gain crossover and phase
 // crossover by bisection, and its drive peak |D / (1 + L)| theta_max by grid and golden section.
-Reference reference(const model::DiscreteCompensator& d, double theta_max) {
+// delay_samples: whole samples of delay in the loop, z^-q on the unit circle.
+Reference reference(const model::DiscreteCompensator& d, double theta_max, int delay_samples = 0) {
   auto L = [&](double w) {
     const C z = std::polar(1.0, w * kT);
-    return d.at_z(z) * test::zoh_third_order_by_hand(kK, kA, kB, kT, z);
+    return d.at_z(z) * test::zoh_third_order_by_hand(kK, kA, kB, kT, z) * std::pow(z, -delay_samples);
   };
   Reference r;
   const int n = 100000;
@@ -156,4 +161,71 @@ TEST_CASE("loop that runs: a rate that is not the sections' is refused") {
   lc.discrete = d;
   CHECK_THROWS_AS(analysis::analyze_limit_cycles({plant1()}, comp, analysis::stick_slip_family(0.001, {5.0}), lc),
                   UsageError);
+}
+
+TEST_CASE("loop that runs: a gain file's compute_delay_samples and a plant's delay_s are in every check, exactly z^-q") {
+  const auto comp = io::read_compensator(test::data_path("titan2/eq1_compensator.toml"));
+  const auto d = matched_eq1(comp);
+  // A gain file of those sections with compute_delay_samples = 1, read back as the tools read it.
+  model::GainFile g;
+  model::GainFileJoint j;
+  j.name = "elbow";
+  j.sample_rate_hz = kRate;
+  j.compensator = comp;
+  j.discrete = d;
+  j.compute_delay_samples = 1;
+  g.joints.push_back(j);
+  const auto path = std::filesystem::temp_directory_path() / ("loopsmith_delay_" + std::to_string(::getpid()) + ".toml");
+  { std::ofstream(path) << io::format_gain_file(g); }
+  const io::LoopCompensator lc = io::read_loop_compensator(path.string(), "");
+  std::filesystem::remove(path);
+  REQUIRE(lc.compute_delay_samples == 1);
+  REQUIRE(lc.loop_delay_s(kRate) == kT);
+
+  for (const double plant_delay_samples : {0.0, 3.0}) {
+    model::Plant p = plant1();
+    p.delay_s = plant_delay_samples * kT;
+    const int q = 1 + static_cast<int>(plant_delay_samples);
+    const auto ref = reference(d, 5.0 * std::numbers::pi / 180.0, q);
+    analysis::NicholsOptions opt;
+    opt.sample_rate_hz = kRate;
+    opt.discrete = lc.discrete;
+    opt.loop_delay_s = lc.loop_delay_s(kRate);
+    const auto m = analysis::analyze_nichols({p}, &comp.tf, opt).loops[0].margins;
+    CHECK(m.phase_margin_deg == Approx(ref.pm_deg).epsilon(0).margin(1e-7));
+    CHECK(m.w_gain_crossover_rad_s == Approx(ref.w_c).epsilon(1e-9));
+    CHECK(m.gain_margin_db == Approx(ref.gm_db).epsilon(0).margin(1e-7));
+    CHECK(m.w_phase_crossover_rad_s == Approx(ref.w_180).epsilon(1e-9));
+    analysis::DriveOptions dr;
+    dr.sample_rate_hz = kRate;
+    dr.discrete = lc.discrete;
+    dr.loop_delay_s = opt.loop_delay_s;
+    CHECK(analysis::analyze_drive({p}, comp.tf, dr).plants[0].peak_counts == Approx(ref.drive_peak).epsilon(1e-8));
+    // The describing-function loop too: 1 + N(A) L = 0 on the delayed loop worked by hand.
+    analysis::LimitCycleAnalysisOptions lo;
+    lo.sample_rate_hz = kRate;
+    lo.discrete = lc.discrete;
+    lo.loop_delay_s = opt.loop_delay_s;
+    const auto a = analysis::analyze_limit_cycles({p}, comp, analysis::stick_slip_family(0.001, {5.0}), lo);
+    const auto el = model::make_stick_slip(0.001, 5.0);
+    for (const auto& y : a.cases.at(0).result.cycles) {
+      const C z = std::polar(1.0, y.w_rad_s * kT);
+      const C L = d.at_z(z) * test::zoh_third_order_by_hand(kK, kA, kB, kT, z) * std::pow(z, -q);
+      CHECK(std::abs(1.0 + model::describing_function(*el, y.amplitude_rad) * L) < 1e-6);
+    }
+  }
+}
+
+TEST_CASE("loop that runs: a delay beyond kMaxDelaySamples samples is refused, not a loop of a thousand states") {
+  const auto comp = io::read_compensator(test::data_path("titan2/eq1_compensator.toml"));
+  model::Plant p = plant1();
+  p.delay_s = (model::kMaxDelaySamples + 0.5) * kT;
+  analysis::NicholsOptions opt;
+  opt.sample_rate_hz = kRate;
+  CHECK_THROWS_AS(analysis::analyze_nichols({p}, &comp.tf, opt), UsageError);
+  p.delay_s = model::kMaxDelaySamples * kT;  // at the limit: checked
+  CHECK_NOTHROW(analysis::analyze_nichols({p}, &comp.tf, opt));
+  opt.sample_rate_hz = 0.0;  // a continuous loop has no states of delay: any delay
+  p.delay_s = 1.0;
+  CHECK_NOTHROW(analysis::analyze_nichols({p}, &comp.tf, opt));
 }

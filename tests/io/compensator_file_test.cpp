@@ -74,3 +74,48 @@ TEST_CASE("gain file: an unknown key in [joint.runtime] is refused") {
                                           Catch::Contains("did you mean `integral_limit_counts`?"));
   }
 }
+
+namespace {
+const std::string kGainHead =
+    "format = \"loopsmith-gains\"\nversion = 1\n[[joint]]\nname = \"elbow\"\nsample_rate_hz = 120\n"
+    "[joint.compensator]\ngain = 10000\nzeros_rad_s = [0.2]\npoles_rad_s = [0.06, 15]\nki = 100\n";
+const std::string kGainDiscrete =
+    "[joint.discrete]\nmethod = \"tustin\"\nsections = [[176.57350368299117, 0.2940441360249526, -176.27945954696622, "
+    "-1.8818530661452284, 0.8819118749724334]]\nki = 100\n"
+    "[joint.runtime]\noutput_limit_counts = 2047\nintegral_limit_counts = 1000\n";
+}  // namespace
+
+TEST_CASE("delay: a compensator's delay_s is read; negative, non-number or in a gain file refused") {
+  const auto c = io::parse_compensator("[compensator]\nnum = [2.0, 1.0]\nden = [1.0, 0.0]\ndelay_s = 0.004\n", "c.toml");
+  CHECK(c.delay_s == 0.004);
+  CHECK(io::parse_compensator("[compensator]\nnum = [2.0, 1.0]\nden = [1.0, 0.0]\n", "c.toml").delay_s == 0.0);
+  for (const char* bad : {"delay_s = -0.001", "delay_s = \"4ms\"", "delay_s = nan", "delay_s = inf"}) {
+    INFO(bad);
+    CHECK_THROWS_AS(io::parse_compensator(std::string("[compensator]\nnum = [2.0]\nden = [1.0, 0.0]\n") + bad + "\n", "c.toml"),
+                    InputError);
+  }
+  try {
+    io::parse_gain_file(kGainHead + "delay_s = 0.002\n" + kGainDiscrete, "g.toml");
+    FAIL("a gain file's compensator delay was accepted, and would not run");
+  } catch (const InputError& e) {
+    CHECK(e.line() == 11);
+    CHECK_THAT(std::string(e.what()), Catch::Contains("compute_delay_samples"));
+  }
+}
+
+TEST_CASE("delay: a gain file's compute_delay_samples is 0 or 1, written and read back") {
+  CHECK(io::parse_gain_file(kGainHead + kGainDiscrete, "g.toml").joints[0].compute_delay_samples == 0);
+  auto g = io::parse_gain_file(kGainHead + kGainDiscrete + "compute_delay_samples = 1\n", "g.toml");
+  CHECK(g.joints[0].compute_delay_samples == 1);
+  CHECK(io::parse_gain_file(io::format_gain_file(g), "again.toml").joints[0].compute_delay_samples == 1);
+  for (const char* bad : {"2", "-1", "1.0", "true", "\"1\""}) {
+    INFO(bad);
+    try {
+      io::parse_gain_file(kGainHead + kGainDiscrete + "compute_delay_samples = " + bad + "\n", "g.toml");
+      FAIL("accepted");
+    } catch (const InputError& e) {
+      CHECK(e.line() == 18);
+      CHECK_THAT(std::string(e.what()), Catch::Contains("compute_delay_samples must be the integer 0"));
+    }
+  }
+}

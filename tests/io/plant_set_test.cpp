@@ -159,3 +159,24 @@ TEST_CASE("plant set: a numerator of [0.0] is refused as [0, 0] is") {
   const auto f = error_of("[[plant]]\nnum = [0, 0]\nden = [1.0, 1.0]\n");
   CHECK_THAT(std::string(f.what()), Catch::Contains("leading coefficient of `num` is 0"));
 }
+
+TEST_CASE("plant set: delay_s is read, written back, and refused when it is not a time >= 0") {
+  const std::string head = "[[plant]]\nname = \"p\"\nnum = [50.0]\nden = [0.02, 1.0, 0.0]\n";
+  const auto s = io::parse_plant_set(head + "delay_s = 0.0125\n", "p.toml");
+  CHECK(s.plants[0].delay_s == 0.0125);
+  CHECK(io::parse_plant_set(io::format_plant_set(s), "again.toml").plants[0].delay_s == 0.0125);
+  CHECK(io::parse_plant_set(head, "p.toml").plants[0].delay_s == 0.0);
+  // P(jw) carries it: the phase of e^{-jw tau}.
+  const double w = 7.0;
+  CHECK(std::abs(s.plants[0].at(w) - s.plants[0].tf.at(w) * std::polar(1.0, -w * 0.0125)) < 1e-15 * std::abs(s.plants[0].at(w)));
+  for (const char* bad : {"delay_s = -1e-3", "delay_s = \"12ms\"", "delay_s = nan", "delay_s = [0.01]"}) {
+    INFO(bad);
+    try {
+      io::parse_plant_set(head + bad + "\n", "p.toml");
+      FAIL("accepted");
+    } catch (const InputError& e) {
+      CHECK(e.line() == 5);
+      CHECK_THAT(std::string(e.what()), Catch::Contains("delay_s"));
+    }
+  }
+}

@@ -39,6 +39,9 @@ w p22_crlf_error.toml '[[plant]]\r\nnum = [1.0]\r\nden = [1.0, "x"]\r\n'
 w p23_wrong_units.toml '[[plant]]\nnum = [1.0]\nden = ["5deg", 1.0, 0.0]\n'
 w s13_static_plant.toml '[[plant]]\nname = "static"\nnum = [1.0]\nden = [1.0]\n'
 w p24_reference_poles_bad.toml '[[plant]]\nnum = [1.0]\nden = [1.0, 1.0, 0.0]\nreference_poles = [[1.0]]\n'
+w p25_delay_negative.toml '[[plant]]\nnum = [1.0]\nden = [1.0, 1.0, 0.0]\ndelay_s = -0.01\n'
+w p26_delay_with_unit.toml '[[plant]]\nnum = [1.0]\nden = [1.0, 1.0, 0.0]\ndelay_s = "10ms"\n'
+w p27_delay_misspelled.toml '[[plant]]\nnum = [1.0]\nden = [1.0, 1.0, 0.0]\ndelay = 0.01\n'
 # ---- compensators ----------------------------------------------------------------------------
 w c01_empty.toml ''
 w c02_mixed.toml '[compensator]\ngain = 1.0\nnum = [1.0]\nden = [1.0, 1.0]\n'
@@ -49,6 +52,8 @@ w c06_nan_ki.toml '[compensator]\ngain = 1e4\nzeros_rad_s = [0.2]\npoles_rad_s =
 w c07_garbage.toml '\xde\xad\xbe\xef\x00\x00\x00\x01'
 w c08_scalar.toml 'compensator = 3\n'
 w c09_truncated.toml '[compensator]\ngain = 10000.0\nzeros_rad_s = [0.2'
+w c10_delay_negative.toml '[compensator]\ngain = 1e4\nzeros_rad_s = [0.2]\npoles_rad_s = [0.06, 15.0]\ndelay_s = -1e-3\n'
+w c11_delay_bool.toml '[compensator]\ngain = 1e4\nzeros_rad_s = [0.2]\npoles_rad_s = [0.06, 15.0]\ndelay_s = true\n'
 # ---- gain files (servo-run) --------------------------------------------------------------------
 G='format = "loopsmith-gains"\nversion = 1\n[[joint]]\nname = "x"\nsample_rate_hz = 120\n[joint.compensator]\ngain = 1.0\n[joint.discrete]\nmethod = "tustin"\n'
 R='[joint.runtime]\noutput_limit_counts = 2047\nintegral_limit_counts = 0\n'
@@ -62,6 +67,9 @@ w g07_garbage.toml '\x89PNG\r\n\x1a\n\x00\x00\x00\rIHDR'
 w g08_duplicate_joint.toml "${G}sections = [[1, 0, 0, 0, 0]]\n${R}[[joint]]\nname = \"x\"\nsample_rate_hz = 120\n[joint.compensator]\ngain = 1.0\n[joint.discrete]\nmethod = \"tustin\"\nsections = [[1, 0, 0, 0, 0]]\n${R}"
 w g09_bad_method.toml "${G/tustin/bilinear}sections = [[1, 0, 0, 0, 0]]\n${R}"
 w g10_nan_section.toml "${G}sections = [[nan, 0, 0, 0, 0]]\n${R}"
+w g11_compute_delay_2.toml "${G}sections = [[1, 0, 0, 0, 0]]\n${R}compute_delay_samples = 2\n"
+w g12_compute_delay_float.toml "${G}sections = [[1, 0, 0, 0, 0]]\n${R}compute_delay_samples = 1.0\n"
+w g13_compensator_delay.toml "${G/gain = 1.0/gain = 1.0\\ndelay_s = 0.002}sections = [[1, 0, 0, 0, 0]]\n${R}"
 # ---- base-sensor gain files (tune-basesensor --evaluate) ---------------------------------------
 B='format = "loopsmith-basesensor-gains"\nversion = 1\nsample_time_s = 0.007\n'
 J='[[joint]]\nK_p = 1.0\nK_ff = 1.0\nK_int = 0.0\n'

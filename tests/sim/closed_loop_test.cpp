@@ -9,6 +9,7 @@
 #include "loopsmith/lti/state_space.hpp"
 #include "loopsmith/analysis/limit_cycle.hpp"
 #include "loopsmith/model/discrete_compensator.hpp"
+#include "loopsmith/model/plant.hpp"
 #include "loopsmith/io/compensator_file.hpp"
 #include "loopsmith/io/plant_set.hpp"
 #include "loopsmith/lti/discretize.hpp"
@@ -101,6 +102,67 @@ TEST_CASE("closed loop: the simulated 5 deg step has the predicted overshoot and
     CHECK(fs.settling_s <= t_late + 2 * T);
     CHECK((fp.peak - step) / step > 0.0);                        // the prediction overshoots ...
     CHECK((fp.peak - step) / step < 0.15);                       // ... a little
+  }
+}
+
+TEST_CASE("closed loop: the computation's delay and the plant's delay_s run as the checked loop predicts") {
+  // compute_delay_samples = 1 in the executive (the command of sample k applied at k + 1) and a
+  // transport delay of 1.5 samples in the simulated plant: the step response is the sampled
+  // linear loop's with z^-1 and the modified z-transform of 1.5 T, i.e. 2.5 samples of delay at
+  // the plant's input. DAC and resolver exact; the prediction expands a degree-10 loop with
+  // roots crowded at z = 1 into z-polynomials, which holds some 1e-6 of the step (the delay-free
+  // loop, run the same way, is held to the same bound), while the delays change it by 1e-2.
+  const auto set = io::read_plant_set(test::data_path("titan2/elbow_plants.toml"));
+  const auto comp = io::read_compensator(test::data_path("titan2/eq1_compensator.toml"));
+  const double T = 1.0 / 120.0;
+  const double step = 0.1 * std::numbers::pi / 180.0;
+  const auto d = model::discretize(comp, T, {});
+  const int n = static_cast<int>(10.0 / T);
+  auto run = [&](const model::Plant& p, int compute_delay) {
+    sim::JointSimOptions so;
+    so.sample_time_s = T;
+    so.friction = false;
+    so.quantize_command = false;
+    so.resolver_count_rad = 0.0;
+    so.input_delay_s = p.delay_s;
+    sim::JointSim joint(p.tf, so);
+    sim::JointSimIo io(joint);
+    runtime::ServoComp servo(model::to_servo_config(d, 1e9, 1e9, 1.0));
+    runtime::Trajectory tr;
+    tr.amplitude_rad = step;
+    runtime::SpscRing<runtime::LogRecord> ring(static_cast<std::size_t>(n) + 10);
+    runtime::ExecutiveOptions eo{T, n, true};
+    eo.compute_delay_samples = compute_delay;
+    runtime::Executive ex(eo);
+    const std::atomic<bool> stop{false};
+    ex.run(servo, io, tr, &ring, nullptr, stop);
+    std::vector<double> y, u;
+    runtime::LogRecord rec;
+    while (ring.pop(rec)) y.push_back(rec.y), u.push_back(rec.u);
+    return std::pair{y, u};
+  };
+  auto worst = [&](const std::vector<double>& a, const std::vector<double>& b) {
+    double e = 0.0;
+    for (int k = 0; k < n; ++k) e = std::max(e, std::abs(a[static_cast<std::size_t>(k)] - b[static_cast<std::size_t>(k)]));
+    return e / step;
+  };
+  for (auto p : set.plants) {
+    INFO(p.name);
+    const auto Lz0 = lti::to_z(lti::series(model::to_w_plane(d), lti::sampled_plant(lti::zpk(p.tf), T)));
+    const auto pred0 = z_step(Lz0.num(), Lz0.den() + Lz0.num(), step, n);
+    const auto [y0, u0] = run(p, 0);
+    REQUIRE(y0.size() == static_cast<std::size_t>(n));
+    CHECK(worst(y0, pred0) <= 2e-5);
+    p.delay_s = 1.5 * T;
+    const auto Lz = lti::to_z(lti::series(model::to_w_plane(d), model::loop_plant(p, T, T)));
+    const auto pred = z_step(Lz.num(), Lz.den() + Lz.num(), step, n);
+    const auto [y, u] = run(p, 1);
+    REQUIRE(y.size() == static_cast<std::size_t>(n));
+    CHECK(worst(y, pred) <= 2e-5);
+    CHECK(u[0] == 0.0);  // the first period writes nothing computed yet
+    CHECK(u[1] == u0[0]);  // and then the command of the period before
+    // Without the two delays the response differs: the test sees them.
+    CHECK(worst(pred0, pred) > 1e-2);
   }
 }
 

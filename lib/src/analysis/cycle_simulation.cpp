@@ -26,8 +26,11 @@ using C = std::complex<double>;
 // integral, previous error, element output y], the element's branch and input alongside.
 class Loop {
  public:
-  Loop(model::DiscreteCompensator disc, const lti::TransferFunction& plant, const model::Nonlinearity& el, double T)
-      : el_(el), T_(T), disc_(std::move(disc)), pss_(lti::zoh_state_space(plant, T)) {
+  // delay: the plant's input delay (its delay_s and the loop's), whole samples and a fraction
+  // as delay states after the plant's own (lti::zoh).
+  Loop(model::DiscreteCompensator disc, const lti::TransferFunction& plant, const model::Nonlinearity& el, double T,
+       double delay)
+      : el_(el), T_(T), delay_(delay), disc_(std::move(disc)), pss_(lti::zoh_state_space(plant, T, delay)) {
     n_ = static_cast<int>(pss_.Phi.rows());
     ns_ = static_cast<int>(disc_.sections.size());
   }
@@ -76,12 +79,16 @@ class Loop {
     const C E = -N * A;                   // error phasor (x = Im(A e^{jwt}))
     const C U = comp.tf.at(w) * E;        // command phasor
     // Plant state phasor (jw I - A)^-1 B U in the realization the discrete plant was made from.
+    // With a delay the plant sees the command delay late, and the delay states hold the
+    // commands of the past samples, u[k-1] .. u[k-m].
     const auto ss = lti::realize(lti::zpk(plant));
+    const int np = static_cast<int>(ss.A.rows());
     const C sw(0.0, w);
     const Eigen::VectorXcd X =
-        dense::lu_solve(Eigen::MatrixXcd(sw * Eigen::MatrixXcd::Identity(n_, n_) - ss.A.cast<C>()),
-                             Eigen::VectorXcd(ss.B.cast<C>() * U));
-    for (int i = 0; i < n_; ++i) s.v(i) = X(i).imag();
+        dense::lu_solve(Eigen::MatrixXcd(sw * Eigen::MatrixXcd::Identity(np, np) - ss.A.cast<C>()),
+                        Eigen::VectorXcd(ss.B.cast<C>() * (U * std::polar(1.0, -w * delay_))));
+    for (int i = 0; i < np; ++i) s.v(i) = X(i).imag();
+    for (int i = np; i < n_; ++i) s.v(i) = (U * std::polar(1.0, -w * T_ * (i - np + 1))).imag();
     lti::TransferFunction ll;
     double ki = 0.0;
     model::split_integral(comp, &ll, &ki);
@@ -107,6 +114,7 @@ class Loop {
  private:
   const model::Nonlinearity& el_;
   double T_;
+  double delay_;
   model::DiscreteCompensator disc_;
   lti::DiscreteStateSpace pss_;
   int n_ = 0, ns_ = 0;
@@ -159,7 +167,7 @@ model::DiscreteCompensator runs(const model::Compensator& comp, const CycleSimOp
 ExactCycle simulate_cycle(const model::Compensator& comp, const lti::TransferFunction& plant, const model::Nonlinearity& el,
                           const LimitCycle& p, const CycleSimOptions& opt) {
   const double T = 1.0 / opt.sample_rate_hz;
-  const Loop loop(runs(comp, opt), plant, el, T);
+  const Loop loop(runs(comp, opt), plant, el, T, opt.input_delay_s);
   Loop::State s = loop.on_cycle(p, plant, comp);
   const double period = 2.0 * std::numbers::pi / p.w_rad_s;
   const long settle = static_cast<long>(std::max(300.0, opt.settle_periods * period) / T);
@@ -183,7 +191,7 @@ ExactCycle simulate_cycle(const model::Compensator& comp, const lti::TransferFun
 ExactCycle exact_cycle(const model::Compensator& comp, const lti::TransferFunction& plant, const model::Nonlinearity& el,
                        const LimitCycle& p, const CycleSimOptions& opt) {
   const double T = 1.0 / opt.sample_rate_hz;
-  const Loop loop(runs(comp, opt), plant, el, T);
+  const Loop loop(runs(comp, opt), plant, el, T, opt.input_delay_s);
   ExactCycle r;
   // Seed: the simulated orbit (for an unstable prediction the simulation drifts away; then the
   // predicted cycle itself is the seed).

@@ -22,6 +22,8 @@ void DriveOptions::validate() const {
   if (!(w_min_rad_s > 0.0 && w_max_rad_s > w_min_rad_s && std::isfinite(w_max_rad_s)))
     throw UsageError("`DriveOptions::w_min_rad_s` and `DriveOptions::w_max_rad_s` must satisfy 0 < min < max");
   if (points < 2 || points > 1000000) throw UsageError("`DriveOptions::points` must be between 2 and 1000000");
+  if (!(loop_delay_s >= 0.0 && std::isfinite(loop_delay_s)))
+    throw UsageError(fmt::format("`DriveOptions::loop_delay_s` {} must be a time >= 0 s", loop_delay_s));
   if (discrete && !model::runs_at(*discrete, sample_rate_hz))
     throw UsageError(fmt::format("`DriveOptions::sample_rate_hz` {:g} Hz is not the rate of the sections the loop runs "
                                  "({:g} Hz)",
@@ -79,13 +81,19 @@ DrivePeak drive_peak(const lti::Zpk& comp, const lti::Zpk& plant, const DriveOpt
   return r;
 }
 
-DrivePeak drive_peak(const lti::TransferFunction& comp, const lti::TransferFunction& plant, const DriveOptions& opt) {
+DrivePeak drive_peak(const lti::TransferFunction& comp, const model::Plant& plant, const DriveOptions& opt) {
   if (opt.sample_rate_hz > 0.0) {
     const double T = 1.0 / opt.sample_rate_hz;
     const lti::Zpk c = opt.discrete ? model::to_w_plane(*opt.discrete) : lti::tustin(lti::zpk(comp), T);
-    return drive_peak(c, lti::sampled_plant(lti::zpk(plant), T), opt);
+    return drive_peak(c, model::loop_plant(plant, T, opt.loop_delay_s), opt);
   }
-  return drive_peak(lti::zpk(comp), lti::zpk(plant), opt);
+  return drive_peak(lti::zpk(comp), model::loop_plant(plant, 0.0, opt.loop_delay_s), opt);
+}
+
+DrivePeak drive_peak(const lti::TransferFunction& comp, const lti::TransferFunction& plant, const DriveOptions& opt) {
+  model::Plant p;
+  p.tf = plant;
+  return drive_peak(comp, p, opt);
 }
 
 DriveResult analyze_drive(const std::vector<model::Plant>& plants, const lti::TransferFunction& comp,
@@ -96,7 +104,7 @@ DriveResult analyze_drive(const std::vector<model::Plant>& plants, const lti::Tr
   r.plants.resize(plants.size());
   auto work = [&](std::size_t b, std::size_t e) {
     for (std::size_t i = b; i < e; ++i) {
-      r.plants[i] = drive_peak(comp, plants[i].tf, opt);
+      r.plants[i] = drive_peak(comp, plants[i], opt);
       r.plants[i].name = plants[i].name;
       if (!r.plants[i].verified)
         throw NumericalError(fmt::format("{}: the drive figures disagree with their independent check: {}",

@@ -26,9 +26,11 @@ C LoopFunction::d_dw(double w) const {
   return axis.value(y) * C(axis.dlog_mag(y), axis.dphase(y)) * dy;
 }
 
-LoopFunction make_loop(const lti::TransferFunction& comp, const lti::TransferFunction& plant, double T) {
-  if (T > 0.0) return LoopFunction(lti::series(lti::tustin(lti::zpk(comp), T), lti::sampled_plant(lti::zpk(plant), T)));
-  return LoopFunction(lti::series(lti::zpk(comp), lti::zpk(plant)));
+LoopFunction make_loop(const lti::TransferFunction& comp, const lti::TransferFunction& plant, double T, double delay) {
+  model::Plant p;
+  p.tf = plant;
+  const lti::Zpk c = T > 0.0 ? lti::tustin(lti::zpk(comp), T) : lti::zpk(comp);
+  return LoopFunction(lti::series(c, model::loop_plant(p, T, delay)));
 }
 
 namespace {

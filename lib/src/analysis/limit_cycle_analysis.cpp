@@ -20,6 +20,8 @@ std::vector<ElementCase> stick_slip_family(double d, const std::vector<double>& 
 }
 
 void LimitCycleAnalysisOptions::validate() const {
+  if (!(loop_delay_s >= 0.0 && std::isfinite(loop_delay_s)))
+    throw UsageError(fmt::format("`LimitCycleAnalysisOptions::loop_delay_s` {} must be a time >= 0 s", loop_delay_s));
   if (!(sample_rate_hz >= 0.0 && std::isfinite(sample_rate_hz)))
     throw UsageError(fmt::format("`LimitCycleAnalysisOptions::sample_rate_hz` {} must be a positive number of Hz",
                                  sample_rate_hz));
@@ -40,8 +42,9 @@ LimitCycleAnalysis analyze_limit_cycles(const std::vector<model::Plant>& plants,
   so.discrete = o.discrete;
   LimitCycleAnalysis a;
   for (const auto& p : plants) {
-    const auto L = o.discrete ? LoopFunction(lti::series(model::to_w_plane(*o.discrete), lti::sampled_plant(lti::zpk(p.tf), T)))
-                              : make_loop(comp.tf, p.tf, T);
+    const lti::Zpk c = o.discrete ? model::to_w_plane(*o.discrete) : T > 0.0 ? lti::tustin(lti::zpk(comp.tf), T) : lti::zpk(comp.tf);
+    const LoopFunction L(lti::series(c, model::loop_plant(p, T, o.loop_delay_s)));
+    so.input_delay_s = p.delay_s + o.loop_delay_s;
     const LoopShape shape(L.zpk);
     const lti::StabilityVerdict linear = lti::closed_loop_stability(L.zpk);
     if (!linear.verified)

@@ -99,26 +99,28 @@ struct Spec {
 // Nichols chart of a type-1 loop lives), each plant's continued from the nominal's so that a
 // template is one connected shape.
 std::vector<QftTemplatePoint> template_at(const std::vector<model::Plant>& plants, const model::Plant& nominal,
-                                          const lti::TransferFunction& comp, double w, std::pair<double, double>* l0_point) {
-  const std::complex<double> p0 = nominal.tf.at(w);
-  const std::complex<double> gc = comp.at(w);
+                                          const lti::TransferFunction& comp, double loop_delay_s, double w,
+                                          std::pair<double, double>* l0_point) {
+  const std::complex<double> p0 = nominal.at(w);
+  const std::complex<double> gc = comp.at(w) * std::polar(1.0, -w * loop_delay_s);
   const std::complex<double> l0 = gc * p0;
   double ph0 = std::arg(l0) / kRadPerDeg;
   if (ph0 > 0.0) ph0 -= 360.0;
   *l0_point = {ph0, db(std::abs(l0))};
   std::vector<QftTemplatePoint> tmpl;
   for (const auto& p : plants)
-    tmpl.push_back({p.name, ph0 + std::arg(p.tf.at(w) / p0) / kRadPerDeg, db(std::abs(gc * p.tf.at(w)))});
+    tmpl.push_back({p.name, ph0 + std::arg(p.at(w) / p0) / kRadPerDeg, db(std::abs(gc * p.at(w)))});
   return tmpl;
 }
 
 // The check, directly on every plant: the one closest to failing.
-QftCheck check_at(const std::vector<model::Plant>& plants, const lti::TransferFunction& comp, double w, const Spec& sp) {
-  const std::complex<double> gc = comp.at(w);
+QftCheck check_at(const std::vector<model::Plant>& plants, const lti::TransferFunction& comp, double loop_delay_s, double w,
+                  const Spec& sp) {
+  const std::complex<double> gc = comp.at(w) * std::polar(1.0, -w * loop_delay_s);
   QftCheck chk{w, sp.spec, "", 0.0, sp.bound_db, true};
   double worst = -kInf;
   for (const auto& p : plants) {
-    const std::complex<double> li = gc * p.tf.at(w);
+    const std::complex<double> li = gc * p.at(w);
     double v = 0.0;
     switch (sp.spec) {
       case QftSpec::kRobustStability: v = std::abs(li / (1.0 + li)); break;
@@ -138,14 +140,14 @@ QftCheck check_at(const std::vector<model::Plant>& plants, const lti::TransferFu
 // The bound: for each nominal phase, the nominal gains that violate the spec on some plant.
 QftBound bound_at(const std::vector<model::Plant>& plants, const model::Plant& nominal, double w, const Spec& sp,
                   int phase_points) {
-  const std::complex<double> p0 = nominal.tf.at(w);
+  const std::complex<double> p0 = nominal.at(w);
   const double bound = sp.bound;
   QftBound b{w, sp.spec, {}, {}};
   for (int k = 0; k < phase_points; ++k) {
     const double phi = -360.0 + 360.0 * k / (phase_points - 1);
     Intervals allowed_g{{0.0, kInf}};  // in nominal |L0| (linear)
     for (const auto& p : plants) {
-      const std::complex<double> ratio = p.tf.at(w) / p0;  // L_i = L0 * ratio
+      const std::complex<double> ratio = p.at(w) / p0;  // L_i = L0 * ratio
       const double rho = std::abs(ratio);
       const double c = std::cos(phi * kRadPerDeg + std::arg(ratio));
       Intervals m_ok;
@@ -157,7 +159,7 @@ QftBound bound_at(const std::vector<model::Plant>& plants, const model::Plant& n
           m_ok = quadratic_le_zero(-bound * bound, -2.0 * bound * bound * c, 1.0 - bound * bound);
           break;
         case QftSpec::kControlEffort: {
-          const double pi_mag = std::abs(p.tf.at(w));
+          const double pi_mag = std::abs(p.at(w));
           const double U = bound;  // counts per rad of reference
           m_ok = quadratic_le_zero(1.0 / (pi_mag * pi_mag) - U * U, -2.0 * U * U * c, -U * U);
           break;
@@ -191,6 +193,8 @@ void QftOptions::validate(std::size_t plants) const {
     if (!(w > 0.0 && std::isfinite(w)))
       throw UsageError(fmt::format("`QftOptions::w_design_rad_s` {}: frequencies must be positive", w));
   if (w_design_rad_s.empty()) throw UsageError("`QftOptions::w_design_rad_s` is empty");
+  if (!(loop_delay_s >= 0.0 && std::isfinite(loop_delay_s)))
+    throw UsageError(fmt::format("`QftOptions::loop_delay_s` {} must be a time >= 0 s", loop_delay_s));
   if (nominal >= plants) throw UsageError("`QftOptions::nominal`: no plant of that name");
   if ((mu_db && !std::isfinite(*mu_db)) || (delta_db && !std::isfinite(*delta_db)))
     throw UsageError("`QftOptions::mu_db` and `QftOptions::delta_db` must be finite numbers of dB");
@@ -212,15 +216,15 @@ QftResult analyze_qft(const std::vector<model::Plant>& plants, const lti::Transf
     specs.push_back({QftSpec::kControlEffort, opt.limit_counts / opt.theta_max_rad, db(opt.limit_counts / opt.theta_max_rad)});
   for (double w : opt.w_design_rad_s) {
     std::pair<double, double> l0;
-    r.templates.push_back(template_at(plants, nominal, comp, w, &l0));
+    r.templates.push_back(template_at(plants, nominal, comp, opt.loop_delay_s, w, &l0));
     r.nominal_points.push_back(l0);
     for (const auto& sp : specs) {
-      r.checks.push_back(check_at(plants, comp, w, sp));
+      r.checks.push_back(check_at(plants, comp, opt.loop_delay_s, w, sp));
       r.bounds.push_back(bound_at(plants, nominal, w, sp, opt.phase_points));
     }
   }
   if (opt.nominal_curve) {
-    const LoopShape shape(lti::series(lti::zpk(comp), lti::zpk(nominal.tf)));
+    const LoopShape shape(lti::series(lti::zpk(comp), model::loop_plant(nominal, 0.0, opt.loop_delay_s)));
     for (double w : lti::log_grid(1e-3, 1e3, 600)) {
       const auto pt = shape.at(w);
       r.nominal_curve.emplace_back(pt.phase_deg, pt.gain_db);

@@ -63,6 +63,13 @@ std::string worse_than(const Evaluation& a, const Evaluation& b, double ea, doub
 CompensatorDesign design_compensator(const std::vector<model::Plant>& plants, const CompensatorDesignOptions& o,
                                      const model::Compensator* given, const model::Compensator* baseline) {
   o.validate();
+  // A sampled loop runs its sections and nothing else: a given design's delay_s would be judged
+  // and then not run.
+  if (given && given->delay_s != 0.0 && o.specs.sample_rate_hz > 0.0)
+    throw UsageError(fmt::format("the given compensator has delay_s = {:g} s, which the loop sampled at {:g} Hz does not "
+                                 "run (its sections have no delay): put a transport delay in the plant set's delay_s, "
+                                 "the computation's in `DesignSpecs::compute_delay_samples`",
+                                 given->delay_s, o.specs.sample_rate_hz));
   CompensatorDesign r;
   if (baseline) {
     r.baseline = *baseline;
@@ -121,6 +128,7 @@ model::GainFileJoint gain_file_joint(const CompensatorDesign& d, const Compensat
   j.output_limit_counts = runtime.output_limit_counts;
   j.integral_limit_counts = runtime.integral_limit_counts;
   j.integral_sign_change_factor = runtime.integral_sign_change_factor;
+  j.compute_delay_samples = o.specs.compute_delay_samples;
   auto& rec = j.design;
   rec.plant_set = plant_set;
   rec.objective = d.synthesized ? to_string(o.objective) : "given";

@@ -48,6 +48,10 @@ void DesignSpecs::validate() const {
     throw UsageError(fmt::format("`DesignSpecs::stiction_ratio` {} must be at least 1", stiction_ratio));
   if (!(sample_rate_hz >= 0.0 && std::isfinite(sample_rate_hz)))
     throw UsageError(fmt::format("`DesignSpecs::sample_rate_hz` {} must be a positive number of Hz", sample_rate_hz));
+  if (compute_delay_samples != 0 && compute_delay_samples != 1)
+    throw UsageError(fmt::format("`DesignSpecs::compute_delay_samples` {} must be 0 or 1", compute_delay_samples));
+  if (compute_delay_samples != 0 && sample_rate_hz == 0.0)
+    throw UsageError("`DesignSpecs::compute_delay_samples` is a number of periods: it needs `DesignSpecs::sample_rate_hz`");
 }
 
 void SynthesisOptions::validate() const {
@@ -155,9 +159,13 @@ namespace {
 
 // The plants on the loop's axis, factored once: continuous, or under the ZOH at the rate (the
 // matrix exponentials and the zeros' eigenproblem are a synthesis's cost otherwise).
-std::vector<lti::Zpk> prepared(const std::vector<model::Plant>& plants, double T) {
+// Each with its delay_s and the loop's: extra_delay_s (a compensator's delay_s) and the
+// computation's compute_delay_samples periods.
+std::vector<lti::Zpk> prepared(const std::vector<model::Plant>& plants, double T, const DesignSpecs& specs,
+                               double extra_delay_s = 0.0) {
+  const double delay = extra_delay_s + (T > 0.0 ? specs.compute_delay_samples * T : 0.0);
   std::vector<lti::Zpk> v;
-  for (const auto& p : plants) v.push_back(T > 0.0 ? lti::sampled_plant(lti::zpk(p.tf), T) : lti::zpk(p.tf));
+  for (const auto& p : plants) v.push_back(model::loop_plant(p, T, delay));
   return v;
 }
 
@@ -197,12 +205,12 @@ lti::Zpk on_axis(const model::Compensator& c, double T) { return T > 0.0 ? lti::
 Evaluation evaluate(const model::Compensator& c, const std::vector<model::Plant>& plants, const DesignSpecs& specs,
                     Objective objective) {
   const double T = specs.sample_rate_hz > 0.0 ? 1.0 / specs.sample_rate_hz : 0.0;
-  return evaluate_on(on_axis(c, T), c.lead_lag_dc_gain(), plants, prepared(plants, T), specs, objective, true);
+  return evaluate_on(on_axis(c, T), c.lead_lag_dc_gain(), plants, prepared(plants, T, specs, c.delay_s), specs, objective, true);
 }
 
 Evaluation evaluate(const model::DiscreteCompensator& d, double dc_gain, const std::vector<model::Plant>& plants,
                     const DesignSpecs& specs, Objective objective) {
-  return evaluate_on(model::to_w_plane(d), dc_gain, plants, prepared(plants, d.sample_time_s), specs, objective, true);
+  return evaluate_on(model::to_w_plane(d), dc_gain, plants, prepared(plants, d.sample_time_s, specs), specs, objective, true);
 }
 
 namespace {
@@ -307,7 +315,7 @@ SynthesisResult synthesize(const std::vector<model::Plant>& plants, const Design
   if (plants.empty()) throw UsageError("no plants to design for");
   SynthesisProblem pb;
   pb.plants = &plants;
-  pb.plant_zpk = prepared(plants, specs.sample_rate_hz > 0.0 ? 1.0 / specs.sample_rate_hz : 0.0);
+  pb.plant_zpk = prepared(plants, specs.sample_rate_hz > 0.0 ? 1.0 / specs.sample_rate_hz : 0.0, specs);
   pb.specs = specs;
   pb.opt = opt;
   pb.n = 1 + opt.zeros + opt.poles + (opt.integral ? 1 : 0);

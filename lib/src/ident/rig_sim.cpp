@@ -7,6 +7,7 @@
 
 #include "loopsmith/error.hpp"
 #include "loopsmith/lti/discretize.hpp"
+#include "loopsmith/model/plant.hpp"
 #include "loopsmith/runtime/hardware.hpp"
 
 namespace loopsmith::ident {
@@ -23,7 +24,9 @@ RigLog simulate_rig(const lti::TransferFunction& plant, const std::vector<double
       !std::isfinite(o.resolver_count_rad) || !std::isfinite(o.noise_rad) || !std::isfinite(o.kp_counts_per_rad))
     throw UsageError("deadzone, resolver quantum, noise and kp must be finite and not negative; bias finite");
   const double T = 1.0 / o.sample_rate_hz;
-  const auto d = lti::zoh_state_space(plant, T);
+  if (!(o.input_delay_s >= 0.0)) throw UsageError(fmt::format("`RigOptions::input_delay_s` {} must be a time >= 0 s", o.input_delay_s));
+  model::delay_samples(o.input_delay_s, T, "the rig's plant");
+  const auto d = lti::zoh_state_space(plant, T, o.input_delay_s);
   const auto n = static_cast<int>(d.Phi.rows());
   Eigen::VectorXd x = Eigen::VectorXd::Zero(n), next(n);
   std::mt19937_64 gen(o.seed);

@@ -21,7 +21,8 @@ model::Compensator detail::compensator_from_table(const toml::table& table, cons
   if (const toml::node* nn = t->get("name")) {
     c.name = detail::get_name(*nn, source, where);
   }
-  detail::check_keys(*t, {"name", "gain", "zeros_rad_s", "poles_rad_s", "ki", "num", "den"}, source, where);
+  detail::check_keys(*t, {"name", "gain", "zeros_rad_s", "poles_rad_s", "ki", "num", "den", "delay_s"}, source, where);
+  c.delay_s = detail::get_delay(*t, source, where);
   const bool paper = detail::has(*t, "gain") || detail::has(*t, "zeros_rad_s") || detail::has(*t, "poles_rad_s") ||
                      detail::has(*t, "ki");
   const bool poly = detail::has(*t, "num") || detail::has(*t, "den");
@@ -89,6 +90,10 @@ model::Compensator parse_compensator(std::string_view text, const std::string& s
 
 model::Compensator read_compensator(const std::string& path) { return parse_compensator(read_file(path, kMaxTomlBytes), path); }
 
+double LoopCompensator::loop_delay_s(double sample_rate_hz) const {
+  return continuous.delay_s + (sample_rate_hz > 0.0 ? compute_delay_samples / sample_rate_hz : 0.0);
+}
+
 LoopCompensator read_loop_compensator(const std::string& path, const std::string& joint) {
   const std::string text = read_file(path, kMaxTomlBytes);
   const toml::table root = detail::parse_toml(text, path);
@@ -98,7 +103,7 @@ LoopCompensator read_loop_compensator(const std::string& path, const std::string
     lc.name = lc.continuous.name.empty() ? std::filesystem::path(path).stem().string() : lc.continuous.name;
     return lc;
   }
-  const model::GainFile g = parse_gain_file(text, path);
+  const model::GainFile g = detail::gain_file_from_table(root, path);  // the table read once
   for (const auto& j : g.joints) lc.joints.push_back(j.name);
   const model::GainFileJoint* j = nullptr;
   if (!joint.empty()) {
@@ -114,6 +119,7 @@ LoopCompensator read_loop_compensator(const std::string& path, const std::string
   lc.continuous = j->compensator;
   lc.discrete = j->discrete;
   lc.sample_rate_hz = j->sample_rate_hz;
+  lc.compute_delay_samples = j->compute_delay_samples;
   lc.joint = j->name;
   lc.name = j->name;
   return lc;

@@ -53,8 +53,9 @@ std::string format_gain_file(const GainFile& g) {
     for (const auto& s : d.sections) o += fmt::format("  [{}, {}, {}, {}, {}],\n", s.b0, s.b1, s.b2, s.a1, s.a2);
     o += fmt::format("]\nki = {}\nintegral_rule = \"{}\"\n", d.ki, rule_name(d.integral_rule));
     o += fmt::format(
-        "\n[joint.runtime]\noutput_limit_counts = {}\nintegral_limit_counts = {}\nintegral_sign_change_factor = {}\n",
-        j.output_limit_counts, j.integral_limit_counts, j.integral_sign_change_factor);
+        "\n[joint.runtime]\noutput_limit_counts = {}\nintegral_limit_counts = {}\nintegral_sign_change_factor = {}\n"
+        "compute_delay_samples = {}\n",
+        j.output_limit_counts, j.integral_limit_counts, j.integral_sign_change_factor, j.compute_delay_samples);
     const auto& r = j.design;
     o += fmt::format(
         "\n[joint.design]\nplant_set = {}\nobjective = {}\nstiffness_counts_per_rad = {}\ngm_min_db = {}\n"
@@ -93,7 +94,10 @@ std::string get_string(const toml::table& t, std::string_view key, const std::st
 }  // namespace
 
 GainFile parse_gain_file(std::string_view text, const std::string& source) {
-  const toml::table root = detail::parse_toml(text, source);
+  return detail::gain_file_from_table(detail::parse_toml(text, source), source);
+}
+
+GainFile detail::gain_file_from_table(const toml::table& root, const std::string& source) {
   if (const toml::node* f = root.get("format"); !f || !f->is_string() || f->as_string()->get() != "loopsmith-gains")
     throw InputError(source, f ? detail::line_of(*f) : 0, "not a gain file: `format = \"loopsmith-gains\"` is missing");
   const double version = detail::get_number(root, "version", source, 0, "the gain file");
@@ -119,6 +123,12 @@ GainFile parse_gain_file(std::string_view text, const std::string& source) {
     // The continuous design, read as a compensator file reads it.
     const toml::table& ct = sub_table(t, "compensator", source, j.line, where);
     j.compensator = detail::compensator_from_table(ct, source, where + " [compensator]");
+    if (j.compensator.delay_s != 0.0)
+      throw InputError(source, detail::line_of(*ct.get("delay_s")),
+                       fmt::format("{} [compensator]: `delay_s` has no place in a gain file, whose loop runs its "
+                                   "sections as they are: the computation's delay is [runtime] compute_delay_samples "
+                                   "(0 or 1), a transport delay the plant set's delay_s",
+                                   where));
 
     const toml::table& dt = sub_table(t, "discrete", source, j.line, where + ".");
     detail::check_keys(dt, {"method", "prewarp_rad_s", "sections", "ki", "integral_rule"}, source, where + " [discrete]");
@@ -174,7 +184,17 @@ GainFile parse_gain_file(std::string_view text, const std::string& source) {
 
     const toml::table& rt = sub_table(t, "runtime", source, j.line, where);
     const std::string rwhere = where + " [runtime]";
-    detail::check_keys(rt, {"output_limit_counts", "integral_limit_counts", "integral_sign_change_factor"}, source, rwhere);
+    detail::check_keys(rt, {"output_limit_counts", "integral_limit_counts", "integral_sign_change_factor", "compute_delay_samples"},
+                       source, rwhere);
+    if (const toml::node* cd = rt.get("compute_delay_samples")) {
+      const auto* v = cd->as_integer();
+      if (!v || (v->get() != 0 && v->get() != 1))
+        throw InputError(source, detail::line_of(*cd),
+                         fmt::format("{}: compute_delay_samples must be the integer 0 (the command computed from "
+                                     "sample k is applied at k) or 1 (applied at k + 1), not {}",
+                                     rwhere, v ? fmt::format("{}", v->get()) : "a " + detail::type_name(*cd)));
+      j.compute_delay_samples = static_cast<int>(v->get());
+    }
     j.output_limit_counts = detail::get_number(rt, "output_limit_counts", source, detail::line_of(rt), rwhere);
     j.integral_limit_counts = detail::get_number(rt, "integral_limit_counts", source, detail::line_of(rt), rwhere);
     j.integral_sign_change_factor = detail::get_number_or(rt, "integral_sign_change_factor", 0.0, source, rwhere);

@@ -107,7 +107,7 @@ Piece parse_piece(std::string_view text, const std::string& source, int index_ba
     std::string where = fmt::format("plant {}", index);
     // What fit-plant writes beside num and den (poles, velocity_gain, wn_rad_s, zeta, [fit],
     // [stddev]) is a record of the fit: accepted, not read.
-    detail::check_keys(t, {"name", "num", "den", "reference_poles", "poles", "velocity_gain", "wn_rad_s", "zeta", "fit", "stddev"},
+    detail::check_keys(t, {"name", "num", "den", "delay_s", "reference_poles", "poles", "velocity_gain", "wn_rad_s", "zeta", "fit", "stddev"},
                        source, where);
     if (const toml::node* nn = t.get("name")) {
       p.name = detail::get_name(*nn, source, where);
@@ -120,6 +120,7 @@ Piece parse_piece(std::string_view text, const std::string& source, int index_ba
     const auto den = detail::get_number_array(t, "den", source, p.line, where, false);
     const toml::node* den_node = t.get("den");
     p.tf = checked_transfer_function(num, den, source, detail::line_of(*den_node), where);
+    p.delay_s = detail::get_delay(t, source, where);
     if (const toml::node* rp = t.get("reference_poles")) {
       const toml::array* ra = rp->as_array();
       if (!ra) throw InputError(source, detail::line_of(*rp), fmt::format("`reference_poles` of {} must be an array", where));
@@ -236,6 +237,7 @@ std::string format_plant_set(const PlantSet& set) {
   for (const Plant& p : set.plants) {
     out += fmt::format("[[plant]]\nname = \"{}\"\nnum = {}\nden = {}\n", p.name, array_of(p.tf.num().descending()),
                        array_of(p.tf.den().descending()));
+    if (p.delay_s != 0.0) out += fmt::format("delay_s = {}\n", p.delay_s);
     if (!p.reference_poles.empty()) {
       out += "reference_poles = [";
       for (std::size_t i = 0; i < p.reference_poles.size(); ++i)

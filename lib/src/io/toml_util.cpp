@@ -119,6 +119,14 @@ double get_number_or(const toml::table& t, std::string_view key, double fallback
   return number_of(*n, source, fmt::format("`{}` of {}", key, where));
 }
 
+double get_delay(const toml::table& t, const std::string& source, const std::string& where) {
+  const double d = get_number_or(t, "delay_s", 0.0, source, where);
+  if (!(d >= 0.0))
+    throw InputError(source, line_of(*t.get("delay_s")),
+                     fmt::format("`delay_s` of {} is {:g}: a delay is a time >= 0 s (the command arrives that late)", where, d));
+  return d;
+}
+
 std::vector<double> get_number_array(const toml::table& t, std::string_view key, const std::string& source,
                                      int table_line, const std::string& where, bool allow_empty) {
   const toml::node* n = t.get(key);

@@ -8,6 +8,9 @@
 
 #include <toml++/toml.h>
 
+#include "loopsmith/model/compensator.hpp"
+#include "loopsmith/model/gains.hpp"
+
 namespace loopsmith::io::detail {
 
 /// Parses TOML text; a syntax error becomes InputError(source, line, what).
@@ -32,6 +35,10 @@ std::vector<double> get_number_array(const toml::table& t, std::string_view key,
 
 bool has(const toml::table& t, std::string_view key);
 
+/// Optional `delay_s` of a plant or compensator: a finite number of seconds >= 0, 0 when absent;
+/// InputError at its line otherwise.
+double get_delay(const toml::table& t, const std::string& source, const std::string& where);
+
 /// A name (of a plant, compensator or joint): a string without control characters, which would
 /// cut or garble the tables, CSV and SVG it is printed in (a NUL ends a C string). InputError at
 /// its line otherwise.
@@ -42,11 +49,8 @@ std::string get_name(const toml::node& n, const std::string& source, const std::
 void check_keys(const toml::table& t, std::initializer_list<std::string_view> known, const std::string& source,
                 const std::string& where);
 
-}  // namespace loopsmith::io::detail
-
-#include "loopsmith/model/compensator.hpp"
-
-namespace loopsmith::io::detail {
+/// A gain file from its parsed table (io/gain_file.hpp's parse_gain_file without the parse).
+model::GainFile gain_file_from_table(const toml::table& root, const std::string& source);
 
 /// A compensator from its table (either form); `where` names it in messages.
 model::Compensator compensator_from_table(const toml::table& t, const std::string& source, const std::string& where);

@@ -129,13 +129,28 @@ void isolate_phase(const AxisLoop& L, double l, double h, double floor, int max_
     if (std::isfinite(r.first) && (dr.first > 0.0 || dr.second < 0.0)) {
       const double fl = f(iv.l), fh = f(iv.h);
       const auto [a, b] = odd_pi_targets(std::min(fl, fh), std::max(fl, fh));
+      // With a floor (a loop with a delay, whose phase falls without end), an interval that
+      // crosses many targets is split first, so that the parts where |L| is below the floor are
+      // dropped before their crossings are solved: over [13, 4e10] rad/s a 0.9 s delay has 6e9
+      // of them, and only the first few have |L| above -120 dB.
+      const bool splittable = iv.depth < kMaxDepth && iv.h - iv.l > 1e-14 * iv.h;
+      if (floor > -1e299 && b - a >= 16 && splittable) {
+        const double m = split(iv.l, iv.h);
+        stack.push_back({m, iv.h, iv.depth + 1});
+        stack.push_back({iv.l, m, iv.depth + 1});
+        continue;
+      }
       std::vector<double> roots;
       for (long k = a; k <= b; ++k) {
         const double t = target_of(k);
         const auto g = [&](double y) { return f(y) - t; };
         const double gl = fl - t, gh = fh - t;
-        if (gl == 0.0) roots.push_back(iv.l);
-        else if (gh != 0.0 && (gl < 0.0) != (gh < 0.0)) roots.push_back(refine(g, df, iv.l, iv.h, gl, gh));
+        double root = 0.0;
+        if (gl == 0.0) root = iv.l;
+        else if (gh != 0.0 && (gl < 0.0) != (gh < 0.0)) root = refine(g, df, iv.l, iv.h, gl, gh);
+        else continue;
+        if (floor > -1e299 && L.log_mag(root) < floor) continue;  // below the floor: not wanted
+        roots.push_back(root);
       }
       std::sort(roots.begin(), roots.end());
       out.y.insert(out.y.end(), roots.begin(), roots.end());

@@ -316,7 +316,8 @@ void disagree(Margins& m, const std::string& what) {
 
 // The figures against a plain log grid of the frequency response: every sign change of ln|L|
 // between two grid points must hold a reported gain crossover, every odd multiple of pi that the
-// phase passes must hold a reported phase crossover (where |L| >= the floor), and no grid point
+// phase passes must hold a reported phase crossover (where |L| >= the floor at both ends of the
+// grid interval), and no grid point
 // may have |1 + L| below the reported minimum.
 void verify_on_grid(const AxisLoop& L, const Zpk& l, double floor, const std::vector<double>& gain_y,
                     const std::vector<double>& phase_y, double min_rd, Margins& m) {
@@ -351,7 +352,10 @@ void verify_on_grid(const AxisLoop& L, const Zpk& l, double floor, const std::ve
                                 l.w_of(a), l.w_of(b)));
       const long crossed = std::abs(static_cast<long>(std::floor((p - std::numbers::pi) / (2 * std::numbers::pi))) -
                                     static_cast<long>(std::floor((p_prev - std::numbers::pi) / (2 * std::numbers::pi))));
-      if (crossed > found_in(phase_y, a, b) && std::max(g, g_prev) >= floor)
+      // Crossings are reported where |L| >= the floor (a delayed loop's are endless): an interval
+      // with both ends above it must hold all it crosses; one that straddles it is where the
+      // -120 dB line is drawn, and is not counted.
+      if (crossed > found_in(phase_y, a, b) && std::min(g, g_prev) >= floor)
         disagree(m, fmt::format("the phase passes -180 deg between {:.6g} and {:.6g} rad/s on a grid, more often than "
                                 "the exact search found",
                                 l.w_of(a), l.w_of(b)));

@@ -500,13 +500,27 @@ Zpk sampled_plant(const Zpk& p, double T, double delay) {
           "the sampled loop cannot be resolved (sample faster than {:.3g} Hz)",
           c.real(), c.imag(), c.real() * T, 1.0 / T, c.real() / 12.0));
   using LD = long double;
-  const StateSpaceModel s = realize(p);
-  const Dm<LD> d = zoh_of(cast_ss<LD>(s), T, delay);
+  Zpk delay_free = p;
+  delay_free.delay_s = 0.0;
+  const StateSpaceModel s = realize(delay_free);
+  // The plant's own delay and the one given, split into whole samples q and a fraction r of
+  // one. Only the fraction goes through the state space (the modified z-transform: one held
+  // command more); each whole sample is z^-1 = (1 - lambda T/2) / (1 + lambda T/2) in the
+  // w-plane, a zero at 2/T and a pole at -2/T put in exactly. (Through the state space, q
+  // delay states are a q-fold zero at 2/T that an eigenvalue solver finds eps^(1/q) off.)
+  const double total = delay + p.delay_s;
+  const double q_real = std::floor(total / T + 1e-12);
+  const double r = std::max(0.0, total - q_real * T);
+  const Dm<LD> d = zoh_of(cast_ss<LD>(s), T, r < 1e-12 * T ? 0.0 : r);
   const Ss<LD> w = w_plane_of(d, T);
   std::vector<C> poles;
   for (const C& c : p.poles) poles.push_back(c == 0.0 ? C(0.0) : (2.0 / T) * std::tanh(0.5 * T * c));
   for (int i = s.order(); i < d.order(); ++i) poles.emplace_back(-2.0 / T, 0.0);  // z = 0: a held command
   Zpk l = zpk_from(w, poles, T);
+  const auto q = static_cast<std::size_t>(q_real);
+  l.zeros.insert(l.zeros.end(), q, C(2.0 / T, 0.0));
+  l.poles.insert(l.poles.end(), q, C(-2.0 / T, 0.0));
+  if (q % 2 == 1) l.negative = !l.negative;  // (1 - lambda T/2) = -(T/2)(lambda - 2/T): k = -1 a sample
   // Snap roots onto the axis as zpk() does for continuous ones.
   for (auto* v : {&l.zeros, &l.poles})
     for (C& r : *v) {

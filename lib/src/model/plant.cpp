@@ -1,8 +1,38 @@
 #include "loopsmith/model/plant.hpp"
 
+#include <cmath>
+#include <fmt/format.h>
+
 #include "loopsmith/error.hpp"
+#include "loopsmith/lti/state_space.hpp"
 
 namespace loopsmith::model {
+
+std::complex<double> Plant::at(double w) const noexcept {
+  return tf.at(w) * std::polar(1.0, -w * delay_s);
+}
+
+int delay_samples(double delay_s, double T, const std::string& what) {
+  // As lti::zoh splits it: a fraction below 1e-12 of a sample is none.
+  const double q = std::floor(delay_s / T + 1e-12);
+  const double n = q + (delay_s - q * T > 1e-12 * T ? 1.0 : 0.0);
+  if (!(n <= kMaxDelaySamples))
+    throw UsageError(fmt::format("{}: a delay of {:g} s is {:.4g} samples at {:g} Hz: a sampled loop holds at most {} "
+                                 "samples of delay (each is a state of the loop)",
+                                 what, delay_s, delay_s / T, 1.0 / T, kMaxDelaySamples));
+  return static_cast<int>(n);
+}
+
+lti::Zpk loop_plant(const Plant& p, double T, double extra) {
+  lti::Zpk z = lti::zpk(p.tf);
+  const double delay = p.delay_s + extra;
+  if (T <= 0.0) {
+    z.delay_s = delay;
+    return z;
+  }
+  delay_samples(delay, T, p.name);
+  return lti::sampled_plant(z, T, delay);
+}
 
 const Plant* find_plant(const std::vector<Plant>& plants, const std::string& name) {
   for (const Plant& p : plants)

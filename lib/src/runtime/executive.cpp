@@ -34,6 +34,7 @@ LoopStats Executive::run(ServoComp& servo, JointIo& io, const Trajectory& traj, 
   clock_gettime(CLOCK_MONOTONIC, &start);
   deadline = start;
   ServoCompConfig next{};
+  double held = 0.0;  // the command computed in the period before (compute_delay_samples = 1)
   for (long k = 0; k < opt_.periods && !stop.load(std::memory_order_relaxed); ++k) {
     if (!opt_.lockstep) {
       clock_nanosleep(CLOCK_MONOTONIC, TIMER_ABSTIME, &deadline, nullptr);
@@ -58,6 +59,10 @@ LoopStats Executive::run(ServoComp& servo, JointIo& io, const Trajectory& traj, 
       o = servo.step(r, y);
     }
     io.report_status(static_cast<std::uint16_t>(o.status));
+    if (opt_.compute_delay_samples == 1) {
+      if (o.status == ServoStatus::kFault) held = 0.0;  // the safe output at once, and nothing stale after it
+      else std::swap(held, o.command_counts);
+    }
     io.write(o.command_counts);
     if (o.status == ServoStatus::kFault && !starved) ++st.faults;
     if (log) {

@@ -105,6 +105,7 @@ ServoRunResult run_servo(const model::GainFileJoint& joint, runtime::JointIo& io
   eo.sample_time_s = r.sample_time_s;
   eo.periods = static_cast<long>(std::llround(o.duration_s / r.sample_time_s));
   eo.lockstep = o.lockstep;
+  eo.compute_delay_samples = joint.compute_delay_samples;
   runtime::Executive exec(eo);
   r.stats = exec.run(servo, io, trajectory, ring.get(), mailbox, stop);
   if (writer) writer->finish();

@@ -3,10 +3,15 @@
 #include <algorithm>
 #include <cmath>
 
+#include "loopsmith/model/plant.hpp"
+
 namespace loopsmith::sim {
 
 JointSim::JointSim(const lti::TransferFunction& plant, const JointSimOptions& opt)
-    : opt_(opt), ss_(lti::zoh_state_space(plant, opt.sample_time_s)) {
+    : opt_(opt),
+      ss_(lti::zoh_state_space(plant, opt.sample_time_s,
+                               (model::delay_samples(opt.input_delay_s, opt.sample_time_s, "the simulated joint"),
+                                opt.input_delay_s))) {
   x_ = Eigen::VectorXd::Zero(ss_.Phi.rows());
   scratch_ = x_;
   if (opt_.friction) friction_ = model::make_stick_slip(opt_.coulomb_deflection_rad, opt_.stiction_ratio);

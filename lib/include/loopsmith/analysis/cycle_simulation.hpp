@@ -29,6 +29,9 @@ struct CycleSimOptions {
   double measure_periods = 10.0;  ///< periods over which the settled cycle is measured
   /// The sections the loop runs, at sample_rate_hz; without them, the compensator by Tustin.
   std::optional<model::DiscreteCompensator> discrete;
+  /// The plant's input delay: its delay_s and the loop's (a compensator's delay_s, a gain
+  /// file's compute_delay_samples periods), at most model::kMaxDelaySamples samples. Unit: [s]
+  double input_delay_s = 0.0;
 };
 
 /// The settled oscillation from the predicted cycle (found = false: it came to rest).

@@ -31,6 +31,9 @@ struct DriveOptions {
   /// The sections the loop runs (a gain file's [joint.discrete]), checked as they are at their
   /// own rate, which sample_rate_hz must equal; without them, the compensator by Tustin.
   std::optional<model::DiscreteCompensator> discrete;
+  /// Delay the loop adds to every plant's delay_s (model::loop_plant): a compensator's delay_s,
+  /// a gain file's compute_delay_samples periods. Unit: [s]
+  double loop_delay_s = 0.0;
   /// Throws UsageError naming the field that breaks a rule.
   void validate() const;
 };
@@ -54,7 +57,10 @@ struct DriveResult {
   bool all_pass() const;
 };
 
-/// |Gc/(1 + Gc P)| theta_max for one plant, exactly (peak and where).
+/// |Gc/(1 + Gc P)| theta_max for one plant (with its delay_s and the options' loop_delay_s),
+/// exactly (peak and where).
+DrivePeak drive_peak(const lti::TransferFunction& compensator, const model::Plant& plant, const DriveOptions& options);
+/// The same for a delay-free plant.
 DrivePeak drive_peak(const lti::TransferFunction& compensator, const lti::TransferFunction& plant,
                      const DriveOptions& options);
 

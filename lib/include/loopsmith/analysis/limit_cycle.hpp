@@ -39,7 +39,9 @@ struct LoopFunction {
 };
 
 /// Gc P, continuous; or sampled at T (Tustin compensator, ZOH plant) when T > 0.
-LoopFunction make_loop(const lti::TransferFunction& compensator, const lti::TransferFunction& plant, double sample_time_s);
+/// delay_s: the plant's input delay (continuous e^{-s delay}; sampled, by lti::sampled_plant).
+LoopFunction make_loop(const lti::TransferFunction& compensator, const lti::TransferFunction& plant, double sample_time_s,
+                       double delay_s = 0.0);
 
 struct ExactCycle {
   bool found = false;
@@ -128,6 +130,9 @@ struct LimitCycleAnalysisOptions {
   /// the exact orbit and the simulation all use them, at their own rate, which sample_rate_hz
   /// must equal. Without them, the compensator by Tustin.
   std::optional<model::DiscreteCompensator> discrete;
+  /// Delay the loop adds to every plant's delay_s (model::loop_plant): a compensator's delay_s,
+  /// a gain file's compute_delay_samples periods; the simulations run it too. Unit: [s]
+  double loop_delay_s = 0.0;
   /// Throws UsageError naming the field that breaks a rule.
   void validate() const;
 };

@@ -29,6 +29,9 @@ struct NicholsOptions {
   /// The sections the loop runs (a gain file's [joint.discrete]): checked as they are, at their
   /// own rate, which sample_rate_hz must equal. Without them, the compensator by Tustin.
   std::optional<model::DiscreteCompensator> discrete;
+  /// Delay the loop adds to every plant's delay_s (model::loop_plant): a compensator's delay_s,
+  /// a gain file's compute_delay_samples periods. Unit: [s]
+  double loop_delay_s = 0.0;
 };
 
 struct NicholsPoint {

@@ -37,6 +37,8 @@ struct QftOptions {
   std::size_t nominal = 0;         ///< index of the nominal plant in the set
   int phase_points = 361;          ///< phase grid over [-360, 0] deg
   bool nominal_curve = false;      ///< also the nominal loop's Nichols curve (for a chart)
+  /// Delay the loop adds to every plant's delay_s: a compensator's delay_s. Unit: [s]
+  double loop_delay_s = 0.0;
   /// Throws UsageError naming the field that breaks a rule (for a set of `plants` plants).
   void validate(std::size_t plants) const;
 };

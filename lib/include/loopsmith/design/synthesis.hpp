@@ -35,6 +35,8 @@ struct DesignSpecs {
   double theta_max_rad = 5.0 * kRadPerDeg;  ///< drive bound's reference step. Unit: [rad]
   double drive_limit_counts = 1000.0;         ///< drive bound. Unit: [counts]
   double sample_rate_hz = 0.0;                ///< judge the sampled loop; 0: continuous. Unit: [Hz]
+  /// The command computed from sample k is applied at k + this (0 or 1), with sample_rate_hz.
+  int compute_delay_samples = 0;
   /// The friction the limit-cycle objective predicts cycles for (stick-slip with compliance).
   double coulomb_deflection_rad = 0.001;  ///< Unit: [rad]
   double stiction_ratio = 10.0;           ///< the paper's largest ratio: the worst case

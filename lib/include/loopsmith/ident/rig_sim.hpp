@@ -28,6 +28,9 @@ struct RigOptions {
   double noise_rad = 0.0;                        ///< position noise standard deviation. Unit: [rad]
   double kp_counts_per_rad = 0.0;                ///< > 0: closed loop, excitation is r. Unit: [counts/rad]
   std::uint64_t seed = 1;                        ///< noise generator seed
+  /// The command reaches the plant this late (the plant's delay_s), at most
+  /// model::kMaxDelaySamples samples. Unit: [s]
+  double input_delay_s = 0.0;
 };
 
 /// Throws UsageError on options that break a rule; the plant must be strictly proper.

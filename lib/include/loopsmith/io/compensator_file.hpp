@@ -25,9 +25,13 @@ struct LoopCompensator {
   std::optional<model::DiscreteCompensator> discrete;  ///< a gain file's [joint.discrete]
   double sample_rate_hz = 0.0;                         ///< a gain file's joint rate; 0 otherwise. Unit: [Hz]
   std::string joint;                                   ///< a gain file's joint name
+  int compute_delay_samples = 0;                       ///< a gain file's [joint.runtime] compute_delay_samples
   std::vector<std::string> joints;                     ///< every joint of the gain file
   /// What reports call it: the joint's name, else the compensator's `name`, else the file's stem.
   std::string name;
+  /// The delay the loop adds to every plant's own at a sample rate (0: continuous): the
+  /// compensator's delay_s and, sampled, compute_delay_samples periods. Unit: [s]
+  double loop_delay_s(double sample_rate_hz) const;
 };
 /// joint: the gain file's joint to take; empty takes the only one. InputError (naming the file)
 /// when a gain file has no such joint or holds several and none is named.

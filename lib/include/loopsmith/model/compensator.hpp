@@ -23,6 +23,10 @@ struct Compensator {
   std::vector<double> poles_rad_s;  ///< paper form: lag corner frequencies. Unit: [rad/s]
   double ki = 0.0;                  ///< paper form: parallel integral gain. Unit: [counts/(rad s)]
   lti::TransferFunction tf;         ///< Gc(s), either form
+  /// `delay_s`: the command leaves this late (a controller's latency), Gc(s) e^{-s delay}. In a
+  /// sampled loop it delays the held command, as a plant's delay_s does; a gain file's loop has
+  /// none (what runs there is [joint.runtime] compute_delay_samples). Unit: [s]
+  double delay_s = 0.0;
   int line = 0;                     ///< line of the [compensator] header in its file
 
   /// The DC gain of the lead-lag part (the stiffness requirement of [HDTS] section 4 step 1):

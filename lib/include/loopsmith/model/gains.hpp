@@ -49,6 +49,9 @@ struct GainFileJoint {
   double output_limit_counts = runtime::kDacMaxCounts;  ///< Unit: [counts]
   double integral_limit_counts = 1000.0;       ///< Unit: [counts]
   double integral_sign_change_factor = 0.0;    ///< the integral is multiplied by this when the error changes sign
+  /// The command computed from sample k is applied at k + this (0 or 1: the computation takes a
+  /// period). servo-run holds it that long; every checking tool puts z^-this into the loop.
+  int compute_delay_samples = 0;
   DesignRecord design;
   int line = 0;                                ///< line of the [[joint]] header in its file
 };

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "loopsmith/lti/transfer_function.hpp"
+#include "loopsmith/lti/zpk.hpp"
 
 namespace loopsmith::model {
 
@@ -16,13 +17,34 @@ struct Plant {
   std::string name;                                   ///< `name`, or "plant N" when absent
   lti::TransferFunction tf;                           ///< position [rad] over command [counts]
   std::vector<std::complex<double>> reference_poles;  ///< `reference_poles`, if given. Unit: [rad/s]
-  int line = 0;                                       ///< line of the [[plant]] header in its file
+  /// `delay_s`: the command reaches the plant this late (transport, valve), P(s) = tf(s) e^{-s delay}.
+  double delay_s = 0.0;  ///< Unit: [s]
+  int line = 0;          ///< line of the [[plant]] header in its file
+
+  /// P(jw), with the delay. Unit: [rad/count]
+  std::complex<double> at(double w_rad_s) const noexcept;
 };
 
 struct PlantSet {
   std::string source;  ///< the file it was read from
   std::vector<Plant> plants;
 };
+
+/// The most samples of delay a sampled loop or a simulation holds (each is a state of the
+/// sampled plant; a loop at 1 kHz with 32 ms of transport is at it).
+inline constexpr int kMaxDelaySamples = 32;
+
+/// The plant as a loop sees it, in factored form: continuous (sample_time_s = 0), with its
+/// delay_s plus extra_delay_s; or under the DAC's zero-order hold at sample_time_s, its input
+/// delay_s + extra_delay_s late: whole samples exactly z^-1 each, a fraction of one by the
+/// modified z-transform (lti::sampled_plant). extra_delay_s is what the loop adds to every
+/// plant: a compensator's delay_s, the computation's compute_delay_samples periods. UsageError
+/// naming the plant when the delay is more than kMaxDelaySamples samples.
+lti::Zpk loop_plant(const Plant& plant, double sample_time_s, double extra_delay_s = 0.0);
+
+/// The samples of state a delay needs at sample_time_s (whole samples, and one more for a
+/// fraction); UsageError naming `what` over kMaxDelaySamples.
+int delay_samples(double delay_s, double sample_time_s, const std::string& what);
 
 /// The plant of that name, or nullptr: the one way every tool picks a plant by name.
 const Plant* find_plant(const std::vector<Plant>& plants, const std::string& name);

@@ -68,6 +68,11 @@ struct ExecutiveOptions {
   double sample_time_s = 1.0 / 120.0;  ///< Unit: [s]
   long periods = 0;                    ///< how many to run (the duration)
   bool lockstep = false;               ///< as fast as possible, no clock
+  /// The command computed from sample k is written at k + this (0 or 1; a gain file's
+  /// compute_delay_samples): with 1, each period writes the command of the period before (0 in
+  /// the first), and the log's u is what was written. A fault's safe output (and the watchdog's) is not
+  /// delayed, and clears the held command.
+  int compute_delay_samples = 0;
 };
 
 struct LoopStats {

@@ -22,6 +22,9 @@ struct JointSimOptions {
   double stiction_ratio = 1.5;            ///< F_s / F_c
   bool quantize_command = true;           ///< whole DAC counts (runtime::dac_output); else only clipped to its range
   double resolver_count_rad = runtime::kResolverCountRad;  ///< 0 disables. Unit: [rad]
+  /// The command reaches the plant this late (the plant's delay_s), at most
+  /// model::kMaxDelaySamples samples: exact under the hold, fraction and all. Unit: [s]
+  double input_delay_s = 0.0;
 };
 
 class JointSim {
