@@ -126,8 +126,11 @@ void check_output_paths(const CLI::App& app) {
   for (const CLI::App* a : apps)
     for (const CLI::Option* o : a->get_options()) {
       if (o->count() == 0) continue;
-      for (const std::string& v : o->results())
+      for (const std::string& v : o->results()) {
         (is_output_flag(*o) ? outputs : inputs).push_back({o->get_name(), v});
+        // A file named inside a value (--trajectory csv:FILE) is an input too.
+        if (!is_output_flag(*o) && v.starts_with("csv:")) inputs.push_back({o->get_name(), v.substr(4)});
+      }
     }
   std::error_code ec;
   auto key = [&](const std::string& p) { return fs::weakly_canonical(fs::absolute(p, ec), ec).string(); };

@@ -73,7 +73,7 @@ int run_plan(PlanOptions& o, const std::string& made_by) {
                             : app::parse_number(o.amplitude_text, "--amplitude",
                                                 "a command amplitude in counts (a plain number; with --reference, an angle)");
   model::Excitation e;
-  std::string what;
+  io::ExcitationProvenance prov;
   const double limit = o.reference ? std::max(o.amplitude, o.limit > 0 && o.limit < o.amplitude ? o.limit : o.amplitude) : o.limit;
   if (o.kind == "stepped") {
     auto& s = o.stepped;
@@ -91,7 +91,10 @@ int run_plan(PlanOptions& o, const std::string& made_by) {
     if (o.reference && s.target_amplitude_rad > 0.0)
       throw UsageError("--target-amplitude schedules a command; with --reference give --amplitude in rad");
     e = ident::stepped_sine(s, model);
-    what = fmt::format("stepped sine, {} steps {:g}..{:g} rad/s", s.steps, s.w_min_rad_s, s.w_max_rad_s);
+    prov.kind = "stepped";
+    prov.steps = s.steps;
+    prov.w_min_rad_s = s.w_min_rad_s;
+    prov.w_max_rad_s = s.w_max_rad_s;
   } else if (o.kind == "chirp") {
     auto& c = o.chirp;
     c.sample_rate_hz = o.sample_rate_hz;
@@ -100,15 +103,16 @@ int run_plan(PlanOptions& o, const std::string& made_by) {
     c.amplitude_counts = o.amplitude;
     c.limit_counts = limit;
     e = ident::log_chirp(c);
-    what = fmt::format("logarithmic chirp {:g}..{:g} rad/s", c.w_min_rad_s, c.w_max_rad_s);
+    prov.kind = "chirp";
+    prov.w_min_rad_s = c.w_min_rad_s;
+    prov.w_max_rad_s = c.w_max_rad_s;
   } else {
     throw UsageError(fmt::format("--kind {}: use stepped or chirp", o.kind));
   }
-  const std::string comment = fmt::format("{}, {:g} Hz, {:.6g} s, {}\nmade by: {}", what, o.sample_rate_hz,
-                                          e.t.empty() ? 0.0 : e.t.back() + 1.0 / o.sample_rate_hz,
-                                          o.reference ? "reference r [rad]" : "command u [counts]", made_by);
-  const std::string out = io::format_excitation_csv(e, o.reference ? "r" : "u", comment);
-  app::emit(o.output, out);
+  prov.sample_rate_hz = o.sample_rate_hz;
+  prov.reference = o.reference;
+  prov.made_by = made_by;
+  app::emit(o.output, io::format_excitation_csv(e, prov));
   return app::kOk;
 }
 
@@ -135,9 +139,7 @@ int run_sim(SimOptions& o, const std::string& made_by) {
   model::require_strictly_proper(plant, o.plant_file);
   rig.input_delay_s = plant.delay_s;
   const auto log = ident::simulate_rig(plant.tf, *e, rig);
-  const std::string out = io::format_rig_log_csv(
-      log, fmt::format("rig log simulated from `{}` ({}), {:g} Hz\nmade by: {}", plant.name, o.plant_file,
-                       rig.sample_rate_hz, made_by));
+  const std::string out = io::format_rig_log_csv(log, {plant.name, o.plant_file, rig.sample_rate_hz, made_by});
   app::emit(o.output, out);
   return app::kOk;
 }

@@ -36,6 +36,9 @@ expect 2 "^servo-run: --log .*gains.toml is also this run's input" \
   servo-run "$work/gains.toml" --io sim --plant "$work/p.toml" --duration 1s --as-fast-as-possible --log "$work/gains.toml"
 expect 2 "^servo-run: --log .*run.csv is also this run's input \(--log-in" \
   servo-run "$work/gains.toml" --io replay --log-in "$work/run.csv" --log "$work/run.csv"
+expect 2 "^servo-run: --log .*run.csv is also this run's input \(--trajectory" \
+  servo-run "$work/gains.toml" --io sim --plant "$work/p.toml" --trajectory "csv:$work/run.csv" --duration 1s \
+  --as-fast-as-possible --log "$work/run.csv"
 expect 2 "^sweep: --output .*p.toml is also this run's input" sweep sim "$data/titan2/logs/plan_stepped.csv" --plant "$work/p.toml" -o "$work/p.toml"
 expect 0 "" nichols "$work/p.toml" -c "$work/c.toml" --csv /dev/null --svg /dev/null -o -
 [[ ! -e "$work/out.x" ]] || { echo "FAILED: a refused run left out.x"; fail=1; }

@@ -21,8 +21,15 @@ std::string csv_number(double v) { return fmt::format("{:.10g}", v == 0.0 ? 0.0 
 
 }  // namespace
 
-std::string format_excitation_csv(const model::Excitation& e, const std::string& column, const std::string& comment) {
-  std::string out = commented(comment);
+std::string format_excitation_csv(const model::Excitation& e, const ExcitationProvenance& p) {
+  const std::string what = p.kind == "stepped" ? fmt::format("stepped sine, {} steps {:g}..{:g} rad/s", p.steps,
+                                                             p.w_min_rad_s, p.w_max_rad_s)
+                                               : fmt::format("logarithmic chirp {:g}..{:g} rad/s", p.w_min_rad_s,
+                                                             p.w_max_rad_s);
+  const std::string column = p.reference ? "r" : "u";
+  std::string out = commented(fmt::format("{}, {:g} Hz, {:.6g} s, {}\nmade by: {}", what, p.sample_rate_hz,
+                                          e.t.empty() ? 0.0 : e.t.back() + 1.0 / p.sample_rate_hz,
+                                          p.reference ? "reference r [rad]" : "command u [counts]", p.made_by));
   out += e.w_rad_s.empty() ? fmt::format("t,{}\n", column) : fmt::format("t,{},w_rad_s\n", column);
   out.reserve(out.size() + e.t.size() * 40);
   for (std::size_t k = 0; k < e.t.size(); ++k) {
@@ -38,7 +45,9 @@ std::string format_excitation_csv(const model::Excitation& e, const std::string&
   return out;
 }
 
-std::string format_rig_log_csv(const model::RigLog& log, const std::string& comment) {
+std::string format_rig_log_csv(const model::RigLog& log, const RigLogProvenance& p) {
+  const std::string comment = fmt::format("rig log simulated from `{}` ({}), {:g} Hz\nmade by: {}", p.plant,
+                                          p.plant_file, p.sample_rate_hz, p.made_by);
   const bool closed = !log.r.empty();
   std::string out = commented(comment);
   out += closed ? "t,u,y,r\n" : "t,u,y\n";
