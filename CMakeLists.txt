@@ -37,6 +37,9 @@ find_package(tomlplusplus 3.3 REQUIRED)
 find_package(nlohmann_json 3.11 REQUIRED)
 find_package(FastFloat REQUIRED)
 find_package(Threads REQUIRED)
+# libmatio (Debian's libmatio-dev) has no CMake package: found through its pkg-config file.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(MATIO REQUIRED IMPORTED_TARGET matio)
 
 # Warnings as errors for the project's own targets only; never exported to consumers.
 add_library(loopsmith_warnings INTERFACE)

@@ -40,6 +40,7 @@ add_library(loopsmith_core
   src/io/frf_csv.cpp
   src/io/gain_file.cpp
   src/io/log_csv.cpp
+  src/io/log_mat.cpp
   src/io/nonlinearity_spec.cpp
   src/io/plant_set.cpp
   src/io/signals_csv.cpp
@@ -84,7 +85,7 @@ target_include_directories(loopsmith_core PUBLIC
 target_link_libraries(loopsmith_core
   PUBLIC loopsmith_runtime Eigen3::Eigen fmt::fmt Threads::Threads
   PRIVATE Ceres::ceres ${NLOPT_LIBRARIES} tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json
-          FastFloat::fast_float $<BUILD_INTERFACE:loopsmith_warnings>)
+          FastFloat::fast_float PkgConfig::MATIO $<BUILD_INTERFACE:loopsmith_warnings>)
 target_compile_definitions(loopsmith_core PRIVATE LOOPSMITH_VERSION="${PROJECT_VERSION}")
 # src/detail/dense.cpp holds nothing but the one instantiation of each of Eigen's dense
 # decompositions (QZ, Schur, Pade exponential, LU, QR, SVD). A sanitizer build compiles it with

@@ -24,7 +24,7 @@ foreach(area detail lti model io analysis design report runtime sim ident repro)
   loopsmith_test_area(${area})
 endforeach()
 if(TARGET io_tests)
-  target_link_libraries(io_tests PRIVATE tomlplusplus::tomlplusplus)
+  target_link_libraries(io_tests PRIVATE tomlplusplus::tomlplusplus PkgConfig::MATIO)  # the MAT tests write their files
 endif()
 
 add_subdirectory(apps)

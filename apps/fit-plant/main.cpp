@@ -11,6 +11,7 @@
 #include "loopsmith/io/atomic_file.hpp"
 #include "loopsmith/report/ident_report.hpp"
 #include "loopsmith/io/log_csv.hpp"
+#include "loopsmith/io/log_mat.hpp"
 #include "loopsmith/io/plant_set.hpp"
 #include "loopsmith/io/frf_csv.hpp"
 #include "loopsmith/model/plant.hpp"
@@ -80,8 +81,11 @@ int main(int argc, char** argv) {
         for (std::size_t i = 0; i < o.inputs.size(); ++i) {
           const std::string& path = o.inputs[i];
           const std::string name = o.names.empty() ? std::filesystem::path(path).stem().string() : o.names[i];
-          const std::string text = io::read_file(path, io::kMaxCsvBytes);
-          fits.push_back(ident::fit_plant(io::parse_log_csv(text, path), text, name, o.job));
+          // A MAT-file is a log of named variables; a CSV may also be a frequency response, whose
+          // comment lines (the rate) are read from its text.
+          const bool mat = io::is_mat_file(path);
+          const std::string text = mat ? std::string() : io::read_file(path, io::kMaxCsvBytes);
+          fits.push_back(ident::fit_plant(mat ? io::read_log_mat(path) : io::parse_log_csv(text, path), text, name, o.job));
           const auto& p = fits.back();
           if (p.clipped_fraction > 0.0)
             app::warn(tool, fmt::format("{}: the command is at the DAC limit (|u| >= {:g} counts) for {:.2f} % of the log; "

@@ -17,6 +17,7 @@
 #include "loopsmith/io/atomic_file.hpp"
 #include "loopsmith/io/gain_file.hpp"
 #include "loopsmith/io/log_csv.hpp"
+#include "loopsmith/io/log_mat.hpp"
 #include "loopsmith/io/plant_set.hpp"
 #include "loopsmith/io/units.hpp"
 #include "loopsmith/report/run_report.hpp"
@@ -134,7 +135,7 @@ int main(int argc, char** argv) {
           joint = std::make_unique<sim::JointSim>(plant->tf, so);
           backend = std::make_unique<sim::JointSimIo>(*joint);
         } else if (o.io == "replay") {
-          auto replay = sim::load_replay(io::read_log_csv(o.log_in), o.y_col, o.r_col, T);
+          auto replay = sim::load_replay(io::read_log(o.log_in), o.y_col, o.r_col, T);
           if (replay.reference) traj = std::move(*replay.reference);
           // A replay runs the log's length; a --duration asks for a part of it, never for more
           // (the periods past the end would all read the last measurement).

@@ -13,6 +13,7 @@
 #include "loopsmith/io/atomic_file.hpp"
 #include "loopsmith/report/ident_report.hpp"
 #include "loopsmith/io/log_csv.hpp"
+#include "loopsmith/io/log_mat.hpp"
 #include "loopsmith/io/plant_set.hpp"
 #include "loopsmith/io/signals_csv.hpp"
 #include "loopsmith/io/frf_csv.hpp"
@@ -123,7 +124,7 @@ int run_sim(SimOptions& o, const std::string& made_by) {
     throw UsageError(fmt::format("--kp {} must be a finite gain, positive for a closed loop (counts/rad)",
                                  o.rig.kp_counts_per_rad));
   const model::Plant plant = model::pick_plant(io::read_plant_set(o.plant_file), o.plant_name);
-  const auto table = io::read_log_csv(o.excitation);
+  const auto table = io::read_log(o.excitation);
   const double T = io::check_uniform_time(table, "t");
   auto& rig = o.rig;
   rig.sample_rate_hz = o.sample_rate_hz > 0 ? o.sample_rate_hz : 1.0 / T;
@@ -145,7 +146,7 @@ int run_sim(SimOptions& o, const std::string& made_by) {
 }
 
 int run_analyze(AnalyzeOptions& o) {
-  const auto table = io::read_log_csv(o.log);
+  const auto table = io::read_log(o.log);
   const auto s = io::load_signals(table, o.columns, o.dac_limit);
   if (s.clipped_fraction > 0.0)
     app::warn("sweep", fmt::format("{}: the command is at the DAC limit (|u| >= {:g} counts) for {:.2f} % of the log",

@@ -50,3 +50,10 @@ set_tests_properties("apps: a signal while writing leaves no temporary file" PRO
 add_test(NAME "apps: an output that is an input, or two outputs in one file, is refused"
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/output_paths_test.sh $<TARGET_FILE_DIR:nichols> ${PROJECT_SOURCE_DIR}/data
                  ${CMAKE_CURRENT_SOURCE_DIR}/servo-run/inputs/eq1_gains.toml)
+
+# Logs from MATLAB files: a bundled log as v5 and v7.3 MAT-files gives what its CSV gives.
+add_executable(csv_to_mat ${PROJECT_SOURCE_DIR}/tests/tools/csv_to_mat.cpp)
+target_link_libraries(csv_to_mat PRIVATE loopsmith::core PkgConfig::MATIO)
+add_test(NAME "apps: MAT-file logs (v5, v7.3) give the fit, response and replay of their CSV"
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/mat_logs_test.sh $<TARGET_FILE_DIR:nichols> $<TARGET_FILE:csv_to_mat>
+                 ${PROJECT_SOURCE_DIR}/data ${CMAKE_CURRENT_SOURCE_DIR}/servo-run/inputs/eq1_gains.toml)

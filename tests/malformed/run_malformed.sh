@@ -94,6 +94,14 @@ w l06_ragged.csv 't,r,y\n0,0,0\n0.01,0\n'
 w l07_garbage.csv '\x00\xff\x00\xffbinary'
 head -c 500000 /dev/zero | tr '\0' '9' > "$in/l08_long_line.csv"
 w l09_empty_field.csv 't,r,y\n0,,0\n'
+# MAT-files by their content (the name does not matter): a v5 header over garbage, one cut in
+# its first variable's tag, and a v7.3 header over a file that is no HDF5.
+mathead() { printf '%-116s' "MATLAB $1 MAT-file, Platform: GLNXA64, Created on: Wed Dec 16 2026"; }
+{ mathead 5.0; printf '\x00\x00\x00\x00\x00\x00\x00\x00\x00\x01IM\x0e\x00\x00\x00\x30\x00\x00'; } > "$in/l10_mat_cut_tag.csv"
+{ mathead 5.0; printf '\x00\x00\x00\x00\x00\x00\x00\x00\x00\x01IM\x0e\x00\x00\x00\xff\xff\xff\x7f\x06\x00\x00\x00\x08\x00\x00\x00'; } > "$in/l11_mat_huge_size.csv"
+{ mathead 5.0; printf '\x00\x00\x00\x00\x00\x00\x00\x00\x00\x01IM'; } > "$in/l12_mat_no_variable.csv"
+{ mathead 7.3; head -c 600 /dev/zero; } > "$in/l13_mat73_not_hdf5.csv"
+{ mathead 5.0; printf '\x00\x00\x00\x00\x00\x00\x00\x00\x00\x01IM'; LC_ALL=C awk 'BEGIN { srand(7); for (i = 0; i < 2000; i++) printf "%c", int(rand() * 256) }'; } > "$in/l14_mat_random_body.csv"
 # ---- sweep logs (sweep analyze, fit-plant) ---------------------------------------------------
 rows() {  # N [k_bad replacement-line]: a t,u,y log of N rows at 100 Hz
   local n=$1 bad=${2:--1} line=${3:-}

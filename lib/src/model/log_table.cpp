@@ -1,6 +1,7 @@
 #include "loopsmith/model/log_table.hpp"
 
 #include <fmt/format.h>
+#include <fmt/ranges.h>
 
 #include "loopsmith/error.hpp"
 
@@ -17,7 +18,8 @@ const std::vector<double>& LogTable::get(const std::string& name, const std::str
   std::string found;
   for (const auto& n : names) found += (found.empty() ? "" : ", ") + n;
   throw InputError(source, header_line > 0 ? header_line : 1,
-                   fmt::format("no column `{}`{}; the columns are: {}", name, hint.empty() ? "" : " (" + hint + ")", found));
+                   fmt::format("no column `{}`{}; the columns are: {}{}", name, hint.empty() ? "" : " (" + hint + ")", found,
+                               unusable.empty() ? "" : fmt::format("; not columns: {}", fmt::join(unusable, ", "))));
 }
 
 }  // namespace loopsmith::model

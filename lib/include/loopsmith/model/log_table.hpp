@@ -13,6 +13,9 @@ struct LogTable {
   std::vector<std::vector<double>> columns;  ///< columns[i] holds column names[i]
   std::vector<int> lines;                    ///< file line of each row
   int header_line = 0;                       ///< file line of the header row
+  /// What the file holds that is not a column here, each with why ("`Ts` (a scalar)"): a
+  /// MAT-file's variables that cannot be columns. A missing column's message lists them.
+  std::vector<std::string> unusable;
   /// The column of that name, or nullptr.
   const std::vector<double>* find(const std::string& name) const;
   /// The column of that name; InputError listing the columns found when it is missing, with
