@@ -5,7 +5,9 @@
 #   LOOPSMITH_BUILD_TYPE   CMake build type (Release)
 #   LOOPSMITH_SANITIZE=1   AddressSanitizer and UndefinedBehaviorSanitizer on every target, at -O1 with
 #                          line tables and asserts on (a third of -O2 -g's build time: UBSan's checks
-#                          in Eigen's and Ceres' templates are what costs at -O2), no benchmarks.
+#                          in Eigen's and Ceres' templates are what costs at -O2), no benchmarks, no
+#                          Python module (an instrumented extension needs libasan preloaded into
+#                          python; the module is the library's calls, which the unit tests run here).
 #                          UBSan's per-pointer checks (alignment, null, pointer-overflow) are off:
 #                          on every access in Eigen's templates they were 37 % of the build (fit.cpp
 #                          62 s -> 38 s), and ASan already stops a bad access; the arithmetic, shift,
@@ -22,6 +24,7 @@ if [[ ! -f "$build_dir/CMakeCache.txt" ]]; then
     san="-fsanitize=address,undefined -fno-sanitize=alignment,null,pointer-overflow -fno-omit-frame-pointer"
     san+=" -fno-sanitize-recover=undefined"
     args+=(-DCMAKE_CXX_FLAGS="$san" -DCMAKE_EXE_LINKER_FLAGS="-fsanitize=address,undefined" -DLOOPSMITH_BUILD_BENCH=OFF
+           -DLOOPSMITH_PYTHON=OFF
            -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1")
   fi
   # Ninja schedules every object file as soon as its headers exist (Make waits for each target's

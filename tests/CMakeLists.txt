@@ -81,6 +81,18 @@ add_test(NAME "numerics: servo-run --io sim of a degree-20 plant against an inde
          COMMAND ${LOOPSMITH_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/numerics/servo_run_reference.py ${PROJECT_BINARY_DIR}/bin
                  ${PROJECT_SOURCE_DIR}/data)
 
+# The Python module (where it is built): pytest against the tools' own output.
+if(TARGET loopsmith_python)
+  add_test(NAME "python: the module gives the tools' figures, numpy in and out, the tools' errors (pytest)"
+           COMMAND ${LOOPSMITH_PYTHON3} -m pytest -q -p no:cacheprovider ${CMAKE_CURRENT_SOURCE_DIR}/python)
+  set_tests_properties("python: the module gives the tools' figures, numpy in and out, the tools' errors (pytest)"
+                       PROPERTIES ENVIRONMENT
+                       "PYTHONPATH=${PROJECT_BINARY_DIR}/python;LOOPSMITH_BIN=$<TARGET_FILE_DIR:nichols>;LOOPSMITH_DATA=${PROJECT_SOURCE_DIR}/data")
+  add_test(NAME "python: recipes/python-margins.py fails the script on a short margin"
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/python/run_recipe_test.sh ${LOOPSMITH_PYTHON3} ${PROJECT_BINARY_DIR}/python
+                   ${PROJECT_SOURCE_DIR})
+endif()
+
 # Two tools, one loop: nichols and qft-drive on a gain file find the figures design-comp recorded
 # for its sections (fit, matched, prewarped Tustin).
 add_test(NAME "apps: a gain file is checked as it runs, as design-comp recorded it"

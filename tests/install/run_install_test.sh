@@ -14,3 +14,11 @@ cmake -S "$source_dir/tests/install/consumer" -B "$work/consumer" -DCMAKE_PREFIX
   -DCMAKE_BUILD_TYPE=Release > /dev/null
 cmake --build "$work/consumer" > /dev/null
 "$work/consumer/consumer"
+# The Python module, where it was built: installed under the prefix where that Python looks
+# (site-packages or Debian's dist-packages below lib/), and importable from there alone.
+if [[ -f "$build_dir/python/CMakeFiles/loopsmith_python.dir/flags.make" || -n "$(ls "$build_dir"/python/loopsmith*.so 2>/dev/null)" ]]; then
+  site=$(grep -o 'LOOPSMITH_PYTHON_INSTALL_DIR:STRING=.*' "$build_dir/CMakeCache.txt" | cut -d= -f2)
+  [[ -n "$site" && -n "$(ls "$work/prefix/$site"/loopsmith*.so 2>/dev/null)" ]] || { echo "not installed: the Python module ($site)"; exit 1; }
+  (cd "$work" && PYTHONPATH="$work/prefix/$site" /usr/bin/python3 -c \
+    "import loopsmith; m = loopsmith.margins(([1.0], [1.0, 1.0, 0.0]), None, None); assert abs(m['phase_margin_deg'] - 51.8272923729) < 1e-9, m; print('python module from the install:', loopsmith.__file__)")
+fi
