@@ -95,6 +95,38 @@ model::Plant plant_of(py::handle h, const std::string& name) {
   return p;
 }
 
+// A sequence of plants, or (nums, dens): two 2-D arrays of coefficients, one plant a row.
+std::vector<model::Plant> plants_of(py::handle h) {
+  std::vector<model::Plant> ps;
+  if (py::isinstance<py::tuple>(h) && py::len(h) == 2) {
+    py::tuple t = h.cast<py::tuple>();
+    if (py::isinstance<py::array>(t[0]) && py::isinstance<py::array>(t[1]) && py::array(t[0]).ndim() == 2 &&
+        py::array(t[1]).ndim() == 2) {
+      const Array nums = Array::ensure(t[0]), dens = Array::ensure(t[1]);
+      if (!nums || !dens || nums.shape(0) != dens.shape(0))
+        throw UsageError("(nums, dens): two 2-D arrays of numbers with one row a plant, as many rows in each");
+      ps.reserve(static_cast<std::size_t>(nums.shape(0)));
+      for (py::ssize_t i = 0; i < nums.shape(0); ++i) {
+        // A row of a lower degree is padded with leading zeros: they are dropped.
+        auto row = [&](const Array& a) {
+          const double* b = a.data(i, 0);
+          const double* e = b + a.shape(1);
+          while (b + 1 < e && *b == 0.0) ++b;
+          return std::vector<double>(b, e);
+        };
+        const std::vector<double> n = row(nums), d = row(dens);
+        model::Plant p;
+        p.name = fmt::format("plant {}", i + 1);
+        p.tf = io::checked_transfer_function(n, d, "<python>", 0, p.name);
+        ps.push_back(std::move(p));
+      }
+      return ps;
+    }
+  }
+  for (py::handle x : h) ps.push_back(plant_of(x, fmt::format("plant {}", ps.size() + 1)));
+  return ps;
+}
+
 model::Compensator compensator_of(py::handle h) {
   if (py::isinstance<model::Compensator>(h)) return h.cast<model::Compensator>();
   model::Compensator c;
@@ -224,10 +256,8 @@ PYBIND11_MODULE(loopsmith, m) {
 
   m.def(
       "margins_batch",
-      [](py::iterable plants, py::object compensator, py::object sample_rate_hz) {
-        std::vector<model::Plant> ps;
-        for (py::handle h : plants) ps.push_back(plant_of(h, fmt::format("plant {}", ps.size() + 1)));
-        const auto r = run_margins(ps, compensator, sample_rate_hz);
+      [](py::object plants, py::object compensator, py::object sample_rate_hz) {
+        const auto r = run_margins(plants_of(plants), compensator, sample_rate_hz);
         const auto n = static_cast<py::ssize_t>(r.loops.size());
         py::array_t<double> gm(n), wpc(n), pm(n), wgc(n), dm(n), ms(n), wms(n);
         py::array_t<bool> stable(n);
@@ -254,7 +284,9 @@ PYBIND11_MODULE(loopsmith, m) {
         return d;
       },
       py::arg("plants"), py::arg("compensator") = py::none(), py::arg("sample_rate_hz") = py::none(),
-      "margins() over many plants (on the library's threads): a dict of numpy arrays, one entry a plant.");
+      "margins() over many plants (on the library's threads): plants a sequence of plants, or (nums, dens), two 2-D "
+      "arrays with one plant's coefficients a row (padded with leading zeros to one width); a dict of numpy arrays, "
+      "one entry a plant.");
 
   m.def(
       "drive_peak",
@@ -414,10 +446,9 @@ PYBIND11_MODULE(loopsmith, m) {
 
   m.def(
       "write_gain_file",
-      [](const std::string& path, py::iterable plants, py::object compensator, double sample_rate_hz,
+      [](const std::string& path, py::object plants, py::object compensator, double sample_rate_hz,
          const std::string& joint, const std::string& method, int compute_delay_samples, bool force) {
-        std::vector<model::Plant> ps;
-        for (py::handle h : plants) ps.push_back(plant_of(h, fmt::format("plant {}", ps.size() + 1)));
+        const std::vector<model::Plant> ps = plants_of(plants);
         model::Compensator c = compensator_of(compensator);
         if (c.name.empty()) c.name = "given";
         design::CompensatorDesignOptions o;

@@ -26,6 +26,10 @@ if [[ ! -f "$build_dir/CMakeCache.txt" ]]; then
     args+=(-DCMAKE_CXX_FLAGS="$san" -DCMAKE_EXE_LINKER_FLAGS="-fsanitize=address,undefined" -DLOOPSMITH_BUILD_BENCH=OFF
            -DLOOPSMITH_PYTHON=OFF
            -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1")
+    # Built by clang (Debian's clang-14, which the install script adds for the fuzzers): a second
+    # compiler's sanitizers, and a build in 5.7 min instead of gcc's 7.2 (Eigen's decompositions in
+    # src/detail/dense.cpp: 65 s against 136 s).
+    if command -v clang++-14 >/dev/null; then args+=(-DCMAKE_CXX_COMPILER=clang++-14); fi
   fi
   # Ninja schedules every object file as soon as its headers exist (Make waits for each target's
   # dependencies to link first, and leaves a core idle at every library boundary).

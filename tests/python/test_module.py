@@ -57,6 +57,12 @@ def test_margins_are_nichols_json(rate):
         for i, r in enumerate(ref):
             assert same(batch[k][i], r[k])
     assert batch["closed_loop_stable"].dtype == np.bool_
+    # The same plants as two 2-D arrays of coefficients, one plant a row (numpy in).
+    nums = np.array([p.num for p in plants])
+    dens = np.array([p.den for p in plants])
+    rows = loopsmith.margins_batch((nums, dens), comp, rate)
+    for k in KEYS:
+        assert np.array_equal(rows[k], batch[k], equal_nan=True), k
 
 
 def test_plants_as_tuples_arrays_and_python_control_objects_are_one_plant():

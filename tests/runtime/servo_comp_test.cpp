@@ -15,9 +15,15 @@
 
 // Every allocation in this test binary is counted, to prove step() makes none. Under
 // AddressSanitizer, which owns operator new itself, the count is not taken.
+// (GCC says so with __SANITIZE_ADDRESS__, clang with __has_feature.)
 #if defined(__SANITIZE_ADDRESS__)
 #define LOOPSMITH_COUNT_ALLOCATIONS 0
-#else
+#elif defined(__has_feature)
+#if __has_feature(address_sanitizer)
+#define LOOPSMITH_COUNT_ALLOCATIONS 0
+#endif
+#endif
+#ifndef LOOPSMITH_COUNT_ALLOCATIONS
 #define LOOPSMITH_COUNT_ALLOCATIONS 1
 #endif
 namespace {
