@@ -91,7 +91,7 @@ model::Plant plant_of(py::handle h, const std::string& name) {
   model::Plant p;
   p.name = name;
   p.tf = tf_of(h, "plant", &p.delay_s);
-  if (!(p.delay_s >= 0.0 && std::isfinite(p.delay_s))) throw UsageError("plant: delay_s must be a time >= 0 s");
+  model::require_delay(p.delay_s, "plant.delay_s");
   return p;
 }
 
@@ -226,8 +226,8 @@ PYBIND11_MODULE(loopsmith, m) {
   py::class_<model::Plant>(m, "Plant", "A plant of a plant set: position [rad] over command [counts].")
       .def(py::init([](py::object num, py::object den, std::string name, double delay_s) {
              model::Plant p = plant_of(py::make_tuple(num, den), name);
+             model::require_delay(delay_s, "Plant.delay_s");
              p.delay_s = delay_s;
-             if (!(delay_s >= 0.0 && std::isfinite(delay_s))) throw UsageError("delay_s must be a time >= 0 s");
              return p;
            }),
            py::arg("num"), py::arg("den"), py::arg("name") = "plant", py::arg("delay_s") = 0.0)

@@ -151,15 +151,7 @@ int run_analyze(AnalyzeOptions& o) {
   if (s.clipped_fraction > 0.0)
     app::warn("sweep", fmt::format("{}: the command is at the DAC limit (|u| >= {:g} counts) for {:.2f} % of the log",
                                    o.log, o.dac_limit, 100.0 * s.clipped_fraction));
-  std::string method = o.method;
-  if (method == "auto") method = ident::looks_stepped(s, o.stepped) ? "stepped" : "welch";
-  model::FrequencyResponse f;
-  if (method == "stepped")
-    f = ident::analyze_stepped_sine(s, o.stepped);
-  else if (method == "welch")
-    f = ident::analyze_welch(s, o.welch);
-  else
-    throw UsageError(fmt::format("--method {}: use auto, stepped or welch", o.method));
+  const model::FrequencyResponse f = ident::analyze_log(s, o.method, o.stepped, o.welch);
   if (!o.svg.empty()) io::write_file_atomically(o.svg, report::frf_bode_svg({f}, "sweep analyze: " + f.method + " estimate"));
   app::emit(o.output, io::format_frf_csv(f));
   return app::kOk;
@@ -250,6 +242,7 @@ int main(int argc, char** argv) {
         return run_analyze(an);
       },
       app::FieldFlags{{"LogColumns::time", "--time-col"},
+                      {"LogAnalysis::method", "--method"},
                       {"LogColumns::input", "--input-col"},
                       {"LogColumns::output", "--output-col"},
                       {"LogColumns::reference", "--reference-col"},

@@ -22,8 +22,7 @@ void DriveOptions::validate() const {
   if (!(w_min_rad_s > 0.0 && w_max_rad_s > w_min_rad_s && std::isfinite(w_max_rad_s)))
     throw UsageError("`DriveOptions::w_min_rad_s` and `DriveOptions::w_max_rad_s` must satisfy 0 < min < max");
   if (points < 2 || points > 1000000) throw UsageError("`DriveOptions::points` must be between 2 and 1000000");
-  if (!(loop_delay_s >= 0.0 && std::isfinite(loop_delay_s)))
-    throw UsageError(fmt::format("`DriveOptions::loop_delay_s` {} must be a time >= 0 s", loop_delay_s));
+  model::require_delay(loop_delay_s, "DriveOptions::loop_delay_s");
   if (discrete && !model::runs_at(*discrete, sample_rate_hz))
     throw UsageError(fmt::format("`DriveOptions::sample_rate_hz` {:g} Hz is not the rate of the sections the loop runs "
                                  "({:g} Hz)",

@@ -20,8 +20,7 @@ std::vector<ElementCase> stick_slip_family(double d, const std::vector<double>& 
 }
 
 void LimitCycleAnalysisOptions::validate() const {
-  if (!(loop_delay_s >= 0.0 && std::isfinite(loop_delay_s)))
-    throw UsageError(fmt::format("`LimitCycleAnalysisOptions::loop_delay_s` {} must be a time >= 0 s", loop_delay_s));
+  model::require_delay(loop_delay_s, "LimitCycleAnalysisOptions::loop_delay_s");
   if (!(sample_rate_hz >= 0.0 && std::isfinite(sample_rate_hz)))
     throw UsageError(fmt::format("`LimitCycleAnalysisOptions::sample_rate_hz` {} must be a positive number of Hz",
                                  sample_rate_hz));

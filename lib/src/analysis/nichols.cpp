@@ -29,8 +29,7 @@ NicholsResult analyze_nichols(const std::vector<model::Plant>& plants, const lti
     throw UsageError(fmt::format("`NicholsOptions::sample_rate_hz` {:g} Hz is not the rate of the sections the loop runs "
                                  "({:g} Hz)",
                                  opt.sample_rate_hz, 1.0 / opt.discrete->sample_time_s));
-  if (!(opt.loop_delay_s >= 0.0 && std::isfinite(opt.loop_delay_s)))
-    throw UsageError(fmt::format("`NicholsOptions::loop_delay_s` {} must be a time >= 0 s", opt.loop_delay_s));
+  model::require_delay(opt.loop_delay_s, "NicholsOptions::loop_delay_s");
   std::vector<double> grid;
   if (opt.curves) {
     double w_max = opt.w_max_rad_s;

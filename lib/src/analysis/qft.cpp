@@ -193,8 +193,7 @@ void QftOptions::validate(std::size_t plants) const {
     if (!(w > 0.0 && std::isfinite(w)))
       throw UsageError(fmt::format("`QftOptions::w_design_rad_s` {}: frequencies must be positive", w));
   if (w_design_rad_s.empty()) throw UsageError("`QftOptions::w_design_rad_s` is empty");
-  if (!(loop_delay_s >= 0.0 && std::isfinite(loop_delay_s)))
-    throw UsageError(fmt::format("`QftOptions::loop_delay_s` {} must be a time >= 0 s", loop_delay_s));
+  model::require_delay(loop_delay_s, "QftOptions::loop_delay_s");
   if (nominal >= plants) throw UsageError("`QftOptions::nominal`: no plant of that name");
   if ((mu_db && !std::isfinite(*mu_db)) || (delta_db && !std::isfinite(*delta_db)))
     throw UsageError("`QftOptions::mu_db` and `QftOptions::delta_db` must be finite numbers of dB");

@@ -603,9 +603,7 @@ model::FittedPlant fit_plant(const model::LogTable& table, const std::string& te
   }
   const auto s = io::load_signals(table, job.columns, job.dac_limit_counts);
   p.clipped_fraction = s.clipped_fraction;
-  std::string method = job.method;
-  if (method == "auto") method = looks_stepped(s) ? "stepped" : "welch";
-  p.frf = method == "stepped" ? analyze_stepped_sine(s) : analyze_welch(s);
+  p.frf = analyze_log(s, job.method);
   p.sample_rate_hz = job.continuous ? 0.0 : 1.0 / s.sample_time_s;
   fo.sample_rate_hz = p.sample_rate_hz;
   p.fit = fit_frequency_response(p.frf, fo);

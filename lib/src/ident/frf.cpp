@@ -204,6 +204,14 @@ bool looks_stepped(const Signals& s, const SteppedSineAnalysisOptions& o) {
   return static_cast<double>(covered) > 0.5 * static_cast<double>(s.t.size());
 }
 
+FrequencyResponse analyze_log(const Signals& s, const std::string& method, const SteppedSineAnalysisOptions& stepped,
+                              const WelchOptions& welch) {
+  if (method == "auto") return looks_stepped(s, stepped) ? analyze_stepped_sine(s, stepped) : analyze_welch(s, welch);
+  if (method == "stepped") return analyze_stepped_sine(s, stepped);
+  if (method == "welch") return analyze_welch(s, welch);
+  throw UsageError(fmt::format("`LogAnalysis::method` {}: use auto, stepped or welch", method));
+}
+
 FrequencyResponse analyze_stepped_sine(const Signals& s, const SteppedSineAnalysisOptions& o) {
   if (!(o.discard_fraction >= 0.0 && o.discard_fraction < 0.95))
     throw UsageError(fmt::format("`SteppedSineAnalysisOptions::discard_fraction` {} must be in [0, 0.95)", o.discard_fraction));

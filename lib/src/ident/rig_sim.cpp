@@ -24,7 +24,7 @@ RigLog simulate_rig(const lti::TransferFunction& plant, const std::vector<double
       !std::isfinite(o.resolver_count_rad) || !std::isfinite(o.noise_rad) || !std::isfinite(o.kp_counts_per_rad))
     throw UsageError("deadzone, resolver quantum, noise and kp must be finite and not negative; bias finite");
   const double T = 1.0 / o.sample_rate_hz;
-  if (!(o.input_delay_s >= 0.0)) throw UsageError(fmt::format("`RigOptions::input_delay_s` {} must be a time >= 0 s", o.input_delay_s));
+  model::require_delay(o.input_delay_s, "RigOptions::input_delay_s");
   model::delay_samples(o.input_delay_s, T, "the rig's plant");
   const auto d = lti::zoh_state_space(plant, T, o.input_delay_s);
   const auto n = static_cast<int>(d.Phi.rows());

@@ -12,6 +12,11 @@ std::complex<double> Plant::at(double w) const noexcept {
   return tf.at(w) * std::polar(1.0, -w * delay_s);
 }
 
+void require_delay(double delay_s, const char* field) {
+  if (!(delay_s >= 0.0 && std::isfinite(delay_s)))
+    throw UsageError(fmt::format("`{}` {} must be a time >= 0 s", field, delay_s));
+}
+
 int delay_samples(double delay_s, double T, const std::string& what) {
   // As lti::zoh splits it: a fraction below 1e-12 of a sample is none.
   const double q = std::floor(delay_s / T + 1e-12);

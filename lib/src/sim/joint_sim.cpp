@@ -7,11 +7,17 @@
 
 namespace loopsmith::sim {
 
+namespace {
+// The plant's input delay, refused over model::kMaxDelaySamples samples (each is a state).
+double checked_delay(const JointSimOptions& o) {
+  model::require_delay(o.input_delay_s, "JointSimOptions::input_delay_s");
+  model::delay_samples(o.input_delay_s, o.sample_time_s, "the simulated joint");
+  return o.input_delay_s;
+}
+}  // namespace
+
 JointSim::JointSim(const lti::TransferFunction& plant, const JointSimOptions& opt)
-    : opt_(opt),
-      ss_(lti::zoh_state_space(plant, opt.sample_time_s,
-                               (model::delay_samples(opt.input_delay_s, opt.sample_time_s, "the simulated joint"),
-                                opt.input_delay_s))) {
+    : opt_(opt), ss_(lti::zoh_state_space(plant, opt.sample_time_s, checked_delay(opt))) {
   x_ = Eigen::VectorXd::Zero(ss_.Phi.rows());
   scratch_ = x_;
   if (opt_.friction) friction_ = model::make_stick_slip(opt_.coulomb_deflection_rad, opt_.stiction_ratio);

@@ -50,4 +50,9 @@ model::FrequencyResponse analyze_welch(const model::Signals& s, const WelchOptio
 /// Whether the excitation looks like a stepped sine (most of the log in steps).
 bool looks_stepped(const model::Signals& s, const SteppedSineAnalysisOptions& o = {});
 
+/// A log's frequency response by `method`: "stepped", "welch", or "auto" (stepped when
+/// looks_stepped). UsageError naming `LogAnalysis::method` for another.
+model::FrequencyResponse analyze_log(const model::Signals& s, const std::string& method,
+                                     const SteppedSineAnalysisOptions& stepped = {}, const WelchOptions& welch = {});
+
 }  // namespace loopsmith::ident

@@ -42,6 +42,9 @@ inline constexpr int kMaxDelaySamples = 32;
 /// naming the plant when the delay is more than kMaxDelaySamples samples.
 lti::Zpk loop_plant(const Plant& plant, double sample_time_s, double extra_delay_s = 0.0);
 
+/// A delay an option gives (`field` names it): UsageError unless a finite time >= 0 s.
+void require_delay(double delay_s, const char* field);
+
 /// The samples of state a delay needs at sample_time_s (whole samples, and one more for a
 /// fraction); UsageError naming `what` over kMaxDelaySamples.
 int delay_samples(double delay_s, double sample_time_s, const std::string& what);
