@@ -54,6 +54,7 @@ add_library(loopsmith_core
   src/ident/rig_sim.cpp
   src/sim/fine_motion.cpp
   src/sim/hydraulic_joint.cpp
+  src/sim/arm_sim.cpp
   src/sim/joint_sim.cpp
   src/sim/replay_io.cpp
   src/sim/titan_arm.cpp

@@ -128,8 +128,10 @@ void check_output_paths(const CLI::App& app) {
       if (o->count() == 0) continue;
       for (const std::string& v : o->results()) {
         (is_output_flag(*o) ? outputs : inputs).push_back({o->get_name(), v});
-        // A file named inside a value (--trajectory csv:FILE) is an input too.
-        if (!is_output_flag(*o) && v.starts_with("csv:")) inputs.push_back({o->get_name(), v.substr(4)});
+        // A file named inside a value (--trajectory csv:FILE, or JOINT=csv:FILE) is an input too.
+        const auto csv = v.find("csv:");
+        if (!is_output_flag(*o) && csv != std::string::npos && (csv == 0 || v[csv - 1] == '='))
+          inputs.push_back({o->get_name(), v.substr(csv + 4)});
       }
     }
   std::error_code ec;

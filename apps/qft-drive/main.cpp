@@ -79,6 +79,7 @@ int main(int argc, char** argv) {
         d.w_max_rad_s = o.w_max;
         d.points = o.points;
         d.loop_delay_s = comp.loop_delay_s(o.sample_rate_hz);
+        d.counts_per_unit = comp.counts_per_unit;
         d.validate();
         const bool qft = o.mu_db || o.delta_db || o.effort || !o.qft_svg.empty();
         if (!qft && (!o.w_design.empty() || !o.nominal.empty()))

@@ -1,4 +1,4 @@
-// servo-run: runs a gain file on a joint at its sample rate (man/servo-run.1).
+// servo-run: runs a gain file's joints, every one in one loop, at its sample rate (man/servo-run.1).
 #include <pthread.h>
 #include <sched.h>
 #include <signal.h>
@@ -10,8 +10,10 @@
 #include <cstdio>
 #include <cstring>
 #include <fmt/format.h>
+#include <map>
 #include <thread>
 
+#include "common/titan_setup.hpp"
 #include "common/tool.hpp"
 #include "loopsmith/error.hpp"
 #include "loopsmith/io/atomic_file.hpp"
@@ -19,16 +21,17 @@
 #include "loopsmith/io/log_csv.hpp"
 #include "loopsmith/io/log_mat.hpp"
 #include "loopsmith/io/plant_set.hpp"
-#include "loopsmith/io/units.hpp"
-#include "loopsmith/report/run_report.hpp"
 #include "loopsmith/io/trajectory_spec.hpp"
+#include "loopsmith/io/units.hpp"
+#include "loopsmith/model/gains.hpp"
+#include "loopsmith/model/plant.hpp"
+#include "loopsmith/report/run_report.hpp"
 #include "loopsmith/runtime/executive.hpp"
 #include "loopsmith/runtime/udp_io.hpp"
 #include "loopsmith/session/servo_session.hpp"
-#include "loopsmith/sim/joint_sim.hpp"
+#include "loopsmith/sim/arm_sim.hpp"
+#include "loopsmith/sim/fine_motion.hpp"
 #include "loopsmith/sim/replay_io.hpp"
-#include "loopsmith/model/gains.hpp"
-#include "loopsmith/model/plant.hpp"
 
 namespace {
 
@@ -37,12 +40,14 @@ using namespace loopsmith;
 struct Options {
   std::string gains;
   std::string io = "sim";
-  std::string plant_file, plant_name, joint;
+  std::string plant_file, plant_name, task;
+  std::vector<std::string> joints, plant_for;
+  std::uint64_t seed = 1;
   bool no_friction = false;
   bool exact_io = false;
   std::string coulomb_deflection = "1mrad";
   double stiction_ratio = 1.5;
-  std::string trajectory = "step:5deg";
+  std::vector<std::string> trajectory{"step:5deg"};
   std::string duration = "20s";
   bool afap = false, realtime = false, json = false, quiet = false;
   std::string log;
@@ -51,6 +56,59 @@ struct Options {
   int watchdog_periods = 3;
 };
 
+// "NAME=VALUE" for a joint of the arm, or the bare VALUE for every joint.
+struct PerJoint {
+  std::string joint, value;
+};
+PerJoint split_joint(const std::string& v, const std::vector<std::string>& names, bool value_has_colon) {
+  const auto eq = v.find('=');
+  // A spec's own text never holds '=' before its ':' (step:5deg), so NAME= is told apart.
+  if (eq == std::string::npos || (value_has_colon && v.find(':') < eq)) return {"", v};
+  const std::string name = v.substr(0, eq);
+  if (std::find(names.begin(), names.end(), name) == names.end()) {
+    std::string have;
+    for (const auto& n : names) have += (have.empty() ? "" : ", ") + n;
+    throw UsageError(fmt::format("{:?}: no joint {:?} in this run (its joints: {})", v, name, have));
+  }
+  return {name, v.substr(eq + 1)};
+}
+
+// Each joint's reference: --trajectory SPEC (every joint), JOINT=SPEC (that joint, later ones
+// win), csv:FILE reading r, or r_<joint> when one file is every joint's of several.
+std::vector<runtime::Trajectory> references(const std::vector<std::string>& specs, const std::vector<std::string>& names) {
+  std::vector<std::optional<runtime::Trajectory>> out(names.size());
+  for (const auto& s : specs) {
+    const PerJoint pj = split_joint(s, names, true);
+    for (std::size_t i = 0; i < names.size(); ++i) {
+      if (!pj.joint.empty() && pj.joint != names[i]) continue;
+      const std::string column = pj.joint.empty() && names.size() > 1 ? "r_" + names[i] : "r";
+      out[i] = io::parse_trajectory(pj.value, "--trajectory", column);
+    }
+  }
+  std::vector<runtime::Trajectory> refs;
+  for (std::size_t i = 0; i < names.size(); ++i) {
+    if (!out[i]) throw UsageError(fmt::format("--trajectory: joint {:?} has none (give SPEC for every joint, or {}=SPEC)",
+                                              names[i], names[i]));
+    refs.push_back(std::move(*out[i]));
+  }
+  return refs;
+}
+
+// The paper's task ([MFBS] Tables 1-3) as the three base-sensor joints' references, one point a period.
+std::vector<runtime::Trajectory> task_references(const sim::FineMotionSetup& setup, const sim::FineMotionTask& task,
+                                                 double T) {
+  const std::vector<Eigen::Vector3d> q = sim::task_reference(setup, task);
+  std::vector<runtime::Trajectory> refs(3);
+  for (std::size_t i = 0; i < 3; ++i) {
+    refs[i].kind = runtime::Trajectory::Kind::kTable;
+    for (std::size_t k = 0; k < q.size(); ++k) {
+      refs[i].t.push_back(static_cast<double>(k) * T);
+      refs[i].r.push_back(q[k](static_cast<Eigen::Index>(i)));
+    }
+  }
+  return refs;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -58,34 +116,40 @@ int main(int argc, char** argv) {
   const std::string tool = "servo-run";
   CLI::App* ap = nullptr;
   return app::run_tool(
-      tool, "Run a gain file on a joint at its sample rate", argc, argv,
+      tool, "Run a gain file's joints in one loop at its sample rate", argc, argv,
       [&](CLI::App& a) {
         ap = &a;
-        a.add_option("gains", o.gains, "gain file TOML")->required();
+        a.add_option("gains", o.gains, "gain file TOML (servo or base-sensor)")->required();
         a.add_option("--io", o.io, "I/O backend: sim, udp or replay")->capture_default_str();
+        a.add_option("--joints,--joint", o.joints, "which joints of the gain file, comma separated (default: every one)")
+            ->delimiter(',');
         a.add_option("--log-in", o.log_in, "replay: the recorded log whose measurements are replayed");
-        a.add_option("--output-col", o.y_col, "replay: the measurement column of --log-in")->capture_default_str();
-        a.add_option("--reference-col", o.r_col, "replay: the reference column of --log-in (if absent, --trajectory)")
+        a.add_option("--output-col", o.y_col, "replay, one joint: the measurement column of --log-in")->capture_default_str();
+        a.add_option("--reference-col", o.r_col, "replay, one joint: the reference column of --log-in (if absent, --trajectory)")
             ->capture_default_str();
         a.add_option("--bind", o.bind, "udp: where sensor datagrams arrive, ADDR:PORT")->capture_default_str();
         a.add_option("--peer", o.peer, "udp: where commands go, ADDR:PORT (default: the sender of the last sensor packet)");
         a.add_option("--watchdog-periods", o.watchdog_periods, "udp: periods without a valid sensor packet before the safe output")
             ->capture_default_str();
-        a.add_option("--plant", o.plant_file, "sim: plant set the joint is simulated from");
-        a.add_option("--plant-name", o.plant_name, "sim: which plant of the set (default: the first)");
-        a.add_option("--joint", o.joint, "which joint of the gain file (default: the first)");
+        a.add_option("--plant", o.plant_file, "sim: plant set the joints are simulated from");
+        a.add_option("--plant-name", o.plant_name, "sim: which plant of the set, for every joint");
+        a.add_option("--plant-for", o.plant_for, "sim: JOINT=PLANT, that joint's plant (repeatable)");
         a.add_flag("--no-friction", o.no_friction, "sim: no stick-slip friction");
         a.add_flag("--exact-io", o.exact_io,
                    "sim: no DAC rounding and no resolver quantization (the linear loop, for checking against a model)");
         a.add_option("--coulomb-deflection", o.coulomb_deflection, "sim: friction's Coulomb deflection, with its unit")
             ->capture_default_str();
         a.add_option("--stiction-ratio", o.stiction_ratio, "sim: stiction / Coulomb friction (>= 1)")->capture_default_str();
-        a.add_option("--trajectory", o.trajectory, "step:ANGLE, ramp:RATE, triangle:ANGLE,FREQ, sine:ANGLE,FREQ, csv:FILE")
+        a.add_option("--task", o.task, "base-sensor gains: the paper's task as the reference (triangle-1.5, triangle-0.5, "
+                                       "sine, sine-payload, circle)");
+        a.add_option("--seed", o.seed, "sim, base-sensor gains: seed of the base sensor's noise")->capture_default_str();
+        a.add_option("--trajectory", o.trajectory,
+                     "[JOINT=]step:ANGLE, ramp:RATE, triangle:ANGLE,FREQ, sine:ANGLE,FREQ, csv:FILE (repeatable)")
             ->capture_default_str();
         a.add_option("--duration", o.duration, "how long, with its unit (20s, 500ms, 2min)")->capture_default_str();
         a.add_flag("--as-fast-as-possible", o.afap, "sim: lockstep, no clock");
         a.add_flag("--realtime", o.realtime, "SCHED_FIFO and mlockall where permitted");
-        a.add_option("--log", o.log, "write every period (t, r, y, u, integral, status) to this CSV");
+        a.add_option("--log", o.log, "write every period (t, r, y, u, integral, status per joint) to this CSV");
         a.add_option("--svg", o.svg, "with --log: chart the run (reference, position, command) to FILE");
         a.add_flag("--json", o.json, "print the loop statistics as JSON on stdout");
         a.add_flag("-q,--quiet", o.quiet, "no statistics on stderr");
@@ -96,53 +160,133 @@ int main(int argc, char** argv) {
         if (!o.svg.empty() && o.log.empty()) throw UsageError("--svg charts the log: give --log FILE too");
         if (o.io == "replay" && o.log_in.empty()) throw UsageError("--io replay needs --log-in FILE");
         if (o.io != "replay" && !o.log_in.empty()) throw UsageError("--log-in is for --io replay");
-        if (o.io == "sim" && o.plant_file.empty()) throw UsageError("--io sim needs --plant PLANTS.toml");
         if (o.io == "udp" && (!o.plant_file.empty() || o.afap))
           throw UsageError("--io udp runs against a real peer: --plant and --as-fast-as-possible are for --io sim");
         if (o.io == "replay" && !o.plant_file.empty()) throw UsageError("--plant is for --io sim");
         if (o.io != "sim" && o.exact_io) throw UsageError("--exact-io is for --io sim");
+        if (o.io != "sim" && (!o.plant_for.empty() || !o.plant_name.empty()))
+          throw UsageError("--plant-name and --plant-for are for --io sim");
         if (o.watchdog_periods < 1) throw UsageError("--watchdog-periods must be at least 1");
         if (!(o.stiction_ratio >= 1.0)) throw UsageError("--stiction-ratio must be at least 1");
         session::ServoRunOptions ro;
         ro.duration_s = io::parse_duration(o.duration, "--duration");
         ro.lockstep = o.afap;
         ro.log_path = o.log;
-        const model::GainFile g = io::read_gain_file(o.gains);
-        const model::GainFileJoint* j = o.joint.empty() ? &g.joints.front() : g.find(o.joint);
-        if (!j) throw UsageError(fmt::format("--joint {:?}: no such joint in {}", o.joint, o.gains));
-        const double T = 1.0 / j->sample_rate_hz;
-        runtime::Trajectory traj = io::parse_trajectory(o.trajectory, "--trajectory");
+
+        // What runs: the servo joints of a gain file, or a base-sensor gain file's three.
+        const io::RunnableGains gains = io::read_runnable_gains(o.gains);
+        session::ArmSpec spec;
+        if (gains.servo) {
+          if (!o.task.empty()) throw UsageError("--task is for base-sensor gain files; a servo joint takes --trajectory");
+          spec = session::arm_spec(*gains.servo, o.joints, o.gains, "--joints");
+        } else {
+          if (!o.joints.empty()) throw UsageError("--joints: a base-sensor gain file's three joints run together");
+          if (o.io == "replay")
+            throw UsageError("--io replay replays servo joints; a base-sensor run also needs the base wrench, which the "
+                             "log does not keep");
+          spec = session::arm_spec(*gains.base_sensor);
+        }
+        const std::vector<std::string> names = spec.names();
+        const double T = spec.sample_time_s;
+        const bool single = names.size() == 1;
+        if (!single && (ap->count("--output-col") || ap->count("--reference-col")))
+          throw UsageError("--output-col and --reference-col name one joint's columns; several joints replay y_<joint>, r_<joint>");
+
+        // The references.
+        std::vector<runtime::Trajectory> refs;
+        sim::FineMotionSetup setup;  // the simulated Titan II (base-sensor gains), as tune-basesensor builds it
+        setup.arm.seed = o.seed;
+        std::optional<sim::FineMotionTask> task;
+        if (spec.base_sensor) {
+          if (std::abs(spec.sample_time_s - setup.arm.control_period_s) > 1e-12 && o.io == "sim")
+            throw InputError(o.gains, 0, fmt::format("sample_time_s = {} is not the simulated arm's period, {} s",
+                                                     spec.sample_time_s, setup.arm.control_period_s));
+          if (!o.task.empty()) {
+            if (ap->count("--trajectory")) throw UsageError("--task and --trajectory both set the references: give one");
+            task = sim::task_by_id(o.task);
+            setup.arm.payload_n = task->payload_n;
+          } else if (!ap->count("--trajectory")) {
+            throw UsageError("a base-sensor gain file needs its references: --task NAME (the paper's tasks) or "
+                             "--trajectory joint1=...,joint2=...,joint3=... (absolute angles)");
+          }
+        }
+        if (!o.plant_file.empty() && spec.base_sensor) app::set_titan_plant(setup, o.plant_file, o.plant_name);
+        if (task) {
+          refs = task_references(setup, *task, T);
+          if (!ap->count("--duration")) ro.duration_s = static_cast<double>(refs[0].t.size()) * T;
+        } else {
+          refs = references(o.trajectory, names);
+        }
 
         // The backend.
-        std::unique_ptr<sim::JointSim> joint;
-        std::unique_ptr<runtime::JointIo> backend;
-        std::unique_ptr<runtime::UdpIo> udp;
-        const sim::ReplayIo* replay_io = nullptr;
+        std::vector<std::unique_ptr<sim::JointSim>> joint_sims;
+        std::unique_ptr<sim::TitanArm> titan;
+        std::unique_ptr<runtime::ArmIo> backend;
+        sim::ArmSimIo* sim_io = nullptr;
+        sim::ReplayIo* replay_io = nullptr;
+        runtime::UdpIo* udp = nullptr;
+        std::vector<std::string> simulated_by(names.size());
         if (o.io == "sim") {
-          const model::PlantSet set = io::read_plant_set(o.plant_file);
-          const model::Plant* plant = &model::pick_plant(set, o.plant_name);
-          model::require_strictly_proper(*plant, o.plant_file);
-          sim::JointSimOptions so;
-          so.sample_time_s = T;
-          so.friction = !o.no_friction;
-          if (o.exact_io) {
-            so.quantize_command = false;  // still clipped at the DAC's range
-            so.resolver_count_rad = 0.0;
+          if (spec.servo.size() > 0 && o.plant_file.empty()) throw UsageError("--io sim needs --plant PLANTS.toml");
+          std::map<std::string, std::string> chosen;
+          for (const auto& v : o.plant_for) {
+            const PerJoint pj = split_joint(v, names, false);
+            if (pj.joint.empty()) throw UsageError(fmt::format("--plant-for {}: write JOINT=PLANT", v));
+            chosen[pj.joint] = pj.value;
           }
-          so.coulomb_deflection_rad = io::parse_angle(o.coulomb_deflection, "--coulomb-deflection");
-          so.stiction_ratio = o.stiction_ratio;
-          so.input_delay_s = plant->delay_s;
-          joint = std::make_unique<sim::JointSim>(plant->tf, so);
-          backend = std::make_unique<sim::JointSimIo>(*joint);
+          std::vector<sim::ArmSimJoint> sj(names.size());
+          if (!spec.servo.empty()) {
+            const model::PlantSet set = io::read_plant_set(o.plant_file);
+            for (std::size_t i = 0; i < spec.servo.size(); ++i) {
+              const model::GainFileJoint& gj = spec.servo[i];
+              // The joint's plant: --plant-for, else --plant-name, else the plant named as the
+              // joint, else the set's first; the statistics say which.
+              std::string pick = chosen.count(gj.name) ? chosen[gj.name] : o.plant_name;
+              if (pick.empty())
+                for (const auto& p : set.plants)
+                  if (p.name == gj.name) pick = p.name;
+              const model::Plant* plant = &model::pick_plant(set, pick);
+              model::require_strictly_proper(*plant, o.plant_file);
+              simulated_by[i] = plant->name;
+              sim::JointSimOptions so;
+              so.sample_time_s = T;
+              so.friction = !o.no_friction;
+              so.dac_bits = gj.dac_bits;
+              so.counts_per_unit = gj.counts_per_unit;
+              if (gj.resolver_bits) so.resolver_count_rad = 2.0 * std::numbers::pi / std::ldexp(1.0, gj.resolver_bits);
+              if (o.exact_io) {
+                so.quantize_command = false;  // still clipped at the DAC's range
+                if (gj.resolver_bits == 0) so.resolver_count_rad = 0.0;
+              }
+              so.coulomb_deflection_rad = io::parse_angle(o.coulomb_deflection, "--coulomb-deflection");
+              so.stiction_ratio = o.stiction_ratio;
+              so.input_delay_s = plant->delay_s;
+              joint_sims.push_back(std::make_unique<sim::JointSim>(plant->tf, so));
+              sj[i] = {joint_sims.back().get(), gj.resolver_bits, &refs[i]};
+            }
+          }
+          if (spec.base_sensor) {
+            titan = std::make_unique<sim::TitanArm>(setup.arm, setup.q0);
+            for (std::size_t k = 0; k < 3; ++k) {
+              sj[spec.base_sensor_first() + k] = {nullptr, 0, &refs[spec.base_sensor_first() + k]};
+              simulated_by[spec.base_sensor_first() + k] = "Titan II";
+            }
+          }
+          auto s = std::make_unique<sim::ArmSimIo>(std::move(sj), titan.get(), spec.base_sensor_first(), T);
+          sim_io = s.get();
+          backend = std::move(s);
         } else if (o.io == "replay") {
-          auto replay = sim::load_replay(io::read_log(o.log_in), o.y_col, o.r_col, T);
-          if (replay.reference) traj = std::move(*replay.reference);
+          std::vector<sim::ReplayColumns> cols;
+          for (const auto& n : names) cols.push_back(single ? sim::ReplayColumns{o.y_col, o.r_col} : sim::ReplayColumns{"y_" + n, "r_" + n});
+          auto replay = sim::load_replay(io::read_log(o.log_in), cols, T);
+          for (std::size_t i = 0; i < names.size(); ++i)
+            if (replay.reference[i]) refs[i] = std::move(*replay.reference[i]);
           // A replay runs the log's length; a --duration asks for a part of it, never for more
           // (the periods past the end would all read the last measurement).
           if (ap->count("--duration") > 0) {
             if (ro.duration_s > replay.duration_s * (1.0 + 1e-9))
               throw UsageError(fmt::format("--duration {} is longer than the replayed log {} ({:g} s at {:g} Hz)",
-                                           o.duration, o.log_in, replay.duration_s, j->sample_rate_hz));
+                                           o.duration, o.log_in, replay.duration_s, 1.0 / T));
           } else {
             ro.duration_s = replay.duration_s;
           }
@@ -151,9 +295,11 @@ int main(int argc, char** argv) {
           replay_io = r.get();
           backend = std::move(r);
         } else {
-          udp = std::make_unique<runtime::UdpIo>(o.bind, o.peer, o.watchdog_periods);
+          auto u = std::make_unique<runtime::UdpIo>(o.bind, o.peer, o.watchdog_periods, names.size(),
+                                                    spec.base_sensor.has_value());
+          udp = u.get();
+          backend = std::move(u);
         }
-        runtime::JointIo& jio = udp ? static_cast<runtime::JointIo&>(*udp) : *backend;
 
         if (o.realtime) {
           sched_param sp{};
@@ -181,12 +327,13 @@ int main(int argc, char** argv) {
             if (s == SIGINT || s == SIGTERM) stop.store(true);
             if (s == SIGHUP) {
               try {
-                const model::GainFile ng = io::read_gain_file(o.gains);
-                const model::GainFileJoint* nj = o.joint.empty() ? &ng.joints.front() : ng.find(o.joint);
-                if (!nj) throw Error("the joint is gone from the gain file");
-                if (nj->sample_rate_hz != j->sample_rate_hz) throw Error("the sample rate changed; restart to change it");
-                while (!mailbox.publish(model::servo_config(*nj))) std::this_thread::sleep_for(std::chrono::milliseconds(1));
-                app::warn(tool, "SIGHUP: gains reloaded");
+                if (!spec.base_sensor || !spec.servo.empty()) {
+                  const runtime::ArmGains next = session::reload_gains(spec, io::read_gain_file(o.gains));
+                  while (!mailbox.publish(next)) std::this_thread::sleep_for(std::chrono::milliseconds(1));
+                  app::warn(tool, "SIGHUP: gains reloaded");
+                } else {
+                  throw Error("a base-sensor gain file is not reloaded; restart to change it");
+                }
               } catch (const std::exception& e) {
                 app::warn(tool, std::string("SIGHUP: reload refused, the running gains stay: ") + e.what());
               }
@@ -195,7 +342,7 @@ int main(int argc, char** argv) {
         });
         report::RunSummary sum;
         try {
-          sum.run = session::run_servo(*j, jio, traj, ro, &mailbox, stop);
+          sum.run = session::run_servo(spec, *backend, refs, ro, &mailbox, stop);
         } catch (...) {
           done.store(true);
           signals.join();
@@ -204,12 +351,24 @@ int main(int argc, char** argv) {
         done.store(true);
         signals.join();
         pthread_sigmask(SIG_UNBLOCK, &sigs, nullptr);
-        if (!o.svg.empty())
-          io::write_file_atomically(o.svg, report::run_log_svg(io::read_log_csv(o.log), "servo-run: " + o.trajectory));
+        if (!o.svg.empty()) {
+          std::string title = "servo-run:";
+          for (const auto& t : o.trajectory) title += " " + t;
+          if (task) title = "servo-run: task " + o.task;
+          io::write_file_atomically(o.svg, report::run_log_svg(io::read_log_csv(o.log), names, title));
+        }
         sum.lockstep = ro.lockstep;
         sum.stopped_by_signal = stop.load();
-        if (joint) sum.final_position_rad = joint->joint_position();
-        if (replay_io) sum.final_position_rad = replay_io->last_read();
+        for (std::size_t i = 0; i < names.size(); ++i) {
+          report::JointSummary js;
+          js.simulated_by = simulated_by[i];
+          if (sim_io) {
+            js.final_position_rad = sim_io->true_position(i);
+            js.true_tracking = sim_io->true_tracking(i);
+          }
+          if (replay_io) js.final_position_rad = replay_io->last_read(i);
+          sum.joints.push_back(js);
+        }
         sum.udp = udp ? &udp->counters() : nullptr;
         if (!o.quiet) app::warn(tool, report::run_stats_line(sum));
         if (o.json) app::emit("", report::run_stats_json(sum));

@@ -6,6 +6,7 @@
 #include <optional>
 #include <unistd.h>
 
+#include "common/titan_setup.hpp"
 #include "common/tool.hpp"
 #include "loopsmith/design/basesensor_tuning.hpp"
 #include "loopsmith/error.hpp"
@@ -73,16 +74,7 @@ int main(int argc, char** argv) {
         setup.arm.seed = o.seed;
         setup.arm.stiction_fraction = o.stiction;
         setup.arm.coulomb_fraction = o.coulomb;
-        if (!o.plant_file.empty()) {
-          const model::PlantSet set = io::read_plant_set(o.plant_file);
-          const model::Plant* chosen = &model::pick_plant(set, o.plant_name);
-          try {
-            (void)sim::from_plant(chosen->tf);
-          } catch (const UsageError& e) {
-            throw InputError(o.plant_file, chosen->line, e.what());
-          }
-          setup.arm.plant = chosen->tf;
-        }
+        if (!o.plant_file.empty()) app::set_titan_plant(setup, o.plant_file, o.plant_name);
         design::BaseSensorTuningOptions opt;
         opt.local_evaluations = o.evaluations;
         opt.grid_points = o.grid;

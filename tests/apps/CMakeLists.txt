@@ -41,6 +41,13 @@ add_test(NAME "apps: servo-run replay, SIGINT and SIGHUP"
                  ${CMAKE_CURRENT_SOURCE_DIR}/servo-run/inputs/eq1_gains.toml)
 set_tests_properties("apps: servo-run replay, SIGINT and SIGHUP" PROPERTIES TIMEOUT 60)
 
+# A whole arm: six joints in one loop (sim, replay, udp against the example peer), the fault
+# policies, and the base-sensor gain file on the simulated Titan II against tune-basesensor.
+add_test(NAME "apps: servo-run on an arm: six joints, faults, udp version 2, base-sensor joints"
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/servo_run_arm_test.sh $<TARGET_FILE_DIR:servo-run> ${PROJECT_SOURCE_DIR}/data
+                 ${CMAKE_CURRENT_SOURCE_DIR}/servo-run/inputs/eq1_gains.toml)
+set_tests_properties("apps: servo-run on an arm: six joints, faults, udp version 2, base-sensor joints" PROPERTIES TIMEOUT 120)
+
 # A signal while an output is written leaves nothing behind.
 add_test(NAME "apps: a signal while writing leaves no temporary file"
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/signal_cleanup_test.sh $<TARGET_FILE:nichols> ${PROJECT_SOURCE_DIR}/data)

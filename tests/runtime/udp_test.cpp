@@ -51,7 +51,6 @@ TEST_CASE("udp backend: fault injection from a loopback peer") {
   cfg.n_sections = 1;
   cfg.sections[0] = {1000.0, 0.0, 0.0, 0.0, 0.0};  // a proportional gain of 1000 counts/rad
   cfg.output_limit_counts = 2047.0;
-  ServoComp servo(cfg, {-1.0, 1.0});
   UdpIo io("127.0.0.1:0", "", 10);
   const int port = io.port();
   REQUIRE(port > 0);
@@ -77,10 +76,14 @@ TEST_CASE("udp backend: fault injection from a loopback peer") {
 
   Trajectory tr;  // reference 0.01 rad: command 10 counts while the position reads 0
   tr.amplitude_rad = 0.01;
+  ArmLoop arm;
+  JointLoopConfig lc;
+  lc.range = {-1.0, 1.0};
+  arm.add_servo(cfg, lc, tr);
   Executive ex({0.005, 100000, false});  // stopped by the test, not by the count
   std::atomic<bool> stop{false};
   LoopStats st;
-  std::thread loop([&] { st = ex.run(servo, io, tr, nullptr, nullptr, stop); });
+  std::thread loop([&] { st = ex.run(arm, io, nullptr, nullptr, stop); });
 
   std::vector<CommandPacket> got;
   auto drain = [&] {
@@ -138,7 +141,7 @@ TEST_CASE("udp backend: fault injection from a loopback peer") {
   }
   CHECK(got.back().command_counts == 0.0);
   CHECK(got.back().status == static_cast<std::uint16_t>(ServoStatus::kFault));
-  CHECK(servo.fault() == ServoFault::kNonFiniteMeasurement);
+  CHECK(arm.servo(0).fault() == ServoFault::kNonFiniteMeasurement);
   // Within one period: the very command that answers the NaN packet is the safe one.
   bool answered = false;
   for (const auto& g : got)
@@ -171,7 +174,6 @@ TEST_CASE("udp backend: an out-of-range measurement gets the safe output in the 
   cfg.sample_time_s = 0.005;
   cfg.n_sections = 1;
   cfg.sections[0] = {1000.0, 0.0, 0.0, 0.0, 0.0};
-  ServoComp servo(cfg, {-1.0, 1.0});
   UdpIo io("127.0.0.1:0", "", 10);
   const int fd = ::socket(AF_INET, SOCK_DGRAM, 0);
   sockaddr_in me{};
@@ -184,9 +186,13 @@ TEST_CASE("udp backend: an out-of-range measurement gets the safe output in the 
   to.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
   Trajectory tr;
   tr.amplitude_rad = 0.01;
+  ArmLoop arm;
+  JointLoopConfig lc;
+  lc.range = {-1.0, 1.0};
+  arm.add_servo(cfg, lc, tr);
   Executive ex({0.005, 100000, false});
   std::atomic<bool> stop{false};
-  std::thread loop([&] { ex.run(servo, io, tr, nullptr, nullptr, stop); });
+  std::thread loop([&] { ex.run(arm, io, nullptr, nullptr, stop); });
   std::vector<CommandPacket> got;
   for (std::uint32_t s = 1; s <= 40; ++s) {
     std::uint8_t b[kSensorPacketSize];
@@ -202,7 +208,7 @@ TEST_CASE("udp backend: an out-of-range measurement gets the safe output in the 
   stop.store(true);
   loop.join();
   ::close(fd);
-  CHECK(servo.fault() == ServoFault::kMeasurementOutOfRange);
+  CHECK(arm.servo(0).fault() == ServoFault::kMeasurementOutOfRange);
   bool before = false, at = false;
   for (const auto& c : got) {
     if (c.sequence == 29 && c.command_counts == Approx(10.0)) before = true;
@@ -219,7 +225,18 @@ TEST_CASE("udp backend: an out-of-range measurement gets the safe output in the 
 TEST_CASE("udp backend: an I/O process restart is followed, an old stream's packet never re-arms") {
   // The issue: after the I/O process restarted (sequences from 1 again), every packet counted as
   // late and the servo stayed in its safe state for ever.
-  UdpIo io("127.0.0.1:0", "", 3);
+  UdpIo udp("127.0.0.1:0", "", 3);
+  struct OneJoint {  // the arm's read as a single joint's
+    UdpIo& u;
+    double read() {
+      ArmReading r;
+      u.read(r);
+      return r.position[0];
+    }
+    bool starved() const { return u.starved(); }
+    const UdpCounters& counters() const { return u.counters(); }
+    int port() const { return u.port(); }
+  } io{udp};
   const int fd = ::socket(AF_INET, SOCK_DGRAM, 0);
   REQUIRE(fd >= 0);
   sockaddr_in to{};

@@ -14,6 +14,7 @@
 #include "loopsmith/io/plant_set.hpp"
 #include "loopsmith/lti/discretize.hpp"
 #include "loopsmith/runtime/executive.hpp"
+#include "loopsmith/sim/arm_sim.hpp"
 #include "loopsmith/sim/joint_sim.hpp"
 #include "loopsmith/model/nonlinearity.hpp"
 #include "test_util.hpp"
@@ -83,15 +84,16 @@ TEST_CASE("closed loop: the simulated 5 deg step has the predicted overshoot and
     so.sample_time_s = T;
     so.friction = false;
     sim::JointSim joint(p.tf, so);
-    sim::JointSimIo io(joint);
-    runtime::ServoComp servo(model::to_servo_config(d, 2047.0, 1000.0, 0.0));
     runtime::Trajectory tr;
     tr.amplitude_rad = step;
+    sim::ArmSimIo io({{&joint, 0, &tr}}, nullptr, 0, T);
+    runtime::ArmLoop arm;
+    arm.add_servo(model::to_servo_config(d, 2047.0, 1000.0, 0.0), {}, tr);
     runtime::SpscRing<runtime::LogRecord> ring(static_cast<std::size_t>(n) + 10);
     runtime::ExecutiveOptions eo{T, n, true};
     runtime::Executive ex(eo);
     const std::atomic<bool> stop{false};
-    ex.run(servo, io, tr, &ring, nullptr, stop);
+    ex.run(arm, io, &ring, nullptr, stop);
     std::vector<double> y;
     runtime::LogRecord rec;
     while (ring.pop(rec)) y.push_back(rec.y);
@@ -126,16 +128,18 @@ TEST_CASE("closed loop: the computation's delay and the plant's delay_s run as t
     so.resolver_count_rad = 0.0;
     so.input_delay_s = p.delay_s;
     sim::JointSim joint(p.tf, so);
-    sim::JointSimIo io(joint);
-    runtime::ServoComp servo(model::to_servo_config(d, 1e9, 1e9, 1.0));
     runtime::Trajectory tr;
     tr.amplitude_rad = step;
+    sim::ArmSimIo io({{&joint, 0, &tr}}, nullptr, 0, T);
+    runtime::ArmLoop arm;
+    runtime::JointLoopConfig lc;
+    lc.compute_delay_samples = compute_delay;
+    arm.add_servo(model::to_servo_config(d, 1e9, 1e9, 1.0), lc, tr);
     runtime::SpscRing<runtime::LogRecord> ring(static_cast<std::size_t>(n) + 10);
     runtime::ExecutiveOptions eo{T, n, true};
-    eo.compute_delay_samples = compute_delay;
     runtime::Executive ex(eo);
     const std::atomic<bool> stop{false};
-    ex.run(servo, io, tr, &ring, nullptr, stop);
+    ex.run(arm, io, &ring, nullptr, stop);
     std::vector<double> y, u;
     runtime::LogRecord rec;
     while (ring.pop(rec)) y.push_back(rec.y), u.push_back(rec.u);
@@ -189,15 +193,14 @@ TEST_CASE("closed loop: with friction on, no cycle larger than the describing fu
       so.quantize_command = quantized;
       so.resolver_count_rad = quantized ? count : 0.0;
       sim::JointSim joint(p.tf, so);
-      sim::JointSimIo io(joint);
       runtime::ServoComp servo(model::to_servo_config(d, 2047.0, 1000.0, 1.0));
       runtime::Trajectory tr;
       tr.amplitude_rad = 5.0 * std::numbers::pi / 180.0;
       const int n = static_cast<int>(300.0 / T);
       double lo = 1e9, hi = -1e9;
       for (int k = 0; k < n; ++k) {
-        const auto o = servo.step(tr.at(k * T), io.read());
-        io.write(o.command_counts);
+        const auto o = servo.step(tr.at(k * T), joint.measure());
+        joint.apply(o.command_counts);
         if (k > n - static_cast<int>(60.0 / T)) {
           lo = std::min(lo, joint.joint_position());
           hi = std::max(hi, joint.joint_position());

@@ -15,6 +15,8 @@ namespace loopsmith::analysis {
 void DriveOptions::validate() const {
   if (!(theta_max_rad > 0.0 && std::isfinite(theta_max_rad)))
     throw UsageError(fmt::format("`DriveOptions::theta_max_rad` {} must be a positive angle", theta_max_rad));
+  if (!(counts_per_unit > 0.0 && std::isfinite(counts_per_unit)))
+    throw UsageError(fmt::format("`DriveOptions::counts_per_unit` {} must be positive", counts_per_unit));
   if (!(limit_counts > 0.0 && std::isfinite(limit_counts)))
     throw UsageError(fmt::format("`DriveOptions::limit_counts` {} must be a positive number of counts", limit_counts));
   if (!(sample_rate_hz >= 0.0 && std::isfinite(sample_rate_hz)))
@@ -54,7 +56,8 @@ DrivePeak drive_peak(const lti::Zpk& comp, const lti::Zpk& plant, const DriveOpt
   if (!st.verified) r.verified = false, r.disagreement = st.disagreement;
   const lti::AxisMinimum m = lti::return_difference_minimum(L, &comp);
   const double peak_gain = m.value > 0.0 ? 1.0 / m.value : lti::Margins::kInf;
-  r.peak_counts = peak_gain * opt.theta_max_rad;
+  const double scale = opt.theta_max_rad * opt.counts_per_unit;  // rad of reference to DAC counts
+  r.peak_counts = peak_gain * scale;
   r.peak_db = 20.0 * std::log10(r.peak_counts);
   r.w_peak_rad_s = m.at_infinity ? L.w_end() : L.w_of(m.y);
   r.margin_db = 20.0 * std::log10(opt.limit_counts) - r.peak_db;
@@ -66,7 +69,7 @@ DrivePeak drive_peak(const lti::Zpk& comp, const lti::Zpk& plant, const DriveOpt
     r.verified = false;
     r.disagreement += (r.disagreement.empty() ? "" : "; ") +
                       fmt::format("the drive peak: a grid finds {:.9g} counts, above the exact {:.9g}",
-                                  opt.theta_max_rad / grid, r.peak_counts);
+                                  scale / grid, r.peak_counts);
   }
   if (opt.curves) {
     double w_max = opt.w_max_rad_s;
@@ -74,7 +77,7 @@ DrivePeak drive_peak(const lti::Zpk& comp, const lti::Zpk& plant, const DriveOpt
     r.w_rad_s = lti::log_grid(opt.w_min_rad_s, w_max, opt.points);
     for (double w : r.w_rad_s) {
       const double y = L.y_of(w);
-      r.counts_db.push_back(20.0 * std::log10(std::exp(AW.log_mag(y)) / std::abs(1.0 + AL.value(y)) * opt.theta_max_rad));
+      r.counts_db.push_back(20.0 * std::log10(std::exp(AW.log_mag(y)) / std::abs(1.0 + AL.value(y)) * scale));
     }
   }
   return r;

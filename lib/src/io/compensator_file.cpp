@@ -120,6 +120,7 @@ LoopCompensator read_loop_compensator(const std::string& path, const std::string
   lc.discrete = j->discrete;
   lc.sample_rate_hz = j->sample_rate_hz;
   lc.compute_delay_samples = j->compute_delay_samples;
+  lc.counts_per_unit = j->counts_per_unit;
   lc.joint = j->name;
   lc.name = j->name;
   return lc;

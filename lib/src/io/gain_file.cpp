@@ -8,6 +8,7 @@
 #include "io/toml_util.hpp"
 #include "loopsmith/error.hpp"
 #include "loopsmith/io/atomic_file.hpp"
+#include "loopsmith/io/basesensor_gains.hpp"
 
 namespace loopsmith::io {
 
@@ -36,6 +37,7 @@ std::string format_gain_file(const GainFile& g) {
       "# loopsmith gain file (man 5 loopsmith-files): the continuous design, the discrete form the\n"
       "# loop runs, the runtime settings, and the record of the design.\n"
       "format = \"loopsmith-gains\"\nversion = 1\n";
+  if (g.fault_policy == runtime::FaultPolicy::kJoint) o += "\n[arm]\nfault_policy = \"joint\"\n";
   for (const auto& j : g.joints) {
     o += fmt::format("\n[[joint]]\nname = {}\nsample_rate_hz = {}\n", q(j.name), j.sample_rate_hz);
     const Compensator& c = j.compensator;
@@ -56,6 +58,12 @@ std::string format_gain_file(const GainFile& g) {
         "\n[joint.runtime]\noutput_limit_counts = {}\nintegral_limit_counts = {}\nintegral_sign_change_factor = {}\n"
         "compute_delay_samples = {}\n",
         j.output_limit_counts, j.integral_limit_counts, j.integral_sign_change_factor, j.compute_delay_samples);
+    // The rig's details, where they are not the Titan II's (12-bit DAC in counts, angles in radians, +-3.2 rad).
+    if (j.dac_bits != runtime::kDacBitsDefault) o += fmt::format("dac_bits = {}\n", j.dac_bits);
+    if (j.counts_per_unit != 1.0) o += fmt::format("counts_per_unit = {}\n", j.counts_per_unit);
+    if (j.resolver_bits != 0) o += fmt::format("resolver_bits = {}\n", j.resolver_bits);
+    if (j.position_min_rad != -3.2 || j.position_max_rad != 3.2)
+      o += fmt::format("position_min_rad = {}\nposition_max_rad = {}\n", j.position_min_rad, j.position_max_rad);
     const auto& r = j.design;
     o += fmt::format(
         "\n[joint.design]\nplant_set = {}\nobjective = {}\nstiffness_counts_per_rad = {}\ngm_min_db = {}\n"
@@ -91,6 +99,21 @@ std::string get_string(const toml::table& t, std::string_view key, const std::st
   return n->as_string()->get();
 }
 
+// An integer key in [lo, hi] (or 0 when zero_is_off), the fallback when absent; a float (1.0),
+// a boolean or a string is refused: these count bits, where 12.5 has no meaning.
+int get_int_or(const toml::table& t, std::string_view key, int fallback, int lo, int hi, const std::string& source,
+               const std::string& where, bool zero_is_off = false) {
+  const toml::node* n = t.get(key);
+  if (!n) return fallback;
+  const auto* v = n->as_integer();
+  if (!v || ((v->get() < lo || v->get() > hi) && !(zero_is_off && v->get() == 0)))
+    throw InputError(source, detail::line_of(*n),
+                     fmt::format("{}: `{}` must be an integer from {} to {}{}, not {}", where, key, lo, hi,
+                                 zero_is_off ? " (or 0: off)" : "",
+                                 v ? fmt::format("{}", v->get()) : "a " + detail::type_name(*n)));
+  return static_cast<int>(v->get());
+}
+
 }  // namespace
 
 GainFile parse_gain_file(std::string_view text, const std::string& source) {
@@ -102,10 +125,25 @@ GainFile detail::gain_file_from_table(const toml::table& root, const std::string
     throw InputError(source, f ? detail::line_of(*f) : 0, "not a gain file: `format = \"loopsmith-gains\"` is missing");
   const double version = detail::get_number(root, "version", source, 0, "the gain file");
   if (version != 1.0) throw InputError(source, detail::line_of(*root.get("version")), fmt::format("gain file version {} is not 1", version));
-  detail::check_keys(root, {"format", "version", "joint"}, source, "the gain file");
+  detail::check_keys(root, {"format", "version", "arm", "joint"}, source, "the gain file");
   const toml::node* jn = root.get("joint");
   if (!jn || !jn->is_array_of_tables()) throw InputError(source, 0, "no [[joint]] table");
   GainFile g;
+  if (const toml::node* an = root.get("arm")) {
+    if (!an->is_table()) throw InputError(source, detail::line_of(*an), "`arm` must be a table ([arm])");
+    const toml::table& at = *an->as_table();
+    detail::check_keys(at, {"fault_policy"}, source, "[arm]");
+    if (at.get("fault_policy")) {
+      const std::string p = get_string(at, "fault_policy", source, detail::line_of(at), "[arm]");
+      if (p == "arm") g.fault_policy = runtime::FaultPolicy::kArm;
+      else if (p == "joint") g.fault_policy = runtime::FaultPolicy::kJoint;
+      else
+        throw InputError(source, detail::line_of(*at.get("fault_policy")),
+                         fmt::format("[arm] fault_policy `{}`: use \"arm\" (a joint's fault stops the whole arm) or "
+                                     "\"joint\" (only that joint)",
+                                     p));
+    }
+  }
   int index = 0;
   for (const toml::node& node : *jn->as_array()) {
     ++index;
@@ -184,8 +222,24 @@ GainFile detail::gain_file_from_table(const toml::table& root, const std::string
 
     const toml::table& rt = sub_table(t, "runtime", source, j.line, where);
     const std::string rwhere = where + " [runtime]";
-    detail::check_keys(rt, {"output_limit_counts", "integral_limit_counts", "integral_sign_change_factor", "compute_delay_samples"},
+    detail::check_keys(rt, {"output_limit_counts", "integral_limit_counts", "integral_sign_change_factor", "compute_delay_samples",
+                            "dac_bits", "counts_per_unit", "resolver_bits", "position_min_rad", "position_max_rad"},
                        source, rwhere);
+    j.dac_bits = get_int_or(rt, "dac_bits", runtime::kDacBitsDefault, runtime::kDacBitsMin, runtime::kDacBitsMax, source, rwhere);
+    j.resolver_bits = get_int_or(rt, "resolver_bits", 0, runtime::kResolverBitsMin, runtime::kResolverBitsMax, source, rwhere,
+                                 true);
+    j.counts_per_unit = detail::get_number_or(rt, "counts_per_unit", 1.0, source, rwhere);
+    if (!(j.counts_per_unit > 0.0 && std::isfinite(j.counts_per_unit)))
+      throw InputError(source, detail::line_of(*rt.get("counts_per_unit")),
+                       fmt::format("{}: counts_per_unit must be a positive number of DAC counts per unit of the "
+                                   "compensator's output, not {}",
+                                   rwhere, j.counts_per_unit));
+    j.position_min_rad = detail::get_number_or(rt, "position_min_rad", -3.2, source, rwhere);
+    j.position_max_rad = detail::get_number_or(rt, "position_max_rad", 3.2, source, rwhere);
+    if (!(j.position_min_rad < j.position_max_rad) || !std::isfinite(j.position_min_rad) || !std::isfinite(j.position_max_rad))
+      throw InputError(source, detail::line_of(rt),
+                       fmt::format("{}: position_min_rad {} must be below position_max_rad {}, both finite", rwhere,
+                                   j.position_min_rad, j.position_max_rad));
     if (const toml::node* cd = rt.get("compute_delay_samples")) {
       const auto* v = cd->as_integer();
       if (!v || (v->get() != 0 && v->get() != 1))
@@ -200,6 +254,11 @@ GainFile detail::gain_file_from_table(const toml::table& root, const std::string
     j.integral_sign_change_factor = detail::get_number_or(rt, "integral_sign_change_factor", 0.0, source, rwhere);
     if (!(j.output_limit_counts > 0.0) || !(j.integral_limit_counts >= 0.0))
       throw InputError(source, detail::line_of(rt), fmt::format("{}: limits must be positive counts", rwhere));
+    if (j.output_limit_counts > -runtime::dac_min_counts(j.dac_bits))
+      throw InputError(source, detail::line_of(*rt.get("output_limit_counts")),
+                       fmt::format("{}: output_limit_counts {} is beyond the {}-bit DAC's range (+-{} counts){}", rwhere,
+                                   j.output_limit_counts, j.dac_bits, -runtime::dac_min_counts(j.dac_bits),
+                                   rt.get("dac_bits") ? "" : "; a wider DAC is dac_bits"));
     if (!(j.integral_sign_change_factor >= 0.0 && j.integral_sign_change_factor <= 1.0))
       throw InputError(source, detail::line_of(rt), fmt::format("{}: integral_sign_change_factor must be in [0, 1]", rwhere));
 
@@ -249,5 +308,15 @@ GainFile detail::gain_file_from_table(const toml::table& root, const std::string
 }
 
 GainFile read_gain_file(const std::string& path) { return parse_gain_file(read_file(path, kMaxTomlBytes), path); }
+
+RunnableGains read_runnable_gains(const std::string& path) {
+  const std::string text = read_file(path, kMaxTomlBytes);
+  const toml::table root = detail::parse_toml(text, path);
+  RunnableGains r;
+  const toml::node* f = root.get("format");
+  if (f && f->is_string() && f->as_string()->get() == "loopsmith-basesensor-gains") r.base_sensor = parse_basesensor_gains(text, path);
+  else r.servo = detail::gain_file_from_table(root, path);  // which says what a servo gain file lacks
+  return r;
+}
 
 }  // namespace loopsmith::io

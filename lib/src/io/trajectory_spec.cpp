@@ -11,15 +11,15 @@
 
 namespace loopsmith::io {
 
-runtime::Trajectory read_trajectory_csv(const std::string& path) {
+runtime::Trajectory read_trajectory_csv(const std::string& path, const std::string& column) {
   const model::LogTable table = read_log_csv(path);
   const auto& t = table.get("t", "");
-  const auto& r = table.get("r", "");
+  const auto& r = table.get(column, "");
   runtime::Trajectory traj;
   traj.kind = runtime::Trajectory::Kind::kTable;
   for (std::size_t k = 0; k < t.size(); ++k) {
     if (!std::isfinite(t[k]) || !std::isfinite(r[k]))
-      throw InputError(path, table.lines[k], "a trajectory row is t,r (finite numbers)");
+      throw InputError(path, table.lines[k], fmt::format("a trajectory row is t,{} (finite numbers)", column));
     if (k > 0 && !(t[k] > t[k - 1])) throw InputError(path, table.lines[k], "times must increase");
   }
   traj.t = t;
@@ -27,7 +27,7 @@ runtime::Trajectory read_trajectory_csv(const std::string& path) {
   return traj;
 }
 
-runtime::Trajectory parse_trajectory(const std::string& spec, const std::string& what) {
+runtime::Trajectory parse_trajectory(const std::string& spec, const std::string& what, const std::string& column) {
   const auto c = spec.find(':');
   const std::string kind = spec.substr(0, c);
   const std::string args = c == std::string::npos ? "" : spec.substr(c + 1);
@@ -58,7 +58,7 @@ runtime::Trajectory parse_trajectory(const std::string& spec, const std::string&
     t.frequency_hz = freq(a[1]);
   } else if (kind == "csv") {
     need(1, "csv:FILE (columns t [s] and r [rad])");
-    t = read_trajectory_csv(a[0]);
+    t = read_trajectory_csv(a[0], column);
   } else {
     throw UsageError(fmt::format("{} {}: use step:, ramp:, triangle:, sine: or csv:", what, spec));
   }

@@ -9,7 +9,24 @@ const GainFileJoint* GainFile::find(const std::string& name) const {
 }
 
 runtime::ServoCompConfig servo_config(const GainFileJoint& j) {
-  return to_servo_config(j.discrete, j.output_limit_counts, j.integral_limit_counts, j.integral_sign_change_factor);
+  runtime::ServoCompConfig c =
+      to_servo_config(j.discrete, j.output_limit_counts, j.integral_limit_counts, j.integral_sign_change_factor);
+  if (j.counts_per_unit != 1.0) {
+    // The cascade is linear: scaling its first section scales its output; ki scales the integral.
+    c.sections[0].b0 *= j.counts_per_unit;
+    c.sections[0].b1 *= j.counts_per_unit;
+    c.sections[0].b2 *= j.counts_per_unit;
+    c.ki *= j.counts_per_unit;
+  }
+  return c;
+}
+
+runtime::JointLoopConfig loop_config(const GainFileJoint& j) {
+  runtime::JointLoopConfig l;
+  l.range = {j.position_min_rad, j.position_max_rad};
+  l.resolver_bits = j.resolver_bits;
+  l.compute_delay_samples = j.compute_delay_samples;
+  return l;
 }
 
 }  // namespace loopsmith::model

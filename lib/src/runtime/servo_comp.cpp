@@ -76,7 +76,7 @@ ServoOutput ServoComp::step(double reference, double measured) noexcept {
 }
 
 bool ServoComp::switch_gains(const ServoCompConfig& next) noexcept {
-  if (next.n_sections > kMaxSections || !(next.sample_time_s > 0.0)) return false;
+  if (!fits(next)) return false;
   // What the old gains would command for a steady error equal to the last one.
   const double e = last_error_;
   const double target = last_command_;

@@ -11,6 +11,7 @@
 #include <algorithm>
 #include <cstring>
 #include <stdexcept>
+#include <string>
 
 namespace loopsmith::runtime {
 
@@ -28,7 +29,12 @@ bool parse_endpoint(const std::string& s, sockaddr_in* out) noexcept {
   return inet_pton(AF_INET, host.c_str(), &out->sin_addr) == 1;
 }
 
-UdpIo::UdpIo(const std::string& bind_to, const std::string& peer, int watchdog_periods) : watchdog_(watchdog_periods) {
+UdpIo::UdpIo(const std::string& bind_to, const std::string& peer, int watchdog_periods, std::size_t n_joints, bool wrench)
+    : watchdog_(watchdog_periods), n_(n_joints), wrench_(wrench) {
+  if (n_ < 1 || n_ > kMaxJoints) throw SetupError("`UdpIo::joints` " + std::to_string(n_) + ": 1 to 16");
+  // Until a packet says otherwise, a fixed peer is answered as the arm's shape suggests: a
+  // single joint without a base sensor in version 1, as before version 2 existed.
+  answer_version_ = n_ == 1 && !wrench_ ? kPacketVersion : kArmPacketVersion;
   sockaddr_in addr{};
   if (!parse_endpoint(bind_to, &addr)) throw SetupError("`UdpIo::bind` " + bind_to + ": not an IPv4 ADDR:PORT");
   if (!peer.empty()) {
@@ -55,7 +61,7 @@ int UdpIo::port() const noexcept {
   return ntohs(a.sin_port);
 }
 
-double UdpIo::read() noexcept {
+void UdpIo::read(ArmReading& reading) noexcept {
   std::uint8_t buf[512];
   bool fresh = false;
   for (int i = 0; i < 64; ++i) {  // bounded: a flood cannot hold the loop
@@ -63,9 +69,28 @@ double UdpIo::read() noexcept {
     socklen_t fl = sizeof from;
     const ssize_t n = ::recvfrom(fd_, buf, sizeof buf, MSG_TRUNC, reinterpret_cast<sockaddr*>(&from), &fl);
     if (n < 0) break;  // EAGAIN: drained
-    SensorPacket p;
-    if (decode(buf, static_cast<std::size_t>(n), &p) != PacketError::kNone) {
-      ++c_.malformed;  // an oversize datagram reports its full size (MSG_TRUNC) and lands here
+    // Either version, read into one form; an oversize datagram reports its full size (MSG_TRUNC)
+    // and fails its size check.
+    ArmSensorPacket p;
+    const auto size = static_cast<std::size_t>(n);
+    const std::uint16_t version = size <= sizeof buf ? packet_version(buf, size) : 0;
+    if (version == kPacketVersion) {
+      SensorPacket v1;
+      if (decode(buf, size, &v1) != PacketError::kNone) {
+        ++c_.malformed;
+        continue;
+      }
+      p.sequence = v1.sequence;
+      p.time_ns = v1.time_ns;
+      p.epoch = v1.epoch;
+      p.n_joints = 1;
+      p.position[0] = v1.position_rad;
+    } else if (size > sizeof buf || decode(buf, size, &p) != PacketError::kNone) {
+      ++c_.malformed;
+      continue;
+    }
+    if (p.n_joints != n_ || p.has_wrench != wrench_) {
+      ++c_.mismatched;  // another arm's packet: its positions are not this arm's joints
       continue;
     }
     if (have_seq_ && p.epoch != epoch_) {
@@ -94,7 +119,10 @@ double UdpIo::read() noexcept {
     have_seq_ = true;
     epoch_ = p.epoch;
     last_seq_ = p.sequence;
-    position_ = p.position_rad;
+    position_ = p.position;
+    base_.force = Eigen::Vector3d(p.force_n[0], p.force_n[1], p.force_n[2]);
+    base_.moment = Eigen::Vector3d(p.moment_nm[0], p.moment_nm[1], p.moment_nm[2]);
+    answer_version_ = version == kPacketVersion ? kPacketVersion : kArmPacketVersion;
     fresh = true;
     ++c_.valid;
     if (!fixed_peer_) {
@@ -104,15 +132,26 @@ double UdpIo::read() noexcept {
   }
   periods_without_packet_ = fresh ? 0 : periods_without_packet_ + 1;
   if (starved()) ++c_.starved_periods;
-  return position_;
+  reading.position = position_;
+  reading.base = base_;
 }
 
-void UdpIo::write(double command) noexcept {
+void UdpIo::write(const std::array<double, kMaxJoints>& command) noexcept {
   if (!have_peer_) return;
-  std::uint8_t buf[kCommandPacketSize];
-  encode(CommandPacket{last_seq_, status_, command}, buf);
-  if (::sendto(fd_, buf, sizeof buf, 0, reinterpret_cast<const sockaddr*>(&peer_), sizeof peer_) ==
-      static_cast<ssize_t>(sizeof buf))
+  std::uint8_t buf[kMaxArmPacketSize];
+  std::size_t size = 0;
+  if (answer_version_ == kPacketVersion) {
+    encode(CommandPacket{last_seq_, status_[0], command[0]}, buf);
+    size = kCommandPacketSize;
+  } else {
+    ArmCommandPacket c;
+    c.sequence = last_seq_;
+    c.n_joints = static_cast<std::uint16_t>(n_);
+    c.command_counts = command;
+    for (std::size_t i = 0; i < n_; ++i) c.status[i] = status_[i];
+    size = encode(c, buf);
+  }
+  if (::sendto(fd_, buf, size, 0, reinterpret_cast<const sockaddr*>(&peer_), sizeof peer_) == static_cast<ssize_t>(size))
     ++c_.commands_sent;
 }
 

@@ -10,6 +10,7 @@
 
 #include "loopsmith/error.hpp"
 #include "loopsmith/io/atomic_file.hpp"
+#include "loopsmith/runtime/error.hpp"
 #include "loopsmith/runtime/spsc_ring.hpp"
 
 namespace loopsmith::session {
@@ -31,8 +32,14 @@ namespace {
 // finish(), the log then unpublished.
 class LogWriter {
  public:
-  LogWriter(const std::string& path, runtime::SpscRing<runtime::LogRecord>& ring) : file_(path), ring_(ring) {
-    file_.write("t,r,y,u,integral,status\n");
+  LogWriter(const std::string& path, const std::vector<std::string>& joints, runtime::SpscRing<runtime::LogRecord>& ring)
+      : file_(path), ring_(ring), n_(joints.size()) {
+    std::string header = "t";
+    for (const auto& name : joints) {
+      const std::string sfx = joints.size() == 1 ? "" : "_" + name;
+      for (const char* c : {"r", "y", "u", "integral", "status"}) header += fmt::format(",{}{}", c, sfx);
+    }
+    file_.write(header + "\n");
     thread_ = std::thread([this] { loop(); });
   }
   ~LogWriter() {
@@ -51,11 +58,17 @@ class LogWriter {
     try {
       runtime::LogRecord rec;
       fmt::memory_buffer buf;
+      std::size_t in_row = 0;  // the period's records arrive together, joint 0 first
       auto drain = [&] {
         while (ring_.pop(rec)) {
           const auto nz = [](double v) { return v == 0.0 ? 0.0 : v; };  // -0 written as 0 (the same value)
-          fmt::format_to(std::back_inserter(buf), "{},{},{},{},{},{}\n", nz(rec.t), nz(rec.r), nz(rec.y), nz(rec.u),
-                         nz(rec.integral), static_cast<int>(rec.status));
+          if (in_row == 0) fmt::format_to(std::back_inserter(buf), "{}", nz(rec.t));
+          fmt::format_to(std::back_inserter(buf), ",{},{},{},{},{}", nz(rec.r), nz(rec.y), nz(rec.u), nz(rec.integral),
+                         static_cast<int>(rec.status));
+          if (++in_row == n_) {
+            buf.push_back('\n');
+            in_row = 0;
+          }
           if (buf.size() > (1 << 16)) {
             file_.write({buf.data(), buf.size()});
             buf.clear();
@@ -82,6 +95,7 @@ class LogWriter {
 
   io::OutputFile file_;
   runtime::SpscRing<runtime::LogRecord>& ring_;
+  std::size_t n_;
   std::atomic<bool> done_{false};
   std::exception_ptr error_;
   std::thread thread_;
@@ -89,25 +103,103 @@ class LogWriter {
 
 }  // namespace
 
-ServoRunResult run_servo(const model::GainFileJoint& joint, runtime::JointIo& io, const runtime::Trajectory& trajectory,
+std::vector<std::string> ArmSpec::names() const {
+  std::vector<std::string> n;
+  for (const auto& j : servo) n.push_back(j.name);
+  if (base_sensor)
+    for (const char* b : {"joint1", "joint2", "joint3"}) n.emplace_back(b);
+  return n;
+}
+
+ArmSpec arm_spec(const model::GainFile& g, const std::vector<std::string>& selection, const std::string& source,
+                 const std::string& what) {
+  ArmSpec s;
+  s.policy = g.fault_policy;
+  if (selection.empty()) {
+    s.servo = g.joints;
+  } else {
+    for (const auto& name : selection) {
+      const model::GainFileJoint* j = g.find(name);
+      if (!j) {
+        std::string have;
+        for (const auto& k : g.joints) have += (have.empty() ? "" : ", ") + k.name;
+        throw UsageError(fmt::format("{} {:?}: no such joint in {} (it has {})", what, name, source, have));
+      }
+      for (const auto& k : s.servo)
+        if (k.name == name) throw UsageError(fmt::format("{} {:?}: named twice", what, name));
+      s.servo.push_back(*j);
+    }
+  }
+  if (s.servo.size() > runtime::kMaxJoints)
+    throw UsageError(fmt::format("{}: {} joints; one loop runs at most {} (choose some with {})", source, s.servo.size(),
+                                 runtime::kMaxJoints, what));
+  const double rate = s.servo.front().sample_rate_hz;
+  for (const auto& j : s.servo)
+    if (j.sample_rate_hz != rate)
+      throw UsageError(fmt::format("{}: joint {:?} runs at {} Hz, joint {:?} at {} Hz: one loop has one rate (run them "
+                                   "apart, choosing with {})",
+                                   source, s.servo.front().name, rate, j.name, j.sample_rate_hz, what));
+  s.sample_time_s = 1.0 / rate;
+  return s;
+}
+
+ArmSpec arm_spec(const model::BaseSensorGainFile& g) {
+  ArmSpec s;
+  s.sample_time_s = g.sample_time_s;
+  s.base_sensor = g;
+  return s;
+}
+
+runtime::ArmGains reload_gains(const ArmSpec& running, const model::GainFile& g) {
+  runtime::ArmGains out;
+  for (std::size_t i = 0; i < running.servo.size(); ++i) {
+    const model::GainFileJoint* j = g.find(running.servo[i].name);
+    if (!j) throw Error(fmt::format("joint {:?} is gone from the gain file", running.servo[i].name));
+    if (j->sample_rate_hz != running.servo[i].sample_rate_hz)
+      throw Error(fmt::format("joint {:?}: the sample rate changed; restart to change it", j->name));
+    out.servo[i] = model::servo_config(*j);
+  }
+  return out;
+}
+
+runtime::ArmLoop make_arm_loop(const ArmSpec& spec, const std::vector<runtime::Trajectory>& refs) {
+  if (refs.size() != spec.joints())
+    throw UsageError(fmt::format("{} references for {} joints", refs.size(), spec.joints()));
+  runtime::ArmLoop arm(spec.policy);
+  try {
+    for (std::size_t i = 0; i < spec.servo.size(); ++i)
+      arm.add_servo(model::servo_config(spec.servo[i]), model::loop_config(spec.servo[i]), refs[i]);
+    if (spec.base_sensor) {
+      const std::size_t f = spec.base_sensor_first();
+      runtime::BaseSensorController<3> c(runtime::BaseSensorEstimator<3>(runtime::titan_ii_links()), spec.base_sensor->joints,
+                                         spec.base_sensor->sample_time_s);
+      arm.add_base_sensor(c, {}, {&refs[f], &refs[f + 1], &refs[f + 2]});
+    }
+  } catch (const runtime::SetupError& e) {
+    throw UsageError(e.what());
+  }
+  return arm;
+}
+
+ServoRunResult run_servo(const ArmSpec& spec, runtime::ArmIo& io, const std::vector<runtime::Trajectory>& refs,
                          const ServoRunOptions& o, runtime::GainMailbox* mailbox, const std::atomic<bool>& stop) {
   ServoRunResult r;
-  r.sample_time_s = 1.0 / joint.sample_rate_hz;
+  r.sample_time_s = spec.sample_time_s;
+  r.joints = spec.names();
   o.validate(r.sample_time_s);
-  runtime::ServoComp servo(model::servo_config(joint));
+  runtime::ArmLoop arm = make_arm_loop(spec, refs);
   std::unique_ptr<runtime::SpscRing<runtime::LogRecord>> ring;
   std::optional<LogWriter> writer;
   if (!o.log_path.empty()) {
-    ring = std::make_unique<runtime::SpscRing<runtime::LogRecord>>(1 << 16);
-    writer.emplace(o.log_path, *ring);
+    ring = std::make_unique<runtime::SpscRing<runtime::LogRecord>>(std::size_t{1} << 16);
+    writer.emplace(o.log_path, r.joints, *ring);
   }
   runtime::ExecutiveOptions eo;
   eo.sample_time_s = r.sample_time_s;
   eo.periods = static_cast<long>(std::llround(o.duration_s / r.sample_time_s));
   eo.lockstep = o.lockstep;
-  eo.compute_delay_samples = joint.compute_delay_samples;
   runtime::Executive exec(eo);
-  r.stats = exec.run(servo, io, trajectory, ring.get(), mailbox, stop);
+  r.stats = exec.run(arm, io, ring.get(), mailbox, stop);
   if (writer) writer->finish();
   r.log_dropped = ring ? ring->dropped() : 0;
   return r;

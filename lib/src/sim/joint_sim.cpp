@@ -3,6 +3,9 @@
 #include <algorithm>
 #include <cmath>
 
+#include <fmt/format.h>
+
+#include "loopsmith/error.hpp"
 #include "loopsmith/model/plant.hpp"
 
 namespace loopsmith::sim {
@@ -10,6 +13,11 @@ namespace loopsmith::sim {
 namespace {
 // The plant's input delay, refused over model::kMaxDelaySamples samples (each is a state).
 double checked_delay(const JointSimOptions& o) {
+  if (o.dac_bits < runtime::kDacBitsMin || o.dac_bits > runtime::kDacBitsMax)
+    throw UsageError(fmt::format("`JointSimOptions::dac_bits` {} must be {} to {}", o.dac_bits, runtime::kDacBitsMin,
+                                 runtime::kDacBitsMax));
+  if (!(o.counts_per_unit > 0.0 && std::isfinite(o.counts_per_unit)))
+    throw UsageError(fmt::format("`JointSimOptions::counts_per_unit` {} must be positive", o.counts_per_unit));
   model::require_delay(o.input_delay_s, "JointSimOptions::input_delay_s");
   model::delay_samples(o.input_delay_s, o.sample_time_s, "the simulated joint");
   return o.input_delay_s;
@@ -33,7 +41,9 @@ double JointSim::measure() const noexcept {
 }
 
 void JointSim::apply(double u) noexcept {
-  u = opt_.quantize_command ? runtime::dac_output(u) : std::clamp(u, runtime::kDacMinCounts, runtime::kDacMaxCounts);
+  const int b = opt_.dac_bits;
+  u = opt_.quantize_command ? runtime::dac_output(u, b) : std::clamp(u, runtime::dac_min_counts(b), runtime::dac_max_counts(b));
+  if (opt_.counts_per_unit != 1.0) u /= opt_.counts_per_unit;
   scratch_.noalias() = ss_.Phi * x_;
   x_ = scratch_ + ss_.Gamma * u;
   const double xa = actuator_position();

@@ -8,9 +8,9 @@
 
 namespace loopsmith::sim {
 
-Replay load_replay(const model::LogTable& log, const std::string& y_col, const std::string& r_col, double T) {
+Replay load_replay(const model::LogTable& log, const std::vector<ReplayColumns>& columns, double T) {
   Replay r;
-  r.y = log.get(y_col, "choose another with `Replay::measurement_column`");
+  for (const auto& c : columns) r.y.push_back(log.get(c.measurement, "choose another with `Replay::measurement_column`"));
   // The log's own clock is checked against the loop's: a log taken at 200 Hz replayed by a
   // 120 Hz gain file would feed each period a measurement from another time.
   log.get("t", "a replayed log needs its time column `t` (s), to be checked against the gain file's rate");
@@ -20,16 +20,19 @@ Replay load_replay(const model::LogTable& log, const std::string& y_col, const s
                      fmt::format("the log's period is {:.6g} s ({:.6g} Hz), the gain file's {:.6g} s ({:.6g} Hz): "
                                  "replayed at the gain file's rate, every measurement would come at the wrong time",
                                  logged_T, 1.0 / logged_T, T, 1.0 / T));
-  if (const auto* ref = log.find(r_col)) {
-    runtime::Trajectory t;
-    t.kind = runtime::Trajectory::Kind::kTable;
-    for (std::size_t k = 0; k < ref->size(); ++k) {
-      t.t.push_back(static_cast<double>(k) * T);
-      t.r.push_back((*ref)[k]);
+  for (const auto& c : columns) {
+    r.reference.emplace_back();
+    if (const auto* ref = log.find(c.reference)) {
+      runtime::Trajectory t;
+      t.kind = runtime::Trajectory::Kind::kTable;
+      for (std::size_t k = 0; k < ref->size(); ++k) {
+        t.t.push_back(static_cast<double>(k) * T);
+        t.r.push_back((*ref)[k]);
+      }
+      r.reference.back() = std::move(t);
     }
-    r.reference = std::move(t);
   }
-  r.duration_s = static_cast<double>(r.y.size()) * T;
+  r.duration_s = r.y.empty() ? 0.0 : static_cast<double>(r.y.front().size()) * T;
   return r;
 }
 

@@ -34,6 +34,9 @@ struct DriveOptions {
   /// Delay the loop adds to every plant's delay_s (model::loop_plant): a compensator's delay_s,
   /// a gain file's compute_delay_samples periods. Unit: [s]
   double loop_delay_s = 0.0;
+  /// DAC counts per unit of the compensator's output (a gain file's counts_per_unit): the peak
+  /// |Gc/(1 + Gc P)| theta_max is in the compensator's unit, times this in counts.
+  double counts_per_unit = 1.0;
   /// Throws UsageError naming the field that breaks a rule.
   void validate() const;
 };

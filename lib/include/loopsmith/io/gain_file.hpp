@@ -18,9 +18,11 @@
 //   ...
 #pragma once
 
+#include <optional>
 #include <string>
 #include <string_view>
 
+#include "loopsmith/model/basesensor_gains.hpp"
 #include "loopsmith/model/gains.hpp"
 
 namespace loopsmith::io {
@@ -29,5 +31,13 @@ std::string format_gain_file(const model::GainFile& g);
 /// Validates: sections finite with poles inside the unit circle, positive sample rate and limits.
 model::GainFile parse_gain_file(std::string_view text, const std::string& source);
 model::GainFile read_gain_file(const std::string& path);
+
+/// What servo-run runs: a servo gain file or a base-sensor gain file (io/basesensor_gains.hpp),
+/// told by its `format`; exactly one is set.
+struct RunnableGains {
+  std::optional<model::GainFile> servo;
+  std::optional<model::BaseSensorGainFile> base_sensor;
+};
+RunnableGains read_runnable_gains(const std::string& path);
 
 }  // namespace loopsmith::io

@@ -10,6 +10,7 @@
 #include "loopsmith/runtime/hardware.hpp"
 #include "loopsmith/model/compensator.hpp"
 #include "loopsmith/model/discrete_compensator.hpp"
+#include "loopsmith/runtime/executive.hpp"
 #include "loopsmith/runtime/servo_config.hpp"
 
 namespace loopsmith::model {
@@ -52,17 +53,33 @@ struct GainFileJoint {
   /// The command computed from sample k is applied at k + this (0 or 1: the computation takes a
   /// period). servo-run holds it that long; every checking tool puts z^-this into the loop.
   int compute_delay_samples = 0;
+  /// The joint's DAC: whole counts in [-2^(dac_bits-1), 2^(dac_bits-1) - 1] (12 bits: +-2048).
+  int dac_bits = runtime::kDacBitsDefault;
+  /// DAC counts per unit of the compensator's output (the unit of the plant's input: counts when
+  /// 1, volts for a plant identified in rad/V). The loop runs the compensator times this, so the
+  /// limits are in counts.
+  double counts_per_unit = 1.0;
+  /// 0: the I/O gives the joint's angle in radians; else the resolver's raw counts (0 ..
+  /// 2^resolver_bits - 1, wrapping each turn), unwrapped by the loop (runtime/hardware.hpp).
+  int resolver_bits = 0;
+  double position_min_rad = -3.2;  ///< a measurement below is a fault. Unit: [rad]
+  double position_max_rad = 3.2;   ///< a measurement above is a fault. Unit: [rad]
   DesignRecord design;
   int line = 0;                                ///< line of the [[joint]] header in its file
 };
 
 struct GainFile {
   std::vector<GainFileJoint> joints;
+  /// [arm] fault_policy: what a joint's fault stops (the whole arm unless the file says otherwise).
+  runtime::FaultPolicy fault_policy = runtime::FaultPolicy::kArm;
   /// The joint of that name, or nullptr.
   const GainFileJoint* find(const std::string& name) const;
 };
 
-/// The runtime's plain struct for one joint.
+/// The runtime's plain struct for one joint: the discrete compensator times counts_per_unit
+/// (the first section's numerator and ki scaled), the limits as they are.
 runtime::ServoCompConfig servo_config(const GainFileJoint& j);
+/// How the loop meets the joint's hardware (range, resolver, computation delay).
+runtime::JointLoopConfig loop_config(const GainFileJoint& j);
 
 }  // namespace loopsmith::model

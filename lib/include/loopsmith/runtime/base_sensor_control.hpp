@@ -84,6 +84,8 @@ class BaseSensorController {
   bool faulted() const noexcept { return faulted_; }
 
   const std::array<double, N>& torque_estimate() const noexcept { return tau_est_; }
+  /// Each joint's integral term. Unit: [counts]
+  const std::array<double, N>& integral() const noexcept { return integral_; }
 
  private:
   BaseSensorEstimator<N> est_;

@@ -35,6 +35,9 @@ enum class ServoFault : std::uint8_t {
   kMeasurementOutOfRange,
   kNonFiniteReference,
   kNonFiniteCommand,  ///< the error, a section's output or the command overflowed (not finite)
+  kResolverReading,   ///< a resolver reading that is not a whole count of its range
+  kResolverStep,      ///< the resolver moved a quarter turn or more in one period (hardware.hpp)
+  kArm,               ///< another joint of the arm faulted, under the arm policy (executive.hpp)
 };
 
 struct ServoRange {
@@ -60,6 +63,17 @@ class ServoComp {
   /// section's state) takes the difference, so that the next command continues from the last.
   /// Returns false (and keeps the running gains) if the new set does not fit.
   bool switch_gains(const ServoCompConfig& config) noexcept;
+
+  /// Whether switch_gains() would take this set.
+  static bool fits(const ServoCompConfig& config) noexcept {
+    return config.n_sections <= kMaxSections && config.sample_time_s > 0.0;
+  }
+
+  /// Latches a fault found outside the servo (the joint's resolver): the safe state from this
+  /// step on, as for the servo's own faults. kNone is ignored.
+  void trip(ServoFault f) noexcept {
+    if (fault_ == ServoFault::kNone) fault_ = f;
+  }
 
   /// Clears the fault and every state.
   void reset() noexcept;

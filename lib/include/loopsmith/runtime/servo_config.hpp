@@ -16,6 +16,8 @@
 namespace loopsmith::runtime {
 
 inline constexpr std::size_t kMaxSections = 8;
+/// Joints one loop runs, at most (runtime/executive.hpp).
+inline constexpr std::size_t kMaxJoints = 16;
 
 enum class IntegralRule {
   kTrapezoidal,   ///< I += ki T (e + e_prev) / 2, the Tustin integrator

@@ -37,6 +37,25 @@ class SpscRing {
     return true;
   }
 
+  /// Producer side: all count records or none (and the count counted as dropped), so that a
+  /// period's records leave the loop together.
+  bool push_all(const T* v, std::size_t count) noexcept {
+    const std::size_t h = head_.load(std::memory_order_relaxed);
+    const std::size_t t = tail_.load(std::memory_order_acquire);
+    const std::size_t free = (t + n_ - h - 1) % n_;
+    if (free < count) {
+      dropped_.fetch_add(count, std::memory_order_relaxed);
+      return false;
+    }
+    std::size_t k = h;
+    for (std::size_t i = 0; i < count; ++i) {
+      buf_[k] = v[i];
+      k = k + 1 == n_ ? 0 : k + 1;
+    }
+    head_.store(k, std::memory_order_release);
+    return true;
+  }
+
   /// Consumer side.
   bool pop(T& v) noexcept {
     const std::size_t t = tail_.load(std::memory_order_relaxed);

@@ -2,7 +2,8 @@
 // the plant P (exactly discretized under the DAC's zero-order hold, integer counts, clipped at
 // the 12-bit range), the actuator position x reaches the joint through friction with
 // compliance (stick-slip, analysis/nonlinearity.hpp; off with --no-friction), and the resolver
-// reads the joint position in counts of 2 pi / 4096 rad.
+// reads the joint position in counts of 2 pi / 4096 rad. The arm's I/O backend over such joints
+// is sim/arm_sim.hpp.
 #pragma once
 
 #include <memory>
@@ -10,7 +11,6 @@
 #include "loopsmith/model/nonlinearity.hpp"
 #include "loopsmith/lti/discretize.hpp"
 #include "loopsmith/lti/transfer_function.hpp"
-#include "loopsmith/runtime/executive.hpp"
 #include "loopsmith/runtime/hardware.hpp"
 
 namespace loopsmith::sim {
@@ -21,6 +21,10 @@ struct JointSimOptions {
   double coulomb_deflection_rad = 0.001;  ///< d = F_c / k. Unit: [rad]
   double stiction_ratio = 1.5;            ///< F_s / F_c
   bool quantize_command = true;           ///< whole DAC counts (runtime::dac_output); else only clipped to its range
+  int dac_bits = runtime::kDacBitsDefault;  ///< the DAC's range, +-2^(dac_bits-1) counts
+  /// DAC counts per unit of the plant's input: the plant sees counts / this (a gain file's
+  /// counts_per_unit; 1: the plant's input is counts).
+  double counts_per_unit = 1.0;
   double resolver_count_rad = runtime::kResolverCountRad;  ///< 0 disables. Unit: [rad]
   /// The command reaches the plant this late (the plant's delay_s), at most
   /// model::kMaxDelaySamples samples: exact under the hold, fraction and all. Unit: [s]
@@ -44,17 +48,6 @@ class JointSim {
   Eigen::VectorXd scratch_;
   std::unique_ptr<model::Nonlinearity> friction_;
   model::ElementState el_;
-};
-
-/// The simulated joint as the executive's I/O backend.
-class JointSimIo final : public runtime::JointIo {
- public:
-  explicit JointSimIo(JointSim& joint) : joint_(joint) {}
-  double read() noexcept override { return joint_.measure(); }
-  void write(double command_counts) noexcept override { joint_.apply(command_counts); }
-
- private:
-  JointSim& joint_;
 };
 
 }  // namespace loopsmith::sim
