@@ -176,16 +176,20 @@ int main(int argc, char** argv) {
         // What runs: the servo joints of a gain file, or a base-sensor gain file's three.
         const io::RunnableGains gains = io::read_runnable_gains(o.gains);
         session::ArmSpec spec;
-        if (gains.servo) {
+        if (gains.servo && gains.base_sensor) {
+          if (!o.task.empty()) throw UsageError("--task sets the three base-sensor joints' references alone; this arm has servo "
+                                                "joints too: give every joint's --trajectory");
+          spec = session::arm_spec(*gains.servo, *gains.base_sensor, o.joints, o.gains, "--joints");
+        } else if (gains.servo) {
           if (!o.task.empty()) throw UsageError("--task is for base-sensor gain files; a servo joint takes --trajectory");
           spec = session::arm_spec(*gains.servo, o.joints, o.gains, "--joints");
         } else {
           if (!o.joints.empty()) throw UsageError("--joints: a base-sensor gain file's three joints run together");
-          if (o.io == "replay")
-            throw UsageError("--io replay replays servo joints; a base-sensor run also needs the base wrench, which the "
-                             "log does not keep");
           spec = session::arm_spec(*gains.base_sensor);
         }
+        if (spec.base_sensor && o.io == "replay")
+          throw UsageError("--io replay replays servo joints; base-sensor joints also need the base wrench, which the "
+                           "log does not keep");
         const std::vector<std::string> names = spec.names();
         const double T = spec.sample_time_s;
         const bool single = names.size() == 1;
@@ -198,9 +202,7 @@ int main(int argc, char** argv) {
         setup.arm.seed = o.seed;
         std::optional<sim::FineMotionTask> task;
         if (spec.base_sensor) {
-          if (std::abs(spec.sample_time_s - setup.arm.control_period_s) > 1e-12 && o.io == "sim")
-            throw InputError(o.gains, 0, fmt::format("sample_time_s = {} is not the simulated arm's period, {} s",
-                                                     spec.sample_time_s, setup.arm.control_period_s));
+          setup.arm.control_period_s = T;  // the simulated Titan II runs at the loop's period (7 ms as tuned)
           if (!o.task.empty()) {
             if (ap->count("--trajectory")) throw UsageError("--task and --trajectory both set the references: give one");
             task = sim::task_by_id(o.task);

@@ -5,7 +5,7 @@
 # base-sensor gain file on the simulated Titan II tracks the paper's tasks with the errors
 # tune-basesensor --evaluate reports for them (1 %); replay of the arm's log reproduces it.
 set -uo pipefail
-bin=$1 data=$2 gains=$3
+bin=$1 data=$(cd "$2" && pwd) gains=$3
 work=$(mktemp -d)
 trap 'rm -rf "$work"; [[ -n "${peer:-}" ]] && kill $peer 2>/dev/null' EXIT
 fail=0
@@ -136,7 +136,39 @@ check '[[ $? == 2 ]] && grep -q -- "--task NAME" "$work/notask.err"' "a base-sen
 "$bin/servo-run" "$data/titan2/basesensor-gains.toml" --io replay --log-in "$work/arm.csv" -q 2> "$work/bsre.err"
 check '[[ $? == 2 ]] && grep -q "base wrench" "$work/bsre.err"' "base-sensor replay refused (the log has no wrench)"
 
-# 6. Bad selections.
+# 6. Servo joints beside base-sensor joints in one loop ([arm] base_sensor_gains), at the base-sensor
+# file's 7 ms: the servo joint runs as it runs alone, the Titan II's joints hold their posture.
+"$bin/design-comp" "$plants" --from "$data/titan2/eq1_compensator.toml" --sample-rate 142.85714285714286 -o "$work/g143.toml" -q > /dev/null
+$py - "$work/g143.toml" "$data/titan2/basesensor-gains.toml" "$work/mixed.toml" <<'PY'
+import sys
+t = open(sys.argv[1]).read(); i = t.index("[[joint]]")
+open(sys.argv[3], "w").write(t[:i] + f'[arm]\nbase_sensor_gains = "{sys.argv[2]}"\n\n' + t[i:])
+PY
+posture=(--trajectory joint1=step:0deg --trajectory joint2=step:0.5rad --trajectory joint3=step:-1rad)
+"$bin/servo-run" "$work/mixed.toml" --io sim --plant "$plants" --trajectory step:5deg "${posture[@]}" --duration 10s \
+  --as-fast-as-possible --log "$work/mixed.csv" --json -q > "$work/mixed.json"
+"$bin/servo-run" "$work/g143.toml" --io sim --plant "$plants" --trajectory step:5deg --duration 10s --as-fast-as-possible \
+  --log "$work/alone.csv" -q
+check "$py - \"$work/mixed.csv\" \"$work/alone.csv\" \"$work/mixed.json\" <<'PY'
+import csv, json, math, sys
+m = list(csv.DictReader(open(sys.argv[1]))); a = list(csv.DictReader(open(sys.argv[2]))); st = json.load(open(sys.argv[3]))
+assert len(m) == len(a) == 1429
+assert all(float(x['u_joint']) == float(y['u']) and float(x['y_joint']) == float(y['y']) for x, y in zip(m, a))
+assert st['faults'] == 0
+for j in st['joints'][1:]:
+    assert j['simulated_by'] == 'Titan II' and math.degrees(j['true_rms_error_rad']) < 0.2, j
+PY" "a servo joint beside the base-sensor joints runs as alone; the base-sensor joints hold"
+"$bin/servo-run" "$work/mixed.toml" --io sim --plant "$plants" --task sine -q 2> "$work/mtask.err"
+check '[[ $? == 2 ]] && grep -q "servo joints too" "$work/mtask.err"' "--task on a mixed arm: exit 2"
+$py - "$work/one.toml" "$data/titan2/basesensor-gains.toml" "$work/mixed120.toml" <<'PY'
+import sys
+t = open(sys.argv[1]).read(); i = t.index("[[joint]]")
+open(sys.argv[3], "w").write(t[:i] + f'[arm]\nbase_sensor_gains = "{sys.argv[2]}"\n\n' + t[i:])
+PY
+"$bin/servo-run" "$work/mixed120.toml" --io sim --plant "$plants" -q 2> "$work/m120.err"
+check '[[ $? == 2 ]] && grep -q "one loop has one rate" "$work/m120.err"' "base-sensor joints at 7 ms beside a 120 Hz joint: exit 2"
+
+# 7. Bad selections.
 "$bin/servo-run" "$work/six.toml" --joints j1,j9 --io sim --plant "$plants" -q 2> "$work/sel.err"
 check '[[ $? == 2 ]] && grep -q "j9" "$work/sel.err"' "an unknown joint in --joints: exit 2"
 "$bin/servo-run" "$work/six.toml" --joints j1,j1 --io sim --plant "$plants" -q 2> "$work/sel2.err"

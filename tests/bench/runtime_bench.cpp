@@ -111,6 +111,33 @@ void BM_lockstep_six_joint_arm(benchmark::State& state) {
 }
 BENCHMARK(BM_lockstep_six_joint_arm)->Unit(benchmark::kMillisecond)->Repetitions(3)->ReportAggregatesOnly(true);
 
+// The base-sensor arm as servo-run --io sim runs it: P + base-sensor control on the simulated
+// Titan II (Newton-Euler, hydraulics and stick-slip in 1 ms substeps, the base sensor's noise),
+// 20 s at 7 ms, holding the start posture.
+void BM_lockstep_titan_base_sensor_arm(benchmark::State& state) {
+  runtime::BaseSensorGains<3> g;
+  g.K_p = {10542.754244640098, 11111.103203366285, 2003.2723563005197};
+  g.K_ff = {35.35692508634577, 33.548367359108, 186.07523378392514};
+  g.K_int = {365.3929827677829, 346.7026045505229, 1922.9778756348278};
+  const long periods = 2857;
+  for (auto _ : state) {
+    sim::TitanArm titan({}, Eigen::Vector3d(0.0, 0.5, -1.0));
+    std::array<runtime::Trajectory, 3> refs;  // holding the start posture against gravity and friction
+    refs[1].amplitude_rad = 0.5;
+    refs[2].amplitude_rad = -1.0;
+    runtime::ArmLoop arm;
+    arm.add_base_sensor(runtime::BaseSensorController<3>(runtime::BaseSensorEstimator<3>(runtime::titan_ii_links()), g, 0.007),
+                        {}, {&refs[0], &refs[1], &refs[2]});
+    sim::ArmSimIo io({{nullptr, 0, nullptr}, {nullptr, 0, nullptr}, {nullptr, 0, nullptr}}, &titan, 0, 0.007);
+    runtime::Executive ex({0.007, periods, true});
+    const std::atomic<bool> stop{false};
+    benchmark::DoNotOptimize(ex.run(arm, io, nullptr, nullptr, stop));
+  }
+  state.counters["periods_per_s"] =
+      benchmark::Counter(static_cast<double>(periods) * static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_lockstep_titan_base_sensor_arm)->Unit(benchmark::kMillisecond)->Repetitions(3)->ReportAggregatesOnly(true);
+
 }  // namespace
 
 BENCHMARK_MAIN();

@@ -1,5 +1,7 @@
 #include "loopsmith/runtime/servo_comp.hpp"
 
+#include "loopsmith/runtime/executive.hpp"
+
 #include <Eigen/Dense>
 #include <atomic>
 #include <catch2/catch.hpp>
@@ -8,6 +10,7 @@
 #include <new>
 #include <numbers>
 #include <random>
+#include <thread>
 
 #include "loopsmith/model/discrete_compensator.hpp"
 #include "loopsmith/io/compensator_file.hpp"
@@ -203,6 +206,55 @@ TEST_CASE("ServoComp: step() allocates nothing over a million steps") {
   if (!LOOPSMITH_COUNT_ALLOCATIONS) WARN("allocations are not counted under AddressSanitizer");
   CHECK(after == before);
   CHECK(std::isfinite(acc));
+}
+
+TEST_CASE("ArmLoop: a whole arm's periods (six servo joints, three base-sensor joints, resolvers, delay) allocate nothing") {
+  runtime::Trajectory tr;
+  tr.kind = runtime::Trajectory::Kind::kSine;
+  tr.amplitude_rad = 0.02;
+  tr.frequency_hz = 0.3;
+  runtime::ArmLoop arm(runtime::FaultPolicy::kJoint);
+  for (int i = 0; i < 6; ++i) {
+    runtime::JointLoopConfig lc;
+    lc.resolver_bits = i % 2 ? 12 : 0;
+    lc.compute_delay_samples = i % 3 == 0 ? 1 : 0;
+    arm.add_servo(model::to_servo_config(eq1_discrete(), 2047.0, 1000.0, 0.0), lc, tr);
+  }
+  runtime::BaseSensorGains<3> g;
+  g.K_p = {10542.0, 11111.0, 2003.0};
+  g.K_ff = {35.4, 33.5, 186.0};
+  g.K_int = {365.0, 347.0, 1923.0};
+  arm.add_base_sensor(runtime::BaseSensorController<3>(runtime::BaseSensorEstimator<3>(runtime::titan_ii_links()), g, kT), {},
+                      {&tr, &tr, &tr});
+  // A backend that closes each joint's loop through a crude integrator, in counts where the joint has a resolver.
+  struct Io final : runtime::ArmIo {
+    std::array<double, runtime::kMaxJoints> q{};
+    void read(runtime::ArmReading& in) noexcept override {
+      for (std::size_t i = 0; i < 9; ++i)
+        in.position[i] = (i < 6 && i % 2) ? std::fmod(std::round(q[i] / (2.0 * std::numbers::pi / 4096.0)) + 4096.0, 4096.0) : q[i];
+      in.base.force = Eigen::Vector3d(1.0, -2.0, -700.0 + q[8]);
+      in.base.moment = Eigen::Vector3d(3.0, 40.0 + q[7], 0.5);
+    }
+    void write(const std::array<double, runtime::kMaxJoints>& u) noexcept override {
+      for (std::size_t i = 0; i < 9; ++i) q[i] += 1e-6 * u[i];
+    }
+  } io;
+  runtime::SpscRing<runtime::LogRecord> ring(1 << 12);
+  std::thread drain([&] {
+    runtime::LogRecord r;
+    for (long got = 0; got < 100000L * 9;)
+      if (ring.pop(r)) ++got;
+  });
+  runtime::Executive ex({kT, 100000, true});
+  const std::atomic<bool> stop{false};
+  const long before = g_allocations.load();
+  const runtime::LoopStats st = ex.run(arm, io, &ring, nullptr, stop);
+  const long after = g_allocations.load();
+  drain.join();
+  if (!LOOPSMITH_COUNT_ALLOCATIONS) WARN("allocations are not counted under AddressSanitizer");
+  CHECK(after == before);
+  CHECK(st.periods == 100000);
+  CHECK(st.faults == 0);
 }
 
 TEST_CASE("SecondOrderLag: unit DC gain, -3 dB at its bandwidth") {

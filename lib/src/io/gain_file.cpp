@@ -1,6 +1,7 @@
 #include "loopsmith/io/gain_file.hpp"
 
 #include <cmath>
+#include <filesystem>
 #include <complex>
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
@@ -37,7 +38,11 @@ std::string format_gain_file(const GainFile& g) {
       "# loopsmith gain file (man 5 loopsmith-files): the continuous design, the discrete form the\n"
       "# loop runs, the runtime settings, and the record of the design.\n"
       "format = \"loopsmith-gains\"\nversion = 1\n";
-  if (g.fault_policy == runtime::FaultPolicy::kJoint) o += "\n[arm]\nfault_policy = \"joint\"\n";
+  if (g.fault_policy == runtime::FaultPolicy::kJoint || !g.base_sensor_gains.empty()) {
+    o += "\n[arm]\n";
+    if (g.fault_policy == runtime::FaultPolicy::kJoint) o += "fault_policy = \"joint\"\n";
+    if (!g.base_sensor_gains.empty()) o += fmt::format("base_sensor_gains = {}\n", q(g.base_sensor_gains));
+  }
   for (const auto& j : g.joints) {
     o += fmt::format("\n[[joint]]\nname = {}\nsample_rate_hz = {}\n", q(j.name), j.sample_rate_hz);
     const Compensator& c = j.compensator;
@@ -132,7 +137,13 @@ GainFile detail::gain_file_from_table(const toml::table& root, const std::string
   if (const toml::node* an = root.get("arm")) {
     if (!an->is_table()) throw InputError(source, detail::line_of(*an), "`arm` must be a table ([arm])");
     const toml::table& at = *an->as_table();
-    detail::check_keys(at, {"fault_policy"}, source, "[arm]");
+    detail::check_keys(at, {"fault_policy", "base_sensor_gains"}, source, "[arm]");
+    if (at.get("base_sensor_gains")) {
+      g.base_sensor_gains = get_string(at, "base_sensor_gains", source, detail::line_of(at), "[arm]");
+      g.base_sensor_gains_line = detail::line_of(*at.get("base_sensor_gains"));
+      if (g.base_sensor_gains.empty())
+        throw InputError(source, g.base_sensor_gains_line, "[arm] base_sensor_gains: an empty path");
+    }
     if (at.get("fault_policy")) {
       const std::string p = get_string(at, "fault_policy", source, detail::line_of(at), "[arm]");
       if (p == "arm") g.fault_policy = runtime::FaultPolicy::kArm;
@@ -314,8 +325,28 @@ RunnableGains read_runnable_gains(const std::string& path) {
   const toml::table root = detail::parse_toml(text, path);
   RunnableGains r;
   const toml::node* f = root.get("format");
-  if (f && f->is_string() && f->as_string()->get() == "loopsmith-basesensor-gains") r.base_sensor = parse_basesensor_gains(text, path);
-  else r.servo = detail::gain_file_from_table(root, path);  // which says what a servo gain file lacks
+  if (f && f->is_string() && f->as_string()->get() == "loopsmith-basesensor-gains") {
+    r.base_sensor = parse_basesensor_gains(text, path);
+    return r;
+  }
+  r.servo = detail::gain_file_from_table(root, path);  // which says what a servo gain file lacks
+  if (!r.servo->base_sensor_gains.empty()) {
+    // The base-sensor joints of the same arm, from the file the [arm] table names (relative to
+    // this one's folder), at this file's rate.
+    const std::filesystem::path ref(r.servo->base_sensor_gains);
+    const std::string bs_path = ref.is_absolute() ? ref.string() : (std::filesystem::path(path).parent_path() / ref).string();
+    if (!std::filesystem::exists(bs_path))
+      throw InputError(path, r.servo->base_sensor_gains_line,
+                       fmt::format("[arm] base_sensor_gains: {} does not exist", bs_path));
+    r.base_sensor = read_basesensor_gains(bs_path);
+    for (const auto& j : r.servo->joints)
+      if (std::abs(j.sample_rate_hz * r.base_sensor->sample_time_s - 1.0) > 1e-9)
+        throw InputError(path, j.line,
+                         fmt::format("joint \"{}\" runs at {} Hz and the base-sensor joints of {} every {} s ({:.6g} Hz): "
+                                     "one loop has one rate",
+                                     j.name, j.sample_rate_hz, bs_path, r.base_sensor->sample_time_s,
+                                     1.0 / r.base_sensor->sample_time_s));
+  }
   return r;
 }
 

@@ -143,6 +143,24 @@ ArmSpec arm_spec(const model::GainFile& g, const std::vector<std::string>& selec
   return s;
 }
 
+ArmSpec arm_spec(const model::GainFile& g, const model::BaseSensorGainFile& bs, const std::vector<std::string>& selection,
+                 const std::string& source, const std::string& what) {
+  ArmSpec s = arm_spec(g, selection, source, what);
+  if (s.servo.size() + 3 > runtime::kMaxJoints)
+    throw UsageError(fmt::format("{}: {} servo joints and 3 base-sensor joints; one loop runs at most {} (choose some with {})",
+                                 source, s.servo.size(), runtime::kMaxJoints, what));
+  if (std::abs(s.sample_time_s / bs.sample_time_s - 1.0) > 1e-9)
+    throw UsageError(fmt::format("{}: the servo joints' period {} s is not the base-sensor joints' {} s: one loop has one rate",
+                                 source, s.sample_time_s, bs.sample_time_s));
+  for (const auto& j : s.servo)
+    if (j.name == "joint1" || j.name == "joint2" || j.name == "joint3")
+      throw UsageError(fmt::format("{}: servo joint {:?} has the name of a base-sensor joint (joint1, joint2, joint3 run "
+                                   "after the servo joints): rename it",
+                                   source, j.name));
+  s.base_sensor = bs;
+  return s;
+}
+
 ArmSpec arm_spec(const model::BaseSensorGainFile& g) {
   ArmSpec s;
   s.sample_time_s = g.sample_time_s;

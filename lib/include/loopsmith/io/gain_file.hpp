@@ -33,7 +33,9 @@ model::GainFile parse_gain_file(std::string_view text, const std::string& source
 model::GainFile read_gain_file(const std::string& path);
 
 /// What servo-run runs: a servo gain file or a base-sensor gain file (io/basesensor_gains.hpp),
-/// told by its `format`; exactly one is set.
+/// told by its `format`; or both, when a servo gain file's [arm] base_sensor_gains names a
+/// base-sensor gain file (read from this file's folder; InputError when it is missing, or when its
+/// sample time is not every joint's period).
 struct RunnableGains {
   std::optional<model::GainFile> servo;
   std::optional<model::BaseSensorGainFile> base_sensor;

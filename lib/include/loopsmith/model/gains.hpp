@@ -72,6 +72,10 @@ struct GainFile {
   std::vector<GainFileJoint> joints;
   /// [arm] fault_policy: what a joint's fault stops (the whole arm unless the file says otherwise).
   runtime::FaultPolicy fault_policy = runtime::FaultPolicy::kArm;
+  /// [arm] base_sensor_gains: a base-sensor gain file (its path as written, relative to this
+  /// file's folder) whose three joints run in the same loop after the servo joints; empty: none.
+  std::string base_sensor_gains;
+  int base_sensor_gains_line = 0;
   /// The joint of that name, or nullptr.
   const GainFileJoint* find(const std::string& name) const;
 };

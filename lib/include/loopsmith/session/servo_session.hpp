@@ -41,6 +41,10 @@ struct ArmSpec {
 /// file, a name given twice, more than 16 joints, or joints of different sample rates.
 ArmSpec arm_spec(const model::GainFile& g, const std::vector<std::string>& selection, const std::string& source,
                  const std::string& what);
+/// The same with the base-sensor joints of the same arm ([arm] base_sensor_gains) after them:
+/// selection names servo joints only (the group of three runs whole). UsageError when the rates differ.
+ArmSpec arm_spec(const model::GainFile& g, const model::BaseSensorGainFile& base_sensor,
+                 const std::vector<std::string>& selection, const std::string& source, const std::string& what);
 /// The three joints of a base-sensor gain file.
 ArmSpec arm_spec(const model::BaseSensorGainFile& g);
 
