@@ -49,6 +49,15 @@ PY" "j$k in the arm runs as alone"
 done
 check "grep -q '\"simulated_by\": \"plant 4\"' \"$work/arm.json\"" "the statistics say which plant each joint was simulated by"
 
+# A CSV trajectory with one column a joint (r_<joint>): the arm's own log as its references.
+"$bin/servo-run" "$work/six.toml" --io sim --plant "$plants" "${plant_for[@]}" --trajectory "csv:$work/arm.csv" \
+  --duration 10s --as-fast-as-possible --log "$work/arm_csv.csv" -q
+check "$py - \"$work/arm.csv\" \"$work/arm_csv.csv\" <<'PY'
+import csv, sys
+a = list(csv.DictReader(open(sys.argv[1]))); b = list(csv.DictReader(open(sys.argv[2])))
+sys.exit(0 if all(x[f'r_j{k}'] == y[f'r_j{k}'] for x, y in zip(a, b) for k in range(1, 7)) and len(a) == len(b) else 1)
+PY" "csv:FILE with r_<joint> columns gives each joint its own reference"
+
 # 2. replay: the arm's log gives the arm's commands.
 "$bin/servo-run" "$work/six.toml" --io replay --log-in "$work/arm.csv" --log "$work/replay.csv" -q
 check 'diff <(cut -d, -f1-31 "$work/arm.csv") <(cut -d, -f1-31 "$work/replay.csv") > /dev/null' "replay reproduces every joint's t,r,y,u,integral,status"
