@@ -10,6 +10,7 @@ packages=(
   libtomlplusplus-dev nlohmann-json3-dev libfast-float-dev libbenchmark-dev libmatio-dev
   clang-14 libclang-rt-14-dev chromium fonts-dejavu-core
   python3-numpy python3-mpmath python3-gmpy2 python3-dev pybind11-dev python3-pytest python3-scipy
+  parallel
 )
 
 missing=()

@@ -64,3 +64,8 @@ target_link_libraries(csv_to_mat PRIVATE loopsmith::core PkgConfig::MATIO)
 add_test(NAME "apps: MAT-file logs (v5, v7.3) give the fit, response and replay of their CSV"
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/mat_logs_test.sh $<TARGET_FILE_DIR:nichols> $<TARGET_FILE:csv_to_mat>
                  ${PROJECT_SOURCE_DIR}/data ${CMAKE_CURRENT_SOURCE_DIR}/servo-run/inputs/eq1_gains.toml)
+
+# The fleet recipe (recipes/fleet-check.sh): GNU parallel over a folder of plant sets and logs.
+add_test(NAME "recipes: fleet-check over plant sets and logs with GNU parallel, merged worst first"
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/fleet_check_test.sh ${PROJECT_SOURCE_DIR} $<TARGET_FILE_DIR:nichols>)
+set_tests_properties("recipes: fleet-check over plant sets and logs with GNU parallel, merged worst first" PROPERTIES TIMEOUT 120)
