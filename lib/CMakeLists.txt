@@ -64,6 +64,7 @@ add_library(loopsmith_core
   src/analysis/limit_cycle.cpp
   src/analysis/limit_cycle_analysis.cpp
   src/analysis/nichols.cpp
+  src/analysis/uncertainty.cpp
   src/analysis/qft.cpp
   src/design/basesensor_tuning.cpp
   src/design/compensator_design.cpp

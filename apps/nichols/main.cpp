@@ -7,6 +7,7 @@
 #include "common/loop_compensator.hpp"
 #include "common/tool.hpp"
 #include "loopsmith/analysis/nichols.hpp"
+#include "loopsmith/analysis/uncertainty.hpp"
 #include "loopsmith/error.hpp"
 #include "loopsmith/io/atomic_file.hpp"
 #include "loopsmith/io/compensator_file.hpp"
@@ -29,6 +30,9 @@ struct Options {
   double w_max = 1000.0;
   int points = 500;
   std::optional<double> require_gm, require_pm, require_ms;
+  std::optional<double> confidence;
+  long samples = 10000;
+  std::uint64_t seed = 1;
   bool quiet = false;
 };
 
@@ -38,9 +42,11 @@ int main(int argc, char** argv) {
   using namespace loopsmith;
   Options o;
   const std::string tool = "nichols";
+  CLI::App* ap = nullptr;
   return app::run_tool(
       tool, "Stability margins and Nichols chart of a compensator on a plant set", argc, argv,
       [&](CLI::App& a) {
+        ap = &a;
         a.add_option("plants", o.plant_files, "plant set TOML file(s)")->required();
         a.add_option("-c,--compensator", o.compensator_file,
                      "compensator TOML, or a gain file (its sections are checked, at its rate); without it, the plants alone");
@@ -57,6 +63,11 @@ int main(int argc, char** argv) {
         a.add_option("--require-gm", o.require_gm, "exit 1 unless every gain margin is at least DB");
         a.add_option("--require-pm", o.require_pm, "exit 1 unless every phase margin is at least DEG");
         a.add_option("--require-ms", o.require_ms, "exit 1 unless every peak sensitivity is at most DB");
+        a.add_option("--confidence", o.confidence,
+                     "each figure with its interval of this probability (e.g. 0.95), from the plants' covariance; the "
+                     "checks then hold for the interval's bound");
+        a.add_option("--samples", o.samples, "with --confidence: Monte Carlo samples a plant")->capture_default_str();
+        a.add_option("--seed", o.seed, "with --confidence: the Monte Carlo's seed")->capture_default_str();
         a.add_flag("-q,--quiet", o.quiet, "do not list failed checks on stderr");
       },
       [&]() -> int {
@@ -82,8 +93,24 @@ int main(int argc, char** argv) {
         opt.points = o.points;
         if (comp) opt.compensator_name = comp->name;
         const auto result = analysis::analyze_nichols(plants, comp ? &comp->continuous.tf : nullptr, opt);
-
-        const std::string text = o.json ? report::margins_json(result) : report::margins_table(result);
+        std::optional<analysis::UncertaintyResult> intervals;
+        if (!o.confidence && (ap->count("--samples") || ap->count("--seed")))
+          throw UsageError("--samples and --seed are for --confidence");
+        if (o.confidence) {
+          analysis::UncertaintyOptions uo;
+          uo.confidence = *o.confidence;
+          uo.samples = o.samples;
+          uo.seed = o.seed;
+          intervals = analysis::analyze_uncertainty(plants, comp ? &comp->continuous.tf : nullptr, opt, uo);
+          for (const auto& l : intervals->loops)
+            for (const auto* f : {&l.gm_db, &l.pm_deg, &l.dm_s, &l.ms_db})
+              if (f->compared && !f->agree && !o.quiet) {
+                app::warn(tool, l.name + ": first-order and Monte Carlo intervals disagree (see the table); checks take the lower bound");
+                break;
+              }
+        }
+        const analysis::UncertaintyResult* iv = intervals ? &*intervals : nullptr;
+        const std::string text = o.json ? report::margins_json(result, iv) : report::margins_table(result, iv);
         if (!o.svg.empty()) {
           std::string title = comp ? "Nichols chart: Gc P" : "Nichols chart: P";
           if (o.sample_rate_hz > 0) title += fmt::format(", sampled at {:g} Hz", o.sample_rate_hz);
@@ -93,9 +120,10 @@ int main(int argc, char** argv) {
         app::emit(o.output, text);
 
         analysis::Requirements req{o.require_gm, o.require_pm, o.require_ms};
-        const auto fails = analysis::check_requirements(result, req);
+        const auto fails = intervals ? analysis::check_requirements(*intervals, result, req) : analysis::check_requirements(result, req);
         if (!o.quiet)
           for (const auto& f : fails) app::warn(tool, "check failed: " + f);
         return fails.empty() ? app::kOk : app::kCheckFailed;
-      });
+      },
+      {{"UncertaintyOptions::confidence", "--confidence"}, {"UncertaintyOptions::samples", "--samples"}});
 }

@@ -7,6 +7,7 @@
 #include "common/loop_compensator.hpp"
 #include "common/tool.hpp"
 #include "loopsmith/analysis/drive.hpp"
+#include "loopsmith/analysis/uncertainty.hpp"
 #include "loopsmith/analysis/qft.hpp"
 #include "loopsmith/error.hpp"
 #include "loopsmith/io/atomic_file.hpp"
@@ -33,6 +34,9 @@ struct Options {
   std::optional<double> mu_db, delta_db;
   bool effort = false;
   std::string nominal;
+  std::optional<double> confidence;
+  long samples = 10000;
+  std::uint64_t seed = 1;
   bool quiet = false;
 };
 
@@ -42,9 +46,11 @@ int main(int argc, char** argv) {
   using namespace loopsmith;
   Options o;
   const std::string tool = "qft-drive";
+  CLI::App* ap = nullptr;
   return app::run_tool(
       tool, "Drive-signal bound |Gc/(1+Gc P)| theta_max <= limit on a plant set, and QFT bounds", argc, argv,
       [&](CLI::App& a) {
+        ap = &a;
         a.add_option("plants", o.plant_files, "plant set TOML file(s)")->required();
         a.add_option("-c,--compensator", o.compensator_file,
                      "compensator TOML, or a gain file (its sections are checked, at its rate)")->required();
@@ -65,6 +71,11 @@ int main(int argc, char** argv) {
         a.add_option("--delta", o.delta_db, "QFT sensitivity bound |1/(1+L)| <= DELTA [dB] at the design frequencies");
         a.add_flag("--effort-bound", o.effort, "also draw and check the control-effort bound at the design frequencies");
         a.add_option("--nominal", o.nominal, "name of the QFT nominal plant (default: the first)");
+        a.add_option("--confidence", o.confidence,
+                     "each drive peak with its interval of this probability (e.g. 0.95), from the plants' covariance; the "
+                     "check then holds for the upper bound");
+        a.add_option("--samples", o.samples, "with --confidence: Monte Carlo samples a plant")->capture_default_str();
+        a.add_option("--seed", o.seed, "with --confidence: the Monte Carlo's seed")->capture_default_str();
         a.add_flag("-q,--quiet", o.quiet, "do not list failed checks on stderr");
       },
       [&]() -> int {
@@ -110,15 +121,28 @@ int main(int argc, char** argv) {
           q = analysis::analyze_qft(plants, comp.continuous.tf, qo);
         }
         const auto drive = analysis::analyze_drive(plants, comp.continuous.tf, d);
-
-        std::string text = o.json ? report::drive_json(drive, q ? &*q : nullptr) : report::drive_table(drive);
+        if (!o.confidence && (ap->count("--samples") || ap->count("--seed")))
+          throw UsageError("--samples and --seed are for --confidence");
+        std::optional<analysis::DriveUncertaintyResult> intervals;
+        if (o.confidence) {
+          analysis::UncertaintyOptions uo;
+          uo.confidence = *o.confidence;
+          uo.samples = o.samples;
+          uo.seed = o.seed;
+          intervals = analysis::analyze_drive_uncertainty(plants, comp.continuous.tf, d, uo);
+          for (const auto& p : intervals->plants)
+            if (p.peak_counts.compared && !p.peak_counts.agree && !o.quiet)
+              app::warn(tool, p.name + ": first-order and Monte Carlo intervals of the drive peak disagree (see the table)");
+        }
+        const analysis::DriveUncertaintyResult* iv = intervals ? &*intervals : nullptr;
+        std::string text = o.json ? report::drive_json(drive, q ? &*q : nullptr, iv) : report::drive_table(drive, iv);
         if (q && !o.json && !q->checks.empty()) text += "\n" + report::qft_table(*q);
         if (!o.svg.empty()) io::write_file_atomically(o.svg, report::drive_svg(drive, report::drive_chart_title(drive)));
         if (q && !o.qft_svg.empty())
           io::write_file_atomically(o.qft_svg, report::qft_svg(*q, q->nominal_curve, "QFT bounds and templates, nominal " + q->nominal));
         app::emit(o.output, text);
 
-        auto fails = analysis::check_drive(drive);
+        auto fails = intervals ? analysis::check_drive(*intervals, drive) : analysis::check_drive(drive);
         if (q)
           for (auto& f : analysis::check_qft(*q)) fails.push_back(std::move(f));
         if (!o.quiet)
@@ -126,6 +150,8 @@ int main(int argc, char** argv) {
         return fails.empty() ? app::kOk : app::kCheckFailed;
       },
       {{"DriveOptions::theta_max_rad", "--theta-max"},
+       {"UncertaintyOptions::confidence", "--confidence"},
+       {"UncertaintyOptions::samples", "--samples"},
        {"DriveOptions::limit_counts", "--limit"},
        {"DriveOptions::sample_rate_hz", "--sample-rate"},
        {"DriveOptions::w_min_rad_s", "--w-min"},

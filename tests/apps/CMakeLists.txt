@@ -69,3 +69,8 @@ add_test(NAME "apps: MAT-file logs (v5, v7.3) give the fit, response and replay 
 add_test(NAME "recipes: fleet-check over plant sets and logs with GNU parallel, merged worst first"
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/fleet_check_test.sh ${PROJECT_SOURCE_DIR} $<TARGET_FILE_DIR:nichols>)
 set_tests_properties("recipes: fleet-check over plant sets and logs with GNU parallel, merged worst first" PROPERTIES TIMEOUT 120)
+
+# Margins with error bars: 50 seeded identifications of plant 1, the 95 % intervals' coverage.
+add_test(NAME "apps: nichols and qft-drive --confidence cover the true plant's figures over 50 seeded fits"
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/confidence_coverage_test.sh $<TARGET_FILE_DIR:nichols> ${PROJECT_SOURCE_DIR}/data)
+set_tests_properties("apps: nichols and qft-drive --confidence cover the true plant's figures over 50 seeded fits" PROPERTIES TIMEOUT 600)

@@ -43,11 +43,17 @@ void BM_drive_peak_one(benchmark::State& state) {
 BENCHMARK(BM_drive_peak_one)->Unit(benchmark::kMicrosecond)->Repetitions(5)->ReportAggregatesOnly(true);
 
 void BM_synthesize_table1_120hz(benchmark::State& state) {
+  auto plant = [](const char* name, lti::TransferFunction tf) {
+    model::Plant p;
+    p.name = name;
+    p.tf = std::move(tf);
+    return p;
+  };
   const std::vector<model::Plant> t1 = {
-      {"1", {lti::Polynomial{0.0005311}, lti::Polynomial{0.0007501, 0.01935, 1.0, 0.0}}, {}, 0},
-      {"2", {lti::Polynomial{0.0006001}, lti::Polynomial{0.0007029, 0.007587, 1.0, 0.0}}, {}, 0},
-      {"3", {lti::Polynomial{0.0004086}, lti::Polynomial{0.0006057, 0.02369, 1.0, 0.0}}, {}, 0},
-      {"4", {lti::Polynomial{0.0005094}, lti::Polynomial{0.0004542, 0.01264, 1.0, 0.0}}, {}, 0}};
+      plant("1", {lti::Polynomial{0.0005311}, lti::Polynomial{0.0007501, 0.01935, 1.0, 0.0}}),
+      plant("2", {lti::Polynomial{0.0006001}, lti::Polynomial{0.0007029, 0.007587, 1.0, 0.0}}),
+      plant("3", {lti::Polynomial{0.0004086}, lti::Polynomial{0.0006057, 0.02369, 1.0, 0.0}}),
+      plant("4", {lti::Polynomial{0.0005094}, lti::Polynomial{0.0004542, 0.01264, 1.0, 0.0}})};
   design::DesignSpecs specs;
   specs.sample_rate_hz = 120.0;
   const auto base = eq1();

@@ -17,28 +17,37 @@ NicholsPoint LoopShape::at(double w) const {
   return {w, 20.0 * axis_.log_mag(y) / std::log(10.0), axis_.phase(y) * kDegPerRad};
 }
 
+LoopMaker::LoopMaker(const lti::TransferFunction* comp, const NicholsOptions& opt) {
+  const bool sampled = opt.sample_rate_hz > 0.0;
+  T_ = sampled ? 1.0 / opt.sample_rate_hz : 0.0;
+  if (opt.discrete && !(comp && model::runs_at(*opt.discrete, opt.sample_rate_hz)))
+    throw UsageError(fmt::format("`NicholsOptions::sample_rate_hz` {:g} Hz is not the rate of the sections the loop runs "
+                                 "({:g} Hz)",
+                                 opt.sample_rate_hz, 1.0 / opt.discrete->sample_time_s));
+  model::require_delay(opt.loop_delay_s, "NicholsOptions::loop_delay_s");
+  delay_s_ = opt.loop_delay_s;
+  if (opt.discrete) comp_ = model::to_w_plane(*opt.discrete);
+  else if (comp) comp_ = sampled ? lti::tustin(lti::zpk(*comp), T_) : lti::zpk(*comp);
+}
+
+lti::Zpk LoopMaker::operator()(const model::Plant& p) const {
+  lti::Zpk loop = model::loop_plant(p, T_, delay_s_);
+  return comp_ ? lti::series(*comp_, loop) : loop;
+}
+
 NicholsResult analyze_nichols(const std::vector<model::Plant>& plants, const lti::TransferFunction* comp,
                               const NicholsOptions& opt) {
   NicholsResult r;
   r.sample_rate_hz = opt.sample_rate_hz;
   r.has_compensator = comp != nullptr;
   if (comp) r.compensator_name = opt.compensator_name.empty() ? "compensator" : opt.compensator_name;
-  const bool sampled = opt.sample_rate_hz > 0.0;
-  const double T = sampled ? 1.0 / opt.sample_rate_hz : 0.0;
-  if (opt.discrete && !(comp && model::runs_at(*opt.discrete, opt.sample_rate_hz)))
-    throw UsageError(fmt::format("`NicholsOptions::sample_rate_hz` {:g} Hz is not the rate of the sections the loop runs "
-                                 "({:g} Hz)",
-                                 opt.sample_rate_hz, 1.0 / opt.discrete->sample_time_s));
-  model::require_delay(opt.loop_delay_s, "NicholsOptions::loop_delay_s");
+  const LoopMaker make_loop(comp, opt);
   std::vector<double> grid;
   if (opt.curves) {
     double w_max = opt.w_max_rad_s;
-    if (sampled) w_max = std::min(w_max, 0.999 * std::numbers::pi / T);
+    if (opt.sample_rate_hz > 0.0) w_max = std::min(w_max, 0.999 * std::numbers::pi * opt.sample_rate_hz);
     grid = lti::log_grid(opt.w_min_rad_s, w_max, opt.points);
   }
-  std::optional<lti::Zpk> comp_zpk;
-  if (opt.discrete) comp_zpk = model::to_w_plane(*opt.discrete);
-  else if (comp) comp_zpk = sampled ? lti::tustin(lti::zpk(*comp), T) : lti::zpk(*comp);
 
   r.loops.resize(plants.size());
   auto work = [&](std::size_t begin, std::size_t end) {
@@ -46,8 +55,7 @@ NicholsResult analyze_nichols(const std::vector<model::Plant>& plants, const lti
       const model::Plant& p = plants[i];
       LoopResult& lr = r.loops[i];
       lr.name = p.name;
-      lti::Zpk loop = model::loop_plant(p, T, opt.loop_delay_s);
-      if (comp_zpk) loop = lti::series(*comp_zpk, loop);
+      const lti::Zpk loop = make_loop(p);
       lr.margins = lti::margins(loop);
       if (!lr.margins.verified)
         throw NumericalError(fmt::format("{}: the loop's figures disagree with their independent check: {}", p.name,

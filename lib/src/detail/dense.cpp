@@ -39,6 +39,11 @@ Vec<std::complex<long double>> lu_solve(const Mat<std::complex<long double>>& a,
 
 Vec<double> least_squares(const Mat<double>& a, const Vec<double>& b) { return a.colPivHouseholderQr().solve(b); }
 
+SymmetricEigen symmetric_eigen(const Mat<double>& m) {
+  const Eigen::SelfAdjointEigenSolver<Mat<double>> es(m);
+  return {es.eigenvalues(), es.eigenvectors()};
+}
+
 Mat<double> scaled_pseudo_inverse(const Mat<double>& m, double s, double rel_tol) {
   const Eigen::JacobiSVD<Mat<double>> svd(m, Eigen::ComputeFullU | Eigen::ComputeFullV);
   Vec<double> inv = svd.singularValues();

@@ -43,6 +43,14 @@ Vec<std::complex<long double>> lu_solve(const Mat<std::complex<long double>>& a,
 /// The least-squares solution of a x = b by Householder QR with column pivoting.
 Vec<double> least_squares(const Mat<double>& a, const Vec<double>& b);
 
+/// A symmetric matrix's eigenvalues (ascending) and orthonormal eigenvectors (columns), by the
+/// self-adjoint solver (m's lower triangle is read).
+struct SymmetricEigen {
+  Vec<double> values;
+  Mat<double> vectors;
+};
+SymmetricEigen symmetric_eigen(const Mat<double>& m);
+
 /// s m^+, the pseudo-inverse by the SVD: singular values at or below rel_tol times the largest
 /// are taken as zero (their directions get no inverse, not an infinite one).
 Mat<double> scaled_pseudo_inverse(const Mat<double>& m, double s, double rel_tol);

@@ -491,6 +491,9 @@ PlantFit fit_frequency_response(const FrequencyResponse& f, const FitOptions& o)
   judge(fit, m, summary);
   const Eigen::MatrixXd cov = covariance(problem, p, static_cast<int>(2 * f.w_rad_s.size()), nullptr);
   for (int j = 0; j < p; ++j) fit.theta_stddev.push_back(std::sqrt(std::max(cov(j, j), 0.0)));
+  fit.theta_covariance.clear();
+  for (int j = 0; j < p; ++j)
+    for (int k = 0; k < p; ++k) fit.theta_covariance.push_back(0.5 * (cov(j, k) + cov(k, j)));
   fill_derived(fit, m);
   derived_stddev(fit, m, cov);
   score(fit, f, o.sample_rate_hz);
@@ -537,6 +540,9 @@ PlantFit fit_time_domain(const Signals& s, const PlantFit& start, const FitOptio
   const Eigen::MatrixXd cov = covariance(problem, P, static_cast<int>(s.t.size()), &sigma2);
   fit.theta_stddev.clear();
   for (int j = 0; j < p; ++j) fit.theta_stddev.push_back(std::sqrt(std::max(cov(j, j), 0.0)));
+  fit.theta_covariance.clear();
+  for (int j = 0; j < p; ++j)
+    for (int k = 0; k < p; ++k) fit.theta_covariance.push_back(0.5 * (cov(j, k) + cov(k, j)));
   fit.bias_counts = q[static_cast<std::size_t>(p)];
   fit.bias_stddev = std::sqrt(std::max(cov(p, p), 0.0));
   fit.y0_rad = q[static_cast<std::size_t>(p) + 1];

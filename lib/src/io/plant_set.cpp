@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <Eigen/Core>
 #include <algorithm>
 #include <exception>
 #include <thread>
@@ -9,6 +10,7 @@
 #include <cmath>
 #include <nlohmann/json.hpp>
 
+#include "detail/dense.hpp"
 #include "io/toml_util.hpp"
 #include "loopsmith/error.hpp"
 #include "loopsmith/io/atomic_file.hpp"
@@ -68,6 +70,115 @@ void check_unique_names(const PlantSet& set, const std::string& source) {
   }
 }
 
+// [plant.covariance] (parameters, matrix) or, for a hand-written plant, [plant.stddev] num and den.
+void read_uncertainty(const toml::table& t, Plant& p, std::size_t n_num, std::size_t n_den, const std::string& source,
+                      const std::string& where) {
+  const toml::node* cn = t.get("covariance");
+  const toml::node* sn = t.get("stddev");
+  if (cn) {
+    const std::string cw = where + " [covariance]";
+    if (!cn->is_table()) throw InputError(source, detail::line_of(*cn), fmt::format("{} must be a table", cw));
+    const toml::table& ct = *cn->as_table();
+    detail::check_keys(ct, {"parameters", "matrix"}, source, cw);
+    const toml::node* pn = ct.get("parameters");
+    const toml::node* mn = ct.get("matrix");
+    if (!pn || !pn->is_array() || !mn || !mn->is_array())
+      throw InputError(source, detail::line_of(ct), fmt::format("{} needs `parameters` (names) and `matrix` (rows)", cw));
+    model::PlantUncertainty u;
+    for (const toml::node& e : *pn->as_array()) {
+      const auto* str = e.as_string();
+      std::string name = str ? str->get() : std::string();
+      model::PlantUncertainty::Coefficient c;
+      std::size_t used = 0;
+      long idx = -1;
+      const bool is_num = name.rfind("num[", 0) == 0, is_den = name.rfind("den[", 0) == 0;
+      if ((is_num || is_den) && name.size() > 5 && name.back() == ']') {
+        try {
+          idx = std::stol(name.substr(4, name.size() - 5), &used);
+        } catch (const std::exception&) {
+          idx = -1;
+        }
+        if (used != name.size() - 5) idx = -1;
+      }
+      c.numerator = is_num;
+      if (idx < 0 || static_cast<std::size_t>(idx) >= (is_num ? n_num : n_den))
+        throw InputError(source, detail::line_of(e),
+                         fmt::format("{}: parameter {:?} is not a coefficient of this plant (num[0]..num[{}], den[0]..den[{}], "
+                                     "indexed in the descending order they are written)",
+                                     cw, name, n_num - 1, n_den - 1));
+      c.index = static_cast<std::size_t>(idx);
+      for (std::size_t k = 0; k < u.parameters.size(); ++k)
+        if (u.parameters[k].numerator == c.numerator && u.parameters[k].index == c.index)
+          throw InputError(source, detail::line_of(e), fmt::format("{}: parameter {:?} named twice", cw, name));
+      u.parameters.push_back(c);
+    }
+    const std::size_t n = u.parameters.size();
+    const toml::array& rows = *mn->as_array();
+    if (n == 0 || rows.size() != n)
+      throw InputError(source, detail::line_of(*mn), fmt::format("{}: `matrix` has {} rows for {} parameters", cw, rows.size(), n));
+    for (const toml::node& r : rows) {
+      const toml::array* ra = r.as_array();
+      if (!ra || ra->size() != n)
+        throw InputError(source, detail::line_of(r), fmt::format("{}: each row of `matrix` holds {} numbers", cw, n));
+      for (const toml::node& x : *ra) {
+        double v = NAN;
+        if (x.is_floating_point()) v = x.as_floating_point()->get();
+        if (x.is_integer()) v = static_cast<double>(x.as_integer()->get());
+        if (!std::isfinite(v)) throw InputError(source, detail::line_of(x), fmt::format("{}: a matrix entry is not a finite number", cw));
+        u.covariance.push_back(v);
+      }
+    }
+    // Symmetric to rounding, and positive semidefinite (a covariance): checked by its eigenvalues.
+    Eigen::MatrixXd C = Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(
+        u.covariance.data(), static_cast<Eigen::Index>(n), static_cast<Eigen::Index>(n));
+    const double scale = C.cwiseAbs().maxCoeff();
+    if (!((C - C.transpose()).cwiseAbs().maxCoeff() <= 1e-9 * scale))
+      throw InputError(source, detail::line_of(*mn), fmt::format("{}: `matrix` is not symmetric", cw));
+    const Eigen::VectorXd ev = loopsmith::detail::dense::symmetric_eigen(0.5 * (C + C.transpose())).values;
+    if (!(ev.minCoeff() >= -1e-9 * std::max(scale, 1e-300)))
+      throw InputError(source, detail::line_of(*mn),
+                       fmt::format("{}: `matrix` has an eigenvalue {:.3g}: not a covariance (positive semidefinite)", cw,
+                                   ev.minCoeff()));
+    p.uncertainty = std::move(u);
+    return;
+  }
+  if (!sn) return;
+  const std::string sw = where + " [stddev]";
+  if (!sn->is_table()) throw InputError(source, detail::line_of(*sn), fmt::format("{} must be a table", sw));
+  const toml::table& st = *sn->as_table();
+  detail::check_keys(st, {"num", "den", "velocity_gain", "wn_rad_s", "zeta", "bias_counts", "y0_rad", "deadzone_counts"}, source, sw);
+  if (t.get("fit")) {
+    // fit-plant's record: marginal deviations of correlated coefficients, not an uncertainty to
+    // sample from independently.
+    p.uncertainty_refused = fmt::format("{} was written by fit-plant without [covariance]: its [stddev] are marginal "
+                                        "deviations of correlated coefficients; refit it for the covariance",
+                                        where);
+    return;
+  }
+  model::PlantUncertainty u;
+  u.independent = true;
+  for (const char* key : {"num", "den"}) {
+    if (!st.get(key)) continue;
+    const auto v = detail::get_number_array(st, key, source, detail::line_of(st), sw, false);
+    const std::size_t want = key[0] == 'n' ? n_num : n_den;
+    if (v.size() != want)
+      throw InputError(source, detail::line_of(*st.get(key)),
+                       fmt::format("{}: `{}` holds {} deviations for {} coefficients", sw, key, v.size(), want));
+    for (std::size_t i = 0; i < v.size(); ++i) {
+      if (!(v[i] >= 0.0 && std::isfinite(v[i])))
+        throw InputError(source, detail::line_of(*st.get(key)), fmt::format("{}: `{}` holds a deviation that is not >= 0", sw, key));
+      if (v[i] > 0.0) u.parameters.push_back({key[0] == 'n', i}), u.covariance.push_back(v[i] * v[i]);
+    }
+  }
+  if (u.parameters.empty()) return;
+  // Diagonal: the variances at their places.
+  const std::size_t n = u.parameters.size();
+  std::vector<double> C(n * n, 0.0);
+  for (std::size_t i = 0; i < n; ++i) C[i * n + i] = u.covariance[i];
+  u.covariance = std::move(C);
+  p.uncertainty = std::move(u);
+}
+
 // One piece of a plant set: its plants are numbered from index_base + 1 and its line numbers
 // are shifted by line_base (so that messages name the lines of the whole file).
 struct Piece {
@@ -105,9 +216,11 @@ Piece parse_piece(std::string_view text, const std::string& source, int index_ba
     Plant p;
     p.line = detail::line_of(node);
     std::string where = fmt::format("plant {}", index);
-    // What fit-plant writes beside num and den (poles, velocity_gain, wn_rad_s, zeta, [fit],
-    // [stddev]) is a record of the fit: accepted, not read.
-    detail::check_keys(t, {"name", "num", "den", "delay_s", "reference_poles", "poles", "velocity_gain", "wn_rad_s", "zeta", "fit", "stddev"},
+    // What fit-plant writes beside num and den (poles, velocity_gain, wn_rad_s, zeta, [fit]) is
+    // a record of the fit: accepted, not read. [covariance] and [stddev] are what is known of
+    // the coefficients (read_uncertainty).
+    detail::check_keys(t, {"name", "num", "den", "delay_s", "reference_poles", "poles", "velocity_gain", "wn_rad_s", "zeta", "fit",
+                           "stddev", "covariance"},
                        source, where);
     if (const toml::node* nn = t.get("name")) {
       p.name = detail::get_name(*nn, source, where);
@@ -121,6 +234,7 @@ Piece parse_piece(std::string_view text, const std::string& source, int index_ba
     const toml::node* den_node = t.get("den");
     p.tf = checked_transfer_function(num, den, source, detail::line_of(*den_node), where);
     p.delay_s = detail::get_delay(t, source, where);
+    read_uncertainty(t, p, num.size(), den.size(), source, where);
     if (const toml::node* rp = t.get("reference_poles")) {
       const toml::array* ra = rp->as_array();
       if (!ra) throw InputError(source, detail::line_of(*rp), fmt::format("`reference_poles` of {} must be an array", where));
@@ -285,6 +399,22 @@ std::string format_fitted_plant_set(const std::vector<model::FittedPlant>& plant
                          num(f.bias_counts), num(f.y0_rad));
     if (std::isfinite(f.deadzone_counts)) out += fmt::format("deadzone_counts = {}\n", num(f.deadzone_counts));
     if (p.clipped_fraction > 0) out += fmt::format("clipped_fraction = {}\n", num(p.clipped_fraction));
+    if (!f.theta_covariance.empty()) {
+      // The covariance of the fitted coefficients (num, then den without its fixed 1 and the
+      // integrators' zeros): what an interval is computed from. Ten digits: four more than a
+      // deviation is known to, few enough that every build prints the same.
+      const std::size_t n = f.theta.size(), n_num = static_cast<std::size_t>(f.tf.num().degree() + 1);
+      out += "\n[plant.covariance]\nparameters = [";
+      for (std::size_t i = 0; i < n; ++i)
+        out += fmt::format("{}\"{}[{}]\"", i ? ", " : "", i < n_num ? "num" : "den", i < n_num ? i : i - n_num);
+      out += "]\nmatrix = [\n";
+      for (std::size_t i = 0; i < n; ++i) {
+        out += "  [";
+        for (std::size_t k = 0; k < n; ++k) out += fmt::format("{}{:.10g}", k ? ", " : "", f.theta_covariance[i * n + k]);
+        out += "],\n";
+      }
+      out += "]\n";
+    }
     const auto [sn, sden] = model::coefficient_stddev(p.fit);
     out += fmt::format("\n[plant.stddev]\nnum = {}\nden = {}\nvelocity_gain = {}\n", array(sn, sd), array(sden, sd),
                        sd(f.velocity_gain_stddev));

@@ -39,6 +39,20 @@ lti::Zpk loop_plant(const Plant& p, double T, double extra) {
   return lti::sampled_plant(z, T, delay);
 }
 
+std::string PlantUncertainty::name(std::size_t i) const {
+  return fmt::format("{}[{}]", parameters[i].numerator ? "num" : "den", parameters[i].index);
+}
+
+lti::TransferFunction perturbed(const Plant& p, const double* delta) {
+  std::vector<double> num = p.tf.num().descending(), den = p.tf.den().descending();
+  if (p.uncertainty)
+    for (std::size_t i = 0; i < p.uncertainty->parameters.size(); ++i) {
+      const auto& c = p.uncertainty->parameters[i];
+      (c.numerator ? num : den)[c.index] += delta[i];
+    }
+  return {lti::Polynomial::from_descending(num), lti::Polynomial::from_descending(den)};
+}
+
 const Plant* find_plant(const std::vector<Plant>& plants, const std::string& name) {
   for (const Plant& p : plants)
     if (p.name == name) return &p;

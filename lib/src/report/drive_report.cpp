@@ -1,3 +1,4 @@
+#include "report/intervals.hpp"
 #include "report/json.hpp"
 #include "report/shown.hpp"
 #include "loopsmith/report/drive_report.hpp"
@@ -28,7 +29,7 @@ std::string drive_chart_title(const analysis::DriveResult& r) {
   return title;
 }
 
-std::string drive_table(const analysis::DriveResult& r) {
+std::string drive_table(const analysis::DriveResult& r, const analysis::DriveUncertaintyResult* u) {
   std::size_t wname = 5;
   for (const auto& p : r.plants) wname = std::max(wname, std::min<std::size_t>(p.name.size(), 40));
   std::string out = fmt::format("{:<{}}  {:>11}  {:>8}  {:>12}  {:>12}  {:>9}  {}\n", "plant", wname, "peak_counts",
@@ -38,6 +39,24 @@ std::string drive_table(const analysis::DriveResult& r) {
                        num_or(p.peak_counts, "{:.1f}"), num_or(p.peak_db, "{:.2f}"), num_or(p.w_peak_rad_s, "{:.5g}"),
                        fmt::format("{:g}", r.options.limit_counts), num_or(p.margin_db, "{:.2f}"),
                        !p.closed_loop_stable ? "NO (unstable)" : (p.pass ? "yes" : "NO"));
+  if (u) {
+    out += fmt::format("\ndrive peak, {:g} %: value [first order lo, hi | Monte Carlo lo, hi], {} samples a plant\n",
+                       100.0 * u->confidence, u->samples);
+    std::string notes;
+    for (const auto& d : u->plants) {
+      if (!d.uncertain) {
+        out += fmt::format("{:<{}}  exact: {}\n", d.name, wname, d.why_not.empty() ? "the plant set gives no uncertainty" : d.why_not);
+        continue;
+      }
+      out += fmt::format("{:<{}}  {}\n", d.name, wname, detail::interval_cell(d.peak_counts, "{:.2f}"));
+      for (const auto& e : d.events) notes += fmt::format("  {}: {}: not a smooth interval\n", d.name, e);
+      if (d.peak_counts.compared && !d.peak_counts.agree)
+        notes += fmt::format("  {}: (!) first order and Monte Carlo disagree by more than 10 % of the width; the check takes "
+                             "the higher upper bound\n",
+                             d.name);
+    }
+    out += notes;
+  }
   return out;
 }
 
@@ -50,7 +69,7 @@ std::string qft_table(const analysis::QftResult& q) {
   return out;
 }
 
-std::string drive_json(const analysis::DriveResult& r, const analysis::QftResult* q) {
+std::string drive_json(const analysis::DriveResult& r, const analysis::QftResult* q, const analysis::DriveUncertaintyResult* u) {
   std::string out;
   out.reserve(256 + 300 * r.plants.size());
   auto o = std::back_inserter(out);
@@ -65,8 +84,21 @@ std::string drive_json(const analysis::DriveResult& r, const analysis::QftResult
                    i ? "," : "", detail::json_string(p.name), detail::json_number(p.peak_counts), detail::json_number(p.peak_db),
                    detail::json_number(p.w_peak_rad_s), detail::json_number(r.options.limit_counts), detail::json_number(p.margin_db),
                    p.closed_loop_stable ? "true" : "false", p.pass ? "true" : "false");
+    if (u) {
+      const auto& d = u->plants[i];
+      out.pop_back();  // the object's closing brace: the interval goes inside
+      std::string events = "[";
+      for (std::size_t k = 0; k < d.events.size(); ++k) events += (k ? ", " : "") + detail::json_string(d.events[k]);
+      if (d.uncertain)
+        fmt::format_to(o, ", \"interval\": {}, \"unstable_fraction\": {}, \"events\": {}]}}", detail::interval_json(d.peak_counts),
+                       detail::json_number(static_cast<double>(d.unstable) / static_cast<double>(std::max(d.samples, 1L))), events);
+      else
+        fmt::format_to(o, ", \"interval\": null, \"exact_because\": {}}}",
+                       detail::json_string(d.why_not.empty() ? "the plant set gives no uncertainty" : d.why_not));
+    }
   }
   out += r.plants.empty() ? "]" : "\n  ]";
+  if (u) fmt::format_to(o, ",\n  \"confidence\": {},\n  \"samples\": {}", detail::json_number(u->confidence), u->samples);
   if (q) {
     fmt::format_to(o, ",\n  \"qft\": {{\n    \"nominal\": {},\n    \"checks\": [", detail::json_string(q->nominal));
     for (std::size_t i = 0; i < q->checks.size(); ++i) {

@@ -1,3 +1,4 @@
+#include "report/intervals.hpp"
 #include "report/json.hpp"
 #include "report/shown.hpp"
 #include "loopsmith/report/nichols_report.hpp"
@@ -37,7 +38,33 @@ std::string csv_field(const std::string& s) {
 
 }  // namespace
 
-std::string margins_table(const analysis::NicholsResult& r) {
+namespace {
+
+std::string intervals_table(const analysis::UncertaintyResult& u, std::size_t wname) {
+  std::string out = fmt::format("\nintervals, {:g} %: value [first order lo, hi | Monte Carlo lo, hi], {} samples a plant\n",
+                                100.0 * u.confidence, u.samples);
+  out += fmt::format("{:<{}}  {:<34}  {:<34}  {:<34}  {}\n", "plant", wname, "GM_dB", "PM_deg", "DM_s", "Ms_dB");
+  std::string notes;
+  for (const auto& l : u.loops) {
+    if (!l.uncertain) {
+      out += fmt::format("{:<{}}  exact: {}\n", l.name, wname, l.why_not.empty() ? "the plant set gives no uncertainty" : l.why_not);
+      continue;
+    }
+    out += fmt::format("{:<{}}  {:<34}  {:<34}  {:<34}  {}\n", l.name, wname, detail::interval_cell(l.gm_db, "{:.3f}"),
+                       detail::interval_cell(l.pm_deg, "{:.3f}"), detail::interval_cell(l.dm_s, "{:.4g}"), detail::interval_cell(l.ms_db, "{:.3f}"));
+    for (const auto& e : l.events) notes += fmt::format("  {}: {}: not a smooth interval\n", l.name, e);
+    for (const auto* f : {&l.gm_db, &l.pm_deg, &l.dm_s, &l.ms_db})
+      if (f->compared && !f->agree)
+        notes += fmt::format("  {}: (!) first order and Monte Carlo disagree by more than 10 % of the width: the figure "
+                             "is not linear over the uncertainty; checks take the lower bound of the two\n",
+                             l.name);
+  }
+  return out + notes;
+}
+
+}  // namespace
+
+std::string margins_table(const analysis::NicholsResult& r, const analysis::UncertaintyResult* u) {
   std::size_t wname = 5;
   for (const auto& l : r.loops) wname = std::max(wname, l.name.size());
   wname = std::min<std::size_t>(wname, 40);
@@ -51,6 +78,7 @@ std::string margins_table(const analysis::NicholsResult& r) {
                        num_or(m.delay_margin_s, "{:.4g}"), num_or(m.ms_db, "{:.3f}"), num_or(m.w_ms_rad_s, "{:.5g}"),
                        m.closed_loop_stable ? "yes" : "NO");
   }
+  if (u) out += intervals_table(*u, wname);
   return out;
 }
 
@@ -58,7 +86,7 @@ namespace {
 // JSON numbers: the shortest text that reads back as the same double; null if not finite.
 }  // namespace
 
-std::string margins_json(const analysis::NicholsResult& r) {
+std::string margins_json(const analysis::NicholsResult& r, const analysis::UncertaintyResult* u) {
   // Streamed rather than built as a DOM: a 100,000-plant set is 25 million tree nodes otherwise.
   // Strings still go through nlohmann::json for their escaping.
   std::string out;
@@ -83,9 +111,29 @@ std::string margins_json(const analysis::NicholsResult& r) {
     for (std::size_t k = 0; k < m.phase_crossings.size(); ++k)
       fmt::format_to(std::back_inserter(out), "{}{{\"w_rad_s\": {}, \"gain_margin_db\": {}}}", k ? ", " : "",
                      detail::json_number(m.phase_crossings[k].w_rad_s), detail::json_number(m.phase_crossings[k].gain_margin_db));
-    out += "]\n      }\n    }";
+    out += "]\n      }";
+    if (u) {
+      const auto& iv = u->loops[i];
+      std::string events = "[";
+      for (std::size_t k = 0; k < iv.events.size(); ++k) events += (k ? ", " : "") + detail::json_string(iv.events[k]);
+      events += "]";
+      const double n = static_cast<double>(std::max(iv.samples, 1L));
+      if (iv.uncertain)
+        fmt::format_to(std::back_inserter(out),
+                       ",\n      \"intervals\": {{\"gain_margin_db\": {}, \"phase_margin_deg\": {}, \"delay_margin_s\": {}, "
+                       "\"ms_db\": {}, \"unstable_fraction\": {}, \"crossings_changed_fraction\": {}, \"events\": {}}}",
+                       detail::interval_json(iv.gm_db), detail::interval_json(iv.pm_deg), detail::interval_json(iv.dm_s), detail::interval_json(iv.ms_db),
+                       detail::json_number(static_cast<double>(iv.unstable) / n), detail::json_number(static_cast<double>(iv.crossings_changed) / n),
+                       events);
+      else
+        fmt::format_to(std::back_inserter(out), ",\n      \"intervals\": null, \"exact_because\": {}",
+                       detail::json_string(iv.why_not.empty() ? "the plant set gives no uncertainty" : iv.why_not));
+    }
+    out += "\n    }";
   }
-  out += r.loops.empty() ? "]\n}\n" : "\n  ]\n}\n";
+  out += r.loops.empty() ? "]" : "\n  ]";
+  if (u) fmt::format_to(std::back_inserter(out), ",\n  \"confidence\": {},\n  \"samples\": {}", detail::json_number(u->confidence), u->samples);
+  out += "\n}\n";
   return out;
 }
 

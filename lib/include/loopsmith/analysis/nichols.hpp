@@ -67,6 +67,19 @@ struct NicholsResult {
   std::vector<LoopResult> loops;
 };
 
+/// A plant's loop as the checks judge it: continuous, or at the sample rate with the gain file's
+/// sections or the compensator by Tustin, the plant under the hold with its and the loop's delay.
+/// The constructor validates the options (UsageError naming the field).
+class LoopMaker {
+ public:
+  LoopMaker(const lti::TransferFunction* compensator, const NicholsOptions& options);
+  lti::Zpk operator()(const model::Plant& plant) const;
+
+ private:
+  double T_ = 0.0, delay_s_ = 0.0;
+  std::optional<lti::Zpk> comp_;
+};
+
 /// compensator may be null (the plants alone).
 NicholsResult analyze_nichols(const std::vector<model::Plant>& plants, const lti::TransferFunction* compensator,
                               const NicholsOptions& options);

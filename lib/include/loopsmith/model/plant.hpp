@@ -5,6 +5,7 @@
 #pragma once
 
 #include <complex>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -13,6 +14,22 @@
 
 namespace loopsmith::model {
 
+/// What is known of a plant's coefficients: a covariance over some of its num and den
+/// coefficients (fit-plant's [plant.covariance], in the parameters it fitted), or a hand-written
+/// plant's independent standard deviations ([plant.stddev] num and den). The figures' intervals
+/// (analysis/uncertainty.hpp) come from it.
+struct PlantUncertainty {
+  struct Coefficient {
+    bool numerator = true;  ///< num, else den
+    std::size_t index = 0;  ///< into the array as written (descending powers)
+  };
+  std::vector<Coefficient> parameters;
+  std::vector<double> covariance;  ///< row-major, parameters.size() squared
+  bool independent = false;        ///< from standard deviations alone (a diagonal covariance)
+  /// "num[0]", "den[2]": how the plant set names parameter i.
+  std::string name(std::size_t i) const;
+};
+
 struct Plant {
   std::string name;                                   ///< `name`, or "plant N" when absent
   lti::TransferFunction tf;                           ///< position [rad] over command [counts]
@@ -20,6 +37,10 @@ struct Plant {
   /// `delay_s`: the command reaches the plant this late (transport, valve), P(s) = tf(s) e^{-s delay}.
   double delay_s = 0.0;  ///< Unit: [s]
   int line = 0;          ///< line of the [[plant]] header in its file
+  std::optional<PlantUncertainty> uncertainty;  ///< absent: the plant is taken as exact
+  /// Why a plant written by fit-plant has no usable uncertainty (its [plant.stddev] are marginal
+  /// deviations of correlated coefficients, without [plant.covariance]); empty otherwise.
+  std::string uncertainty_refused;
 
   /// P(jw), with the delay. Unit: [rad/count]
   std::complex<double> at(double w_rad_s) const noexcept;
@@ -29,6 +50,10 @@ struct PlantSet {
   std::string source;  ///< the file it was read from
   std::vector<Plant> plants;
 };
+
+/// The plant's transfer function with the uncertain parameters moved by delta (one a parameter,
+/// in the order of uncertainty->parameters).
+lti::TransferFunction perturbed(const Plant& plant, const double* delta);
 
 /// The most samples of delay a sampled loop or a simulation holds (each is a state of the
 /// sampled plant; a loop at 1 kHz with 32 ms of transport is at it).

@@ -21,6 +21,7 @@ struct PlantFit {
   std::vector<double> theta;       ///< [b_0..b_m, a_n..a_1]
   std::vector<std::string> names;  ///< b0.., a<n>..a1
   std::vector<double> theta_stddev;
+  std::vector<double> theta_covariance;  ///< of theta, row-major (theta.size() squared); empty when not computed
   double velocity_gain = 0.0, velocity_gain_stddev = 0.0;  ///< b_m. Unit: [rad/s/counts] for I = 1
   double wn_rad_s = 0.0, wn_stddev = 0.0;  ///< the lowest complex pair's natural frequency, NaN if none
   double zeta = 0.0, zeta_stddev = 0.0;    ///< its damping ratio, NaN if none

@@ -6,13 +6,15 @@
 #include <string>
 
 #include "loopsmith/analysis/drive.hpp"
+#include "loopsmith/analysis/uncertainty.hpp"
 #include "loopsmith/analysis/qft.hpp"
 
 namespace loopsmith::report {
 
-std::string drive_table(const analysis::DriveResult& r);
+std::string drive_table(const analysis::DriveResult& r, const analysis::DriveUncertaintyResult* intervals = nullptr);
 std::string qft_table(const analysis::QftResult& q);
-std::string drive_json(const analysis::DriveResult& r, const analysis::QftResult* q);
+std::string drive_json(const analysis::DriveResult& r, const analysis::QftResult* q,
+                       const analysis::DriveUncertaintyResult* intervals = nullptr);
 /// "Drive signal bound: |Gc/(1+Gc P)| x 5 deg, 120 Hz"
 std::string drive_chart_title(const analysis::DriveResult& r);
 /// Needs DriveOptions::curves.

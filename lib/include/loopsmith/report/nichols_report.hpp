@@ -5,11 +5,12 @@
 #include <string>
 
 #include "loopsmith/analysis/nichols.hpp"
+#include "loopsmith/analysis/uncertainty.hpp"
 
 namespace loopsmith::report {
 
-std::string margins_table(const analysis::NicholsResult& r);
-std::string margins_json(const analysis::NicholsResult& r);
+std::string margins_table(const analysis::NicholsResult& r, const analysis::UncertaintyResult* intervals = nullptr);
+std::string margins_json(const analysis::NicholsResult& r, const analysis::UncertaintyResult* intervals = nullptr);
 /// plant,w_rad_s,gain_db,phase_deg; needs the curves.
 std::string nichols_csv(const analysis::NicholsResult& r);
 /// The chart: every loop with a legend, the critical point, the 0 dB and -180 deg lines,

@@ -1,0 +1,410 @@
+#include "loopsmith/analysis/uncertainty.hpp"
+
+#include <Eigen/Core>
+#include <algorithm>
+#include <cmath>
+#include <complex>
+#include <fmt/format.h>
+#include <numbers>
+#include <random>
+
+#include "detail/dense.hpp"
+#include "detail/parallel.hpp"
+#include "loopsmith/error.hpp"
+
+namespace loopsmith::analysis {
+
+namespace {
+
+using cd = std::complex<double>;
+constexpr double kInf = std::numeric_limits<double>::infinity();
+constexpr double kDbPerNeper = 20.0 / std::numbers::ln10;
+constexpr double kDegPerRad = 180.0 / std::numbers::pi;
+
+// The q-quantile of sorted values (linear between order statistics).
+double quantile(const std::vector<double>& sorted, double q) {
+  if (sorted.empty()) return std::numeric_limits<double>::quiet_NaN();
+  const double pos = q * static_cast<double>(sorted.size() - 1);
+  const auto i = static_cast<std::size_t>(std::floor(pos));
+  const double f = pos - static_cast<double>(i);
+  if (i + 1 >= sorted.size()) return sorted.back();
+  if (f == 0.0 || sorted[i] == sorted[i + 1]) return sorted[i];
+  return sorted[i] + f * (sorted[i + 1] - sorted[i]);
+}
+
+// A generator of its own for sample i: splitmix64 of (seed, i), so the cloud is the same on any
+// number of threads.
+std::uint64_t splitmix(std::uint64_t x) {
+  x += 0x9E3779B97F4A7C15ULL;
+  x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ULL;
+  x = (x ^ (x >> 27)) * 0x94D049BB133111EBULL;
+  return x ^ (x >> 31);
+}
+
+// A plant's coefficient uncertainty as the two methods use it: the nominal coefficients, the
+// covariance, the central-difference steps, and draws theta + A x (A = V sqrt(Lambda)).
+class ParameterCloud {
+ public:
+  ParameterCloud(const model::Plant& p, std::uint64_t seed, std::size_t plant_index) : p_(p) {
+    const model::PlantUncertainty& pu = *p.uncertainty;
+    n_ = pu.parameters.size();
+    C_ = Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(
+        pu.covariance.data(), static_cast<Eigen::Index>(n_), static_cast<Eigen::Index>(n_));
+    const auto num = p.tf.num().descending(), den = p.tf.den().descending();
+    for (std::size_t k = 0; k < n_; ++k) {
+      const auto& c = pu.parameters[k];
+      const double theta = (c.numerator ? num : den)[c.index];
+      steps_.push_back(1e-6 * std::max(std::abs(theta), std::sqrt(C_(static_cast<Eigen::Index>(k), static_cast<Eigen::Index>(k)))));
+    }
+    const auto es = loopsmith::detail::dense::symmetric_eigen(C_);
+    A_ = es.vectors;
+    for (Eigen::Index j = 0; j < A_.cols(); ++j) A_.col(j) *= std::sqrt(std::max(0.0, es.values(j)));
+    stream_ = seed * 0x100000001B3ULL + splitmix(plant_index);
+  }
+  std::size_t size() const { return n_; }
+  const Eigen::MatrixXd& covariance() const { return C_; }
+  double step(std::size_t k) const { return steps_[k]; }
+  /// The plant with its coefficients moved by delta.
+  model::Plant moved(const std::vector<double>& delta) const {
+    model::Plant q = p_;
+    q.tf = model::perturbed(p_, delta.data());
+    return q;
+  }
+  /// Sample i's move (its own generator: the same on any number of threads).
+  void draw(std::size_t i, std::vector<double>& delta) const {
+    std::mt19937_64 rng(splitmix(stream_ + i));
+    std::normal_distribution<double> nd;
+    Eigen::VectorXd x(static_cast<Eigen::Index>(n_));
+    for (Eigen::Index j = 0; j < x.size(); ++j) x(j) = nd(rng);
+    const Eigen::VectorXd d = A_ * x;
+    delta.resize(n_);
+    for (std::size_t j = 0; j < n_; ++j) delta[j] = d(static_cast<Eigen::Index>(j));
+  }
+  /// Coefficient k's central differences: the plant moved by +step and -step.
+  std::pair<model::Plant, model::Plant> pair(std::size_t k) const {
+    std::vector<double> dp(n_, 0.0), dn(n_, 0.0);
+    dp[k] = steps_[k], dn[k] = -steps_[k];
+    return {moved(dp), moved(dn)};
+  }
+
+ private:
+  const model::Plant& p_;
+  std::size_t n_ = 0;
+  Eigen::MatrixXd C_, A_;
+  std::vector<double> steps_;
+  std::uint64_t stream_ = 0;
+};
+
+// The interval of a figure from its cloud's quantiles, compared with the first-order one when
+// both apply (smooth: no event in the cloud).
+void cloud_interval(FigureInterval& f, std::vector<double> v, double q_lo, double q_hi, bool first_defined, bool smooth) {
+  std::sort(v.begin(), v.end());
+  f.mc_lo = quantile(v, q_lo);
+  f.mc_hi = quantile(v, q_hi);
+  f.compared = smooth && first_defined && std::isfinite(f.value) && std::isfinite(f.mc_lo) && std::isfinite(f.mc_hi) &&
+               f.stddev > 0.0;
+  if (f.compared) {
+    const double w1 = f.first_hi - f.first_lo, w2 = f.mc_hi - f.mc_lo;
+    f.agree = std::abs(w1 - w2) <= 0.1 * std::max(w1, w2);
+  }
+}
+
+void first_order_interval(FigureInterval& f, const Eigen::VectorXd& grad, const Eigen::MatrixXd& C, double z, bool defined) {
+  if (!defined || !std::isfinite(f.value)) return;
+  f.stddev = std::sqrt(std::max(0.0, grad.dot(C * grad)));
+  f.first_lo = f.value - z * f.stddev;
+  f.first_hi = f.value + z * f.stddev;
+}
+
+struct Sample {
+  double gm = 0.0, pm = 0.0, dm = 0.0, ms = 0.0;
+  bool stable = false, ok = false;
+  std::size_t n_gain = 0, n_phase = 0;
+};
+
+}  // namespace
+
+void UncertaintyOptions::validate() const {
+  if (!(confidence > 0.0 && confidence < 1.0))
+    throw UsageError(fmt::format("`UncertaintyOptions::confidence` {} must be a probability in (0, 1)", confidence));
+  if (samples < 100 || samples > 100000000)
+    throw UsageError(fmt::format("`UncertaintyOptions::samples` {} must be 100 to 1e8", samples));
+}
+
+double two_sided_z(double p) {
+  // P(|X| <= z) = erf(z / sqrt 2): bisection to the last bit.
+  double lo = 0.0, hi = 40.0;
+  for (int it = 0; it < 200 && hi - lo > 1e-15 * hi; ++it) {
+    const double mid = 0.5 * (lo + hi);
+    (std::erf(mid / std::numbers::sqrt2) < p ? lo : hi) = mid;
+  }
+  return 0.5 * (lo + hi);
+}
+
+namespace {
+// The normal quantile and the cloud's quantile levels of the options' confidence (validated).
+struct Levels {
+  double z, q_lo, q_hi;
+};
+Levels levels(const UncertaintyOptions& u) {
+  u.validate();
+  return {two_sided_z(u.confidence), 0.5 * (1.0 - u.confidence), 0.5 * (1.0 + u.confidence)};
+}
+}  // namespace
+
+UncertaintyResult analyze_uncertainty(const std::vector<model::Plant>& plants, const lti::TransferFunction* comp,
+                                      const NicholsOptions& opt, const UncertaintyOptions& u) {
+  const LoopMaker make_loop(comp, opt);
+  UncertaintyResult res;
+  res.confidence = u.confidence;
+  res.samples = u.samples;
+  const auto [z, q_lo, q_hi] = levels(u);
+  for (std::size_t pi = 0; pi < plants.size(); ++pi) {
+    const model::Plant& p = plants[pi];
+    LoopUncertainty lu;
+    lu.name = p.name;
+    const lti::Zpk loop0 = make_loop(p);
+    const lti::Margins m0 = lti::margins(loop0);
+    for (FigureInterval* f : {&lu.gm_db, &lu.pm_deg, &lu.dm_s, &lu.ms_db}) *f = FigureInterval{};
+    lu.gm_db.value = m0.gain_margin_db;
+    lu.pm_deg.value = m0.phase_margin_deg;
+    lu.dm_s.value = m0.delay_margin_s;
+    lu.ms_db.value = m0.ms_db;
+    for (FigureInterval* f : {&lu.gm_db, &lu.pm_deg, &lu.dm_s, &lu.ms_db})
+      f->first_lo = f->first_hi = f->mc_lo = f->mc_hi = f->value;
+    if (!p.uncertainty) {
+      lu.why_not = p.uncertainty_refused;
+      res.loops.push_back(std::move(lu));
+      continue;
+    }
+    lu.uncertain = true;
+    const ParameterCloud cloud_of(p, u.seed, pi);
+    const std::size_t n = cloud_of.size();
+    const Eigen::MatrixXd& C = cloud_of.covariance();
+    const double wc = m0.w_gain_crossover_rad_s, wp = m0.w_phase_crossover_rad_s, wm = m0.w_ms_rad_s;
+    Eigen::VectorXd d_pm = Eigen::VectorXd::Zero(static_cast<Eigen::Index>(n)), d_gm = d_pm, d_dm = d_pm, d_ms = d_pm;
+    auto g_w = [&](double w) {  // d ln L / dw on the nominal loop
+      const double h = 1e-6 * w;
+      return (loop0.at(w + h) - loop0.at(w - h)) / (2.0 * h * loop0.at(w));
+    };
+    const bool has_c = std::isfinite(wc), has_p = std::isfinite(wp), has_m = std::isfinite(wm);
+    const cd gw_c = has_c ? g_w(wc) : cd{}, gw_p = has_p ? g_w(wp) : cd{};
+    for (std::size_t k = 0; k < n; ++k) {
+      const double h = cloud_of.step(k);
+      const auto [pp, pn] = cloud_of.pair(k);
+      const lti::Zpk lp = make_loop(pp), ln = make_loop(pn);
+      auto g_theta = [&](double w) { return (lp.at(w) - ln.at(w)) / (2.0 * h * loop0.at(w)); };
+      const auto K = static_cast<Eigen::Index>(k);
+      if (has_c) {
+        const cd gt = g_theta(wc);
+        const double dwc = -gt.real() / gw_c.real();
+        d_pm(K) = (gt.imag() + gw_c.imag() * dwc) * kDegPerRad;
+        const double pm_rad = m0.phase_margin_deg / kDegPerRad;
+        d_dm(K) = (d_pm(K) / kDegPerRad) / wc - pm_rad * dwc / (wc * wc);
+      }
+      if (has_p) {
+        const cd gt = g_theta(wp);
+        const double dwp = -gt.imag() / gw_p.imag();
+        d_gm(K) = -kDbPerNeper * (gt.real() + gw_p.real() * dwp);
+      }
+      if (has_m) {
+        const cd L = loop0.at(wm);
+        d_ms(K) = -kDbPerNeper * (L / (1.0 + L) * g_theta(wm)).real();
+      }
+    }
+    auto first_order = [&](FigureInterval& f, const Eigen::VectorXd& grad, bool defined) {
+      first_order_interval(f, grad, C, z, defined);
+    };
+    first_order(lu.pm_deg, d_pm, has_c);
+    first_order(lu.dm_s, d_dm, has_c && m0.delay_margin_s > 0.0);
+    first_order(lu.gm_db, d_gm, has_p);
+    first_order(lu.ms_db, d_ms, has_m);
+
+    // Monte Carlo: every sample's loop judged as the nominal one is.
+    std::vector<Sample> cloud(static_cast<std::size_t>(u.samples));
+    detail::parallel_for(cloud.size(), [&](std::size_t begin, std::size_t end) {
+      std::vector<double> delta;
+      for (std::size_t i = begin; i < end; ++i) {
+        cloud_of.draw(i, delta);
+        Sample& s = cloud[i];
+        try {
+          const lti::Margins m = lti::margins(make_loop(cloud_of.moved(delta)));
+          if (!m.verified) continue;
+          s.ok = true;
+          s.stable = m.closed_loop_stable;
+          s.gm = m.gain_margin_db, s.pm = m.phase_margin_deg, s.dm = m.delay_margin_s, s.ms = m.ms_db;
+          s.n_gain = m.gain_crossings.size(), s.n_phase = m.phase_crossings.size();
+        } catch (const Error&) {
+          // a coefficient vector the loop cannot be made of: counted as failing
+        }
+      }
+    }, 256);
+    std::vector<double> gm, pm, dm, ms;
+    long more_gain = 0, fewer_gain = 0, more_phase = 0, fewer_phase = 0;
+    for (const Sample& s : cloud) {
+      ++lu.samples;
+      if (!s.ok) ++lu.failed;
+      if (s.ok && !s.stable) ++lu.unstable;
+      if (!s.ok || !s.stable) {
+        // Fails every margin: the worst value each can take.
+        gm.push_back(-kInf), pm.push_back(-kInf), dm.push_back(0.0), ms.push_back(kInf);
+        continue;
+      }
+      if (s.n_gain != m0.gain_crossings.size() || s.n_phase != m0.phase_crossings.size()) ++lu.crossings_changed;
+      more_gain += s.n_gain > m0.gain_crossings.size();
+      fewer_gain += s.n_gain < m0.gain_crossings.size();
+      more_phase += s.n_phase > m0.phase_crossings.size();
+      fewer_phase += s.n_phase < m0.phase_crossings.size();
+      gm.push_back(s.gm), pm.push_back(s.pm), dm.push_back(s.dm), ms.push_back(s.ms);
+    }
+    const double N = static_cast<double>(lu.samples);
+    auto share = [&](long k) { return 100.0 * static_cast<double>(k) / N; };
+    if (lu.unstable) lu.events.push_back(fmt::format("the closed loop is unstable in {:.3g} % of the cloud", share(lu.unstable)));
+    if (lu.failed) lu.events.push_back(fmt::format("{:.3g} % of the cloud gives no loop to judge", share(lu.failed)));
+    if (more_gain) lu.events.push_back(fmt::format("another gain crossover appears in {:.3g} % of the cloud", share(more_gain)));
+    if (fewer_gain) lu.events.push_back(fmt::format("a gain crossover disappears in {:.3g} % of the cloud", share(fewer_gain)));
+    if (more_phase) lu.events.push_back(fmt::format("another phase crossover appears in {:.3g} % of the cloud", share(more_phase)));
+    if (fewer_phase) lu.events.push_back(fmt::format("a phase crossover disappears in {:.3g} % of the cloud", share(fewer_phase)));
+    const bool smooth = lu.events.empty();
+    lu.gm_cloud = gm, lu.pm_cloud = pm, lu.ms_cloud = ms;
+    auto mc = [&](FigureInterval& f, const std::vector<double>& v, bool first_defined) {
+      cloud_interval(f, v, q_lo, q_hi, first_defined, smooth);
+    };
+    mc(lu.gm_db, gm, has_p);
+    mc(lu.pm_deg, pm, has_c);
+    mc(lu.dm_s, dm, has_c && m0.delay_margin_s > 0.0);
+    mc(lu.ms_db, ms, has_m);
+    res.loops.push_back(std::move(lu));
+  }
+  return res;
+}
+
+DriveUncertaintyResult analyze_drive_uncertainty(const std::vector<model::Plant>& plants, const lti::TransferFunction& comp,
+                                                 const DriveOptions& opt, const UncertaintyOptions& u) {
+  opt.validate();
+  NicholsOptions no;
+  no.sample_rate_hz = opt.sample_rate_hz;
+  no.discrete = opt.discrete;
+  no.loop_delay_s = opt.loop_delay_s;
+  const LoopMaker make_loop(&comp, no);
+  DriveUncertaintyResult res;
+  res.confidence = u.confidence;
+  res.samples = u.samples;
+  const auto [z, q_lo, q_hi] = levels(u);
+  for (std::size_t pi = 0; pi < plants.size(); ++pi) {
+    const model::Plant& p = plants[pi];
+    DriveUncertainty du;
+    du.name = p.name;
+    const DrivePeak d0 = drive_peak(comp, p, opt);
+    FigureInterval& f = du.peak_counts;
+    f.value = f.first_lo = f.first_hi = f.mc_lo = f.mc_hi = d0.closed_loop_stable ? d0.peak_counts : kInf;
+    if (!p.uncertainty) {
+      du.why_not = p.uncertainty_refused;
+      res.plants.push_back(std::move(du));
+      continue;
+    }
+    du.uncertain = true;
+    const ParameterCloud cloud_of(p, u.seed, pi);
+    const std::size_t n = cloud_of.size();
+    const bool defined = d0.closed_loop_stable && std::isfinite(d0.peak_counts) && std::isfinite(d0.w_peak_rad_s) &&
+                         d0.w_peak_rad_s > 0.0;
+    if (defined) {
+      const lti::Zpk loop0 = make_loop(p);
+      const double w = d0.w_peak_rad_s;
+      const cd L = loop0.at(w);
+      Eigen::VectorXd grad(static_cast<Eigen::Index>(n));
+      for (std::size_t k = 0; k < n; ++k) {
+        const auto [pp, pn] = cloud_of.pair(k);
+        const cd g_theta = (make_loop(pp).at(w) - make_loop(pn).at(w)) / (2.0 * cloud_of.step(k) * L);
+        grad(static_cast<Eigen::Index>(k)) = -d0.peak_counts * (L / (1.0 + L) * g_theta).real();
+      }
+      first_order_interval(f, grad, cloud_of.covariance(), z, true);
+    }
+    DriveOptions so = opt;
+    so.curves = false;
+    std::vector<double> peaks(static_cast<std::size_t>(u.samples), kInf);
+    std::vector<char> state(peaks.size(), 0);  // 0 failed, 1 unstable, 2 ok
+    detail::parallel_for(peaks.size(), [&](std::size_t begin, std::size_t end) {
+      std::vector<double> delta;
+      for (std::size_t i = begin; i < end; ++i) {
+        cloud_of.draw(i, delta);
+        try {
+          const DrivePeak d = drive_peak(comp, cloud_of.moved(delta), so);
+          if (!d.verified) continue;
+          state[i] = d.closed_loop_stable ? 2 : 1;
+          if (d.closed_loop_stable) peaks[i] = d.peak_counts;
+        } catch (const Error&) {
+        }
+      }
+    }, 256);
+    for (char c : state) {
+      ++du.samples;
+      du.failed += c == 0;
+      du.unstable += c == 1;
+    }
+    const double N = static_cast<double>(du.samples);
+    if (du.unstable) du.events.push_back(fmt::format("the closed loop is unstable in {:.3g} % of the cloud", 100.0 * du.unstable / N));
+    if (du.failed) du.events.push_back(fmt::format("{:.3g} % of the cloud gives no loop to judge", 100.0 * du.failed / N));
+    du.cloud = peaks;
+    cloud_interval(f, peaks, q_lo, q_hi, defined, du.events.empty());
+    res.plants.push_back(std::move(du));
+  }
+  return res;
+}
+
+std::vector<std::string> check_drive(const DriveUncertaintyResult& r, const DriveResult& nominal) {
+  std::vector<std::string> fails;
+  const double limit = nominal.options.limit_counts;
+  const int pct = static_cast<int>(std::lround(100.0 * r.confidence));
+  for (std::size_t i = 0; i < r.plants.size(); ++i) {
+    const DriveUncertainty& d = r.plants[i];
+    if (!d.uncertain) {
+      DriveResult one = nominal;
+      one.plants = {nominal.plants[i]};
+      for (auto& f : analysis::check_drive(one)) fails.push_back(f + " (the plant has no uncertainty: exact)");
+      continue;
+    }
+    if (!(d.peak_counts.upper() <= limit)) {
+      long over = 0;
+      for (double v : d.cloud) over += !(v <= limit);
+      fails.push_back(fmt::format("{}: drive peak {} % upper bound {:.1f} counts > limit {:g} counts (P(peak > {:g}) = {:.3g})",
+                                  d.name, pct, d.peak_counts.upper(), limit, limit,
+                                  static_cast<double>(over) / static_cast<double>(std::max<std::size_t>(d.cloud.size(), 1))));
+    }
+  }
+  return fails;
+}
+
+std::vector<std::string> check_requirements(const UncertaintyResult& r, const NicholsResult& nominal, const Requirements& req) {
+  std::vector<std::string> fails;
+  const int pct = static_cast<int>(std::lround(100.0 * r.confidence));
+  for (std::size_t i = 0; i < r.loops.size(); ++i) {
+    const LoopUncertainty& l = r.loops[i];
+    if (!l.uncertain) {
+      NicholsResult one;
+      one.loops = {nominal.loops[i]};
+      for (auto& f : analysis::check_requirements(one, req)) fails.push_back(f + " (the plant has no uncertainty: exact)");
+      continue;
+    }
+    auto share = [&](const std::vector<double>& cloud, auto failing) {
+      long k = 0;
+      for (double v : cloud) k += failing(v);
+      return static_cast<double>(k) / static_cast<double>(std::max<std::size_t>(cloud.size(), 1));
+    };
+    if (req.gm_db && !(l.gm_db.lower() >= *req.gm_db))
+      fails.push_back(fmt::format("{}: gain margin {} % lower bound {:.3f} dB < required {:g} dB (P(GM < {:g} dB) = {:.3g})",
+                                  l.name, pct, l.gm_db.lower(), *req.gm_db, *req.gm_db,
+                                  share(l.gm_cloud, [&](double v) { return !(v >= *req.gm_db); })));
+    if (req.pm_deg && !(l.pm_deg.lower() >= *req.pm_deg))
+      fails.push_back(fmt::format("{}: phase margin {} % lower bound {:.3f} deg < required {:g} deg (P(PM < {:g} deg) = {:.3g})",
+                                  l.name, pct, l.pm_deg.lower(), *req.pm_deg, *req.pm_deg,
+                                  share(l.pm_cloud, [&](double v) { return !(v >= *req.pm_deg); })));
+    if (req.ms_db && !(l.ms_db.upper() <= *req.ms_db))
+      fails.push_back(fmt::format("{}: peak sensitivity {} % upper bound {:.3f} dB > allowed {:g} dB (P(Ms > {:g} dB) = {:.3g})",
+                                  l.name, pct, l.ms_db.upper(), *req.ms_db, *req.ms_db,
+                                  share(l.ms_cloud, [&](double v) { return !(v <= *req.ms_db); })));
+  }
+  return fails;
+}
+
+}  // namespace loopsmith::analysis

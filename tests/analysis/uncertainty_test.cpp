@@ -1,0 +1,188 @@
+// Margins with error bars (analysis/uncertainty.hpp) against closed forms: K e^{-s tau}/s with K
+// uncertain, whose PM = 90 - K tau (deg: linear in K), GM = 20 log10(pi / (2 tau K)) and
+// DM = pi/(2K) - tau are monotone in K, so the first-order deviation and the cloud's quantiles
+// are known exactly; the unstable share of the cloud is the normal probability of K tau > pi/2;
+// first order and Monte Carlo agree on the sampled loop of Eq. 1's sections with a correlated
+// covariance; the plant set's covariance is read exactly or refused.
+#include <catch2/catch.hpp>
+
+#include <cmath>
+#include <fmt/format.h>
+#include <numbers>
+
+#include "loopsmith/analysis/uncertainty.hpp"
+#include "loopsmith/error.hpp"
+#include "loopsmith/io/compensator_file.hpp"
+#include "loopsmith/io/gain_file.hpp"
+#include "loopsmith/io/plant_set.hpp"
+#include "test_util.hpp"
+
+using namespace loopsmith;
+
+namespace {
+
+constexpr double kPi = std::numbers::pi;
+
+// Phi(x), the standard normal CDF.
+double Phi(double x) { return 0.5 * std::erfc(-x / std::numbers::sqrt2); }
+
+model::Plant integrator(double K, double tau, double sigma_K) {
+  model::Plant p;
+  p.name = "K/s";
+  p.tf = lti::TransferFunction(lti::Polynomial{K}, lti::Polynomial{1.0, 0.0});  // descending: K / s
+  p.delay_s = tau;
+  model::PlantUncertainty u;
+  u.parameters = {{true, 0}};
+  u.covariance = {sigma_K * sigma_K};
+  p.uncertainty = u;
+  return p;
+}
+
+}  // namespace
+
+TEST_CASE("uncertainty: the normal quantile") {
+  CHECK(analysis::two_sided_z(0.95) == Approx(1.959963984540054).epsilon(1e-13));
+  CHECK(analysis::two_sided_z(0.6826894921370859) == Approx(1.0).epsilon(1e-12));
+  for (double z : {0.1, 1.0, 2.5, 4.0}) CHECK(analysis::two_sided_z(2.0 * Phi(z) - 1.0) == Approx(z).epsilon(1e-10));
+}
+
+TEST_CASE("uncertainty: K e^{-s tau}/s with K uncertain, against its closed forms") {
+  const double K = 2.0, tau = 0.1, sK = 0.05 * K;
+  analysis::UncertaintyOptions uo;
+  uo.samples = 2000;  // a delayed loop's margins take the certified route: about a millisecond each
+  uo.seed = 7;
+  const auto r = analysis::analyze_uncertainty({integrator(K, tau, sK)}, nullptr, {}, uo);
+  const auto& l = r.loops[0];
+  REQUIRE(l.uncertain);
+  CHECK(l.events.empty());
+  const double z = analysis::two_sided_z(0.95), deg = 180.0 / kPi;
+  // Nominal.
+  CHECK(l.pm_deg.value == Approx(90.0 - K * tau * deg).epsilon(1e-10));
+  CHECK(l.gm_db.value == Approx(20.0 * std::log10(kPi / (2.0 * tau * K))).epsilon(1e-10));
+  CHECK(l.dm_s.value == Approx(kPi / (2.0 * K) - tau).epsilon(1e-9));
+  // First order: the derivatives in K by hand.
+  CHECK(l.pm_deg.stddev == Approx(tau * sK * deg).epsilon(1e-6));
+  CHECK(l.gm_db.stddev == Approx(20.0 / std::log(10.0) * sK / K).epsilon(1e-6));
+  CHECK(l.dm_s.stddev == Approx(kPi / (2.0 * K * K) * sK).epsilon(1e-6));
+  // The cloud: each figure monotone in K, so its quantiles are the figure at K's.
+  const double K_lo = K - z * sK, K_hi = K + z * sK;
+  auto pm = [&](double k) { return 90.0 - k * tau * deg; };
+  auto gm = [&](double k) { return 20.0 * std::log10(kPi / (2.0 * tau * k)); };
+  auto dm = [&](double k) { return kPi / (2.0 * k) - tau; };
+  // The quantile's sampling error with 2,000 samples: some 0.06 of a standard deviation.
+  CHECK(std::abs(l.pm_deg.mc_lo - pm(K_hi)) < 0.2 * l.pm_deg.stddev);
+  CHECK(std::abs(l.pm_deg.mc_hi - pm(K_lo)) < 0.2 * l.pm_deg.stddev);
+  CHECK(std::abs(l.gm_db.mc_lo - gm(K_hi)) < 0.2 * l.gm_db.stddev);
+  CHECK(std::abs(l.gm_db.mc_hi - gm(K_lo)) < 0.2 * l.gm_db.stddev);
+  CHECK(std::abs(l.dm_s.mc_lo - dm(K_hi)) < 0.2 * l.dm_s.stddev);
+  CHECK(std::abs(l.dm_s.mc_hi - dm(K_lo)) < 0.2 * l.dm_s.stddev);
+  CHECK(l.pm_deg.compared);
+  CHECK(l.pm_deg.agree);
+  CHECK(l.gm_db.agree);
+  // The same seed gives the same cloud; another seed another.
+  const auto again = analysis::analyze_uncertainty({integrator(K, tau, sK)}, nullptr, {}, uo);
+  CHECK(again.loops[0].gm_db.mc_lo == l.gm_db.mc_lo);
+  uo.seed = 8;
+  const auto other = analysis::analyze_uncertainty({integrator(K, tau, sK)}, nullptr, {}, uo);
+  CHECK(other.loops[0].gm_db.mc_lo != l.gm_db.mc_lo);
+}
+
+TEST_CASE("uncertainty: a cloud that crosses into instability says so, with the normal probability") {
+  // Stable while 0 < K tau < pi/2: K = 10, tau = 0.1, sigma 3: P(unstable) = 1 - Phi(1.9027) + Phi(-3.333).
+  const double K = 10.0, tau = 0.1, sK = 3.0;
+  analysis::UncertaintyOptions uo;
+  uo.samples = 4000;
+  const auto r = analysis::analyze_uncertainty({integrator(K, tau, sK)}, nullptr, {}, uo);
+  const auto& l = r.loops[0];
+  const double p = 1.0 - Phi((kPi / (2.0 * tau) - K) / sK) + Phi(-K / sK);
+  const double share = static_cast<double>(l.unstable) / static_cast<double>(l.samples);
+  CHECK(std::abs(share - p) < 4.0 * std::sqrt(p * (1.0 - p) / 4000.0));
+  REQUIRE_FALSE(l.events.empty());
+  CHECK_THAT(l.events[0], Catch::Contains("unstable in"));
+  CHECK_FALSE(l.gm_db.compared);  // not a smooth interval: the first order is not compared across it
+  // The probabilistic check: the GM's lower bound is below 0 dB, and P(GM < 0 dB) is the unstable share.
+  analysis::NicholsOptions no;
+  const auto nominal = analysis::analyze_nichols({integrator(K, tau, sK)}, nullptr, no);
+  analysis::Requirements req;
+  req.gm_db = 0.0;
+  const auto fails = analysis::check_requirements(r, nominal, req);
+  REQUIRE(fails.size() == 1);
+  CHECK_THAT(fails[0], Catch::Contains("95 % lower bound"));
+  CHECK_THAT(fails[0], Catch::Contains(fmt::format("P(GM < 0 dB) = {:.3g}", share)));
+}
+
+TEST_CASE("uncertainty: first order and Monte Carlo agree on Eq. 1's sampled loop with a correlated covariance") {
+  const auto set = io::read_plant_set(test::data_path("titan2/elbow_plants.toml"));
+  const auto g = io::read_gain_file(test::data_path("../tests/apps/servo-run/inputs/eq1_gains.toml"));
+  std::vector<model::Plant> plants = set.plants;
+  for (auto& p : plants) {
+    const auto num = p.tf.num().descending(), den = p.tf.den().descending();
+    const double s[3] = {0.01 * num[0], 0.01 * den[0], 0.02 * den[1]};
+    const double rho[3][3] = {{1.0, 0.6, -0.3}, {0.6, 1.0, 0.2}, {-0.3, 0.2, 1.0}};
+    model::PlantUncertainty u;
+    u.parameters = {{true, 0}, {false, 0}, {false, 1}};
+    for (int i = 0; i < 3; ++i)
+      for (int k = 0; k < 3; ++k) u.covariance.push_back(rho[i][k] * s[i] * s[k]);
+    p.uncertainty = u;
+  }
+  analysis::NicholsOptions no;
+  no.sample_rate_hz = 120.0;
+  no.discrete = g.joints[0].discrete;
+  analysis::UncertaintyOptions uo;
+  uo.samples = 4000;
+  const auto r = analysis::analyze_uncertainty(plants, &g.joints[0].compensator.tf, no, uo);
+  analysis::DriveOptions d;
+  d.sample_rate_hz = 120.0;
+  d.discrete = g.joints[0].discrete;
+  const auto dr = analysis::analyze_drive_uncertainty(plants, g.joints[0].compensator.tf, d, uo);
+  for (std::size_t i = 0; i < plants.size(); ++i) {
+    INFO(plants[i].name);
+    const auto& l = r.loops[i];
+    CHECK(l.events.empty());
+    for (const auto* f : {&l.gm_db, &l.pm_deg, &l.dm_s, &l.ms_db, &dr.plants[i].peak_counts}) {
+      CHECK(f->compared);
+      CHECK(f->agree);
+      CHECK(f->stddev > 0.0);
+      CHECK(f->first_lo < f->value);
+      CHECK(f->value < f->first_hi);
+    }
+  }
+}
+
+TEST_CASE("plant set: the covariance read exactly, hand-written deviations as independent, a fit without covariance refused") {
+  const std::string head = "[[plant]]\nname = \"p\"\nnum = [0.0005]\nden = [0.00075, 0.019, 1.0, 0.0]\n";
+  const auto ok = io::parse_plant_set(head + "[plant.covariance]\nparameters = [\"num[0]\", \"den[1]\"]\n"
+                                             "matrix = [[4e-14, 1e-13], [1e-13, 1e-9]]\n",
+                                      "p.toml");
+  REQUIRE(ok.plants[0].uncertainty);
+  const auto& u = *ok.plants[0].uncertainty;
+  CHECK(u.name(0) == "num[0]");
+  CHECK(u.name(1) == "den[1]");
+  CHECK(u.covariance[1] == 1e-13);
+  CHECK_FALSE(u.independent);
+  const auto sd = io::parse_plant_set(head + "[plant.stddev]\nnum = [1e-6]\nden = [0, 2e-4, 0, 0]\n", "p.toml");
+  REQUIRE(sd.plants[0].uncertainty);
+  CHECK(sd.plants[0].uncertainty->independent);
+  CHECK(sd.plants[0].uncertainty->parameters.size() == 2);  // the zeros are fixed coefficients
+  CHECK(sd.plants[0].uncertainty->covariance[3] == Approx(4e-8));
+  const auto fit = io::parse_plant_set(head + "[plant.fit]\nsource = \"x.csv\"\n[plant.stddev]\nnum = [1e-6]\n", "p.toml");
+  CHECK_FALSE(fit.plants[0].uncertainty);
+  CHECK_THAT(fit.plants[0].uncertainty_refused, Catch::Contains("refit it for the covariance"));
+  for (const auto& [tail, what] : std::vector<std::pair<std::string, std::string>>{
+           {"parameters = [\"num[1]\"]\nmatrix = [[1.0]]", "not a coefficient of this plant"},
+           {"parameters = [\"b0\"]\nmatrix = [[1.0]]", "not a coefficient"},
+           {"parameters = [\"num[0]\", \"num[0]\"]\nmatrix = [[1.0, 0.0], [0.0, 1.0]]", "named twice"},
+           {"parameters = [\"num[0]\", \"den[0]\"]\nmatrix = [[1.0, 0.5], [0.4, 1.0]]", "not symmetric"},
+           {"parameters = [\"num[0]\", \"den[0]\"]\nmatrix = [[1.0, 2.0], [2.0, 1.0]]", "not a covariance"},
+           {"parameters = [\"num[0]\"]\nmatrix = [[1.0, 0.0]]", "holds 1 numbers"},
+           {"parameters = [\"num[0]\"]\nmatrix = [[1.0]]\nscale = 2", "scale"},
+       }) {
+    INFO(tail);
+    try {
+      io::parse_plant_set(head + "[plant.covariance]\n" + tail + "\n", "p.toml");
+      FAIL("accepted");
+    } catch (const InputError& e) {
+      CHECK_THAT(e.what(), Catch::Contains(what));
+    }
+  }
+}
