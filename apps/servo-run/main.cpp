@@ -281,6 +281,8 @@ int main(int argc, char** argv) {
           std::vector<sim::ReplayColumns> cols;
           for (const auto& n : names) cols.push_back(single ? sim::ReplayColumns{o.y_col, o.r_col} : sim::ReplayColumns{"y_" + n, "r_" + n});
           auto replay = sim::load_replay(io::read_log(o.log_in), cols, T);
+          for (std::size_t i = 0; i < spec.servo.size(); ++i)  // the log keeps the angles the loop unwrapped
+            if (spec.servo[i].resolver_bits) sim::to_resolver_counts(replay.y[i], spec.servo[i].resolver_bits);
           for (std::size_t i = 0; i < names.size(); ++i)
             if (replay.reference[i]) refs[i] = std::move(*replay.reference[i]);
           // A replay runs the log's length; a --duration asks for a part of it, never for more

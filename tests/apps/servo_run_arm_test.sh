@@ -62,6 +62,23 @@ PY" "csv:FILE with r_<joint> columns gives each joint its own reference"
 "$bin/servo-run" "$work/six.toml" --io replay --log-in "$work/arm.csv" --log "$work/replay.csv" -q
 check 'diff <(cut -d, -f1-31 "$work/arm.csv") <(cut -d, -f1-31 "$work/replay.csv") > /dev/null' "replay reproduces every joint's t,r,y,u,integral,status"
 
+# A joint reading its resolver in counts (resolver_bits = 12) through +-pi: sim and its replay.
+$py - "$work/one.toml" "$work/rollover.toml" <<'PY'
+import sys
+t = open(sys.argv[1]).read(); k = t.index("output_limit_counts"); e = t.index("\n", k)
+open(sys.argv[2], "w").write(t[:e] + "\nresolver_bits = 12\nposition_min_rad = -10.0\nposition_max_rad = 10.0" + t[e:])
+PY
+"$bin/servo-run" "$work/rollover.toml" --io sim --plant "$plants" --no-friction --trajectory ramp:60deg/s --duration 6s \
+  --as-fast-as-possible --log "$work/roll.csv" --json -q > "$work/roll.json"
+"$bin/servo-run" "$work/rollover.toml" --io replay --log-in "$work/roll.csv" --log "$work/roll_replay.csv" -q
+check "$py - \"$work/roll.csv\" \"$work/roll_replay.csv\" \"$work/roll.json\" <<'PY'
+import csv, json, math, sys
+a = list(csv.DictReader(open(sys.argv[1]))); b = list(csv.DictReader(open(sys.argv[2]))); st = json.load(open(sys.argv[3]))
+assert st['faults'] == 0
+assert float(a[-1]['y']) > math.pi + 1.0  # through the wrap
+assert all(float(x['y']) == float(y['y']) and float(x['u']) == float(y['u']) for x, y in zip(a, b)) and len(a) == len(b)
+PY" "a resolver joint tracks through +-pi, and its replay reproduces it"
+
 # 3. faults: j3 leaves its range (0.05 rad, under the 5 deg step's travel).
 $py - "$work/six.toml" "$work/six_fault.toml" <<'PY'
 import sys

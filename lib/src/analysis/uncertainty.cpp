@@ -158,7 +158,8 @@ UncertaintyResult analyze_uncertainty(const std::vector<model::Plant>& plants, c
   UncertaintyResult res;
   res.confidence = u.confidence;
   res.samples = u.samples;
-  const auto [z, q_lo, q_hi] = levels(u);
+  const Levels lv = levels(u);  // (clang 14 cannot capture structured bindings)
+  const double z = lv.z, q_lo = lv.q_lo, q_hi = lv.q_hi;
   for (std::size_t pi = 0; pi < plants.size(); ++pi) {
     const model::Plant& p = plants[pi];
     LoopUncertainty lu;
@@ -290,7 +291,8 @@ DriveUncertaintyResult analyze_drive_uncertainty(const std::vector<model::Plant>
   DriveUncertaintyResult res;
   res.confidence = u.confidence;
   res.samples = u.samples;
-  const auto [z, q_lo, q_hi] = levels(u);
+  const Levels lv = levels(u);  // (clang 14 cannot capture structured bindings)
+  const double z = lv.z, q_lo = lv.q_lo, q_hi = lv.q_hi;
   for (std::size_t pi = 0; pi < plants.size(); ++pi) {
     const model::Plant& p = plants[pi];
     DriveUncertainty du;

@@ -1,12 +1,21 @@
 #include "loopsmith/sim/replay_io.hpp"
 
 #include <cmath>
+#include <numbers>
 #include <fmt/format.h>
 
 #include "loopsmith/error.hpp"
 #include "loopsmith/io/log_csv.hpp"
 
 namespace loopsmith::sim {
+
+void to_resolver_counts(std::vector<double>& y, int bits) {
+  const double n = std::ldexp(1.0, bits), count = 2.0 * std::numbers::pi / n;
+  for (double& v : y) {
+    const double c = std::round(v / count);
+    v = c - n * std::floor(c / n);
+  }
+}
 
 Replay load_replay(const model::LogTable& log, const std::vector<ReplayColumns>& columns, double T) {
   Replay r;

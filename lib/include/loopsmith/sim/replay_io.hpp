@@ -44,6 +44,11 @@ struct Replay {
   double duration_s = 0.0;                                     ///< the log's length at the loop's period. Unit: [s]
 };
 
+/// A logged angle (the loop's unwrapped reading) as the raw count of a 2^bits resolver again,
+/// wrapped into one turn, for a joint whose gain file reads its resolver in counts: exact, the
+/// angle being a whole number of counts.
+void to_resolver_counts(std::vector<double>& angles_rad, int bits);
+
 /// The measurement columns (and the reference columns, where the log has them) of a recorded log,
 /// at the loop's sample time. InputError naming the column when a measurement is missing, and
 /// when the log's time column `t` is missing, not uniform, or of another period than the loop's
