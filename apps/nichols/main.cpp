@@ -110,7 +110,8 @@ int main(int argc, char** argv) {
               }
         }
         const analysis::UncertaintyResult* iv = intervals ? &*intervals : nullptr;
-        const std::string text = o.json ? report::margins_json(result, iv) : report::margins_table(result, iv);
+        const auto groups = model::condition_groups(plants);
+        const std::string text = o.json ? report::margins_json(result, iv, groups) : report::margins_table(result, iv, groups);
         if (!o.svg.empty()) {
           std::string title = comp ? "Nichols chart: Gc P" : "Nichols chart: P";
           if (o.sample_rate_hz > 0) title += fmt::format(", sampled at {:g} Hz", o.sample_rate_hz);

@@ -135,7 +135,8 @@ int main(int argc, char** argv) {
               app::warn(tool, p.name + ": first-order and Monte Carlo intervals of the drive peak disagree (see the table)");
         }
         const analysis::DriveUncertaintyResult* iv = intervals ? &*intervals : nullptr;
-        std::string text = o.json ? report::drive_json(drive, q ? &*q : nullptr, iv) : report::drive_table(drive, iv);
+        const auto groups = model::condition_groups(plants);
+        std::string text = o.json ? report::drive_json(drive, q ? &*q : nullptr, iv, groups) : report::drive_table(drive, iv, groups);
         if (q && !o.json && !q->checks.empty()) text += "\n" + report::qft_table(*q);
         if (!o.svg.empty()) io::write_file_atomically(o.svg, report::drive_svg(drive, report::drive_chart_title(drive)));
         if (q && !o.qft_svg.empty())

@@ -74,3 +74,8 @@ set_tests_properties("recipes: fleet-check over plant sets and logs with GNU par
 add_test(NAME "apps: nichols and qft-drive --confidence cover the true plant's figures over 50 seeded fits"
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/confidence_coverage_test.sh $<TARGET_FILE_DIR:nichols> ${PROJECT_SOURCE_DIR}/data)
 set_tests_properties("apps: nichols and qft-drive --confidence cover the true plant's figures over 50 seeded fits" PROPERTIES TIMEOUT 600)
+
+# Operating conditions as named groups: the worst case per group.
+add_test(NAME "apps: nichols and qft-drive give each operating condition's worst case"
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/conditions_test.sh $<TARGET_FILE_DIR:nichols> ${PROJECT_SOURCE_DIR}/data
+                 ${CMAKE_CURRENT_SOURCE_DIR}/nichols/inputs/conditions_plants.toml)

@@ -220,7 +220,7 @@ Piece parse_piece(std::string_view text, const std::string& source, int index_ba
     // a record of the fit: accepted, not read. [covariance] and [stddev] are what is known of
     // the coefficients (read_uncertainty).
     detail::check_keys(t, {"name", "num", "den", "delay_s", "reference_poles", "poles", "velocity_gain", "wn_rad_s", "zeta", "fit",
-                           "stddev", "covariance"},
+                           "stddev", "covariance", "conditions"},
                        source, where);
     if (const toml::node* nn = t.get("name")) {
       p.name = detail::get_name(*nn, source, where);
@@ -235,6 +235,18 @@ Piece parse_piece(std::string_view text, const std::string& source, int index_ba
     p.tf = checked_transfer_function(num, den, source, detail::line_of(*den_node), where);
     p.delay_s = detail::get_delay(t, source, where);
     read_uncertainty(t, p, num.size(), den.size(), source, where);
+    if (const toml::node* cn = t.get("conditions")) {
+      // Named groups: every value a name (a string), so that "2" and 2 are not two postures.
+      if (!cn->is_table()) throw InputError(source, detail::line_of(*cn), fmt::format("{} [conditions] must be a table", where));
+      for (const auto& [k, v] : *cn->as_table()) {
+        if (!v.is_string() || v.as_string()->get().empty())
+          throw InputError(source, detail::line_of(v),
+                           fmt::format("{} [conditions]: `{}` must be a name in quotes (posture = \"2\", temperature = "
+                                       "\"cold\"), not a {}",
+                                       where, k.str(), v.is_string() ? "empty string" : detail::type_name(v)));
+        p.conditions.emplace_back(std::string(k.str()), v.as_string()->get());
+      }
+    }
     if (const toml::node* rp = t.get("reference_poles")) {
       const toml::array* ra = rp->as_array();
       if (!ra) throw InputError(source, detail::line_of(*rp), fmt::format("`reference_poles` of {} must be an array", where));

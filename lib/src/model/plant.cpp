@@ -1,5 +1,6 @@
 #include "loopsmith/model/plant.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <fmt/format.h>
 
@@ -41,6 +42,23 @@ lti::Zpk loop_plant(const Plant& p, double T, double extra) {
 
 std::string PlantUncertainty::name(std::size_t i) const {
   return fmt::format("{}[{}]", parameters[i].numerator ? "num" : "den", parameters[i].index);
+}
+
+std::vector<ConditionGroup> condition_groups(const std::vector<Plant>& plants) {
+  std::vector<ConditionGroup> groups;
+  std::vector<std::string> order;  // the conditions, as they first appear
+  for (const Plant& p : plants)
+    for (const auto& [c, v] : p.conditions)
+      if (std::find(order.begin(), order.end(), c) == order.end()) order.push_back(c);
+  for (const std::string& c : order)
+    for (std::size_t i = 0; i < plants.size(); ++i)
+      for (const auto& [pc, v] : plants[i].conditions) {
+        if (pc != c) continue;
+        auto g = std::find_if(groups.begin(), groups.end(), [&](const ConditionGroup& x) { return x.condition == c && x.value == v; });
+        if (g == groups.end()) groups.push_back({c, v, {}}), g = groups.end() - 1;
+        g->plants.push_back(i);
+      }
+  return groups;
 }
 
 lti::TransferFunction perturbed(const Plant& p, const double* delta) {

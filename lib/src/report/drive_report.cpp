@@ -29,7 +29,27 @@ std::string drive_chart_title(const analysis::DriveResult& r) {
   return title;
 }
 
-std::string drive_table(const analysis::DriveResult& r, const analysis::DriveUncertaintyResult* u) {
+namespace {
+// A group's largest drive peak (an unstable loop's is +inf) and whether all its plants pass.
+struct DriveWorst {
+  double peak = -INFINITY;
+  std::string plant;
+  bool all_pass = true;
+};
+DriveWorst worst_of(const analysis::DriveResult& r, const model::ConditionGroup& g) {
+  DriveWorst w;
+  for (std::size_t i : g.plants) {
+    const auto& p = r.plants[i];
+    const double v = p.closed_loop_stable ? p.peak_counts : INFINITY;
+    w.all_pass = w.all_pass && p.pass;
+    if (w.plant.empty() || v > w.peak) w.peak = v, w.plant = p.name;
+  }
+  return w;
+}
+}  // namespace
+
+std::string drive_table(const analysis::DriveResult& r, const analysis::DriveUncertaintyResult* u,
+                        const std::vector<model::ConditionGroup>& groups) {
   std::size_t wname = 5;
   for (const auto& p : r.plants) wname = std::max(wname, std::min<std::size_t>(p.name.size(), 40));
   std::string out = fmt::format("{:<{}}  {:>11}  {:>8}  {:>12}  {:>12}  {:>9}  {}\n", "plant", wname, "peak_counts",
@@ -57,6 +77,15 @@ std::string drive_table(const analysis::DriveResult& r, const analysis::DriveUnc
     }
     out += notes;
   }
+  if (!groups.empty()) {
+    out += fmt::format("\nworst case per operating condition\n{:<28}  {:>6}  {:>11}  {:<14}  {}\n", "condition", "plants",
+                       "peak_counts", "(plant)", "all pass");
+    for (const auto& g : groups) {
+      const DriveWorst w = worst_of(r, g);
+      out += fmt::format("{:<28}  {:>6}  {:>11}  {:<14}  {}\n", g.condition + " = " + g.value, g.plants.size(),
+                         num_or(w.peak, "{:.1f}"), w.plant, w.all_pass ? "yes" : "NO");
+    }
+  }
   return out;
 }
 
@@ -69,7 +98,8 @@ std::string qft_table(const analysis::QftResult& q) {
   return out;
 }
 
-std::string drive_json(const analysis::DriveResult& r, const analysis::QftResult* q, const analysis::DriveUncertaintyResult* u) {
+std::string drive_json(const analysis::DriveResult& r, const analysis::QftResult* q, const analysis::DriveUncertaintyResult* u,
+                       const std::vector<model::ConditionGroup>& groups) {
   std::string out;
   out.reserve(256 + 300 * r.plants.size());
   auto o = std::back_inserter(out);
@@ -99,6 +129,19 @@ std::string drive_json(const analysis::DriveResult& r, const analysis::QftResult
   }
   out += r.plants.empty() ? "]" : "\n  ]";
   if (u) fmt::format_to(o, ",\n  \"confidence\": {},\n  \"samples\": {}", detail::json_number(u->confidence), u->samples);
+  if (!groups.empty()) {
+    out += ",\n  \"conditions\": [";
+    for (std::size_t k = 0; k < groups.size(); ++k) {
+      const auto& g = groups[k];
+      const DriveWorst w = worst_of(r, g);
+      std::string names = "[";
+      for (std::size_t i = 0; i < g.plants.size(); ++i) names += (i ? ", " : "") + detail::json_string(r.plants[g.plants[i]].name);
+      fmt::format_to(o, "{}\n    {{\"condition\": {}, \"value\": {}, \"plants\": {}], \"peak_counts\": {{\"worst\": {}, \"plant\": {}}}, \"all_pass\": {}}}",
+                     k ? "," : "", detail::json_string(g.condition), detail::json_string(g.value), names,
+                     detail::json_number(w.peak), detail::json_string(w.plant), w.all_pass ? "true" : "false");
+    }
+    out += "\n  ]";
+  }
   if (q) {
     fmt::format_to(o, ",\n  \"qft\": {{\n    \"nominal\": {},\n    \"checks\": [", detail::json_string(q->nominal));
     for (std::size_t i = 0; i < q->checks.size(); ++i) {

@@ -64,7 +64,34 @@ std::string intervals_table(const analysis::UncertaintyResult& u, std::size_t wn
 
 }  // namespace
 
-std::string margins_table(const analysis::NicholsResult& r, const analysis::UncertaintyResult* u) {
+namespace {
+
+// The worst of each figure over a group's plants: the smallest margins, the largest Ms (an
+// unstable loop is the worst of all, its margins -inf).
+struct GroupWorst {
+  double gm = INFINITY, pm = INFINITY, ms = -INFINITY;
+  std::string gm_plant, pm_plant, ms_plant;
+  bool all_stable = true;
+};
+GroupWorst worst_of(const analysis::NicholsResult& r, const model::ConditionGroup& g) {
+  GroupWorst w;
+  for (std::size_t i : g.plants) {
+    const auto& l = r.loops[i];
+    const auto& m = l.margins;
+    const double gm = m.closed_loop_stable ? m.gain_margin_db : -INFINITY, pm = m.closed_loop_stable ? m.phase_margin_deg : -INFINITY;
+    const double ms = m.closed_loop_stable ? m.ms_db : INFINITY;
+    w.all_stable = w.all_stable && m.closed_loop_stable;
+    if (w.gm_plant.empty() || gm < w.gm) w.gm = gm, w.gm_plant = l.name;
+    if (w.pm_plant.empty() || pm < w.pm) w.pm = pm, w.pm_plant = l.name;
+    if (w.ms_plant.empty() || ms > w.ms) w.ms = ms, w.ms_plant = l.name;
+  }
+  return w;
+}
+
+}  // namespace
+
+std::string margins_table(const analysis::NicholsResult& r, const analysis::UncertaintyResult* u,
+                          const std::vector<model::ConditionGroup>& groups) {
   std::size_t wname = 5;
   for (const auto& l : r.loops) wname = std::max(wname, l.name.size());
   wname = std::min<std::size_t>(wname, 40);
@@ -79,6 +106,17 @@ std::string margins_table(const analysis::NicholsResult& r, const analysis::Unce
                        m.closed_loop_stable ? "yes" : "NO");
   }
   if (u) out += intervals_table(*u, wname);
+  if (!groups.empty()) {
+    out += "\nworst case per operating condition\n";
+    out += fmt::format("{:<28}  {:>6}  {:>9}  {:<14}  {:>9}  {:<14}  {:>8}  {:<14}  {}\n", "condition", "plants", "GM_dB",
+                       "(plant)", "PM_deg", "(plant)", "Ms_dB", "(plant)", "all stable");
+    for (const auto& g : groups) {
+      const GroupWorst w = worst_of(r, g);
+      out += fmt::format("{:<28}  {:>6}  {:>9}  {:<14}  {:>9}  {:<14}  {:>8}  {:<14}  {}\n", g.condition + " = " + g.value,
+                         g.plants.size(), num_or(w.gm, "{:.3f}"), w.gm_plant, num_or(w.pm, "{:.3f}"), w.pm_plant,
+                         num_or(w.ms, "{:.3f}"), w.ms_plant, w.all_stable ? "yes" : "NO");
+    }
+  }
   return out;
 }
 
@@ -86,7 +124,8 @@ namespace {
 // JSON numbers: the shortest text that reads back as the same double; null if not finite.
 }  // namespace
 
-std::string margins_json(const analysis::NicholsResult& r, const analysis::UncertaintyResult* u) {
+std::string margins_json(const analysis::NicholsResult& r, const analysis::UncertaintyResult* u,
+                         const std::vector<model::ConditionGroup>& groups) {
   // Streamed rather than built as a DOM: a 100,000-plant set is 25 million tree nodes otherwise.
   // Strings still go through nlohmann::json for their escaping.
   std::string out;
@@ -133,6 +172,22 @@ std::string margins_json(const analysis::NicholsResult& r, const analysis::Uncer
   }
   out += r.loops.empty() ? "]" : "\n  ]";
   if (u) fmt::format_to(std::back_inserter(out), ",\n  \"confidence\": {},\n  \"samples\": {}", detail::json_number(u->confidence), u->samples);
+  if (!groups.empty()) {
+    out += ",\n  \"conditions\": [";
+    for (std::size_t k = 0; k < groups.size(); ++k) {
+      const auto& g = groups[k];
+      const GroupWorst w = worst_of(r, g);
+      std::string names = "[";
+      for (std::size_t i = 0; i < g.plants.size(); ++i) names += (i ? ", " : "") + detail::json_string(r.loops[g.plants[i]].name);
+      fmt::format_to(std::back_inserter(out),
+                     "{}\n    {{\"condition\": {}, \"value\": {}, \"plants\": {}], \"gain_margin_db\": {{\"worst\": {}, \"plant\": {}}}, "
+                     "\"phase_margin_deg\": {{\"worst\": {}, \"plant\": {}}}, \"ms_db\": {{\"worst\": {}, \"plant\": {}}}, \"all_stable\": {}}}",
+                     k ? "," : "", detail::json_string(g.condition), detail::json_string(g.value), names, detail::json_number(w.gm),
+                     detail::json_string(w.gm_plant), detail::json_number(w.pm), detail::json_string(w.pm_plant),
+                     detail::json_number(w.ms), detail::json_string(w.ms_plant), w.all_stable ? "true" : "false");
+    }
+    out += "\n  ]";
+  }
   out += "\n}\n";
   return out;
 }

@@ -7,6 +7,7 @@
 #include <complex>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "loopsmith/lti/transfer_function.hpp"
@@ -38,6 +39,9 @@ struct Plant {
   double delay_s = 0.0;  ///< Unit: [s]
   int line = 0;          ///< line of the [[plant]] header in its file
   std::optional<PlantUncertainty> uncertainty;  ///< absent: the plant is taken as exact
+  /// [plant.conditions]: the operating condition the plant was measured at, as named groups
+  /// (posture = "stowed", temperature = "cold", command = "high"), by condition name.
+  std::vector<std::pair<std::string, std::string>> conditions;
   /// Why a plant written by fit-plant has no usable uncertainty (its [plant.stddev] are marginal
   /// deviations of correlated coefficients, without [plant.covariance]); empty otherwise.
   std::string uncertainty_refused;
@@ -50,6 +54,14 @@ struct PlantSet {
   std::string source;  ///< the file it was read from
   std::vector<Plant> plants;
 };
+
+/// The groups of a plant set's operating conditions: for each condition (in the order they first
+/// appear) and each of its values, the indices of the plants measured there.
+struct ConditionGroup {
+  std::string condition, value;
+  std::vector<std::size_t> plants;
+};
+std::vector<ConditionGroup> condition_groups(const std::vector<Plant>& plants);
 
 /// The plant's transfer function with the uncertain parameters moved by delta (one a parameter,
 /// in the order of uncertainty->parameters).

@@ -4,6 +4,7 @@
 
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "loopsmith/analysis/drive.hpp"
 #include "loopsmith/analysis/uncertainty.hpp"
@@ -11,10 +12,15 @@
 
 namespace loopsmith::report {
 
-std::string drive_table(const analysis::DriveResult& r, const analysis::DriveUncertaintyResult* intervals = nullptr);
+/// groups: the plant set's operating conditions; when there are any, each group's largest drive
+/// peak follows ("conditions" in JSON: [{"condition", "value", "plants", "peak_counts": {"worst",
+/// "plant"}, "all_pass"}]).
+std::string drive_table(const analysis::DriveResult& r, const analysis::DriveUncertaintyResult* intervals = nullptr,
+                        const std::vector<model::ConditionGroup>& groups = {});
 std::string qft_table(const analysis::QftResult& q);
 std::string drive_json(const analysis::DriveResult& r, const analysis::QftResult* q,
-                       const analysis::DriveUncertaintyResult* intervals = nullptr);
+                       const analysis::DriveUncertaintyResult* intervals = nullptr,
+                       const std::vector<model::ConditionGroup>& groups = {});
 /// "Drive signal bound: |Gc/(1+Gc P)| x 5 deg, 120 Hz"
 std::string drive_chart_title(const analysis::DriveResult& r);
 /// Needs DriveOptions::curves.
