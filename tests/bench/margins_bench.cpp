@@ -9,6 +9,7 @@
 #include <random>
 
 #include "loopsmith/analysis/nichols.hpp"
+#include "loopsmith/analysis/uncertainty.hpp"
 #include "loopsmith/report/nichols_report.hpp"
 #include "loopsmith/io/plant_set.hpp"
 #include "loopsmith/lti/margins.hpp"
@@ -121,6 +122,48 @@ void BM_nichols_100k_plants(benchmark::State& state) {
   }
 }
 BENCHMARK(BM_nichols_100k_plants)->Unit(benchmark::kMillisecond)->Repetitions(3)->ReportAggregatesOnly(true);
+
+
+
+// nichols --confidence on the four Table 1 plants, each with a 1 % correlated covariance on its
+// three coefficients, continuous: 10,000 Monte Carlo samples a plant (issue goal: 1,000,000 a plant
+// in 5 s), and the first order alone (the smallest cloud, 100 samples) against plain margins.
+std::vector<model::Plant> uncertain_table1() {
+  const double t1[4][4] = {{0.0005311, 0.0007501, 0.01935, 1.0}, {0.0006001, 0.0007029, 0.007587, 1.0},
+                           {0.0004086, 0.0006057, 0.02369, 1.0}, {0.0005094, 0.0004542, 0.01264, 1.0}};
+  std::vector<model::Plant> plants;
+  for (const auto& c : t1) {
+    model::Plant p;
+    p.name = fmt::format("plant {}", plants.size() + 1);
+    p.tf = lti::TransferFunction(lti::Polynomial{c[0]}, lti::Polynomial{c[1], c[2], c[3], 0.0});
+    const double sd[3] = {0.01 * c[0], 0.01 * c[1], 0.01 * c[2]};
+    const double rho[3][3] = {{1.0, 0.5, -0.2}, {0.5, 1.0, 0.3}, {-0.2, 0.3, 1.0}};
+    model::PlantUncertainty u;
+    u.parameters = {{true, 0}, {false, 0}, {false, 1}};
+    for (int i = 0; i < 3; ++i)
+      for (int k = 0; k < 3; ++k) u.covariance.push_back(rho[i][k] * sd[i] * sd[k]);
+    p.uncertainty = u;
+    plants.push_back(p);
+  }
+  return plants;
+}
+
+void BM_confidence_table1_10k_samples(benchmark::State& state) {
+  const auto plants = uncertain_table1();
+  const auto gc = eq1();
+  analysis::UncertaintyOptions uo;
+  uo.samples = 10000;
+  for (auto _ : state) benchmark::DoNotOptimize(analysis::analyze_uncertainty(plants, &gc, {}, uo));
+  state.counters["margins_per_s"] = benchmark::Counter(4e4 * static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+}
+BENCHMARK(BM_confidence_table1_10k_samples)->Unit(benchmark::kMillisecond)->UseRealTime()->Repetitions(3)->ReportAggregatesOnly(true);
+
+void BM_plain_margins_table1(benchmark::State& state) {
+  const auto plants = uncertain_table1();
+  const auto gc = eq1();
+  for (auto _ : state) benchmark::DoNotOptimize(analysis::analyze_nichols(plants, &gc, {}));
+}
+BENCHMARK(BM_plain_margins_table1)->Unit(benchmark::kMicrosecond)->Repetitions(5)->ReportAggregatesOnly(true);
 
 }  // namespace
 
