@@ -1,5 +1,5 @@
 # The tool wrapper every app shares (exit codes, --help/--version, stdout checks).
-add_library(loopsmith_app STATIC common/tool.cpp common/loop_compensator.cpp common/titan_setup.cpp)
+add_library(loopsmith_app STATIC common/tool.cpp common/loop_compensator.cpp common/titan_setup.cpp common/confidence.cpp)
 target_include_directories(loopsmith_app PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(loopsmith_app PUBLIC loopsmith::core CLI11::CLI11 fmt::fmt PRIVATE FastFloat::fast_float loopsmith_warnings)
 target_compile_definitions(loopsmith_app PRIVATE LOOPSMITH_VERSION="${PROJECT_VERSION}")

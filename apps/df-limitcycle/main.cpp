@@ -5,8 +5,10 @@
 #include <optional>
 
 #include "common/loop_compensator.hpp"
+#include "common/confidence.hpp"
 #include "common/tool.hpp"
 #include "loopsmith/analysis/limit_cycle.hpp"
+#include "loopsmith/analysis/uncertainty.hpp"
 #include "loopsmith/model/nonlinearity.hpp"
 #include "loopsmith/error.hpp"
 #include "loopsmith/io/atomic_file.hpp"
@@ -29,6 +31,7 @@ struct Options {
   bool exact = false, simulate = false, json = false, quiet = false;
   std::string output, svg;
   double require_max_amplitude_rad = 0.0;
+  loopsmith::app::ConfidenceFlags confidence;
 };
 }  // namespace
 
@@ -57,6 +60,7 @@ int main(int argc, char** argv) {
         a.add_flag("--json", o.json, "print one JSON document instead of the table");
         a.add_option("-o,--output", o.output, "write the table or JSON here instead of stdout");
         a.add_option("--svg", o.svg, "write the Nichols chart with the -1/N curves (Fig. 8, 9) to FILE");
+        app::add_confidence_flags(a, o.confidence, "each cycle's amplitude");
         app::add_quantity(a, "--require-max-amplitude", o.require_max_amplitude_rad, io::Quantity::kAngle,
                           "exit 1 when a stable cycle's amplitude at the element input exceeds ANGLE (e.g. 2mrad)");
         a.add_flag("-q,--quiet", o.quiet, "do not list failed checks on stderr");
@@ -93,13 +97,22 @@ int main(int argc, char** argv) {
           io::write_file_atomically(o.svg, report::limit_cycle_svg(a.loops, a.critical, a.cases,
                                                                     "Friction limit cycles: loops and -1/N(A), d = " +
                                                                         fmt::format("{:g} mrad", d * 1e3)));
-        app::emit(o.output, o.json ? report::limit_cycle_json(a.cases, o.sample_rate_hz)
-                                   : report::limit_cycle_table(a.cases, o.exact, o.simulate));
-        const auto fails = check_amplitude ? analysis::check_limit_cycles(a, o.require_max_amplitude_rad)
-                                                   : std::vector<std::string>{};
+        std::optional<analysis::CycleUncertaintyResult> intervals;
+        if (const auto uo_opt = app::uncertainty_options(*ap, o.confidence)) {
+          const analysis::UncertaintyOptions& uo = *uo_opt;
+          intervals = analysis::analyze_cycle_uncertainty(plants, comp.continuous, elements, ao, a, uo);
+        }
+        const analysis::CycleUncertaintyResult* iv = intervals ? &*intervals : nullptr;
+        app::emit(o.output, o.json ? report::limit_cycle_json(a.cases, o.sample_rate_hz, iv)
+                                   : report::limit_cycle_table(a.cases, o.exact, o.simulate, iv));
+        const auto fails = !check_amplitude ? std::vector<std::string>{}
+                           : intervals      ? analysis::check_limit_cycles(*intervals, a, o.require_max_amplitude_rad)
+                                            : analysis::check_limit_cycles(a, o.require_max_amplitude_rad);
         if (!o.quiet)
           for (const auto& f : fails) app::warn(tool, "check failed: " + f);
         return fails.empty() ? app::kOk : app::kCheckFailed;
       },
-      {{"LimitCycleAnalysisOptions::sample_rate_hz", "--sample-rate"}});
+      {{"LimitCycleAnalysisOptions::sample_rate_hz", "--sample-rate"},
+       {"UncertaintyOptions::confidence", "--confidence"},
+       {"UncertaintyOptions::samples", "--samples"}});
 }

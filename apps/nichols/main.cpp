@@ -5,6 +5,7 @@
 #include <optional>
 
 #include "common/loop_compensator.hpp"
+#include "common/confidence.hpp"
 #include "common/tool.hpp"
 #include "loopsmith/analysis/nichols.hpp"
 #include "loopsmith/analysis/uncertainty.hpp"
@@ -30,9 +31,7 @@ struct Options {
   double w_max = 1000.0;
   int points = 500;
   std::optional<double> require_gm, require_pm, require_ms;
-  std::optional<double> confidence;
-  long samples = 10000;
-  std::uint64_t seed = 1;
+  loopsmith::app::ConfidenceFlags confidence;
   bool quiet = false;
 };
 
@@ -63,11 +62,7 @@ int main(int argc, char** argv) {
         a.add_option("--require-gm", o.require_gm, "exit 1 unless every gain margin is at least DB");
         a.add_option("--require-pm", o.require_pm, "exit 1 unless every phase margin is at least DEG");
         a.add_option("--require-ms", o.require_ms, "exit 1 unless every peak sensitivity is at most DB");
-        a.add_option("--confidence", o.confidence,
-                     "each figure with its interval of this probability (e.g. 0.95), from the plants' covariance; the "
-                     "checks then hold for the interval's bound");
-        a.add_option("--samples", o.samples, "with --confidence: Monte Carlo samples a plant")->capture_default_str();
-        a.add_option("--seed", o.seed, "with --confidence: the Monte Carlo's seed")->capture_default_str();
+        app::add_confidence_flags(a, o.confidence, "each figure");
         a.add_flag("-q,--quiet", o.quiet, "do not list failed checks on stderr");
       },
       [&]() -> int {
@@ -94,13 +89,8 @@ int main(int argc, char** argv) {
         if (comp) opt.compensator_name = comp->name;
         const auto result = analysis::analyze_nichols(plants, comp ? &comp->continuous.tf : nullptr, opt);
         std::optional<analysis::UncertaintyResult> intervals;
-        if (!o.confidence && (ap->count("--samples") || ap->count("--seed")))
-          throw UsageError("--samples and --seed are for --confidence");
-        if (o.confidence) {
-          analysis::UncertaintyOptions uo;
-          uo.confidence = *o.confidence;
-          uo.samples = o.samples;
-          uo.seed = o.seed;
+        if (const auto uo_opt = app::uncertainty_options(*ap, o.confidence)) {
+          const analysis::UncertaintyOptions& uo = *uo_opt;
           intervals = analysis::analyze_uncertainty(plants, comp ? &comp->continuous.tf : nullptr, opt, uo);
           for (const auto& l : intervals->loops)
             for (const auto* f : {&l.gm_db, &l.pm_deg, &l.dm_s, &l.ms_db})

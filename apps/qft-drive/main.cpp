@@ -5,6 +5,7 @@
 #include <optional>
 
 #include "common/loop_compensator.hpp"
+#include "common/confidence.hpp"
 #include "common/tool.hpp"
 #include "loopsmith/analysis/drive.hpp"
 #include "loopsmith/analysis/uncertainty.hpp"
@@ -34,9 +35,7 @@ struct Options {
   std::optional<double> mu_db, delta_db;
   bool effort = false;
   std::string nominal;
-  std::optional<double> confidence;
-  long samples = 10000;
-  std::uint64_t seed = 1;
+  loopsmith::app::ConfidenceFlags confidence;
   bool quiet = false;
 };
 
@@ -71,11 +70,7 @@ int main(int argc, char** argv) {
         a.add_option("--delta", o.delta_db, "QFT sensitivity bound |1/(1+L)| <= DELTA [dB] at the design frequencies");
         a.add_flag("--effort-bound", o.effort, "also draw and check the control-effort bound at the design frequencies");
         a.add_option("--nominal", o.nominal, "name of the QFT nominal plant (default: the first)");
-        a.add_option("--confidence", o.confidence,
-                     "each drive peak with its interval of this probability (e.g. 0.95), from the plants' covariance; the "
-                     "check then holds for the upper bound");
-        a.add_option("--samples", o.samples, "with --confidence: Monte Carlo samples a plant")->capture_default_str();
-        a.add_option("--seed", o.seed, "with --confidence: the Monte Carlo's seed")->capture_default_str();
+        app::add_confidence_flags(a, o.confidence, "each drive peak");
         a.add_flag("-q,--quiet", o.quiet, "do not list failed checks on stderr");
       },
       [&]() -> int {
@@ -121,14 +116,9 @@ int main(int argc, char** argv) {
           q = analysis::analyze_qft(plants, comp.continuous.tf, qo);
         }
         const auto drive = analysis::analyze_drive(plants, comp.continuous.tf, d);
-        if (!o.confidence && (ap->count("--samples") || ap->count("--seed")))
-          throw UsageError("--samples and --seed are for --confidence");
         std::optional<analysis::DriveUncertaintyResult> intervals;
-        if (o.confidence) {
-          analysis::UncertaintyOptions uo;
-          uo.confidence = *o.confidence;
-          uo.samples = o.samples;
-          uo.seed = o.seed;
+        if (const auto uo_opt = app::uncertainty_options(*ap, o.confidence)) {
+          const analysis::UncertaintyOptions& uo = *uo_opt;
           intervals = analysis::analyze_drive_uncertainty(plants, comp.continuous.tf, d, uo);
           for (const auto& p : intervals->plants)
             if (p.peak_counts.compared && !p.peak_counts.agree && !o.quiet)

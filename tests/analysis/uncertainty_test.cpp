@@ -11,6 +11,7 @@
 #include <numbers>
 
 #include "loopsmith/analysis/uncertainty.hpp"
+#include "loopsmith/model/nonlinearity.hpp"
 #include "loopsmith/error.hpp"
 #include "loopsmith/io/compensator_file.hpp"
 #include "loopsmith/io/gain_file.hpp"
@@ -185,4 +186,40 @@ TEST_CASE("plant set: the covariance read exactly, hand-written deviations as in
       CHECK_THAT(e.what(), Catch::Contains(what));
     }
   }
+}
+
+TEST_CASE("uncertainty: a relay's cycle on K e^{-s tau}/s, its amplitude 8 M K tau / pi^2 linear in K") {
+  // The ideal relay's N = 4M/(pi A) is real: the cycle sits where L's phase is -180 deg,
+  // w = pi/(2 tau), with A = 4M |L(jw)| / pi = 8 M K tau / pi^2.
+  const double K = 2.0, tau = 0.1, sK = 0.1, M = 1.5;
+  const std::vector<model::Plant> plants{integrator(K, tau, sK)};
+  model::Compensator unit;
+  unit.tf = lti::TransferFunction(lti::Polynomial{1.0}, lti::Polynomial{1.0});
+  const std::vector<analysis::ElementCase> elements{{std::shared_ptr<const model::Nonlinearity>(model::make_relay(M)), 0.0}};
+  analysis::LimitCycleAnalysisOptions ao;
+  ao.search.w_max_rad_s = 50.0;  // the first phase crossing (15.7 rad/s) and not the delay's later ones
+  const auto a = analysis::analyze_limit_cycles(plants, unit, elements, ao);
+  REQUIRE(!a.cases[0].result.cycles.empty());
+  analysis::UncertaintyOptions uo;
+  uo.samples = 4000;
+  const auto r = analysis::analyze_cycle_uncertainty(plants, unit, elements, ao, a, uo);
+  // The cycle of largest amplitude is the first phase crossing's.
+  const analysis::CycleUncertainty* first = nullptr;
+  for (const auto& c : r.cycles)
+    if (!first || c.amplitude_rad.value > first->amplitude_rad.value) first = &c;
+  REQUIRE(first);
+  const double k = 8.0 * M * tau / (kPi * kPi);
+  CHECK(first->amplitude_rad.value == Approx(k * K).epsilon(1e-9));
+  CHECK(first->amplitude_rad.stddev == Approx(k * sK).epsilon(1e-6));
+  const double z = analysis::two_sided_z(0.95);
+  CHECK(std::abs(first->amplitude_rad.mc_lo - k * (K - z * sK)) < 0.15 * k * sK);  // 4,000 samples: 0.04 sigma of noise
+  CHECK(std::abs(first->amplitude_rad.mc_hi - k * (K + z * sK)) < 0.15 * k * sK);
+  CHECK(first->events.empty());
+  CHECK(first->amplitude_rad.agree);
+  // The check holds for the upper bound, with the probability by the normal CDF.
+  const double limit = k * K;  // at the estimate: about half the cloud is over it
+  const auto fails = analysis::check_limit_cycles(r, a, limit);
+  bool found = false;
+  for (const auto& f : fails) found = found || f.find("P(A > ") != std::string::npos;
+  CHECK(found);
 }

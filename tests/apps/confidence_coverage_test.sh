@@ -56,6 +56,19 @@ check '[[ $? == 2 ]] && grep -q -- "--samples and --seed are for --confidence" "
 "$bin/nichols" "$work/p1.toml" -c "$comp" --confidence 1.5 > /dev/null 2> "$work/c.err"
 status=$?
 check '[[ $status == 2 ]] && grep -q -- "--confidence" "$work/c.err"' "--confidence 1.5: exit 2 naming the flag ($(cat "$work/c.err"))"
+# df-limitcycle: the ratio-3 cycle's amplitude interval holds the check; lost or flipped cycles are events.
+"$bin/df-limitcycle" "$work/p1.toml" -c "$comp" --ratios 3 --confidence 0.95 --samples 2000 --json > "$work/lc.json"
+hi=$($py -c "import json; print(json.load(open('$work/lc.json'))['cases'][0]['limit_cycles'][0]['interval']['monte_carlo'][1])")
+check "$py -c \"import json,sys; c=json.load(open('$work/lc.json'))['cases'][0]['limit_cycles'][0]; i=c['interval']; sys.exit(0 if i['compared'] and i['agree'] and i['monte_carlo'][0] < c['amplitude_rad'] < i['monte_carlo'][1] and c['events'] == [] else 1)\"" \
+  "df-limitcycle --confidence: first order and Monte Carlo agree about the cycle's amplitude"
+"$bin/df-limitcycle" "$work/p1.toml" -c "$comp" --ratios 3 --confidence 0.95 --samples 2000 \
+  --require-max-amplitude "$($py -c "print($hi * 1e3 * 1.001)")mrad" > /dev/null
+check '[[ $? == 0 ]]' "an amplitude limit above the upper bound passes"
+"$bin/df-limitcycle" "$work/p1.toml" -c "$comp" --ratios 3 --confidence 0.95 --samples 2000 \
+  --require-max-amplitude "$($py -c "print($hi * 1e3 * 0.99999)")mrad" > /dev/null 2> "$work/lc.err"
+status=$?
+check '[[ $status == 1 ]] && grep -q "95 % upper bound .* (P(A > " "$work/lc.err"' "an amplitude limit inside the interval fails, naming the probability"
+
 # A plant without uncertainty (Table 1 as printed) is checked as it is and said to be exact.
 "$bin/nichols" "$plants" -c "$comp" --confidence 0.95 > "$work/exact.txt"
 check 'grep -q "plant 1 .*exact: the plant set gives no uncertainty" "$work/exact.txt"' "Table 1's plants are exact"

@@ -247,4 +247,9 @@ NicholsCurve critical_locus(const model::Nonlinearity& e, double a_from, double 
   return c;
 }
 
+std::optional<LimitCycle> refine_limit_cycle(const model::Nonlinearity& e, const LoopFunction& L, double A, double w) {
+  const double a0 = e.threshold() > 0.0 ? e.threshold() * (1.0 + 1e-7) : 1e-8;
+  return refine(e, L, A, w, a0);
+}
+
 }  // namespace loopsmith::analysis

@@ -377,6 +377,127 @@ std::vector<std::string> check_drive(const DriveUncertaintyResult& r, const Driv
   return fails;
 }
 
+CycleUncertaintyResult analyze_cycle_uncertainty(const std::vector<model::Plant>& plants, const model::Compensator& comp,
+                                                 const std::vector<ElementCase>& elements, const LimitCycleAnalysisOptions& o,
+                                                 const LimitCycleAnalysis& nominal, const UncertaintyOptions& u) {
+  const Levels lv = levels(u);
+  const double z = lv.z, q_lo = lv.q_lo, q_hi = lv.q_hi;
+  NicholsOptions no;
+  no.sample_rate_hz = o.sample_rate_hz;
+  no.discrete = o.discrete;
+  no.loop_delay_s = o.loop_delay_s;
+  const LoopMaker make_loop(&comp.tf, no);
+  CycleUncertaintyResult res;
+  res.confidence = u.confidence;
+  res.samples = u.samples;
+  if (nominal.cases.size() != plants.size() * elements.size())
+    throw UsageError("analyze_cycle_uncertainty: the nominal analysis is not of these plants and elements");
+  for (std::size_t ci = 0; ci < nominal.cases.size(); ++ci) {
+    const std::size_t pi = ci / elements.size();
+    const model::Plant& p = plants[pi];
+    const model::Nonlinearity& e = *elements[ci % elements.size()].element;
+    const LimitCycleCase& lc = nominal.cases[ci];
+    for (std::size_t k = 0; k < lc.result.cycles.size(); ++k) {
+      const LimitCycle& y0 = lc.result.cycles[k];
+      CycleUncertainty cu;
+      cu.case_index = ci;
+      cu.cycle_index = k;
+      FigureInterval& f = cu.amplitude_rad;
+      f.value = f.first_lo = f.first_hi = f.mc_lo = f.mc_hi = y0.amplitude_rad;
+      if (!p.uncertainty) {
+        cu.why_not = p.uncertainty_refused;
+        res.cycles.push_back(std::move(cu));
+        continue;
+      }
+      cu.uncertain = true;
+      const ParameterCloud cloud_of(p, u.seed, pi);
+      const std::size_t n = cloud_of.size();
+      // First order: R = 1 + N(A) L(jw; theta) = 0; dR = R_a d ln A + R_w d ln w + N L g_theta d theta.
+      const LoopFunction L0(make_loop(p));
+      const double A = y0.amplitude_rad, w = y0.w_rad_s, h = 1e-6 * A;
+      const double a0 = e.threshold() > 0.0 ? e.threshold() * (1.0 + 1e-7) : 1e-8;
+      const cd N = model::describing_function(e, A);
+      const cd dN = (model::describing_function(e, A + h) - model::describing_function(e, std::max(A - h, a0))) / (A + h - std::max(A - h, a0));
+      const cd l = L0.at(w);
+      const cd ra = A * dN * l, rw = w * N * L0.d_dw(w);
+      const double det = ra.real() * rw.imag() - ra.imag() * rw.real();
+      Eigen::VectorXd grad(static_cast<Eigen::Index>(n));
+      for (std::size_t j = 0; j < n; ++j) {
+        const auto [pp, pn] = cloud_of.pair(j);
+        const cd rt = N * (make_loop(pp).at(w) - make_loop(pn).at(w)) / (2.0 * cloud_of.step(j));  // dR / d theta_j
+        // [ra rw] [d ln A, d ln w]' = -rt, by Cramer in real and imaginary parts.
+        const double dlnA = (-rt.real() * rw.imag() + rt.imag() * rw.real()) / det;
+        grad(static_cast<Eigen::Index>(j)) = A * dlnA;
+      }
+      first_order_interval(f, grad, cloud_of.covariance(), z, std::isfinite(det) && det != 0.0);
+      // Monte Carlo: each sample's cycle from the nominal one.
+      std::vector<double> amps(static_cast<std::size_t>(u.samples), std::numeric_limits<double>::quiet_NaN());
+      std::vector<char> flipped(amps.size(), 0);
+      detail::parallel_for(amps.size(), [&](std::size_t begin, std::size_t end) {
+        std::vector<double> delta;
+        for (std::size_t i = begin; i < end; ++i) {
+          cloud_of.draw(i, delta);
+          try {
+            const LoopFunction Li(make_loop(cloud_of.moved(delta)));
+            if (const auto c = refine_limit_cycle(e, Li, A, w)) {
+              amps[i] = c->amplitude_rad;
+              flipped[i] = c->stable != y0.stable;
+            }
+          } catch (const Error&) {
+          }
+        }
+      }, 256);
+      std::vector<double> found;
+      for (std::size_t i = 0; i < amps.size(); ++i) {
+        ++cu.samples;
+        if (std::isnan(amps[i])) ++cu.lost;
+        else found.push_back(amps[i]);
+        cu.stability_flipped += flipped[i];
+      }
+      const double Ns = static_cast<double>(cu.samples);
+      if (cu.lost)
+        cu.events.push_back(fmt::format("the cycle is not found from the nominal one in {:.3g} % of the cloud (it "
+                                        "disappears there, or moves past a Newton step)",
+                                        100.0 * static_cast<double>(cu.lost) / Ns));
+      if (cu.stability_flipped)
+        cu.events.push_back(fmt::format("its stability changes in {:.3g} % of the cloud",
+                                        100.0 * static_cast<double>(cu.stability_flipped) / Ns));
+      // A lost cycle counts as the largest amplitude (the conservative side for the check).
+      std::vector<double> all = found;
+      all.resize(amps.size(), kInf);
+      cu.cloud = amps;
+      cloud_interval(f, all, q_lo, q_hi, true, cu.events.empty());
+      res.cycles.push_back(std::move(cu));
+    }
+  }
+  return res;
+}
+
+std::vector<std::string> check_limit_cycles(const CycleUncertaintyResult& r, const LimitCycleAnalysis& a, double max_a) {
+  std::vector<std::string> fails;
+  const int pct = static_cast<int>(std::lround(100.0 * r.confidence));
+  for (const CycleUncertainty& cu : r.cycles) {
+    const LimitCycleCase& c = a.cases[cu.case_index];
+    const LimitCycle& y = c.result.cycles[cu.cycle_index];
+    if (!y.stable) continue;
+    const std::string who = c.ratio > 0 ? fmt::format("{}, ratio {:g}", c.plant, c.ratio) : fmt::format("{}, {}", c.plant, c.element);
+    if (!cu.uncertain) {
+      if (y.amplitude_rad > max_a)
+        fails.push_back(fmt::format("{}: stable cycle of {:.6g} rad > {:g} rad (the plant has no uncertainty: exact)", who,
+                                    y.amplitude_rad, max_a));
+      continue;
+    }
+    if (!(cu.amplitude_rad.upper() <= max_a)) {
+      long over = 0;
+      for (double v : cu.cloud) over += !(v <= max_a);
+      fails.push_back(fmt::format("{}: stable cycle's amplitude {} % upper bound {:.6g} rad > {:g} rad (P(A > {:g} rad) = {:.3g})",
+                                  who, pct, cu.amplitude_rad.upper(), max_a, max_a,
+                                  static_cast<double>(over) / static_cast<double>(std::max<std::size_t>(cu.cloud.size(), 1))));
+    }
+  }
+  return fails;
+}
+
 std::vector<std::string> check_requirements(const UncertaintyResult& r, const NicholsResult& nominal, const Requirements& req) {
   std::vector<std::string> fails;
   const int pct = static_cast<int>(std::lround(100.0 * r.confidence));

@@ -52,8 +52,9 @@ std::vector<ConditionGroup> condition_groups(const std::vector<Plant>& plants) {
       if (std::find(order.begin(), order.end(), c) == order.end()) order.push_back(c);
   for (const std::string& c : order)
     for (std::size_t i = 0; i < plants.size(); ++i)
-      for (const auto& [pc, v] : plants[i].conditions) {
-        if (pc != c) continue;
+      for (const auto& cv : plants[i].conditions) {
+        if (cv.first != c) continue;
+        const std::string& v = cv.second;
         auto g = std::find_if(groups.begin(), groups.end(), [&](const ConditionGroup& x) { return x.condition == c && x.value == v; });
         if (g == groups.end()) groups.push_back({c, v, {}}), g = groups.end() - 1;
         g->plants.push_back(i);

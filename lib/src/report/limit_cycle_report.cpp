@@ -1,3 +1,4 @@
+#include "report/intervals.hpp"
 #include "report/json.hpp"
 #include "report/shown.hpp"
 #include "loopsmith/report/limit_cycle_report.hpp"
@@ -34,7 +35,8 @@ std::string cycle_json(const analysis::ExactCycle& e, bool joint) {
 }
 }  // namespace
 
-std::string limit_cycle_table(const std::vector<LimitCycleCase>& cases, bool exact, bool simulated) {
+std::string limit_cycle_table(const std::vector<LimitCycleCase>& cases, bool exact, bool simulated,
+                              const analysis::CycleUncertaintyResult* u) {
   std::size_t wn = 5;
   for (const auto& c : cases) wn = std::max(wn, std::min<std::size_t>(c.plant.size(), 30));
   std::string out = fmt::format("{:<{}}  {:>6}  {:>9}  {:>10}  {:>8}  {:>9}  {:>8}  {:>9}  {:<8}", "plant", wn, "ratio",
@@ -76,10 +78,29 @@ std::string limit_cycle_table(const std::vector<LimitCycleCase>& cases, bool exa
       out += "\n";
     }
   }
+  if (u) {
+    out += fmt::format("\ncycle amplitude at the element input, {:g} %: value [first order lo, hi | Monte Carlo lo, hi] rad, "
+                       "{} samples a plant\n",
+                       100.0 * u->confidence, u->samples);
+    std::string notes;
+    for (const auto& cu : u->cycles) {
+      const auto& c = cases[cu.case_index];
+      const std::string who = c.ratio > 0 ? fmt::format("{}, ratio {:g}", c.plant, c.ratio) : fmt::format("{}, {}", c.plant, c.element);
+      if (!cu.uncertain) {
+        out += fmt::format("{:<32}  exact: {}\n", who, cu.why_not.empty() ? "the plant set gives no uncertainty" : cu.why_not);
+        continue;
+      }
+      out += fmt::format("{:<32}  {}\n", who, detail::interval_cell(cu.amplitude_rad, "{:.6g}"));
+      for (const auto& e : cu.events) notes += fmt::format("  {}: {}: not a smooth interval\n", who, e);
+      if (cu.amplitude_rad.compared && !cu.amplitude_rad.agree)
+        notes += fmt::format("  {}: (!) first order and Monte Carlo disagree by more than 10 % of the width\n", who);
+    }
+    out += notes;
+  }
   return out;
 }
 
-std::string limit_cycle_json(const std::vector<LimitCycleCase>& cases, double fs) {
+std::string limit_cycle_json(const std::vector<LimitCycleCase>& cases, double fs, const analysis::CycleUncertaintyResult* u) {
   std::string out = fmt::format("{{\n  \"sample_rate_hz\": {},\n  \"cases\": [", fs > 0 ? detail::json_number(fs) : "null");
   for (std::size_t i = 0; i < cases.size(); ++i) {
     const auto& c = cases[i];
@@ -96,6 +117,19 @@ std::string limit_cycle_json(const std::vector<LimitCycleCase>& cases, double fs
           detail::json_number(y.w_rad_s), detail::json_number(y.w_rad_s / (2 * std::numbers::pi)), detail::json_number(2 * std::numbers::pi / y.w_rad_s),
           y.stable ? "true" : "false", detail::json_number(y.residual), y.exact ? cycle_json(*y.exact, c.joint_output) : "null",
           y.simulated ? cycle_json(*y.simulated, c.joint_output) : "null");
+    if (u)
+      for (const auto& cu : u->cycles) {
+        if (cu.case_index != i || cu.cycle_index != k) continue;
+        out.pop_back();  // the cycle's closing brace: the interval goes inside
+        std::string events = "[";
+        for (std::size_t q = 0; q < cu.events.size(); ++q) events += (q ? ", " : "") + detail::json_string(cu.events[q]);
+        if (cu.uncertain)
+          out += fmt::format(", \"interval\": {}, \"lost_fraction\": {}, \"events\": {}]}}", detail::interval_json(cu.amplitude_rad),
+                             detail::json_number(static_cast<double>(cu.lost) / static_cast<double>(std::max(cu.samples, 1L))), events);
+        else
+          out += fmt::format(", \"interval\": null, \"exact_because\": {}}}",
+                             detail::json_string(cu.why_not.empty() ? "the plant set gives no uncertainty" : cu.why_not));
+      }
     }
     out += c.result.cycles.empty() ? "]" : "\n    ]";
     if (c.result.cycles.empty())
@@ -103,7 +137,9 @@ std::string limit_cycle_json(const std::vector<LimitCycleCase>& cases, double fs
                          detail::json_number(c.result.closest_w_rad_s));
     out += "}";
   }
-  out += cases.empty() ? "]\n}\n" : "\n  ]\n}\n";
+  out += cases.empty() ? "]" : "\n  ]";
+  if (u) out += fmt::format(",\n  \"confidence\": {},\n  \"samples\": {}", detail::json_number(u->confidence), u->samples);
+  out += "\n}\n";
   return out;
 }
 

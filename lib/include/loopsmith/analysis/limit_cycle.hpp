@@ -83,6 +83,10 @@ struct LimitCycleResult {
 
 LimitCycleResult find_limit_cycles(const model::Nonlinearity& element, const LoopFunction& loop, const LimitCycleOptions& options);
 
+/// The describing-function cycle 1 + N(A) L(jw) = 0 by Newton in (ln A, ln w) from (A, w), as
+/// find_limit_cycles refines its seeds; nothing when it does not converge (residual under 1e-12).
+std::optional<LimitCycle> refine_limit_cycle(const model::Nonlinearity& element, const LoopFunction& loop, double A, double w);
+
 /// One plant and element of a limit-cycle analysis, with where its cycles sit on the Nichols chart.
 struct LimitCycleCase {
   std::string plant;

@@ -28,6 +28,7 @@
 #include <vector>
 
 #include "loopsmith/analysis/drive.hpp"
+#include "loopsmith/analysis/limit_cycle.hpp"
 #include "loopsmith/analysis/nichols.hpp"
 
 namespace loopsmith::analysis {
@@ -110,5 +111,37 @@ DriveUncertaintyResult analyze_drive_uncertainty(const std::vector<model::Plant>
 /// A plant fails when its peak's upper bound is over the limit (or, exact, the peak is), each
 /// line with the probability that the peak is over it.
 std::vector<std::string> check_drive(const DriveUncertaintyResult& result, const DriveResult& nominal);
+
+/// The describing-function cycles of df-limitcycle with intervals of their amplitude (at the
+/// element's input, what --require-max-amplitude checks): first order by the implicit-function
+/// theorem on 1 + N(A) L(jw; theta) = 0 in (ln A, ln w); Monte Carlo by refining each sample's
+/// cycle from the nominal one (refine_limit_cycle). A sample whose cycle does not converge (the
+/// cycle disappears for part of the cloud) or whose Loeb stability flips is an event.
+struct CycleUncertainty {
+  std::size_t case_index = 0, cycle_index = 0;  ///< into LimitCycleAnalysis::cases and its cycles
+  bool uncertain = false;
+  std::string why_not;
+  FigureInterval amplitude_rad;
+  long samples = 0, lost = 0, stability_flipped = 0;
+  std::vector<std::string> events;
+  std::vector<double> cloud;  ///< the samples' amplitudes (a lost cycle's NaN)
+};
+
+struct CycleUncertaintyResult {
+  double confidence = 0.95;
+  long samples = 0;
+  std::vector<CycleUncertainty> cycles;  ///< one per nominal cycle, in the analysis' order
+};
+
+/// nominal: analyze_limit_cycles(plants, compensator, elements, options) of the same arguments.
+CycleUncertaintyResult analyze_cycle_uncertainty(const std::vector<model::Plant>& plants, const model::Compensator& compensator,
+                                                 const std::vector<ElementCase>& elements,
+                                                 const LimitCycleAnalysisOptions& options, const LimitCycleAnalysis& nominal,
+                                                 const UncertaintyOptions& uncertainty);
+
+/// A stable cycle fails when its amplitude's upper bound exceeds max_amplitude_rad, with the
+/// probability of exceeding it; exact plants' cycles are checked as they are.
+std::vector<std::string> check_limit_cycles(const CycleUncertaintyResult& result, const LimitCycleAnalysis& nominal,
+                                            double max_amplitude_rad);
 
 }  // namespace loopsmith::analysis

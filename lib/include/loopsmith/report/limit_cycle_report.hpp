@@ -6,11 +6,16 @@
 #include <vector>
 
 #include "loopsmith/analysis/limit_cycle.hpp"
+#include "loopsmith/analysis/uncertainty.hpp"
 
 namespace loopsmith::report {
 
-std::string limit_cycle_table(const std::vector<analysis::LimitCycleCase>& cases, bool exact, bool simulated);
-std::string limit_cycle_json(const std::vector<analysis::LimitCycleCase>& cases, double sample_rate_hz);
+/// intervals: with df-limitcycle --confidence, each cycle's amplitude interval (a section after
+/// the table; "interval", "lost_fraction" and "events" in each cycle's JSON).
+std::string limit_cycle_table(const std::vector<analysis::LimitCycleCase>& cases, bool exact, bool simulated,
+                              const analysis::CycleUncertaintyResult* intervals = nullptr);
+std::string limit_cycle_json(const std::vector<analysis::LimitCycleCase>& cases, double sample_rate_hz,
+                             const analysis::CycleUncertaintyResult* intervals = nullptr);
 
 /// loops: each plant's L(jw); critical: each element's -1/N(A).
 std::string limit_cycle_svg(const std::vector<analysis::NicholsCurve>& loops, const std::vector<analysis::NicholsCurve>& critical,
