@@ -1,5 +1,6 @@
 // df-limitcycle: friction limit cycles by describing functions ([HDTS] Fig. 8), their
 // stability, and the true cycle they approximate (man/df-limitcycle.1).
+#include <algorithm>
 #include <cmath>
 #include <fmt/format.h>
 #include <optional>
@@ -80,9 +81,10 @@ int main(int argc, char** argv) {
         const bool check_amplitude = ap->count("--require-max-amplitude") > 0;
         if (check_amplitude && !(o.require_max_amplitude_rad > 0.0))
           throw UsageError("--require-max-amplitude must be positive");
-        const auto elements = o.nonlinearity.empty()
-                                  ? analysis::stick_slip_family(d, o.ratios)
-                                  : std::vector<analysis::ElementCase>{{io::parse_nonlinearity(o.nonlinearity, "--nonlinearity"), 0.0}};
+        const auto flag_elements = o.nonlinearity.empty()
+                                       ? analysis::stick_slip_family(d, o.ratios)
+                                       : std::vector<analysis::ElementCase>{{io::parse_nonlinearity(o.nonlinearity, "--nonlinearity"), 0.0}};
+        const bool flags_set = ap->count("--coulomb-deflection") || ap->count("--ratios") || ap->count("--nonlinearity");
         std::vector<model::Plant> plants = io::read_plant_sets(o.plant_files);
         const io::LoopCompensator comp = app::read_loop_compensator(o.compensator_file, o.joint, &o.sample_rate_hz);
         analysis::LimitCycleAnalysisOptions ao;
@@ -92,15 +94,34 @@ int main(int argc, char** argv) {
         ao.simulate = o.simulate;
         ao.curves = !o.svg.empty();
         ao.loop_delay_s = comp.loop_delay_s(o.sample_rate_hz);
+        // Each plant's friction: the plant set's [plant.friction] where it has one, unless the flags
+        // set the elements (they then hold for every plant); the flags' family (or its defaults) else.
+        std::vector<std::vector<analysis::ElementCase>> elements;
+        std::vector<std::string> overridden;
+        for (const auto& p : plants) {
+          if (p.friction && !flags_set) {
+            elements.push_back(analysis::stick_slip_family(p.friction->coulomb_deflection_rad, {p.friction->stiction_ratio}));
+          } else {
+            if (p.friction) overridden.push_back(p.name);
+            elements.push_back(flag_elements);
+          }
+        }
+        if (!overridden.empty() && !o.quiet) {
+          std::string names;
+          for (const auto& n : overridden) names += (names.empty() ? "" : ", ") + n;
+          app::warn(tool, "the friction flags override the plant set's [plant.friction] of " + names);
+        }
         const auto a = analysis::analyze_limit_cycles(plants, comp.continuous, elements, ao);
         if (!o.svg.empty())
           io::write_file_atomically(o.svg, report::limit_cycle_svg(a.loops, a.critical, a.cases,
-                                                                    "Friction limit cycles: loops and -1/N(A), d = " +
-                                                                        fmt::format("{:g} mrad", d * 1e3)));
+                                                                    "Friction limit cycles: loops and -1/N(A), " +
+                                                                        (flags_set || std::none_of(plants.begin(), plants.end(), [](const model::Plant& p) { return p.friction.has_value(); })
+                                                                             ? fmt::format("d = {:g} mrad", d * 1e3)
+                                                                             : std::string("friction from the plant set"))));
         std::optional<analysis::CycleUncertaintyResult> intervals;
         if (const auto uo_opt = app::uncertainty_options(*ap, o.confidence)) {
           const analysis::UncertaintyOptions& uo = *uo_opt;
-          intervals = analysis::analyze_cycle_uncertainty(plants, comp.continuous, elements, ao, a, uo);
+          intervals = analysis::analyze_cycle_uncertainty(plants, comp.continuous, ao, a, uo);
         }
         const analysis::CycleUncertaintyResult* iv = intervals ? &*intervals : nullptr;
         app::emit(o.output, o.json ? report::limit_cycle_json(a.cases, o.sample_rate_hz, iv)

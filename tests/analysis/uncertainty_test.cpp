@@ -202,7 +202,7 @@ TEST_CASE("uncertainty: a relay's cycle on K e^{-s tau}/s, its amplitude 8 M K t
   REQUIRE(!a.cases[0].result.cycles.empty());
   analysis::UncertaintyOptions uo;
   uo.samples = 4000;
-  const auto r = analysis::analyze_cycle_uncertainty(plants, unit, elements, ao, a, uo);
+  const auto r = analysis::analyze_cycle_uncertainty(plants, unit, ao, a, uo);
   // The cycle of largest amplitude is the first phase crossing's.
   const analysis::CycleUncertainty* first = nullptr;
   for (const auto& c : r.cycles)

@@ -79,3 +79,8 @@ set_tests_properties("apps: nichols and qft-drive --confidence cover the true pl
 add_test(NAME "apps: nichols and qft-drive give each operating condition's worst case"
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/conditions_test.sh $<TARGET_FILE_DIR:nichols> ${PROJECT_SOURCE_DIR}/data
                  ${CMAKE_CURRENT_SOURCE_DIR}/nichols/inputs/conditions_plants.toml)
+
+# The plant set's friction ([plant.friction]) read by df-limitcycle, flags overriding.
+add_test(NAME "apps: df-limitcycle takes each plant's friction from the plant set, the flags overriding"
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/friction_plant_set_test.sh $<TARGET_FILE_DIR:df-limitcycle> ${PROJECT_SOURCE_DIR}/data
+                 ${CMAKE_CURRENT_SOURCE_DIR}/df-limitcycle/inputs/friction_plants.toml)

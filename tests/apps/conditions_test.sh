@@ -4,11 +4,7 @@
 # (recomputed here from the per-plant figures); a condition that is not a name is refused at its line.
 set -uo pipefail
 bin=$1 data=$2 plants=$3
-work=$(mktemp -d)
-trap 'rm -rf "$work"' EXIT
-fail=0
-check() { if ! eval "$1"; then echo "FAILED: $2"; fail=1; fi; }
-py=/usr/bin/python3
+source "$(dirname "${BASH_SOURCE[0]}")/lib.sh"
 comp="$data/titan2/eq1_compensator.toml"
 
 "$bin/nichols" "$plants" -c "$comp" --json > "$work/n.json"

@@ -7,11 +7,7 @@
 # within 10 % of their width in every seed. Then the probabilistic checks' exit status.
 set -uo pipefail
 bin=$1 data=$2
-work=$(mktemp -d)
-trap 'rm -rf "$work"' EXIT
-fail=0
-check() { if ! eval "$1"; then echo "FAILED: $2"; fail=1; fi; }
-py=/usr/bin/python3
+source "$(dirname "${BASH_SOURCE[0]}")/lib.sh"
 plants="$data/titan2/elbow_plants.toml" comp="$data/titan2/eq1_compensator.toml"
 
 "$bin/nichols" "$plants" -c "$comp" --json > "$work/truth_n.json"

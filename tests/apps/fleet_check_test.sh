@@ -7,11 +7,7 @@
 set -uo pipefail
 root=$1 bin=$2
 data="$root/data"
-work=$(mktemp -d)
-trap 'rm -rf "$work"' EXIT
-fail=0
-check() { if ! eval "$1"; then echo "FAILED: $2"; fail=1; fi; }
-py=/usr/bin/python3
+source "$(dirname "${BASH_SOURCE[0]}")/lib.sh"
 recipe="$root/recipes/fleet-check.sh"
 comp="$data/titan2/eq1_compensator.toml"
 

@@ -6,6 +6,8 @@
 
 #include "loopsmith/analysis/cycle_simulation.hpp"
 #include "loopsmith/analysis/limit_cycle.hpp"
+
+#include <algorithm>
 #include "loopsmith/analysis/nichols.hpp"
 #include "loopsmith/error.hpp"
 #include "loopsmith/lti/margins.hpp"
@@ -34,13 +36,21 @@ void LimitCycleAnalysisOptions::validate() const {
 
 LimitCycleAnalysis analyze_limit_cycles(const std::vector<model::Plant>& plants, const model::Compensator& comp,
                                         const std::vector<ElementCase>& elements, const LimitCycleAnalysisOptions& o) {
+  return analyze_limit_cycles(plants, comp, std::vector<std::vector<ElementCase>>(plants.size(), elements), o);
+}
+
+LimitCycleAnalysis analyze_limit_cycles(const std::vector<model::Plant>& plants, const model::Compensator& comp,
+                                        const std::vector<std::vector<ElementCase>>& per_plant, const LimitCycleAnalysisOptions& o) {
   o.validate();
+  if (per_plant.size() != plants.size()) throw UsageError("analyze_limit_cycles: one element list a plant");
   const double T = o.sample_rate_hz > 0.0 ? 1.0 / o.sample_rate_hz : 0.0;
   CycleSimOptions so;
   so.sample_rate_hz = o.sample_rate_hz;
   so.discrete = o.discrete;
   LimitCycleAnalysis a;
-  for (const auto& p : plants) {
+  for (std::size_t pi = 0; pi < plants.size(); ++pi) {
+    const model::Plant& p = plants[pi];
+    const std::vector<ElementCase>& elements = per_plant[pi];
     const lti::Zpk c = o.discrete ? model::to_w_plane(*o.discrete) : T > 0.0 ? lti::tustin(lti::zpk(comp.tf), T) : lti::zpk(comp.tf);
     const LoopFunction L(lti::series(c, model::loop_plant(p, T, o.loop_delay_s)));
     so.input_delay_s = p.delay_s + o.loop_delay_s;
@@ -51,6 +61,8 @@ LimitCycleAnalysis analyze_limit_cycles(const std::vector<model::Plant>& plants,
     for (const auto& el : elements) {
       LimitCycleCase c;
       c.plant = p.name;
+      c.plant_index = pi;
+      c.nonlinearity = el.element;
       c.ratio = el.ratio;
       c.element = el.element->name();
       c.joint_output = el.element->output_is_joint();
@@ -79,13 +91,18 @@ LimitCycleAnalysis analyze_limit_cycles(const std::vector<model::Plant>& plants,
       a.loops.push_back(std::move(nc));
     }
   }
-  if (o.curves)
-    for (const auto& el : elements) {
-      const double a0 = el.element->threshold() > 0 ? el.element->threshold() * 1.0001 : 1e-6;
-      NicholsCurve cc = critical_locus(*el.element, a0, 1e3, 300);
-      cc.name = el.ratio > 0 ? fmt::format("r={:g}", el.ratio) : el.element->name();
-      a.critical.push_back(std::move(cc));
-    }
+  if (o.curves) {
+    std::vector<std::string> drawn;  // each element once, however many plants it is with
+    for (const auto& elements : per_plant)
+      for (const auto& el : elements) {
+        if (std::find(drawn.begin(), drawn.end(), el.element->name()) != drawn.end()) continue;
+        drawn.push_back(el.element->name());
+        const double a0 = el.element->threshold() > 0 ? el.element->threshold() * 1.0001 : 1e-6;
+        NicholsCurve cc = critical_locus(*el.element, a0, 1e3, 300);
+        cc.name = el.ratio > 0 ? fmt::format("r={:g}", el.ratio) : el.element->name();
+        a.critical.push_back(std::move(cc));
+      }
+  }
   return a;
 }
 

@@ -378,8 +378,8 @@ std::vector<std::string> check_drive(const DriveUncertaintyResult& r, const Driv
 }
 
 CycleUncertaintyResult analyze_cycle_uncertainty(const std::vector<model::Plant>& plants, const model::Compensator& comp,
-                                                 const std::vector<ElementCase>& elements, const LimitCycleAnalysisOptions& o,
-                                                 const LimitCycleAnalysis& nominal, const UncertaintyOptions& u) {
+                                                 const LimitCycleAnalysisOptions& o, const LimitCycleAnalysis& nominal,
+                                                 const UncertaintyOptions& u) {
   const Levels lv = levels(u);
   const double z = lv.z, q_lo = lv.q_lo, q_hi = lv.q_hi;
   NicholsOptions no;
@@ -390,13 +390,13 @@ CycleUncertaintyResult analyze_cycle_uncertainty(const std::vector<model::Plant>
   CycleUncertaintyResult res;
   res.confidence = u.confidence;
   res.samples = u.samples;
-  if (nominal.cases.size() != plants.size() * elements.size())
-    throw UsageError("analyze_cycle_uncertainty: the nominal analysis is not of these plants and elements");
   for (std::size_t ci = 0; ci < nominal.cases.size(); ++ci) {
-    const std::size_t pi = ci / elements.size();
-    const model::Plant& p = plants[pi];
-    const model::Nonlinearity& e = *elements[ci % elements.size()].element;
     const LimitCycleCase& lc = nominal.cases[ci];
+    const std::size_t pi = lc.plant_index;
+    if (pi >= plants.size() || !lc.nonlinearity || plants[pi].name != lc.plant)
+      throw UsageError("analyze_cycle_uncertainty: the nominal analysis is not of these plants");
+    const model::Plant& p = plants[pi];
+    const model::Nonlinearity& e = *lc.nonlinearity;
     for (std::size_t k = 0; k < lc.result.cycles.size(); ++k) {
       const LimitCycle& y0 = lc.result.cycles[k];
       CycleUncertainty cu;

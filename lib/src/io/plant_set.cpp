@@ -220,7 +220,7 @@ Piece parse_piece(std::string_view text, const std::string& source, int index_ba
     // a record of the fit: accepted, not read. [covariance] and [stddev] are what is known of
     // the coefficients (read_uncertainty).
     detail::check_keys(t, {"name", "num", "den", "delay_s", "reference_poles", "poles", "velocity_gain", "wn_rad_s", "zeta", "fit",
-                           "stddev", "covariance", "conditions"},
+                           "stddev", "covariance", "conditions", "friction"},
                        source, where);
     if (const toml::node* nn = t.get("name")) {
       p.name = detail::get_name(*nn, source, where);
@@ -235,6 +235,31 @@ Piece parse_piece(std::string_view text, const std::string& source, int index_ba
     p.tf = checked_transfer_function(num, den, source, detail::line_of(*den_node), where);
     p.delay_s = detail::get_delay(t, source, where);
     read_uncertainty(t, p, num.size(), den.size(), source, where);
+    if (const toml::node* fn = t.get("friction")) {
+      const std::string fw = where + " [friction]";
+      if (!fn->is_table()) throw InputError(source, detail::line_of(*fn), fmt::format("{} must be a table", fw));
+      const toml::table& ft = *fn->as_table();
+      detail::check_keys(ft, {"coulomb_deflection_rad", "stiction_ratio", "coulomb_deflection_rad_stddev", "stiction_ratio_stddev"},
+                         source, fw);
+      model::PlantFriction f;
+      f.coulomb_deflection_rad = detail::get_number(ft, "coulomb_deflection_rad", source, detail::line_of(ft), fw);
+      f.stiction_ratio = detail::get_number(ft, "stiction_ratio", source, detail::line_of(ft), fw);
+      if (!(f.coulomb_deflection_rad > 0.0 && std::isfinite(f.coulomb_deflection_rad)))
+        throw InputError(source, detail::line_of(*ft.get("coulomb_deflection_rad")),
+                         fmt::format("{}: coulomb_deflection_rad {} must be a positive angle in rad", fw, f.coulomb_deflection_rad));
+      if (!(f.stiction_ratio >= 1.0 && std::isfinite(f.stiction_ratio)))
+        throw InputError(source, detail::line_of(*ft.get("stiction_ratio")),
+                         fmt::format("{}: stiction_ratio {} must be at least 1 (stiction is at least the Coulomb friction)", fw,
+                                     f.stiction_ratio));
+      for (auto [key, dst] : {std::pair{"coulomb_deflection_rad_stddev", &f.coulomb_deflection_stddev},
+                              std::pair{"stiction_ratio_stddev", &f.stiction_ratio_stddev}})
+        if (ft.get(key)) {
+          *dst = detail::get_number(ft, key, source, detail::line_of(ft), fw);
+          if (!(*dst >= 0.0 && std::isfinite(*dst)))
+            throw InputError(source, detail::line_of(*ft.get(key)), fmt::format("{}: {} must be >= 0", fw, key));
+        }
+      p.friction = f;
+    }
     if (const toml::node* cn = t.get("conditions")) {
       // Named groups: every value a name (a string), so that "2" and 2 are not two postures.
       if (!cn->is_table()) throw InputError(source, detail::line_of(*cn), fmt::format("{} [conditions] must be a table", where));

@@ -90,6 +90,8 @@ std::optional<LimitCycle> refine_limit_cycle(const model::Nonlinearity& element,
 /// One plant and element of a limit-cycle analysis, with where its cycles sit on the Nichols chart.
 struct LimitCycleCase {
   std::string plant;
+  std::size_t plant_index = 0;  ///< into the analysis' plants
+  std::shared_ptr<const model::Nonlinearity> nonlinearity;  ///< the element (`element` is its name)
   double ratio = 0.0;  ///< stiction / Coulomb (0 when another element is used)
   std::string element;
   /// The element's output is the joint's position (Nonlinearity::output_is_joint): only then are
@@ -150,6 +152,11 @@ struct LimitCycleAnalysis {
 /// Fig. 8 for a plant set: every plant's loop Gc P against every element.
 LimitCycleAnalysis analyze_limit_cycles(const std::vector<model::Plant>& plants, const model::Compensator& compensator,
                                         const std::vector<ElementCase>& elements, const LimitCycleAnalysisOptions& options);
+/// The same with each plant's own elements (elements_per_plant[i] for plants[i]: a plant set's
+/// [plant.friction], say).
+LimitCycleAnalysis analyze_limit_cycles(const std::vector<model::Plant>& plants, const model::Compensator& compensator,
+                                        const std::vector<std::vector<ElementCase>>& elements_per_plant,
+                                        const LimitCycleAnalysisOptions& options);
 
 /// One line per stable cycle whose amplitude at the element input exceeds max_amplitude_rad
 /// ("plant 1, ratio 5: stable cycle of 0.003045 rad > 0.003 rad"). Empty: all pass.

@@ -133,9 +133,9 @@ struct CycleUncertaintyResult {
   std::vector<CycleUncertainty> cycles;  ///< one per nominal cycle, in the analysis' order
 };
 
-/// nominal: analyze_limit_cycles(plants, compensator, elements, options) of the same arguments.
+/// nominal: analyze_limit_cycles of the same plants, compensator and options (each case knows its
+/// plant and element).
 CycleUncertaintyResult analyze_cycle_uncertainty(const std::vector<model::Plant>& plants, const model::Compensator& compensator,
-                                                 const std::vector<ElementCase>& elements,
                                                  const LimitCycleAnalysisOptions& options, const LimitCycleAnalysis& nominal,
                                                  const UncertaintyOptions& uncertainty);
 

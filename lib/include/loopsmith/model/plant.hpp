@@ -5,6 +5,7 @@
 #pragma once
 
 #include <complex>
+#include <limits>
 #include <optional>
 #include <string>
 #include <utility>
@@ -31,6 +32,15 @@ struct PlantUncertainty {
   std::string name(std::size_t i) const;
 };
 
+/// [plant.friction]: the joint's stick-slip friction with compliance, as df-limitcycle defines it
+/// (model/nonlinearity.hpp), measured or estimated for this plant.
+struct PlantFriction {
+  double coulomb_deflection_rad = 0.0;  ///< d = F_c / k. Unit: [rad]
+  double stiction_ratio = 1.0;          ///< F_s / F_c, >= 1
+  double coulomb_deflection_stddev = std::numeric_limits<double>::quiet_NaN();  ///< Unit: [rad]; NaN: not given
+  double stiction_ratio_stddev = std::numeric_limits<double>::quiet_NaN();
+};
+
 struct Plant {
   std::string name;                                   ///< `name`, or "plant N" when absent
   lti::TransferFunction tf;                           ///< position [rad] over command [counts]
@@ -42,6 +52,7 @@ struct Plant {
   /// [plant.conditions]: the operating condition the plant was measured at, as named groups
   /// (posture = "stowed", temperature = "cold", command = "high"), by condition name.
   std::vector<std::pair<std::string, std::string>> conditions;
+  std::optional<PlantFriction> friction;  ///< [plant.friction], when given
   /// Why a plant written by fit-plant has no usable uncertainty (its [plant.stddev] are marginal
   /// deviations of correlated coefficients, without [plant.covariance]); empty otherwise.
   std::string uncertainty_refused;

@@ -1,0 +1,36 @@
+#!/usr/bin/env bash
+# df-limitcycle reads each plant's friction from the plant set ([plant.friction]) when it is there:
+# that plant's cycle is the one the flags give for the same d and r on it alone; the other plants
+# get the flags' family; friction flags override the plant set for every plant, and say so; a
+# friction that is not one is refused at its line.
+set -uo pipefail
+bin=$1 data=$2 plants=$3
+source "$(dirname "${BASH_SOURCE[0]}")/lib.sh"
+comp="$data/titan2/eq1_compensator.toml"
+
+"$bin/df-limitcycle" "$plants" -c "$comp" --json > "$work/set.json"
+"$bin/df-limitcycle" "$data/titan2/elbow_plants.toml" -c "$comp" --coulomb-deflection 2mrad --ratios 3 --json > "$work/flags.json"
+"$bin/df-limitcycle" "$data/titan2/elbow_plants.toml" -c "$comp" --json > "$work/default.json"
+check "$py - \"$work/set.json\" \"$work/flags.json\" \"$work/default.json\" <<'PY'
+import json, sys
+s = json.load(open(sys.argv[1]))['cases']; f = json.load(open(sys.argv[2]))['cases']; d = json.load(open(sys.argv[3]))['cases']
+p1 = [c for c in s if c['plant'] == 'plant 1']; p2 = [c for c in s if c['plant'] == 'plant 2']
+assert len(p1) == 1 and p1[0]['nonlinearity'] == 'stick-slip:0.002,3', p1
+ref = [c for c in f if c['plant'] == 'plant 1'][0]
+assert p1[0]['limit_cycles'] == ref['limit_cycles'], (p1[0], ref)
+assert [c['nonlinearity'] for c in p2] == [c['nonlinearity'] for c in d if c['plant'] == 'plant 2']
+assert [c['limit_cycles'] for c in p2] == [c['limit_cycles'] for c in d if c['plant'] == 'plant 2']
+PY" "plant 1's friction from the set, plant 2 the default family"
+"$bin/df-limitcycle" "$plants" -c "$comp" --ratios 2 --json > "$work/over.json" 2> "$work/over.err"
+check "$py -c \"import json,sys; c=[x for x in json.load(open('$work/over.json'))['cases'] if x['plant']=='plant 1']; sys.exit(0 if [x['nonlinearity'] for x in c]==['stick-slip:0.001,2'] else 1)\"" \
+  "--ratios overrides the set's friction"
+check 'grep -q "override the plant set.s \[plant.friction\] of plant 1" "$work/over.err"' "the override is said"
+sed 's/stiction_ratio = 3.0/stiction_ratio = 0.5/' "$plants" > "$work/bad.toml"
+"$bin/df-limitcycle" "$work/bad.toml" -c "$comp" > /dev/null 2> "$work/bad.err"
+status=$?
+check '[[ $status == 2 ]] && grep -q "bad.toml:[0-9]*: .*stiction_ratio 0.5 must be at least 1" "$work/bad.err"' "a ratio below 1: exit 2 at its line"
+sed 's/stiction_ratio_stddev/stiction_stddev/' "$plants" > "$work/key.toml"
+"$bin/df-limitcycle" "$work/key.toml" -c "$comp" > /dev/null 2> "$work/key.err"
+status=$?
+check '[[ $status == 2 ]] && grep -q "stiction_stddev" "$work/key.err"' "an unknown friction key: exit 2"
+exit $fail
