@@ -58,6 +58,7 @@ add_library(loopsmith_core
   src/sim/joint_sim.cpp
   src/sim/replay_io.cpp
   src/sim/titan_arm.cpp
+  src/session/arm_backends.cpp
   src/session/servo_session.cpp
   src/analysis/cycle_simulation.cpp
   src/analysis/drive.cpp

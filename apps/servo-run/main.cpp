@@ -10,7 +10,6 @@
 #include <cstdio>
 #include <cstring>
 #include <fmt/format.h>
-#include <map>
 #include <thread>
 
 #include "common/titan_setup.hpp"
@@ -28,6 +27,7 @@
 #include "loopsmith/report/run_report.hpp"
 #include "loopsmith/runtime/executive.hpp"
 #include "loopsmith/runtime/udp_io.hpp"
+#include "loopsmith/session/arm_backends.hpp"
 #include "loopsmith/session/servo_session.hpp"
 #include "loopsmith/sim/arm_sim.hpp"
 #include "loopsmith/sim/fine_motion.hpp"
@@ -55,59 +55,6 @@ struct Options {
   std::string bind = "127.0.0.1:49152", peer, log_in, y_col = "y", r_col = "r";
   int watchdog_periods = 3;
 };
-
-// "NAME=VALUE" for a joint of the arm, or the bare VALUE for every joint.
-struct PerJoint {
-  std::string joint, value;
-};
-PerJoint split_joint(const std::string& v, const std::vector<std::string>& names, bool value_has_colon) {
-  const auto eq = v.find('=');
-  // A spec's own text never holds '=' before its ':' (step:5deg), so NAME= is told apart.
-  if (eq == std::string::npos || (value_has_colon && v.find(':') < eq)) return {"", v};
-  const std::string name = v.substr(0, eq);
-  if (std::find(names.begin(), names.end(), name) == names.end()) {
-    std::string have;
-    for (const auto& n : names) have += (have.empty() ? "" : ", ") + n;
-    throw UsageError(fmt::format("{:?}: no joint {:?} in this run (its joints: {})", v, name, have));
-  }
-  return {name, v.substr(eq + 1)};
-}
-
-// Each joint's reference: --trajectory SPEC (every joint), JOINT=SPEC (that joint, later ones
-// win), csv:FILE reading r, or r_<joint> when one file is every joint's of several.
-std::vector<runtime::Trajectory> references(const std::vector<std::string>& specs, const std::vector<std::string>& names) {
-  std::vector<std::optional<runtime::Trajectory>> out(names.size());
-  for (const auto& s : specs) {
-    const PerJoint pj = split_joint(s, names, true);
-    for (std::size_t i = 0; i < names.size(); ++i) {
-      if (!pj.joint.empty() && pj.joint != names[i]) continue;
-      const std::string column = pj.joint.empty() && names.size() > 1 ? "r_" + names[i] : "r";
-      out[i] = io::parse_trajectory(pj.value, "--trajectory", column);
-    }
-  }
-  std::vector<runtime::Trajectory> refs;
-  for (std::size_t i = 0; i < names.size(); ++i) {
-    if (!out[i]) throw UsageError(fmt::format("--trajectory: joint {:?} has none (give SPEC for every joint, or {}=SPEC)",
-                                              names[i], names[i]));
-    refs.push_back(std::move(*out[i]));
-  }
-  return refs;
-}
-
-// The paper's task ([MFBS] Tables 1-3) as the three base-sensor joints' references, one point a period.
-std::vector<runtime::Trajectory> task_references(const sim::FineMotionSetup& setup, const sim::FineMotionTask& task,
-                                                 double T) {
-  const std::vector<Eigen::Vector3d> q = sim::task_reference(setup, task);
-  std::vector<runtime::Trajectory> refs(3);
-  for (std::size_t i = 0; i < 3; ++i) {
-    refs[i].kind = runtime::Trajectory::Kind::kTable;
-    for (std::size_t k = 0; k < q.size(); ++k) {
-      refs[i].t.push_back(static_cast<double>(k) * T);
-      refs[i].r.push_back(q[k](static_cast<Eigen::Index>(i)));
-    }
-  }
-  return refs;
-}
 
 }  // namespace
 
@@ -214,75 +161,38 @@ int main(int argc, char** argv) {
         }
         if (!o.plant_file.empty() && spec.base_sensor) app::set_titan_plant(setup, o.plant_file, o.plant_name);
         if (task) {
-          refs = task_references(setup, *task, T);
+          refs = sim::task_trajectories(setup, *task);
           if (!ap->count("--duration")) ro.duration_s = static_cast<double>(refs[0].t.size()) * T;
         } else {
-          refs = references(o.trajectory, names);
+          refs = io::parse_joint_trajectories(o.trajectory, names, "--trajectory");
         }
 
         // The backend.
-        std::vector<std::unique_ptr<sim::JointSim>> joint_sims;
-        std::unique_ptr<sim::TitanArm> titan;
+        std::unique_ptr<session::SimulatedArm> simulated;
         std::unique_ptr<runtime::ArmIo> backend;
-        sim::ArmSimIo* sim_io = nullptr;
         sim::ReplayIo* replay_io = nullptr;
         runtime::UdpIo* udp = nullptr;
-        std::vector<std::string> simulated_by(names.size());
+        runtime::ArmIo* arm_io = nullptr;
         if (o.io == "sim") {
           if (spec.servo.size() > 0 && o.plant_file.empty()) throw UsageError("--io sim needs --plant PLANTS.toml");
-          std::map<std::string, std::string> chosen;
+          session::SimulatedArmOptions so;
+          so.plant_name = o.plant_name;
           for (const auto& v : o.plant_for) {
-            const PerJoint pj = split_joint(v, names, false);
-            if (pj.joint.empty()) throw UsageError(fmt::format("--plant-for {}: write JOINT=PLANT", v));
-            chosen[pj.joint] = pj.value;
+            const io::JointValue jv = io::split_joint_value(v, names, false);
+            if (jv.joint.empty()) throw UsageError(fmt::format("--plant-for {}: write JOINT=PLANT", v));
+            so.plant_for[jv.joint] = jv.value;
           }
-          std::vector<sim::ArmSimJoint> sj(names.size());
-          if (!spec.servo.empty()) {
-            const model::PlantSet set = io::read_plant_set(o.plant_file);
-            for (std::size_t i = 0; i < spec.servo.size(); ++i) {
-              const model::GainFileJoint& gj = spec.servo[i];
-              // The joint's plant: --plant-for, else --plant-name, else the plant named as the
-              // joint, else the set's first; the statistics say which.
-              std::string pick = chosen.count(gj.name) ? chosen[gj.name] : o.plant_name;
-              if (pick.empty())
-                for (const auto& p : set.plants)
-                  if (p.name == gj.name) pick = p.name;
-              const model::Plant* plant = &model::pick_plant(set, pick);
-              model::require_strictly_proper(*plant, o.plant_file);
-              simulated_by[i] = plant->name;
-              sim::JointSimOptions so;
-              so.sample_time_s = T;
-              so.friction = !o.no_friction;
-              so.dac_bits = gj.dac_bits;
-              so.counts_per_unit = gj.counts_per_unit;
-              if (gj.resolver_bits) so.resolver_count_rad = 2.0 * std::numbers::pi / std::ldexp(1.0, gj.resolver_bits);
-              if (o.exact_io) {
-                so.quantize_command = false;  // still clipped at the DAC's range
-                if (gj.resolver_bits == 0) so.resolver_count_rad = 0.0;
-              }
-              so.coulomb_deflection_rad = io::parse_angle(o.coulomb_deflection, "--coulomb-deflection");
-              so.stiction_ratio = o.stiction_ratio;
-              so.input_delay_s = plant->delay_s;
-              joint_sims.push_back(std::make_unique<sim::JointSim>(plant->tf, so));
-              sj[i] = {joint_sims.back().get(), gj.resolver_bits, &refs[i]};
-            }
-          }
-          if (spec.base_sensor) {
-            titan = std::make_unique<sim::TitanArm>(setup.arm, setup.q0);
-            for (std::size_t k = 0; k < 3; ++k) {
-              sj[spec.base_sensor_first() + k] = {nullptr, 0, &refs[spec.base_sensor_first() + k]};
-              simulated_by[spec.base_sensor_first() + k] = "Titan II";
-            }
-          }
-          auto s = std::make_unique<sim::ArmSimIo>(std::move(sj), titan.get(), spec.base_sensor_first(), T);
-          sim_io = s.get();
-          backend = std::move(s);
+          so.friction = !o.no_friction;
+          so.exact_io = o.exact_io;
+          so.coulomb_deflection_rad = io::parse_angle(o.coulomb_deflection, "--coulomb-deflection");
+          so.stiction_ratio = o.stiction_ratio;
+          so.titan = setup;
+          std::optional<model::PlantSet> set;
+          if (!spec.servo.empty()) set = io::read_plant_set(o.plant_file);
+          simulated = std::make_unique<session::SimulatedArm>(spec, set ? &*set : nullptr, refs, so);
+          arm_io = &simulated->io();
         } else if (o.io == "replay") {
-          std::vector<sim::ReplayColumns> cols;
-          for (const auto& n : names) cols.push_back(single ? sim::ReplayColumns{o.y_col, o.r_col} : sim::ReplayColumns{"y_" + n, "r_" + n});
-          auto replay = sim::load_replay(io::read_log(o.log_in), cols, T);
-          for (std::size_t i = 0; i < spec.servo.size(); ++i)  // the log keeps the angles the loop unwrapped
-            if (spec.servo[i].resolver_bits) sim::to_resolver_counts(replay.y[i], spec.servo[i].resolver_bits);
+          auto replay = session::load_arm_replay(spec, io::read_log(o.log_in), o.y_col, o.r_col);
           for (std::size_t i = 0; i < names.size(); ++i)
             if (replay.reference[i]) refs[i] = std::move(*replay.reference[i]);
           // A replay runs the log's length; a --duration asks for a part of it, never for more
@@ -298,11 +208,13 @@ int main(int argc, char** argv) {
           auto r = std::make_unique<sim::ReplayIo>(std::move(replay.y));
           replay_io = r.get();
           backend = std::move(r);
+          arm_io = backend.get();
         } else {
           auto u = std::make_unique<runtime::UdpIo>(o.bind, o.peer, o.watchdog_periods, names.size(),
                                                     spec.base_sensor.has_value());
           udp = u.get();
           backend = std::move(u);
+          arm_io = backend.get();
         }
 
         if (o.realtime) {
@@ -346,7 +258,7 @@ int main(int argc, char** argv) {
         });
         report::RunSummary sum;
         try {
-          sum.run = session::run_servo(spec, *backend, refs, ro, &mailbox, stop);
+          sum.run = session::run_servo(spec, *arm_io, refs, ro, &mailbox, stop);
         } catch (...) {
           done.store(true);
           signals.join();
@@ -365,10 +277,10 @@ int main(int argc, char** argv) {
         sum.stopped_by_signal = stop.load();
         for (std::size_t i = 0; i < names.size(); ++i) {
           report::JointSummary js;
-          js.simulated_by = simulated_by[i];
-          if (sim_io) {
-            js.final_position_rad = sim_io->true_position(i);
-            js.true_tracking = sim_io->true_tracking(i);
+          if (simulated) {
+            js.simulated_by = simulated->simulated_by()[i];
+            js.final_position_rad = simulated->io().true_position(i);
+            js.true_tracking = simulated->io().true_tracking(i);
           }
           if (replay_io) js.final_position_rad = replay_io->last_read(i);
           sum.joints.push_back(js);

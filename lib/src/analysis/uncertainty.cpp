@@ -116,6 +116,39 @@ void first_order_interval(FigureInterval& f, const Eigen::VectorXd& grad, const 
   f.first_hi = f.value + z * f.stddev;
 }
 
+// Calls judge(i, plant) for every sample of the cloud, the plant moved by sample i's draw, on the
+// cores; a sample whose loop cannot be made (an Error) is left as judge found it: failing.
+template <class Judge>
+void for_each_sample(const ParameterCloud& cloud, long samples, Judge&& judge) {
+  detail::parallel_for(static_cast<std::size_t>(samples), [&](std::size_t begin, std::size_t end) {
+    std::vector<double> delta;
+    for (std::size_t i = begin; i < end; ++i) {
+      cloud.draw(i, delta);
+      try {
+        judge(i, cloud.moved(delta));
+      } catch (const Error&) {
+        // a coefficient vector the loop cannot be made of: counted as failing
+      }
+    }
+  }, 256);
+}
+
+// The loop options of a drive or limit-cycle analysis, for the loop LoopMaker makes.
+NicholsOptions loop_options(double sample_rate_hz, const std::optional<model::DiscreteCompensator>& discrete,
+                            double loop_delay_s) {
+  NicholsOptions no;
+  no.sample_rate_hz = sample_rate_hz;
+  no.discrete = discrete;
+  no.loop_delay_s = loop_delay_s;
+  return no;
+}
+
+// A figure known exactly (no uncertainty yet): every bound at its value.
+void set_exact(FigureInterval& f, double value) {
+  f = FigureInterval{};
+  f.value = f.first_lo = f.first_hi = f.mc_lo = f.mc_hi = value;
+}
+
 struct Sample {
   double gm = 0.0, pm = 0.0, dm = 0.0, ms = 0.0;
   bool stable = false, ok = false;
@@ -166,13 +199,10 @@ UncertaintyResult analyze_uncertainty(const std::vector<model::Plant>& plants, c
     lu.name = p.name;
     const lti::Zpk loop0 = make_loop(p);
     const lti::Margins m0 = lti::margins(loop0);
-    for (FigureInterval* f : {&lu.gm_db, &lu.pm_deg, &lu.dm_s, &lu.ms_db}) *f = FigureInterval{};
-    lu.gm_db.value = m0.gain_margin_db;
-    lu.pm_deg.value = m0.phase_margin_deg;
-    lu.dm_s.value = m0.delay_margin_s;
-    lu.ms_db.value = m0.ms_db;
-    for (FigureInterval* f : {&lu.gm_db, &lu.pm_deg, &lu.dm_s, &lu.ms_db})
-      f->first_lo = f->first_hi = f->mc_lo = f->mc_hi = f->value;
+    set_exact(lu.gm_db, m0.gain_margin_db);
+    set_exact(lu.pm_deg, m0.phase_margin_deg);
+    set_exact(lu.dm_s, m0.delay_margin_s);
+    set_exact(lu.ms_db, m0.ms_db);
     if (!p.uncertainty) {
       lu.why_not = p.uncertainty_refused;
       res.loops.push_back(std::move(lu));
@@ -223,23 +253,15 @@ UncertaintyResult analyze_uncertainty(const std::vector<model::Plant>& plants, c
 
     // Monte Carlo: every sample's loop judged as the nominal one is.
     std::vector<Sample> cloud(static_cast<std::size_t>(u.samples));
-    detail::parallel_for(cloud.size(), [&](std::size_t begin, std::size_t end) {
-      std::vector<double> delta;
-      for (std::size_t i = begin; i < end; ++i) {
-        cloud_of.draw(i, delta);
-        Sample& s = cloud[i];
-        try {
-          const lti::Margins m = lti::margins(make_loop(cloud_of.moved(delta)));
-          if (!m.verified) continue;
-          s.ok = true;
-          s.stable = m.closed_loop_stable;
-          s.gm = m.gain_margin_db, s.pm = m.phase_margin_deg, s.dm = m.delay_margin_s, s.ms = m.ms_db;
-          s.n_gain = m.gain_crossings.size(), s.n_phase = m.phase_crossings.size();
-        } catch (const Error&) {
-          // a coefficient vector the loop cannot be made of: counted as failing
-        }
-      }
-    }, 256);
+    for_each_sample(cloud_of, u.samples, [&](std::size_t i, const model::Plant& q) {
+      const lti::Margins m = lti::margins(make_loop(q));
+      if (!m.verified) return;
+      Sample& s = cloud[i];
+      s.ok = true;
+      s.stable = m.closed_loop_stable;
+      s.gm = m.gain_margin_db, s.pm = m.phase_margin_deg, s.dm = m.delay_margin_s, s.ms = m.ms_db;
+      s.n_gain = m.gain_crossings.size(), s.n_phase = m.phase_crossings.size();
+    });
     std::vector<double> gm, pm, dm, ms;
     long more_gain = 0, fewer_gain = 0, more_phase = 0, fewer_phase = 0;
     for (const Sample& s : cloud) {
@@ -283,11 +305,7 @@ UncertaintyResult analyze_uncertainty(const std::vector<model::Plant>& plants, c
 DriveUncertaintyResult analyze_drive_uncertainty(const std::vector<model::Plant>& plants, const lti::TransferFunction& comp,
                                                  const DriveOptions& opt, const UncertaintyOptions& u) {
   opt.validate();
-  NicholsOptions no;
-  no.sample_rate_hz = opt.sample_rate_hz;
-  no.discrete = opt.discrete;
-  no.loop_delay_s = opt.loop_delay_s;
-  const LoopMaker make_loop(&comp, no);
+  const LoopMaker make_loop(&comp, loop_options(opt.sample_rate_hz, opt.discrete, opt.loop_delay_s));
   DriveUncertaintyResult res;
   res.confidence = u.confidence;
   res.samples = u.samples;
@@ -299,7 +317,7 @@ DriveUncertaintyResult analyze_drive_uncertainty(const std::vector<model::Plant>
     du.name = p.name;
     const DrivePeak d0 = drive_peak(comp, p, opt);
     FigureInterval& f = du.peak_counts;
-    f.value = f.first_lo = f.first_hi = f.mc_lo = f.mc_hi = d0.closed_loop_stable ? d0.peak_counts : kInf;
+    set_exact(f, d0.closed_loop_stable ? d0.peak_counts : kInf);
     if (!p.uncertainty) {
       du.why_not = p.uncertainty_refused;
       res.plants.push_back(std::move(du));
@@ -326,19 +344,12 @@ DriveUncertaintyResult analyze_drive_uncertainty(const std::vector<model::Plant>
     so.curves = false;
     std::vector<double> peaks(static_cast<std::size_t>(u.samples), kInf);
     std::vector<char> state(peaks.size(), 0);  // 0 failed, 1 unstable, 2 ok
-    detail::parallel_for(peaks.size(), [&](std::size_t begin, std::size_t end) {
-      std::vector<double> delta;
-      for (std::size_t i = begin; i < end; ++i) {
-        cloud_of.draw(i, delta);
-        try {
-          const DrivePeak d = drive_peak(comp, cloud_of.moved(delta), so);
-          if (!d.verified) continue;
-          state[i] = d.closed_loop_stable ? 2 : 1;
-          if (d.closed_loop_stable) peaks[i] = d.peak_counts;
-        } catch (const Error&) {
-        }
-      }
-    }, 256);
+    for_each_sample(cloud_of, u.samples, [&](std::size_t i, const model::Plant& q) {
+      const DrivePeak d = drive_peak(comp, q, so);
+      if (!d.verified) return;
+      state[i] = d.closed_loop_stable ? 2 : 1;
+      if (d.closed_loop_stable) peaks[i] = d.peak_counts;
+    });
     for (char c : state) {
       ++du.samples;
       du.failed += c == 0;
@@ -382,11 +393,7 @@ CycleUncertaintyResult analyze_cycle_uncertainty(const std::vector<model::Plant>
                                                  const UncertaintyOptions& u) {
   const Levels lv = levels(u);
   const double z = lv.z, q_lo = lv.q_lo, q_hi = lv.q_hi;
-  NicholsOptions no;
-  no.sample_rate_hz = o.sample_rate_hz;
-  no.discrete = o.discrete;
-  no.loop_delay_s = o.loop_delay_s;
-  const LoopMaker make_loop(&comp.tf, no);
+  const LoopMaker make_loop(&comp.tf, loop_options(o.sample_rate_hz, o.discrete, o.loop_delay_s));
   CycleUncertaintyResult res;
   res.confidence = u.confidence;
   res.samples = u.samples;
@@ -403,7 +410,7 @@ CycleUncertaintyResult analyze_cycle_uncertainty(const std::vector<model::Plant>
       cu.case_index = ci;
       cu.cycle_index = k;
       FigureInterval& f = cu.amplitude_rad;
-      f.value = f.first_lo = f.first_hi = f.mc_lo = f.mc_hi = y0.amplitude_rad;
+      set_exact(f, y0.amplitude_rad);
       if (!p.uncertainty) {
         cu.why_not = p.uncertainty_refused;
         res.cycles.push_back(std::move(cu));
@@ -433,20 +440,12 @@ CycleUncertaintyResult analyze_cycle_uncertainty(const std::vector<model::Plant>
       // Monte Carlo: each sample's cycle from the nominal one.
       std::vector<double> amps(static_cast<std::size_t>(u.samples), std::numeric_limits<double>::quiet_NaN());
       std::vector<char> flipped(amps.size(), 0);
-      detail::parallel_for(amps.size(), [&](std::size_t begin, std::size_t end) {
-        std::vector<double> delta;
-        for (std::size_t i = begin; i < end; ++i) {
-          cloud_of.draw(i, delta);
-          try {
-            const LoopFunction Li(make_loop(cloud_of.moved(delta)));
-            if (const auto c = refine_limit_cycle(e, Li, A, w)) {
-              amps[i] = c->amplitude_rad;
-              flipped[i] = c->stable != y0.stable;
-            }
-          } catch (const Error&) {
-          }
+      for_each_sample(cloud_of, u.samples, [&](std::size_t i, const model::Plant& q) {
+        if (const auto c = refine_limit_cycle(e, LoopFunction(make_loop(q)), A, w)) {
+          amps[i] = c->amplitude_rad;
+          flipped[i] = c->stable != y0.stable;
         }
-      }, 256);
+      });
       std::vector<double> found;
       for (std::size_t i = 0; i < amps.size(); ++i) {
         ++cu.samples;

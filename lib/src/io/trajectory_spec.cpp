@@ -1,6 +1,8 @@
 #include "loopsmith/io/trajectory_spec.hpp"
 
 #include <cmath>
+#include <algorithm>
+#include <optional>
 #include <fmt/format.h>
 #include <sstream>
 #include <vector>
@@ -63,6 +65,38 @@ runtime::Trajectory parse_trajectory(const std::string& spec, const std::string&
     throw UsageError(fmt::format("{} {}: use step:, ramp:, triangle:, sine: or csv:", what, spec));
   }
   return t;
+}
+
+JointValue split_joint_value(const std::string& v, const std::vector<std::string>& joints, bool value_is_spec) {
+  const auto eq = v.find('=');
+  if (eq == std::string::npos || (value_is_spec && v.find(':') < eq)) return {"", v};
+  const std::string name = v.substr(0, eq);
+  if (std::find(joints.begin(), joints.end(), name) == joints.end()) {
+    std::string have;
+    for (const auto& n : joints) have += (have.empty() ? "" : ", ") + n;
+    throw UsageError(fmt::format("{:?}: no joint {:?} in this run (its joints: {})", v, name, have));
+  }
+  return {name, v.substr(eq + 1)};
+}
+
+std::vector<runtime::Trajectory> parse_joint_trajectories(const std::vector<std::string>& specs,
+                                                          const std::vector<std::string>& joints, const std::string& what) {
+  std::vector<std::optional<runtime::Trajectory>> out(joints.size());
+  for (const auto& s : specs) {
+    const JointValue jv = split_joint_value(s, joints, true);
+    for (std::size_t i = 0; i < joints.size(); ++i) {
+      if (!jv.joint.empty() && jv.joint != joints[i]) continue;
+      const std::string column = jv.joint.empty() && joints.size() > 1 ? "r_" + joints[i] : "r";
+      out[i] = parse_trajectory(jv.value, what, column);
+    }
+  }
+  std::vector<runtime::Trajectory> refs;
+  for (std::size_t i = 0; i < joints.size(); ++i) {
+    if (!out[i])
+      throw UsageError(fmt::format("{}: joint {:?} has none (give SPEC for every joint, or {}=SPEC)", what, joints[i], joints[i]));
+    refs.push_back(std::move(*out[i]));
+  }
+  return refs;
 }
 
 }  // namespace loopsmith::io

@@ -147,6 +147,19 @@ RestMotion rest(const FineMotionSetup& s, const Gains& g, const RestTest& rt) {
 
 }  // namespace
 
+std::vector<runtime::Trajectory> task_trajectories(const FineMotionSetup& s, const FineMotionTask& t) {
+  const std::vector<Eigen::Vector3d> q = task_reference(s, t);
+  std::vector<runtime::Trajectory> refs(3);
+  for (std::size_t i = 0; i < 3; ++i) {
+    refs[i].kind = runtime::Trajectory::Kind::kTable;
+    for (std::size_t k = 0; k < q.size(); ++k) {
+      refs[i].t.push_back(static_cast<double>(k) * s.arm.control_period_s);
+      refs[i].r.push_back(q[k](static_cast<Eigen::Index>(i)));
+    }
+  }
+  return refs;
+}
+
 std::vector<FineMotionTask> paper_tasks() {
   const double rev_s = 60.0 / 0.166;
   return {

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "loopsmith/model/basesensor_gains.hpp"
+#include "loopsmith/runtime/trajectory.hpp"
 #include "loopsmith/sim/fine_motion_setup.hpp"
 #include "loopsmith/sim/fine_motion_tasks.hpp"
 #include "loopsmith/sim/rest_test.hpp"
@@ -24,6 +25,10 @@ struct TaskRun {
 
 /// The reference, one sample per control period: q_d for the three joints. Unit: [rad]
 std::vector<Eigen::Vector3d> task_reference(const FineMotionSetup& s, const FineMotionTask& t);
+
+/// The same reference as the three joints' table trajectories (point k at k T, T the arm's
+/// control period), what a runtime loop tracks.
+std::vector<runtime::Trajectory> task_trajectories(const FineMotionSetup& s, const FineMotionTask& t);
 
 /// Task t run under gains g from its reference (task_reference(s, t)), which a tuning computes
 /// once for its many runs of a task: the circle's inverse kinematics is half a run's cost.
