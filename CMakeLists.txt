@@ -38,9 +38,21 @@ find_package(tomlplusplus 3.3 REQUIRED)
 find_package(nlohmann_json 3.11 REQUIRED)
 find_package(FastFloat REQUIRED)
 find_package(Threads REQUIRED)
-# libmatio (Debian's libmatio-dev) has no CMake package: found through its pkg-config file.
+# libmatio (Debian's libmatio-dev) has no CMake package: found through its pkg-config file. The
+# library is not linked but opened (dlopen) by its soname when a MAT-file is first read: linked, it
+# and the 37 libraries behind it (HDF5, curl, GnuTLS, Kerberos...) are loaded by every tool at
+# every start, 19 of the 22 ms a tool took to start, for a format few runs read.
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(MATIO REQUIRED IMPORTED_TARGET matio)
+list(GET MATIO_LINK_LIBRARIES 0 _matio_library)
+file(REAL_PATH "${_matio_library}" _matio_real)
+execute_process(COMMAND "${CMAKE_OBJDUMP}" -p "${_matio_real}" OUTPUT_VARIABLE _matio_dynamic RESULT_VARIABLE _matio_rc)
+string(REGEX MATCH "SONAME +([^ \n]+)" _matio_match "${_matio_dynamic}")
+if(NOT _matio_rc EQUAL 0 OR NOT CMAKE_MATCH_1)
+  message(FATAL_ERROR "the soname of ${_matio_real} could not be read with ${CMAKE_OBJDUMP}")
+endif()
+set(LOOPSMITH_MATIO_SONAME "${CMAKE_MATCH_1}")
+message(STATUS "libmatio is opened at run time as ${LOOPSMITH_MATIO_SONAME}")
 
 # Warnings as errors for the project's own targets only; never exported to consumers.
 add_library(loopsmith_warnings INTERFACE)

@@ -88,8 +88,12 @@ target_include_directories(loopsmith_core PUBLIC
 target_link_libraries(loopsmith_core
   PUBLIC loopsmith_runtime Eigen3::Eigen fmt::fmt Threads::Threads
   PRIVATE Ceres::ceres ${NLOPT_LIBRARIES} tomlplusplus::tomlplusplus nlohmann_json::nlohmann_json
-          FastFloat::fast_float PkgConfig::MATIO $<BUILD_INTERFACE:loopsmith_warnings>)
+          FastFloat::fast_float ${CMAKE_DL_LIBS} $<BUILD_INTERFACE:loopsmith_warnings>)
 target_compile_definitions(loopsmith_core PRIVATE LOOPSMITH_VERSION="${PROJECT_VERSION}")
+# matio's header only: the library itself is opened when a MAT-file is read (src/io/log_mat.cpp).
+target_include_directories(loopsmith_core SYSTEM PRIVATE ${MATIO_INCLUDE_DIRS})
+set_source_files_properties(src/io/log_mat.cpp PROPERTIES COMPILE_DEFINITIONS
+                            "LOOPSMITH_MATIO_SONAME=\"${LOOPSMITH_MATIO_SONAME}\"")
 # src/detail/dense.cpp holds nothing but the one instantiation of each of Eigen's dense
 # decompositions (QZ, Schur, Pade exponential, LU, QR, SVD). A sanitizer build compiles it with
 # AddressSanitizer but without UBSan: UBSan's checks in Eigen's own templates cost a minute and a

@@ -8,3 +8,6 @@ foreach(src ${_benches})
   target_link_libraries(${name} PRIVATE loopsmith::core benchmark::benchmark loopsmith_warnings)
   set_target_properties(${name} PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR}/bench)
 endforeach()
+# The process benchmark runs the built tools on the bundled logs.
+target_compile_definitions(process_bench PRIVATE LOOPSMITH_BIN_DIR="${PROJECT_BINARY_DIR}/bin"
+                           LOOPSMITH_DATA_DIR="${PROJECT_SOURCE_DIR}/data")

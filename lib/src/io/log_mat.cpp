@@ -1,5 +1,6 @@
 #include "loopsmith/io/log_mat.hpp"
 
+#include <dlfcn.h>
 #include <matio.h>
 
 #include <algorithm>
@@ -11,6 +12,7 @@
 #include <map>
 #include <memory>
 #include <mutex>
+#include <type_traits>
 
 #include "loopsmith/error.hpp"
 #include "loopsmith/io/atomic_file.hpp"
@@ -19,6 +21,47 @@
 namespace loopsmith::io {
 
 namespace {
+
+// libmatio, opened by its soname the first time a MAT-file is read (the build links it not: see
+// the top CMakeLists.txt), its functions found by name with their types from matio.h. Opened
+// once and never closed; a machine without it reads every CSV log and refuses a MAT-file.
+struct Matio {
+  decltype(&::Mat_LogInitFunc) log_init = nullptr;
+  decltype(&::Mat_Open) open = nullptr;
+  decltype(&::Mat_Close) close = nullptr;
+  decltype(&::Mat_VarReadNext) read_next = nullptr;
+  decltype(&::Mat_VarFree) free = nullptr;
+  decltype(&::Mat_VarGetNumberOfFields) number_of_fields = nullptr;
+  decltype(&::Mat_VarGetStructFieldnames) field_names = nullptr;
+  decltype(&::Mat_VarGetStructFieldByIndex) field_by_index = nullptr;
+  std::string error;  ///< why it could not be opened; empty when every function was found
+};
+
+const Matio& matio() {
+  static const Matio m = [] {
+    Matio r;
+    void* h = dlopen(LOOPSMITH_MATIO_SONAME, RTLD_NOW | RTLD_LOCAL);
+    if (!h) {
+      const char* e = dlerror();
+      r.error = fmt::format("{} cannot be opened ({})", LOOPSMITH_MATIO_SONAME, e ? e : "no reason given");
+      return r;
+    }
+    auto find = [&](auto& f, const char* name) {
+      f = reinterpret_cast<std::remove_reference_t<decltype(f)>>(dlsym(h, name));
+      if (!f && r.error.empty()) r.error = fmt::format("{} has no function {}", LOOPSMITH_MATIO_SONAME, name);
+    };
+    find(r.log_init, "Mat_LogInitFunc");
+    find(r.open, "Mat_Open");
+    find(r.close, "Mat_Close");
+    find(r.read_next, "Mat_VarReadNext");
+    find(r.free, "Mat_VarFree");
+    find(r.number_of_fields, "Mat_VarGetNumberOfFields");
+    find(r.field_names, "Mat_VarGetStructFieldnames");
+    find(r.field_by_index, "Mat_VarGetStructFieldByIndex");
+    return r;
+  }();
+  return m;
+}
 
 // matio reports through a log function (by default to stderr, and some of its errors abort):
 // its messages are kept for ours instead. One reader at a time holds the log.
@@ -31,11 +74,11 @@ void matio_log(int level, char* message) {
 struct MatFile {
   mat_t* mat = nullptr;
   ~MatFile() {
-    if (mat) Mat_Close(mat);
+    if (mat) matio().close(mat);
   }
 };
 struct VarDeleter {
-  void operator()(matvar_t* v) const { Mat_VarFree(v); }
+  void operator()(matvar_t* v) const { matio().free(v); }
 };
 using Var = std::unique_ptr<matvar_t, VarDeleter>;
 
@@ -82,10 +125,10 @@ void collect(const matvar_t& v, const std::string& name, int depth, std::vector<
       unusable.push_back(fmt::format("`{}` (structs nested deeper than 8)", name));
       return;
     }
-    const unsigned fields = Mat_VarGetNumberOfFields(const_cast<matvar_t*>(&v));
-    char* const* names = Mat_VarGetStructFieldnames(&v);
+    const unsigned fields = matio().number_of_fields(const_cast<matvar_t*>(&v));
+    char* const* names = matio().field_names(&v);
     for (unsigned f = 0; f < fields; ++f) {
-      const matvar_t* fv = Mat_VarGetStructFieldByIndex(const_cast<matvar_t*>(&v), f, 0);
+      const matvar_t* fv = matio().field_by_index(const_cast<matvar_t*>(&v), f, 0);
       const std::string fname = name + "." + (names && names[f] ? names[f] : fmt::format("field{}", f + 1));
       if (fv) collect(*fv, fname, depth + 1, out, unusable);
     }
@@ -128,10 +171,12 @@ model::LogTable read_log_mat(const std::string& path) {
   if (size > kMaxCsvBytes)
     throw InputError(path, 0, fmt::format("{} bytes: a log file is read whole, up to {} bytes", size, kMaxCsvBytes));
   const std::lock_guard<std::mutex> lock(g_matio_mutex);
-  Mat_LogInitFunc("loopsmith", matio_log);
+  const Matio& lib = matio();
+  if (!lib.error.empty()) throw InputError(path, 0, fmt::format("a MAT-file cannot be read here: {}", lib.error));
+  lib.log_init("loopsmith", matio_log);
   g_matio_message.clear();
   MatFile file;
-  file.mat = Mat_Open(path.c_str(), MAT_ACC_RDONLY);
+  file.mat = lib.open(path.c_str(), MAT_ACC_RDONLY);
   if (!file.mat)
     throw InputError(path, 0,
                      fmt::format("not a MAT-file that can be read{}", g_matio_message.empty() ? "" : ": " + g_matio_message));
@@ -139,7 +184,7 @@ model::LogTable read_log_mat(const std::string& path) {
   std::vector<std::string> unusable;
   while (true) {
     g_matio_message.clear();
-    Var v(Mat_VarReadNext(file.mat));
+    Var v(lib.read_next(file.mat));
     if (!v) {
       if (!g_matio_message.empty())
         throw InputError(path, 0, fmt::format("a variable cannot be read: {}", g_matio_message));
