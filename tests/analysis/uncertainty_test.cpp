@@ -223,3 +223,68 @@ TEST_CASE("uncertainty: a relay's cycle on K e^{-s tau}/s, its amplitude 8 M K t
   for (const auto& f : fails) found = found || f.find("P(A > ") != std::string::npos;
   CHECK(found);
 }
+
+TEST_CASE("uncertainty: the fast route's cloud is the factored route's, sample by sample, events and all") {
+  // Continuous loops: Eq. 1 and a lead without an integral, on Table 1's plants, a type-0 plant and
+  // a plant with a lightly damped mode, with a correlated covariance of 3 % and of 15 % (wide enough
+  // for unstable samples and crossings that appear): every sample's GM, PM and Ms by
+  // lti::polynomial_margins equal lti::margins'.
+  const auto set = io::read_plant_set(test::data_path("titan2/elbow_plants.toml"));
+  std::vector<model::Plant> base = set.plants;
+  model::Plant type0 = base[0], resonant = base[0];
+  type0.name = "type 0";
+  type0.tf = lti::TransferFunction(lti::Polynomial{0.0005311}, lti::Polynomial{0.0007501, 0.01935, 1.0, 0.05});
+  resonant.name = "resonant";
+  resonant.tf = lti::TransferFunction(lti::Polynomial{0.0005311},
+                                      lti::Polynomial{0.0007501, 0.01935, 1.0, 0.0} * lti::Polynomial{1.0 / 400.0, 0.002, 1.0});
+  base.push_back(type0);
+  base.push_back(resonant);
+  const double z[] = {0.2}, pl[] = {0.06, 15.0};
+  const auto eq1 = lti::TransferFunction::from_compensator_form(10000.0, z, pl, 100.0);
+  const lti::TransferFunction lead(lti::Polynomial{300.0, 6000.0}, lti::Polynomial{0.01, 1.0});
+  long unstable = 0, stable = 0, events = 0;  // events: those of crossovers
+  for (const double spread : {0.03, 0.15}) {
+    std::vector<model::Plant> plants = base;
+    for (auto& p : plants) {
+      const auto num = p.tf.num().descending(), den = p.tf.den().descending();
+      const std::size_t d1 = den.size() - 3;  // the s^2 coefficient's index (descending)
+      const double s[3] = {spread * num[0], spread * den[0], spread * den[d1]};
+      const double rho[3][3] = {{1.0, 0.5, -0.2}, {0.5, 1.0, 0.3}, {-0.2, 0.3, 1.0}};
+      model::PlantUncertainty u;
+      u.parameters = {{true, 0}, {false, 0}, {false, d1}};
+      for (int i = 0; i < 3; ++i)
+        for (int k = 0; k < 3; ++k) u.covariance.push_back(rho[i][k] * s[i] * s[k]);
+      p.uncertainty = u;
+    }
+    for (const auto* comp : {&eq1, &lead}) {
+      analysis::UncertaintyOptions fast, full;
+      fast.samples = full.samples = 2000;
+      full.fast_route = false;
+      const auto a = analysis::analyze_uncertainty(plants, comp, {}, fast);
+      const auto b = analysis::analyze_uncertainty(plants, comp, {}, full);
+      for (std::size_t i = 0; i < plants.size(); ++i) {
+        INFO(plants[i].name << ", spread " << spread);
+        const auto &la = a.loops[i], &lb = b.loops[i];
+        CHECK(la.unstable == lb.unstable);
+        CHECK(la.failed == lb.failed);
+        CHECK(la.crossings_changed == lb.crossings_changed);
+        CHECK(la.events == lb.events);
+        unstable += la.unstable;
+        stable += la.samples - la.unstable;
+        for (const auto& e : la.events) events += e.find("crossover") != std::string::npos;
+        REQUIRE(la.gm_cloud.size() == lb.gm_cloud.size());
+        int differ = 0;
+        for (std::size_t k = 0; k < la.gm_cloud.size(); ++k) {
+          auto same = [](double x, double y) { return x == y || std::abs(x - y) <= 1e-6; };
+          differ += !same(la.gm_cloud[k], lb.gm_cloud[k]) || !same(la.pm_cloud[k], lb.pm_cloud[k]) ||
+                    !same(la.ms_cloud[k], lb.ms_cloud[k]);
+        }
+        CHECK(differ == 0);
+      }
+    }
+  }
+  // Both kinds of sample in number, and crossings appearing and disappearing.
+  CHECK(unstable > 1000);
+  CHECK(stable > 10000);
+  CHECK(events >= 3);
+}

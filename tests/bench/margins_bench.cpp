@@ -1,7 +1,9 @@
 // Full margins (all crossings, GM, PM, delay margin, Ms, stability) of random loops: Eq. 1
 // times third-order type-1 plants with coefficients within +-50 % of Table 1's first plant
-// (with the grid check on, ~90 us a loop on one core; 20 us without). Also the eigenvalue route for
-// comparison, and the nichols analysis of a 100,000-plant set from TOML text.
+// (with the grid check on, ~65-80 us a loop on one core; ~13 us without), and the Monte Carlo's
+// polynomial route on the same loops from their coefficients (lti::polynomial_margins, ~3 us).
+// Also the eigenvalue route for comparison, the nichols analysis of a 100,000-plant set from TOML
+// text, and nichols --confidence on Table 1's four plants at 10,000 and 1,000,000 samples.
 #include <benchmark/benchmark.h>
 
 #include <fmt/format.h>
@@ -58,6 +60,63 @@ void BM_margins_100k(benchmark::State& state) {
                                                   benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
 }
 BENCHMARK(BM_margins_100k)->Unit(benchmark::kMillisecond)->Repetitions(5)->ReportAggregatesOnly(true);
+
+// The same loops already factored (as the Monte Carlo's samples are), without and with the grid.
+void margins_of_factored(benchmark::State& state, bool verify) {
+  static const auto zs = [] {
+    std::vector<lti::Zpk> z;
+    for (std::size_t i = 0; i < 20000; ++i) z.push_back(lti::zpk(loops()[i]));
+    return z;
+  }();
+  lti::MarginsOptions o;
+  o.verify = verify;
+  for (auto _ : state) {
+    double acc = 0.0;
+    for (const auto& l : zs) {
+      const auto m = lti::margins(l, o);
+      acc += m.gain_margin_db + m.phase_margin_deg + m.ms_db + m.delay_margin_s;
+    }
+    benchmark::DoNotOptimize(acc);
+  }
+  state.counters["per_loop"] = benchmark::Counter(static_cast<double>(state.iterations() * zs.size()),
+                                                  benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+}
+void BM_margins_factored_verified(benchmark::State& state) { margins_of_factored(state, true); }
+void BM_margins_factored_unverified(benchmark::State& state) { margins_of_factored(state, false); }
+// The Monte Carlo's route for a sample (issue goal: under 1.5 us a loop): the plant's coefficients
+// expanded on the nominal loop's scale, times the compensator's expansion, and polynomial_margins.
+void BM_polynomial_margins_from_coefficients(benchmark::State& state) {
+  static const auto plants = [] {
+    std::mt19937 rng(1);
+    std::uniform_real_distribution<double> u(0.5, 1.5);
+    std::vector<lti::TransferFunction> p;
+    for (int i = 0; i < 20000; ++i)
+      p.emplace_back(lti::Polynomial{0.0005311 * u(rng)}, lti::Polynomial{0.0007501 * u(rng), 0.01935 * u(rng), 1.0, 0.0});
+    return p;
+  }();
+  const double scale = lti::expand(lti::zpk(loops().front())).scale;
+  const lti::ExpandedLoop comp = lti::expand(eq1(), scale);
+  long declined = 0;
+  for (auto _ : state) {
+    double acc = 0.0;
+    for (const auto& p : plants) {
+      const auto m = lti::polynomial_margins(lti::series(comp, lti::expand(p, scale)));
+      if (!m) {
+        ++declined;
+        continue;
+      }
+      acc += m->gain_margin_db + m->phase_margin_deg + m->ms_db + m->delay_margin_s;
+    }
+    benchmark::DoNotOptimize(acc);
+  }
+  state.counters["per_loop"] = benchmark::Counter(static_cast<double>(state.iterations() * plants.size()),
+                                                  benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+  state.counters["declined"] = static_cast<double>(declined);
+}
+BENCHMARK(BM_polynomial_margins_from_coefficients)->Unit(benchmark::kMillisecond)->Repetitions(5)->ReportAggregatesOnly(true);
+
+BENCHMARK(BM_margins_factored_verified)->Unit(benchmark::kMillisecond)->Repetitions(5)->ReportAggregatesOnly(true);
+BENCHMARK(BM_margins_factored_unverified)->Unit(benchmark::kMillisecond)->Repetitions(5)->ReportAggregatesOnly(true);
 
 void BM_sampled_margins(benchmark::State& state) {
   const auto gc = eq1();
@@ -148,15 +207,19 @@ std::vector<model::Plant> uncertain_table1() {
   return plants;
 }
 
-void BM_confidence_table1_10k_samples(benchmark::State& state) {
+// nichols --confidence on the four plants, state.range(0) samples a plant (the issue's figure:
+// 1,000,000 in under 5 s on two cores).
+void BM_confidence_table1(benchmark::State& state) {
   const auto plants = uncertain_table1();
   const auto gc = eq1();
   analysis::UncertaintyOptions uo;
-  uo.samples = 10000;
+  uo.samples = state.range(0);
   for (auto _ : state) benchmark::DoNotOptimize(analysis::analyze_uncertainty(plants, &gc, {}, uo));
-  state.counters["margins_per_s"] = benchmark::Counter(4e4 * static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+  state.counters["margins_per_s"] = benchmark::Counter(4.0 * static_cast<double>(uo.samples * state.iterations()),
+                                                       benchmark::Counter::kIsRate);
 }
-BENCHMARK(BM_confidence_table1_10k_samples)->Unit(benchmark::kMillisecond)->UseRealTime()->Repetitions(3)->ReportAggregatesOnly(true);
+BENCHMARK(BM_confidence_table1)->Arg(10000)->Unit(benchmark::kMillisecond)->UseRealTime()->Repetitions(3)->ReportAggregatesOnly(true);
+BENCHMARK(BM_confidence_table1)->Arg(1000000)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(1)->Repetitions(3)->ReportAggregatesOnly(true);
 
 void BM_plain_margins_table1(benchmark::State& state) {
   const auto plants = uncertain_table1();

@@ -256,3 +256,72 @@ TEST_CASE("margins: sampled loops agree with a grid on the z-domain response") {
     }
   }
 }
+
+namespace {
+
+// Equal figures: the same infinity, or within tol.
+bool same(double a, double b, double tol) { return a == b || std::abs(a - b) < tol; }
+
+// polynomial_margins against margins() on one loop: the same crossings, figures and verdict.
+void check_polynomial_route(const TransferFunction& L, double coefficient_scale, int* answered) {
+  const Margins full = margins(L);
+  REQUIRE(full.verified);
+  const TransferFunction scaled(L.num() * coefficient_scale, L.den() * coefficient_scale);
+  const auto fast = polynomial_margins(expand(scaled, expand(zpk(L)).scale));
+  if (!fast) return;
+  ++*answered;
+  INFO("loop num " << L.num().ascending().front() << ", scale " << coefficient_scale);
+  CHECK(fast->closed_loop_stable == full.closed_loop_stable);
+  REQUIRE(fast->gain_crossings.size() == full.gain_crossings.size());
+  REQUIRE(fast->phase_crossings.size() == full.phase_crossings.size());
+  for (std::size_t i = 0; i < full.gain_crossings.size(); ++i) {
+    CHECK(close(fast->gain_crossings[i].w_rad_s, full.gain_crossings[i].w_rad_s, 1e-9));
+    CHECK(std::abs(fast->gain_crossings[i].phase_margin_deg - full.gain_crossings[i].phase_margin_deg) < 1e-7);
+  }
+  for (std::size_t i = 0; i < full.phase_crossings.size(); ++i) {
+    CHECK(close(fast->phase_crossings[i].w_rad_s, full.phase_crossings[i].w_rad_s, 1e-9));
+    CHECK(std::abs(fast->phase_crossings[i].gain_margin_db - full.phase_crossings[i].gain_margin_db) < 1e-7);
+  }
+  CHECK(same(fast->gain_margin_db, full.gain_margin_db, 1e-7));
+  CHECK(same(fast->phase_margin_deg, full.phase_margin_deg, 1e-7));
+  CHECK(same(fast->ms_db, full.ms_db, 1e-7));
+  CHECK((fast->delay_margin_s == full.delay_margin_s || close(fast->delay_margin_s, full.delay_margin_s, 1e-8)));
+}
+
+}  // namespace
+
+TEST_CASE("margins: the polynomial route agrees with the factored one, off Eq. 1 and at 1e+-200") {
+  std::mt19937 rng(77);
+  std::uniform_real_distribution<double> u(0.5, 1.5);
+  std::uniform_real_distribution<double> lg(-1.5, 2.5);
+  int answered = 0, total = 0, unstable = 0, several = 0;
+  for (int i = 0; i < 600; ++i) {
+    const double zc[] = {0.2 * u(rng)};
+    const double pc[] = {0.06 * u(rng), 15.0 * u(rng)};
+    const double k = 1e4 * std::pow(10.0, lg(rng));
+    // Eq. 1 (an integral near 0.06), a compensator without one (a lead alone), and Eq. 1 on a
+    // plant with a lightly damped resonance (several gain crossovers).
+    const auto eq1_like = TransferFunction::from_compensator_form(k, zc, pc, 100.0 * u(rng));
+    const TransferFunction lead(Polynomial{k * 0.05 * u(rng), k}, Polynomial{0.01 * u(rng), 1.0});
+    const TransferFunction plant = third_order(0.0005311 * u(rng), 0.0007501 * u(rng), 0.01935 * u(rng));
+    const double wr = 20.0 * u(rng), zr = 0.02 * u(rng);
+    const TransferFunction resonant(Polynomial{0.0005311}, Polynomial{0.0007501, 0.01935, 1.0, 0.0} *
+                                                               Polynomial{1.0 / (wr * wr), 2.0 * zr / wr, 1.0});
+    const TransferFunction type0(Polynomial{0.0005311 * u(rng)}, Polynomial{0.0007501, 0.01935 * u(rng), 1.0, 0.3 * u(rng)});
+    for (const auto& L : {series(eq1_like, plant), series(lead, plant), series(eq1_like, resonant), series(lead, type0)})
+      for (double s : {1.0, 1e-200, 1e200}) {
+        ++total;
+        check_polynomial_route(L, s, &answered);
+        if (s == 1.0) {
+          const auto m = margins(L);
+          unstable += !m.closed_loop_stable;
+          several += m.gain_crossings.size() > 1;
+        }
+      }
+  }
+  // The route answers nearly always (it declines a tangency), on stable and unstable loops and
+  // loops with several crossovers alike.
+  CHECK(answered > 0.98 * total);
+  CHECK(unstable > 100);
+  CHECK(several > 100);
+}

@@ -21,15 +21,23 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr double kDbPerNeper = 20.0 / std::numbers::ln10;
 constexpr double kDegPerRad = 180.0 / std::numbers::pi;
 
-// The q-quantile of sorted values (linear between order statistics).
-double quantile(const std::vector<double>& sorted, double q) {
-  if (sorted.empty()) return std::numeric_limits<double>::quiet_NaN();
-  const double pos = q * static_cast<double>(sorted.size() - 1);
+// The q-quantile of the values (linear between order statistics), by selection: the cloud is
+// reordered, not sorted (a million samples a figure).
+double quantile(std::vector<double>& v, double q) {
+  if (v.empty()) return std::numeric_limits<double>::quiet_NaN();
+  const double pos = q * static_cast<double>(v.size() - 1);
   const auto i = static_cast<std::size_t>(std::floor(pos));
   const double f = pos - static_cast<double>(i);
-  if (i + 1 >= sorted.size()) return sorted.back();
-  if (f == 0.0 || sorted[i] == sorted[i + 1]) return sorted[i];
-  return sorted[i] + f * (sorted[i + 1] - sorted[i]);
+  const auto at = v.begin() + static_cast<std::ptrdiff_t>(i);
+  std::nth_element(v.begin(), at, v.end());
+  const double a = *at;
+  if (i + 1 >= v.size() || f == 0.0) return a;
+  const double b = *std::min_element(at + 1, v.end());
+  if (a == b) return a;
+  // Between a failing sample's infinity and a finite value: the farther of the two (no number
+  // lies between them; -inf + f inf would be NaN).
+  if (!std::isfinite(a) || !std::isfinite(b)) return q < 0.5 ? a : b;
+  return a + f * (b - a);
 }
 
 // A generator of its own for sample i: splitmix64 of (seed, i), so the cloud is the same on any
@@ -40,6 +48,20 @@ std::uint64_t splitmix(std::uint64_t x) {
   x = (x ^ (x >> 27)) * 0x94D049BB133111EBULL;
   return x ^ (x >> 31);
 }
+
+// SplitMix64 as a generator (a sample's stream: seeding a Mersenne twister for each sample cost
+// more than the sample's margins).
+struct SplitMix {
+  using result_type = std::uint64_t;
+  std::uint64_t state;
+  static constexpr result_type min() { return 0; }
+  static constexpr result_type max() { return ~result_type{0}; }
+  result_type operator()() {
+    const result_type r = splitmix(state);
+    state += 0x9E3779B97F4A7C15ULL;
+    return r;
+  }
+};
 
 // A plant's coefficient uncertainty as the two methods use it: the nominal coefficients, the
 // covariance, the central-difference steps, and draws theta + A x (A = V sqrt(Lambda)).
@@ -64,21 +86,23 @@ class ParameterCloud {
   std::size_t size() const { return n_; }
   const Eigen::MatrixXd& covariance() const { return C_; }
   double step(std::size_t k) const { return steps_[k]; }
+  /// The plant's transfer function with its coefficients moved by delta.
+  lti::TransferFunction moved_tf(const std::vector<double>& delta) const { return model::perturbed(p_, delta.data()); }
   /// The plant with its coefficients moved by delta.
   model::Plant moved(const std::vector<double>& delta) const {
     model::Plant q = p_;
-    q.tf = model::perturbed(p_, delta.data());
+    q.tf = moved_tf(delta);
     return q;
   }
   /// Sample i's move (its own generator: the same on any number of threads).
   void draw(std::size_t i, std::vector<double>& delta) const {
-    std::mt19937_64 rng(splitmix(stream_ + i));
+    SplitMix rng{splitmix(stream_ + i)};
     std::normal_distribution<double> nd;
-    Eigen::VectorXd x(static_cast<Eigen::Index>(n_));
-    for (Eigen::Index j = 0; j < x.size(); ++j) x(j) = nd(rng);
-    const Eigen::VectorXd d = A_ * x;
-    delta.resize(n_);
-    for (std::size_t j = 0; j < n_; ++j) delta[j] = d(static_cast<Eigen::Index>(j));
+    x_.resize(n_);  // (thread_local: no allocation a sample)
+    for (double& v : x_) v = nd(rng);
+    delta.assign(n_, 0.0);
+    for (std::size_t j = 0; j < n_; ++j)
+      for (std::size_t k = 0; k < n_; ++k) delta[j] += A_(static_cast<Eigen::Index>(j), static_cast<Eigen::Index>(k)) * x_[k];
   }
   /// Coefficient k's central differences: the plant moved by +step and -step.
   std::pair<model::Plant, model::Plant> pair(std::size_t k) const {
@@ -93,12 +117,13 @@ class ParameterCloud {
   Eigen::MatrixXd C_, A_;
   std::vector<double> steps_;
   std::uint64_t stream_ = 0;
+  static thread_local std::vector<double> x_;
 };
+thread_local std::vector<double> ParameterCloud::x_;
 
 // The interval of a figure from its cloud's quantiles, compared with the first-order one when
 // both apply (smooth: no event in the cloud).
 void cloud_interval(FigureInterval& f, std::vector<double> v, double q_lo, double q_hi, bool first_defined, bool smooth) {
-  std::sort(v.begin(), v.end());
   f.mc_lo = quantile(v, q_lo);
   f.mc_hi = quantile(v, q_hi);
   f.compared = smooth && first_defined && std::isfinite(f.value) && std::isfinite(f.mc_lo) && std::isfinite(f.mc_hi) &&
@@ -116,8 +141,26 @@ void first_order_interval(FigureInterval& f, const Eigen::VectorXd& grad, const 
   f.first_hi = f.value + z * f.stddev;
 }
 
-// Calls judge(i, plant) for every sample of the cloud, the plant moved by sample i's draw, on the
-// cores; a sample whose loop cannot be made (an Error) is left as judge found it: failing.
+// Two exact routes to one sample's figures disagree: not a sample that fails, the whole analysis.
+struct RoutesDisagree : NumericalError {
+  using NumericalError::NumericalError;
+};
+
+// Sample i's draw: the moved coefficients alone (the fast route needs no more), or the whole
+// plant, made when asked.
+class SampleDraw {
+ public:
+  SampleDraw(const ParameterCloud& cloud, const std::vector<double>& delta) : cloud_(cloud), delta_(delta) {}
+  lti::TransferFunction tf() const { return cloud_.moved_tf(delta_); }
+  model::Plant plant() const { return cloud_.moved(delta_); }
+
+ private:
+  const ParameterCloud& cloud_;
+  const std::vector<double>& delta_;
+};
+
+// Calls judge(i, draw) for every sample of the cloud on the cores; a sample whose loop cannot be
+// made (an Error) is left as judge found it: failing.
 template <class Judge>
 void for_each_sample(const ParameterCloud& cloud, long samples, Judge&& judge) {
   detail::parallel_for(static_cast<std::size_t>(samples), [&](std::size_t begin, std::size_t end) {
@@ -125,7 +168,9 @@ void for_each_sample(const ParameterCloud& cloud, long samples, Judge&& judge) {
     for (std::size_t i = begin; i < end; ++i) {
       cloud.draw(i, delta);
       try {
-        judge(i, cloud.moved(delta));
+        judge(i, SampleDraw(cloud, delta));
+      } catch (const RoutesDisagree&) {
+        throw;
       } catch (const Error&) {
         // a coefficient vector the loop cannot be made of: counted as failing
       }
@@ -153,6 +198,70 @@ struct Sample {
   double gm = 0.0, pm = 0.0, dm = 0.0, ms = 0.0;
   bool stable = false, ok = false;
   std::size_t n_gain = 0, n_phase = 0;
+};
+
+// Why two margins of one loop differ (the fast route against margins()), or empty: the same
+// verdict and crossings, each figure the same infinity or within 1e-6 (dB, deg; relative for the
+// delay margin and the frequencies).
+std::string margins_differ(const lti::Margins& a, const lti::Margins& b) {
+  auto same = [](double x, double y, double tol) { return x == y || std::abs(x - y) <= tol; };
+  auto same_rel = [&](double x, double y) { return same(x, y, 1e-6 * std::max(std::abs(x), std::abs(y))); };
+  if (a.closed_loop_stable != b.closed_loop_stable)
+    return fmt::format("stability: {} against {}", a.closed_loop_stable, b.closed_loop_stable);
+  if (a.gain_crossings.size() != b.gain_crossings.size() || a.phase_crossings.size() != b.phase_crossings.size())
+    return fmt::format("crossings: {} gain and {} phase against {} and {}", a.gain_crossings.size(),
+                       a.phase_crossings.size(), b.gain_crossings.size(), b.phase_crossings.size());
+  for (std::size_t i = 0; i < a.gain_crossings.size(); ++i)
+    if (!same_rel(a.gain_crossings[i].w_rad_s, b.gain_crossings[i].w_rad_s))
+      return fmt::format("gain crossover {} rad/s against {}", a.gain_crossings[i].w_rad_s, b.gain_crossings[i].w_rad_s);
+  for (std::size_t i = 0; i < a.phase_crossings.size(); ++i)
+    if (!same_rel(a.phase_crossings[i].w_rad_s, b.phase_crossings[i].w_rad_s))
+      return fmt::format("phase crossover {} rad/s against {}", a.phase_crossings[i].w_rad_s, b.phase_crossings[i].w_rad_s);
+  if (!same(a.gain_margin_db, b.gain_margin_db, 1e-6)) return fmt::format("GM {} dB against {}", a.gain_margin_db, b.gain_margin_db);
+  if (!same(a.phase_margin_deg, b.phase_margin_deg, 1e-6))
+    return fmt::format("PM {} deg against {}", a.phase_margin_deg, b.phase_margin_deg);
+  if (!same(a.ms_db, b.ms_db, 1e-6)) return fmt::format("Ms {} dB against {}", a.ms_db, b.ms_db);
+  if (!same_rel(a.delay_margin_s, b.delay_margin_s))
+    return fmt::format("delay margin {} s against {}", a.delay_margin_s, b.delay_margin_s);
+  return {};
+}
+
+// The Monte Carlo's fast route: where the loop is continuous and delay-free (and of degree up to
+// 12), each sample's margins come from its expanded polynomials (lti::polynomial_margins: the
+// compensator's expansion made once on the nominal loop's scale, the plant's from its moved
+// coefficients), without roots, eigenvalues or the grid. Both routes are exact; they are checked
+// against each other in the tool, on the nominal loop and on every 256th sample (and margins()
+// answers any sample the fast route declines): a disagreement is a NumericalError, never a
+// silent choice.
+class FastMargins {
+ public:
+  static constexpr std::size_t kCheckEvery = 256;
+
+  FastMargins(const lti::TransferFunction* comp, const NicholsOptions& opt, const model::Plant& p, const lti::Zpk& loop0,
+              const lti::Margins& m0, bool wanted) {
+    if (!wanted || opt.sample_rate_hz > 0.0 || opt.discrete || opt.loop_delay_s > 0.0 || p.delay_s > 0.0 || loop0.degree() > 12 ||
+        loop0.is_zero())
+      return;
+    scale_ = lti::expand(loop0).scale;
+    if (comp) comp_ = lti::expand(*comp, scale_);
+    const auto m = margins(p.tf);
+    if (!m) return;
+    const std::string why = margins_differ(*m, m0);
+    if (!why.empty())
+      throw NumericalError(fmt::format("{}: the loop's margins from its polynomials disagree with its factored form's: {}",
+                                       p.name, why));
+    usable_ = true;
+  }
+  bool usable() const { return usable_; }
+  std::optional<lti::Margins> margins(const lti::TransferFunction& plant_tf) const {
+    const lti::ExpandedLoop plant = lti::expand(plant_tf, scale_);
+    return lti::polynomial_margins(comp_ ? lti::series(*comp_, plant) : plant);
+  }
+
+ private:
+  bool usable_ = false;
+  double scale_ = 1.0;
+  std::optional<lti::ExpandedLoop> comp_;
 };
 
 }  // namespace
@@ -253,8 +362,18 @@ UncertaintyResult analyze_uncertainty(const std::vector<model::Plant>& plants, c
 
     // Monte Carlo: every sample's loop judged as the nominal one is.
     std::vector<Sample> cloud(static_cast<std::size_t>(u.samples));
-    for_each_sample(cloud_of, u.samples, [&](std::size_t i, const model::Plant& q) {
-      const lti::Margins m = lti::margins(make_loop(q));
+    const FastMargins fast(comp, opt, p, loop0, m0, u.fast_route);
+    for_each_sample(cloud_of, u.samples, [&](std::size_t i, const SampleDraw& draw) {
+      std::optional<lti::Margins> quick;
+      if (fast.usable()) quick = fast.margins(draw.tf());
+      const lti::Margins m = quick && i % FastMargins::kCheckEvery != 0 ? *quick : lti::margins(make_loop(draw.plant()));
+      if (quick && i % FastMargins::kCheckEvery == 0 && m.verified) {
+        const std::string why = margins_differ(*quick, m);
+        if (!why.empty())
+          throw RoutesDisagree(fmt::format("{}: sample {} of the cloud: the loop's margins from its polynomials disagree "
+                                           "with its factored form's: {}",
+                                           p.name, i, why));
+      }
       if (!m.verified) return;
       Sample& s = cloud[i];
       s.ok = true;
@@ -344,8 +463,8 @@ DriveUncertaintyResult analyze_drive_uncertainty(const std::vector<model::Plant>
     so.curves = false;
     std::vector<double> peaks(static_cast<std::size_t>(u.samples), kInf);
     std::vector<char> state(peaks.size(), 0);  // 0 failed, 1 unstable, 2 ok
-    for_each_sample(cloud_of, u.samples, [&](std::size_t i, const model::Plant& q) {
-      const DrivePeak d = drive_peak(comp, q, so);
+    for_each_sample(cloud_of, u.samples, [&](std::size_t i, const SampleDraw& draw) {
+      const DrivePeak d = drive_peak(comp, draw.plant(), so);
       if (!d.verified) return;
       state[i] = d.closed_loop_stable ? 2 : 1;
       if (d.closed_loop_stable) peaks[i] = d.peak_counts;
@@ -440,8 +559,8 @@ CycleUncertaintyResult analyze_cycle_uncertainty(const std::vector<model::Plant>
       // Monte Carlo: each sample's cycle from the nominal one.
       std::vector<double> amps(static_cast<std::size_t>(u.samples), std::numeric_limits<double>::quiet_NaN());
       std::vector<char> flipped(amps.size(), 0);
-      for_each_sample(cloud_of, u.samples, [&](std::size_t i, const model::Plant& q) {
-        if (const auto c = refine_limit_cycle(e, LoopFunction(make_loop(q)), A, w)) {
+      for_each_sample(cloud_of, u.samples, [&](std::size_t i, const SampleDraw& draw) {
+        if (const auto c = refine_limit_cycle(e, LoopFunction(make_loop(draw.plant())), A, w)) {
           amps[i] = c->amplitude_rad;
           flipped[i] = c->stable != y0.stable;
         }

@@ -585,7 +585,94 @@ bool polynomial_minimum(const ExpandedLoop& e, const AxisLoop& L, const Zpk* w, 
   return true;
 }
 
+// The margins chosen among the crossings (the header's rule) and the delay margin from them.
+void choose_margins(Margins& m) {
+  for (const auto& pc : m.phase_crossings)
+    if (std::isnan(m.w_phase_crossover_rad_s) || std::abs(pc.gain_margin_db) < std::abs(m.gain_margin_db)) {
+      m.gain_margin_db = pc.gain_margin_db;
+      m.w_phase_crossover_rad_s = pc.w_rad_s;
+    }
+  for (const auto& gc : m.gain_crossings) {
+    if (std::isnan(m.w_gain_crossover_rad_s) || std::abs(gc.phase_margin_deg) < std::abs(m.phase_margin_deg)) {
+      m.phase_margin_deg = gc.phase_margin_deg;
+      m.w_gain_crossover_rad_s = gc.w_rad_s;
+    }
+    if (gc.w_rad_s > 0.0) {
+      double lag = std::fmod(gc.phase_margin_deg, 360.0);
+      if (lag < 0.0) lag += 360.0;
+      m.delay_margin_s = std::min(m.delay_margin_s, lag / kDegPerRad / gc.w_rad_s);
+    }
+  }
+}
+
+// A root x of p where p changes sign (a simple root, not a tangency).
+bool simple_root(const Vec& p, double x) {
+  auto at = [&](double v) {
+    double r = 0.0;
+    for (std::size_t k = p.size(); k-- > 0;) r = r * v + p[k];
+    return r;
+  };
+  const double a = at(x * (1.0 - 1e-7)), b = at(x * (1.0 + 1e-7));
+  return (a < 0.0) != (b < 0.0) && a != 0.0 && b != 0.0;
+}
+
 }  // namespace
+
+std::optional<Margins> polynomial_margins(const ExpandedLoop& e) {
+  if (!(std::abs(e.log_ratio) < 600.0) || e.num.is_zero() || e.den.is_zero()) return std::nullopt;
+  const Polynomial N = e.num * (std::exp(e.log_ratio) * (e.negative ? -1.0 : 1.0));
+  const Polynomial& D = e.den;
+  const int n = std::max(N.degree(), D.degree());
+  if (N.degree() > D.degree() || n > 12) return std::nullopt;
+  if (N[0] == 0.0 && D[0] == 0.0) return std::nullopt;  // a root at 0 on both sides
+  Vec en, on, ed, od;
+  split(N, en, on);
+  split(D, ed, od);
+  double buf[64];
+  std::span<double> roots(buf, 4 * static_cast<std::size_t>(n) + 4);
+  const auto at = [&](double y) { return N(std::complex<double>(0.0, y)) / D(std::complex<double>(0.0, y)); };
+  Margins m;
+  // |N|^2 - |D|^2 and Im(N conj D) / y in x = mu^2: their simple positive roots are the crossings.
+  Vec g = squared_magnitude(en, on);
+  const Vec md = squared_magnitude(ed, od);
+  if (g.size() < md.size()) g.resize(md.size(), 0.0);
+  for (std::size_t k = 0; k < md.size(); ++k) g[k] -= md[k];
+  std::vector<double> seeds;
+  seeds.reserve(2 * static_cast<std::size_t>(n) + 2);
+  int nr = positive_real_roots(g.span(), roots);
+  for (int i = 0; i < nr; ++i) {
+    const double x = roots[static_cast<std::size_t>(i)];
+    if (!simple_root(g, x)) return std::nullopt;
+    const double y = std::sqrt(x);
+    seeds.push_back(y);
+    m.gain_crossings.push_back({e.scale * y, wrap_deg(180.0 + std::arg(at(y)) * kDegPerRad)});
+  }
+  if (N[0] != 0.0 && D[0] != 0.0 && N[0] / D[0] < 0.0)
+    m.phase_crossings.push_back({0.0, -20.0 * std::log10(std::abs(N[0] / D[0]))});
+  Vec h;
+  add_product(h, on, ed, 1.0);
+  add_product(h, en, od, -1.0);
+  nr = positive_real_roots(h.span(), roots);
+  for (int i = 0; i < nr; ++i) {
+    const double x = roots[static_cast<std::size_t>(i)];
+    const double y = std::sqrt(x);
+    const std::complex<double> v = at(y);
+    if (!(v.real() < 0.0)) continue;
+    if (!simple_root(h, x)) return std::nullopt;
+    seeds.push_back(y);
+    m.phase_crossings.push_back({e.scale * y, -20.0 * std::log10(std::abs(v))});
+  }
+  const Polynomial S = D + N;  // the characteristic polynomial
+  const RatioMinimum r = min_ratio_on_axis(S, D, seeds);
+  if (!(r.value < Margins::kInf)) return std::nullopt;
+  m.ms_db = r.value > 0.0 ? -20.0 * std::log10(r.value) : Margins::kInf;
+  m.w_ms_rad_s = r.at_infinity ? Margins::kInf : e.scale * r.y;
+  choose_margins(m);
+  // Routh-Hurwitz on the characteristic polynomial, of full degree.
+  m.closed_loop_stable = S.degree() == D.degree() && is_hurwitz(S);
+  if (!m.closed_loop_stable) m.delay_margin_s = 0.0;
+  return m;
+}
 
 Margins margins(const Zpk& l, const MarginsOptions& o) {
   Margins m;
@@ -613,23 +700,7 @@ Margins margins(const Zpk& l, const MarginsOptions& o) {
   if (!r.complete) disagree(m, "the peak sensitivity's search did not converge");
   m.ms_db = r.value > 0.0 ? -20.0 * std::log10(r.value) : Margins::kInf;
   m.w_ms_rad_s = r.at_infinity ? l.w_end() : l.w_of(r.y);
-  // The margins chosen among the crossings.
-  for (const auto& pc : m.phase_crossings)
-    if (std::isnan(m.w_phase_crossover_rad_s) || std::abs(pc.gain_margin_db) < std::abs(m.gain_margin_db)) {
-      m.gain_margin_db = pc.gain_margin_db;
-      m.w_phase_crossover_rad_s = pc.w_rad_s;
-    }
-  for (const auto& gc : m.gain_crossings) {
-    if (std::isnan(m.w_gain_crossover_rad_s) || std::abs(gc.phase_margin_deg) < std::abs(m.phase_margin_deg)) {
-      m.phase_margin_deg = gc.phase_margin_deg;
-      m.w_gain_crossover_rad_s = gc.w_rad_s;
-    }
-    if (gc.w_rad_s > 0.0) {
-      double lag = std::fmod(gc.phase_margin_deg, 360.0);
-      if (lag < 0.0) lag += 360.0;
-      m.delay_margin_s = std::min(m.delay_margin_s, lag / kDegPerRad / gc.w_rad_s);
-    }
-  }
+  choose_margins(m);
   // Closed-loop stability: the eigenvalues and the Nyquist count.
   const StabilityVerdict v = closed_loop_stability(l);
   m.closed_loop_stable = v.stable;

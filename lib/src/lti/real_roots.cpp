@@ -44,8 +44,19 @@ double bracketed_root(const double* b, int n, double lo, double hi, double flo, 
   // over many decades, and Newton from far below a root of a degree-n polynomial creeps at
   // 1/n of the distance a step. (An interval starting at 0 is treated as starting 30 decades
   // below its end: the polynomial is balanced, its roots are not that small.)
+  // A quadratic (the critical points of a cubic, a common level of the recursion): its roots in
+  // closed form (the cancellation-free pair), the one in the bracket polished below.
+  double x = std::numeric_limits<double>::quiet_NaN();
+  if (n == 2 && b[2] != 0.0) {
+    const double disc = b[1] * b[1] - 4.0 * b[2] * b[0];
+    if (disc >= 0.0) {
+      const double q = -0.5 * (b[1] + std::copysign(std::sqrt(disc), b[1]));
+      for (const double r : {q / b[2], q != 0.0 ? b[0] / q : x})
+        if (r > lo && r < hi) x = r;
+    }
+  }
   double glo = lo > 0.0 ? lo : hi * 1e-30;
-  while (hi > 4.0 * glo) {
+  while (std::isnan(x) && hi > 4.0 * glo) {
     const double mid = std::sqrt(glo * hi);
     const double f = horner(b, n, mid);
     if (f == 0.0) return mid;
@@ -58,7 +69,7 @@ double bracketed_root(const double* b, int n, double lo, double hi, double flo, 
     }
   }
   // First guess by linear interpolation between the bracket's ends (clamped inside it).
-  double x = lo - flo * (hi - lo) / (fhi - flo);
+  if (std::isnan(x)) x = lo - flo * (hi - lo) / (fhi - flo);
   if (!(x > lo && x < hi)) x = 0.5 * (lo + hi);
   double dx_old = hi - lo;
   double dx = dx_old;

@@ -128,6 +128,52 @@ ExpandedLoop expand(const Zpk& l, double scale) {
   return e;
 }
 
+namespace {
+// p(scale mu) / max_k |p_k scale^k|, and the log of that divisor (-inf for the zero polynomial).
+Polynomial scaled_normalized(const Polynomial& p, double scale, double* log_divisor) {
+  const auto& a = p.ascending();
+  const double ls = std::log(scale);
+  double m = -kInf;
+  for (std::size_t k = 0; k < a.size(); ++k)
+    if (a[k] != 0.0) m = std::max(m, std::log(std::abs(a[k])) + static_cast<double>(k) * ls);
+  std::vector<double> c(a.size(), 0.0);
+  for (std::size_t k = 0; k < a.size(); ++k)
+    if (a[k] != 0.0) c[k] = std::copysign(std::exp(std::log(std::abs(a[k])) + static_cast<double>(k) * ls - m), a[k]);
+  *log_divisor = m;
+  return Polynomial::from_ascending(std::move(c));
+}
+
+// p / max |p_k|, the log of the divisor added to *log_ratio with the given sign.
+Polynomial normalized(const Polynomial& p, double sign, double* log_ratio) {
+  double m = 0.0;
+  for (double c : p.ascending()) m = std::max(m, std::abs(c));
+  if (m == 0.0) return p;
+  *log_ratio += sign * std::log(m);
+  return p * (1.0 / m);
+}
+}  // namespace
+
+ExpandedLoop expand(const TransferFunction& l, double scale) {
+  ExpandedLoop e;
+  e.scale = scale;
+  double ln = 0.0, ld = 0.0;
+  e.num = scaled_normalized(l.num(), scale, &ln);
+  e.den = scaled_normalized(l.den(), scale, &ld);
+  e.log_ratio = e.num.is_zero() ? -kInf : ln - ld;
+  return e;
+}
+
+ExpandedLoop series(const ExpandedLoop& a, const ExpandedLoop& b) {
+  assert(a.scale == b.scale);
+  ExpandedLoop e;
+  e.scale = a.scale;
+  e.log_ratio = a.log_ratio + b.log_ratio;
+  e.negative = a.negative != b.negative;
+  e.num = normalized(a.num * b.num, 1.0, &e.log_ratio);
+  e.den = normalized(a.den * b.den, -1.0, &e.log_ratio);
+  return e;
+}
+
 AxisLoop::AxisLoop(const Zpk& l) : l_(l), tau_(l.sampled() ? 0.0 : l.delay_s) {
   log_k_ = l.log_gain;
   k_negative_ = l.negative;

@@ -13,7 +13,11 @@
 //     The interval is the figure -+ z sigma, sigma^2 = grad' C grad, z the normal quantile.
 //   Monte Carlo: `samples` coefficient vectors drawn from N(theta, C) (seeded, each sample's
 //     stream its own, so the cloud does not depend on the threads), each loop's margins computed
-//     exactly as nichols computes them, the interval the cloud's quantiles.
+//     exactly, the interval the cloud's quantiles. A continuous, delay-free loop's samples take the
+//     polynomial route (lti::polynomial_margins: its expanded coefficients, no roots, eigenvalues or
+//     grid; ten times faster), checked against the factored route nichols takes (lti::margins) on
+//     the nominal loop and on every 256th sample, where a disagreement is a NumericalError; others
+//     take lti::margins of the loop as it runs.
 //
 // Where the cloud changes the loop's structure (a crossing appears or disappears, the closed
 // loop goes unstable), the figure is not smooth across it: the event and its share of the cloud
@@ -37,6 +41,10 @@ struct UncertaintyOptions {
   double confidence = 0.95;  ///< the interval's probability, in (0, 1)
   long samples = 10000;      ///< Monte Carlo samples a plant
   std::uint64_t seed = 1;
+  /// The Monte Carlo's fast route for continuous, delay-free loops (lti::polynomial_margins, checked
+  /// against lti::margins on the nominal loop and every 256th sample); false: every sample through
+  /// lti::margins, the reference the tests compare the fast route's cloud with.
+  bool fast_route = true;
   /// Throws UsageError naming the field that breaks a rule.
   void validate() const;
 };

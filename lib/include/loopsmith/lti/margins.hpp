@@ -20,6 +20,7 @@
 #include <complex>
 #include <string>
 #include <limits>
+#include <optional>
 #include <span>
 #include <vector>
 
@@ -79,6 +80,16 @@ struct MarginsOptions {
 
 /// Margins of a loop in factored form, continuous or sampled (the scaled w-plane).
 Margins margins(const Zpk& loop, const MarginsOptions& options = {});
+
+/// The margins of a continuous, delay-free loop from its expanded polynomials alone (degree up to
+/// 12): the crossings are the simple positive roots of |N|^2 - |D|^2 and Im(N conj D) in x = mu^2
+/// (lti/real_roots.hpp), the peak sensitivity min_ratio_on_axis(D + N, D), stability Routh-Hurwitz
+/// on D + N. No factored form, no eigenvalues, no grid: the fast route the Monte Carlo of
+/// analysis/uncertainty.hpp takes for each sample, whose answers it checks against margins() on a
+/// share of the cloud. Nullopt where this route cannot answer (a tangency, a root at 0 on both
+/// sides, an improper or out-of-range loop): margins() must be used. `verified` stays true: the
+/// independent checks are the caller's.
+std::optional<Margins> polynomial_margins(const ExpandedLoop& loop);
 
 /// Closed-loop stability alone (the eigenvalues beside the Nyquist count, as in margins()).
 struct StabilityVerdict {

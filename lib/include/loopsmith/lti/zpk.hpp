@@ -75,6 +75,11 @@ struct ExpandedLoop {
 ExpandedLoop expand(const Zpk& l);
 /// The same in mu = lambda / scale for a given scale (two loops expanded on one variable).
 ExpandedLoop expand(const Zpk& l, double scale);
+/// The same from a transfer function's coefficients, without its roots (each polynomial divided by
+/// its largest coefficient's modulus, which the ratio takes: coefficients of 1e+-200 stay in range).
+ExpandedLoop expand(const TransferFunction& l, double scale);
+/// The product of two expansions on one scale (a compensator's and a plant's).
+ExpandedLoop series(const ExpandedLoop& a, const ExpandedLoop& b);
 
 /// L on the imaginary axis in Bode form, with derivatives and interval enclosures (see above).
 class AxisLoop {
