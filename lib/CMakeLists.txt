@@ -74,6 +74,7 @@ add_library(loopsmith_core
   src/report/design_report.cpp
   src/report/drive_report.cpp
   src/report/ident_report.cpp
+  src/report/intervals.cpp
   src/report/limit_cycle_report.cpp
   src/report/nichols_report.cpp
   src/report/run_report.cpp

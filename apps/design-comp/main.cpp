@@ -8,6 +8,7 @@
 #include <fmt/format.h>
 #include <optional>
 
+#include "common/confidence.hpp"
 #include "common/tool.hpp"
 #include "loopsmith/runtime/hardware.hpp"
 #include "loopsmith/model/discrete_compensator.hpp"
@@ -44,6 +45,7 @@ struct Options {
   double output_limit = runtime::kDacMaxCounts, integral_limit = 1000.0, sign_change_factor = 0.0;
   std::string joint = "joint";
   bool update = false, force = false, quiet = false;
+  app::ConfidenceFlags confidence{std::nullopt, 10000, 1, "--confidence-seed"};
 };
 
 // The library's fields, as this tool's flags (in messages and in the report's notes).
@@ -68,7 +70,9 @@ const app::FieldFlags kFieldFlags = {{"DesignSpecs::stiffness_counts_per_rad", "
        {"DiscretizeOptions::prewarp_rad_s", "--prewarp"},
        {"RuntimeSettings::output_limit_counts", "--output-limit"},
        {"RuntimeSettings::integral_limit_counts", "--integral-limit"},
-       {"RuntimeSettings::integral_sign_change_factor", "--sign-change-factor"}};
+       {"RuntimeSettings::integral_sign_change_factor", "--sign-change-factor"},
+       {"UncertaintyOptions::confidence", "--confidence"},
+       {"UncertaintyOptions::samples", "--samples"}};
 
 }  // namespace
 
@@ -125,6 +129,7 @@ int main(int argc, char** argv) {
         a.add_flag("--update", o.update, "add the joint to the existing -o gain file (replacing one of the same name)");
         a.add_flag("--force", o.force, "write the gain file even if the design fails a check (still exit 1)");
         a.add_flag("-q,--quiet", o.quiet, "no progress line, no failure list on stderr");
+        app::add_confidence_flags(a, o.confidence, "design on each uncertain plant's region of that probability, and give each figure");
       },
       [&]() -> int {
         CLI::App& a = *app_ptr;
@@ -159,6 +164,7 @@ int main(int argc, char** argv) {
           else
             opt.discretize.prewarp_rad_s = io::parse_quantity(o.prewarp, io::Quantity::kAngularFrequency, "--prewarp");
         }
+        opt.confidence = app::uncertainty_options(a, o.confidence);
         design::RuntimeSettings runtime{o.output_limit, o.integral_limit, o.sign_change_factor};
         runtime.validate();
         opt.validate();

@@ -96,6 +96,7 @@ int main(int argc, char** argv) {
                                          : "QFT bounds are for the continuous loop; drop --sample-rate or the QFT flags");
 
         std::vector<model::Plant> plants = io::read_plant_sets(o.plant_files);
+        const auto uo_opt = app::uncertainty_options(*ap, o.confidence);
         std::optional<analysis::QftResult> q;
         if (qft) {
           analysis::QftOptions qo;
@@ -113,11 +114,14 @@ int main(int argc, char** argv) {
             qo.nominal = static_cast<std::size_t>(p0 - plants.data());
           }
           qo.validate(plants.size());
-          q = analysis::analyze_qft(plants, comp.continuous.tf, qo);
+          // With --confidence, the templates hold each uncertain plant's region of that probability.
+          std::optional<analysis::QftCloud> cloud;
+          if (uo_opt) cloud = analysis::qft_cloud(plants, qo, *uo_opt);
+          q = analysis::analyze_qft(plants, comp.continuous.tf, qo, cloud ? &*cloud : nullptr);
         }
         const auto drive = analysis::analyze_drive(plants, comp.continuous.tf, d);
         std::optional<analysis::DriveUncertaintyResult> intervals;
-        if (const auto uo_opt = app::uncertainty_options(*ap, o.confidence)) {
+        if (uo_opt) {
           const analysis::UncertaintyOptions& uo = *uo_opt;
           intervals = analysis::analyze_drive_uncertainty(plants, comp.continuous.tf, d, uo);
           for (const auto& p : intervals->plants)

@@ -9,6 +9,7 @@
 #include <cmath>
 #include <fmt/format.h>
 #include <numbers>
+#include <random>
 
 #include "loopsmith/analysis/uncertainty.hpp"
 #include "loopsmith/model/nonlinearity.hpp"
@@ -37,6 +38,16 @@ model::Plant integrator(double K, double tau, double sigma_K) {
   u.covariance = {sigma_K * sigma_K};
   p.uncertainty = u;
   return p;
+}
+
+// A covariance on num[0], den[0] and den[d1] (descending) with deviations s and correlations
+// rho.
+model::PlantUncertainty correlated(const double (&s)[3], const double (&rho)[3][3], std::size_t d1 = 1) {
+  model::PlantUncertainty u;
+  u.parameters = {{true, 0}, {false, 0}, {false, d1}};
+  for (int i = 0; i < 3; ++i)
+    for (int k = 0; k < 3; ++k) u.covariance.push_back(rho[i][k] * s[i] * s[k]);
+  return u;
 }
 
 }  // namespace
@@ -120,11 +131,7 @@ TEST_CASE("uncertainty: first order and Monte Carlo agree on Eq. 1's sampled loo
     const auto num = p.tf.num().descending(), den = p.tf.den().descending();
     const double s[3] = {0.01 * num[0], 0.01 * den[0], 0.02 * den[1]};
     const double rho[3][3] = {{1.0, 0.6, -0.3}, {0.6, 1.0, 0.2}, {-0.3, 0.2, 1.0}};
-    model::PlantUncertainty u;
-    u.parameters = {{true, 0}, {false, 0}, {false, 1}};
-    for (int i = 0; i < 3; ++i)
-      for (int k = 0; k < 3; ++k) u.covariance.push_back(rho[i][k] * s[i] * s[k]);
-    p.uncertainty = u;
+    p.uncertainty = correlated(s, rho);
   }
   analysis::NicholsOptions no;
   no.sample_rate_hz = 120.0;
@@ -250,11 +257,7 @@ TEST_CASE("uncertainty: the fast route's cloud is the factored route's, sample b
       const std::size_t d1 = den.size() - 3;  // the s^2 coefficient's index (descending)
       const double s[3] = {spread * num[0], spread * den[0], spread * den[d1]};
       const double rho[3][3] = {{1.0, 0.5, -0.2}, {0.5, 1.0, 0.3}, {-0.2, 0.3, 1.0}};
-      model::PlantUncertainty u;
-      u.parameters = {{true, 0}, {false, 0}, {false, d1}};
-      for (int i = 0; i < 3; ++i)
-        for (int k = 0; k < 3; ++k) u.covariance.push_back(rho[i][k] * s[i] * s[k]);
-      p.uncertainty = u;
+      p.uncertainty = correlated(s, rho, d1);
     }
     for (const auto* comp : {&eq1, &lead}) {
       analysis::UncertaintyOptions fast, full;
@@ -287,4 +290,78 @@ TEST_CASE("uncertainty: the fast route's cloud is the factored route's, sample b
   CHECK(unstable > 1000);
   CHECK(stable > 10000);
   CHECK(events >= 3);
+}
+
+TEST_CASE("uncertainty: QFT templates from the cloud hold the true plant as the chi-square law says") {
+  // Plant 1 with a correlated 1 % covariance on three coefficients (a nearly linear map to the
+  // template plane). The 50 % region is the ellipsoid |x|^2 <= chi2_3(0.5) = 2.366; its image's
+  // hull at a frequency holds a true plant drawn from the same law with the probability that a
+  // 2-D normal lies within that radius: 1 - exp(-2.366 / 2) = 0.694 (the projection of the
+  // ellipsoid), not 0.5: a closed form the hull must meet.
+  const auto set = io::read_plant_set(test::data_path("titan2/elbow_plants.toml"));
+  model::Plant p = set.plants[0];
+  const auto num = p.tf.num().descending(), den = p.tf.den().descending();
+  const double s[3] = {0.01 * num[0], 0.01 * den[0], 0.01 * den[1]};
+  const double rho[3][3] = {{1.0, 0.5, -0.2}, {0.5, 1.0, 0.3}, {-0.2, 0.3, 1.0}};
+  p.uncertainty = correlated(s, rho);
+  analysis::QftOptions qo;
+  qo.w_design_rad_s = {1.0, 10.0, 30.0};
+  analysis::UncertaintyOptions uo;
+  uo.confidence = 0.5;
+  uo.samples = 20000;
+  const auto cloud = analysis::qft_cloud({p}, qo, uo);
+  CHECK(std::abs(static_cast<double>(cloud.region.size()) - 10000.0) <= 1.0);
+  // True plants from another stream of the same law (Cholesky of the covariance, by hand).
+  const double C[3][3] = {{s[0] * s[0], rho[0][1] * s[0] * s[1], rho[0][2] * s[0] * s[2]},
+                          {rho[1][0] * s[1] * s[0], s[1] * s[1], rho[1][2] * s[1] * s[2]},
+                          {rho[2][0] * s[2] * s[0], rho[2][1] * s[2] * s[1], s[2] * s[2]}};
+  double L[3][3] = {};
+  for (int i = 0; i < 3; ++i)
+    for (int j = 0; j <= i; ++j) {
+      double v = C[i][j];
+      for (int k = 0; k < j; ++k) v -= L[i][k] * L[j][k];
+      L[i][j] = i == j ? std::sqrt(v) : v / L[j][j];
+    }
+  std::mt19937_64 rng(99);
+  std::normal_distribution<double> nd;
+  const int trials = 3000;
+  for (std::size_t k = 0; k < qo.w_design_rad_s.size(); ++k) {
+    const double w = qo.w_design_rad_s[k];
+    auto point = [&](const lti::TransferFunction& tf) {
+      const auto r = tf.at(w) / p.tf.at(w);
+      return std::pair<double, double>{std::arg(r) * 180.0 / kPi, 20.0 * std::log10(std::abs(r))};
+    };
+    std::vector<std::pair<double, double>> hull;
+    for (std::size_t i : cloud.hull[k]) hull.push_back(point(cloud.region[i].tf));
+    REQUIRE(hull.size() >= 3);
+    int inside = 0;
+    for (int t = 0; t < trials; ++t) {
+      const double x[3] = {nd(rng), nd(rng), nd(rng)};
+      double d[3] = {};
+      for (int i = 0; i < 3; ++i)
+        for (int j = 0; j <= i; ++j) d[i] += L[i][j] * x[j];
+      const lti::TransferFunction truth(lti::Polynomial{num[0] + d[0]},
+                                        lti::Polynomial{den[0] + d[1], den[1] + d[2], den[2], den[3]});
+      const auto q = point(truth);
+      bool in = true;  // counterclockwise hull: left of every edge
+      for (std::size_t e = 0; e < hull.size() && in; ++e) {
+        const auto& a = hull[e];
+        const auto& b = hull[(e + 1) % hull.size()];
+        in = (b.first - a.first) * (q.second - a.second) - (b.second - a.second) * (q.first - a.first) >= 0.0;
+      }
+      inside += in;
+    }
+    const double share = static_cast<double>(inside) / trials;
+    INFO("w " << w << ": " << share << " of true plants inside the 50 % region's hull");
+    CHECK(std::abs(share - (1.0 - std::exp(-2.366 / 2.0))) < 4.0 * std::sqrt(0.694 * 0.306 / trials) + 0.01);
+  }
+  // The QFT check on the set and the region: never milder than on the plant alone.
+  qo.delta_db = 6.0;
+  const double z[] = {0.2}, pl[] = {0.06, 15.0};
+  const auto eq1 = lti::TransferFunction::from_compensator_form(10000.0, z, pl, 100.0);
+  const auto alone = analysis::analyze_qft({p}, eq1, qo);
+  const auto with = analysis::analyze_qft({p}, eq1, qo, &cloud);
+  REQUIRE(alone.checks.size() == with.checks.size());
+  for (std::size_t i = 0; i < alone.checks.size(); ++i) CHECK(with.checks[i].value_db >= alone.checks[i].value_db);
+  CHECK(with.cloud_region == cloud.region.size());
 }

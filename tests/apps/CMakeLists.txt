@@ -84,3 +84,10 @@ add_test(NAME "apps: nichols and qft-drive give each operating condition's worst
 add_test(NAME "apps: df-limitcycle takes each plant's friction from the plant set, the flags overriding"
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/friction_plant_set_test.sh $<TARGET_FILE_DIR:df-limitcycle> ${PROJECT_SOURCE_DIR}/data
                  ${CMAKE_CURRENT_SOURCE_DIR}/df-limitcycle/inputs/friction_plants.toml)
+
+# design-comp --confidence: the design meets the specs with that probability, as nichols and
+# qft-drive --confidence judge its gain file; qft-drive's templates from the regions.
+add_test(NAME "apps: design-comp --confidence designs for the regions; nichols and qft-drive --confidence pass its gain file"
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/design_confidence_test.sh $<TARGET_FILE_DIR:design-comp> ${PROJECT_SOURCE_DIR}/data)
+set_tests_properties("apps: design-comp --confidence designs for the regions; nichols and qft-drive --confidence pass its gain file"
+                     PROPERTIES TIMEOUT 600)

@@ -202,8 +202,11 @@ void QftOptions::validate(std::size_t plants) const {
   if (phase_points < 2) throw UsageError("`QftOptions::phase_points` must be at least 2");
 }
 
-QftResult analyze_qft(const std::vector<model::Plant>& plants, const lti::TransferFunction& comp, const QftOptions& opt) {
+QftResult analyze_qft(const std::vector<model::Plant>& plants, const lti::TransferFunction& comp, const QftOptions& opt,
+                      const QftCloud* cloud) {
   opt.validate(plants.size());
+  if (cloud && cloud->hull.size() != opt.w_design_rad_s.size())
+    throw UsageError("`QftCloud::hull` must have one list a design frequency");
   QftResult r;
   r.options = opt;
   const model::Plant& nominal = plants.at(opt.nominal);
@@ -213,13 +216,27 @@ QftResult analyze_qft(const std::vector<model::Plant>& plants, const lti::Transf
   if (opt.delta_db) specs.push_back({QftSpec::kSensitivity, std::pow(10.0, *opt.delta_db / 20.0), *opt.delta_db});
   if (opt.control_effort)
     specs.push_back({QftSpec::kControlEffort, opt.limit_counts / opt.theta_max_rad, db(opt.limit_counts / opt.theta_max_rad)});
-  for (double w : opt.w_design_rad_s) {
+  // With a cloud: the check on the set and the whole region, templates and bounds on the set and
+  // the region's hull at each frequency.
+  std::vector<model::Plant> checked = plants;
+  if (cloud) {
+    checked.insert(checked.end(), cloud->region.begin(), cloud->region.end());
+    r.cloud_confidence = cloud->confidence;
+    r.cloud_region = cloud->region.size();
+  }
+  for (std::size_t k = 0; k < opt.w_design_rad_s.size(); ++k) {
+    const double w = opt.w_design_rad_s[k];
+    std::vector<model::Plant> shaped = plants;
+    if (cloud) {
+      for (std::size_t i : cloud->hull[k]) shaped.push_back(cloud->region.at(i));
+      r.cloud_hull.push_back(cloud->hull[k].size());
+    }
     std::pair<double, double> l0;
-    r.templates.push_back(template_at(plants, nominal, comp, opt.loop_delay_s, w, &l0));
+    r.templates.push_back(template_at(shaped, nominal, comp, opt.loop_delay_s, w, &l0));
     r.nominal_points.push_back(l0);
     for (const auto& sp : specs) {
-      r.checks.push_back(check_at(plants, comp, opt.loop_delay_s, w, sp));
-      r.bounds.push_back(bound_at(plants, nominal, w, sp, opt.phase_points));
+      r.checks.push_back(check_at(checked, comp, opt.loop_delay_s, w, sp));
+      r.bounds.push_back(bound_at(shaped, nominal, w, sp, opt.phase_points));
     }
   }
   if (opt.nominal_curve) {

@@ -86,6 +86,10 @@ class ParameterCloud {
   std::size_t size() const { return n_; }
   const Eigen::MatrixXd& covariance() const { return C_; }
   double step(std::size_t k) const { return steps_[k]; }
+  /// Component k of the covariance's principal axis j, scaled by its deviation (A's column j).
+  double axis(std::size_t k, std::size_t j) const {
+    return A_(static_cast<Eigen::Index>(k), static_cast<Eigen::Index>(j));
+  }
   /// The plant's transfer function with its coefficients moved by delta.
   lti::TransferFunction moved_tf(const std::vector<double>& delta) const { return model::perturbed(p_, delta.data()); }
   /// The plant with its coefficients moved by delta.
@@ -94,8 +98,9 @@ class ParameterCloud {
     q.tf = moved_tf(delta);
     return q;
   }
-  /// Sample i's move (its own generator: the same on any number of threads).
-  void draw(std::size_t i, std::vector<double>& delta) const {
+  /// Sample i's move (its own generator: the same on any number of threads); returns |x|^2, the
+  /// move's standardized squared distance.
+  double draw(std::size_t i, std::vector<double>& delta) const {
     SplitMix rng{splitmix(stream_ + i)};
     std::normal_distribution<double> nd;
     x_.resize(n_);  // (thread_local: no allocation a sample)
@@ -103,6 +108,9 @@ class ParameterCloud {
     delta.assign(n_, 0.0);
     for (std::size_t j = 0; j < n_; ++j)
       for (std::size_t k = 0; k < n_; ++k) delta[j] += A_(static_cast<Eigen::Index>(j), static_cast<Eigen::Index>(k)) * x_[k];
+    double r2 = 0.0;
+    for (double v : x_) r2 += v * v;
+    return r2;
   }
   /// Coefficient k's central differences: the plant moved by +step and -step.
   std::pair<model::Plant, model::Plant> pair(std::size_t k) const {
@@ -646,6 +654,104 @@ std::vector<std::string> check_requirements(const UncertaintyResult& r, const Ni
                                   share(l.ms_cloud, [&](double v) { return !(v <= *req.ms_db); })));
   }
   return fails;
+}
+
+namespace {
+
+// Indices of the points on the convex hull (Andrew's monotone chain), counterclockwise.
+std::vector<std::size_t> convex_hull(const std::vector<std::pair<double, double>>& pts) {
+  std::vector<std::size_t> idx(pts.size());
+  for (std::size_t i = 0; i < idx.size(); ++i) idx[i] = i;
+  std::sort(idx.begin(), idx.end(), [&](std::size_t a, std::size_t b) { return pts[a] < pts[b]; });
+  if (idx.size() < 3) return idx;
+  auto cross = [&](std::size_t o, std::size_t a, std::size_t b) {
+    return (pts[a].first - pts[o].first) * (pts[b].second - pts[o].second) -
+           (pts[a].second - pts[o].second) * (pts[b].first - pts[o].first);
+  };
+  std::vector<std::size_t> h(2 * idx.size());
+  std::size_t k = 0;
+  for (std::size_t i = 0; i < idx.size(); ++i) {
+    while (k >= 2 && cross(h[k - 2], h[k - 1], idx[i]) <= 0.0) --k;
+    h[k++] = idx[i];
+  }
+  for (std::size_t i = idx.size() - 1, t = k + 1; i-- > 0;) {
+    while (k >= t && cross(h[k - 2], h[k - 1], idx[i]) <= 0.0) --k;
+    h[k++] = idx[i];
+  }
+  h.resize(k - 1);
+  return h;
+}
+
+// The squared radius of the cloud's region of probability `confidence`: the confidence-quantile of
+// |x|^2 over its first n draws (each draw's |x|^2 into *r2).
+double region_radius2(const ParameterCloud& cloud, std::size_t n, double confidence, std::vector<double>* r2) {
+  r2->resize(n);
+  std::vector<double> delta;
+  for (std::size_t i = 0; i < n; ++i) (*r2)[i] = cloud.draw(i, delta);
+  std::vector<double> sorted = *r2;
+  return quantile(sorted, confidence);
+}
+
+}  // namespace
+
+std::vector<model::Plant> region_axis_plants(const std::vector<model::Plant>& plants, const UncertaintyOptions& u) {
+  u.validate();
+  std::vector<model::Plant> out;
+  for (std::size_t pi = 0; pi < plants.size(); ++pi) {
+    const model::Plant& p = plants[pi];
+    if (!p.uncertainty) continue;
+    const ParameterCloud cloud(p, u.seed, pi);
+    std::vector<double> r2;
+    const double r = std::sqrt(region_radius2(cloud, static_cast<std::size_t>(u.samples), u.confidence, &r2));
+    for (std::size_t j = 0; j < cloud.size(); ++j)
+      for (const double sign : {1.0, -1.0}) {
+        std::vector<double> delta(cloud.size());
+        for (std::size_t k = 0; k < cloud.size(); ++k) delta[k] = sign * r * cloud.axis(k, j);
+        model::Plant q = cloud.moved(delta);
+        q.uncertainty.reset();
+        q.name = fmt::format("{} ({:g} % region, axis {}{})", p.name, 100.0 * u.confidence, j + 1, sign > 0 ? "+" : "-");
+        out.push_back(std::move(q));
+      }
+  }
+  return out;
+}
+
+QftCloud qft_cloud(const std::vector<model::Plant>& plants, const QftOptions& qo, const UncertaintyOptions& u) {
+  u.validate();
+  QftCloud c;
+  c.confidence = u.confidence;
+  c.hull.resize(qo.w_design_rad_s.size());
+  for (std::size_t pi = 0; pi < plants.size(); ++pi) {
+    const model::Plant& p = plants[pi];
+    if (!p.uncertainty) continue;
+    const ParameterCloud cloud(p, u.seed, pi);
+    // Every draw's distance, then the region: those within its confidence-quantile.
+    const auto n = static_cast<std::size_t>(u.samples);
+    std::vector<double> r2;
+    const double limit = region_radius2(cloud, n, u.confidence, &r2);
+    std::vector<double> delta;
+    const std::size_t first = c.region.size();
+    for (std::size_t i = 0; i < n; ++i) {
+      if (!(r2[i] <= limit)) continue;
+      cloud.draw(i, delta);
+      model::Plant q = cloud.moved(delta);
+      q.uncertainty.reset();
+      q.name = fmt::format("{} (sample {})", p.name, i);
+      c.region.push_back(std::move(q));
+    }
+    // Each frequency's hull of the region's points (arg and dB of P relative to the nominal plant).
+    for (std::size_t k = 0; k < qo.w_design_rad_s.size(); ++k) {
+      const double w = qo.w_design_rad_s[k];
+      const std::complex<double> p0 = p.at(w);
+      std::vector<std::pair<double, double>> pts;
+      for (std::size_t i = first; i < c.region.size(); ++i) {
+        const std::complex<double> ratio = c.region[i].at(w) / p0;
+        pts.emplace_back(std::arg(ratio) * kDegPerRad, kDbPerNeper * std::log(std::abs(ratio)));
+      }
+      for (std::size_t h : convex_hull(pts)) c.hull[k].push_back(first + h);
+    }
+  }
+  return c;
 }
 
 }  // namespace loopsmith::analysis

@@ -60,9 +60,47 @@ std::string worse_than(const Evaluation& a, const Evaluation& b, double ea, doub
 
 }  // namespace
 
-CompensatorDesign design_compensator(const std::vector<model::Plant>& plants, const CompensatorDesignOptions& o,
+// The probabilistic checks of a design on the set's clouds, on the loop as it runs (its sections
+// at the rate, the computation's delay) or the continuous one: as nichols and qft-drive
+// --confidence make them.
+void check_with_confidence(CompensatorDesign& r, const std::vector<model::Plant>& set, const CompensatorDesignOptions& o,
+                           std::size_t region) {
+  const analysis::UncertaintyOptions& u = *o.confidence;
+  r.region_plants = region;
+  const double fs = o.specs.sample_rate_hz;
+  const double loop_delay = fs > 0.0 ? o.specs.compute_delay_samples / fs : 0.0;
+  analysis::NicholsOptions no;
+  no.sample_rate_hz = fs;
+  no.discrete = r.discrete;
+  no.loop_delay_s = loop_delay;
+  const auto nominal = analysis::analyze_nichols(set, &r.design.tf, no);
+  r.intervals = analysis::analyze_uncertainty(set, &r.design.tf, no, u);
+  analysis::Requirements req;
+  req.gm_db = o.specs.gm_min_db;
+  req.pm_deg = o.specs.pm_min_deg;
+  r.confidence_failures = analysis::check_requirements(*r.intervals, nominal, req);
+  analysis::DriveOptions d;
+  d.sample_rate_hz = fs;
+  d.discrete = r.discrete;
+  d.theta_max_rad = o.specs.theta_max_rad;
+  d.limit_counts = o.specs.drive_limit_counts;
+  d.loop_delay_s = loop_delay;
+  const auto drive = analysis::analyze_drive(set, r.design.tf, d);
+  r.drive_intervals = analysis::analyze_drive_uncertainty(set, r.design.tf, d, u);
+  for (auto& f : analysis::check_drive(*r.drive_intervals, drive)) r.confidence_failures.push_back(std::move(f));
+}
+
+CompensatorDesign design_compensator(const std::vector<model::Plant>& set, const CompensatorDesignOptions& o,
                                      const model::Compensator* given, const model::Compensator* baseline) {
   o.validate();
+  // With a confidence, the design is made (and judged) on the set and its region's plants.
+  std::vector<model::Plant> plants = set;
+  std::size_t region = 0;
+  if (o.confidence) {
+    const auto extra = analysis::region_axis_plants(set, *o.confidence);
+    region = extra.size();
+    plants.insert(plants.end(), extra.begin(), extra.end());
+  }
   // A sampled loop runs its sections and nothing else: a given design's delay_s would be judged
   // and then not run.
   if (given && given->delay_s != 0.0 && o.specs.sample_rate_hz > 0.0)
@@ -113,6 +151,7 @@ CompensatorDesign design_compensator(const std::vector<model::Plant>& plants, co
     // z = -0.9989 gave |C| 958 at Nyquist against the continuous 20).
     r.discretization_error_nyquist = model::discretization_error(r.design, *r.discrete, 1e-3, std::numbers::pi / T);
   }
+  if (o.confidence) check_with_confidence(r, set, o, region);
   return r;
 }
 

@@ -2,6 +2,10 @@
 #include "report/shown.hpp"
 #include "loopsmith/report/design_report.hpp"
 
+#include "report/intervals.hpp"
+
+#include <algorithm>
+
 #include <cmath>
 #include <fmt/format.h>
 #include <nlohmann/json.hpp>
@@ -94,6 +98,31 @@ std::string design_json(const design::CompensatorDesign& d, const design::Compen
                      {"fallback", d.discretization_fallback.empty() ? nlohmann::ordered_json(nullptr)
                                                                     : nlohmann::ordered_json(d.discretization_fallback)}};
   }
+  if (o.confidence && d.intervals && d.drive_intervals) {
+    nlohmann::ordered_json c;
+    c["confidence"] = o.confidence->confidence;
+    c["samples"] = o.confidence->samples;
+    c["region_plants"] = d.region_plants;
+    nlohmann::ordered_json plants = nlohmann::ordered_json::array();
+    for (std::size_t i = 0; i < d.intervals->loops.size(); ++i) {
+      const auto& l = d.intervals->loops[i];
+      const auto& dr = d.drive_intervals->plants[i];
+      nlohmann::ordered_json p;
+      p["name"] = l.name;
+      if (l.uncertain) {
+        p["gain_margin_db"] = nlohmann::ordered_json::parse(detail::interval_json(l.gm_db));
+        p["phase_margin_deg"] = nlohmann::ordered_json::parse(detail::interval_json(l.pm_deg));
+        p["drive_peak_counts"] = nlohmann::ordered_json::parse(detail::interval_json(dr.peak_counts));
+        p["events"] = l.events;
+      } else {
+        p["exact_because"] = l.why_not.empty() ? "the plant set gives no uncertainty" : l.why_not;
+      }
+      plants.push_back(p);
+    }
+    c["plants"] = plants;
+    c["failures"] = d.confidence_failures;
+    j["confidence"] = c;
+  }
   j["pass"] = d.pass();
   j["gain_file"] = gains.written ? nlohmann::ordered_json(gains.path) : nlohmann::ordered_json(nullptr);
   return j.dump(2) + "\n";
@@ -174,6 +203,19 @@ std::string design_table(const design::CompensatorDesign& d, const design::Compe
       out += fmt::format("{:<12}  {:>8}  {:>8}  {:>7}  {:>10}  {:>12}  {}\n", p.name, fig(p.gain_margin_db, "{:.3f}"),
                          fig(p.phase_margin_deg, "{:.3f}"), fig(p.ms_db, "{:.3f}"), fig(p.w_gain_crossover_rad_s, "{:.5g}"),
                          fig(p.drive_peak_counts, "{:.1f}"), p.closed_loop_stable ? "yes" : "NO");
+  }
+  if (o.confidence && d.intervals && d.drive_intervals) {
+    std::size_t wname = 5;
+    for (const auto& l : d.intervals->loops) wname = std::max(wname, l.name.size());
+    out += fmt::format("\nwith the identification's uncertainty: designed on the plants and {} plant(s) of their {:g} % "
+                       "regions; checked {} on the plants' clouds\n",
+                       d.region_plants, 100.0 * o.confidence->confidence, d.discrete ? "as it runs" : "continuous");
+    out += detail::margin_intervals_table(*d.intervals, wname);
+    out += detail::drive_intervals_table(*d.drive_intervals, wname);
+    if (d.confidence_failures.empty())
+      out += fmt::format("meets specs with {:g} % confidence: yes\n", 100.0 * o.confidence->confidence);
+    else
+      for (const auto& f : d.confidence_failures) out += "fails: " + f + "\n";
   }
   if (!gains.path.empty())
     out += gains.written ? fmt::format("\ngain file: {} (joint \"{}\"){}\n", gains.path, gains.joint,

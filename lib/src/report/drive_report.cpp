@@ -59,24 +59,7 @@ std::string drive_table(const analysis::DriveResult& r, const analysis::DriveUnc
                        num_or(p.peak_counts, "{:.1f}"), num_or(p.peak_db, "{:.2f}"), num_or(p.w_peak_rad_s, "{:.5g}"),
                        fmt::format("{:g}", r.options.limit_counts), num_or(p.margin_db, "{:.2f}"),
                        !p.closed_loop_stable ? "NO (unstable)" : (p.pass ? "yes" : "NO"));
-  if (u) {
-    out += fmt::format("\ndrive peak, {:g} %: value [first order lo, hi | Monte Carlo lo, hi], {} samples a plant\n",
-                       100.0 * u->confidence, u->samples);
-    std::string notes;
-    for (const auto& d : u->plants) {
-      if (!d.uncertain) {
-        out += fmt::format("{:<{}}  exact: {}\n", d.name, wname, d.why_not.empty() ? "the plant set gives no uncertainty" : d.why_not);
-        continue;
-      }
-      out += fmt::format("{:<{}}  {}\n", d.name, wname, detail::interval_cell(d.peak_counts, "{:.2f}"));
-      for (const auto& e : d.events) notes += fmt::format("  {}: {}: not a smooth interval\n", d.name, e);
-      if (d.peak_counts.compared && !d.peak_counts.agree)
-        notes += fmt::format("  {}: (!) first order and Monte Carlo disagree by more than 10 % of the width; the check takes "
-                             "the higher upper bound\n",
-                             d.name);
-    }
-    out += notes;
-  }
+  if (u) out += detail::drive_intervals_table(*u, wname);
   if (!groups.empty()) {
     out += fmt::format("\nworst case per operating condition\n{:<28}  {:>6}  {:>11}  {:<14}  {}\n", "condition", "plants",
                        "peak_counts", "(plant)", "all pass");
@@ -90,7 +73,14 @@ std::string drive_table(const analysis::DriveResult& r, const analysis::DriveUnc
 }
 
 std::string qft_table(const analysis::QftResult& q) {
-  std::string out = fmt::format("{:>10}  {:<17}  {:>9}  {:>9}  {:<12}  {}\n", "w_rad/s", "spec", "worst_dB", "bound_dB",
+  std::string out;
+  if (q.cloud_confidence > 0.0) {
+    const auto [lo, hi] = std::minmax_element(q.cloud_hull.begin(), q.cloud_hull.end());
+    out += fmt::format("templates: the plants and each uncertain plant's {:g} % region ({} plants; checked on all, "
+                       "templates and bounds on the hull: {} to {} a frequency)\n",
+                       100.0 * q.cloud_confidence, q.cloud_region, q.cloud_hull.empty() ? 0 : *lo, q.cloud_hull.empty() ? 0 : *hi);
+  }
+  out += fmt::format("{:>10}  {:<17}  {:>9}  {:>9}  {:<12}  {}\n", "w_rad/s", "spec", "worst_dB", "bound_dB",
                                 "worst_plant", "pass");
   for (const auto& c : q.checks)
     out += fmt::format("{:>10.4g}  {:<17}  {:>9.2f}  {:>9.2f}  {:<12}  {}\n", c.w_rad_s, analysis::to_string(c.spec),
@@ -143,7 +133,11 @@ std::string drive_json(const analysis::DriveResult& r, const analysis::QftResult
     out += "\n  ]";
   }
   if (q) {
-    fmt::format_to(o, ",\n  \"qft\": {{\n    \"nominal\": {},\n    \"checks\": [", detail::json_string(q->nominal));
+    fmt::format_to(o, ",\n  \"qft\": {{\n    \"nominal\": {},", detail::json_string(q->nominal));
+    if (q->cloud_confidence > 0.0)
+      fmt::format_to(o, "\n    \"cloud\": {{\"confidence\": {}, \"region_plants\": {}, \"hull_plants\": [{}]}},",
+                     detail::json_number(q->cloud_confidence), q->cloud_region, fmt::join(q->cloud_hull, ", "));
+    out += "\n    \"checks\": [";
     for (std::size_t i = 0; i < q->checks.size(); ++i) {
       const auto& c = q->checks[i];
       fmt::format_to(o,

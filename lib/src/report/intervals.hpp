@@ -29,4 +29,10 @@ inline std::string interval_json(const analysis::FigureInterval& f) {
                      json_number(f.mc_hi), f.compared ? "true" : "false", f.agree ? "true" : "false");
 }
 
+/// The margins' intervals of each loop ("intervals, 95 %: ...", with the events and disagreements
+/// as notes), plant names padded to wname.
+std::string margin_intervals_table(const analysis::UncertaintyResult& u, std::size_t wname);
+/// The drive peaks' intervals, the same way.
+std::string drive_intervals_table(const analysis::DriveUncertaintyResult& u, std::size_t wname);
+
 }  // namespace loopsmith::report::detail

@@ -38,31 +38,6 @@ std::string csv_field(const std::string& s) {
 
 }  // namespace
 
-namespace {
-
-std::string intervals_table(const analysis::UncertaintyResult& u, std::size_t wname) {
-  std::string out = fmt::format("\nintervals, {:g} %: value [first order lo, hi | Monte Carlo lo, hi], {} samples a plant\n",
-                                100.0 * u.confidence, u.samples);
-  out += fmt::format("{:<{}}  {:<34}  {:<34}  {:<34}  {}\n", "plant", wname, "GM_dB", "PM_deg", "DM_s", "Ms_dB");
-  std::string notes;
-  for (const auto& l : u.loops) {
-    if (!l.uncertain) {
-      out += fmt::format("{:<{}}  exact: {}\n", l.name, wname, l.why_not.empty() ? "the plant set gives no uncertainty" : l.why_not);
-      continue;
-    }
-    out += fmt::format("{:<{}}  {:<34}  {:<34}  {:<34}  {}\n", l.name, wname, detail::interval_cell(l.gm_db, "{:.3f}"),
-                       detail::interval_cell(l.pm_deg, "{:.3f}"), detail::interval_cell(l.dm_s, "{:.4g}"), detail::interval_cell(l.ms_db, "{:.3f}"));
-    for (const auto& e : l.events) notes += fmt::format("  {}: {}: not a smooth interval\n", l.name, e);
-    for (const auto* f : {&l.gm_db, &l.pm_deg, &l.dm_s, &l.ms_db})
-      if (f->compared && !f->agree)
-        notes += fmt::format("  {}: (!) first order and Monte Carlo disagree by more than 10 % of the width: the figure "
-                             "is not linear over the uncertainty; checks take the lower bound of the two\n",
-                             l.name);
-  }
-  return out + notes;
-}
-
-}  // namespace
 
 namespace {
 
@@ -105,7 +80,7 @@ std::string margins_table(const analysis::NicholsResult& r, const analysis::Unce
                        num_or(m.delay_margin_s, "{:.4g}"), num_or(m.ms_db, "{:.3f}"), num_or(m.w_ms_rad_s, "{:.5g}"),
                        m.closed_loop_stable ? "yes" : "NO");
   }
-  if (u) out += intervals_table(*u, wname);
+  if (u) out += detail::margin_intervals_table(*u, wname);
   if (!groups.empty()) {
     out += "\nworst case per operating condition\n";
     out += fmt::format("{:<28}  {:>6}  {:>9}  {:<14}  {:>9}  {:<14}  {:>8}  {:<14}  {}\n", "condition", "plants", "GM_dB",

@@ -68,8 +68,20 @@ struct QftCheck {
   bool pass = false;
 };
 
+/// Templates from the identification's uncertainty (analysis/uncertainty.hpp, qft_cloud): each
+/// uncertain plant's region of probability P as plants. The check is made on every plant of the
+/// region; the templates and bounds on those on the convex hull of its points at each frequency.
+struct QftCloud {
+  double confidence = 0.0;
+  std::vector<model::Plant> region;              ///< every uncertain plant's region, as plants
+  std::vector<std::vector<std::size_t>> hull;    ///< per design frequency: indices into region
+};
+
 struct QftResult {
   QftOptions options;
+  double cloud_confidence = 0.0;    ///< with a QftCloud: its P; 0 for the set's plants alone
+  std::size_t cloud_region = 0;     ///< with a QftCloud: the region's plants
+  std::vector<std::size_t> cloud_hull;  ///< with a QftCloud: per design frequency, the hull's plants
   std::string nominal;
   std::vector<QftBound> bounds;
   std::vector<std::vector<QftTemplatePoint>> templates;  ///< per design frequency, every plant's L_i
@@ -79,8 +91,9 @@ struct QftResult {
   bool all_pass() const;
 };
 
+/// cloud (optional): templates from the identification's uncertainty besides the plants'.
 QftResult analyze_qft(const std::vector<model::Plant>& plants, const lti::TransferFunction& compensator,
-                      const QftOptions& options);
+                      const QftOptions& options, const QftCloud* cloud = nullptr);
 
 /// One line per failed check ("sensitivity at 10 rad/s on plant 1: 0.88 dB > 0.50 dB").
 std::vector<std::string> check_qft(const QftResult& q);

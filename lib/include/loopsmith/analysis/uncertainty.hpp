@@ -34,6 +34,7 @@
 #include "loopsmith/analysis/drive.hpp"
 #include "loopsmith/analysis/limit_cycle.hpp"
 #include "loopsmith/analysis/nichols.hpp"
+#include "loopsmith/analysis/qft.hpp"
 
 namespace loopsmith::analysis {
 
@@ -151,5 +152,20 @@ CycleUncertaintyResult analyze_cycle_uncertainty(const std::vector<model::Plant>
 /// probability of exceeding it; exact plants' cycles are checked as they are.
 std::vector<std::string> check_limit_cycles(const CycleUncertaintyResult& result, const LimitCycleAnalysis& nominal,
                                             double max_amplitude_rad);
+
+/// QFT templates from the identification (QftCloud): of each uncertain plant's `samples` draws
+/// (seeded as the Monte Carlo's), the region of probability `confidence`: the draws whose
+/// standardized distance |x|^2 (x = A^-1 (theta - theta0), chi-square with one degree a parameter)
+/// is within the draws' confidence-quantile of it, a parameter ellipsoid that holds the true
+/// coefficients with that probability; at each design frequency, the region's plants on the convex
+/// hull of their template points (arg and dB of P relative to the nominal plant). A compensator that
+/// meets a spec on the whole region meets it with at least that probability. Plants without
+/// uncertainty add nothing. Each region plant is named "NAME (sample I)".
+QftCloud qft_cloud(const std::vector<model::Plant>& plants, const QftOptions& qft, const UncertaintyOptions& uncertainty);
+
+/// The plants a design against the same region is made on: each uncertain plant moved to the
+/// region's ellipsoid (radius as qft_cloud's) at both ends of each principal axis of its
+/// covariance, named "NAME (95 % region, axis 2-)". Plants without uncertainty add nothing.
+std::vector<model::Plant> region_axis_plants(const std::vector<model::Plant>& plants, const UncertaintyOptions& uncertainty);
 
 }  // namespace loopsmith::analysis

@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "loopsmith/analysis/uncertainty.hpp"
 #include "loopsmith/runtime/hardware.hpp"
 #include "loopsmith/design/synthesis.hpp"
 #include "loopsmith/model/compensator.hpp"
@@ -30,6 +31,11 @@ struct CompensatorDesignOptions {
   Objective objective = Objective::kCrossover;
   SynthesisOptions synthesis;         ///< used when no design is given
   model::DiscretizeOptions discretize;
+  /// Design for the identification's uncertainty (design-comp --confidence): the design is made on
+  /// the plants and each uncertain plant's region of this probability (analysis::region_axis_plants),
+  /// and passes only when, as it runs, the probabilistic checks hold on the plants' clouds: GM and
+  /// PM lower bounds, the drive peak's upper bound (analysis::check_requirements, check_drive).
+  std::optional<analysis::UncertaintyOptions> confidence;
   /// Throws UsageError naming the field that breaks a rule.
   void validate() const;
 };
@@ -50,9 +56,15 @@ struct CompensatorDesign {
   /// Not empty when the map asked for made the running loop worse than Tustin's on a checked
   /// figure, and Tustin's was taken instead: what was worse, by how much.
   std::string discretization_fallback;
+  /// With options.confidence: the plants added for the region (named after theirs), the intervals
+  /// of the loop as it runs on the plants' clouds, and the probabilistic checks that failed.
+  std::size_t region_plants = 0;
+  std::optional<analysis::UncertaintyResult> intervals;
+  std::optional<analysis::DriveUncertaintyResult> drive_intervals;
+  std::vector<std::string> confidence_failures;
   /// The figures the verdict is on: the running loop's when there is one.
   const Evaluation& verdict() const { return running ? *running : evaluation; }
-  bool pass() const { return verdict().feasible; }
+  bool pass() const { return verdict().feasible && confidence_failures.empty(); }
 };
 
 /// given: a design to check instead of synthesizing one; baseline: shown beside it and a start
