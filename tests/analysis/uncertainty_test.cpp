@@ -365,3 +365,22 @@ TEST_CASE("uncertainty: QFT templates from the cloud hold the true plant as the 
   for (std::size_t i = 0; i < alone.checks.size(); ++i) CHECK(with.checks[i].value_db >= alone.checks[i].value_db);
   CHECK(with.cloud_region == cloud.region.size());
 }
+
+TEST_CASE("uncertainty: the first order alone is the full analysis' first order, without a cloud") {
+  const double K = 2.0, tau = 0.1, sK = 0.05 * K;
+  analysis::UncertaintyOptions full, first;
+  full.samples = 200;
+  first.first_order_only = true;
+  const auto a = analysis::analyze_uncertainty({integrator(K, tau, sK)}, nullptr, {}, full);
+  const auto b = analysis::analyze_uncertainty({integrator(K, tau, sK)}, nullptr, {}, first);
+  const auto &la = a.loops[0], &lb = b.loops[0];
+  CHECK(lb.samples == 0);
+  CHECK(lb.gm_cloud.empty());
+  for (auto [fa, fb] : {std::pair{&la.gm_db, &lb.gm_db}, std::pair{&la.pm_deg, &lb.pm_deg}, std::pair{&la.ms_db, &lb.ms_db}}) {
+    CHECK(fb->first_lo == fa->first_lo);
+    CHECK(fb->first_hi == fa->first_hi);
+    CHECK(fb->mc_lo == fb->first_lo);
+    CHECK(fb->mc_hi == fb->first_hi);
+    CHECK_FALSE(fb->compared);
+  }
+}

@@ -221,6 +221,17 @@ void BM_confidence_table1(benchmark::State& state) {
 BENCHMARK(BM_confidence_table1)->Arg(10000)->Unit(benchmark::kMillisecond)->UseRealTime()->Repetitions(3)->ReportAggregatesOnly(true);
 BENCHMARK(BM_confidence_table1)->Arg(1000000)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(1)->Repetitions(3)->ReportAggregatesOnly(true);
 
+// The first-order intervals alone on the same four loops (issue goal: under 3 times the plain
+// margins below).
+void BM_first_order_table1(benchmark::State& state) {
+  const auto plants = uncertain_table1();
+  const auto gc = eq1();
+  analysis::UncertaintyOptions uo;
+  uo.first_order_only = true;
+  for (auto _ : state) benchmark::DoNotOptimize(analysis::analyze_uncertainty(plants, &gc, {}, uo));
+}
+BENCHMARK(BM_first_order_table1)->Unit(benchmark::kMicrosecond)->Repetitions(5)->ReportAggregatesOnly(true);
+
 void BM_plain_margins_table1(benchmark::State& state) {
   const auto plants = uncertain_table1();
   const auto gc = eq1();

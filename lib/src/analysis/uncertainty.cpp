@@ -368,6 +368,11 @@ UncertaintyResult analyze_uncertainty(const std::vector<model::Plant>& plants, c
     first_order(lu.gm_db, d_gm, has_p);
     first_order(lu.ms_db, d_ms, has_m);
 
+    if (u.first_order_only) {
+      for (auto* f : {&lu.gm_db, &lu.pm_deg, &lu.dm_s, &lu.ms_db}) f->mc_lo = f->first_lo, f->mc_hi = f->first_hi;
+      res.loops.push_back(std::move(lu));
+      continue;
+    }
     // Monte Carlo: every sample's loop judged as the nominal one is.
     std::vector<Sample> cloud(static_cast<std::size_t>(u.samples));
     const FastMargins fast(comp, opt, p, loop0, m0, u.fast_route);

@@ -46,6 +46,11 @@ struct UncertaintyOptions {
   /// against lti::margins on the nominal loop and every 256th sample); false: every sample through
   /// lti::margins, the reference the tests compare the fast route's cloud with.
   bool fast_route = true;
+  /// analyze_uncertainty only: the first-order intervals alone, no cloud (each figure's cloud
+  /// bounds set to the first order's, nothing compared, no event seen, `samples` 0). What the
+  /// first order costs beside the plain margins (tests/bench/margins_bench.cpp); the tools always
+  /// draw the cloud.
+  bool first_order_only = false;
   /// Throws UsageError naming the field that breaks a rule.
   void validate() const;
 };
