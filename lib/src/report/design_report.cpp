@@ -207,9 +207,12 @@ std::string design_table(const design::CompensatorDesign& d, const design::Compe
   if (o.confidence && d.intervals && d.drive_intervals) {
     std::size_t wname = 5;
     for (const auto& l : d.intervals->loops) wname = std::max(wname, l.name.size());
-    out += fmt::format("\nwith the identification's uncertainty: designed on the plants and {} plant(s) of their {:g} % "
-                       "regions; checked {} on the plants' clouds\n",
-                       d.region_plants, 100.0 * o.confidence->confidence, d.discrete ? "as it runs" : "continuous");
+    if (d.region_plants == 0)
+      out += "\nwith the identification's uncertainty: the plant set gives none; designed and checked on the plants as they are\n";
+    else
+      out += fmt::format("\nwith the identification's uncertainty: designed on the plants and {} plant(s) of their {:g} % "
+                         "regions; checked {} on the plants' clouds\n",
+                         d.region_plants, 100.0 * o.confidence->confidence, d.discrete ? "as it runs" : "continuous");
     out += detail::margin_intervals_table(*d.intervals, wname);
     out += detail::drive_intervals_table(*d.drive_intervals, wname);
     if (d.confidence_failures.empty())
