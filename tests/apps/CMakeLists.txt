@@ -91,3 +91,7 @@ add_test(NAME "apps: design-comp --confidence designs for the regions; nichols a
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/design_confidence_test.sh $<TARGET_FILE_DIR:design-comp> ${PROJECT_SOURCE_DIR}/data)
 set_tests_properties("apps: design-comp --confidence designs for the regions; nichols and qft-drive --confidence pass its gain file"
                      PROPERTIES TIMEOUT 600)
+
+# Nonlinear distortion in a stepped sine: a deadzone's harmonics above the noise, fit-plant says where.
+add_test(NAME "apps: sweep analyze measures the harmonics above the noise; fit-plant says where a log is not linear"
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/distortion_test.sh $<TARGET_FILE_DIR:sweep> ${PROJECT_SOURCE_DIR}/data)

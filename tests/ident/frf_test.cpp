@@ -237,3 +237,57 @@ TEST_CASE("method auto on the bundled logs: the chirp is a chirp, the stepped si
     CHECK(ident::looks_stepped(io::load_signals(io::read_log_csv(test::data_path(std::string("titan2/logs/") + f)), {})));
   CHECK_FALSE(ident::looks_stepped(io::load_signals(io::read_log_csv(test::data_path("titan2/logs/posture1_chirp.csv")), {})));
 }
+
+TEST_CASE("stepped sine: noise and harmonic distortion against a cubic's closed form", "[ident][frf]") {
+  // A type-0 plant (no drift) seen through y = x + eps x^3: on x = X sin(theta), x^3 =
+  // X^3 (3 sin(theta) - sin(3 theta)) / 4, so the third harmonic's amplitude is eps X^3 / 4 against
+  // the fundamental's X + 3 eps X^3 / 4 (the fifth is 0): distortion_db is their ratio in dB, X the
+  // fundamental the analysis reports. Noise of sigma rad: noise_db = 20 log10(sigma / (X / sqrt 2)).
+  // Without the cubic, no step is flagged; with it, most are.
+  // Above 126 rad/s at 120 Hz the third harmonic lies beyond Nyquist (377 rad/s) and folds, as the
+  // rig's sampling folds it: measured there too (at 150 rad/s it folds onto the second, 300 rad/s,
+  // and is left out).
+  const lti::TransferFunction plant({0.002}, {0.005, 1.0});  // 2 mrad/count, 200 rad/s lag
+  ident::SteppedSineOptions p;
+  p.amplitude_counts = 300.0;
+  const auto e = ident::stepped_sine(p);
+  ident::RigOptions rig;
+  const double sigma = 2e-3;  // the DAC's rounding, through the plant, adds under 0.05 dB to it
+  rig.noise_rad = sigma;
+  rig.resolver_count_rad = 0.0;
+  int measured = 0, aliased = 0;  // steps where the harmonic stands 20 dB above its floor; folded
+  for (const double eps : {0.0, 0.5}) {
+    auto log = ident::simulate_rig(plant, e.u, rig);
+    for (double& y : log.y) y += eps * y * y * y;
+    const auto f = ident::analyze_stepped_sine(io::load_signals(table_of(log, &e.w_rad_s), {}));
+    REQUIRE(f.distortion_db.size() == f.w_rad_s.size());
+    for (std::size_t i = 0; i < f.w_rad_s.size(); ++i) {
+      INFO("eps " << eps << ", w = " << f.w_rad_s[i]);
+      const double X = std::abs(f.h[i]) * p.amplitude_counts;  // the fundamental, as measured
+      // The noise's variance from ~100 samples a step scatters by ~14 % (0.6 dB): 3 of those. (With
+      // the cubic, the noise is multiplied by 1 + 3 eps x^2 too: checked without it.)
+      if (eps == 0.0) CHECK(f.noise_db[i] == Approx(20.0 * std::log10(sigma / (X / std::sqrt(2.0)))).margin(1.8));
+      if (eps > 0.0) {
+        // X measured is X0 + 3 eps X0^3 / 4; the harmonic eps X0^3 / 4: solve for X0 first.
+        double X0 = X;
+        for (int it = 0; it < 50; ++it) X0 = X - 0.75 * eps * X0 * X0 * X0;
+        const double expected = 20.0 * std::log10(eps * X0 * X0 * X0 / 4.0 / X);
+        // The harmonic's estimate scatters by the floor's amplitude relative to it: 3 of those.
+        const double scatter_db = 8.686 * std::pow(10.0, (f.distortion_floor_db[i] - expected) / 20.0);
+        if (expected > f.distortion_floor_db[i] + 20.0) {
+          CHECK(f.distortion_db[i] == Approx(expected).margin(0.05 + 3.0 * scatter_db));
+          ++measured;
+          aliased += 3.0 * f.w_rad_s[i] > std::numbers::pi * 120.0;
+        }
+      }
+    }
+    const auto bad = ident::distorted_points(f);
+    if (eps == 0.0) {
+      CHECK(bad.empty());  // a linear plant with noise: never flagged
+    } else {
+      CHECK(bad.size() > f.w_rad_s.size() / 2);  // flagged where the harmonic stands above the noise
+    }
+  }
+  CHECK(measured >= 12);
+  CHECK(aliased >= 1);  // 129 rad/s: the third harmonic at 388 rad/s folds to 366
+}

@@ -4,6 +4,8 @@
 #include <algorithm>
 #include <cassert>
 #include <cmath>
+#include <limits>
+#include <optional>
 #include <fmt/format.h>
 #include <numbers>
 #include <unsupported/Eigen/FFT>
@@ -157,6 +159,67 @@ class SineRegression {
   Eigen::LDLT<Eigen::Matrix4d> ldlt_;
 };
 
+// The output's noise and harmonic distortion over [a, b) at w (model::FrequencyResponse): least
+// squares on a bias, a drift, the fundamental and the harmonics 2 to 5, each where it lands in
+// the sampled signal (above Nyquist it aliases, as the rig's sampling folds it); a harmonic whose
+// alias falls within two resolution widths of 0, of the fundamental or of an earlier harmonic's
+// alias is left out. All relative to the fundamental's RMS; the distortion NaN with no harmonic.
+struct Distortion {
+  double noise_db, distortion_db, floor_db;
+};
+std::optional<Distortion> distortion_at(const std::vector<double>& t, const std::vector<double>& y, std::size_t a,
+                                        std::size_t b, double w, double sample_time_s) {
+  const double ws = 2.0 * std::numbers::pi / sample_time_s;
+  const double resolution = 2.0 * 2.0 * std::numbers::pi / std::max(t[b - 1] - t[a], 1e-12);
+  auto alias = [&](double f) { return std::abs(std::remainder(f, ws)); };
+  std::vector<double> freqs{w};
+  for (int h = 2; h <= 5; ++h) {
+    const double fa = alias(h * w);
+    bool apart = fa > resolution && std::abs(fa - alias(w)) > resolution;
+    for (std::size_t k = 1; k < freqs.size(); ++k) apart = apart && std::abs(fa - alias(freqs[k])) > resolution;
+    if (apart) freqs.push_back(h * w);
+  }
+  const auto K = static_cast<Eigen::Index>(freqs.size());
+  const Eigen::Index p = 2 * K + 2;
+  const std::size_t n = b - a;
+  if (n <= static_cast<std::size_t>(p) + 8) return std::nullopt;
+  const double tm = 0.5 * (t[a] + t[b - 1]), half = std::max(0.5 * (t[b - 1] - t[a]), 1e-12);
+  Eigen::MatrixXd G = Eigen::MatrixXd::Zero(p, p);
+  Eigen::VectorXd g = Eigen::VectorXd::Zero(p), row(p);
+  double yy = 0.0;
+  const double y0 = y[a];
+  for (std::size_t k = 0; k < n; ++k) {
+    const double tk = t[a + k] - tm;
+    row(0) = 1.0;
+    row(1) = tk / half;
+    for (Eigen::Index h = 0; h < K; ++h) {
+      const double ph = freqs[static_cast<std::size_t>(h)] * tk;
+      row(2 * h + 2) = std::sin(ph);
+      row(2 * h + 3) = std::cos(ph);
+    }
+    const double v = y[a + k] - y0;
+    G.noalias() += row * row.transpose();
+    g += v * row;
+    yy += v * v;
+  }
+  const Eigen::LDLT<Eigen::MatrixXd> ldlt(G);
+  if (ldlt.info() != Eigen::Success) return std::nullopt;
+  const Eigen::VectorXd c = ldlt.solve(g);
+  const double sigma2 = std::max(yy - c.dot(g), 0.0) / static_cast<double>(n - static_cast<std::size_t>(p));
+  const Eigen::MatrixXd inv = ldlt.solve(Eigen::MatrixXd::Identity(p, p));
+  const double fundamental = 0.5 * (c(2) * c(2) + c(3) * c(3));  // RMS^2
+  if (!(fundamental > 0.0)) return std::nullopt;
+  double harmonics = 0.0, floor = 0.0;
+  for (Eigen::Index h = 1; h < K; ++h) {
+    const Eigen::Index i = 2 * h + 2;
+    harmonics += 0.5 * (c(i) * c(i) + c(i + 1) * c(i + 1));
+    floor += 0.5 * sigma2 * (inv(i, i) + inv(i + 1, i + 1));  // what noise alone gives them, on average
+  }
+  auto db = [&](double power) { return 10.0 * std::log10(std::max(power, 1e-300) / fundamental); };
+  const double none = std::numeric_limits<double>::quiet_NaN();
+  return Distortion{db(sigma2), K >= 2 ? db(harmonics) : none, K >= 2 ? db(floor) : none};
+}
+
 double explained(const SineFit& f) {
   const double p = 0.5 * std::norm(f.phasor);
   return p > 0.0 ? p / (p + f.residual_variance) : 0.0;
@@ -212,6 +275,13 @@ FrequencyResponse analyze_log(const Signals& s, const std::string& method, const
   throw UsageError(fmt::format("`LogAnalysis::method` {}: use auto, stepped or welch", method));
 }
 
+std::vector<std::size_t> distorted_points(const FrequencyResponse& f) {
+  std::vector<std::size_t> out;
+  for (std::size_t i = 0; i < f.distortion_db.size() && i < f.distortion_floor_db.size(); ++i)
+    if (f.distortion_db[i] > f.distortion_floor_db[i] + kDistortionExcessDb) out.push_back(i);
+  return out;
+}
+
 FrequencyResponse analyze_stepped_sine(const Signals& s, const SteppedSineAnalysisOptions& o) {
   if (!(o.discard_fraction >= 0.0 && o.discard_fraction < 0.95))
     throw UsageError(fmt::format("`SteppedSineAnalysisOptions::discard_fraction` {} must be in [0, 0.95)", o.discard_fraction));
@@ -236,6 +306,10 @@ FrequencyResponse analyze_stepped_sine(const Signals& s, const SteppedSineAnalys
     f.h.push_back(fy.phasor / fu.phasor);
     f.coherence.push_back(explained(fu) * explained(fy));
     f.log_stddev.push_back(std::sqrt(fu.log_variance() + fy.log_variance()));
+    const auto d = distortion_at(s.t, s.y, a, st.end, w, s.sample_time_s);
+    f.noise_db.push_back(d ? d->noise_db : std::numeric_limits<double>::quiet_NaN());
+    f.distortion_db.push_back(d ? d->distortion_db : std::numeric_limits<double>::quiet_NaN());
+    f.distortion_floor_db.push_back(d ? d->floor_db : std::numeric_limits<double>::quiet_NaN());
   }
   if (f.w_rad_s.empty()) throw InputError(s.source, 0, "the sine steps are too short to analyze");
   // Ascending frequency, for the file and the plot.
@@ -248,6 +322,9 @@ FrequencyResponse analyze_stepped_sine(const Signals& s, const SteppedSineAnalys
     g.h[i] = f.h[idx[i]];
     g.coherence[i] = f.coherence[idx[i]];
     g.log_stddev[i] = f.log_stddev[idx[i]];
+    g.noise_db[i] = f.noise_db[idx[i]];
+    g.distortion_db[i] = f.distortion_db[idx[i]];
+    g.distortion_floor_db[i] = f.distortion_floor_db[idx[i]];
   }
   return g;
 }

@@ -13,15 +13,23 @@ namespace loopsmith::io {
 std::string format_frf_csv(const model::FrequencyResponse& f) {
   std::string out = fmt::format("# loopsmith frequency response of {}\n# method = {}\n# sample_rate_hz = {:.17g}\n",
                                 f.source, f.method, f.sample_rate_hz);
-  out += "w_rad_s,mag_db,phase_deg,coherence,re,im,log_stddev\n";
+  // The distortion columns where every point has them (a stepped sine whose steps all have a
+  // harmonic to measure).
+  bool distortion = f.distortion_db.size() == f.w_rad_s.size() && f.noise_db.size() == f.w_rad_s.size() &&
+                    f.distortion_floor_db.size() == f.w_rad_s.size();
+  for (std::size_t i = 0; distortion && i < f.w_rad_s.size(); ++i)
+    distortion = std::isfinite(f.noise_db[i]) && std::isfinite(f.distortion_db[i]) && std::isfinite(f.distortion_floor_db[i]);
+  out += distortion ? "w_rad_s,mag_db,phase_deg,coherence,re,im,log_stddev,noise_db,distortion_db,distortion_floor_db\n"
+                    : "w_rad_s,mag_db,phase_deg,coherence,re,im,log_stddev\n";
   double prev = 0.0;
   for (std::size_t i = 0; i < f.w_rad_s.size(); ++i) {
     double ph = std::arg(f.h[i]) * 180.0 / std::numbers::pi;
     if (i > 0) ph += 360.0 * std::round((prev - ph) / 360.0);
     prev = ph;
-    out += fmt::format("{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.6g}\n", f.w_rad_s[i],
+    out += fmt::format("{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.6g}", f.w_rad_s[i],
                        20.0 * std::log10(std::abs(f.h[i])), ph, f.coherence[i], f.h[i].real(), f.h[i].imag(),
                        f.log_stddev.empty() ? 0.0 : f.log_stddev[i]);
+    out += distortion ? fmt::format(",{:.4f},{:.4f},{:.4f}\n", f.noise_db[i], f.distortion_db[i], f.distortion_floor_db[i]) : "\n";
   }
   return out;
 }
@@ -38,6 +46,13 @@ model::FrequencyResponse parse_frf_csv(const model::LogTable& table, const std::
   const auto& im = table.get("im", "");
   const auto* coh = table.find("coherence");
   const auto* sd = table.find("log_stddev");
+  // The distortion columns come together or not at all.
+  const auto* noise = table.find("noise_db");
+  const auto* dist = table.find("distortion_db");
+  const auto* floor = table.find("distortion_floor_db");
+  if ((noise || dist || floor) && !(noise && dist && floor))
+    throw InputError(table.source, table.header_line,
+                     "noise_db, distortion_db and distortion_floor_db come together: one is missing");
   for (std::size_t i = 0; i < w.size(); ++i) {
     if (!(w[i] > 0.0)) throw InputError(table.source, table.lines[i], fmt::format("frequency {} must be positive", w[i]));
     if (i > 0 && !(w[i] > w[i - 1]))
@@ -52,6 +67,11 @@ model::FrequencyResponse parse_frf_csv(const model::LogTable& table, const std::
       if (!((*sd)[i] > 0.0))
         throw InputError(table.source, table.lines[i], fmt::format("log_stddev {} must be positive", (*sd)[i]));
       f.log_stddev.push_back((*sd)[i]);
+    }
+    if (noise) {
+      f.noise_db.push_back((*noise)[i]);
+      f.distortion_db.push_back((*dist)[i]);
+      f.distortion_floor_db.push_back((*floor)[i]);
     }
   }
   // Comments: `# key = value`.

@@ -43,6 +43,14 @@ struct WelchOptions {
   double min_relative_input_power = 1e-4;  ///< bins whose input PSD is below this x max are left out
 };
 
+/// The points of a stepped-sine response whose harmonic distortion is above what noise alone
+/// would give it (model::FrequencyResponse::distortion_db against distortion_floor_db) by more
+/// than kDistortionExcessDb: where the response is not that of a linear plant. The excess is the
+/// 1e-4 tail of one harmonic's power under noise alone (chi-square with 2 degrees: P(power > r E)
+/// = e^-r, r = ln 1e4 = 9.21, 9.64 dB); more harmonics only make noise less likely to reach it.
+inline constexpr double kDistortionExcessDb = 9.643;
+std::vector<std::size_t> distorted_points(const model::FrequencyResponse& f);
+
 /// Throws InputError when no step is found.
 model::FrequencyResponse analyze_stepped_sine(const model::Signals& s, const SteppedSineAnalysisOptions& o = {});
 model::FrequencyResponse analyze_welch(const model::Signals& s, const WelchOptions& o = {});

@@ -35,6 +35,13 @@ struct FrequencyResponse {
   /// Standard deviation of ln H at each point (of both its real part, ln|H|, and its imaginary
   /// part, the phase in rad): what a fit weights by. Empty: unknown (weights from coherence).
   std::vector<double> log_stddev;
+  /// Stepped sine only (else empty): at each step, relative to the output's fundamental (RMS to
+  /// RMS), the output's part that is not periodic at the step's frequency (noise: what a fit of
+  /// the fundamental, its harmonics, a bias and a drift leaves), the output's power at the
+  /// harmonics 2.. 5 below Nyquist (distortion), and the level noise alone would give those
+  /// harmonics (the distortion's floor). Distortion well above its floor says the response at
+  /// that frequency is not linear (friction, a clipped command). Unit: [dB]
+  std::vector<double> noise_db, distortion_db, distortion_floor_db;
   double sample_rate_hz = 0.0;  ///< rate of the data (0: continuous). Unit: [Hz]
   std::string method;           ///< "stepped-sine", "welch-h1", "welch-indirect"
   std::string source;

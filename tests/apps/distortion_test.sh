@@ -1,0 +1,42 @@
+#!/usr/bin/env bash
+# Nonlinear distortion seen in the logs (issue: friction from the logs): a stepped sine through a
+# valve deadzone (sweep sim --deadzone, area-less) shows harmonics above its noise at the steps
+# where the deadzone bites, and fit-plant says where; the same sweep without it shows none (the
+# threshold is the 1e-4 tail of noise alone). The FRF CSV carries the columns and fit-plant reads
+# them back from it; one column without the others is refused at the header.
+set -uo pipefail
+bin=$1 data=$2
+source "$(dirname "${BASH_SOURCE[0]}")/lib.sh"
+plants="$data/titan2/elbow_plants.toml"
+"$bin/sweep" plan -o "$work/plan.csv"
+"$bin/sweep" sim "$work/plan.csv" --plant "$plants" --deadzone 40 --noise 0.3mrad --seed 3 -o "$work/dz.csv"
+"$bin/sweep" sim "$work/plan.csv" --plant "$plants" --noise 0.3mrad --seed 3 -o "$work/clean.csv"
+"$bin/sweep" analyze "$work/dz.csv" -o "$work/dz_frf.csv"
+"$bin/sweep" analyze "$work/clean.csv" -o "$work/clean_frf.csv"
+check "$py - \"$work/dz_frf.csv\" \"$work/clean_frf.csv\" <<'PY'
+import csv, sys
+def rows(p):
+    return list(csv.DictReader(l for l in open(p) if not l.startswith('#')))
+dz, clean = rows(sys.argv[1]), rows(sys.argv[2])
+above = lambda r: float(r['distortion_db']) > float(r['distortion_floor_db']) + 9.643
+assert sum(map(above, dz)) >= 5, [(r['w_rad_s'], r['distortion_db'], r['distortion_floor_db']) for r in dz]
+assert not any(map(above, clean)), [r['w_rad_s'] for r in clean if above(r)]
+# at the low steps, where the command's harmonics pass the plant, far above the clean log's
+for a, b in zip(dz[:5], clean[:5]):
+    assert float(a['distortion_db']) > float(b['distortion_db']) + 10, (a['w_rad_s'], a['distortion_db'], b['distortion_db'])
+PY" "the deadzone's harmonics stand above the noise, the clean sweep's never"
+"$bin/fit-plant" "$work/dz.csv" -o "$work/dz.toml" 2> "$work/dz.err"
+status=$?
+check '[[ $status == 0 ]] && grep -q "dz.csv: the response is not linear at [0-9]* of 30 frequencies (2, " "$work/dz.err"' \
+  "fit-plant warns where the deadzone log is not linear (exit $status: $(cat "$work/dz.err"))"
+"$bin/fit-plant" "$work/clean.csv" -o "$work/clean.toml" 2> "$work/clean.err"
+check '[[ ! -s "$work/clean.err" ]]' "no warning on the clean log ($(cat "$work/clean.err"))"
+"$bin/fit-plant" "$work/dz_frf.csv" -o "$work/dz2.toml" 2> "$work/dz2.err"
+check 'grep -q "dz_frf.csv: the response is not linear at" "$work/dz2.err"' "the FRF CSV carries the distortion to fit-plant"
+# One distortion column without the others.
+awk -F, 'BEGIN{OFS=","} /^#/ {print; next} {NF=8; print}' "$work/dz_frf.csv" > "$work/partial.csv"
+"$bin/fit-plant" "$work/partial.csv" -o "$work/p.toml" 2> "$work/partial.err"
+status=$?
+check '[[ $status == 2 ]] && grep -q "partial.csv:4: noise_db, distortion_db and distortion_floor_db come together" "$work/partial.err"' \
+  "one distortion column alone: exit 2 at the header ($(cat "$work/partial.err"))"
+exit $fail
