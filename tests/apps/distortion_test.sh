@@ -33,6 +33,10 @@ check '[[ $status == 0 ]] && grep -q "dz.csv: the response is not linear at [0-9
 check '[[ ! -s "$work/clean.err" ]]' "no warning on the clean log ($(cat "$work/clean.err"))"
 "$bin/fit-plant" "$work/dz_frf.csv" -o "$work/dz2.toml" 2> "$work/dz2.err"
 check 'grep -q "dz_frf.csv: the response is not linear at" "$work/dz2.err"' "the FRF CSV carries the distortion to fit-plant"
+# The Bode chart draws the harmonics beside their noise floor.
+"$bin/fit-plant" "$work/dz.csv" -o "$work/dz.toml" --svg "$work/dz.svg" 2> /dev/null
+check 'grep -q ">dz harmonics<" "$work/dz.svg" && grep -q ">dz noise floor<" "$work/dz.svg"' \
+  "fit-plant --svg draws the harmonics and their noise floor"
 # One distortion column without the others.
 awk -F, 'BEGIN{OFS=","} /^#/ {print; next} {NF=8; print}' "$work/dz_frf.csv" > "$work/partial.csv"
 "$bin/fit-plant" "$work/partial.csv" -o "$work/p.toml" 2> "$work/partial.err"

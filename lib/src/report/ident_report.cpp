@@ -117,8 +117,9 @@ namespace {
 
 struct BodeCurve {
   std::string name;
-  std::vector<double> w, mag_db, phase_deg;
+  std::vector<double> w, mag_db, phase_deg;  ///< phase empty: a magnitude-only line
   bool markers = false;
+  std::string dash;  ///< a line's SVG dash pattern; solid when empty
 };
 
 // Unwrapped phase in deg.
@@ -133,7 +134,7 @@ std::vector<double> unwrap_deg(const std::vector<std::complex<double>>& h) {
 
 BodeCurve curve_of(const std::string& name, const std::vector<double>& w, const std::vector<std::complex<double>>& h,
                    bool markers) {
-  BodeCurve c{name, w, {}, unwrap_deg(h), markers};
+  BodeCurve c{name, w, {}, unwrap_deg(h), markers, ""};
   for (const auto& v : h) c.mag_db.push_back(20.0 * std::log10(std::abs(v)));
   return c;
 }
@@ -145,7 +146,7 @@ std::string bode_svg(const std::vector<std::pair<BodeCurve, std::size_t>>& curve
       if (!std::isfinite(c.mag_db[i])) continue;
       wlo = std::min(wlo, c.w[i]), whi = std::max(whi, c.w[i]);
       mlo = std::min(mlo, c.mag_db[i]), mhi = std::max(mhi, c.mag_db[i]);
-      plo = std::min(plo, c.phase_deg[i]), phi = std::max(phi, c.phase_deg[i]);
+      if (i < c.phase_deg.size()) plo = std::min(plo, c.phase_deg[i]), phi = std::max(phi, c.phase_deg[i]);
     }
   if (!(whi > wlo)) wlo = 0.1, whi = 1000, mlo = -100, mhi = 0, plo = -270, phi = 0;
   wlo = std::pow(10.0, std::floor(std::log10(wlo)));
@@ -156,7 +157,7 @@ std::string bode_svg(const std::vector<std::pair<BodeCurve, std::size_t>>& curve
   SvgPlot mag({wlo, whi, true, "frequency (rad/s)", {}}, {mlo, mhi, false, "magnitude (dB)", {}}, title, 960, 420);
   SvgPlot ph({wlo, whi, true, "frequency (rad/s)", {}}, {plo, phi, false, "phase (deg)", {}}, "", 960, 420);
   for (const auto& [c, colour] : curves) {
-    LineStyle st{palette(colour), c.markers ? 0.0 : 1.6, "", 1.0};
+    LineStyle st{palette(colour), c.markers ? 0.0 : 1.6, c.dash, 1.0};
     if (c.markers) {
       for (std::size_t i = 0; i < c.w.size(); ++i) {
         mag.marker(c.w[i], c.mag_db[i], palette(colour));
@@ -165,7 +166,7 @@ std::string bode_svg(const std::vector<std::pair<BodeCurve, std::size_t>>& curve
       mag.series({}, {}, st, c.name);
     } else {
       mag.series(c.w, c.mag_db, st, c.name);
-      ph.polyline(c.w, c.phase_deg, st);
+      if (!c.phase_deg.empty()) ph.polyline(c.w, c.phase_deg, st);
     }
   }
   return "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"960\" height=\"840\" viewBox=\"0 0 960 840\">\n" +
@@ -184,8 +185,21 @@ std::string fit_bode_svg(const std::vector<model::FittedPlant>& plants) {
     std::vector<double> w;
     for (int k = 0; k < 400; ++k) w.push_back(lo * std::pow(hi / lo, k / 399.0));
     curves.emplace_back(curve_of(p.name + " model", w, ident::model_response(p.fit.tf, w, p.sample_rate_hz), false), i);
+    // A stepped sine's harmonics, on the magnitude's scale (|H| times their level), beside what
+    // noise alone would give them: where the first stands above the second, the joint is not linear.
+    const auto& f = p.frf;
+    if (f.distortion_db.size() == f.w_rad_s.size() && f.distortion_floor_db.size() == f.w_rad_s.size()) {
+      BodeCurve harm{p.name + " harmonics", {}, {}, {}, false, "6 3"}, floor{p.name + " noise floor", {}, {}, {}, false, "1 3"};
+      for (std::size_t k = 0; k < f.w_rad_s.size(); ++k) {
+        if (!std::isfinite(f.distortion_db[k]) || !std::isfinite(f.distortion_floor_db[k])) continue;
+        const double mag = 20.0 * std::log10(std::abs(f.h[k]));
+        harm.w.push_back(f.w_rad_s[k]), harm.mag_db.push_back(mag + f.distortion_db[k]);
+        floor.w.push_back(f.w_rad_s[k]), floor.mag_db.push_back(mag + f.distortion_floor_db[k]);
+      }
+      if (!harm.w.empty()) curves.emplace_back(harm, i), curves.emplace_back(floor, i);
+    }
   }
-  return bode_svg(curves, "fit-plant: data (markers) and fitted models (lines)");
+  return bode_svg(curves, "fit-plant: data (markers), fitted models (lines), harmonics (dashed) and their noise floor (dotted)");
 }
 
 std::string frf_bode_svg(const std::vector<model::FrequencyResponse>& frfs, const std::string& title) {
