@@ -45,6 +45,10 @@ struct SimOptions {
   double resolver_counts = 4096.0;
   double sample_rate_hz = 0.0;
   std::string output;
+  /// The friction flags (NaN: not given; the plant set's friction, if any); a deflection of 0
+  /// removes the plant's friction.
+  double coulomb_deflection_rad = std::numeric_limits<double>::quiet_NaN();
+  double stiction_ratio = std::numeric_limits<double>::quiet_NaN();
 };
 
 struct AnalyzeOptions {
@@ -139,6 +143,21 @@ int run_sim(SimOptions& o, const std::string& made_by) {
   }
   model::require_strictly_proper(plant, o.plant_file);
   rig.input_delay_s = plant.delay_s;
+  // Friction: the flags, else the plant's [plant.friction] (the flags override it).
+  const bool d_given = !std::isnan(o.coulomb_deflection_rad), r_given = !std::isnan(o.stiction_ratio);
+  if (r_given && !d_given && !plant.friction)
+    throw UsageError("--stiction-ratio needs --coulomb-deflection (or a plant with [plant.friction])");
+  if (plant.friction) {
+    rig.coulomb_deflection_rad = plant.friction->coulomb_deflection_rad;
+    rig.stiction_ratio = plant.friction->stiction_ratio;
+  }
+  if (d_given) {
+    if (!(o.coulomb_deflection_rad >= 0.0))
+      throw UsageError(fmt::format("--coulomb-deflection {:g}rad must not be negative (0: no friction)", o.coulomb_deflection_rad));
+    rig.coulomb_deflection_rad = o.coulomb_deflection_rad;
+    if (!plant.friction) rig.stiction_ratio = 1.0;
+  }
+  if (r_given) rig.stiction_ratio = o.stiction_ratio;
   const auto log = ident::simulate_rig(plant.tf, *e, rig);
   const std::string out = io::format_rig_log_csv(log, {plant.name, o.plant_file, rig.sample_rate_hz, made_by});
   app::emit(o.output, out);
@@ -218,6 +237,10 @@ int main(int argc, char** argv) {
         app::add_quantity(*s, "--noise", sim.rig.noise_rad, io::Quantity::kAngle,
                           "position noise, standard deviation, with its unit (0.3mrad)");
         s->add_option("--seed", sim.rig.seed, "noise seed")->capture_default_str();
+        app::add_quantity(*s, "--coulomb-deflection", sim.coulomb_deflection_rad, io::Quantity::kAngle,
+                          "stick-slip friction through the drive's compliance: Coulomb deflection, with its unit "
+                          "(default: the plant's [plant.friction], else none)");
+        s->add_option("--stiction-ratio", sim.stiction_ratio, "friction: stiction over Coulomb, >= 1 (default: the plant's, else 1)");
         s->add_option("--kp", sim.rig.kp_counts_per_rad, "closed loop: proportional gain [counts/rad] around the plant");
         s->add_option("-o,--output", sim.output, "write the log here instead of stdout");
 

@@ -1,8 +1,9 @@
 #!/usr/bin/env bash
-# Nonlinear distortion seen in the logs (issue: friction from the logs): a stepped sine through a
-# valve deadzone (sweep sim --deadzone, area-less) shows harmonics above its noise at the steps
-# where the deadzone bites, and fit-plant says where; the same sweep without it shows none (the
-# threshold is the 1e-4 tail of noise alone). The FRF CSV carries the columns and fit-plant reads
+# Nonlinear distortion seen in the logs: a stepped sine through a valve deadzone (sweep sim
+# --deadzone, area-less) shows harmonics above its noise at the steps where the deadzone bites,
+# and fit-plant says where; the same sweep without it shows none (the threshold is the 1e-4 tail
+# of noise alone); so does friction through the compliance (sweep sim --coulomb-deflection,
+# taken from the plant set's [plant.friction] when no flag is given). The FRF CSV carries the columns and fit-plant reads
 # them back from it; one column without the others is refused at the header.
 set -uo pipefail
 bin=$1 data=$2
@@ -33,6 +34,24 @@ check '[[ $status == 0 ]] && grep -q "dz.csv: the response is not linear at [0-9
 check '[[ ! -s "$work/clean.err" ]]' "no warning on the clean log ($(cat "$work/clean.err"))"
 "$bin/fit-plant" "$work/dz_frf.csv" -o "$work/dz2.toml" 2> "$work/dz2.err"
 check 'grep -q "dz_frf.csv: the response is not linear at" "$work/dz2.err"' "the FRF CSV carries the distortion to fit-plant"
+# Friction through the compliance (sweep sim --coulomb-deflection, --stiction-ratio): the joint's
+# response is not linear either, and fit-plant says so.
+"$bin/sweep" sim "$work/plan.csv" --plant "$plants" --coulomb-deflection 0.5mrad --stiction-ratio 2 --noise 0.3mrad --seed 3 -o "$work/fr.csv"
+"$bin/fit-plant" "$work/fr.csv" -o "$work/fr.toml" 2> "$work/fr.err"
+status=$?
+check '[[ $status == 0 ]] && grep -q "fr.csv: the response is not linear at" "$work/fr.err"' "fit-plant warns on the friction log ($(cat "$work/fr.err"))"
+# The plant set's [plant.friction] when no flag is given; the flags override it; 0 removes it.
+friction="$(dirname "${BASH_SOURCE[0]}")/df-limitcycle/inputs/friction_plants.toml"
+"$bin/sweep" sim "$work/plan.csv" --plant "$friction" --plant-name "plant 1" -o "$work/set.csv"
+"$bin/sweep" sim "$work/plan.csv" --plant "$plants" --plant-name "plant 1" --coulomb-deflection 2mrad --stiction-ratio 3 -o "$work/flags.csv"
+"$bin/sweep" sim "$work/plan.csv" --plant "$friction" --plant-name "plant 1" --coulomb-deflection 0rad -o "$work/none.csv"
+"$bin/sweep" sim "$work/plan.csv" --plant "$plants" --plant-name "plant 1" -o "$work/plain.csv"
+check 'diff <(grep -v "^#" "$work/set.csv") <(grep -v "^#" "$work/flags.csv") > /dev/null' "the plant set's friction is the flags' friction"
+check 'diff <(grep -v "^#" "$work/none.csv") <(grep -v "^#" "$work/plain.csv") > /dev/null' "--coulomb-deflection 0rad removes the plant's friction"
+check '! diff <(grep -v "^#" "$work/set.csv") <(grep -v "^#" "$work/plain.csv") > /dev/null' "friction changes the log"
+"$bin/sweep" sim "$work/plan.csv" --plant "$plants" --stiction-ratio 3 -o "$work/x.csv" 2> "$work/x.err"
+status=$?
+check '[[ $status == 2 ]] && grep -q "needs --coulomb-deflection" "$work/x.err"' "--stiction-ratio alone: exit 2 ($(cat "$work/x.err"))"
 # The Bode chart draws the harmonics beside their noise floor.
 "$bin/fit-plant" "$work/dz.csv" -o "$work/dz.toml" --svg "$work/dz.svg" 2> /dev/null
 check 'grep -q ">dz harmonics<" "$work/dz.svg" && grep -q ">dz noise floor<" "$work/dz.svg"' \
