@@ -103,6 +103,13 @@ int main(int argc, char** argv) {
                                         "be trusted there",
                                         path, d.size(), p.frf.w_rad_s.size(), fmt::join(ws, ", "), worst));
           }
+          if (const auto lv = ident::level_diagnosis(p.frf)) {
+            const std::string summary = report::level_diagnosis_summary(*lv);
+            if (!summary.empty())
+              app::warn(tool, fmt::format("{}: the response changes with the command level ({:.4g} to {:.4g}): {}; the model is "
+                                          "linear, fitted to all levels (sweep analyze --diagnose shows the change)",
+                                          path, lv->low_level, lv->high_level, summary));
+          }
           if (!p.fit.converged) {
             app::warn(tool, fmt::format("{}: {} fit failed: {}; best parameters: {}", path, p.fit.domain, p.fit.message,
                                         report::describe_fit(p.fit)));

@@ -36,6 +36,8 @@ struct PlanOptions {
   std::string plant_file, plant_name;
   bool reference = false;
   std::string output;
+  std::vector<std::string> levels_text;  ///< --levels: a stepped sine at each amplitude, in turn
+  bool amplitude_given = false;   ///< --amplitude was on the command line
 };
 
 struct SimOptions {
@@ -59,6 +61,7 @@ struct AnalyzeOptions {
   ident::WelchOptions welch;
   double dac_limit = runtime::kDacMaxCounts;
   std::string output, svg;
+  bool diagnose = false;  ///< the level diagnosis instead of the response
 };
 
 std::string command_line(int argc, char** argv) {
@@ -95,7 +98,24 @@ int run_plan(PlanOptions& o, const std::string& made_by) {
     }
     if (o.reference && s.target_amplitude_rad > 0.0)
       throw UsageError("--target-amplitude schedules a command; with --reference give --amplitude in rad");
-    e = ident::stepped_sine(s, model);
+    if (!o.levels_text.empty()) {
+      if (o.amplitude_given) throw UsageError("--levels gives the amplitudes: drop --amplitude");
+      if (s.target_amplitude_rad > 0.0) throw UsageError("--levels and --target-amplitude: one sweep's schedule, or levels");
+      std::vector<double> levels;
+      for (const auto& item : o.levels_text) {
+        const double a = o.reference ? io::parse_angle(item, "--levels (references, --reference)")
+                                     : app::parse_number(item, "--levels", "command amplitudes in counts, comma separated");
+        if (!(a > 0.0)) throw UsageError(fmt::format("--levels: {} is not a positive amplitude", item));
+        levels.push_back(a);
+      }
+      if (levels.size() < 2) throw UsageError("--levels: give at least two amplitudes (one is --amplitude)");
+      const double top = *std::max_element(levels.begin(), levels.end());
+      if (o.reference) s.limit_counts = std::max(s.limit_counts, top);
+      e = ident::stepped_sine_levels(s, levels);
+      prov.levels = levels;
+    } else {
+      e = ident::stepped_sine(s, model);
+    }
     prov.kind = "stepped";
     prov.steps = s.steps;
     prov.w_min_rad_s = s.w_min_rad_s;
@@ -171,8 +191,18 @@ int run_analyze(AnalyzeOptions& o) {
     app::warn("sweep", fmt::format("{}: the command is at the DAC limit (|u| >= {:g} counts) for {:.2f} % of the log",
                                    o.log, o.dac_limit, 100.0 * s.clipped_fraction));
   const model::FrequencyResponse f = ident::analyze_log(s, o.method, o.stepped, o.welch);
+  const auto diagnosis = ident::level_diagnosis(f);
+  if (o.diagnose && !diagnosis)
+    throw InputError(o.log, 0, "one level only: --diagnose compares sweeps at several levels (sweep plan --levels)");
   if (!o.svg.empty()) io::write_file_atomically(o.svg, report::frf_bode_svg({f}, "sweep analyze: " + f.method + " estimate"));
-  app::emit(o.output, io::format_frf_csv(f));
+  if (diagnosis && !o.diagnose) {
+    const std::string summary = report::level_diagnosis_summary(*diagnosis);
+    if (!summary.empty())
+      app::warn("sweep", fmt::format("{}: the response changes with the level ({:.4g} to {:.4g}): {}; --diagnose shows it", o.log,
+                                     diagnosis->low_level, diagnosis->high_level, summary));
+  }
+  app::emit(o.output, o.diagnose ? report::level_diagnosis_table(*diagnosis, s.closed_loop() ? "rad" : "counts")
+                                 : io::format_frf_csv(f));
   return app::kOk;
 }
 
@@ -206,6 +236,9 @@ int main(int argc, char** argv) {
         p->add_option("--amplitude", plan.amplitude_text, "amplitude [counts]; with --reference an angle with its unit (2mrad)")
             ->capture_default_str();
         p->add_option("--limit", plan.limit, "|u| never exceeds this [counts]")->capture_default_str();
+        p->add_option("--levels", plan.levels_text,
+                      "stepped: the sweep once at each of these amplitudes, in turn (100,200,400; angles with --reference)")
+            ->delimiter(',');
         p->add_option("--steps", plan.stepped.steps, "stepped: number of frequencies")->capture_default_str();
         p->add_option("--settle-cycles", plan.stepped.settle_cycles, "stepped: settle cycles")->capture_default_str();
         app::add_quantity(*p, "--settle-min", plan.stepped.settle_min_s, io::Quantity::kDuration, "stepped: shortest settle, with its unit");
@@ -256,11 +289,16 @@ int main(int argc, char** argv) {
         z->add_option("--segment", an.welch.segment, "welch: segment length [samples] (0: auto)")->capture_default_str();
         z->add_option("--overlap", an.welch.overlap, "welch: segment overlap")->capture_default_str();
         z->add_option("--dac-limit", an.dac_limit, "warn when |u| reaches this [counts]")->capture_default_str();
+        z->add_flag("--diagnose", an.diagnose,
+                    "stepped sine at several levels: print how the response changes with the level, and the kind of nonlinearity");
         z->add_option("-o,--output", an.output, "write the CSV here instead of stdout");
         z->add_option("--svg", an.svg, "write a Bode chart to FILE");
       },
       [&]() -> int {
-        if (p->parsed()) return run_plan(plan, made_by);
+        if (p->parsed()) {
+          plan.amplitude_given = p->count("--amplitude") > 0;
+          return run_plan(plan, made_by);
+        }
         if (s->parsed()) return run_sim(sim, made_by);
         return run_analyze(an);
       },

@@ -95,3 +95,7 @@ set_tests_properties("apps: design-comp --confidence designs for the regions; ni
 # Nonlinear distortion in a stepped sine: a deadzone's harmonics above the noise, fit-plant says where.
 add_test(NAME "apps: sweep analyze measures the harmonics above the noise; fit-plant says where a log is not linear"
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/distortion_test.sh $<TARGET_FILE_DIR:sweep> ${PROJECT_SOURCE_DIR}/data)
+
+# Sweeps at several levels: the paper's diagnosis (hysteresis-type against area-less) on friction and a deadzone.
+add_test(NAME "apps: sweep plan --levels and analyze --diagnose tell friction (hysteresis) from a deadzone (area-less)"
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/levels_test.sh $<TARGET_FILE_DIR:sweep> ${PROJECT_SOURCE_DIR}/data)

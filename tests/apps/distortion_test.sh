@@ -60,6 +60,7 @@ check 'grep -q ">dz harmonics<" "$work/dz.svg" && grep -q ">dz noise floor<" "$w
 awk -F, 'BEGIN{OFS=","} /^#/ {print; next} {NF=8; print}' "$work/dz_frf.csv" > "$work/partial.csv"
 "$bin/fit-plant" "$work/partial.csv" -o "$work/p.toml" 2> "$work/partial.err"
 status=$?
-check '[[ $status == 2 ]] && grep -q "partial.csv:4: noise_db, distortion_db and distortion_floor_db come together" "$work/partial.err"' \
+header=$(grep -n "^w_rad_s" "$work/partial.csv" | cut -d: -f1)
+check '[[ $status == 2 ]] && grep -q "partial.csv:$header: noise_db, distortion_db and distortion_floor_db come together" "$work/partial.err"' \
   "one distortion column alone: exit 2 at the header ($(cat "$work/partial.err"))"
 exit $fail

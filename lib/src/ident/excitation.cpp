@@ -145,4 +145,23 @@ Excitation log_chirp(const ChirpOptions& o) {
   return e;
 }
 
+model::Excitation stepped_sine_levels(const SteppedSineOptions& o, const std::vector<double>& levels) {
+  if (levels.empty()) throw UsageError("`stepped_sine_levels`: no level");
+  if (o.target_amplitude_rad > 0.0)
+    throw UsageError("`SteppedSineOptions::target_amplitude_rad` schedules one sweep's amplitude: not with levels");
+  model::Excitation all;
+  const double T = 1.0 / o.sample_rate_hz;
+  for (double a : levels) {
+    SteppedSineOptions one = o;
+    one.amplitude_counts = a;
+    const model::Excitation e = stepped_sine(one);
+    const double t0 = static_cast<double>(all.t.size()) * T;
+    for (double t : e.t) all.t.push_back(t0 + t);
+    all.u.insert(all.u.end(), e.u.begin(), e.u.end());
+    all.w_rad_s.insert(all.w_rad_s.end(), e.w_rad_s.begin(), e.w_rad_s.end());
+    all.step_amplitude.insert(all.step_amplitude.end(), e.step_amplitude.begin(), e.step_amplitude.end());
+  }
+  return all;
+}
+
 }  // namespace loopsmith::ident

@@ -220,6 +220,25 @@ std::optional<Distortion> distortion_at(const std::vector<double>& t, const std:
   return Distortion{db(sigma2), K >= 2 ? db(harmonics) : none, K >= 2 ? db(floor) : none};
 }
 
+// The quantum of a quantized signal: the smallest change between samples, taken when nearly every
+// change (99 %) is a whole number of it to 1e-6; else 0.
+double output_quantum(const std::vector<double>& y) {
+  double q = std::numeric_limits<double>::infinity();
+  for (std::size_t k = 1; k < y.size(); ++k) {
+    const double d = std::abs(y[k] - y[k - 1]);
+    if (d > 0.0) q = std::min(q, d);
+  }
+  if (!std::isfinite(q) || !(q > 1e-9)) return 0.0;
+  std::size_t changes = 0, whole = 0;
+  for (std::size_t k = 1; k < y.size(); ++k) {
+    const double n = std::abs(y[k] - y[k - 1]) / q;
+    if (n == 0.0) continue;
+    ++changes;
+    whole += std::abs(n - std::round(n)) < 1e-6 * std::max(1.0, n);
+  }
+  return changes > 0 && whole >= 0.99 * static_cast<double>(changes) ? q : 0.0;
+}
+
 double explained(const SineFit& f) {
   const double p = 0.5 * std::norm(f.phasor);
   return p > 0.0 ? p / (p + f.residual_variance) : 0.0;
@@ -275,6 +294,47 @@ FrequencyResponse analyze_log(const Signals& s, const std::string& method, const
   throw UsageError(fmt::format("`LogAnalysis::method` {}: use auto, stepped or welch", method));
 }
 
+const char* to_string(LevelVerdict v) {
+  switch (v) {
+    case LevelVerdict::kLinear: return "linear within the scatter";
+    case LevelVerdict::kHysteresis: return "hysteresis-type (phase lag, area)";
+    case LevelVerdict::kAreaLess: return "area-less (gain change: deadzone/saturation)";
+    case LevelVerdict::kQuantized: return "none: under 3 resolver counts, the quantizer dominates";
+  }
+  return "?";
+}
+
+std::optional<LevelDiagnosis> level_diagnosis(const FrequencyResponse& f) {
+  if (f.level.size() != f.w_rad_s.size() || f.log_stddev.size() != f.w_rad_s.size() || f.level.empty()) return std::nullopt;
+  const auto [lo, hi] = std::minmax_element(f.level.begin(), f.level.end());
+  if (!(*hi > *lo)) return std::nullopt;
+  LevelDiagnosis d;
+  d.low_level = *lo;
+  d.high_level = *hi;
+  constexpr double kDb = 20.0 / std::numbers::ln10, kDeg = 180.0 / std::numbers::pi;
+  for (std::size_t i = 0; i < f.w_rad_s.size(); ++i) {
+    if (f.level[i] != d.low_level) continue;
+    for (std::size_t j = 0; j < f.w_rad_s.size(); ++j) {
+      if (f.level[j] != d.high_level || std::abs(f.w_rad_s[j] / f.w_rad_s[i] - 1.0) > 1e-3) continue;
+      const cd ratio = f.h[j] / f.h[i];
+      LevelChange c;
+      c.w_rad_s = f.w_rad_s[i];
+      c.gain_change_db = kDb * std::log(std::abs(ratio));
+      c.phase_change_deg = kDeg * std::arg(ratio);
+      const double sd = std::hypot(f.log_stddev[i], f.log_stddev[j]);  // of ln|H| and of the phase, each
+      c.gain_scatter_db = kDb * sd;
+      c.phase_scatter_deg = kDeg * sd;
+      const bool phase = std::abs(c.phase_change_deg) > kLevelChangeSigmas * c.phase_scatter_deg;
+      const bool gain = std::abs(c.gain_change_db) > kLevelChangeSigmas * c.gain_scatter_db;
+      c.verdict = phase ? LevelVerdict::kHysteresis : gain ? LevelVerdict::kAreaLess : LevelVerdict::kLinear;
+      if (f.output_quantum > 0.0 && std::abs(f.h[i]) * f.level[i] < 3.0 * f.output_quantum) c.verdict = LevelVerdict::kQuantized;
+      d.points.push_back(c);
+      break;
+    }
+  }
+  return d;
+}
+
 std::vector<std::size_t> distorted_points(const FrequencyResponse& f) {
   std::vector<std::size_t> out;
   for (std::size_t i = 0; i < f.distortion_db.size() && i < f.distortion_floor_db.size(); ++i)
@@ -291,6 +351,7 @@ FrequencyResponse analyze_stepped_sine(const Signals& s, const SteppedSineAnalys
                      fmt::format("no sine steps found (at least {} cycles at one frequency); is this a stepped sine?",
                                  o.min_cycles));
   FrequencyResponse f;
+  std::vector<double> excitation;  // each point's excitation amplitude
   f.sample_rate_hz = 1.0 / s.sample_time_s;
   f.method = "stepped-sine";
   f.source = s.source;
@@ -304,6 +365,7 @@ FrequencyResponse analyze_stepped_sine(const Signals& s, const SteppedSineAnalys
     if (std::abs(fu.phasor) == 0.0) continue;
     f.w_rad_s.push_back(w);
     f.h.push_back(fy.phasor / fu.phasor);
+    excitation.push_back(std::abs((s.closed_loop() ? reg.fit(s.r) : fu).phasor));
     f.coherence.push_back(explained(fu) * explained(fy));
     f.log_stddev.push_back(std::sqrt(fu.log_variance() + fy.log_variance()));
     const auto d = distortion_at(s.t, s.y, a, st.end, w, s.sample_time_s);
@@ -312,6 +374,23 @@ FrequencyResponse analyze_stepped_sine(const Signals& s, const SteppedSineAnalys
     f.distortion_floor_db.push_back(d ? d->floor_db : std::numeric_limits<double>::quiet_NaN());
   }
   if (f.w_rad_s.empty()) throw InputError(s.source, 0, "the sine steps are too short to analyze");
+  // Repeated sweeps (the frequency starting over): each point's sweep level, the median
+  // excitation amplitude of its sweep's steps.
+  std::vector<std::size_t> sweep_of(f.w_rad_s.size(), 0);
+  for (std::size_t i = 1; i < f.w_rad_s.size(); ++i)
+    sweep_of[i] = sweep_of[i - 1] + (f.w_rad_s[i] < 0.9 * f.w_rad_s[i - 1] ? 1 : 0);
+  if (sweep_of.back() > 0) {
+    std::vector<double> level_of(sweep_of.back() + 1);
+    for (std::size_t g = 0; g < level_of.size(); ++g) {
+      std::vector<double> a;
+      for (std::size_t i = 0; i < sweep_of.size(); ++i)
+        if (sweep_of[i] == g) a.push_back(excitation[i]);
+      std::nth_element(a.begin(), a.begin() + static_cast<std::ptrdiff_t>(a.size() / 2), a.end());
+      level_of[g] = a[a.size() / 2];
+    }
+    for (std::size_t i = 0; i < sweep_of.size(); ++i) f.level.push_back(level_of[sweep_of[i]]);
+  }
+  f.output_quantum = output_quantum(s.y);
   // Ascending frequency, for the file and the plot.
   std::vector<std::size_t> idx(f.w_rad_s.size());
   for (std::size_t i = 0; i < idx.size(); ++i) idx[i] = i;
@@ -325,6 +404,7 @@ FrequencyResponse analyze_stepped_sine(const Signals& s, const SteppedSineAnalys
     g.noise_db[i] = f.noise_db[idx[i]];
     g.distortion_db[i] = f.distortion_db[idx[i]];
     g.distortion_floor_db[i] = f.distortion_floor_db[idx[i]];
+    if (!f.level.empty()) g.level[i] = f.level[idx[i]];
   }
   return g;
 }

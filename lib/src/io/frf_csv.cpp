@@ -13,14 +13,17 @@ namespace loopsmith::io {
 std::string format_frf_csv(const model::FrequencyResponse& f) {
   std::string out = fmt::format("# loopsmith frequency response of {}\n# method = {}\n# sample_rate_hz = {:.17g}\n",
                                 f.source, f.method, f.sample_rate_hz);
+  if (f.output_quantum > 0.0) out += fmt::format("# output_quantum = {:.17g}\n", f.output_quantum);
   // The distortion columns where every point has them (a stepped sine whose steps all have a
   // harmonic to measure).
   bool distortion = f.distortion_db.size() == f.w_rad_s.size() && f.noise_db.size() == f.w_rad_s.size() &&
                     f.distortion_floor_db.size() == f.w_rad_s.size();
   for (std::size_t i = 0; distortion && i < f.w_rad_s.size(); ++i)
     distortion = std::isfinite(f.noise_db[i]) && std::isfinite(f.distortion_db[i]) && std::isfinite(f.distortion_floor_db[i]);
-  out += distortion ? "w_rad_s,mag_db,phase_deg,coherence,re,im,log_stddev,noise_db,distortion_db,distortion_floor_db\n"
-                    : "w_rad_s,mag_db,phase_deg,coherence,re,im,log_stddev\n";
+  const bool levels = f.level.size() == f.w_rad_s.size() && !f.level.empty();
+  out += "w_rad_s,mag_db,phase_deg,coherence,re,im,log_stddev";
+  out += distortion ? ",noise_db,distortion_db,distortion_floor_db" : "";
+  out += levels ? ",level\n" : "\n";
   double prev = 0.0;
   for (std::size_t i = 0; i < f.w_rad_s.size(); ++i) {
     double ph = std::arg(f.h[i]) * 180.0 / std::numbers::pi;
@@ -29,7 +32,8 @@ std::string format_frf_csv(const model::FrequencyResponse& f) {
     out += fmt::format("{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.17g},{:.6g}", f.w_rad_s[i],
                        20.0 * std::log10(std::abs(f.h[i])), ph, f.coherence[i], f.h[i].real(), f.h[i].imag(),
                        f.log_stddev.empty() ? 0.0 : f.log_stddev[i]);
-    out += distortion ? fmt::format(",{:.4f},{:.4f},{:.4f}\n", f.noise_db[i], f.distortion_db[i], f.distortion_floor_db[i]) : "\n";
+    if (distortion) out += fmt::format(",{:.4f},{:.4f},{:.4f}", f.noise_db[i], f.distortion_db[i], f.distortion_floor_db[i]);
+    out += levels ? fmt::format(",{:.6g}\n", f.level[i]) : "\n";
   }
   return out;
 }
@@ -46,6 +50,7 @@ model::FrequencyResponse parse_frf_csv(const model::LogTable& table, const std::
   const auto& im = table.get("im", "");
   const auto* coh = table.find("coherence");
   const auto* sd = table.find("log_stddev");
+  const auto* level = table.find("level");
   // The distortion columns come together or not at all.
   const auto* noise = table.find("noise_db");
   const auto* dist = table.find("distortion_db");
@@ -55,8 +60,14 @@ model::FrequencyResponse parse_frf_csv(const model::LogTable& table, const std::
                      "noise_db, distortion_db and distortion_floor_db come together: one is missing");
   for (std::size_t i = 0; i < w.size(); ++i) {
     if (!(w[i] > 0.0)) throw InputError(table.source, table.lines[i], fmt::format("frequency {} must be positive", w[i]));
-    if (i > 0 && !(w[i] > w[i - 1]))
-      throw InputError(table.source, table.lines[i], "frequencies must increase");
+    // Increasing; with a level column, a frequency may repeat at another level.
+    if (i > 0 && !(w[i] > w[i - 1]) && !(level && w[i] == w[i - 1] && (*level)[i] != (*level)[i - 1]))
+      throw InputError(table.source, table.lines[i],
+                       level ? "frequencies must increase (a frequency repeats only at another level)" : "frequencies must increase");
+    if (level) {
+      if (!((*level)[i] > 0.0)) throw InputError(table.source, table.lines[i], fmt::format("level {} must be positive", (*level)[i]));
+      f.level.push_back((*level)[i]);
+    }
     if (re[i] == 0.0 && im[i] == 0.0) throw InputError(table.source, table.lines[i], "zero response");
     f.w_rad_s.push_back(w[i]);
     f.h.emplace_back(re[i], im[i]);
@@ -93,16 +104,23 @@ model::FrequencyResponse parse_frf_csv(const model::LogTable& table, const std::
     };
     const auto key = trim(l.substr(0, eq));
     const auto val = trim(l.substr(eq + 1));
-    if (key == "sample_rate_hz") {
+    // A comment's number: finite, not negative, the whole value.
+    auto number = [&](const char* what) {
       try {
         std::size_t used = 0;
-        f.sample_rate_hz = std::stod(std::string(val), &used);
-        if (used != val.size() || !(f.sample_rate_hz >= 0.0) || !std::isfinite(f.sample_rate_hz)) throw std::invalid_argument("");
+        const double v = std::stod(std::string(val), &used);
+        if (used != val.size() || !(v >= 0.0) || !std::isfinite(v)) throw std::invalid_argument("");
+        return v;
       } catch (const std::exception&) {
-        throw InputError(table.source, line, fmt::format("sample_rate_hz `{}` is not a rate in Hz", val));
+        throw InputError(table.source, line, fmt::format("{} `{}` is not {}", key, val, what));
       }
+    };
+    if (key == "sample_rate_hz") {
+      f.sample_rate_hz = number("a rate in Hz");
     } else if (key == "method") {
       f.method = std::string(val);
+    } else if (key == "output_quantum") {
+      f.output_quantum = number("an angle in rad");
     }
   }
   if (f.w_rad_s.size() < 3) throw InputError(table.source, 0, "a frequency response needs at least 3 points");

@@ -22,8 +22,9 @@ std::string csv_number(double v) { return fmt::format("{:.10g}", v == 0.0 ? 0.0 
 }  // namespace
 
 std::string format_excitation_csv(const model::Excitation& e, const ExcitationProvenance& p) {
-  const std::string what = p.kind == "stepped" ? fmt::format("stepped sine, {} steps {:g}..{:g} rad/s", p.steps,
-                                                             p.w_min_rad_s, p.w_max_rad_s)
+  const std::string what = p.kind == "stepped" ? fmt::format("stepped sine, {} steps {:g}..{:g} rad/s{}", p.steps,
+                                                             p.w_min_rad_s, p.w_max_rad_s,
+                                                             p.levels.empty() ? "" : fmt::format(", at levels {}", fmt::join(p.levels, ", ")))
                                                : fmt::format("logarithmic chirp {:g}..{:g} rad/s", p.w_min_rad_s,
                                                              p.w_max_rad_s);
   const std::string column = p.reference ? "r" : "u";

@@ -209,4 +209,30 @@ std::string frf_bode_svg(const std::vector<model::FrequencyResponse>& frfs, cons
   return bode_svg(curves, title);
 }
 
+std::string level_diagnosis_table(const ident::LevelDiagnosis& d, const std::string& unit) {
+  std::string out = fmt::format("levels {:.4g} and {:.4g} {}: the response's change from the lowest to the highest, "
+                                "significant beyond {:g} times its scatter\n",
+                                d.low_level, d.high_level, unit, ident::kLevelChangeSigmas);
+  out += fmt::format("{:>10}  {:>9}  {:>8}  {:>10}  {:>8}  {}\n", "w_rad/s", "gain_dB", "(sd)", "phase_deg", "(sd)", "verdict");
+  for (const auto& c : d.points)
+    out += fmt::format("{:>10.4g}  {:>9.3f}  {:>8.3f}  {:>10.3f}  {:>8.3f}  {}\n", c.w_rad_s, c.gain_change_db, c.gain_scatter_db,
+                       c.phase_change_deg, c.phase_scatter_deg, ident::to_string(c.verdict));
+  const std::string summary = level_diagnosis_summary(d);
+  out += summary.empty() ? "verdict: linear within the scatter at every frequency\n" : "verdict: " + summary + "\n";
+  return out;
+}
+
+std::string level_diagnosis_summary(const ident::LevelDiagnosis& d) {
+  std::string out;
+  for (const auto v : {ident::LevelVerdict::kHysteresis, ident::LevelVerdict::kAreaLess}) {
+    std::vector<double> w;
+    for (const auto& c : d.points)
+      if (c.verdict == v) w.push_back(c.w_rad_s);
+    if (w.empty()) continue;
+    out += fmt::format("{}{} at {} of {} frequencies ({:.4g} to {:.4g} rad/s)", out.empty() ? "" : "; ", ident::to_string(v), w.size(),
+                       d.points.size(), w.front(), w.back());
+  }
+  return out;
+}
+
 }  // namespace loopsmith::report

@@ -54,6 +54,10 @@ struct ChirpOptions {
 /// Throws UsageError on options that break a rule (range, counts, rates).
 model::Excitation stepped_sine(const SteppedSineOptions& o, const lti::TransferFunction* schedule_plant = nullptr);
 model::Excitation log_chirp(const ChirpOptions& o);
+/// The stepped sine once at each amplitude of `levels` (o's amplitude replaced), one after the
+/// other in that order: the repeated sweeps at several command levels that tell a nonlinearity's
+/// kind (ident/frf.hpp, level_diagnosis). Not with a schedule (o.target_amplitude_rad).
+model::Excitation stepped_sine_levels(const SteppedSineOptions& o, const std::vector<double>& levels);
 
 /// The log-spaced step frequencies of o. Unit: [rad/s]
 std::vector<double> step_frequencies(const SteppedSineOptions& o);

@@ -25,6 +25,7 @@
 
 #include <complex>
 #include <string>
+#include <optional>
 #include <vector>
 
 #include "loopsmith/model/signals.hpp"
@@ -50,6 +51,34 @@ struct WelchOptions {
 /// = e^-r, r = ln 1e4 = 9.21, 9.64 dB); more harmonics only make noise less likely to reach it.
 inline constexpr double kDistortionExcessDb = 9.643;
 std::vector<std::size_t> distorted_points(const model::FrequencyResponse& f);
+
+/// The paper's reading of a response measured at several levels ([HDTS]: "matching amplitude and
+/// lagging phase is typical for a nonlinearity containing area like hysteresis ...; matching
+/// phase and not matching amplitude ... no area such as saturation or deadband"): at each
+/// frequency measured at both the lowest and the highest level, the change of gain and phase
+/// from the lowest to the highest, each significant when beyond kLevelChangeSigmas times its
+/// scatter (from the points' log_stddev): a phase change says hysteresis-type (area: friction,
+/// backlash), a gain
+/// change alone area-less (deadzone, saturation), neither linear within the scatter; where the
+/// lower level's output amplitude is under 3 of the log's quanta (a resolver's counts), no
+/// verdict: the quantizer dominates there.
+enum class LevelVerdict { kLinear, kHysteresis, kAreaLess, kQuantized };
+/// 4 standard deviations: two-sided 6.3e-5 a test, so that over 30 frequencies, gain and phase
+/// each, a linear joint is called nonlinear somewhere 0.4 % of the time (3 would be 15 %).
+inline constexpr double kLevelChangeSigmas = 4.0;
+const char* to_string(LevelVerdict v);
+struct LevelChange {
+  double w_rad_s = 0.0;
+  double gain_change_db = 0.0, phase_change_deg = 0.0;    ///< highest level's over the lowest's
+  double gain_scatter_db = 0.0, phase_scatter_deg = 0.0;  ///< their standard deviations
+  LevelVerdict verdict = LevelVerdict::kLinear;
+};
+struct LevelDiagnosis {
+  double low_level = 0.0, high_level = 0.0;
+  std::vector<LevelChange> points;
+};
+/// Nullopt for a response of one level (or without log_stddev).
+std::optional<LevelDiagnosis> level_diagnosis(const model::FrequencyResponse& f);
 
 /// Throws InputError when no step is found.
 model::FrequencyResponse analyze_stepped_sine(const model::Signals& s, const SteppedSineAnalysisOptions& o = {});

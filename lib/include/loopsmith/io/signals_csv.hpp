@@ -4,6 +4,7 @@
 #pragma once
 
 #include <string>
+#include <vector>
 
 #include "loopsmith/model/signals.hpp"
 
@@ -18,6 +19,7 @@ struct ExcitationProvenance {
   double sample_rate_hz = 0.0;   ///< Unit: [Hz]
   bool reference = false;        ///< the column is r [rad] (a closed-loop test), else u [counts]
   std::string made_by;           ///< the command line that wrote it
+  std::vector<double> levels;    ///< stepped: the sweep's amplitudes when repeated at several
 };
 
 /// The excitation with its comment lines (kind, band, rate, length, column, the command line).

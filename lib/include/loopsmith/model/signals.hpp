@@ -42,6 +42,13 @@ struct FrequencyResponse {
   /// harmonics (the distortion's floor). Distortion well above its floor says the response at
   /// that frequency is not linear (friction, a clipped command). Unit: [dB]
   std::vector<double> noise_db, distortion_db, distortion_floor_db;
+  /// A stepped sine repeated at several command levels (sweep plan --levels): each point's sweep
+  /// level, the median amplitude of its steps' excitation (u [counts], or r [rad] closed loop);
+  /// empty for one sweep. Points are in increasing frequency, a frequency once a level.
+  std::vector<double> level;
+  /// The output's quantum where the log is quantized (a resolver's count: every change of y a
+  /// whole number of it), else 0. Unit: [rad]
+  double output_quantum = 0.0;
   double sample_rate_hz = 0.0;  ///< rate of the data (0: continuous). Unit: [Hz]
   std::string method;           ///< "stepped-sine", "welch-h1", "welch-indirect"
   std::string source;

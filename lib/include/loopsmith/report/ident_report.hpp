@@ -6,6 +6,7 @@
 #include <string>
 #include <vector>
 
+#include "loopsmith/ident/frf.hpp"
 #include "loopsmith/model/plant.hpp"
 #include "loopsmith/model/plant_fit.hpp"
 
@@ -16,6 +17,14 @@ std::string fitted_plants_json(const std::vector<model::FittedPlant>& plants);
 /// One row a plant; with reference plants (same order), each fit beside its reference and the
 /// differences in percent.
 std::string fitted_plants_table(const std::vector<model::FittedPlant>& plants, const std::vector<model::Plant>* reference = nullptr);
+/// `sweep analyze --diagnose`: the response's change from the lowest level to the highest at each
+/// frequency, with its scatter and the paper's verdict (ident::level_diagnosis), and a summary.
+/// unit: the levels' ("counts", or "rad" for a reference).
+std::string level_diagnosis_table(const ident::LevelDiagnosis& d, const std::string& unit);
+/// The diagnosis in one phrase for a warning ("hysteresis-type (phase lag, area) at 12 frequencies
+/// (2 to 30 rad/s), ..."), or empty where every point is linear within its scatter.
+std::string level_diagnosis_summary(const ident::LevelDiagnosis& d);
+
 /// A fit in one line: num, den (and the time-domain bias and start), for a message.
 std::string describe_fit(const model::PlantFit& f);
 /// Bode chart (magnitude over phase) of each plant's data (markers) and model (line).
