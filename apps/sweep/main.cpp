@@ -109,6 +109,9 @@ int run_plan(PlanOptions& o, const std::string& made_by) {
         levels.push_back(a);
       }
       if (levels.size() < 2) throw UsageError("--levels: give at least two amplitudes (one is --amplitude)");
+      for (std::size_t i = 0; i < levels.size(); ++i)
+        for (std::size_t j = 0; j < i; ++j)
+          if (levels[i] == levels[j]) throw UsageError(fmt::format("--levels: {} twice (each level once)", levels[i]));
       const double top = *std::max_element(levels.begin(), levels.end());
       if (o.reference) s.limit_counts = std::max(s.limit_counts, top);
       e = ident::stepped_sine_levels(s, levels);
@@ -201,8 +204,7 @@ int run_analyze(AnalyzeOptions& o) {
       app::warn("sweep", fmt::format("{}: the response changes with the level ({:.4g} to {:.4g}): {}; --diagnose shows it", o.log,
                                      diagnosis->low_level, diagnosis->high_level, summary));
   }
-  app::emit(o.output, o.diagnose ? report::level_diagnosis_table(*diagnosis, s.closed_loop() ? "rad" : "counts")
-                                 : io::format_frf_csv(f));
+  app::emit(o.output, o.diagnose ? report::level_diagnosis_table(*diagnosis) : io::format_frf_csv(f));
   return app::kOk;
 }
 

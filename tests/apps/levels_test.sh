@@ -44,7 +44,7 @@ check '[[ $status == 0 ]] && grep -q "friction_frf.csv: the response changes wit
 "$bin/sweep" analyze "$data/titan2/logs/posture1_stepped.csv" --diagnose > /dev/null 2> "$work/one.err"
 status=$?
 check '[[ $status == 2 ]] && grep -q "one level only" "$work/one.err"' "--diagnose on one level: exit 2 ($(cat "$work/one.err"))"
-for bad in "--levels 100" "--levels 100,0" "--levels 100,200 --amplitude 50" "--levels 100,abc"; do
+for bad in "--levels 100" "--levels 100,0" "--levels 100,200 --amplitude 50" "--levels 100,abc" "--levels 100,100"; do
   "$bin/sweep" plan $bad -o "$work/bad.csv" 2> "$work/bad.err"
   status=$?
   check '[[ $status == 2 ]]' "sweep plan $bad: exit 2 ($(cat "$work/bad.err"))"

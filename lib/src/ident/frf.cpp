@@ -351,7 +351,7 @@ FrequencyResponse analyze_stepped_sine(const Signals& s, const SteppedSineAnalys
                      fmt::format("no sine steps found (at least {} cycles at one frequency); is this a stepped sine?",
                                  o.min_cycles));
   FrequencyResponse f;
-  std::vector<double> excitation;  // each point's excitation amplitude
+  std::vector<double> command;  // each point's command amplitude
   f.sample_rate_hz = 1.0 / s.sample_time_s;
   f.method = "stepped-sine";
   f.source = s.source;
@@ -365,7 +365,7 @@ FrequencyResponse analyze_stepped_sine(const Signals& s, const SteppedSineAnalys
     if (std::abs(fu.phasor) == 0.0) continue;
     f.w_rad_s.push_back(w);
     f.h.push_back(fy.phasor / fu.phasor);
-    excitation.push_back(std::abs((s.closed_loop() ? reg.fit(s.r) : fu).phasor));
+    command.push_back(std::abs(fu.phasor));
     f.coherence.push_back(explained(fu) * explained(fy));
     f.log_stddev.push_back(std::sqrt(fu.log_variance() + fy.log_variance()));
     const auto d = distortion_at(s.t, s.y, a, st.end, w, s.sample_time_s);
@@ -374,8 +374,8 @@ FrequencyResponse analyze_stepped_sine(const Signals& s, const SteppedSineAnalys
     f.distortion_floor_db.push_back(d ? d->floor_db : std::numeric_limits<double>::quiet_NaN());
   }
   if (f.w_rad_s.empty()) throw InputError(s.source, 0, "the sine steps are too short to analyze");
-  // Repeated sweeps (the frequency starting over): each point's sweep level, the median
-  // excitation amplitude of its sweep's steps.
+  // Repeated sweeps (the frequency starting over): each point's sweep level, the median command
+  // amplitude of its sweep's steps.
   std::vector<std::size_t> sweep_of(f.w_rad_s.size(), 0);
   for (std::size_t i = 1; i < f.w_rad_s.size(); ++i)
     sweep_of[i] = sweep_of[i - 1] + (f.w_rad_s[i] < 0.9 * f.w_rad_s[i - 1] ? 1 : 0);
@@ -384,7 +384,7 @@ FrequencyResponse analyze_stepped_sine(const Signals& s, const SteppedSineAnalys
     for (std::size_t g = 0; g < level_of.size(); ++g) {
       std::vector<double> a;
       for (std::size_t i = 0; i < sweep_of.size(); ++i)
-        if (sweep_of[i] == g) a.push_back(excitation[i]);
+        if (sweep_of[i] == g) a.push_back(command[i]);
       std::nth_element(a.begin(), a.begin() + static_cast<std::ptrdiff_t>(a.size() / 2), a.end());
       level_of[g] = a[a.size() / 2];
     }

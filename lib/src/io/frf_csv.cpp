@@ -60,10 +60,10 @@ model::FrequencyResponse parse_frf_csv(const model::LogTable& table, const std::
                      "noise_db, distortion_db and distortion_floor_db come together: one is missing");
   for (std::size_t i = 0; i < w.size(); ++i) {
     if (!(w[i] > 0.0)) throw InputError(table.source, table.lines[i], fmt::format("frequency {} must be positive", w[i]));
-    // Increasing; with a level column, a frequency may repeat at another level.
-    if (i > 0 && !(w[i] > w[i - 1]) && !(level && w[i] == w[i - 1] && (*level)[i] != (*level)[i - 1]))
+    // Increasing; with a level column (sweeps at several levels), a frequency may repeat.
+    if (i > 0 && !(w[i] > w[i - 1]) && !(level && w[i] == w[i - 1]))
       throw InputError(table.source, table.lines[i],
-                       level ? "frequencies must increase (a frequency repeats only at another level)" : "frequencies must increase");
+                       level ? "frequencies must not decrease (sweeps at several levels)" : "frequencies must increase");
     if (level) {
       if (!((*level)[i] > 0.0)) throw InputError(table.source, table.lines[i], fmt::format("level {} must be positive", (*level)[i]));
       f.level.push_back((*level)[i]);

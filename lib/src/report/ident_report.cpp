@@ -209,10 +209,10 @@ std::string frf_bode_svg(const std::vector<model::FrequencyResponse>& frfs, cons
   return bode_svg(curves, title);
 }
 
-std::string level_diagnosis_table(const ident::LevelDiagnosis& d, const std::string& unit) {
-  std::string out = fmt::format("levels {:.4g} and {:.4g} {}: the response's change from the lowest to the highest, "
+std::string level_diagnosis_table(const ident::LevelDiagnosis& d) {
+  std::string out = fmt::format("levels {:.4g} and {:.4g} counts: the response's change from the lowest to the highest, "
                                 "significant beyond {:g} times its scatter\n",
-                                d.low_level, d.high_level, unit, ident::kLevelChangeSigmas);
+                                d.low_level, d.high_level, ident::kLevelChangeSigmas);
   out += fmt::format("{:>10}  {:>9}  {:>8}  {:>10}  {:>8}  {}\n", "w_rad/s", "gain_dB", "(sd)", "phase_deg", "(sd)", "verdict");
   for (const auto& c : d.points)
     out += fmt::format("{:>10.4g}  {:>9.3f}  {:>8.3f}  {:>10.3f}  {:>8.3f}  {}\n", c.w_rad_s, c.gain_change_db, c.gain_scatter_db,

@@ -43,8 +43,8 @@ struct FrequencyResponse {
   /// that frequency is not linear (friction, a clipped command). Unit: [dB]
   std::vector<double> noise_db, distortion_db, distortion_floor_db;
   /// A stepped sine repeated at several command levels (sweep plan --levels): each point's sweep
-  /// level, the median amplitude of its steps' excitation (u [counts], or r [rad] closed loop);
-  /// empty for one sweep. Points are in increasing frequency, a frequency once a level.
+  /// level, the median command amplitude of its sweep's steps (closed loop too, where the command
+  /// varies along the sweep); empty for one sweep. Unit: [counts]
   std::vector<double> level;
   /// The output's quantum where the log is quantized (a resolver's count: every change of y a
   /// whole number of it), else 0. Unit: [rad]

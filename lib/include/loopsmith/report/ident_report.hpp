@@ -19,8 +19,7 @@ std::string fitted_plants_json(const std::vector<model::FittedPlant>& plants);
 std::string fitted_plants_table(const std::vector<model::FittedPlant>& plants, const std::vector<model::Plant>* reference = nullptr);
 /// `sweep analyze --diagnose`: the response's change from the lowest level to the highest at each
 /// frequency, with its scatter and the paper's verdict (ident::level_diagnosis), and a summary.
-/// unit: the levels' ("counts", or "rad" for a reference).
-std::string level_diagnosis_table(const ident::LevelDiagnosis& d, const std::string& unit);
+std::string level_diagnosis_table(const ident::LevelDiagnosis& d);
 /// The diagnosis in one phrase for a warning ("hysteresis-type (phase lag, area) at 12 frequencies
 /// (2 to 30 rad/s), ..."), or empty where every point is linear within its scatter.
 std::string level_diagnosis_summary(const ident::LevelDiagnosis& d);
