@@ -2,6 +2,7 @@
 // stability, and the true cycle they approximate (man/df-limitcycle.1).
 #include <algorithm>
 #include <cmath>
+#include <cstdint>
 #include <fmt/format.h>
 #include <optional>
 
@@ -30,6 +31,9 @@ struct Options {
   std::string nonlinearity;
   double sample_rate_hz = 0.0;
   bool exact = false, simulate = false, json = false, quiet = false;
+  int resolver_bits = 0;
+  double noise_rad = 0.0;
+  std::uint64_t noise_seed = 1;
   std::string output, svg;
   double require_max_amplitude_rad = 0.0;
   loopsmith::app::ConfidenceFlags confidence;
@@ -58,6 +62,10 @@ int main(int argc, char** argv) {
         a.add_option("--sample-rate", o.sample_rate_hz, "analyze the loop as it runs at this rate [Hz]")->check(app::positive_rate());
         a.add_flag("--exact", o.exact, "also solve for the true periodic orbit (shooting; needs --sample-rate)");
         a.add_flag("--simulate", o.simulate, "also run the loop in time from each cycle and measure it (needs --sample-rate)");
+        a.add_option("--resolver-bits", o.resolver_bits, "--simulate: the loop reads the joint through a resolver of N bits a turn (0: exactly)")
+            ->capture_default_str();
+        app::add_quantity(a, "--noise", o.noise_rad, io::Quantity::kAngle, "--simulate: measurement noise, standard deviation, with its unit");
+        a.add_option("--noise-seed", o.noise_seed, "--simulate: the noise's seed")->capture_default_str();
         a.add_flag("--json", o.json, "print one JSON document instead of the table");
         a.add_option("-o,--output", o.output, "write the table or JSON here instead of stdout");
         a.add_option("--svg", o.svg, "write the Nichols chart with the -1/N curves (Fig. 8, 9) to FILE");
@@ -92,6 +100,9 @@ int main(int argc, char** argv) {
         ao.discrete = comp.discrete;
         ao.exact = o.exact;
         ao.simulate = o.simulate;
+        ao.resolver_bits = o.resolver_bits;
+        ao.noise_rad = o.noise_rad;
+        ao.seed = o.noise_seed;
         ao.curves = !o.svg.empty();
         ao.loop_delay_s = comp.loop_delay_s(o.sample_rate_hz);
         // Each plant's friction: the plant set's [plant.friction] where it has one, unless the flags
@@ -134,6 +145,9 @@ int main(int argc, char** argv) {
         return fails.empty() ? app::kOk : app::kCheckFailed;
       },
       {{"LimitCycleAnalysisOptions::sample_rate_hz", "--sample-rate"},
+       {"LimitCycleAnalysisOptions::noise_rad", "--noise"},
+       {"LimitCycleAnalysisOptions::resolver_bits", "--resolver-bits"},
+       {"LimitCycleAnalysisOptions::simulate", "--simulate"},
        {"UncertaintyOptions::confidence", "--confidence"},
        {"UncertaintyOptions::samples", "--samples"}});
 }

@@ -174,3 +174,55 @@ TEST_CASE("limit cycles: a relay's output is a level, not the joint: no joint am
   CHECK(std::abs(std::arg(L)) == Approx(std::numbers::pi).epsilon(1e-9));
   CHECK(y.amplitude_rad == Approx(4e-3 * std::abs(L) / std::numbers::pi).epsilon(1e-9));
 }
+
+TEST_CASE("limit cycles: the simulated loop reads the joint through the rig's resolver and noise") {
+  // Eq. 1 on plant 1 with stick-slip, r = 3, at 120 Hz. A 24-bit resolver (0.37 urad) leaves the
+  // cycle as it is to within its own sensitivity (a perturbation of a few counts of 24 bits moves a
+  // slip by a sample: the settled amplitude by 0.6 %, measured; 2 % allowed); a 12-bit one (1.534
+  // mrad a count) moves a cycle of several counts (d = 10 mrad:
+  // the joint's ~10 mrad) by about a count at most, and says nothing of it; a cycle under one count
+  // (d = 1 mrad: the joint's ~1.1 mrad) is reported with the note that the quantizer dominates it.
+  // Noise is seeded: the same seed, the same cycle.
+  const auto set = table1();
+  const auto c = eq1();
+  const auto& p = set.plants[0];
+  const auto L = analysis::make_loop(c.tf, p.tf, 1.0 / 120.0);
+  const double count = 2.0 * std::numbers::pi / 4096.0;
+  for (const double d : {0.01, 0.001}) {
+    const auto e = model::make_stick_slip(d, 3.0);
+    const auto df = analysis::find_limit_cycles(*e, L, {}).cycles.at(0);
+    analysis::CycleSimOptions smooth, fine, rig;
+    fine.resolver_bits = 24;
+    rig.resolver_bits = 12;
+    rig.noise_rad = 1e-4;
+    rig.seed = 9;
+    const auto a = analysis::simulate_cycle(c, p.tf, *e, df, smooth);
+    const auto b = analysis::simulate_cycle(c, p.tf, *e, df, fine);
+    const auto q = analysis::simulate_cycle(c, p.tf, *e, df, rig);
+    const auto q2 = analysis::simulate_cycle(c, p.tf, *e, df, rig);
+    REQUIRE(a.found);
+    REQUIRE(b.found);
+    REQUIRE(q.found);
+    INFO("d = " << d << ": joint " << a.joint_amplitude_rad << ", 24 bits " << b.joint_amplitude_rad << ", 12 bits + noise "
+                << q.joint_amplitude_rad);
+    CHECK(std::abs(b.joint_amplitude_rad - a.joint_amplitude_rad) < 0.02 * a.joint_amplitude_rad);
+    CHECK(q.joint_amplitude_rad == q2.joint_amplitude_rad);
+    CHECK(b.note.empty());
+    if (d == 0.01) {
+      CHECK(a.joint_amplitude_rad > 4.0 * count);
+      CHECK(std::abs(q.joint_amplitude_rad - a.joint_amplitude_rad) < 1.5 * count);
+      CHECK(q.note.empty());
+    } else {
+      CHECK(q.joint_amplitude_rad < count);
+      CHECK_THAT(q.note, Catch::Contains("under one resolver count") && Catch::Contains("the quantizer dominates"));
+    }
+  }
+  analysis::CycleSimOptions bad;
+  bad.resolver_bits = 1;
+  const auto e = model::make_stick_slip(0.001, 3.0);
+  const auto df = analysis::find_limit_cycles(*e, L, {}).cycles.at(0);
+  CHECK_THROWS_WITH(analysis::simulate_cycle(c, p.tf, *e, df, bad), Catch::Contains("2 to 24"));
+  bad.resolver_bits = 0;
+  bad.noise_rad = -1.0;
+  CHECK_THROWS_WITH(analysis::simulate_cycle(c, p.tf, *e, df, bad), Catch::Contains("noise_rad"));
+}

@@ -2,7 +2,8 @@
 # df-limitcycle reads each plant's friction from the plant set ([plant.friction]) when it is there:
 # that plant's cycle is the one the flags give for the same d and r on it alone; the other plants
 # get the flags' family; friction flags override the plant set for every plant, and say so; a
-# friction that is not one is refused at its line.
+# friction that is not one is refused at its line. The simulated loop reads the joint through a
+# resolver (--resolver-bits) and says when its cycle is under one count.
 set -uo pipefail
 bin=$1 data=$2 plants=$3
 source "$(dirname "${BASH_SOURCE[0]}")/lib.sh"
@@ -33,4 +34,16 @@ sed 's/stiction_ratio_stddev/stiction_stddev/' "$plants" > "$work/key.toml"
 "$bin/df-limitcycle" "$work/key.toml" -c "$comp" > /dev/null 2> "$work/key.err"
 status=$?
 check '[[ $status == 2 ]] && grep -q "stiction_stddev" "$work/key.err"' "an unknown friction key: exit 2"
+# A 12-bit resolver in the simulated loop: a 10 mrad friction cycles over several counts, the
+# 1 mrad family under it (the quantizer dominates); without --simulate the flags are usage.
+"$bin/df-limitcycle" "$data/titan2/elbow_plants.toml" -c "$comp" --sample-rate 120 --simulate --coulomb-deflection 1mrad \
+  --ratios 3 --resolver-bits 12 --noise 0.05mrad > "$work/q.txt"
+check 'grep -q "simulated: the cycle (.*) is under one resolver count (1.534 mrad): the quantizer dominates it" "$work/q.txt"' \
+  "the quantizer's note under the table"
+"$bin/df-limitcycle" "$data/titan2/elbow_plants.toml" -c "$comp" --sample-rate 120 --simulate --coulomb-deflection 10mrad \
+  --ratios 3 --resolver-bits 12 > "$work/big.txt"
+check '! grep -q "quantizer dominates" "$work/big.txt"' "no note where the cycle spans counts"
+"$bin/df-limitcycle" "$data/titan2/elbow_plants.toml" -c "$comp" --sample-rate 120 --resolver-bits 12 > /dev/null 2> "$work/r.err"
+status=$?
+check '[[ $status == 2 ]] && grep -q "with --simulate" "$work/r.err"' "--resolver-bits without --simulate: exit 2 ($(cat "$work/r.err"))"
 exit $fail

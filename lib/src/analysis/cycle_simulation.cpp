@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <numbers>
+#include <random>
 #include <fmt/format.h>
 
 #include "loopsmith/error.hpp"
@@ -44,10 +45,19 @@ class Loop {
 
   double x_of(const State& s) const { return (pss_.C * s.v.head(n_))(0); }
 
+  // What the loop reads of the joint: the joint itself, or the rig's measurement of it.
+  void measure_with(double noise_rad, double quantum_rad, std::uint64_t seed) {
+    noise_ = noise_rad;
+    quantum_ = quantum_rad;
+    rng_.seed(seed);
+  }
+
   // One sample: measure y, compute u, advance the plant to the next sample, then move the
   // element along the plant's output.
   void step(State& s) const {
-    const double y = s.el.y;
+    double y = s.el.y;
+    if (noise_ > 0.0) y += noise_ * gauss_(rng_);
+    if (quantum_ > 0.0) y = quantum_ * std::round(y / quantum_);
     const double e = -y;
     double u = e;
     int k = n_;
@@ -115,6 +125,9 @@ class Loop {
   const model::Nonlinearity& el_;
   double T_;
   double delay_;
+  double noise_ = 0.0, quantum_ = 0.0;
+  mutable std::mt19937_64 rng_;
+  mutable std::normal_distribution<double> gauss_;
   model::DiscreteCompensator disc_;
   lti::DiscreteStateSpace pss_;
   int n_ = 0, ns_ = 0;
@@ -167,7 +180,13 @@ model::DiscreteCompensator runs(const model::Compensator& comp, const CycleSimOp
 ExactCycle simulate_cycle(const model::Compensator& comp, const lti::TransferFunction& plant, const model::Nonlinearity& el,
                           const LimitCycle& p, const CycleSimOptions& opt) {
   const double T = 1.0 / opt.sample_rate_hz;
-  const Loop loop(runs(comp, opt), plant, el, T, opt.input_delay_s);
+  if (!(opt.noise_rad >= 0.0 && std::isfinite(opt.noise_rad)))
+    throw UsageError(fmt::format("`CycleSimOptions::noise_rad` {} must be a finite angle >= 0", opt.noise_rad));
+  if (opt.resolver_bits != 0 && (opt.resolver_bits < 2 || opt.resolver_bits > 24))
+    throw UsageError(fmt::format("`CycleSimOptions::resolver_bits` {} must be 2 to 24 (0: no resolver)", opt.resolver_bits));
+  Loop loop(runs(comp, opt), plant, el, T, opt.input_delay_s);
+  const double quantum = opt.resolver_bits > 0 ? 2.0 * std::numbers::pi / std::ldexp(1.0, opt.resolver_bits) : 0.0;
+  loop.measure_with(opt.noise_rad, quantum, opt.seed);
   Loop::State s = loop.on_cycle(p, plant, comp);
   const double period = 2.0 * std::numbers::pi / p.w_rad_s;
   const long settle = static_cast<long>(std::max(300.0, opt.settle_periods * period) / T);
@@ -185,6 +204,10 @@ ExactCycle simulate_cycle(const model::Compensator& comp, const lti::TransferFun
   r.w_rad_s = m.w;
   r.period_samples = static_cast<int>(std::lround(m.period_samples));
   r.stable = true;  // it is what the loop settled into
+  const double cycle = el.output_is_joint() ? m.ay : m.ax;
+  if (quantum > 0.0 && cycle < quantum)
+    r.note = fmt::format("the cycle ({:.4g} mrad) is under one resolver count ({:.4g} mrad): the quantizer dominates it",
+                         cycle * 1e3, quantum * 1e3);
   return r;
 }
 

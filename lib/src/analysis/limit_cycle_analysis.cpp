@@ -32,6 +32,13 @@ void LimitCycleAnalysisOptions::validate() const {
                                  sample_rate_hz, 1.0 / discrete->sample_time_s));
   if ((exact || simulate) && sample_rate_hz <= 0.0)
     throw UsageError("the exact and simulated cycles run the loop as it runs: give `LimitCycleAnalysisOptions::sample_rate_hz`");
+  if ((noise_rad != 0.0 || resolver_bits != 0) && !simulate)
+    throw UsageError("`LimitCycleAnalysisOptions::noise_rad` and `LimitCycleAnalysisOptions::resolver_bits` are the "
+                     "simulation's measurement: with `LimitCycleAnalysisOptions::simulate`");
+  if (!(noise_rad >= 0.0 && std::isfinite(noise_rad)))
+    throw UsageError(fmt::format("`LimitCycleAnalysisOptions::noise_rad` {} must be a finite angle >= 0", noise_rad));
+  if (resolver_bits != 0 && (resolver_bits < 2 || resolver_bits > 24))
+    throw UsageError(fmt::format("`LimitCycleAnalysisOptions::resolver_bits` {} must be 2 to 24 (0: none)", resolver_bits));
 }
 
 LimitCycleAnalysis analyze_limit_cycles(const std::vector<model::Plant>& plants, const model::Compensator& comp,
@@ -47,6 +54,9 @@ LimitCycleAnalysis analyze_limit_cycles(const std::vector<model::Plant>& plants,
   CycleSimOptions so;
   so.sample_rate_hz = o.sample_rate_hz;
   so.discrete = o.discrete;
+  so.noise_rad = o.noise_rad;
+  so.resolver_bits = o.resolver_bits;
+  so.seed = o.seed;
   LimitCycleAnalysis a;
   for (std::size_t pi = 0; pi < plants.size(); ++pi) {
     const model::Plant& p = plants[pi];

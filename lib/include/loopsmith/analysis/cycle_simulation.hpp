@@ -16,6 +16,7 @@
 #pragma once
 
 #include "loopsmith/analysis/limit_cycle.hpp"
+#include <cstdint>
 #include <optional>
 
 #include "loopsmith/model/compensator.hpp"
@@ -32,6 +33,13 @@ struct CycleSimOptions {
   /// The plant's input delay: its delay_s and the loop's (a compensator's delay_s, a gain
   /// file's compute_delay_samples periods), at most model::kMaxDelaySamples samples. Unit: [s]
   double input_delay_s = 0.0;
+  /// simulate_cycle only: what the loop feeds back is the joint as the rig measures it, with
+  /// seeded noise of this deviation and quantized to a resolver of this many bits a turn (0: the
+  /// joint itself). The exact orbit is of the smooth loop (a quantizer has no derivative to shoot
+  /// with). Units: [rad], [bits]
+  double noise_rad = 0.0;
+  int resolver_bits = 0;
+  std::uint64_t seed = 1;
 };
 
 /// The settled oscillation from the predicted cycle (found = false: it came to rest).

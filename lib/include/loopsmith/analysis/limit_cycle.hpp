@@ -11,6 +11,7 @@
 
 #include <complex>
 #include <memory>
+#include <cstdint>
 #include <optional>
 #include <string>
 #include <vector>
@@ -139,6 +140,11 @@ struct LimitCycleAnalysisOptions {
   /// Delay the loop adds to every plant's delay_s (model::loop_plant): a compensator's delay_s,
   /// a gain file's compute_delay_samples periods; the simulations run it too. Unit: [s]
   double loop_delay_s = 0.0;
+  /// The simulation's measurement of the joint (CycleSimOptions): seeded noise and a resolver of
+  /// this many bits (0: none). Units: [rad], [bits]
+  double noise_rad = 0.0;
+  int resolver_bits = 0;
+  std::uint64_t seed = 1;
   /// Throws UsageError naming the field that breaks a rule.
   void validate() const;
 };
