@@ -91,18 +91,8 @@ int main(int argc, char** argv) {
             app::warn(tool, fmt::format("{}: the command is at the DAC limit (|u| >= {:g} counts) for {:.2f} % of the log; "
                                         "the model is linear",
                                         path, o.job.dac_limit_counts, 100.0 * p.clipped_fraction));
-          if (const auto d = ident::distorted_points(p.frf); !d.empty()) {
-            std::vector<std::string> ws;
-            double worst = -1e300;
-            for (std::size_t k : d) {
-              ws.push_back(fmt::format("{:.4g}", p.frf.w_rad_s[k]));
-              worst = std::max(worst, p.frf.distortion_db[k]);
-            }
-            app::warn(tool, fmt::format("{}: the response is not linear at {} of {} frequencies ({} rad/s): their harmonics "
-                                        "stand above the noise (up to {:.1f} dB of the fundamental); the linear model cannot "
-                                        "be trusted there",
-                                        path, d.size(), p.frf.w_rad_s.size(), fmt::join(ws, ", "), worst));
-          }
+          if (const std::string d = report::distortion_summary(p.frf); !d.empty())
+            app::warn(tool, fmt::format("{}: {}; the linear model cannot be trusted there", path, d));
           if (const auto lv = ident::level_diagnosis(p.frf)) {
             const std::string summary = report::level_diagnosis_summary(*lv);
             if (!summary.empty())

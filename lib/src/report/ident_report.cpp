@@ -222,6 +222,20 @@ std::string level_diagnosis_table(const ident::LevelDiagnosis& d) {
   return out;
 }
 
+std::string distortion_summary(const model::FrequencyResponse& f) {
+  const auto d = ident::distorted_points(f);
+  if (d.empty()) return {};
+  std::vector<std::string> ws;
+  double worst = -INFINITY;
+  for (std::size_t k : d) {
+    ws.push_back(fmt::format("{:.4g}", f.w_rad_s[k]));
+    worst = std::max(worst, f.distortion_db[k]);
+  }
+  return fmt::format("the response is not linear at {} of {} frequencies ({} rad/s): their harmonics stand above the "
+                     "noise (up to {:.1f} dB of the fundamental)",
+                     d.size(), f.w_rad_s.size(), fmt::join(ws, ", "), worst);
+}
+
 std::string level_diagnosis_summary(const ident::LevelDiagnosis& d) {
   std::string out;
   for (const auto v : {ident::LevelVerdict::kHysteresis, ident::LevelVerdict::kAreaLess}) {

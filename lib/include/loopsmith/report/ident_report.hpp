@@ -24,6 +24,10 @@ std::string level_diagnosis_table(const ident::LevelDiagnosis& d);
 /// (2 to 30 rad/s), ..."), or empty where every point is linear within its scatter.
 std::string level_diagnosis_summary(const ident::LevelDiagnosis& d);
 
+/// Where a stepped sine's response is not linear (ident::distorted_points), in one phrase for a
+/// warning ("the response is not linear at 5 of 30 frequencies (2, 2.321 rad/s): ..."), or empty.
+std::string distortion_summary(const model::FrequencyResponse& f);
+
 /// A fit in one line: num, den (and the time-domain bias and start), for a message.
 std::string describe_fit(const model::PlantFit& f);
 /// Bode chart (magnitude over phase) of each plant's data (markers) and model (line).
