@@ -17,7 +17,9 @@ function(loopsmith_test_area area)
   target_link_libraries(${area}_tests PRIVATE loopsmith_catch_main loopsmith::core loopsmith_warnings)
   target_include_directories(${area}_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR} ${PROJECT_SOURCE_DIR}/lib/src)
   target_compile_definitions(${area}_tests PRIVATE LOOPSMITH_DATA_DIR="${PROJECT_SOURCE_DIR}/data")
-  catch_discover_tests(${area}_tests TEST_PREFIX "${area}: " PROPERTIES TIMEOUT 300)
+  # -w NoTests: a ctest entry whose name Catch cannot match (a ';' cuts a discovered name) fails
+  # instead of passing on no test at all.
+  catch_discover_tests(${area}_tests TEST_PREFIX "${area}: " EXTRA_ARGS -w NoTests PROPERTIES TIMEOUT 300)
 endfunction()
 
 foreach(area detail lti model io analysis design report runtime sim ident repro)

@@ -83,11 +83,16 @@ TEST_CASE("limit cycles: no crossing is reported with the closest approach") {
   CHECK(r.closest_w_rad_s == Approx(std::sqrt(2.0)).epsilon(0.01));
 }
 
-TEST_CASE("limit cycles: the exact orbit and the simulation agree; the prediction is within 10 %") {
+TEST_CASE("limit cycles: the exact orbit's verdict is what simulations started off it do, on every Table 1 plant at ratios 1.5, 3 and 10") {
+  // The sampled loop's stick-slip orbits are unstable on their own pattern of sample events
+  // (multipliers 2 to 150) while the loop stays in a narrow band around them: the verdict is the
+  // band's, checked here by runs the test starts itself, 10 % above and below the orbit (from the
+  // cycle's first harmonic, not the tool's 2 % scaling of the orbit's state).
   const auto set = table1();
   const auto c = eq1();
   const double T = 1.0 / 120.0;
   analysis::CycleSimOptions so;
+  int found = 0;
   for (const auto& p : set.plants) {
     const auto L = analysis::make_loop(c.tf, p.tf, T);
     for (double r : {1.5, 3.0, 10.0}) {
@@ -97,19 +102,44 @@ TEST_CASE("limit cycles: the exact orbit and the simulation agree; the predictio
       const auto& df = res.cycles[0];
       const auto sim = analysis::simulate_cycle(c, p.tf, *e, df, so);
       const auto ex = analysis::exact_cycle(c, p.tf, *e, df, so);
-      INFO(p.name << " r=" << r);
+      INFO(p.name << " r=" << r << ": " << ex.note);
       REQUIRE(sim.found);
-      REQUIRE(ex.found);
-      CHECK(ex.amplitude_rad == Approx(sim.amplitude_rad).epsilon(0.02));
-      CHECK(ex.w_rad_s == Approx(sim.w_rad_s).epsilon(0.02));
-      CHECK(df.amplitude_rad == Approx(ex.amplitude_rad).epsilon(0.10));
+      // Where the loop settles, orbit or not: a band, which the run from the prediction is in.
+      REQUIRE(ex.band_high_rad > 0.0);
+      CHECK(ex.band_low_rad <= ex.band_high_rad);
+      CHECK(ex.band_high_rad < 1.02 * ex.band_low_rad);
+      CHECK(sim.band_low_rad > 0.99 * ex.band_low_rad);
+      CHECK(sim.band_high_rad < 1.01 * ex.band_high_rad);
       // The frequency is where the first harmonic errs: at r = 3 and 10 it is 15 to 20 % low.
       if (r >= 3.0) {
-        CHECK(ex.w_rad_s > 1.10 * df.w_rad_s);
-        CHECK(ex.w_rad_s < 1.25 * df.w_rad_s);
+        CHECK(sim.w_rad_s > 1.10 * df.w_rad_s);
+        CHECK(sim.w_rad_s < 1.25 * df.w_rad_s);
       }
+      CHECK(df.amplitude_rad == Approx(sim.amplitude_rad).epsilon(0.10));
+      if (!ex.found) {
+        CHECK(ex.quasi_periodic);
+        CHECK_THAT(ex.note, Catch::Contains("quasi-periodic band"));
+        continue;
+      }
+      ++found;
+      CHECK(ex.amplitude_rad == Approx(sim.amplitude_rad).epsilon(0.02));
+      CHECK(ex.w_rad_s == Approx(sim.w_rad_s).epsilon(0.02));
+      CHECK(ex.stable);
+      for (double f : {0.9, 1.1}) {
+        analysis::LimitCycle start = df;
+        start.amplitude_rad = f * ex.amplitude_rad;
+        start.w_rad_s = ex.w_rad_s;
+        const auto off = analysis::simulate_cycle(c, p.tf, *e, start, so);
+        INFO("started at " << f << " of the orbit");
+        REQUIRE(off.found);
+        CHECK(off.band_low_rad > 0.99 * ex.band_low_rad);
+        CHECK(off.band_high_rad < 1.01 * ex.band_high_rad);
+        CHECK(off.w_rad_s == Approx(ex.w_rad_s).epsilon(0.01));
+      }
+      if (ex.max_multiplier >= 1.0) CHECK_THAT(ex.note, Catch::Contains("unstable on its pattern of sample events"));
     }
   }
+  CHECK(found >= 9);  // 10 of the 12 close after a whole number of samples
 }
 
 TEST_CASE("limit cycles: an exact orbit far from the cycle it refines is not reported as found") {

@@ -24,7 +24,7 @@ TEST_CASE("an exception thrown by the objective leaves minimize(), it is not swa
   CHECK(calls == 20);  // stopped at once
 }
 
-TEST_CASE("without an error, the minimum; a constraint's exception leaves too") {
+TEST_CASE("without an error, the minimum, a constraint's exception leaves too") {
   NloptProblem p(nlopt::LN_COBYLA, 2);
   p.opt().set_lower_bounds({-5.0, -5.0});
   p.opt().set_upper_bounds({5.0, 5.0});

@@ -50,7 +50,7 @@ TEST_CASE("the ZOH fit recovers the plant from its exact sampled response", "[id
   CHECK(f.phase_error_deg < 1e-6);
 }
 
-TEST_CASE("a continuous fit of 120 Hz data is biased; the ZOH fit is not", "[ident][fit]") {
+TEST_CASE("a continuous fit of 120 Hz data is biased, the ZOH fit is not", "[ident][fit]") {
   // The ZOH's lag at the resonance (about wT/2 = 8.6 deg at 36 rad/s) reads as damping and
   // frequency the plant does not have.
   ident::FitOptions cont;

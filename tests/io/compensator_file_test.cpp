@@ -85,7 +85,7 @@ const std::string kGainDiscrete =
     "[joint.runtime]\noutput_limit_counts = 2047\nintegral_limit_counts = 1000\n";
 }  // namespace
 
-TEST_CASE("delay: a compensator's delay_s is read; negative, non-number or in a gain file refused") {
+TEST_CASE("delay: a compensator's delay_s is read, negative, non-number or in a gain file refused") {
   const auto c = io::parse_compensator("[compensator]\nnum = [2.0, 1.0]\nden = [1.0, 0.0]\ndelay_s = 0.004\n", "c.toml");
   CHECK(c.delay_s == 0.004);
   CHECK(io::parse_compensator("[compensator]\nnum = [2.0, 1.0]\nden = [1.0, 0.0]\n", "c.toml").delay_s == 0.0);

@@ -30,7 +30,7 @@ TEST_CASE("resolver: counts wrapped at each turn are unwrapped to the true count
   }
 }
 
-TEST_CASE("resolver: the first reading within half a turn of 0; what is not a count, or moved a quarter turn, refused") {
+TEST_CASE("resolver: the first reading within half a turn of 0, what is not a count, or moved a quarter turn, refused") {
   ResolverUnwrap u(12);
   double a = 0.0;
   REQUIRE(u.update(2048.0, a) == ResolverUnwrap::Result::kOk);

@@ -157,7 +157,7 @@ TEST_CASE("udp packets, version 2: the arm's layout read by hand, every kind of 
   CHECK(decode(b, kSensorPacketSize, &q) == PacketError::kVersion);
 }
 
-TEST_CASE("udp backend, version 2: an arm's joints and its base wrench in, its commands out; another arm's packets refused") {
+TEST_CASE("udp backend, version 2: an arm's joints and its base wrench in, its commands out, another arm's packets refused") {
   UdpIo io("127.0.0.1:0", "", 3, 3, true);
   const TestPeer peer(io.port());
   auto send = [&](std::uint32_t seq, std::uint16_t joints, bool wrench) {

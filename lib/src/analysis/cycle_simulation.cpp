@@ -11,6 +11,7 @@
 #include "loopsmith/model/discrete_compensator.hpp"
 #include "loopsmith/lti/discretize.hpp"
 #include "loopsmith/lti/state_space.hpp"
+#include "loopsmith/lti/zpk.hpp"
 #include "detail/dense.hpp"
 
 namespace loopsmith::analysis {
@@ -23,27 +24,48 @@ using Eigen::MatrixXd;
 using Eigen::VectorXd;
 using C = std::complex<double>;
 
-// The sampled closed loop as a map on a state vector: [plant (n), sections (2 each),
-// integral, previous error, element output y], the element's branch and input alongside.
+// The sampled closed loop as a map on a state vector: [plant (np), delayed commands (m), sections
+// (2 each), integral, previous error, element output y], the element's branch alongside.
+//
+// Between samples the plant's output moves along its continuous path (the command held, and a
+// fractional delay switching it within the period), which the element follows: each period in
+// kSubsteps exact ZOH substeps, the path on each a cubic Hermite through the ends' values and
+// slopes (error (w h)^4 / 384 of the motion: 1e-8 at 40 rad/s, 120 Hz), cut at its turning
+// points into monotone pieces that the element moves along (Nonlinearity::step is a monotone move).
+// So a slip stops where the actuator turns, not at the sample before it.
 class Loop {
  public:
-  // delay: the plant's input delay (its delay_s and the loop's), whole samples and a fraction
-  // as delay states after the plant's own (lti::zoh).
+  // delay: the plant's input delay (its delay_s and the loop's), whole samples and a fraction,
+  // in the state layout of lti::zoh (the delayed commands after the plant's own states).
   Loop(model::DiscreteCompensator disc, const lti::TransferFunction& plant, const model::Nonlinearity& el, double T,
        double delay)
-      : el_(el), T_(T), delay_(delay), disc_(std::move(disc)), pss_(lti::zoh_state_space(plant, T, delay)) {
-    n_ = static_cast<int>(pss_.Phi.rows());
+      : el_(el), T_(T), delay_(delay), disc_(std::move(disc)), ss_(lti::realize(lti::zpk(plant))) {
+    if (ss_.D != 0.0) throw UsageError("the cycle simulation needs a strictly proper plant (the joint cannot follow the valve "
+                                       "command without lag)");
+    np_ = ss_.order();
+    if (np_ > lti::kMaxDegree) throw UsageError(fmt::format("the cycle simulation takes plants of degree up to {}", lti::kMaxDegree));
+    ca_ = ss_.C * ss_.A;
+    cb_ = ss_.C.dot(ss_.B);
+    const double q_real = std::floor(delay / T + 1e-12);
+    const int q = static_cast<int>(q_real);
+    double r = delay - q_real * T;
+    if (r < 1e-12 * T) r = 0.0;
+    m_ = q + (r > 0.0 ? 1 : 0);
+    n_ = np_ + m_;
     ns_ = static_cast<int>(disc_.sections.size());
+    // The command reaching the plant: u[k-q-1] early in the period (a fractional delay), u[k-q] late.
+    if (r > 0.0) segments_.push_back(segment(plant, r, np_ + q));
+    segments_.push_back(segment(plant, T - r, q == 0 ? -1 : np_ + q - 1));
   }
   int dim() const { return n_ + 2 * ns_ + 3; }
-  int plant_dim() const { return n_; }
+  int y_index() const { return n_ + 2 * ns_ + 2; }
 
   struct State {
     VectorXd v;
     model::ElementState el;
   };
 
-  double x_of(const State& s) const { return (pss_.C * s.v.head(n_))(0); }
+  double x_of(const State& s) const { return ss_.C.dot(s.v.head(np_)); }
 
   // What the loop reads of the joint: the joint itself, or the rig's measurement of it.
   void measure_with(double noise_rad, double quantum_rad, std::uint64_t seed) {
@@ -52,29 +74,41 @@ class Loop {
     rng_.seed(seed);
   }
 
-  // One sample: measure y, compute u, advance the plant to the next sample, then move the
-  // element along the plant's output.
+  // One sample: measure y, compute u, move the plant and the element along the period's path.
   void step(State& s) const {
+    const int k = n_ + 2 * ns_;
     double y = s.el.y;
     if (noise_ > 0.0) y += noise_ * gauss_(rng_);
     if (quantum_ > 0.0) y = quantum_ * std::round(y / quantum_);
     const double e = -y;
     double u = e;
-    int k = n_;
+    int i = n_;
     for (const auto& c : disc_.sections) {  // transposed direct form II, state in v
-      const double out = c.b0 * u + s.v(k);
-      s.v(k) = c.b1 * u - c.a1 * out + s.v(k + 1);
-      s.v(k + 1) = c.b2 * u - c.a2 * out;
+      const double out = c.b0 * u + s.v(i);
+      s.v(i) = c.b1 * u - c.a1 * out + s.v(i + 1);
+      s.v(i + 1) = c.b2 * u - c.a2 * out;
       u = out;
-      k += 2;
+      i += 2;
     }
     double& integ = s.v(k);
     double& e_prev = s.v(k + 1);
     if (disc_.ki != 0.0) integ += disc_.ki * T_ * 0.5 * (e + e_prev);
     e_prev = e;
     u += integ;
-    s.v.head(n_) = pss_.Phi * s.v.head(n_) + pss_.Gamma * u;
-    s.el = el_.step(s.el, x_of(s));
+    for (const auto& seg : segments_) {
+      const double us = seg.input < 0 ? u : s.v(seg.input);
+      const double dt = seg.length / kSubsteps;
+      for (int j = 0; j < kSubsteps; ++j) {
+        const auto x0 = s.v.head(np_);
+        PlantVector x1(np_);  // on the stack: this runs 10^6 times a simulation
+        x1.noalias() = seg.sub.Phi * x0;
+        x1 += seg.sub.Gamma * us;
+        follow(s.el, ss_.C.dot(x0), ss_.C.dot(x1), dt * (ca_.dot(x0) + cb_ * us), dt * (ca_.dot(x1) + cb_ * us));
+        s.v.head(np_) = x1;
+      }
+    }
+    for (int d = m_ - 1; d >= 1; --d) s.v(np_ + d) = s.v(np_ + d - 1);  // u[k-d-1] <- u[k-d]
+    if (m_ > 0) s.v(np_) = u;
     s.v(k + 2) = s.el.y;
   }
 
@@ -88,17 +122,16 @@ class Loop {
     const C N = model::describing_function(el_, A);
     const C E = -N * A;                   // error phasor (x = Im(A e^{jwt}))
     const C U = comp.tf.at(w) * E;        // command phasor
-    // Plant state phasor (jw I - A)^-1 B U in the realization the discrete plant was made from.
-    // With a delay the plant sees the command delay late, and the delay states hold the
-    // commands of the past samples, u[k-1] .. u[k-m].
-    const auto ss = lti::realize(lti::zpk(plant));
-    const int np = static_cast<int>(ss.A.rows());
+    // Plant state phasor (jw I - A)^-1 B U in the realization the loop integrates. With a delay
+    // the plant sees the command delay late, and the delay states hold the commands of the past
+    // samples, u[k-1] .. u[k-m].
+    (void)plant;
     const C sw(0.0, w);
     const Eigen::VectorXcd X =
-        dense::lu_solve(Eigen::MatrixXcd(sw * Eigen::MatrixXcd::Identity(np, np) - ss.A.cast<C>()),
-                        Eigen::VectorXcd(ss.B.cast<C>() * (U * std::polar(1.0, -w * delay_))));
-    for (int i = 0; i < np; ++i) s.v(i) = X(i).imag();
-    for (int i = np; i < n_; ++i) s.v(i) = (U * std::polar(1.0, -w * T_ * (i - np + 1))).imag();
+        dense::lu_solve(Eigen::MatrixXcd(sw * Eigen::MatrixXcd::Identity(np_, np_) - ss_.A.cast<C>()),
+                        Eigen::VectorXcd(ss_.B.cast<C>() * (U * std::polar(1.0, -w * delay_))));
+    for (int i = 0; i < np_; ++i) s.v(i) = X(i).imag();
+    for (int i = np_; i < n_; ++i) s.v(i) = (U * std::polar(1.0, -w * T_ * (i - np_ + 1))).imag();
     lti::TransferFunction ll;
     double ki = 0.0;
     model::split_integral(comp, &ll, &ki);
@@ -122,6 +155,50 @@ class Loop {
   const model::Nonlinearity& element() const { return el_; }
 
  private:
+  static constexpr int kSubsteps = 8;
+  using PlantVector = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, lti::kMaxDegree, 1>;
+
+  // A stretch of the period under one command: its length and its substep's exact ZOH.
+  struct Segment {
+    double length = 0.0;  ///< Unit: [s]
+    int input = -1;       ///< the state holding the command (-1: this sample's)
+    lti::DiscreteStateSpace sub;
+  };
+  static Segment segment(const lti::TransferFunction& plant, double length, int input) {
+    return {length, input, lti::zoh_state_space(plant, length / kSubsteps, 0.0)};
+  }
+
+  // The element along one substep's path: the plant's output p0 -> p1, its slopes v0, v1 (per
+  // substep).
+  void follow(model::ElementState& el, double p0, double p1, double v0, double v1) const {
+    const auto path = [&](double th) {
+      const double th2 = th * th, th3 = th2 * th;
+      return (2 * th3 - 3 * th2 + 1) * p0 + (th3 - 2 * th2 + th) * v0 + (-2 * th3 + 3 * th2) * p1 + (th3 - th2) * v1;
+    };
+    // Turning points: the roots in (0, 1) of the path's derivative, a quadratic.
+    const double a = 6 * p0 + 3 * v0 - 6 * p1 + 3 * v1, b = -6 * p0 - 4 * v0 + 6 * p1 - 2 * v1, c = v0;
+    double cuts[3];
+    int n = 0;
+    const auto keep = [&](double r) {
+      if (r > 0.0 && r < 1.0) cuts[n++] = r;
+    };
+    if (a != 0.0) {
+      const double disc = b * b - 4 * a * c;
+      if (disc > 0.0) {
+        const double q = -0.5 * (b + std::copysign(std::sqrt(disc), b));
+        keep(q / a);
+        if (q != 0.0) keep(c / q);
+      }
+    } else if (b != 0.0) {
+      keep(-c / b);
+    }
+    if (n == 2 && cuts[0] > cuts[1]) std::swap(cuts[0], cuts[1]);
+    cuts[n++] = 1.0;
+    for (int i = 0; i < n; ++i) {
+      el = el_.step(el, path(cuts[i]));
+    }
+  }
+
   const model::Nonlinearity& el_;
   double T_;
   double delay_;
@@ -129,14 +206,25 @@ class Loop {
   mutable std::mt19937_64 rng_;
   mutable std::normal_distribution<double> gauss_;
   model::DiscreteCompensator disc_;
-  lti::DiscreteStateSpace pss_;
-  int n_ = 0, ns_ = 0;
+  lti::StateSpaceModel ss_;
+  Eigen::RowVectorXd ca_;  ///< C A: the output's slope is C A x + C B u
+  double cb_ = 0.0;
+  std::vector<Segment> segments_;
+  int np_ = 0, m_ = 0, n_ = 0, ns_ = 0;
 };
+
+double spectral_radius(const MatrixXd& M) {
+  double mx = 0.0;
+  for (const auto& m : lti::eigenvalues(M, false)) mx = std::max(mx, std::abs(m));
+  return mx;
+}
 
 struct Measured {
   bool oscillating = false;
   double ax = 0, ay = 0, w = 0;
   double period_samples = 0;
+  double band_low = 0, band_high = 0;  ///< the least and the greatest period's amplitude of x
+  bool periodic = false;
 };
 
 Measured measure(const Loop& loop, Loop::State& s, long samples, double T, double threshold) {
@@ -161,6 +249,29 @@ Measured measure(const Loop& loop, Loop::State& s, long samples, double T, doubl
     m.period_samples = (ups.back() - ups.front()) / static_cast<double>(ups.size() - 1);
     m.w = 2.0 * std::numbers::pi / (m.period_samples * T);
     m.oscillating = true;
+    // Each whole period's amplitude (half its peak-to-peak of x): the band the oscillation keeps.
+    m.band_low = 1e300;
+    m.band_high = 0.0;
+    for (std::size_t i = 1; i < ups.size(); ++i) {
+      const auto from = xs.begin() + static_cast<long>(std::ceil(ups[i - 1]));
+      const auto to = xs.begin() + static_cast<long>(std::ceil(ups[i])) + 1;
+      const auto [lo, hi] = std::minmax_element(from, std::min(to, xs.end()));
+      const double a = 0.5 * (*hi - *lo);
+      m.band_low = std::min(m.band_low, a);
+      m.band_high = std::max(m.band_high, a);
+    }
+    // Periodic when the last half of the run repeats after a whole number of samples near a
+    // multiple (up to 4) of the period; else quasi-periodic (or chaotic).
+    const long len = static_cast<long>(xs.size());
+    m.periodic = false;
+    for (int j = 1; j <= 4 && !m.periodic; ++j)
+      for (int dp = -2; dp <= 2 && !m.periodic; ++dp) {
+        const long P = std::lround(j * m.period_samples) + dp;
+        if (P < 1 || 2 * P > len) continue;
+        double worst = 0.0;
+        for (long k = len / 2; k < len && worst <= 1e-7 * m.ax; ++k) worst = std::max(worst, std::abs(xs[k] - xs[k - P]));
+        m.periodic = worst <= 1e-7 * m.ax;
+      }
   }
   return m;
 }
@@ -204,6 +315,9 @@ ExactCycle simulate_cycle(const model::Compensator& comp, const lti::TransferFun
   r.w_rad_s = m.w;
   r.period_samples = static_cast<int>(std::lround(m.period_samples));
   r.stable = true;  // it is what the loop settled into
+  r.band_low_rad = m.band_low;
+  r.band_high_rad = m.band_high;
+  r.quasi_periodic = !m.periodic && !(opt.noise_rad > 0.0);
   const double cycle = el.output_is_joint() ? m.ay : m.ax;
   if (quantum > 0.0 && cycle < quantum)
     r.note = fmt::format("the cycle ({:.4g} mrad) is under one resolver count ({:.4g} mrad): the quantizer dominates it",
@@ -222,6 +336,7 @@ ExactCycle exact_cycle(const model::Compensator& comp, const lti::TransferFuncti
   const double period = 2.0 * std::numbers::pi / p.w_rad_s;
   double period_samples = period / T;
   double seed_amplitude = 0.0;  // the simulated orbit's, when there is one
+  std::optional<Measured> settled;  // what the loop settled into, when it did
   if (p.stable) {
     const long settle = static_cast<long>(std::max(300.0, opt.settle_periods * period) / T);
     for (long k = 0; k < settle; ++k) loop.step(s);
@@ -233,8 +348,30 @@ ExactCycle exact_cycle(const model::Compensator& comp, const lti::TransferFuncti
     }
     period_samples = m.period_samples;
     seed_amplitude = m.ax;
+    settled = m;
   }
   const double seed_scale = s.v.norm();
+  const int dim = loop.dim();
+  const int yi = loop.y_index();
+  auto flow = [&](const Loop::State& a, long N) {
+    Loop::State b = a;
+    for (long k = 0; k < N; ++k) loop.step(b);
+    return b;
+  };
+  // dF^N/ds by forward differences with a step far below the motion per sample, so that no event
+  // of the element moves to another sample: the derivative of the map on its pattern of events.
+  auto jacobian = [&](const Loop::State& x, const Loop::State& fx, int N, MatrixXd& M) {
+    for (int j = 0; j < dim; ++j) {
+      Loop::State xp = x;
+      const double h = 1e-8 * std::max(std::abs(x.v(j)), 1e-6 * p.amplitude_rad + 1e-12);
+      xp.v(j) += h;
+      if (j == yi) xp.el.y = xp.v(j);
+      M.col(j) = (flow(xp, N).v - fx.v) / h;
+    }
+  };
+  const int n0 = static_cast<int>(std::lround(period_samples));
+  double best_res = 1e300;
+  std::string rejected;  // why the last orbit that closed was not taken
   // Align the seed with an upward crossing of x, where the element slides and the map is smooth.
   for (int k = 0; k < static_cast<int>(2 * period_samples) + 2; ++k) {
     const double x0 = loop.x_of(s);
@@ -244,15 +381,6 @@ ExactCycle exact_cycle(const model::Compensator& comp, const lti::TransferFuncti
     s = n;
     if (x0 < 0.0 && x1 >= 0.0) break;
   }
-  const int dim = loop.dim();
-  auto flow = [&](const Loop::State& a, int N) {
-    Loop::State b = a;
-    for (int k = 0; k < N; ++k) loop.step(b);
-    return b;
-  };
-  const int n0 = static_cast<int>(std::lround(period_samples));
-  double best_res = 1e300;
-  std::string rejected;  // why the last orbit that closed was not taken
   for (int dn : {0, 1, -1, 2, -2, 3, -3}) {
     const int N = n0 + dn;
     if (N < 4) continue;
@@ -261,28 +389,20 @@ ExactCycle exact_cycle(const model::Compensator& comp, const lti::TransferFuncti
     MatrixXd M(dim, dim);
     double last = 1e300;
     int worse = 0;
-    for (int it = 0; it < 12; ++it) {
+    for (int it = 0; it < 30; ++it) {
       const Loop::State fx = flow(x, N);
       const VectorXd g = fx.v - x.v;
       res = g.norm() / std::max(1e-300, x.v.norm());
       if (res < 1e-11) break;
       // On a fixed pattern of events the map is affine and Newton closes in a step or two; a
       // residual that keeps growing means this N has no orbit here.
-      if (res > last && ++worse >= 2) break;
+      if (res > last && ++worse >= 6) break;
       last = res;
-      // Forward differences with a step far below the motion per sample, so that no event of
-      // the element moves to another sample: the derivative of the map on its branch.
-      for (int j = 0; j < dim; ++j) {
-        Loop::State xp = x;
-        const double h = 1e-8 * std::max(std::abs(x.v(j)), 1e-6 * p.amplitude_rad + 1e-12);
-        xp.v(j) += h;
-        if (j == dim - 1) xp.el.y = xp.v(j);
-        M.col(j) = (flow(xp, N).v - fx.v) / h;
-      }
+      jacobian(x, fx, N, M);
       const VectorXd dx = dense::least_squares(M - MatrixXd::Identity(dim, dim), -g);
       if (!dx.allFinite()) break;
       x.v += dx;
-      x.el.y = x.v(dim - 1);
+      x.el.y = x.v(yi);
     }
     best_res = std::min(best_res, res);
     // Closed in absolute terms too: against the seed's size, not the orbit's own (a Newton run
@@ -316,21 +436,72 @@ ExactCycle exact_cycle(const model::Compensator& comp, const lti::TransferFuncti
                                seed_amplitude > 0.0 ? fmt::format(", the simulation {:.4g} rad", seed_amplitude) : "");
         continue;
       }
-      double mx = 0.0;
-      for (const auto& m : lti::eigenvalues(M, false)) mx = std::max(mx, std::abs(m));
+      // Its Floquet multipliers, on its pattern of events.
+      jacobian(x, flow(x, N), N, M);
+      const double mx = spectral_radius(M);
+      // And what the loop does near it: runs from the orbit scaled by 1 -+ 2 %, 60 periods each.
+      // A sampled loop's events fall in whole samples, and the map jumps where one moves to the
+      // next sample (a stiction breakaway's drop reaching the controller a sample later): the
+      // orbit can be unstable on its own pattern while the jumps keep the loop in a narrow band
+      // around it. The verdict is what the loop does; the multipliers must not contradict it.
+      constexpr double kNudge = 0.02;
+      bool settles = true;
+      double band_low = 1e300, band_high = 0.0;
+      bool periodic = true;
+      const double a_orbit = 0.5 * (xmax - xmin);
+      for (const double f : {1.0 - kNudge, 1.0 + kNudge}) {
+        Loop::State z = x;
+        z.v *= f;
+        z.el.y = z.v(yi);
+        z = flow(z, 50L * N);
+        const Measured m = measure(loop, z, 10L * N, T, el.threshold());
+        const bool near = m.oscillating && std::abs(m.band_low - a_orbit) < 0.5 * kNudge * a_orbit &&
+                          std::abs(m.band_high - a_orbit) < 0.5 * kNudge * a_orbit;
+        settles = settles && near;
+        if (m.oscillating) {
+          band_low = std::min(band_low, m.band_low);
+          band_high = std::max(band_high, m.band_high);
+          periodic = periodic && m.periodic;
+        }
+      }
+      if (mx < 1.0 && !settles)
+        throw NumericalError(fmt::format("the orbit of {} samples ({:.4g} rad at {:.4g} rad/s) has Floquet multipliers "
+                                         "inside the unit circle (largest {:.4g}), but runs started 2 % off it do not "
+                                         "settle back",
+                                         N, a_orbit, 2.0 * std::numbers::pi / (N * T), mx));
       r.found = true;
+      r.stable = settles;
+      if (settles) {
+        r.band_low_rad = band_low;
+        r.band_high_rad = band_high;
+        r.quasi_periodic = !periodic;
+      }
+      if (settles && mx >= 1.0)
+        r.note = fmt::format("the orbit itself is unstable on its pattern of sample events (|m| = {:.3g}); the loop "
+                             "stays in a band around it ({:.4g} to {:.4g} mrad{})",
+                             mx, band_low * 1e3, band_high * 1e3, periodic ? "" : ", quasi-periodic");
       r.amplitude_rad = 0.5 * (xmax - xmin);
       r.joint_amplitude_rad = 0.5 * (ymax - ymin);
       r.period_samples = N;
       r.w_rad_s = 2.0 * std::numbers::pi / (N * T);
       r.max_multiplier = mx;
-      r.stable = mx < 1.0;
       return r;
     }
   }
-  r.note = !rejected.empty() ? rejected
-                              : "no orbit closes after a whole number of samples near the simulated period "
-                                "(quasi-periodic); the simulated figures stand";
+  if (!rejected.empty()) {
+    r.note = rejected;
+  } else if (settled) {
+    // No orbit, but an attractor: say what it is.
+    r.band_low_rad = settled->band_low;
+    r.band_high_rad = settled->band_high;
+    r.quasi_periodic = !settled->periodic;
+    r.note = fmt::format("no orbit closes after a whole number of samples near the simulated period: the loop settles "
+                         "into {} band of {:.4g} to {:.4g} mrad at a mean {:.4g} rad/s",
+                         settled->periodic ? "a periodic" : "a quasi-periodic", settled->band_low * 1e3,
+                         settled->band_high * 1e3, settled->w);
+  } else {
+    r.note = "no orbit closes after a whole number of samples near the predicted period";
+  }
   (void)best_res;
   return r;
 }

@@ -26,12 +26,27 @@ namespace {
 constexpr double kCount = 2.0 * std::numbers::pi / 4096.0;  // one resolver count [rad]
 
 std::string cycle_json(const analysis::ExactCycle& e, bool joint) {
-  if (!e.found) return fmt::format("{{\"found\": false, \"note\": {}}}", detail::json_string(e.note));
+  // Where the loop settles (an orbit's neighbourhood, or the attractor when no orbit closes).
+  const std::string band = e.band_high_rad > 0.0
+                               ? fmt::format("[{}, {}]", detail::json_number(e.band_low_rad), detail::json_number(e.band_high_rad))
+                               : "null";
+  if (!e.found)
+    return fmt::format("{{\"found\": false, \"band_rad\": {}, \"quasi_periodic\": {}, \"note\": {}}}", band,
+                       e.quasi_periodic ? "true" : "false", detail::json_string(e.note));
   return fmt::format(
       "{{\"found\": true, \"amplitude_rad\": {}, \"joint_amplitude_rad\": {}, \"w_rad_s\": {}, \"period_s\": {}, "
-      "\"stable\": {}, \"max_floquet_multiplier\": {}, \"period_samples\": {}, \"note\": {}}}",
+      "\"stable\": {}, \"max_floquet_multiplier\": {}, \"period_samples\": {}, \"band_rad\": {}, \"quasi_periodic\": {}, "
+      "\"note\": {}}}",
       detail::json_number(e.amplitude_rad), joint ? detail::json_number(e.joint_amplitude_rad) : "null", detail::json_number(e.w_rad_s), detail::json_number(2 * std::numbers::pi / e.w_rad_s),
-      e.stable ? "true" : "false", detail::json_number(e.max_multiplier), e.period_samples, detail::json_string(e.note));
+      e.stable ? "true" : "false", detail::json_number(e.max_multiplier), e.period_samples, band,
+      e.quasi_periodic ? "true" : "false", detail::json_string(e.note));
+}
+
+// The exact orbit's verdict: kept (its multipliers inside the unit circle), kept as a band around
+// an orbit unstable on its pattern of sample events, or left.
+std::string exact_verdict(const analysis::ExactCycle& e) {
+  if (!e.stable) return fmt::format("no (|m|={:.3g})", e.max_multiplier);
+  return e.max_multiplier < 1.0 ? "yes" : "yes (band)";
 }
 }  // namespace
 
@@ -66,9 +81,12 @@ std::string limit_cycle_table(const std::vector<LimitCycleCase>& cases, bool exa
       if (exact) {
         if (y.exact && y.exact->found)
           out += fmt::format("  {:>11.4f}  {:>11.4f}  {:<12}", y.exact->amplitude_rad * 1e3, y.exact->w_rad_s,
-                             y.exact->stable ? "yes" : fmt::format("no (|m|={:.3g})", y.exact->max_multiplier));
+                             exact_verdict(*y.exact));
         else
           out += fmt::format("  {:>11}  {:>11}  {:<12}", "-", "-", "not found");
+        if (y.exact && !y.exact->note.empty())
+          sim_notes += fmt::format("note: {}{}: exact: {}\n", c.plant, c.ratio > 0 ? fmt::format(", ratio {:g}", c.ratio) : "",
+                                   y.exact->note);
       }
       if (simulated) {
         if (y.simulated && y.simulated->found)

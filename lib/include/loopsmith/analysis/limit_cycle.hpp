@@ -49,8 +49,14 @@ struct ExactCycle {
   double amplitude_rad = 0.0;        ///< half the peak-to-peak of the element input. Unit: [rad]
   double joint_amplitude_rad = 0.0;  ///< ... of the element output (the joint). Unit: [rad]
   double w_rad_s = 0.0;              ///< 2 pi / period. Unit: [rad/s]
-  bool stable = false;               ///< all Floquet multipliers inside the unit circle
-  double max_multiplier = 0.0;       ///< the largest |Floquet multiplier|
+  /// The loop keeps this cycle: for the exact orbit, runs started 2 % off it settle back within
+  /// 1 % (max_multiplier under 1, or a band around an orbit unstable on its pattern of events).
+  bool stable = false;
+  double max_multiplier = 0.0;       ///< the largest |Floquet multiplier|, on the orbit's pattern of events
+  /// Where the loop settles: the least and the greatest period's amplitude of the element input
+  /// (0 when it does not settle). Unit: [rad]
+  double band_low_rad = 0.0, band_high_rad = 0.0;
+  bool quasi_periodic = false;       ///< what it settles into never repeats after a whole number of samples
   int period_samples = 0;
   std::string note;                  ///< why not found, when so
 };
