@@ -142,6 +142,46 @@ TEST_CASE("limit cycles: the exact orbit's verdict is what simulations started o
   CHECK(found >= 9);  // 10 of the 12 close after a whole number of samples
 }
 
+TEST_CASE("limit cycles: an unstable cycle is one that simulations leave, both ways") {
+  // A conditionally stable loop, 0.7 (s + 1)^2 / ((s/20 + 1)^2 s^3) at 100 Hz (stable, gain
+  // margin -1 dB: less gain destabilizes it), around an element of gain 1 up to 1 rad and 0.8
+  // beyond: small oscillations die out, large ones grow, and the cycle between (N = 0.90) is
+  // unstable by Loeb's criterion. Started 10 % inside it the loop comes to rest; 10 % outside, it
+  // grows away (and is not reported as a settled cycle).
+  const auto comp = io::parse_compensator("[compensator]\ngain = 0.7\nzeros_rad_s = [1.0, 1.0]\npoles_rad_s = [20.0, 20.0]\n",
+                                          "lead.toml");
+  const lti::TransferFunction plant(lti::Polynomial{1.0}, lti::Polynomial{1.0, 0.0, 0.0, 0.0});
+  const auto L = analysis::make_loop(comp.tf, plant, 0.01);
+  const auto e = model::make_piecewise_linear({{1.0, 1.0}, {2.0, 1.8}});
+  const auto res = analysis::find_limit_cycles(*e, L, {});
+  REQUIRE(res.cycles.size() == 1);
+  const auto& df = res.cycles[0];
+  CHECK_FALSE(df.stable);
+  analysis::CycleSimOptions so;
+  so.sample_rate_hz = 100.0;
+  analysis::LimitCycle start = df;
+  start.amplitude_rad = 0.9 * df.amplitude_rad;
+  const auto in = analysis::simulate_cycle(comp, plant, *e, start, so);
+  CHECK_FALSE(in.found);
+  CHECK(in.note == "the loop came to rest");
+  start.amplitude_rad = 1.1 * df.amplitude_rad;
+  const auto out = analysis::simulate_cycle(comp, plant, *e, start, so);
+  CHECK_FALSE(out.found);
+  CHECK(out.note == "the oscillation grows without settling");
+  // And the stable side of the same machinery: the Table 1 loop's cycle, started 10 % off, is kept.
+  const auto set = table1();
+  const auto c = eq1();
+  const auto ss = model::make_stick_slip(0.001, 3.0);
+  const auto res1 = analysis::find_limit_cycles(*ss, analysis::make_loop(c.tf, set.plants[0].tf, 1.0 / 120.0), {});
+  REQUIRE(res1.cycles.size() == 1);
+  CHECK(res1.cycles[0].stable);
+  for (double f : {0.9, 1.1}) {
+    analysis::LimitCycle st = res1.cycles[0];
+    st.amplitude_rad *= f;
+    CHECK(analysis::simulate_cycle(c, set.plants[0].tf, *ss, st, {}).found);
+  }
+}
+
 TEST_CASE("limit cycles: an exact orbit far from the cycle it refines is not reported as found") {
   // Once reported as found: a relay of 1 rad, an orbit of 2,336,919 rad (the describing function
   // 0.073, the simulation 0.0727); ratio 1e6, an orbit of 2.8e-14 rad (530 rad simulated).

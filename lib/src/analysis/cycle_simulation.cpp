@@ -30,7 +30,7 @@ using C = std::complex<double>;
 // Between samples the plant's output moves along its continuous path (the command held, and a
 // fractional delay switching it within the period), which the element follows: each period in
 // kSubsteps exact ZOH substeps, the path on each a cubic Hermite through the ends' values and
-// slopes (error (w h)^4 / 384 of the motion: 1e-8 at 40 rad/s, 120 Hz), cut at its turning
+// slopes (error (w h)^4 / 384 of the motion: 2e-7 at 45 rad/s, 120 Hz, 4 substeps), cut at its turning
 // points into monotone pieces that the element moves along (Nonlinearity::step is a monotone move).
 // So a slip stops where the actuator turns, not at the sample before it.
 class Loop {
@@ -155,7 +155,7 @@ class Loop {
   const model::Nonlinearity& element() const { return el_; }
 
  private:
-  static constexpr int kSubsteps = 8;
+  static constexpr int kSubsteps = 4;
   using PlantVector = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, lti::kMaxDegree, 1>;
 
   // A stretch of the period under one command: its length and its substep's exact ZOH.
@@ -225,6 +225,7 @@ struct Measured {
   double period_samples = 0;
   double band_low = 0, band_high = 0;  ///< the least and the greatest period's amplitude of x
   bool periodic = false;
+  bool growing = false;  ///< not oscillating because the oscillation grows
 };
 
 Measured measure(const Loop& loop, Loop::State& s, long samples, double T, double threshold) {
@@ -250,15 +251,28 @@ Measured measure(const Loop& loop, Loop::State& s, long samples, double T, doubl
     m.w = 2.0 * std::numbers::pi / (m.period_samples * T);
     m.oscillating = true;
     // Each whole period's amplitude (half its peak-to-peak of x): the band the oscillation keeps.
-    m.band_low = 1e300;
-    m.band_high = 0.0;
+    std::vector<double> amplitudes;
     for (std::size_t i = 1; i < ups.size(); ++i) {
       const auto from = xs.begin() + static_cast<long>(std::ceil(ups[i - 1]));
       const auto to = xs.begin() + static_cast<long>(std::ceil(ups[i])) + 1;
       const auto [lo, hi] = std::minmax_element(from, std::min(to, xs.end()));
-      const double a = 0.5 * (*hi - *lo);
-      m.band_low = std::min(m.band_low, a);
-      m.band_high = std::max(m.band_high, a);
+      amplitudes.push_back(0.5 * (*hi - *lo));
+    }
+    const auto [lo, hi] = std::minmax_element(amplitudes.begin(), amplitudes.end());
+    m.band_low = *lo;
+    m.band_high = *hi;
+    // Settled, not a transient still dying out or growing: the last periods' amplitude within
+    // 20 % of the first ones' (a decaying oscillation measured after 300 s is not a cycle).
+    const std::size_t k = std::max<std::size_t>(1, amplitudes.size() / 3);
+    double first = 0.0, last = 0.0;
+    for (std::size_t i = 0; i < k; ++i) {
+      first += amplitudes[i];
+      last += amplitudes[amplitudes.size() - 1 - i];
+    }
+    if (!(last > 0.8 * first && last < 1.25 * first)) {
+      m.oscillating = false;
+      m.growing = last >= 1.25 * first;
+      return m;
     }
     // Periodic when the last half of the run repeats after a whole number of samples near a
     // multiple (up to 4) of the period; else quasi-periodic (or chaotic).
@@ -306,7 +320,7 @@ ExactCycle simulate_cycle(const model::Compensator& comp, const lti::TransferFun
   const Measured m = measure(loop, s, meas, T, el.threshold());
   ExactCycle r;
   if (!m.oscillating) {
-    r.note = "the loop came to rest";
+    r.note = m.growing ? "the oscillation grows without settling" : "the loop came to rest";
     return r;
   }
   r.found = true;
@@ -372,8 +386,10 @@ ExactCycle exact_cycle(const model::Compensator& comp, const lti::TransferFuncti
   const int n0 = static_cast<int>(std::lround(period_samples));
   double best_res = 1e300;
   std::string rejected;  // why the last orbit that closed was not taken
-  // Align the seed with an upward crossing of x, where the element slides and the map is smooth.
-  for (int k = 0; k < static_cast<int>(2 * period_samples) + 2; ++k) {
+  // Align the seed with an upward crossing of x, where the element slides and the map is smooth
+  // (the predicted cycle's state is there already: stepping an unstable one a period to the next
+  // crossing would only carry it away).
+  for (int k = 0; p.stable && k < static_cast<int>(2 * period_samples) + 2; ++k) {
     const double x0 = loop.x_of(s);
     Loop::State n = s;
     loop.step(n);
@@ -389,18 +405,26 @@ ExactCycle exact_cycle(const model::Compensator& comp, const lti::TransferFuncti
     MatrixXd M(dim, dim);
     double last = 1e300;
     int worse = 0;
-    for (int it = 0; it < 30; ++it) {
+    // Closed: to 1e-9, times the orbit's largest multiplier (what rounding in the N samples is
+    // amplified by: 1e-8 is as close as an orbit with |m| = 180 closes in double precision).
+    double tol = 1e-9;
+    for (int it = 0; it < 12; ++it) {
       const Loop::State fx = flow(x, N);
       const VectorXd g = fx.v - x.v;
       res = g.norm() / std::max(1e-300, x.v.norm());
       if (res < 1e-11) break;
       // On a fixed pattern of events the map is affine and Newton closes in a step or two; a
       // residual that keeps growing means this N has no orbit here.
-      if (res > last && ++worse >= 6) break;
+      if (res > last && ++worse >= 2) break;
       last = res;
       jacobian(x, fx, N, M);
-      const VectorXd dx = dense::least_squares(M - MatrixXd::Identity(dim, dim), -g);
+      tol = 1e-9 * std::max(1.0, spectral_radius(M));
+      VectorXd dx = dense::least_squares(M - MatrixXd::Identity(dim, dim), -g);
       if (!dx.allFinite()) break;
+      // A step at most a quarter of the state: the map is piecewise smooth, and a full step from
+      // one piece can land on another piece's fixed point (rest, for an unstable cycle).
+      const double cap = 0.25 * x.v.norm();
+      if (dx.norm() > cap) dx *= cap / dx.norm();
       x.v += dx;
       x.el.y = x.v(yi);
     }
@@ -408,12 +432,12 @@ ExactCycle exact_cycle(const model::Compensator& comp, const lti::TransferFuncti
     // Closed in absolute terms too: against the seed's size, not the orbit's own (a Newton run
     // off to a huge state closes "relatively" on nothing).
     const double abs_res = (flow(x, N).v - x.v).norm() / std::max(1e-300, seed_scale);
-    if (res < 1e-9 && !(abs_res < 1e-7)) {
+    if (res < tol && !(abs_res < 100.0 * tol)) {
       rejected = fmt::format("the orbit of {} samples closes only relative to its own size (residual {:.2g} of the "
                              "seed's)", N, abs_res);
       continue;
     }
-    if (res < 1e-9) {
+    if (res < tol) {
       // Converged: measure it, and its Floquet multipliers.
       Loop::State o = x;
       double xmin = 1e300, xmax = -1e300, ymin = 1e300, ymax = -1e300;
@@ -439,7 +463,7 @@ ExactCycle exact_cycle(const model::Compensator& comp, const lti::TransferFuncti
       // Its Floquet multipliers, on its pattern of events.
       jacobian(x, flow(x, N), N, M);
       const double mx = spectral_radius(M);
-      // And what the loop does near it: runs from the orbit scaled by 1 -+ 2 %, 60 periods each.
+      // And what the loop does near it: runs from the orbit scaled by 1 -+ 2 %, 40 periods each.
       // A sampled loop's events fall in whole samples, and the map jumps where one moves to the
       // next sample (a stiction breakaway's drop reaching the controller a sample later): the
       // orbit can be unstable on its own pattern while the jumps keep the loop in a narrow band
@@ -453,7 +477,7 @@ ExactCycle exact_cycle(const model::Compensator& comp, const lti::TransferFuncti
         Loop::State z = x;
         z.v *= f;
         z.el.y = z.v(yi);
-        z = flow(z, 50L * N);
+        z = flow(z, 30L * N);
         const Measured m = measure(loop, z, 10L * N, T, el.threshold());
         const bool near = m.oscillating && std::abs(m.band_low - a_orbit) < 0.5 * kNudge * a_orbit &&
                           std::abs(m.band_high - a_orbit) < 0.5 * kNudge * a_orbit;
