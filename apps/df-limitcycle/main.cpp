@@ -98,6 +98,7 @@ int main(int argc, char** argv) {
         analysis::LimitCycleAnalysisOptions ao;
         ao.sample_rate_hz = o.sample_rate_hz;
         ao.discrete = comp.discrete;
+        ao.servo = comp.servo;  // a gain file's anti-windup and command limit: the loop that runs
         ao.exact = o.exact;
         ao.simulate = o.simulate;
         ao.resolver_bits = o.resolver_bits;

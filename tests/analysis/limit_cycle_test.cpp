@@ -2,10 +2,19 @@
 
 #include <catch2/catch.hpp>
 #include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <tuple>
+#include <unistd.h>
 #include <numbers>
 
 #include "loopsmith/analysis/cycle_simulation.hpp"
 #include "loopsmith/io/compensator_file.hpp"
+#include "loopsmith/io/gain_file.hpp"
+#include "loopsmith/lti/discretize.hpp"
+#include "loopsmith/model/gains.hpp"
+#include "loopsmith/runtime/servo_comp.hpp"
 #include "loopsmith/io/plant_set.hpp"
 #include "loopsmith/model/nonlinearity.hpp"
 #include "loopsmith/model/plant.hpp"
@@ -180,6 +189,85 @@ TEST_CASE("limit cycles: an unstable cycle is one that simulations leave, both w
     st.amplitude_rad *= f;
     CHECK(analysis::simulate_cycle(c, set.plants[0].tf, *ss, st, {}).found);
   }
+}
+
+TEST_CASE("limit cycles: with a gain file the simulated cycle is the servo's, anti-windup and all") {
+  // The gain file clears the integral whenever the error changes sign (factor 0): in a hunting
+  // cycle that is twice a period. The reference: the runtime's own ServoComp in a loop written
+  // here, the plant in 64 exact substeps a sample and the element moved at each (no path model),
+  // started 4 mrad off rest; its settled cycle against simulate_cycle's with the gain file's rules.
+  // Also off the file's case: the forward-Euler integral and a halving at each sign change.
+  const auto set = table1();
+  const std::string original = test::data_path("../tests/apps/nichols/inputs/eq1_matched_gains.toml");
+  std::ifstream in(original);
+  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const auto replace = [&](const std::string& from, const std::string& to) {
+    const auto at = text.find(from);
+    REQUIRE(at != std::string::npos);
+    text.replace(at, from.size(), to);
+  };
+  replace("integral_rule = \"trapezoidal\"", "integral_rule = \"forward_euler\"");
+  replace("integral_sign_change_factor = 0", "integral_sign_change_factor = 0.5");
+  const std::string variant =
+      (std::filesystem::temp_directory_path() / ("loopsmith_euler_half_" + std::to_string(::getpid()) + ".toml")).string();
+  std::ofstream(variant) << text;
+  for (const auto& [file, pi, factor] : {std::tuple{original, std::size_t{0}, 0.0}, std::tuple{original, std::size_t{2}, 0.0},
+                                         std::tuple{variant, std::size_t{0}, 0.5}}) {
+    const auto lc = io::read_loop_compensator(file, "");
+    REQUIRE(lc.servo);
+    CHECK(lc.servo->integral_sign_change_factor == factor);
+    const auto g = io::read_gain_file(file);
+    const auto cfg = model::servo_config(g.joints[0]);
+    const double fs = lc.sample_rate_hz, T = 1.0 / fs;
+    const auto& p = set.plants[pi];
+    const auto e = model::make_stick_slip(0.001, 3.0);
+    // The reference loop.
+    constexpr int kSub = 64;
+    const auto d = lti::zoh_state_space(p.tf, T / kSub);
+    Eigen::VectorXd x = d.C.transpose() * (0.004 / d.C.squaredNorm());
+    model::ElementState el = e->rest(d.C.dot(x));
+    runtime::ServoComp servo(cfg);
+    std::vector<double> ys;
+    const long n = static_cast<long>(400.0 * fs);
+    for (long k = 0; k < n; ++k) {
+      const double u = servo.step(0.0, el.y).command_counts;
+      for (int j = 0; j < kSub; ++j) {
+        x = d.Phi * x + d.Gamma * u;
+        el = e->step(el, d.C.dot(x));
+      }
+      ys.push_back(el.y);
+    }
+    // Its last 100 s: the mean period from upward crossings of the middle, and the amplitude.
+    const std::vector<double> tail(ys.end() - static_cast<long>(100.0 * fs), ys.end());
+    const auto [lo, hi] = std::minmax_element(tail.begin(), tail.end());
+    const double mid = 0.5 * (*lo + *hi);
+    std::vector<double> ups;
+    for (std::size_t k = 1; k < tail.size(); ++k)
+      if (tail[k - 1] < mid && tail[k] >= mid) ups.push_back(static_cast<double>(k));
+    REQUIRE(ups.size() >= 5);
+    const double w_ref = 2.0 * std::numbers::pi / ((ups.back() - ups.front()) / static_cast<double>(ups.size() - 1) * T);
+    const double ay_ref = 0.5 * (*hi - *lo);
+    // The tool's loop, with and without the servo's rules.
+    const auto res = analysis::find_limit_cycles(*e, analysis::make_loop(lc.continuous.tf, p.tf, T), {});
+    REQUIRE(res.cycles.size() == 1);
+    analysis::CycleSimOptions so;
+    so.sample_rate_hz = fs;
+    so.discrete = lc.discrete;
+    so.servo = lc.servo;
+    const auto with = analysis::simulate_cycle(lc.continuous, p.tf, *e, res.cycles[0], so);
+    so.servo.reset();
+    const auto without = analysis::simulate_cycle(lc.continuous, p.tf, *e, res.cycles[0], so);
+    INFO(p.name << ": reference " << ay_ref << " rad at " << w_ref << " rad/s; with the rules " << with.joint_amplitude_rad
+                << " at " << with.w_rad_s << "; without " << without.joint_amplitude_rad << " at " << without.w_rad_s);
+    REQUIRE(with.found);
+    CHECK(with.w_rad_s == Approx(w_ref).epsilon(0.01));
+    CHECK(with.joint_amplitude_rad == Approx(ay_ref).epsilon(0.02));
+    // The free integral's cycle is another loop's (3 to 4 % slower with the integral cleared, 1 %
+    // halved), which the rules' one is not.
+    if (factor == 0.0) CHECK(std::abs(without.w_rad_s / w_ref - 1.0) > 0.025);
+    CHECK(std::abs(with.w_rad_s - w_ref) < 0.1 * std::abs(without.w_rad_s - w_ref));
+  }
+  std::filesystem::remove(variant);
 }
 
 TEST_CASE("limit cycles: an exact orbit far from the cycle it refines is not reported as found") {

@@ -3,6 +3,7 @@
 #include <Eigen/Dense>
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numbers>
 #include <random>
 #include <fmt/format.h>
@@ -38,8 +39,9 @@ class Loop {
   // delay: the plant's input delay (its delay_s and the loop's), whole samples and a fraction,
   // in the state layout of lti::zoh (the delayed commands after the plant's own states).
   Loop(model::DiscreteCompensator disc, const lti::TransferFunction& plant, const model::Nonlinearity& el, double T,
-       double delay)
+       double delay, const std::optional<model::ServoRules>& servo)
       : el_(el), T_(T), delay_(delay), disc_(std::move(disc)), ss_(lti::realize(lti::zpk(plant))) {
+    if (servo) rules_ = *servo;
     if (ss_.D != 0.0) throw UsageError("the cycle simulation needs a strictly proper plant (the joint cannot follow the valve "
                                        "command without lag)");
     np_ = ss_.order();
@@ -90,11 +92,17 @@ class Loop {
       u = out;
       i += 2;
     }
+    // The integral path and the command as runtime::ServoComp::step computes them.
     double& integ = s.v(k);
     double& e_prev = s.v(k + 1);
-    if (disc_.ki != 0.0) integ += disc_.ki * T_ * 0.5 * (e + e_prev);
+    if (disc_.ki != 0.0) {
+      if ((e > 0.0 && e_prev < 0.0) || (e < 0.0 && e_prev > 0.0)) integ *= rules_.integral_sign_change_factor;
+      integ += disc_.integral_rule == runtime::IntegralRule::kTrapezoidal ? disc_.ki * T_ * 0.5 * (e + e_prev)
+                                                                          : disc_.ki * T_ * e_prev;
+      integ = std::clamp(integ, -rules_.integral_limit, rules_.integral_limit);
+    }
     e_prev = e;
-    u += integ;
+    u = std::clamp(u + integ, -rules_.output_limit, rules_.output_limit);
     for (const auto& seg : segments_) {
       const double us = seg.input < 0 ? u : s.v(seg.input);
       const double dt = seg.length / kSubsteps;
@@ -203,6 +211,7 @@ class Loop {
   double T_;
   double delay_;
   double noise_ = 0.0, quantum_ = 0.0;
+  model::ServoRules rules_;  // none by default: the integral runs free, the command unlimited
   mutable std::mt19937_64 rng_;
   mutable std::normal_distribution<double> gauss_;
   model::DiscreteCompensator disc_;
@@ -292,6 +301,7 @@ Measured measure(const Loop& loop, Loop::State& s, long samples, double T, doubl
 
 // The sections the simulated loop runs: the given ones (at the options' rate), or Tustin's.
 model::DiscreteCompensator runs(const model::Compensator& comp, const CycleSimOptions& opt) {
+  if (opt.servo) opt.servo->validate("CycleSimOptions::servo");
   if (!opt.discrete) return model::discretize(comp, 1.0 / opt.sample_rate_hz, {});
   if (!model::runs_at(*opt.discrete, opt.sample_rate_hz))
     throw UsageError(fmt::format("`CycleSimOptions::sample_rate_hz` {:g} Hz is not the rate of the sections the loop runs "
@@ -309,7 +319,7 @@ ExactCycle simulate_cycle(const model::Compensator& comp, const lti::TransferFun
     throw UsageError(fmt::format("`CycleSimOptions::noise_rad` {} must be a finite angle >= 0", opt.noise_rad));
   if (opt.resolver_bits != 0 && (opt.resolver_bits < 2 || opt.resolver_bits > 24))
     throw UsageError(fmt::format("`CycleSimOptions::resolver_bits` {} must be 2 to 24 (0: no resolver)", opt.resolver_bits));
-  Loop loop(runs(comp, opt), plant, el, T, opt.input_delay_s);
+  Loop loop(runs(comp, opt), plant, el, T, opt.input_delay_s, opt.servo);
   const double quantum = opt.resolver_bits > 0 ? 2.0 * std::numbers::pi / std::ldexp(1.0, opt.resolver_bits) : 0.0;
   loop.measure_with(opt.noise_rad, quantum, opt.seed);
   Loop::State s = loop.on_cycle(p, plant, comp);
@@ -342,7 +352,7 @@ ExactCycle simulate_cycle(const model::Compensator& comp, const lti::TransferFun
 ExactCycle exact_cycle(const model::Compensator& comp, const lti::TransferFunction& plant, const model::Nonlinearity& el,
                        const LimitCycle& p, const CycleSimOptions& opt) {
   const double T = 1.0 / opt.sample_rate_hz;
-  const Loop loop(runs(comp, opt), plant, el, T, opt.input_delay_s);
+  const Loop loop(runs(comp, opt), plant, el, T, opt.input_delay_s, opt.servo);
   ExactCycle r;
   // Seed: the simulated orbit (for an unstable prediction the simulation drifts away; then the
   // predicted cycle itself is the seed).

@@ -39,6 +39,7 @@ void LimitCycleAnalysisOptions::validate() const {
     throw UsageError(fmt::format("`LimitCycleAnalysisOptions::noise_rad` {} must be a finite angle >= 0", noise_rad));
   if (resolver_bits != 0 && (resolver_bits < 2 || resolver_bits > 24))
     throw UsageError(fmt::format("`LimitCycleAnalysisOptions::resolver_bits` {} must be 2 to 24 (0: none)", resolver_bits));
+  if (servo) servo->validate("LimitCycleAnalysisOptions::servo");
 }
 
 LimitCycleAnalysis analyze_limit_cycles(const std::vector<model::Plant>& plants, const model::Compensator& comp,
@@ -54,6 +55,7 @@ LimitCycleAnalysis analyze_limit_cycles(const std::vector<model::Plant>& plants,
   CycleSimOptions so;
   so.sample_rate_hz = o.sample_rate_hz;
   so.discrete = o.discrete;
+  so.servo = o.servo;
   so.noise_rad = o.noise_rad;
   so.resolver_bits = o.resolver_bits;
   so.seed = o.seed;

@@ -4,6 +4,7 @@
 #include <fmt/format.h>
 
 #include "io/toml_util.hpp"
+#include "loopsmith/model/gains.hpp"
 #include "loopsmith/error.hpp"
 #include "loopsmith/lti/zpk.hpp"
 #include "loopsmith/io/atomic_file.hpp"
@@ -118,6 +119,7 @@ LoopCompensator read_loop_compensator(const std::string& path, const std::string
   }
   lc.continuous = j->compensator;
   lc.discrete = j->discrete;
+  lc.servo = model::servo_rules(*j);
   lc.sample_rate_hz = j->sample_rate_hz;
   lc.compute_delay_samples = j->compute_delay_samples;
   lc.counts_per_unit = j->counts_per_unit;

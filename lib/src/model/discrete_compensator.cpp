@@ -4,6 +4,7 @@
 #include <cassert>
 #include <cmath>
 #include <numbers>
+#include <fmt/format.h>
 
 #include "detail/nlopt_problem.hpp"
 #include "loopsmith/error.hpp"
@@ -450,6 +451,13 @@ DiscretizationError discretization_error(const model::Compensator& c, const Disc
     e.max_phase_deg = std::max(e.max_phase_deg, std::abs(std::arg(hd / hc)) * 180.0 / std::numbers::pi);
   }
   return e;
+}
+
+void ServoRules::validate(const std::string& what) const {
+  if (!(integral_sign_change_factor >= 0.0 && integral_sign_change_factor <= 1.0))
+    throw UsageError(fmt::format("`{}`: integral_sign_change_factor {} must be in [0, 1]", what, integral_sign_change_factor));
+  if (!(integral_limit > 0.0) || !(output_limit > 0.0))
+    throw UsageError(fmt::format("`{}`: the integral and output limits must be positive", what));
 }
 
 }  // namespace loopsmith::model

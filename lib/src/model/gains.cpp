@@ -21,6 +21,14 @@ runtime::ServoCompConfig servo_config(const GainFileJoint& j) {
   return c;
 }
 
+ServoRules servo_rules(const GainFileJoint& j) {
+  ServoRules r;
+  r.integral_sign_change_factor = j.integral_sign_change_factor;
+  r.integral_limit = j.integral_limit_counts / j.counts_per_unit;
+  r.output_limit = j.output_limit_counts / j.counts_per_unit;
+  return r;
+}
+
 runtime::JointLoopConfig loop_config(const GainFileJoint& j) {
   runtime::JointLoopConfig l;
   l.range = {j.position_min_rad, j.position_max_rad};

@@ -1,5 +1,6 @@
 // The true cycle that a describing-function prediction approximates: the closed loop
-// as it runs, the compensator discrete (Tustin sections and the trapezoidal integral path), the
+// as it runs, the compensator discrete (Tustin sections or a gain file's, and the integral path
+// by its rule, with the servo's anti-windup and command limit when a gain file gives them), the
 // plant integrated exactly between samples (ZOH), the element between the plant's output x
 // (actuator side) and the fed-back joint position y; no reference.
 //
@@ -18,6 +19,7 @@
 #include "loopsmith/analysis/limit_cycle.hpp"
 #include <cstdint>
 #include <optional>
+#include <string>
 
 #include "loopsmith/model/compensator.hpp"
 #include "loopsmith/model/discrete_compensator.hpp"
@@ -40,6 +42,9 @@ struct CycleSimOptions {
   double noise_rad = 0.0;
   int resolver_bits = 0;
   std::uint64_t seed = 1;
+  /// The servo's anti-windup and command limit (a gain file's, model::servo_rules), applied as
+  /// runtime::ServoComp does. Without them the integral runs free and the command is not limited.
+  std::optional<model::ServoRules> servo;
 };
 
 /// The settled oscillation from the predicted cycle (found = false: it came to rest).

@@ -151,6 +151,9 @@ struct LimitCycleAnalysisOptions {
   double noise_rad = 0.0;
   int resolver_bits = 0;
   std::uint64_t seed = 1;
+  /// The servo's anti-windup and command limit (CycleSimOptions::servo), which the exact and
+  /// simulated cycles run; the describing function's loop is the linear one.
+  std::optional<model::ServoRules> servo;
   /// Throws UsageError naming the field that breaks a rule.
   void validate() const;
 };

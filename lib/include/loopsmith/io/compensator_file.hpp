@@ -23,6 +23,8 @@ model::Compensator read_compensator(const std::string& path);
 struct LoopCompensator {
   model::Compensator continuous;                       ///< the design (a gain file's [joint.compensator])
   std::optional<model::DiscreteCompensator> discrete;  ///< a gain file's [joint.discrete]
+  /// A gain file's anti-windup and command limit (model::servo_rules).
+  std::optional<model::ServoRules> servo;
   double sample_rate_hz = 0.0;                         ///< a gain file's joint rate; 0 otherwise. Unit: [Hz]
   std::string joint;                                   ///< a gain file's joint name
   int compute_delay_samples = 0;                       ///< a gain file's [joint.runtime] compute_delay_samples

@@ -17,6 +17,7 @@
 #pragma once
 
 #include <complex>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -53,6 +54,18 @@ struct DiscreteCompensator {
   std::complex<double> at_z(std::complex<double> z) const;
   /// ... at z = exp(j w T).
   std::complex<double> at(double w_rad_s) const { return at_z(std::polar(1.0, w_rad_s * sample_time_s)); }
+};
+
+/// The servo's anti-windup and command limit, as runtime::ServoComp applies them, in the
+/// compensator's output unit (a gain file's counts over its counts_per_unit): on a change of
+/// sign of the error the integral is multiplied by integral_sign_change_factor, then clamped at
+/// +-integral_limit; the command at +-output_limit. The defaults apply none of them.
+struct ServoRules {
+  double integral_sign_change_factor = 1.0;
+  double integral_limit = std::numeric_limits<double>::infinity();  ///< Unit: [the compensator's output]
+  double output_limit = std::numeric_limits<double>::infinity();    ///< Unit: [the compensator's output]
+  /// UsageError naming `what` unless the factor is in [0, 1] and the limits positive.
+  void validate(const std::string& what) const;
 };
 
 /// Splits a compensator into lead-lag part and integral gain: exact for the paper's form; for

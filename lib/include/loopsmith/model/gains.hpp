@@ -83,6 +83,9 @@ struct GainFile {
 /// The runtime's plain struct for one joint: the discrete compensator times counts_per_unit
 /// (the first section's numerator and ki scaled), the limits as they are.
 runtime::ServoCompConfig servo_config(const GainFileJoint& j);
+/// The joint's anti-windup and command limit in its compensator's output unit (the counts over
+/// counts_per_unit), for a model of the loop that runs [joint.discrete].
+ServoRules servo_rules(const GainFileJoint& j);
 /// How the loop meets the joint's hardware (range, resolver, computation delay).
 runtime::JointLoopConfig loop_config(const GainFileJoint& j);
 
