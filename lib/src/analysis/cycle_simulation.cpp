@@ -32,7 +32,7 @@ using C = std::complex<double>;
 // fractional delay switching it within the period), which the element follows: each period in
 // kSubsteps exact ZOH substeps, the path on each a cubic Hermite through the ends' values and
 // slopes (error (w h)^4 / 384 of the motion: 2e-7 at 45 rad/s, 120 Hz, 4 substeps), cut at its turning
-// points into monotone pieces that the element moves along (Nonlinearity::step is a monotone move).
+// points into monotone pieces that the element moves along (model::follow_hermite).
 // So a slip stops where the actuator turns, not at the sample before it.
 class Loop {
  public:
@@ -111,7 +111,8 @@ class Loop {
         PlantVector x1(np_);  // on the stack: this runs 10^6 times a simulation
         x1.noalias() = seg.sub.Phi * x0;
         x1 += seg.sub.Gamma * us;
-        follow(s.el, ss_.C.dot(x0), ss_.C.dot(x1), dt * (ca_.dot(x0) + cb_ * us), dt * (ca_.dot(x1) + cb_ * us));
+        s.el = model::follow_hermite(el_, s.el, ss_.C.dot(x0), ss_.C.dot(x1), dt * (ca_.dot(x0) + cb_ * us),
+                                     dt * (ca_.dot(x1) + cb_ * us));
         s.v.head(np_) = x1;
       }
     }
@@ -174,37 +175,6 @@ class Loop {
   };
   static Segment segment(const lti::TransferFunction& plant, double length, int input) {
     return {length, input, lti::zoh_state_space(plant, length / kSubsteps, 0.0)};
-  }
-
-  // The element along one substep's path: the plant's output p0 -> p1, its slopes v0, v1 (per
-  // substep).
-  void follow(model::ElementState& el, double p0, double p1, double v0, double v1) const {
-    const auto path = [&](double th) {
-      const double th2 = th * th, th3 = th2 * th;
-      return (2 * th3 - 3 * th2 + 1) * p0 + (th3 - 2 * th2 + th) * v0 + (-2 * th3 + 3 * th2) * p1 + (th3 - th2) * v1;
-    };
-    // Turning points: the roots in (0, 1) of the path's derivative, a quadratic.
-    const double a = 6 * p0 + 3 * v0 - 6 * p1 + 3 * v1, b = -6 * p0 - 4 * v0 + 6 * p1 - 2 * v1, c = v0;
-    double cuts[3];
-    int n = 0;
-    const auto keep = [&](double r) {
-      if (r > 0.0 && r < 1.0) cuts[n++] = r;
-    };
-    if (a != 0.0) {
-      const double disc = b * b - 4 * a * c;
-      if (disc > 0.0) {
-        const double q = -0.5 * (b + std::copysign(std::sqrt(disc), b));
-        keep(q / a);
-        if (q != 0.0) keep(c / q);
-      }
-    } else if (b != 0.0) {
-      keep(-c / b);
-    }
-    if (n == 2 && cuts[0] > cuts[1]) std::swap(cuts[0], cuts[1]);
-    cuts[n++] = 1.0;
-    for (int i = 0; i < n; ++i) {
-      el = el_.step(el, path(cuts[i]));
-    }
   }
 
   const model::Nonlinearity& el_;

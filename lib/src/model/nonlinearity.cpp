@@ -189,6 +189,33 @@ constexpr std::array<double, 8> kGLw = {0.1894506104550685, 0.1826034150449236, 
 
 }  // namespace
 
+ElementState follow_hermite(const Nonlinearity& element, ElementState s, double p0, double p1, double v0, double v1) {
+  const auto path = [&](double th) {
+    const double th2 = th * th, th3 = th2 * th;
+    return (2 * th3 - 3 * th2 + 1) * p0 + (th3 - 2 * th2 + th) * v0 + (-2 * th3 + 3 * th2) * p1 + (th3 - th2) * v1;
+  };
+  // Turning points: the roots in (0, 1) of the path's derivative, a quadratic.
+  const double a = 6 * p0 + 3 * v0 - 6 * p1 + 3 * v1, b = -6 * p0 - 4 * v0 + 6 * p1 - 2 * v1, c = v0;
+  double cuts[2];
+  int n = 0;
+  const auto keep = [&](double r) {
+    if (r > 0.0 && r < 1.0) cuts[n++] = r;
+  };
+  if (a != 0.0) {
+    const double disc = b * b - 4 * a * c;
+    if (disc > 0.0) {
+      const double q = -0.5 * (b + std::copysign(std::sqrt(disc), b));
+      keep(q / a);
+      if (q != 0.0) keep(c / q);
+    }
+  } else if (b != 0.0) {
+    keep(-c / b);
+  }
+  if (n == 2 && cuts[0] > cuts[1]) std::swap(cuts[0], cuts[1]);
+  for (int i = 0; i < n; ++i) s = element.step(s, path(cuts[i]));
+  return element.step(s, p1);
+}
+
 double Nonlinearity::output_amplitude(double A) const {
   // Half the peak-to-peak output over one period, from the same march as the describing function.
   ElementState s = rest(-A);
