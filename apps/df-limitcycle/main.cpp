@@ -101,7 +101,9 @@ int main(int argc, char** argv) {
         ao.servo = comp.servo;  // a gain file's anti-windup and command limit: the loop that runs
         ao.exact = o.exact;
         ao.simulate = o.simulate;
-        ao.resolver_bits = o.resolver_bits;
+        // The simulated loop reads the joint as the gain file's loop does: through its resolver,
+        // unless --resolver-bits says otherwise (0: exactly).
+        ao.resolver_bits = ap->count("--resolver-bits") || !o.simulate ? o.resolver_bits : comp.resolver_bits;
         ao.noise_rad = o.noise_rad;
         ao.seed = o.noise_seed;
         ao.curves = !o.svg.empty();

@@ -14,6 +14,7 @@
 #include "loopsmith/io/gain_file.hpp"
 #include "loopsmith/lti/discretize.hpp"
 #include "loopsmith/model/gains.hpp"
+#include "loopsmith/runtime/hardware.hpp"
 #include "loopsmith/runtime/servo_comp.hpp"
 #include "loopsmith/io/plant_set.hpp"
 #include "loopsmith/model/nonlinearity.hpp"
@@ -193,9 +194,10 @@ TEST_CASE("limit cycles: an unstable cycle is one that simulations leave, both w
 
 TEST_CASE("limit cycles: with a gain file the simulated cycle is the servo's, anti-windup and all") {
   // The gain file clears the integral whenever the error changes sign (factor 0): in a hunting
-  // cycle that is twice a period. The reference: the runtime's own ServoComp in a loop written
-  // here, the plant in 64 exact substeps a sample and the element moved at each (no path model),
-  // started 4 mrad off rest; its settled cycle against simulate_cycle's with the gain file's rules.
+  // cycle that is twice a period. The reference: the runtime's own ServoComp and DAC rounding
+  // (runtime::dac_output) in a loop written here, the plant in 64 exact substeps a sample and the
+  // element moved at each (no path model), started 4 mrad off rest; its settled cycle against
+  // simulate_cycle's with the gain file's rules.
   // Also off the file's case: the forward-Euler integral and a halving at each sign change.
   const auto set = table1();
   const std::string original = test::data_path("../tests/apps/nichols/inputs/eq1_matched_gains.toml");
@@ -230,7 +232,7 @@ TEST_CASE("limit cycles: with a gain file the simulated cycle is the servo's, an
     std::vector<double> ys;
     const long n = static_cast<long>(400.0 * fs);
     for (long k = 0; k < n; ++k) {
-      const double u = servo.step(0.0, el.y).command_counts;
+      const double u = runtime::dac_output(servo.step(0.0, el.y).command_counts, g.joints[0].dac_bits);
       for (int j = 0; j < kSub; ++j) {
         x = d.Phi * x + d.Gamma * u;
         el = e->step(el, d.C.dot(x));
@@ -255,12 +257,17 @@ TEST_CASE("limit cycles: with a gain file the simulated cycle is the servo's, an
     so.discrete = lc.discrete;
     so.servo = lc.servo;
     const auto with = analysis::simulate_cycle(lc.continuous, p.tf, *e, res.cycles[0], so);
+    so.servo->dac_bits = 0;
+    const auto unrounded = analysis::simulate_cycle(lc.continuous, p.tf, *e, res.cycles[0], so);
     so.servo.reset();
     const auto without = analysis::simulate_cycle(lc.continuous, p.tf, *e, res.cycles[0], so);
     INFO(p.name << ": reference " << ay_ref << " rad at " << w_ref << " rad/s; with the rules " << with.joint_amplitude_rad
                 << " at " << with.w_rad_s << "; without " << without.joint_amplitude_rad << " at " << without.w_rad_s);
     REQUIRE(with.found);
-    CHECK(with.w_rad_s == Approx(w_ref).epsilon(0.01));
+    CHECK(with.w_rad_s == Approx(w_ref).epsilon(0.005));
+    // The DAC's whole counts move the cycle by about 1 % (a command of some 10 counts): without
+    // them the simulation is several times further off.
+    CHECK(std::abs(with.w_rad_s - w_ref) < 0.3 * std::abs(unrounded.w_rad_s - w_ref));
     CHECK(with.joint_amplitude_rad == Approx(ay_ref).epsilon(0.02));
     // The free integral's cycle is another loop's (3 to 4 % slower with the integral cleared, 1 %
     // halved), which the rules' one is not.

@@ -13,6 +13,7 @@
 #include "loopsmith/lti/discretize.hpp"
 #include "loopsmith/lti/state_space.hpp"
 #include "loopsmith/lti/zpk.hpp"
+#include "loopsmith/runtime/hardware.hpp"
 #include "detail/dense.hpp"
 
 namespace loopsmith::analysis {
@@ -69,11 +70,14 @@ class Loop {
 
   double x_of(const State& s) const { return ss_.C.dot(s.v.head(np_)); }
 
-  // What the loop reads of the joint: the joint itself, or the rig's measurement of it.
-  void measure_with(double noise_rad, double quantum_rad, std::uint64_t seed) {
+  // What the loop reads of the joint: the joint itself, or the rig's measurement of it; and
+  // whether the command leaves through the servo's DAC (a simulation: rounding has no derivative
+  // for an exact orbit).
+  void measure_with(double noise_rad, double quantum_rad, std::uint64_t seed, bool dac) {
     noise_ = noise_rad;
     quantum_ = quantum_rad;
     rng_.seed(seed);
+    dac_ = dac && rules_.dac_bits > 0;
   }
 
   // One sample: measure y, compute u, move the plant and the element along the period's path.
@@ -103,6 +107,7 @@ class Loop {
     }
     e_prev = e;
     u = std::clamp(u + integ, -rules_.output_limit, rules_.output_limit);
+    if (dac_) u = runtime::dac_output(u * rules_.counts_per_unit, rules_.dac_bits) / rules_.counts_per_unit;
     for (const auto& seg : segments_) {
       const double us = seg.input < 0 ? u : s.v(seg.input);
       const double dt = seg.length / kSubsteps;
@@ -181,6 +186,7 @@ class Loop {
   double T_;
   double delay_;
   double noise_ = 0.0, quantum_ = 0.0;
+  bool dac_ = false;
   model::ServoRules rules_;  // none by default: the integral runs free, the command unlimited
   mutable std::mt19937_64 rng_;
   mutable std::normal_distribution<double> gauss_;
@@ -291,7 +297,7 @@ ExactCycle simulate_cycle(const model::Compensator& comp, const lti::TransferFun
     throw UsageError(fmt::format("`CycleSimOptions::resolver_bits` {} must be 2 to 24 (0: no resolver)", opt.resolver_bits));
   Loop loop(runs(comp, opt), plant, el, T, opt.input_delay_s, opt.servo);
   const double quantum = opt.resolver_bits > 0 ? 2.0 * std::numbers::pi / std::ldexp(1.0, opt.resolver_bits) : 0.0;
-  loop.measure_with(opt.noise_rad, quantum, opt.seed);
+  loop.measure_with(opt.noise_rad, quantum, opt.seed, true);
   Loop::State s = loop.on_cycle(p, plant, comp);
   const double period = 2.0 * std::numbers::pi / p.w_rad_s;
   const long settle = static_cast<long>(std::max(300.0, opt.settle_periods * period) / T);

@@ -122,6 +122,7 @@ LoopCompensator read_loop_compensator(const std::string& path, const std::string
   lc.servo = model::servo_rules(*j);
   lc.sample_rate_hz = j->sample_rate_hz;
   lc.compute_delay_samples = j->compute_delay_samples;
+  lc.resolver_bits = j->resolver_bits;
   lc.counts_per_unit = j->counts_per_unit;
   lc.joint = j->name;
   lc.name = j->name;

@@ -8,6 +8,7 @@
 
 #include "detail/nlopt_problem.hpp"
 #include "loopsmith/error.hpp"
+#include "loopsmith/runtime/hardware.hpp"
 #include "loopsmith/lti/discretize.hpp"
 #include "loopsmith/lti/state_space.hpp"
 
@@ -458,6 +459,11 @@ void ServoRules::validate(const std::string& what) const {
     throw UsageError(fmt::format("`{}`: integral_sign_change_factor {} must be in [0, 1]", what, integral_sign_change_factor));
   if (!(integral_limit > 0.0) || !(output_limit > 0.0))
     throw UsageError(fmt::format("`{}`: the integral and output limits must be positive", what));
+  if (dac_bits != 0 && (dac_bits < runtime::kDacBitsMin || dac_bits > runtime::kDacBitsMax))
+    throw UsageError(fmt::format("`{}`: dac_bits {} must be {} to {} (0: no DAC)", what, dac_bits, runtime::kDacBitsMin,
+                                 runtime::kDacBitsMax));
+  if (!(counts_per_unit > 0.0 && std::isfinite(counts_per_unit)))
+    throw UsageError(fmt::format("`{}`: counts_per_unit {} must be positive", what, counts_per_unit));
 }
 
 }  // namespace loopsmith::model

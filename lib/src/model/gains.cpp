@@ -26,6 +26,8 @@ ServoRules servo_rules(const GainFileJoint& j) {
   r.integral_sign_change_factor = j.integral_sign_change_factor;
   r.integral_limit = j.integral_limit_counts / j.counts_per_unit;
   r.output_limit = j.output_limit_counts / j.counts_per_unit;
+  r.dac_bits = j.dac_bits;
+  r.counts_per_unit = j.counts_per_unit;
   return r;
 }
 

@@ -43,7 +43,8 @@ struct CycleSimOptions {
   int resolver_bits = 0;
   std::uint64_t seed = 1;
   /// The servo's anti-windup and command limit (a gain file's, model::servo_rules), applied as
-  /// runtime::ServoComp does. Without them the integral runs free and the command is not limited.
+  /// runtime::ServoComp does, and in simulate_cycle its DAC's whole counts. Without them the
+  /// integral runs free and the command is neither limited nor rounded.
   std::optional<model::ServoRules> servo;
 };
 

@@ -28,6 +28,7 @@ struct LoopCompensator {
   double sample_rate_hz = 0.0;                         ///< a gain file's joint rate; 0 otherwise. Unit: [Hz]
   std::string joint;                                   ///< a gain file's joint name
   int compute_delay_samples = 0;                       ///< a gain file's [joint.runtime] compute_delay_samples
+  int resolver_bits = 0;                               ///< a gain file's resolver (0: the joint read in rad)
   double counts_per_unit = 1.0;                        ///< a gain file's [joint.runtime] counts_per_unit
   std::vector<std::string> joints;                     ///< every joint of the gain file
   /// What reports call it: the joint's name, else the compensator's `name`, else the file's stem.

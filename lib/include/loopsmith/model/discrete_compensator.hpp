@@ -64,7 +64,13 @@ struct ServoRules {
   double integral_sign_change_factor = 1.0;
   double integral_limit = std::numeric_limits<double>::infinity();  ///< Unit: [the compensator's output]
   double output_limit = std::numeric_limits<double>::infinity();    ///< Unit: [the compensator's output]
-  /// UsageError naming `what` unless the factor is in [0, 1] and the limits positive.
+  /// The DAC the command leaves through (a gain file's dac_bits; 0: none): whole counts of
+  /// counts_per_unit a unit of the compensator's output, clipped at its range
+  /// (runtime::dac_output). A simulation's; an exact orbit's map has no derivative through it.
+  int dac_bits = 0;
+  double counts_per_unit = 1.0;
+  /// UsageError naming `what` unless the factor is in [0, 1], the limits positive, dac_bits 0
+  /// or runtime::kDacBitsMin..kDacBitsMax and counts_per_unit positive.
   void validate(const std::string& what) const;
 };
 
