@@ -14,6 +14,7 @@
 #include "loopsmith/lti/state_space.hpp"
 #include "loopsmith/lti/zpk.hpp"
 #include "loopsmith/runtime/hardware.hpp"
+#include "loopsmith/runtime/servo_comp.hpp"
 #include "detail/dense.hpp"
 
 namespace loopsmith::analysis {
@@ -99,12 +100,9 @@ class Loop {
     // The integral path and the command as runtime::ServoComp::step computes them.
     double& integ = s.v(k);
     double& e_prev = s.v(k + 1);
-    if (disc_.ki != 0.0) {
-      if ((e > 0.0 && e_prev < 0.0) || (e < 0.0 && e_prev > 0.0)) integ *= rules_.integral_sign_change_factor;
-      integ += disc_.integral_rule == runtime::IntegralRule::kTrapezoidal ? disc_.ki * T_ * 0.5 * (e + e_prev)
-                                                                          : disc_.ki * T_ * e_prev;
-      integ = std::clamp(integ, -rules_.integral_limit, rules_.integral_limit);
-    }
+    if (disc_.ki != 0.0)
+      runtime::advance_integral(integ, e, e_prev, disc_.ki, T_, disc_.integral_rule, rules_.integral_sign_change_factor,
+                                rules_.integral_limit);
     e_prev = e;
     u = std::clamp(u + integ, -rules_.output_limit, rules_.output_limit);
     if (dac_) u = runtime::dac_output(u * rules_.counts_per_unit, rules_.dac_bits) / rules_.counts_per_unit;
@@ -129,7 +127,7 @@ class Loop {
   // The state on the predicted cycle at the phase where x crosses zero going up: the plant at
   // its sinusoidal steady state for the cycle's command, the integral at its phasor, the
   // element on its periodic branch.
-  State on_cycle(const LimitCycle& p, const lti::TransferFunction& plant, const model::Compensator& comp) const {
+  State on_cycle(const LimitCycle& p, const model::Compensator& comp) const {
     State s;
     s.v = VectorXd::Zero(dim());
     const double A = p.amplitude_rad, w = p.w_rad_s;
@@ -139,7 +137,6 @@ class Loop {
     // Plant state phasor (jw I - A)^-1 B U in the realization the loop integrates. With a delay
     // the plant sees the command delay late, and the delay states hold the commands of the past
     // samples, u[k-1] .. u[k-m].
-    (void)plant;
     const C sw(0.0, w);
     const Eigen::VectorXcd X =
         dense::lu_solve(Eigen::MatrixXcd(sw * Eigen::MatrixXcd::Identity(np_, np_) - ss_.A.cast<C>()),
@@ -165,8 +162,6 @@ class Loop {
     s.v(k + 2) = es.y;
     return s;
   }
-
-  const model::Nonlinearity& element() const { return el_; }
 
  private:
   static constexpr int kSubsteps = 4;
@@ -298,7 +293,7 @@ ExactCycle simulate_cycle(const model::Compensator& comp, const lti::TransferFun
   Loop loop(runs(comp, opt), plant, el, T, opt.input_delay_s, opt.servo);
   const double quantum = opt.resolver_bits > 0 ? 2.0 * std::numbers::pi / std::ldexp(1.0, opt.resolver_bits) : 0.0;
   loop.measure_with(opt.noise_rad, quantum, opt.seed, true);
-  Loop::State s = loop.on_cycle(p, plant, comp);
+  Loop::State s = loop.on_cycle(p, comp);
   const double period = 2.0 * std::numbers::pi / p.w_rad_s;
   const long settle = static_cast<long>(std::max(300.0, opt.settle_periods * period) / T);
   for (long k = 0; k < settle; ++k) loop.step(s);
@@ -332,7 +327,7 @@ ExactCycle exact_cycle(const model::Compensator& comp, const lti::TransferFuncti
   ExactCycle r;
   // Seed: the simulated orbit (for an unstable prediction the simulation drifts away; then the
   // predicted cycle itself is the seed).
-  Loop::State s = loop.on_cycle(p, plant, comp);
+  Loop::State s = loop.on_cycle(p, comp);
   const double period = 2.0 * std::numbers::pi / p.w_rad_s;
   double period_samples = period / T;
   double seed_amplitude = 0.0;  // the simulated orbit's, when there is one
@@ -370,7 +365,6 @@ ExactCycle exact_cycle(const model::Compensator& comp, const lti::TransferFuncti
     }
   };
   const int n0 = static_cast<int>(std::lround(period_samples));
-  double best_res = 1e300;
   std::string rejected;  // why the last orbit that closed was not taken
   // Align the seed with an upward crossing of x, where the element slides and the map is smooth
   // (the predicted cycle's state is there already: stepping an unstable one a period to the next
@@ -414,7 +408,6 @@ ExactCycle exact_cycle(const model::Compensator& comp, const lti::TransferFuncti
       x.v += dx;
       x.el.y = x.v(yi);
     }
-    best_res = std::min(best_res, res);
     // Closed in absolute terms too: against the seed's size, not the orbit's own (a Newton run
     // off to a huge state closes "relatively" on nothing).
     const double abs_res = (flow(x, N).v - x.v).norm() / std::max(1e-300, seed_scale);
@@ -458,15 +451,14 @@ ExactCycle exact_cycle(const model::Compensator& comp, const lti::TransferFuncti
       bool settles = true;
       double band_low = 1e300, band_high = 0.0;
       bool periodic = true;
-      const double a_orbit = 0.5 * (xmax - xmin);
       for (const double f : {1.0 - kNudge, 1.0 + kNudge}) {
         Loop::State z = x;
         z.v *= f;
         z.el.y = z.v(yi);
         z = flow(z, 30L * N);
         const Measured m = measure(loop, z, 10L * N, T, el.threshold());
-        const bool near = m.oscillating && std::abs(m.band_low - a_orbit) < 0.5 * kNudge * a_orbit &&
-                          std::abs(m.band_high - a_orbit) < 0.5 * kNudge * a_orbit;
+        const bool near = m.oscillating && std::abs(m.band_low - a) < 0.5 * kNudge * a &&
+                          std::abs(m.band_high - a) < 0.5 * kNudge * a;
         settles = settles && near;
         if (m.oscillating) {
           band_low = std::min(band_low, m.band_low);
@@ -478,7 +470,7 @@ ExactCycle exact_cycle(const model::Compensator& comp, const lti::TransferFuncti
         throw NumericalError(fmt::format("the orbit of {} samples ({:.4g} rad at {:.4g} rad/s) has Floquet multipliers "
                                          "inside the unit circle (largest {:.4g}), but runs started 2 % off it do not "
                                          "settle back",
-                                         N, a_orbit, 2.0 * std::numbers::pi / (N * T), mx));
+                                         N, a, w, mx));
       r.found = true;
       r.stable = settles;
       if (settles) {
@@ -490,10 +482,10 @@ ExactCycle exact_cycle(const model::Compensator& comp, const lti::TransferFuncti
         r.note = fmt::format("the orbit itself is unstable on its pattern of sample events (|m| = {:.3g}); the loop "
                              "stays in a band around it ({:.4g} to {:.4g} mrad{})",
                              mx, band_low * 1e3, band_high * 1e3, periodic ? "" : ", quasi-periodic");
-      r.amplitude_rad = 0.5 * (xmax - xmin);
+      r.amplitude_rad = a;
       r.joint_amplitude_rad = 0.5 * (ymax - ymin);
       r.period_samples = N;
-      r.w_rad_s = 2.0 * std::numbers::pi / (N * T);
+      r.w_rad_s = w;
       r.max_multiplier = mx;
       return r;
     }
@@ -512,7 +504,6 @@ ExactCycle exact_cycle(const model::Compensator& comp, const lti::TransferFuncti
   } else {
     r.note = "no orbit closes after a whole number of samples near the predicted period";
   }
-  (void)best_res;
   return r;
 }
 

@@ -58,7 +58,7 @@ std::string limit_cycle_table(const std::vector<LimitCycleCase>& cases, bool exa
                                 "A_mrad", "joint_mrad", "joint_ct", "w_rad/s", "f_Hz", "period_s", "stable");
   if (exact) out += fmt::format("  {:>11}  {:>11}  {:<12}", "exact_A_mrad", "exact_w", "exact_stable");
   if (simulated) out += fmt::format("  {:>9}  {:>9}", "sim_A_mrad", "sim_w");
-  std::string sim_notes;  // what the simulated cycles say of themselves (a quantizer that dominates)
+  std::string row_notes;  // what the exact and simulated cycles say of themselves (a band, a quantizer that dominates)
   out += "\n";
   for (const auto& c : cases) {
     const std::string ratio = c.ratio > 0 ? fmt::format("{:g}", c.ratio) : "-";
@@ -85,7 +85,7 @@ std::string limit_cycle_table(const std::vector<LimitCycleCase>& cases, bool exa
         else
           out += fmt::format("  {:>11}  {:>11}  {:<12}", "-", "-", "not found");
         if (y.exact && !y.exact->note.empty())
-          sim_notes += fmt::format("note: {}{}: exact: {}\n", c.plant, c.ratio > 0 ? fmt::format(", ratio {:g}", c.ratio) : "",
+          row_notes += fmt::format("note: {}{}: exact: {}\n", c.plant, c.ratio > 0 ? fmt::format(", ratio {:g}", c.ratio) : "",
                                    y.exact->note);
       }
       if (simulated) {
@@ -94,13 +94,13 @@ std::string limit_cycle_table(const std::vector<LimitCycleCase>& cases, bool exa
         else
           out += fmt::format("  {:>9}  {:>9}", "rest", "-");
         if (y.simulated && y.simulated->found && !y.simulated->note.empty())
-          sim_notes += fmt::format("note: {}{}: simulated: {}\n", c.plant, c.ratio > 0 ? fmt::format(", ratio {:g}", c.ratio) : "",
+          row_notes += fmt::format("note: {}{}: simulated: {}\n", c.plant, c.ratio > 0 ? fmt::format(", ratio {:g}", c.ratio) : "",
                                    y.simulated->note);
       }
       out += "\n";
     }
   }
-  out += sim_notes;
+  out += row_notes;
   if (u) {
     out += fmt::format("\ncycle amplitude at the element input, {:g} %: value [first order lo, hi | Monte Carlo lo, hi] rad, "
                        "{} samples a plant\n",

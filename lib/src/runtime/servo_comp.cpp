@@ -39,19 +39,9 @@ ServoOutput ServoComp::step(double reference, double measured) noexcept {
   const double e = reference - measured;
   out.error_rad = e;
   const double v = cascade(e);
-  if (cfg_.ki != 0.0) {
-    // The paper's immediate reduction of the integral when the error changes sign.
-    if ((e > 0.0 && e_prev_ < 0.0) || (e < 0.0 && e_prev_ > 0.0)) integral_ *= cfg_.integral_sign_change_factor;
-    const double T = cfg_.sample_time_s;
-    integral_ += cfg_.integral_rule == IntegralRule::kTrapezoidal ? cfg_.ki * T * 0.5 * (e + e_prev_) : cfg_.ki * T * e_prev_;
-    if (integral_ > cfg_.integral_limit_counts) {
-      integral_ = cfg_.integral_limit_counts;
-      out.status = ServoStatus::kIntegralClamped;
-    } else if (integral_ < -cfg_.integral_limit_counts) {
-      integral_ = -cfg_.integral_limit_counts;
-      out.status = ServoStatus::kIntegralClamped;
-    }
-  }
+  if (cfg_.ki != 0.0 && advance_integral(integral_, e, e_prev_, cfg_.ki, cfg_.sample_time_s, cfg_.integral_rule,
+                                          cfg_.integral_sign_change_factor, cfg_.integral_limit_counts))
+    out.status = ServoStatus::kIntegralClamped;
   double u = v + integral_;
   if (!std::isfinite(e) || !std::isfinite(v) || !std::isfinite(integral_) || !std::isfinite(u)) {
     fault_ = ServoFault::kNonFiniteCommand;

@@ -79,14 +79,14 @@ std::unique_ptr<Nonlinearity> make_saturation(double a);
 std::unique_ptr<Nonlinearity> make_backlash(double b);
 /// Stick-slip friction with compliance: Coulomb deflection d, stiction ratio r >= 1.
 std::unique_ptr<Nonlinearity> make_stick_slip(double d, double r);
-/// A user's memoryless odd element, piecewise linear through (x_i, y_i), x_i > 0 increasing,
-/// through the origin and continued with the last slope.
 /// The element along a stretch of its input's continuous path, the cubic Hermite through the
 /// stretch's end values p0, p1 and end slopes v0, v1 (per stretch, not per second): the cubic cut
 /// at its turning points into monotone moves (each one Nonlinearity::step), so that a slip stops
 /// where the input turns, not at the stretch's end. Returns the state at p1.
 ElementState follow_hermite(const Nonlinearity& element, ElementState s, double p0, double p1, double v0, double v1);
 
+/// A user's memoryless odd element, piecewise linear through (x_i, y_i), x_i > 0 increasing,
+/// through the origin and continued with the last slope.
 std::unique_ptr<Nonlinearity> make_piecewise_linear(std::vector<std::pair<double, double>> points);
 
 }  // namespace loopsmith::model

@@ -52,6 +52,25 @@ struct ServoOutput {
   ServoStatus status = ServoStatus::kOk;
 };
 
+/// One period of the integral path with the paper's anti-windup: reduced at once (times
+/// sign_change_factor) when the error changes sign, advanced by the rule, clamped at +-limit.
+/// Returns whether the clamp held it. ServoComp::step runs it; so do the models of its loop
+/// (analysis/cycle_simulation), so that they run the servo's arithmetic, not a copy of it.
+inline bool advance_integral(double& integral, double e, double e_prev, double ki, double T, IntegralRule rule,
+                             double sign_change_factor, double limit) noexcept {
+  if ((e > 0.0 && e_prev < 0.0) || (e < 0.0 && e_prev > 0.0)) integral *= sign_change_factor;
+  integral += rule == IntegralRule::kTrapezoidal ? ki * T * 0.5 * (e + e_prev) : ki * T * e_prev;
+  if (integral > limit) {
+    integral = limit;
+    return true;
+  }
+  if (integral < -limit) {
+    integral = -limit;
+    return true;
+  }
+  return false;
+}
+
 class ServoComp {
  public:
   /// The config must be valid (io::read_gain_file validates); asserted in debug builds.
