@@ -1,7 +1,7 @@
 // Full margins (all crossings, GM, PM, delay margin, Ms, stability) of random loops: Eq. 1
 // times third-order type-1 plants with coefficients within +-50 % of Table 1's first plant
 // (with the grid check on, ~65-80 us a loop on one core; ~13 us without), and the Monte Carlo's
-// polynomial route on the same loops from their coefficients (lti::polynomial_margins, ~3 us).
+// polynomial route on the same loops from their coefficients (lti::SeriesMargins, ~1.5 us).
 // Also the eigenvalue route for comparison, the nichols analysis of a 100,000-plant set from TOML
 // text, and nichols --confidence on Table 1's four plants at 10,000 and 1,000,000 samples.
 #include <benchmark/benchmark.h>
@@ -84,7 +84,8 @@ void margins_of_factored(benchmark::State& state, bool verify) {
 void BM_margins_factored_verified(benchmark::State& state) { margins_of_factored(state, true); }
 void BM_margins_factored_unverified(benchmark::State& state) { margins_of_factored(state, false); }
 // The Monte Carlo's route for a sample (issue goal: under 1.5 us a loop): the plant's coefficients
-// expanded on the nominal loop's scale, times the compensator's expansion, and polynomial_margins.
+// expanded on the nominal loop's scale, times the compensator's expansion made once, and the
+// margins from the polynomials (lti::SeriesMargins; the same as polynomial_margins(series(...))).
 void BM_polynomial_margins_from_coefficients(benchmark::State& state) {
   static const auto plants = [] {
     std::mt19937 rng(1);
@@ -95,17 +96,18 @@ void BM_polynomial_margins_from_coefficients(benchmark::State& state) {
     return p;
   }();
   const double scale = lti::expand(lti::zpk(loops().front())).scale;
-  const lti::ExpandedLoop comp = lti::expand(eq1(), scale);
+  const auto gc = eq1();
+  const lti::SeriesMargins margins_of(&gc, scale);
   long declined = 0;
+  lti::Margins m;
   for (auto _ : state) {
     double acc = 0.0;
     for (const auto& p : plants) {
-      const auto m = lti::polynomial_margins(lti::series(comp, lti::expand(p, scale)));
-      if (!m) {
+      if (!margins_of(p.num().ascending(), p.den().ascending(), m)) {
         ++declined;
         continue;
       }
-      acc += m->gain_margin_db + m->phase_margin_deg + m->ms_db + m->delay_margin_s;
+      acc += m.gain_margin_db + m.phase_margin_deg + m.ms_db + m.delay_margin_s;
     }
     benchmark::DoNotOptimize(acc);
   }

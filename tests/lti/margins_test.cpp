@@ -325,3 +325,73 @@ TEST_CASE("margins: the polynomial route agrees with the factored one, off Eq. 1
   CHECK(unstable > 100);
   CHECK(several > 100);
 }
+
+TEST_CASE("margins: SeriesMargins from a plant's coefficients is polynomial_margins of the series") {
+  // The Monte Carlo's route (the compensator expanded once, each plant's coefficients scaled and
+  // multiplied in fixed buffers) against the expansions multiplied as polynomials; and the
+  // crossings' storage reused from loop to loop leaves nothing of the previous loop behind.
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> u(0.5, 1.5);
+  const TransferFunction gc = eq1();
+  const TransferFunction p0 = third_order(0.0005311, 0.0007501, 0.01935);
+  const double scale = expand(zpk(series(gc, p0))).scale;
+  const SeriesMargins with_comp(&gc, scale), alone(nullptr, scale);
+  const ExpandedLoop comp = expand(gc, scale);
+  Margins reused;
+  int compared = 0;
+  for (int i = 0; i < 400; ++i) {
+    const double wr = 20.0 * u(rng), zr = 0.05 * u(rng);
+    const TransferFunction plant = i % 2 == 0 ? third_order(0.0005311 * u(rng), 0.0007501 * u(rng), 0.01935 * u(rng))
+                                              : TransferFunction(Polynomial{0.0005311 * u(rng)},
+                                                                 Polynomial{0.0007501, 0.01935 * u(rng), 1.0, 0.0} *
+                                                                     Polynomial{1.0 / (wr * wr), 2.0 * zr / wr, 1.0});
+    for (const bool c : {true, false}) {
+      const auto want = polynomial_margins(c ? series(comp, expand(plant, scale)) : expand(plant, scale));
+      const bool got = (c ? with_comp : alone)(plant.num().ascending(), plant.den().ascending(), reused);
+      REQUIRE(got == want.has_value());
+      if (!got) continue;
+      ++compared;
+      CHECK(reused.closed_loop_stable == want->closed_loop_stable);
+      REQUIRE(reused.gain_crossings.size() == want->gain_crossings.size());
+      REQUIRE(reused.phase_crossings.size() == want->phase_crossings.size());
+      for (std::size_t k = 0; k < want->gain_crossings.size(); ++k)
+        CHECK(close(reused.gain_crossings[k].w_rad_s, want->gain_crossings[k].w_rad_s, 1e-12));
+      for (std::size_t k = 0; k < want->phase_crossings.size(); ++k)
+        CHECK(close(reused.phase_crossings[k].w_rad_s, want->phase_crossings[k].w_rad_s, 1e-12));
+      CHECK(same(reused.gain_margin_db, want->gain_margin_db, 1e-10));
+      CHECK(same(reused.phase_margin_deg, want->phase_margin_deg, 1e-10));
+      // (|1 + L|^2 is evaluated from its expanded coefficients: near instability, where |1 + L| is
+      // small, the two routes' last-bit differences grow as 1 / |1 + L|^2)
+      CHECK(same(reused.ms_db, want->ms_db, 1e-10 + 1e-12 * std::pow(10.0, want->ms_db / 10.0)));
+      CHECK(same(reused.delay_margin_s, want->delay_margin_s, 1e-12 * std::max(1.0, want->delay_margin_s)));
+    }
+  }
+  CHECK(compared > 780);
+}
+
+TEST_CASE("margins: the peak sensitivity where the best candidate's minimum is not the lowest") {
+  // Table 1's second plant (damping 0.14) under Eq. 1: |1 + L| is lowest near the gain crossover,
+  // but the candidate of least |1 + L| is the phase crossover, next to the resonance's shallower
+  // minimum. The answer against a dense grid of |1 + L| refined by golden section, and against the
+  // factored route; and on the same loop with the resonance sharpened (damping 0.02 to 0.3).
+  for (const double c1 : {0.007587, 0.0011, 0.003, 0.015}) {
+    const TransferFunction L = series(eq1(), third_order(0.0006001, 0.0007029, c1));
+    INFO("s coefficient " << c1);
+    const auto fast = polynomial_margins(expand(zpk(L)));
+    REQUIRE(fast);
+    if (c1 == 0.007587) {
+      // The case this test is about: the phase crossover (28.7 rad/s) is the candidate nearer -1,
+      // next to a shallow minimum of |1 + L| at the resonance (0.938 at 32 rad/s); the lowest
+      // (0.904) is at 8.1 rad/s, between it and the gain crossover (1.8 rad/s).
+      REQUIRE(fast->gain_crossings.size() == 1);
+      REQUIRE(fast->phase_crossings.size() == 1);
+      const double wg = fast->gain_crossings[0].w_rad_s, wp = fast->phase_crossings[0].w_rad_s;
+      CHECK(std::abs(1.0 + L.at(wp)) < std::abs(1.0 + L.at(wg)));
+      CHECK(fast->w_ms_rad_s > 2.0 * wg);
+      CHECK(fast->w_ms_rad_s < 0.5 * wp);
+    }
+    const auto g = grid_margins([&](double w) { return L.at(w); }, 1e-4, 1e4, 40000);
+    CHECK(fast->ms_db == Approx(g.ms_db).margin(1e-7));
+    CHECK(fast->ms_db == Approx(margins(L).ms_db).margin(1e-9));
+  }
+}

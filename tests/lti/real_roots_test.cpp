@@ -121,3 +121,78 @@ TEST_CASE("real roots: coefficients spanning 1e-12 to 1e12") {
   CHECK(r[1] == Approx(1.0).epsilon(1e-10));
   CHECK(r[2] == Approx(1e6).epsilon(1e-10));
 }
+
+TEST_CASE("real roots: Descartes' bound on an interval, by hand and with an uncertain sign") {
+  using loopsmith::lti::certified_root_bound;
+  using loopsmith::lti::descartes_bound;
+  const double inf = std::numeric_limits<double>::infinity();
+  // (x - 1)(x - 2)(x - 3), ascending.
+  const std::vector<double> p = {-6.0, 11.0, -6.0, 1.0};
+  CHECK(descartes_bound(p, 0.0, 10.0) == 3);
+  CHECK(descartes_bound(p, 0.0, 1.5) == 1);
+  CHECK(descartes_bound(p, 1.5, 2.5) == 1);
+  CHECK(descartes_bound(p, 3.5, inf) == 0);
+  CHECK(descartes_bound(p, 0.0, 0.5) == 0);
+  CHECK(descartes_bound(p, 0.0, inf) == 3);
+  // (x - 1)^2 on (1, inf) is t^2: its low coefficients are zeros made by cancellation, of no
+  // certain sign.
+  CHECK(descartes_bound(std::vector<double>{1.0, -2.0, 1.0}, 1.0, inf) == -1);
+  // (x^2 - 2x + 5)(x + 1) = x^3 - x^2 + 3x + 5: two sign changes on (0, inf), no positive root;
+  // the -x^2 is covered by 3x and x^3 (2 sqrt(3 * 1) > 1), so the sharpened bound is 0.
+  const std::vector<double> q = {5.0, 3.0, -1.0, 1.0};
+  CHECK(descartes_bound(q, 0.0, inf) == 2);
+  CHECK(certified_root_bound(q, 0.0, inf) == 0);
+  // (x^2 - 4x + 4.09)(x + 1): the pair 2 +- 0.3j is near the axis, AM-GM cannot cover -3x^2.
+  const std::vector<double> r = {4.09, 0.09, -3.0, 1.0};
+  CHECK(certified_root_bound(r, 0.0, inf) == 2);
+  CHECK(certified_root_bound(r, 0.0, 1.0) == 0);  // the pair is outside the disk on (0, 1)
+  // An odd answer means a root: p on (0, 1.5).
+  CHECK(certified_root_bound(p, 0.0, 1.5) == 1);
+}
+
+TEST_CASE("real roots: the sharpened Descartes bound never hides a root, against the roots it was built from") {
+  // Random polynomials of degree 3 to 12 built from real roots and complex pairs (some near the
+  // axis), random intervals whose ends stay clear of the roots: where the bound is 0 the
+  // companion matrix finds no real root inside; it is never below the true count and has its
+  // parity; and descartes_bound is never below certified_root_bound.
+  using loopsmith::lti::certified_root_bound;
+  using loopsmith::lti::descartes_bound;
+  std::mt19937 rng(11);
+  std::uniform_real_distribution<double> lg(-1.0, 1.0), u(0.0, 1.0);
+  int zeros = 0, sharpened = 0, trials = 0;
+  for (int i = 0; i < 3000; ++i) {
+    std::vector<C> roots;
+    const int pairs = static_cast<int>(u(rng) * 4.0), reals = 1 + static_cast<int>(u(rng) * 5.0);
+    for (int k = 0; k < reals; ++k) roots.emplace_back((u(rng) < 0.7 ? 1.0 : -1.0) * std::pow(10.0, lg(rng)), 0.0);
+    for (int k = 0; k < pairs; ++k) {
+      const double m = std::pow(10.0, lg(rng)), angle = (u(rng) < 0.5 ? 0.05 : 1.0) * u(rng) * 3.0;
+      roots.emplace_back(m * std::cos(angle), m * std::sin(angle));
+      roots.emplace_back(m * std::cos(angle), -m * std::sin(angle));
+    }
+    const Polynomial poly = Polynomial::from_roots(roots);
+    double lo = std::pow(10.0, 1.2 * lg(rng)), hi = lo * std::pow(10.0, 1.5 * u(rng) + 0.01);
+    if (u(rng) < 0.2) lo = 0.0;
+    if (u(rng) < 0.2) hi = std::numeric_limits<double>::infinity();
+    bool clear = true;
+    int inside = 0;
+    for (const C& z : roots) {
+      if (z.imag() != 0.0 || z.real() <= 0.0) continue;
+      const double x = z.real();
+      clear = clear && std::abs(x - lo) > 1e-6 * x && (std::isinf(hi) || std::abs(x - hi) > 1e-6 * x);
+      inside += x > lo && x < hi;
+    }
+    if (!clear) continue;
+    ++trials;
+    const int c = certified_root_bound(poly.ascending(), lo, hi), d = descartes_bound(poly.ascending(), lo, hi);
+    INFO("trial " << i << " on (" << lo << ", " << hi << "): " << inside << " roots, bounds " << d << " and " << c);
+    if (c < 0) continue;
+    CHECK(d >= c);
+    CHECK(c >= inside);
+    CHECK(c % 2 == inside % 2);
+    zeros += c == 0;
+    sharpened += c == 0 && d > 0;
+  }
+  CHECK(trials > 2500);
+  CHECK(zeros > 500);
+  CHECK(sharpened > 20);  // the AM-GM cover decides cases the rule of signs alone does not
+}

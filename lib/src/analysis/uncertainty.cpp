@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 #include <complex>
+#include <cstdint>
 #include <fmt/format.h>
 #include <numbers>
 #include <random>
@@ -92,6 +93,20 @@ class ParameterCloud {
   }
   /// The plant's transfer function with its coefficients moved by delta.
   lti::TransferFunction moved_tf(const std::vector<double>& delta) const { return model::perturbed(p_, delta.data()); }
+  /// The same coefficients, ascending, into num and den (model::perturbed's, without a
+  /// transfer function made: the Monte Carlo's fast route takes them so).
+  void moved_coefficients(const std::vector<double>& delta, std::vector<double>& num, std::vector<double>& den) const {
+    const auto& n0 = p_.tf.num().ascending();
+    const auto& d0 = p_.tf.den().ascending();
+    num.assign(n0.begin(), n0.end());
+    den.assign(d0.begin(), d0.end());
+    const model::PlantUncertainty& pu = *p_.uncertainty;
+    for (std::size_t i = 0; i < pu.parameters.size(); ++i) {
+      const auto& c = pu.parameters[i];
+      std::vector<double>& v = c.numerator ? num : den;
+      v[v.size() - 1 - c.index] += delta[i];  // (the index counts from the leading coefficient)
+    }
+  }
   /// The plant with its coefficients moved by delta.
   model::Plant moved(const std::vector<double>& delta) const {
     model::Plant q = p_;
@@ -131,7 +146,8 @@ thread_local std::vector<double> ParameterCloud::x_;
 
 // The interval of a figure from its cloud's quantiles, compared with the first-order one when
 // both apply (smooth: no event in the cloud).
-void cloud_interval(FigureInterval& f, std::vector<double> v, double q_lo, double q_hi, bool first_defined, bool smooth) {
+// (v is reordered: its quantiles are found by selection.)
+void cloud_interval(FigureInterval& f, std::vector<double>& v, double q_lo, double q_hi, bool first_defined, bool smooth) {
   f.mc_lo = quantile(v, q_lo);
   f.mc_hi = quantile(v, q_hi);
   f.compared = smooth && first_defined && std::isfinite(f.value) && std::isfinite(f.mc_lo) && std::isfinite(f.mc_hi) &&
@@ -159,7 +175,7 @@ struct RoutesDisagree : NumericalError {
 class SampleDraw {
  public:
   SampleDraw(const ParameterCloud& cloud, const std::vector<double>& delta) : cloud_(cloud), delta_(delta) {}
-  lti::TransferFunction tf() const { return cloud_.moved_tf(delta_); }
+  void coefficients(std::vector<double>& num, std::vector<double>& den) const { cloud_.moved_coefficients(delta_, num, den); }
   model::Plant plant() const { return cloud_.moved(delta_); }
 
  private:
@@ -202,10 +218,10 @@ void set_exact(FigureInterval& f, double value) {
   f.value = f.first_lo = f.first_hi = f.mc_lo = f.mc_hi = value;
 }
 
+// A sample's verdict beside its figures (kept in vectors of their own, written by the threads).
 struct Sample {
-  double gm = 0.0, pm = 0.0, dm = 0.0, ms = 0.0;
-  bool stable = false, ok = false;
-  std::size_t n_gain = 0, n_phase = 0;
+  bool ok = false, stable = false;
+  std::uint32_t n_gain = 0, n_phase = 0;  // crossings (a delayed loop's phase crossings are many)
 };
 
 // Why two margins of one loop differ (the fast route against margins()), or empty: the same
@@ -243,33 +259,33 @@ std::string margins_differ(const lti::Margins& a, const lti::Margins& b) {
 // silent choice.
 class FastMargins {
  public:
-  static constexpr std::size_t kCheckEvery = 256;
+  /// Sample i is checked against margins() when this says so: every 256th of the first 65,536,
+  /// then every 4,096th (a million-sample cloud checks 485 of its loops).
+  static bool checked(std::size_t i) { return i % 256 == 0 && (i < 65536 || i % 4096 == 0); }
 
   FastMargins(const lti::TransferFunction* comp, const NicholsOptions& opt, const model::Plant& p, const lti::Zpk& loop0,
               const lti::Margins& m0, bool wanted) {
     if (!wanted || opt.sample_rate_hz > 0.0 || opt.discrete || opt.loop_delay_s > 0.0 || p.delay_s > 0.0 || loop0.degree() > 12 ||
         loop0.is_zero())
       return;
-    scale_ = lti::expand(loop0).scale;
-    if (comp) comp_ = lti::expand(*comp, scale_);
-    const auto m = margins(p.tf);
-    if (!m) return;
-    const std::string why = margins_differ(*m, m0);
+    series_.emplace(comp, lti::expand(loop0).scale);
+    lti::Margins m;
+    if (!margins(p.tf.num().ascending(), p.tf.den().ascending(), m)) return;
+    const std::string why = margins_differ(m, m0);
     if (!why.empty())
       throw NumericalError(fmt::format("{}: the loop's margins from its polynomials disagree with its factored form's: {}",
                                        p.name, why));
     usable_ = true;
   }
   bool usable() const { return usable_; }
-  std::optional<lti::Margins> margins(const lti::TransferFunction& plant_tf) const {
-    const lti::ExpandedLoop plant = lti::expand(plant_tf, scale_);
-    return lti::polynomial_margins(comp_ ? lti::series(*comp_, plant) : plant);
+  /// The loop's margins from the plant's coefficients (ascending) into out; false where declined.
+  bool margins(const std::vector<double>& num, const std::vector<double>& den, lti::Margins& out) const {
+    return (*series_)(num, den, out);
   }
 
  private:
   bool usable_ = false;
-  double scale_ = 1.0;
-  std::optional<lti::ExpandedLoop> comp_;
+  std::optional<lti::SeriesMargins> series_;
 };
 
 }  // namespace
@@ -374,14 +390,25 @@ UncertaintyResult analyze_uncertainty(const std::vector<model::Plant>& plants, c
       continue;
     }
     // Monte Carlo: every sample's loop judged as the nominal one is.
-    std::vector<Sample> cloud(static_cast<std::size_t>(u.samples));
+    const auto n_samples = static_cast<std::size_t>(u.samples);
+    std::vector<Sample> cloud(n_samples);
+    // Each sample's figures, the worst each can take unless its loop is judged stable.
+    std::vector<double> gm(n_samples, -kInf), pm(n_samples, -kInf), dm(n_samples, 0.0), ms(n_samples, kInf);
     const FastMargins fast(comp, opt, p, loop0, m0, u.fast_route);
     for_each_sample(cloud_of, u.samples, [&](std::size_t i, const SampleDraw& draw) {
-      std::optional<lti::Margins> quick;
-      if (fast.usable()) quick = fast.margins(draw.tf());
-      const lti::Margins m = quick && i % FastMargins::kCheckEvery != 0 ? *quick : lti::margins(make_loop(draw.plant()));
-      if (quick && i % FastMargins::kCheckEvery == 0 && m.verified) {
-        const std::string why = margins_differ(*quick, m);
+      // (a thread's buffers, reused from sample to sample: the fast route allocates nothing)
+      thread_local std::vector<double> num, den;
+      thread_local lti::Margins quick_m;
+      bool quick = false;
+      if (fast.usable()) {
+        draw.coefficients(num, den);
+        quick = fast.margins(num, den, quick_m);
+      }
+      lti::Margins full;
+      if (!quick || FastMargins::checked(i)) full = lti::margins(make_loop(draw.plant()));
+      const lti::Margins& m = quick && !FastMargins::checked(i) ? quick_m : full;
+      if (quick && FastMargins::checked(i) && m.verified) {
+        const std::string why = margins_differ(quick_m, m);
         if (!why.empty())
           throw RoutesDisagree(fmt::format("{}: sample {} of the cloud: the loop's margins from its polynomials disagree "
                                            "with its factored form's: {}",
@@ -391,26 +418,22 @@ UncertaintyResult analyze_uncertainty(const std::vector<model::Plant>& plants, c
       Sample& s = cloud[i];
       s.ok = true;
       s.stable = m.closed_loop_stable;
-      s.gm = m.gain_margin_db, s.pm = m.phase_margin_deg, s.dm = m.delay_margin_s, s.ms = m.ms_db;
-      s.n_gain = m.gain_crossings.size(), s.n_phase = m.phase_crossings.size();
+      s.n_gain = static_cast<std::uint32_t>(m.gain_crossings.size());
+      s.n_phase = static_cast<std::uint32_t>(m.phase_crossings.size());
+      if (s.stable) gm[i] = m.gain_margin_db, pm[i] = m.phase_margin_deg, dm[i] = m.delay_margin_s, ms[i] = m.ms_db;
     });
-    std::vector<double> gm, pm, dm, ms;
     long more_gain = 0, fewer_gain = 0, more_phase = 0, fewer_phase = 0;
+    const std::size_t g0 = m0.gain_crossings.size(), p0 = m0.phase_crossings.size();
     for (const Sample& s : cloud) {
       ++lu.samples;
       if (!s.ok) ++lu.failed;
       if (s.ok && !s.stable) ++lu.unstable;
-      if (!s.ok || !s.stable) {
-        // Fails every margin: the worst value each can take.
-        gm.push_back(-kInf), pm.push_back(-kInf), dm.push_back(0.0), ms.push_back(kInf);
-        continue;
-      }
-      if (s.n_gain != m0.gain_crossings.size() || s.n_phase != m0.phase_crossings.size()) ++lu.crossings_changed;
-      more_gain += s.n_gain > m0.gain_crossings.size();
-      fewer_gain += s.n_gain < m0.gain_crossings.size();
-      more_phase += s.n_phase > m0.phase_crossings.size();
-      fewer_phase += s.n_phase < m0.phase_crossings.size();
-      gm.push_back(s.gm), pm.push_back(s.pm), dm.push_back(s.dm), ms.push_back(s.ms);
+      if (!s.ok || !s.stable) continue;  // (its figures are the worst: it fails every margin)
+      if (s.n_gain != g0 || s.n_phase != p0) ++lu.crossings_changed;
+      more_gain += s.n_gain > g0;
+      fewer_gain += s.n_gain < g0;
+      more_phase += s.n_phase > p0;
+      fewer_phase += s.n_phase < p0;
     }
     const double N = static_cast<double>(lu.samples);
     auto share = [&](long k) { return 100.0 * static_cast<double>(k) / N; };
@@ -421,14 +444,15 @@ UncertaintyResult analyze_uncertainty(const std::vector<model::Plant>& plants, c
     if (more_phase) lu.events.push_back(fmt::format("another phase crossover appears in {:.3g} % of the cloud", share(more_phase)));
     if (fewer_phase) lu.events.push_back(fmt::format("a phase crossover disappears in {:.3g} % of the cloud", share(fewer_phase)));
     const bool smooth = lu.events.empty();
-    lu.gm_cloud = gm, lu.pm_cloud = pm, lu.ms_cloud = ms;
-    auto mc = [&](FigureInterval& f, const std::vector<double>& v, bool first_defined) {
+    // (the clouds kept are reordered by the quantiles' selection: only shares of them are read)
+    lu.gm_cloud = std::move(gm), lu.pm_cloud = std::move(pm), lu.ms_cloud = std::move(ms);
+    auto mc = [&](FigureInterval& f, std::vector<double>& v, bool first_defined) {
       cloud_interval(f, v, q_lo, q_hi, first_defined, smooth);
     };
-    mc(lu.gm_db, gm, has_p);
-    mc(lu.pm_deg, pm, has_c);
+    mc(lu.gm_db, lu.gm_cloud, has_p);
+    mc(lu.pm_deg, lu.pm_cloud, has_c);
     mc(lu.dm_s, dm, has_c && m0.delay_margin_s > 0.0);
-    mc(lu.ms_db, ms, has_m);
+    mc(lu.ms_db, lu.ms_cloud, has_m);
     res.loops.push_back(std::move(lu));
   }
   return res;

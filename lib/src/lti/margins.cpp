@@ -72,8 +72,7 @@ class Vec {
 };
 
 // P(jy) = E(x) + j y O(x): E_m = (-1)^m p_{2m}, O_m = (-1)^m p_{2m+1}.
-void split(const Polynomial& p, Vec& e, Vec& o) {
-  const int n = p.degree();
+void split(const double* p, int n, Vec& e, Vec& o) {
   e.assign(static_cast<std::size_t>(n / 2 + 1), 0.0);
   o.assign(static_cast<std::size_t>(n >= 1 ? (n - 1) / 2 + 1 : 0), 0.0);
   for (int k = 0; k <= n; ++k) {
@@ -84,6 +83,8 @@ void split(const Polynomial& p, Vec& e, Vec& o) {
       o[static_cast<std::size_t>(k / 2)] = sign * p[k];
   }
 }
+
+void split(const Polynomial& p, Vec& e, Vec& o) { split(p.ascending().data(), p.degree(), e, o); }
 
 // r += s * a * b (shifted by `shift` powers of x)
 void add_product(Vec& r, const Vec& a, const Vec& b, double s, std::size_t shift = 0) {
@@ -132,20 +133,177 @@ double wrap_deg(double a) {
   return a;
 }
 
-}  // namespace
+double horner(const Vec& p, double x) {
+  double v = 0.0;
+  for (std::size_t k = p.size(); k-- > 0;) v = v * x + p[k];
+  return v;
+}
 
-RatioMinimum min_ratio_on_axis(const Polynomial& top, const Polynomial& bottom, std::span<const double> y_candidates) {
-  Vec et, ot, eb, ob;
-  split(top, et, ot);
-  split(bottom, eb, ob);
-  const Vec a = squared_magnitude(et, ot);
-  const Vec b = squared_magnitude(eb, ob);
-  const auto at = [](double y) { return std::complex<double>(0.0, y); };
+Vec abs_of(const Vec& p) {
+  Vec r = p;
+  for (std::size_t k = 0; k < r.size(); ++k) r[k] = std::abs(r[k]);
+  return r;
+}
+
+// p(x) > 0 beyond its rounding error (mag: the magnitudes p's coefficients came from).
+bool certainly_positive(const Vec& p, const Vec& mag, double x) {
+  const double v = horner(p, x);
+  const double bound = horner(mag, std::abs(x));
+  return v > 8.0 * static_cast<double>(p.size() + 2) * std::numeric_limits<double>::epsilon() * bound;
+}
+
+// No root of p in (lo, hi) (hi may be infinite), p > 0 at lo: Descartes' rule on the interval,
+// subdivided while it is inconclusive, `depth` times at most (a complex pair near the axis
+// makes a wide interval's count 2 without a real root in it).
+bool no_roots_in(const Vec& p, const Vec& mag, double lo, double hi, int depth) {
+  const int c = certified_root_bound(p.span(), lo, hi, mag.span());
+  if (c == 0) return true;
+  if (c < 0 || c % 2 == 1 || depth == 0) return false;  // (odd: a root is there)
+  const double m = !std::isfinite(hi) ? 4.0 * lo : (lo > 0.0 ? std::sqrt(lo * hi) : 0.25 * hi);
+  return certainly_positive(p, mag, m) && no_roots_in(p, mag, lo, m, depth - 1) && no_roots_in(p, mag, m, hi, depth - 1);
+}
+
+// The global minimum of R = a / b over x > 0, found from a candidate x0 near it and certified
+// (the fast route, declined by returning false): the stationary point of R next to x0 (a root of
+// st = a'b - ab' where it goes from - to +) is bracketed and solved; with mu just under R there,
+// F = a - mu b has no root outside a neighbourhood of it (Descartes' rule on the intervals
+// either side), where st has that single root. Then R >= mu everywhere else, and the solved
+// point is the minimum.
+// The log-derivative of R = a / b at x, (ln R)' = a'/a - b'/b, and its derivative: where a and b
+// are positive (x > 0 off their roots), of the sign of R' and of st = a'b - ab'.
+struct Stationarity {
+  double value, slope;
+};
+Stationarity stationarity(const Vec& a, const Vec& b, double x) {
+  double a0 = 0.0, a1 = 0.0, a2 = 0.0, b0 = 0.0, b1 = 0.0, b2 = 0.0;  // (a2, b2: half the second derivatives)
+  for (std::size_t k = a.size(); k-- > 0;) {
+    a2 = a2 * x + a1;
+    a1 = a1 * x + a0;
+    a0 = a0 * x + a[k];
+  }
+  for (std::size_t k = b.size(); k-- > 0;) {
+    b2 = b2 * x + b1;
+    b1 = b1 * x + b0;
+    b0 = b0 * x + b[k];
+  }
+  // R'/R = a'/a - b'/b, of the sign of st where a, b > 0, and far closer to linear than st
+  // (Newton from the bracket's end converges in a few steps).
+  const double ia = 1.0 / a0, ib = 1.0 / b0;
+  const double ga = a1 * ia, gb = b1 * ib;
+  return {ga - gb, (2.0 * a2 * ia - ga * ga) - (2.0 * b2 * ib - gb * gb)};
+}
+
+// The local minimum of R = a / b next to x0 > 0 (the stationary point downhill from it), or NaN.
+double local_minimum(const Vec& a, const Vec& b, double x0) {
+  constexpr double kNone = std::numeric_limits<double>::quiet_NaN();
+  if (!(x0 > 0.0 && std::isfinite(x0))) return kNone;
+  // Bracket the sign change of (ln R)' (- to +: a minimum of R), stepping downhill from x0 by
+  // factors 1.1, 1.5, 3, 10, 100, 1e4, 1e8 (the minimum of |1 + L| sits near a crossover, not
+  // always at it).
+  const double s0 = stationarity(a, b, x0).value;
+  double x = x0;
+  if (s0 != 0.0) {
+    const bool up = s0 < 0.0;
+    double lo = x0, hi = x0, near = x0;
+    bool bracketed = false;
+    for (const double f : {1.1, 1.5, 3.0, 10.0, 100.0, 1e4, 1e8}) {
+      const double far = up ? x0 * f : x0 / f;
+      const double sf = stationarity(a, b, far).value;
+      if ((sf > 0.0) == up && sf != 0.0) {
+        lo = up ? near : far;
+        hi = up ? far : near;
+        bracketed = true;
+        break;
+      }
+      near = far;
+    }
+    if (!bracketed) return kNone;
+    // Newton on (ln R)' in ln x inside the bracket (bisecting it geometrically where a step
+    // leaves it), to 1e-10 in x: R is flat there, so 1e-20 in R.
+    x = std::sqrt(lo * hi);
+    for (int it = 0; it < 100; ++it) {
+      const Stationarity sx = stationarity(a, b, x);
+      if (sx.value == 0.0) break;
+      (sx.value < 0.0 ? lo : hi) = x;
+      const double den = sx.value + x * sx.slope;  // d/d(ln x) of x (ln R)'
+      const double r = sx.value / den;
+      // x e^-r (its series where r is small: any such map converges the same, quadratically)
+      double next = std::abs(r) < 0.25 ? x * (1.0 - r * (1.0 - r * (0.5 - r / 6.0))) : x * std::exp(-std::clamp(r, -1.0, 1.0));
+      if (!(next > lo && next < hi)) next = std::sqrt(lo * hi);
+      const bool done = std::abs(next - x) <= 1e-10 * x || hi - lo <= 1e-10 * x;
+      x = next;
+      if (done) break;
+    }
+  }
+  return x;
+}
+
+// Whether x > 0 is R's global minimum over x > 0, certified (see ratio_minimum): with mu just
+// under R(x), F = a - mu b > 0 near x by its Taylor expansion and elsewhere by Descartes' rule.
+bool certified_global(const Vec& a, const Vec& b, double x) {
+  if (!(x > 0.0 && std::isfinite(x))) return false;
+  const double bx = horner(b, x);
+  if (!(bx > 0.0)) return false;
+  const double mu = horner(a, x) / bx * (1.0 - 1e-9);
+  if (!(mu > 0.0)) return false;
+  Vec f = a, mag = abs_of(a);
+  if (f.size() < b.size()) f.resize(b.size(), 0.0), mag.resize(b.size(), 0.0);
+  for (std::size_t k = 0; k < b.size(); ++k) {
+    f[k] -= mu * b[k];
+    mag[k] += mu * std::abs(b[k]);
+  }
+  // F > 0 on [x - d, x + d], d = 1e-3 x, from its Taylor expansion at x: F0 + F1 t + F2 t^2 with
+  // the cubic remainder bounded by M3 |t|^3 (M3: the third derivative over 6 at x + d on the
+  // coefficients' moduli, the largest it can be on the interval), so F >= F0 + F1 t + c2 t^2 with
+  // c2 = F2 - M3 d, at least F0 - F1^2 / (4 c2). (F1 = (R - mu) b' is tiny where R is stationary.)
+  const double d = 1e-3 * x, xl = x - d, xr = x + d;
+  double f0 = 0.0, f1 = 0.0, f2 = 0.0, m3 = 0.0;
+  for (std::size_t k = f.size(); k-- > 0;) {
+    f2 = f2 * x + f1;
+    f1 = f1 * x + f0;
+    f0 = f0 * x + f[k];
+  }
+  for (std::size_t k = f.size(); k-- > 3;) {
+    const double kk = static_cast<double>(k);
+    m3 = m3 * xr + kk * (kk - 1.0) * (kk - 2.0) / 6.0 * std::abs(f[k]);
+  }
+  const double c2 = f2 - m3 * d;
+  const double tol = 8.0 * static_cast<double>(f.size() + 2) * std::numeric_limits<double>::epsilon();
+  if (!(c2 > 0.0) || !(f0 - f1 * f1 / (4.0 * c2) > tol * horner(mag, x))) return false;
+  return no_roots_in(f, mag, 0.0, xl, 4) && no_roots_in(f, mag, xr, Margins::kInf, 4);
+}
+
+// Route 1 of ratio_minimum: the local minimum next to the best candidate, certified global; where
+// it is not (another local minimum is lower), the lowest of those next to the other candidates,
+// certified. `best` is updated where this answers (true).
+bool fast_minimum(const Vec& a, const Vec& b, std::span<const double> y_candidates, RatioMinimum& best) {
+  const auto value = [&](double x) { return horner(a, x) / horner(b, x); };
+  double x = local_minimum(a, b, best.y * best.y);
+  double vx = x == x ? value(x) : Margins::kInf;
+  if (!certified_global(a, b, x)) {
+    const double tried = x;
+    for (const double y : y_candidates) {
+      if (y == best.y) continue;
+      const double xk = local_minimum(a, b, y * y);
+      if (xk == xk) {
+        const double vk = value(xk);
+        if (vk < vx) x = xk, vx = vk;
+      }
+    }
+    if (x == tried || !certified_global(a, b, x)) return false;
+  }
+  const double v = std::sqrt(std::max(0.0, vx));
+  if (v < best.value) best = {v, std::sqrt(x), false};
+  return true;
+}
+
+// min_ratio_on_axis on the squared magnitudes a = |top(jy)|^2 and b = |bottom(jy)|^2 in x = y^2.
+RatioMinimum ratio_minimum(const Vec& a, const Vec& b, std::span<const double> y_candidates) {
   RatioMinimum best{Margins::kInf, Margins::kNaN, false};
   auto consider = [&](double y) {
-    const std::complex<double> d = bottom(at(y));
-    if (d == 0.0) return;
-    const double v = std::abs(top(at(y)) / d);
+    const double bv = horner(b, y * y);
+    if (!(bv > 0.0)) return;
+    const double v = std::sqrt(std::max(0.0, horner(a, y * y)) / bv);
     if (v < best.value) best = {v, y, false};
   };
   consider(0.0);
@@ -154,52 +312,53 @@ RatioMinimum min_ratio_on_axis(const Polynomial& top, const Polynomial& bottom, 
     // No usable candidate: a coarse look over eight decades gives a starting bound.
     for (double e = -3.0; e <= 5.0; e += 0.5) consider(std::pow(10.0, e));
   }
-  int nmax = std::max(static_cast<int>(a.size()), static_cast<int>(b.size())) * 2 + 2;
-  Vec roots_buf(static_cast<std::size_t>(nmax), 0.0);
-  std::span<double> roots(&roots_buf[0], roots_buf.size());
-  // The global minimum of R = A/B, certified without isolating every stationary point:
-  // with mu = the best value seen, the roots of F = A - mu B bound the intervals where
-  // R < mu. In each, Descartes' test on the stationarity polynomial P = A'B - AB' says
-  // whether it holds a single stationary point (then one bracketed solve finds it, and it
-  // is the interval's minimum); otherwise, or if R < mu reaches x = infinity, every
-  // stationary point is isolated (the general route).
-  Vec st;
-  add_product(st, derivative(a), b, 1.0);
-  add_product(st, a, derivative(b), -1.0);
-  bool general = !(best.value < Margins::kInf);
-  if (!general) {
-    const double mu = best.value * best.value * (1.0 - 1e-12);
-    Vec f = a;
-    if (f.size() < b.size()) f.resize(b.size(), 0.0);
-    for (std::size_t k = 0; k < b.size(); ++k) f[k] -= mu * b[k];
-    const int nf = positive_real_roots(f.span(), roots);
-    double lo = 0.0;
-    std::pair<double, double> below[64];
-    int nbelow = 0;
-    for (int i = 0; i <= nf && !general; ++i) {
-      const double hi = i < nf ? roots[static_cast<std::size_t>(i)] : Margins::kInf;
-      const double mid = i < nf ? (lo > 0.0 ? std::sqrt(lo * hi) : 0.5 * hi) : 2.0 * lo + 1.0;
-      double fm = 0.0;
-      for (std::size_t k = f.size(); k-- > 0;) fm = fm * mid + f[k];
-      if (fm < 0.0) {
-        if (i == nf || nbelow == 64)
-          general = true;  // R < mu up to infinity (or too many pieces)
-        else
-          below[nbelow++] = {lo, hi};
+  // The global minimum of R = a / b over x = y^2 > 0, by the first of three routes that answers:
+  // 1. the minimum next to the best candidate, certified global (certified_minimum);
+  // 2. with mu = the best value seen, the roots of F = a - mu b bound the intervals where
+  //    R < mu; in each, Descartes' test on the stationarity polynomial st = a'b - ab' says
+  //    whether it holds a single stationary point (then one bracketed solve finds it, and it
+  //    is the interval's minimum);
+  // 3. every stationary point isolated (where route 2 cannot tell, or R < mu reaches x = inf).
+  if (!(best.value < Margins::kInf && fast_minimum(a, b, y_candidates, best))) {
+    Vec st;
+    add_product(st, derivative(a), b, 1.0);
+    add_product(st, a, derivative(b), -1.0);
+    const std::size_t nmax = 2 * std::max(a.size(), b.size()) + 2;
+    Vec roots_buf(nmax, 0.0);
+    std::span<double> roots(&roots_buf[0], roots_buf.size());
+    bool general = !(best.value < Margins::kInf);
+    if (!general) {
+      const double mu = best.value * best.value * (1.0 - 1e-12);
+      Vec f = a;
+      if (f.size() < b.size()) f.resize(b.size(), 0.0);
+      for (std::size_t k = 0; k < b.size(); ++k) f[k] -= mu * b[k];
+      const int nf = positive_real_roots(f.span(), roots);
+      double lo = 0.0;
+      std::pair<double, double> below[64];
+      int nbelow = 0;
+      for (int i = 0; i <= nf && !general; ++i) {
+        const double hi = i < nf ? roots[static_cast<std::size_t>(i)] : Margins::kInf;
+        const double mid = i < nf ? (lo > 0.0 ? std::sqrt(lo * hi) : 0.5 * hi) : 2.0 * lo + 1.0;
+        if (horner(f, mid) < 0.0) {
+          if (i == nf || nbelow == 64)
+            general = true;  // R < mu up to infinity (or too many pieces)
+          else
+            below[nbelow++] = {lo, hi};
+        }
+        lo = hi;
       }
-      lo = hi;
-    }
-    for (int i = 0; i < nbelow && !general; ++i) {
-      if (descartes_bound(st.span(), below[i].first, below[i].second) == 1) {
-        consider(std::sqrt(bracketed_root(st.span(), below[i].first, below[i].second)));
-      } else {
-        general = true;
+      for (int i = 0; i < nbelow && !general; ++i) {
+        if (descartes_bound(st.span(), below[i].first, below[i].second) == 1) {
+          consider(std::sqrt(bracketed_root(st.span(), below[i].first, below[i].second)));
+        } else {
+          general = true;
+        }
       }
     }
-  }
-  if (general) {
-    const int nr = positive_real_roots(st.span(), roots);
-    for (int i = 0; i < nr; ++i) consider(std::sqrt(roots[static_cast<std::size_t>(i)]));
+    if (general) {
+      const int nr = positive_real_roots(st.span(), roots);
+      for (int i = 0; i < nr; ++i) consider(std::sqrt(roots[static_cast<std::size_t>(i)]));
+    }
   }
   int da = 0;
   int db = 0;
@@ -210,39 +369,53 @@ RatioMinimum min_ratio_on_axis(const Polynomial& top, const Polynomial& bottom, 
   return best;
 }
 
-bool is_hurwitz(const Polynomial& p) {
-  const int n = p.degree();
+// is_hurwitz on ascending coefficients p[0..n], p[n] != 0.
+bool hurwitz(const double* p, int n) {
   if (n < 0) return false;
   if (n == 0) return true;
-  const double sgn = p.leading() > 0.0 ? 1.0 : -1.0;
+  const double sgn = p[n] > 0.0 ? 1.0 : -1.0;
   for (int k = 0; k <= n; ++k)
     if (!(sgn * p[k] > 0.0)) return false;  // necessary condition, also rejects NaN
   if (n <= 2) return true;
 
   // Routh array, two rows at a time (descending powers).
   const std::size_t w = static_cast<std::size_t>(n / 2 + 1);
-  Vec r0(w, 0.0), r1(w, 0.0), r2(w, 0.0);
-  for (int k = 0; k <= n; ++k) {
-    const std::size_t col = static_cast<std::size_t>(k / 2);
-    (k % 2 == 0 ? r0 : r1)[col] = sgn * p[n - k];
-  }
+  Vec rows(3 * w, 0.0);
+  double* r0 = &rows[0];
+  double* r1 = r0 + w;
+  double* r2 = r1 + w;
+  for (int k = 0; k <= n; ++k) (k % 2 == 0 ? r0 : r1)[k / 2] = sgn * p[n - k];
   bool uncertain = false;
   for (int row = 2; row <= n; ++row) {
     double rmax = 0.0;
-    for (double x : r1) rmax = std::max(rmax, std::abs(x));
+    for (std::size_t j = 0; j < w; ++j) rmax = std::max(rmax, std::abs(r1[j]));
     if (!(r1[0] > 0.0)) return false;
     if (r1[0] < 1e-9 * rmax) uncertain = true;
-    for (std::size_t j = 0; j + 1 < w; ++j) r2[j] = r0[j + 1] - r0[0] * r1[j + 1] / r1[0];
+    const double ratio = r0[0] / r1[0];
+    for (std::size_t j = 0; j + 1 < w; ++j) r2[j] = r0[j + 1] - ratio * r1[j + 1];
     r2[w - 1] = 0.0;
-    std::swap(r0, r1);
-    std::swap(r1, r2);
+    double* const t = r0;
+    r0 = r1;
+    r1 = r2;
+    r2 = t;
   }
   if (!(r1[0] > 0.0)) return false;
   if (!uncertain) return true;
-  for (const auto& r : p.roots())
+  for (const auto& r : Polynomial::from_ascending(std::vector<double>(p, p + n + 1)).roots())
     if (!(r.real() < 0.0)) return false;
   return true;
 }
+
+}  // namespace
+
+RatioMinimum min_ratio_on_axis(const Polynomial& top, const Polynomial& bottom, std::span<const double> y_candidates) {
+  Vec et, ot, eb, ob;
+  split(top, et, ot);
+  split(bottom, eb, ob);
+  return ratio_minimum(squared_magnitude(et, ot), squared_magnitude(eb, ob), y_candidates);
+}
+
+bool is_hurwitz(const Polynomial& p) { return hurwitz(p.ascending().data(), p.degree()); }
 
 namespace {
 
@@ -618,37 +791,57 @@ bool simple_root(const Vec& p, double x) {
 
 }  // namespace
 
-std::optional<Margins> polynomial_margins(const ExpandedLoop& e) {
-  if (!(std::abs(e.log_ratio) < 600.0) || e.num.is_zero() || e.den.is_zero()) return std::nullopt;
-  const Polynomial N = e.num * (std::exp(e.log_ratio) * (e.negative ? -1.0 : 1.0));
-  const Polynomial& D = e.den;
-  const int n = std::max(N.degree(), D.degree());
-  if (N.degree() > D.degree() || n > 12) return std::nullopt;
-  if (N[0] == 0.0 && D[0] == 0.0) return std::nullopt;  // a root at 0 on both sides
+namespace {
+
+// polynomial_margins of k num(mu) / den(mu), mu = lambda / scale, k = +-exp(log_ratio), from the
+// ascending coefficients (num[nn] and den[nd] nonzero).
+// Into m (its crossings' storage kept for the next loop); false where this route cannot answer.
+bool margins_of_expansion(const double* num, int nn, const double* den, int nd, double log_ratio, bool negative,
+                          double scale, Margins& m) {
+  {
+    auto gains = std::move(m.gain_crossings);
+    auto phases = std::move(m.phase_crossings);
+    gains.clear();
+    phases.clear();
+    m = Margins{};
+    m.gain_crossings = std::move(gains);
+    m.phase_crossings = std::move(phases);
+  }
+  if (!(std::abs(log_ratio) < 600.0) || nn < 0 || nd < 0) return false;
+  const double k = std::exp(log_ratio) * (negative ? -1.0 : 1.0);  // N = k num
+  const int n = std::max(nn, nd);
+  if (nn > nd || n > 12) return false;
+  const double n0 = k * num[0], d0 = den[0];
+  if (n0 == 0.0 && d0 == 0.0) return false;  // a root at 0 on both sides
   Vec en, on, ed, od;
-  split(N, en, on);
-  split(D, ed, od);
+  split(num, nn, en, on);
+  for (std::size_t i = 0; i < en.size(); ++i) en[i] *= k;
+  for (std::size_t i = 0; i < on.size(); ++i) on[i] *= k;
+  split(den, nd, ed, od);
   double buf[64];
   std::span<double> roots(buf, 4 * static_cast<std::size_t>(n) + 4);
-  const auto at = [&](double y) { return N(std::complex<double>(0.0, y)) / D(std::complex<double>(0.0, y)); };
-  Margins m;
+  // L(jy) = N(jy) / D(jy) from the even and odd parts: P(jy) = E(y^2) + j y O(y^2).
+  const auto at = [&](double y) {
+    const double x = y * y;
+    const std::complex<double> nv(horner(en, x), y * horner(on, x)), dv(horner(ed, x), y * horner(od, x));
+    return nv * std::conj(dv) / std::norm(dv);
+  };
   // |N|^2 - |D|^2 and Im(N conj D) / y in x = mu^2: their simple positive roots are the crossings.
   Vec g = squared_magnitude(en, on);
   const Vec md = squared_magnitude(ed, od);
   if (g.size() < md.size()) g.resize(md.size(), 0.0);
-  for (std::size_t k = 0; k < md.size(); ++k) g[k] -= md[k];
-  std::vector<double> seeds;
-  seeds.reserve(2 * static_cast<std::size_t>(n) + 2);
+  for (std::size_t i = 0; i < md.size(); ++i) g[i] -= md[i];
+  double seeds_buf[64];
+  std::size_t n_seeds = 0;
   int nr = positive_real_roots(g.span(), roots);
   for (int i = 0; i < nr; ++i) {
     const double x = roots[static_cast<std::size_t>(i)];
-    if (!simple_root(g, x)) return std::nullopt;
+    if (!simple_root(g, x)) return false;
     const double y = std::sqrt(x);
-    seeds.push_back(y);
-    m.gain_crossings.push_back({e.scale * y, wrap_deg(180.0 + std::arg(at(y)) * kDegPerRad)});
+    seeds_buf[n_seeds++] = y;
+    m.gain_crossings.push_back({scale * y, wrap_deg(180.0 + std::arg(at(y)) * kDegPerRad)});
   }
-  if (N[0] != 0.0 && D[0] != 0.0 && N[0] / D[0] < 0.0)
-    m.phase_crossings.push_back({0.0, -20.0 * std::log10(std::abs(N[0] / D[0]))});
+  if (n0 != 0.0 && d0 != 0.0 && n0 / d0 < 0.0) m.phase_crossings.push_back({0.0, -20.0 * std::log10(std::abs(n0 / d0))});
   Vec h;
   add_product(h, on, ed, 1.0);
   add_product(h, en, od, -1.0);
@@ -658,19 +851,87 @@ std::optional<Margins> polynomial_margins(const ExpandedLoop& e) {
     const double y = std::sqrt(x);
     const std::complex<double> v = at(y);
     if (!(v.real() < 0.0)) continue;
-    if (!simple_root(h, x)) return std::nullopt;
-    seeds.push_back(y);
-    m.phase_crossings.push_back({e.scale * y, -20.0 * std::log10(std::abs(v))});
+    if (!simple_root(h, x)) return false;
+    seeds_buf[n_seeds++] = y;
+    m.phase_crossings.push_back({scale * y, -20.0 * std::log10(std::abs(v))});
   }
-  const Polynomial S = D + N;  // the characteristic polynomial
-  const RatioMinimum r = min_ratio_on_axis(S, D, seeds);
-  if (!(r.value < Margins::kInf)) return std::nullopt;
+  // The characteristic polynomial S = D + N, its even and odd parts the sums of theirs.
+  Vec es = ed, os = od;
+  for (std::size_t i = 0; i < en.size(); ++i) es[i] += en[i];
+  for (std::size_t i = 0; i < on.size(); ++i) os[i] += on[i];
+  const RatioMinimum r = ratio_minimum(squared_magnitude(es, os), md, {seeds_buf, n_seeds});
+  if (!(r.value < Margins::kInf)) return false;
   m.ms_db = r.value > 0.0 ? -20.0 * std::log10(r.value) : Margins::kInf;
-  m.w_ms_rad_s = r.at_infinity ? Margins::kInf : e.scale * r.y;
+  m.w_ms_rad_s = r.at_infinity ? Margins::kInf : scale * r.y;
   choose_margins(m);
   // Routh-Hurwitz on the characteristic polynomial, of full degree.
-  m.closed_loop_stable = S.degree() == D.degree() && is_hurwitz(S);
+  double s[13];
+  for (int i = 0; i <= nd; ++i) s[i] = den[i] + (i <= nn ? k * num[i] : 0.0);
+  m.closed_loop_stable = s[nd] != 0.0 && hurwitz(s, nd);
   if (!m.closed_loop_stable) m.delay_margin_s = 0.0;
+  return true;
+}
+
+// The product of two ascending coefficient arrays into out (room for na + nb + 1), normalized to
+// a largest modulus of 1; returns the log of the divisor (-inf for a zero product).
+double normalized_product(const double* a, int na, const double* b, int nb, double* out) {
+  std::fill(out, out + na + nb + 1, 0.0);
+  for (int i = 0; i <= na; ++i)
+    for (int j = 0; j <= nb; ++j) out[i + j] += a[i] * b[j];
+  double m = 0.0;
+  for (int i = 0; i <= na + nb; ++i) m = std::max(m, std::abs(out[i]));
+  if (m == 0.0) return -Margins::kInf;
+  const double inv = 1.0 / m;  // (as series() normalizes: the same coefficients to the bit)
+  for (int i = 0; i <= na + nb; ++i) out[i] *= inv;
+  return std::log(m);
+}
+
+int trimmed_degree(const double* p, int n) {
+  while (n >= 0 && p[n] == 0.0) --n;
+  return n;
+}
+
+}  // namespace
+
+std::optional<Margins> polynomial_margins(const ExpandedLoop& e) {
+  if (e.num.is_zero() || e.den.is_zero()) return std::nullopt;
+  Margins m;
+  if (!margins_of_expansion(e.num.ascending().data(), e.num.degree(), e.den.ascending().data(), e.den.degree(),
+                            e.log_ratio, e.negative, e.scale, m))
+    return std::nullopt;
+  return m;
+}
+
+SeriesMargins::SeriesMargins(const TransferFunction* compensator, double scale) : scale_(scale) {
+  if (!compensator) return;
+  const ExpandedLoop c = expand(*compensator, scale);
+  num_ = c.num.ascending();
+  den_ = c.den.ascending();
+  log_ratio_ = c.log_ratio;
+  negative_ = c.negative;
+}
+
+bool SeriesMargins::operator()(std::span<const double> num, std::span<const double> den, Margins& out) const {
+  constexpr std::size_t kMax = 13;
+  const int pn = trimmed_degree(num.data(), static_cast<int>(num.size()) - 1);
+  const int pd = trimmed_degree(den.data(), static_cast<int>(den.size()) - 1);
+  const int cn = static_cast<int>(num_.size()) - 1, cd = static_cast<int>(den_.size()) - 1;
+  if (pn < 0 || pd < 0 || (!num_.empty() && (cn < 0 || cd < 0))) return false;
+  if (static_cast<std::size_t>(std::max(pn + std::max(cn, 0), pd + std::max(cd, 0))) >= kMax) return false;
+  double sn[kMax], sd[kMax];
+  double log_ratio = scale_normalized(num.first(static_cast<std::size_t>(pn + 1)), scale_, sn) -
+                     scale_normalized(den.first(static_cast<std::size_t>(pd + 1)), scale_, sd);
+  if (num_.empty())
+    return margins_of_expansion(sn, trimmed_degree(sn, pn), sd, trimmed_degree(sd, pd), log_ratio, false, scale_, out);
+  double ln[kMax], ld[kMax];
+  log_ratio += log_ratio_ + normalized_product(num_.data(), cn, sn, pn, ln) - normalized_product(den_.data(), cd, sd, pd, ld);
+  return margins_of_expansion(ln, trimmed_degree(ln, cn + pn), ld, trimmed_degree(ld, cd + pd), log_ratio, negative_, scale_,
+                              out);
+}
+
+std::optional<Margins> SeriesMargins::operator()(std::span<const double> num, std::span<const double> den) const {
+  Margins m;
+  if (!(*this)(num, den, m)) return std::nullopt;
   return m;
 }
 

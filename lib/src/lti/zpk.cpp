@@ -1,8 +1,11 @@
 #include "loopsmith/lti/zpk.hpp"
 
 #include <algorithm>
+#include <bit>
 #include <cassert>
 #include <cmath>
+#include <cstdint>
+#include <limits>
 #include <numbers>
 
 namespace loopsmith::lti {
@@ -129,27 +132,89 @@ ExpandedLoop expand(const Zpk& l, double scale) {
 }
 
 namespace {
-// p(scale mu) / max_k |p_k scale^k|, and the log of that divisor (-inf for the zero polynomial).
+// Each term p_k scale^k is carried as a mantissa and a power of two, so no term over- or
+// underflows whatever the coefficients' range (1e+-200 scaled by 1e+-3 a power), with one
+// rounding a multiplication and a single log (the Monte Carlo expands a plant a sample).
+}  // namespace
+
+double scale_normalized(std::span<const double> a, double scale, std::span<double> c) {
+  assert(c.size() >= a.size());
+  const std::size_t n = a.size();
+  std::fill(c.begin(), c.begin() + static_cast<std::ptrdiff_t>(n), 0.0);
+  // The common case, every term and power of scale well inside the range of a double: the
+  // terms directly.
+  {
+    // (binary exponents, within 1 of log2: a range check needs no more)
+    const auto exponent = [](double v) {
+      return static_cast<double>(static_cast<int>((std::bit_cast<std::uint64_t>(v) >> 52) & 0x7ff) - 1023);
+    };
+    const double ls = exponent(scale);
+    bool in_range = std::isfinite(scale) && scale > 0.0 && std::abs(ls) * static_cast<double>(n) < 900.0;
+    for (std::size_t k = 0; k < n && in_range; ++k)
+      if (a[k] != 0.0) in_range = std::isfinite(a[k]) && std::abs(exponent(a[k]) + static_cast<double>(k) * ls) < 900.0;
+    if (in_range) {
+      double pk = 1.0, m = 0.0;
+      for (std::size_t k = 0; k < n; ++k, pk *= scale) {
+        c[k] = a[k] * pk;
+        m = std::max(m, std::abs(c[k]));
+      }
+      if (m == 0.0) return -kInf;
+      for (std::size_t k = 0; k < n; ++k) c[k] /= m;
+      return std::log(m);
+    }
+  }
+  // Else each term as a mantissa and a power of two.
+  int small[64];
+  std::vector<int> large;
+  int* e = small;
+  if (n > std::size(small)) {
+    large.resize(n);
+    e = large.data();
+  }
+  int es = 0;
+  const double ms = std::frexp(scale, &es);
+  double pm = 1.0;  // scale^k = pm 2^pe
+  long pe = 0;
+  long emax = std::numeric_limits<long>::min();
+  for (std::size_t k = 0; k < n; ++k) {
+    if (a[k] != 0.0) {
+      int ea = 0, et = 0;
+      const double ma = std::frexp(a[k], &ea);
+      c[k] = std::frexp(ma * pm, &et);
+      const long ek = ea + pe + et;
+      e[k] = static_cast<int>(std::clamp<long>(ek, -1000000, 1000000));
+      emax = std::max(emax, ek);
+    }
+    int ep = 0;
+    pm = std::frexp(pm * ms, &ep);
+    pe += es + ep;
+  }
+  if (emax == std::numeric_limits<long>::min()) return -kInf;
+  double m = 0.0;
+  for (std::size_t k = 0; k < n; ++k)
+    if (c[k] != 0.0) {
+      c[k] = std::ldexp(c[k], static_cast<int>(std::max<long>(e[k] - emax, -100000)));
+      m = std::max(m, std::abs(c[k]));
+    }
+  for (std::size_t k = 0; k < n; ++k) c[k] /= m;
+  return static_cast<double>(emax) * std::numbers::ln2 + std::log(m);
+}
+
+namespace {
 Polynomial scaled_normalized(const Polynomial& p, double scale, double* log_divisor) {
-  const auto& a = p.ascending();
-  const double ls = std::log(scale);
-  double m = -kInf;
-  for (std::size_t k = 0; k < a.size(); ++k)
-    if (a[k] != 0.0) m = std::max(m, std::log(std::abs(a[k])) + static_cast<double>(k) * ls);
-  std::vector<double> c(a.size(), 0.0);
-  for (std::size_t k = 0; k < a.size(); ++k)
-    if (a[k] != 0.0) c[k] = std::copysign(std::exp(std::log(std::abs(a[k])) + static_cast<double>(k) * ls - m), a[k]);
-  *log_divisor = m;
+  std::vector<double> c(p.ascending().size());
+  *log_divisor = scale_normalized(p.ascending(), scale, c);
   return Polynomial::from_ascending(std::move(c));
 }
 
 // p / max |p_k|, the log of the divisor added to *log_ratio with the given sign.
-Polynomial normalized(const Polynomial& p, double sign, double* log_ratio) {
+Polynomial normalized(Polynomial p, double sign, double* log_ratio) {
   double m = 0.0;
   for (double c : p.ascending()) m = std::max(m, std::abs(c));
   if (m == 0.0) return p;
   *log_ratio += sign * std::log(m);
-  return p * (1.0 / m);
+  p *= 1.0 / m;
+  return p;
 }
 }  // namespace
 

@@ -91,6 +91,27 @@ Margins margins(const Zpk& loop, const MarginsOptions& options = {});
 /// independent checks are the caller's.
 std::optional<Margins> polynomial_margins(const ExpandedLoop& loop);
 
+/// polynomial_margins of the loops C P for many plants P from their coefficients (the Monte
+/// Carlo's route): the compensator C (none: the loop is P) expanded once on a scale fixed for them
+/// all, each plant's coefficients scaled, normalized and multiplied into fixed buffers, so a loop
+/// costs no allocation but its Margins' crossings. The same answers as
+/// polynomial_margins(series(expand(C, scale), expand(P, scale))), declining what it declines.
+class SeriesMargins {
+ public:
+  SeriesMargins(const TransferFunction* compensator, double scale);
+  /// The margins of C P with P = num / den (ascending coefficients).
+  std::optional<Margins> operator()(std::span<const double> num_ascending, std::span<const double> den_ascending) const;
+  /// The same into `out`, whose crossings' storage is reused (a loop of the Monte Carlo allocates
+  /// nothing); false where declined (out then holds no answer).
+  bool operator()(std::span<const double> num_ascending, std::span<const double> den_ascending, Margins& out) const;
+
+ private:
+  double scale_ = 1.0;
+  std::vector<double> num_, den_;  // C's expansion (empty: no compensator)
+  double log_ratio_ = 0.0;
+  bool negative_ = false;
+};
+
 /// Closed-loop stability alone (the eigenvalues beside the Nyquist count, as in margins()).
 struct StabilityVerdict {
   bool stable = false;
@@ -114,9 +135,13 @@ Margins sampled_margins(const TransferFunction& compensator, const TransferFunct
 AxisMinimum return_difference_minimum(const Zpk& loop, const Zpk* weight = nullptr);
 
 /// The minimum over y >= 0 (and y -> infinity) of |top(jy) / bottom(jy)|, exactly: seeded by
-/// the values at y = 0 and at y_candidates, certified from the roots of |top|^2 - mu |bottom|^2
-/// and the stationary points of the ratio. Points where bottom vanishes are skipped. The peak
-/// of a gain |G| is 1 / min |1/G|: top = den, bottom = num.
+/// the values at y = 0 and at y_candidates. First the local minimum next to the best candidate
+/// (else the lowest of those next to the others), certified global: with mu just under it (by
+/// 1e-9), |top|^2 - mu |bottom|^2 > 0 near it by its Taylor expansion and elsewhere by Descartes'
+/// rule on intervals, sharpened by an AM-GM cover (real_roots.hpp); where that certificate is not
+/// found, from the roots of |top|^2 - mu |bottom|^2 and the stationary points of the ratio. Points
+/// where bottom vanishes are skipped. The peak of a gain |G| is 1 / min |1/G|: top = den,
+/// bottom = num.
 struct RatioMinimum {
   double value = 0.0;        ///< the minimum of |top/bottom|
   double y = 0.0;            ///< where it is (NaN if nowhere finite)

@@ -22,6 +22,7 @@
 
 #include <complex>
 #include <limits>
+#include <span>
 #include <utility>
 #include <vector>
 
@@ -78,6 +79,11 @@ ExpandedLoop expand(const Zpk& l, double scale);
 /// The same from a transfer function's coefficients, without its roots (each polynomial divided by
 /// its largest coefficient's modulus, which the ratio takes: coefficients of 1e+-200 stay in range).
 ExpandedLoop expand(const TransferFunction& l, double scale);
+/// The coefficients p_k scale^k / max_k |p_k scale^k| of p(scale mu) into out (room for as many as
+/// p has), and the log of the divisor (-inf for the zero polynomial). No term over- or underflows
+/// whatever the coefficients' range: each is carried as a mantissa and a power of two where the
+/// plain product would leave the range of a double.
+double scale_normalized(std::span<const double> ascending, double scale, std::span<double> out);
 /// The product of two expansions on one scale (a compensator's and a plant's).
 ExpandedLoop series(const ExpandedLoop& a, const ExpandedLoop& b);
 
