@@ -1,7 +1,9 @@
 // Whole processes, as a script runs them: fit-plant on the bundled two-minute 120 Hz chirp log
 // (14,400 rows) and on the 155 s stepped-sine log, from exec to exit, writing the plant set to a
 // scratch file (issue goal: under 40 ms). Also a tool's bare start (--help), which is what every
-// call of a script pays before reading anything.
+// call of a script pays before reading anything; and nichols --confidence 0.95 --samples 1000000
+// on Table 1's four plants under Eq. 1, each with a 1 % correlated covariance on its three
+// coefficients (issue goal: under 5 s on two cores).
 #include <benchmark/benchmark.h>
 
 #include <fcntl.h>
@@ -10,6 +12,7 @@
 #include <unistd.h>
 
 #include <cstdlib>
+#include <fstream>
 #include <string>
 #include <vector>
 
@@ -67,6 +70,41 @@ void BM_tool_start_help(benchmark::State& state) {
     }
 }
 BENCHMARK(BM_tool_start_help)->UseRealTime()->Unit(benchmark::kMillisecond)->Repetitions(5)->ReportAggregatesOnly(true);
+
+// Table 1's plants with covariances: standard deviations 1 % of each coefficient, correlations
+// 0.5, -0.2, 0.3 (margins_bench's uncertain_table1, as a plant set file).
+std::string uncertain_table1_file() {
+  const double t1[4][4] = {{0.0005311, 0.0007501, 0.01935, 1.0}, {0.0006001, 0.0007029, 0.007587, 1.0},
+                           {0.0004086, 0.0006057, 0.02369, 1.0}, {0.0005094, 0.0004542, 0.01264, 1.0}};
+  const double rho[3][3] = {{1.0, 0.5, -0.2}, {0.5, 1.0, 0.3}, {-0.2, 0.3, 1.0}};
+  const char* t = std::getenv("TMPDIR");
+  const std::string path = std::string(t ? t : "/tmp") + "/loopsmith_process_bench_uncertain.toml";
+  std::ofstream f(path);
+  f.precision(17);
+  for (int i = 0; i < 4; ++i) {
+    const double* c = t1[i];
+    const double sd[3] = {0.01 * c[0], 0.01 * c[1], 0.01 * c[2]};
+    f << "[[plant]]\nname = \"plant " << i + 1 << "\"\nnum = [" << c[0] << "]\nden = [" << c[1] << ", " << c[2]
+      << ", 1.0, 0.0]\n\n[plant.covariance]\nparameters = [\"num[0]\", \"den[0]\", \"den[1]\"]\nmatrix = [\n";
+    for (int r = 0; r < 3; ++r)
+      f << "  [" << rho[r][0] * sd[r] * sd[0] << ", " << rho[r][1] * sd[r] * sd[1] << ", " << rho[r][2] * sd[r] * sd[2]
+        << "],\n";
+    f << "]\n\n";
+  }
+  return path;
+}
+
+void BM_nichols_confidence_million_process(benchmark::State& state) {
+  const std::vector<std::string> args{kBin + "/nichols", uncertain_table1_file(), "-c",
+                                      std::string(LOOPSMITH_DATA_DIR) + "/titan2/eq1_compensator.toml", "--confidence",
+                                      "0.95", "--samples", "1000000"};
+  for (auto _ : state)
+    if (!run(args)) {
+      state.SkipWithError("nichols --confidence failed");
+      break;
+    }
+}
+BENCHMARK(BM_nichols_confidence_million_process)->UseRealTime()->Unit(benchmark::kMillisecond)->Iterations(1)->Repetitions(3)->ReportAggregatesOnly(true);
 
 }  // namespace
 
