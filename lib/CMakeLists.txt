@@ -34,6 +34,7 @@ add_library(loopsmith_core
   src/model/nonlinearity.cpp
   src/model/plant.cpp
   src/model/plant_fit.cpp
+  src/model/rig.cpp
   src/io/atomic_file.cpp
   src/io/basesensor_gains.cpp
   src/io/compensator_file.cpp

@@ -91,6 +91,7 @@ int main(int argc, char** argv) {
             app::warn(tool, fmt::format("{}: the command is at the DAC limit (|u| >= {:g} counts) for {:.2f} % of the log; "
                                         "the model is linear",
                                         path, o.job.dac_limit_counts, 100.0 * p.clipped_fraction));
+          if (const std::string m = report::motionless_summary(p.frf); !m.empty()) app::warn(tool, path + ": " + m);
           if (const std::string d = report::distortion_summary(p.frf); !d.empty())
             app::warn(tool, fmt::format("{}: {}; the linear model cannot be trusted there", path, d));
           if (const auto lv = ident::level_diagnosis(p.frf)) {

@@ -10,6 +10,7 @@
 #include "loopsmith/ident/excitation.hpp"
 #include "loopsmith/ident/frf.hpp"
 #include "loopsmith/ident/rig_sim.hpp"
+#include "loopsmith/sim/hydraulic_joint.hpp"
 #include "loopsmith/io/atomic_file.hpp"
 #include "loopsmith/report/ident_report.hpp"
 #include "loopsmith/io/log_csv.hpp"
@@ -51,6 +52,9 @@ struct SimOptions {
   /// removes the plant's friction.
   double coulomb_deflection_rad = std::numeric_limits<double>::quiet_NaN();
   double stiction_ratio = std::numeric_limits<double>::quiet_NaN();
+  std::string rig_kind = "linear";  ///< --rig: the plant itself, or a hydraulic joint built from it
+  sim::FromPlantOptions hydraulic;  ///< --rig hydraulic: the joint's friction
+  bool hydraulic_friction_given = false;
 };
 
 struct AnalyzeOptions {
@@ -144,6 +148,38 @@ int run_plan(PlanOptions& o, const std::string& made_by) {
   return app::kOk;
 }
 
+// sweep sim --rig hydraulic: the plant built as a hydraulic joint (sim::from_plant: its
+// linearization in motion is the plant), its own torque friction, the rig's instruments around it.
+int run_hydraulic_sim(const SimOptions& o, const model::Plant& plant, const std::vector<double>& e,
+                      const std::string& made_by) {
+  const bool d_given = !std::isnan(o.coulomb_deflection_rad), r_given = !std::isnan(o.stiction_ratio);
+  if (r_given || (d_given && o.coulomb_deflection_rad != 0.0))
+    throw UsageError("--coulomb-deflection and --stiction-ratio are the linear rig's friction element: the hydraulic "
+                     "joint has friction of its own (--coulomb-fraction, --stiction-fraction)");
+  if (plant.friction && !d_given)
+    throw UsageError(fmt::format("`{}` has [plant.friction], the linear rig's element, which --rig hydraulic does not "
+                                 "simulate (its joint has torque friction of its own): pass --coulomb-deflection 0 to "
+                                 "run without it",
+                                 plant.name));
+  if (plant.delay_s > 0.0)
+    throw UsageError(fmt::format("`{}` has a delay of {:g} s: --rig hydraulic simulates none", plant.name, plant.delay_s));
+  const sim::FromPlantOptions& h = o.hydraulic;
+  if (!(h.coulomb_fraction >= 0.0 && h.stiction_fraction >= h.coulomb_fraction && h.stiction_fraction < 1.0))
+    throw UsageError(fmt::format("--coulomb-fraction {:g} and --stiction-fraction {:g}: need 0 <= Coulomb <= stiction < 1 "
+                                 "(of the joint's torque capacity)",
+                                 h.coulomb_fraction, h.stiction_fraction));
+  const sim::HydraulicJointParams p = sim::from_plant(plant.tf, h);
+  const auto log = sim::simulate_hydraulic_rig(p, e, o.rig);
+  const lti::TransferFunction lin = sim::linearization(p);
+  const double K = lin.num()[0], a = lin.den()[3], b = lin.den()[2];
+  const std::string rig =
+      fmt::format("hydraulic joint built from the plant: linearization in motion {:.6g} / ({:.6g} s^3 + {:.6g} s^2 + s); "
+                  "friction {:g} Nm Coulomb, {:g} Nm stiction of {:g} Nm capacity",
+                  K, a, b, p.coulomb_nm, p.stiction_nm, p.torque_capacity_nm());
+  app::emit(o.output, io::format_rig_log_csv(log, {plant.name, o.plant_file, o.rig.sample_rate_hz, made_by, rig}));
+  return app::kOk;
+}
+
 int run_sim(SimOptions& o, const std::string& made_by) {
   if (!(o.resolver_counts >= 0.0 && std::isfinite(o.resolver_counts)))
     throw UsageError(fmt::format("--resolver-counts {} must not be negative (0: no quantization)", o.resolver_counts));
@@ -165,6 +201,9 @@ int run_sim(SimOptions& o, const std::string& made_by) {
     e = &table.get("u", "");
   }
   model::require_strictly_proper(plant, o.plant_file);
+  if (o.rig_kind == "hydraulic") return run_hydraulic_sim(o, plant, *e, made_by);
+  if (o.hydraulic_friction_given)
+    throw UsageError("--coulomb-fraction and --stiction-fraction are the hydraulic joint's friction: with --rig hydraulic");
   rig.input_delay_s = plant.delay_s;
   // Friction: the flags, else the plant's [plant.friction] (the flags override it).
   const bool d_given = !std::isnan(o.coulomb_deflection_rad), r_given = !std::isnan(o.stiction_ratio);
@@ -182,7 +221,7 @@ int run_sim(SimOptions& o, const std::string& made_by) {
   }
   if (r_given) rig.stiction_ratio = o.stiction_ratio;
   const auto log = ident::simulate_rig(plant.tf, *e, rig);
-  const std::string out = io::format_rig_log_csv(log, {plant.name, o.plant_file, rig.sample_rate_hz, made_by});
+  const std::string out = io::format_rig_log_csv(log, {plant.name, o.plant_file, rig.sample_rate_hz, made_by, {}});
   app::emit(o.output, out);
   return app::kOk;
 }
@@ -276,6 +315,17 @@ int main(int argc, char** argv) {
                           "stick-slip friction through the drive's compliance: Coulomb deflection, with its unit "
                           "(default: the plant's [plant.friction], else none)");
         s->add_option("--stiction-ratio", sim.stiction_ratio, "friction: stiction over Coulomb, >= 1 (default: the plant's, else 1)");
+        s->add_option("--rig", sim.rig_kind, "linear (the plant itself) or hydraulic (a valve, oil and friction built from it)")
+            ->check(CLI::IsMember({"linear", "hydraulic"}))
+            ->capture_default_str();
+        s->add_option("--coulomb-fraction", sim.hydraulic.coulomb_fraction,
+                      "hydraulic: Coulomb friction over the joint's torque capacity")
+            ->capture_default_str()
+            ->each([&](const std::string&) { sim.hydraulic_friction_given = true; });
+        s->add_option("--stiction-fraction", sim.hydraulic.stiction_fraction,
+                      "hydraulic: stiction over the joint's torque capacity")
+            ->capture_default_str()
+            ->each([&](const std::string&) { sim.hydraulic_friction_given = true; });
         s->add_option("--kp", sim.rig.kp_counts_per_rad, "closed loop: proportional gain [counts/rad] around the plant");
         s->add_option("-o,--output", sim.output, "write the log here instead of stdout");
 

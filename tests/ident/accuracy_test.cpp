@@ -12,6 +12,7 @@
 #include "loopsmith/ident/rig_sim.hpp"
 #include "loopsmith/io/plant_set.hpp"
 #include "loopsmith/io/log_csv.hpp"
+#include "loopsmith/sim/hydraulic_joint.hpp"
 #include "test_util.hpp"
 #include "rig_log_table.hpp"
 
@@ -91,4 +92,74 @@ TEST_CASE("fit-plant recovers every Table 1 plant from simulated rig logs", "[id
         CHECK(std::abs(t.bias_counts - 12.5) < 0.5);
       }
   }
+}
+
+TEST_CASE("fit-plant on a hydraulic joint built from each Table 1 plant: against its linearization", "[ident][accuracy]") {
+  // sweep sim --rig hydraulic without friction: the square-root valve, the oil and the leakage of
+  // a joint whose linearization in motion at zero command (sim::linearization) is the plant. A
+  // 200-count stepped sine at 120 Hz, 12-bit resolver, 0.2 mrad noise: K and wn within 3 % of the
+  // linearization's; zeta within 3 % where the plant is well damped. In motion the valve's
+  // flow-pressure slope K_c (0 at u = 0) adds damping: zeta comes out above the linearization's,
+  // by 7.6 % on plant 2 (zeta 0.14), where a little added damping is a large share of it.
+  const auto set = io::read_plant_set(test::data_path("titan2/elbow_plants.toml"));
+  std::uint64_t seed = 40;
+  for (const auto& plant : set.plants) {
+    sim::FromPlantOptions fo;
+    fo.coulomb_fraction = fo.stiction_fraction = 0.0;
+    const sim::HydraulicJointParams p = sim::from_plant(plant.tf, fo);
+    const Truth lin = truth_of(sim::linearization(p));
+    ident::SteppedSineOptions so;
+    so.amplitude_counts = 200.0;
+    model::RigInstruments rig;
+    rig.resolver_count_rad = 2.0 * std::numbers::pi / 4096.0;
+    rig.noise_rad = 2e-4;
+    rig.seed = ++seed;
+    const auto s = to_signals(sim::simulate_hydraulic_rig(p, ident::stepped_sine(so, &plant.tf).u, rig));
+    ident::FitOptions o;
+    o.sample_rate_hz = 1.0 / s.sample_time_s;
+    const auto f = ident::fit_frequency_response(ident::analyze_stepped_sine(s), o);
+    const auto t = ident::fit_time_domain(s, f, o);
+    INFO(fmt::format("{}: K {:.7g} ({:.7g}) wn {:.6g} ({:.6g}) zeta {:.5g} ({:.5g}); {}", plant.name, t.velocity_gain,
+                     lin.K, t.wn_rad_s, lin.wn, t.zeta, lin.zeta, t.message));
+    REQUIRE(t.converged);
+    CHECK(test::close(t.velocity_gain, lin.K, 0.03));
+    CHECK(test::close(t.wn_rad_s, lin.wn, 0.03));
+    CHECK(t.zeta > lin.zeta);
+    if (lin.zeta > 0.25) CHECK(test::close(t.zeta, lin.zeta, 0.03));
+  }
+}
+
+TEST_CASE("a response point where the joint never moved is left out of the fit", "[ident]") {
+  // A stepped sine's top steps, all under one resolver count: H = 0, coherence 0, no scatter.
+  // The fit without them equals the fit of the response with them; motionless_points names them.
+  const auto set = io::read_plant_set(test::data_path("titan2/elbow_plants.toml"));
+  ident::RigOptions rig;
+  rig.resolver_count_rad = 2.0 * std::numbers::pi / 4096.0;
+  rig.noise_rad = 2e-4;
+  ident::SteppedSineOptions so;
+  so.amplitude_counts = 200.0;
+  so.w_max_rad_s = 60.0;  // (every step moves the joint by several counts)
+  const auto s = to_signals(ident::simulate_rig(set.plants[0].tf, ident::stepped_sine(so, &set.plants[0].tf).u, rig));
+  model::FrequencyResponse frf = ident::analyze_stepped_sine(s);
+  REQUIRE(ident::motionless_points(frf).empty());
+  model::FrequencyResponse dead = frf;
+  for (std::size_t i = dead.w_rad_s.size() - 3; i < dead.w_rad_s.size(); ++i) {
+    dead.h[i] = 0.0;
+    dead.coherence[i] = 0.0;
+    if (!dead.log_stddev.empty()) dead.log_stddev[i] = std::numeric_limits<double>::quiet_NaN();
+  }
+  CHECK(ident::motionless_points(dead).size() == 3);
+  model::FrequencyResponse kept = frf;
+  for (auto* v : {&kept.w_rad_s, &kept.coherence, &kept.log_stddev, &kept.noise_db, &kept.distortion_db,
+                  &kept.distortion_floor_db, &kept.level})
+    if (v->size() == frf.w_rad_s.size()) v->resize(v->size() - 3);
+  kept.h.resize(kept.h.size() - 3);
+  ident::FitOptions o;
+  o.sample_rate_hz = 1.0 / s.sample_time_s;
+  const auto with_dead = ident::fit_frequency_response(dead, o), without = ident::fit_frequency_response(kept, o);
+  REQUIRE(with_dead.converged);
+  CHECK(with_dead.points == without.points);
+  CHECK(with_dead.velocity_gain == Approx(without.velocity_gain).epsilon(1e-12));
+  CHECK(with_dead.wn_rad_s == Approx(without.wn_rad_s).epsilon(1e-12));
+  CHECK(with_dead.zeta == Approx(without.zeta).epsilon(1e-12));
 }

@@ -8,6 +8,7 @@
 #include "loopsmith/error.hpp"
 #include "loopsmith/ident/fit.hpp"
 #include "loopsmith/ident/frf.hpp"
+#include "loopsmith/ident/rig_sim.hpp"
 #include "loopsmith/sim/hydraulic_joint.hpp"
 #include "loopsmith/io/log_csv.hpp"
 #include "test_util.hpp"
@@ -110,4 +111,39 @@ TEST_CASE("sliding, the simulated response is the local linearization", "[sim][h
       CHECK(std::abs(f.h[0]) / std::abs(ident::model_response(kPlant1, {w}, fs)[0]) == Approx(expected).epsilon(0.002));
     }
   }
+}
+
+TEST_CASE("sweep sim's hydraulic rig: the rig's instruments around the joint, the plant at small commands", "[sim][hydraulic]") {
+  // Without friction and at 5 counts (the valve's square root and flow-pressure slope then
+  // negligible), the hydraulic rig's log is the linear rig's log of the linearization
+  // (ident::simulate_rig, the plant under the zero-order hold): within 0.5 % of the motion. Both
+  // go through model::run_rig: the same commands, the same seeded noise.
+  const lti::TransferFunction plant({0.0005311}, {0.0007501, 0.01935, 1.0, 0.0});
+  sim::FromPlantOptions fo;
+  fo.coulomb_fraction = fo.stiction_fraction = 0.0;
+  const auto p = sim::from_plant(plant, fo);
+  std::vector<double> e;
+  for (int k = 0; k < 1200; ++k) e.push_back(5.0 * std::sin(4.0 * k / 120.0) + (k > 600 ? 3.0 * std::sin(30.0 * k / 120.0) : 0.0));
+  ident::RigOptions rig;
+  rig.noise_rad = 1e-7;
+  rig.seed = 9;
+  const auto hyd = sim::simulate_hydraulic_rig(p, e, rig);
+  const auto lin = ident::simulate_rig(sim::linearization(p), e, rig);
+  REQUIRE(hyd.y.size() == lin.y.size());
+  double peak = 0.0, worst = 0.0;
+  for (std::size_t k = 0; k < lin.y.size(); ++k) {
+    CHECK(hyd.u[k] == lin.u[k]);
+    peak = std::max(peak, std::abs(lin.y[k]));
+    worst = std::max(worst, std::abs(hyd.y[k] - lin.y[k]));
+  }
+  INFO("peak " << peak << " rad, worst difference " << worst << " rad");
+  CHECK(peak > 1e-3);
+  CHECK(worst < 5e-3 * peak);
+  // With its friction the joint sticks where the linear one moves: the logs part.
+  fo.coulomb_fraction = 0.10;
+  fo.stiction_fraction = 0.15;
+  const auto stuck = sim::simulate_hydraulic_rig(sim::from_plant(plant, fo), e, rig);
+  double moved = 0.0;
+  for (double y : stuck.y) moved = std::max(moved, std::abs(y));
+  CHECK(moved < 0.5 * peak);
 }

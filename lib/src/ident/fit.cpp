@@ -443,8 +443,10 @@ std::vector<cd> model_response(const lti::TransferFunction& g, const std::vector
 void score(PlantFit& fit, const FrequencyResponse& f, double fs) {
   // RMS weighted like the fit (1 / var ln H): points buried in noise do not dominate.
   const auto resp = model_response(fit.tf, f.w_rad_s, fs);
+  const auto dead = motionless_points(f);
   double m2 = 0, p2 = 0, wsum = 0;
   for (std::size_t i = 0; i < resp.size(); ++i) {
+    if (std::binary_search(dead.begin(), dead.end(), i)) continue;  // (no information there)
     const cd q = resp[i] / f.h[i];
     const double w = std::pow(point_weight(f, i), 2);
     m2 += w * std::pow(20.0 * std::log10(std::abs(q)), 2);
@@ -455,7 +457,39 @@ void score(PlantFit& fit, const FrequencyResponse& f, double fs) {
   fit.phase_error_deg = wsum > 0 ? std::sqrt(p2 / wsum) : kNaN;
 }
 
-PlantFit fit_frequency_response(const FrequencyResponse& f, const FitOptions& o) {
+namespace {
+// f without its motionless points (ident::motionless_points): they carry no information, and
+// their H = 0 or unbounded scatter would make the fit's weights NaN.
+FrequencyResponse informative(const FrequencyResponse& f) {
+  const auto dead = motionless_points(f);
+  if (dead.empty()) return f;
+  FrequencyResponse g = f;
+  auto keep = [&](auto& v) {
+    if (v.size() != f.w_rad_s.size()) return;
+    std::size_t j = 0, d = 0;
+    for (std::size_t i = 0; i < v.size(); ++i) {
+      if (d < dead.size() && dead[d] == i) {
+        ++d;
+        continue;
+      }
+      v[j++] = v[i];
+    }
+    v.resize(j);
+  };
+  keep(g.w_rad_s);
+  keep(g.h);
+  keep(g.coherence);
+  keep(g.log_stddev);
+  keep(g.noise_db);
+  keep(g.distortion_db);
+  keep(g.distortion_floor_db);
+  keep(g.level);
+  return g;
+}
+}  // namespace
+
+PlantFit fit_frequency_response(const FrequencyResponse& all, const FitOptions& o) {
+  const FrequencyResponse f = informative(all);
   check_structure(o.structure);
   const ModelStructure& m = o.structure;
   const int p = parameter_count(m);

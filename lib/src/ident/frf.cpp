@@ -335,6 +335,16 @@ std::optional<LevelDiagnosis> level_diagnosis(const FrequencyResponse& f) {
   return d;
 }
 
+std::vector<std::size_t> motionless_points(const FrequencyResponse& f) {
+  std::vector<std::size_t> out;
+  for (std::size_t i = 0; i < f.w_rad_s.size(); ++i) {
+    const bool no_scatter = !f.log_stddev.empty() && !std::isfinite(f.log_stddev[i]);
+    const bool no_coherence = i < f.coherence.size() && !(f.coherence[i] > 0.0);
+    if (!(std::abs(f.h[i]) > 0.0) || no_coherence || no_scatter) out.push_back(i);
+  }
+  return out;
+}
+
 std::vector<std::size_t> distorted_points(const FrequencyResponse& f) {
   std::vector<std::size_t> out;
   for (std::size_t i = 0; i < f.distortion_db.size() && i < f.distortion_floor_db.size(); ++i)

@@ -47,8 +47,9 @@ std::string format_excitation_csv(const model::Excitation& e, const ExcitationPr
 }
 
 std::string format_rig_log_csv(const model::RigLog& log, const RigLogProvenance& p) {
-  const std::string comment = fmt::format("rig log simulated from `{}` ({}), {:g} Hz\nmade by: {}", p.plant,
-                                          p.plant_file, p.sample_rate_hz, p.made_by);
+  std::string comment = fmt::format("rig log simulated from `{}` ({}), {:g} Hz\nmade by: {}", p.plant, p.plant_file,
+                                    p.sample_rate_hz, p.made_by);
+  if (!p.rig.empty()) comment += "\nrig: " + p.rig;
   const bool closed = !log.r.empty();
   std::string out = commented(comment);
   out += closed ? "t,u,y,r\n" : "t,u,y\n";

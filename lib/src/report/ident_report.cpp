@@ -222,6 +222,16 @@ std::string level_diagnosis_table(const ident::LevelDiagnosis& d) {
   return out;
 }
 
+std::string motionless_summary(const model::FrequencyResponse& f) {
+  const auto d = ident::motionless_points(f);
+  if (d.empty()) return {};
+  std::vector<std::string> ws;
+  for (std::size_t k : d) ws.push_back(fmt::format("{:.4g}", f.w_rad_s[k]));
+  return fmt::format("the response carries nothing at {} of {} frequencies ({} rad/s): the joint does not move beyond "
+                     "the resolver there (stuck, or moving less than a count); left out of the fit",
+                     d.size(), f.w_rad_s.size(), fmt::join(ws, ", "));
+}
+
 std::string distortion_summary(const model::FrequencyResponse& f) {
   const auto d = ident::distorted_points(f);
   if (d.empty()) return {};

@@ -127,4 +127,24 @@ void HydraulicJoint::step(double u, double dt, double tau_ext) noexcept {
   }
 }
 
+namespace {
+class HydraulicRigJoint final : public model::RigJoint {
+ public:
+  HydraulicRigJoint(const HydraulicJointParams& p, double T) : joint_(p), T_(T) {}
+  double position() const override { return joint_.state().theta; }
+  void hold(double v) override { joint_.step(v, T_); }
+
+ private:
+  HydraulicJoint joint_;
+  double T_;
+};
+}  // namespace
+
+model::RigLog simulate_hydraulic_rig(const HydraulicJointParams& p, const std::vector<double>& excitation,
+                                     const model::RigInstruments& o) {
+  o.validate();
+  HydraulicRigJoint joint(p, 1.0 / o.sample_rate_hz);
+  return model::run_rig(joint, excitation, o);
+}
+
 }  // namespace loopsmith::sim

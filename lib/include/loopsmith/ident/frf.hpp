@@ -52,6 +52,11 @@ struct WelchOptions {
 inline constexpr double kDistortionExcessDb = 9.643;
 std::vector<std::size_t> distorted_points(const model::FrequencyResponse& f);
 
+/// The points of a response that carry no information: H = 0, coherence 0 or no finite scatter
+/// (a step where the joint never moves beyond the resolver: stuck in its friction, or moving
+/// less than a count). fit_frequency_response leaves them out.
+std::vector<std::size_t> motionless_points(const model::FrequencyResponse& f);
+
 /// The paper's reading of a response measured at several levels ([HDTS]: "matching amplitude and
 /// lagging phase is typical for a nonlinearity containing area like hysteresis ...; matching
 /// phase and not matching amplitude ... no area such as saturation or deadband"): at each

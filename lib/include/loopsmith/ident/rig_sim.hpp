@@ -1,33 +1,24 @@
 // A swept-sine test as the rig records it (`sweep sim`), so that identification can be
-// rehearsed and tested without a rig.
+// rehearsed and tested without a rig: the rig's instruments of model/rig.hpp around a plant.
 //
 // The plant P(s) [rad/counts] is discretized exactly under the zero-order hold at the rig's
-// sample time T (x[k+1] = Phi x[k] + Gamma v[k], y[k] = C x[k]: lti::zoh_state_space). Each
-// sample k:
-//   measured   y_m[k] = q round((y[k] + n[k]) / q)        resolver quantum q, noise n ~ N(0, s^2)
-//   command    u[k]   = clip(round(e[k]))                  open loop: the excitation e in counts
-//              u[k]   = clip(round(kp (r[k] - y_m[k])))    closed loop: the excitation is r [rad]
-//   valve      v[k]   = dz(u[k] + bias)                    dz(s) = sign(s) max(|s| - d, 0)
-// clip is the DAC range [-2048, 2047]. The log holds t, u, y_m (and r in closed loop). The
-// noise comes from a seeded generator: the same seed gives the same log.
+// sample time T (x[k+1] = Phi x[k] + Gamma v[k], y[k] = C x[k]: lti::zoh_state_space), v the
+// valve command model::run_rig hands it; with friction, the joint the resolver reads is the
+// stick-slip element's output on the plant's (the actuator's) path.
 #pragma once
 
 #include <cstdint>
 #include <vector>
 
 #include "loopsmith/lti/transfer_function.hpp"
+#include "loopsmith/model/rig.hpp"
 #include "loopsmith/model/signals.hpp"
 
 namespace loopsmith::ident {
 
-struct RigOptions {
-  double sample_rate_hz = 120.0;                 ///< Unit: [Hz]
-  double bias_counts = 0.0;                      ///< valve null bias. Unit: [counts]
-  double deadzone_counts = 0.0;                  ///< valve overlap, half width. Unit: [counts]
-  double resolver_count_rad = 0.0;             ///< 0: no quantization. Unit: [rad]
-  double noise_rad = 0.0;                        ///< position noise standard deviation. Unit: [rad]
-  double kp_counts_per_rad = 0.0;                ///< > 0: closed loop, excitation is r. Unit: [counts/rad]
-  std::uint64_t seed = 1;                        ///< noise generator seed
+/// The instruments (rate, bias, deadzone, resolver, noise, kp, seed: model::RigInstruments) and
+/// the plant's own: its input delay and friction.
+struct RigOptions : model::RigInstruments {
   /// The command reaches the plant this late (the plant's delay_s), at most
   /// model::kMaxDelaySamples samples. Unit: [s]
   double input_delay_s = 0.0;
@@ -50,7 +41,6 @@ inline constexpr int kFrictionSubsteps = 32;
 /// Throws UsageError on options that break a rule; the plant must be strictly proper.
 model::RigLog simulate_rig(const lti::TransferFunction& plant, const std::vector<double>& excitation, const RigOptions& o);
 
-/// The deadzone nonlinearity above.
-inline double deadzone(double s, double d) { return s > d ? s - d : s < -d ? s + d : 0.0; }
+using model::deadzone;
 
 }  // namespace loopsmith::ident

@@ -31,6 +31,7 @@ struct RigLogProvenance {
   std::string plant_file;        ///< its plant set
   double sample_rate_hz = 0.0;   ///< Unit: [Hz]
   std::string made_by;           ///< the command line that wrote it
+  std::string rig;               ///< the rig when it is not the plant itself (a comment line)
 };
 
 std::string format_rig_log_csv(const model::RigLog& log, const RigLogProvenance& p);

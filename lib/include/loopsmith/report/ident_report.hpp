@@ -25,6 +25,10 @@ std::string level_diagnosis_table(const ident::LevelDiagnosis& d);
 std::string level_diagnosis_summary(const ident::LevelDiagnosis& d);
 
 /// Where a stepped sine's response is not linear (ident::distorted_points), in one phrase for a
+/// "the response carries nothing at N of M frequencies (... rad/s): ..." where the joint never
+/// moved beyond the resolver (ident::motionless_points), empty where it always did.
+std::string motionless_summary(const model::FrequencyResponse& f);
+
 /// warning ("the response is not linear at 5 of 30 frequencies (2, 2.321 rad/s): ..."), or empty.
 std::string distortion_summary(const model::FrequencyResponse& f);
 

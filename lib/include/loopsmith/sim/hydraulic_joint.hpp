@@ -24,8 +24,10 @@
 #pragma once
 
 #include <functional>
+#include <vector>
 
 #include "loopsmith/lti/transfer_function.hpp"
+#include "loopsmith/model/rig.hpp"
 
 namespace loopsmith::sim {
 
@@ -89,5 +91,10 @@ class HydraulicJoint {
   HydraulicJointState x_;
   double transmitted_ = 0.0;
 };
+
+/// A test of the joint as the rig records it (model/rig.hpp's instruments around it: `sweep sim
+/// --rig hydraulic`), from rest at theta = 0 with no load pressure and no gravity.
+model::RigLog simulate_hydraulic_rig(const HydraulicJointParams& p, const std::vector<double>& excitation,
+                                     const model::RigInstruments& o);
 
 }  // namespace loopsmith::sim
