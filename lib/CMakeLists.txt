@@ -63,6 +63,7 @@ add_library(loopsmith_core
   src/session/servo_session.cpp
   src/analysis/cycle_simulation.cpp
   src/analysis/drive.cpp
+  src/analysis/friction_from_cycle.cpp
   src/analysis/limit_cycle.cpp
   src/analysis/limit_cycle_analysis.cpp
   src/analysis/nichols.cpp

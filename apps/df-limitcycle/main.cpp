@@ -9,12 +9,15 @@
 #include "common/loop_compensator.hpp"
 #include "common/confidence.hpp"
 #include "common/tool.hpp"
+#include "loopsmith/analysis/friction_from_cycle.hpp"
 #include "loopsmith/analysis/limit_cycle.hpp"
 #include "loopsmith/analysis/uncertainty.hpp"
 #include "loopsmith/model/nonlinearity.hpp"
 #include "loopsmith/error.hpp"
 #include "loopsmith/io/atomic_file.hpp"
 #include "loopsmith/io/compensator_file.hpp"
+#include "loopsmith/io/log_csv.hpp"
+#include "loopsmith/io/log_mat.hpp"
 #include "loopsmith/report/limit_cycle_report.hpp"
 #include "loopsmith/io/plant_set.hpp"
 #include "loopsmith/io/units.hpp"
@@ -37,7 +40,33 @@ struct Options {
   std::string output, svg;
   double require_max_amplitude_rad = 0.0;
   loopsmith::app::ConfidenceFlags confidence;
+  std::string hunt, plant_name;  ///< --hunt LOG: friction from the cycle a log shows (of --plant-name)
 };
+
+using namespace loopsmith;
+
+// df-limitcycle --hunt: d and r from a log of the joint hunting at rest under the compensator
+// (analysis::friction_from_cycle on the loop as it runs: the gain file's sections and rules).
+int run_hunt(const Options& o, const CLI::App& a, const io::LoopCompensator& comp) {
+  for (const char* f : {"--coulomb-deflection", "--ratios", "--nonlinearity", "--exact", "--simulate", "--confidence",
+                        "--require-max-amplitude", "--svg", "--resolver-bits", "--noise"})
+    if (a.count(f)) throw UsageError(fmt::format("--hunt finds the friction: {} is for the other analyses", f));
+  if (!(o.sample_rate_hz > 0.0))
+    throw UsageError("--hunt needs the loop's rate: --sample-rate, or a gain file as -c (the loop as it runs)");
+  const model::Plant plant = model::pick_plant({o.plant_files.front(), io::read_plant_sets(o.plant_files)}, o.plant_name);
+  const auto log = io::read_log(o.hunt);
+  const double T = io::check_uniform_time(log, "t");
+  const auto measured = analysis::measure_hunting(log.get("y", ""), T, o.hunt);
+  analysis::CycleSimOptions so;
+  so.sample_rate_hz = o.sample_rate_hz;
+  so.discrete = comp.discrete;
+  so.servo = comp.servo;
+  so.input_delay_s = plant.delay_s + comp.loop_delay_s(o.sample_rate_hz);
+  const auto found = analysis::friction_from_cycle(comp.continuous, plant.tf, measured, so);
+  app::emit(o.output, o.json ? report::hunt_json(plant.name, o.hunt, measured, found)
+                             : report::hunt_table(plant.name, o.hunt, measured, found));
+  return app::kOk;
+}
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -66,6 +95,10 @@ int main(int argc, char** argv) {
             ->capture_default_str();
         app::add_quantity(a, "--noise", o.noise_rad, io::Quantity::kAngle, "--simulate: measurement noise, standard deviation, with its unit");
         a.add_option("--noise-seed", o.noise_seed, "--simulate: the noise's seed")->capture_default_str();
+        a.add_option("--hunt", o.hunt,
+                     "a log (t, y) of the joint hunting at rest under -c: find the friction d and r that make the loop "
+                     "settle into its cycle");
+        a.add_option("--plant-name", o.plant_name, "--hunt: the hunting joint's plant (default: the first)");
         a.add_flag("--json", o.json, "print one JSON document instead of the table");
         a.add_option("-o,--output", o.output, "write the table or JSON here instead of stdout");
         a.add_option("--svg", o.svg, "write the Nichols chart with the -1/N curves (Fig. 8, 9) to FILE");
@@ -93,6 +126,8 @@ int main(int argc, char** argv) {
                                        ? analysis::stick_slip_family(d, o.ratios)
                                        : std::vector<analysis::ElementCase>{{io::parse_nonlinearity(o.nonlinearity, "--nonlinearity"), 0.0}};
         const bool flags_set = ap->count("--coulomb-deflection") || ap->count("--ratios") || ap->count("--nonlinearity");
+        if (!o.hunt.empty()) return run_hunt(o, *ap, app::read_loop_compensator(o.compensator_file, o.joint, &o.sample_rate_hz));
+        if (ap->count("--plant-name")) throw UsageError("--plant-name picks the hunting joint's plant: with --hunt");
         std::vector<model::Plant> plants = io::read_plant_sets(o.plant_files);
         const io::LoopCompensator comp = app::read_loop_compensator(o.compensator_file, o.joint, &o.sample_rate_hz);
         analysis::LimitCycleAnalysisOptions ao;

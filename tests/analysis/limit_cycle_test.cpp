@@ -20,6 +20,7 @@
 #include "loopsmith/model/nonlinearity.hpp"
 #include "loopsmith/model/plant.hpp"
 #include "loopsmith/report/limit_cycle_report.hpp"
+#include "servo_loop_reference.hpp"
 #include "test_util.hpp"
 
 using namespace loopsmith;
@@ -224,21 +225,7 @@ TEST_CASE("limit cycles: with a gain file the simulated cycle is the servo's, an
     const auto& p = set.plants[pi];
     const auto e = model::make_stick_slip(0.001, 3.0);
     // The reference loop.
-    constexpr int kSub = 64;
-    const auto d = lti::zoh_state_space(p.tf, T / kSub);
-    Eigen::VectorXd x = d.C.transpose() * (0.004 / d.C.squaredNorm());
-    model::ElementState el = e->rest(d.C.dot(x));
-    runtime::ServoComp servo(cfg);
-    std::vector<double> ys;
-    const long n = static_cast<long>(400.0 * fs);
-    for (long k = 0; k < n; ++k) {
-      const double u = runtime::dac_output(servo.step(0.0, el.y).command_counts, g.joints[0].dac_bits);
-      for (int j = 0; j < kSub; ++j) {
-        x = d.Phi * x + d.Gamma * u;
-        el = e->step(el, d.C.dot(x));
-      }
-      ys.push_back(el.y);
-    }
+    const std::vector<double> ys = test::hunting_joint(p.tf, *e, cfg, g.joints[0].dac_bits, fs, 400.0, 0.004);
     // Its last 100 s: the mean period from upward crossings of the middle, and the amplitude.
     const std::vector<double> tail(ys.end() - static_cast<long>(100.0 * fs), ys.end());
     const auto [lo, hi] = std::minmax_element(tail.begin(), tail.end());

@@ -214,4 +214,42 @@ std::string limit_cycle_svg(const std::vector<NicholsCurve>& loops, const std::v
   return plot.str();
 }
 
+std::string hunt_table(const std::string& plant, const std::string& log, const analysis::HuntingCycle& m,
+                       const analysis::FrictionFromCycle& f) {
+  std::string out = fmt::format("friction of `{}` from the hunting cycle in {}\n", plant, log);
+  out += fmt::format("measured:  {:.4g} mrad at {:.4g} rad/s ({} periods, amplitudes within {:.2g} %)\n",
+                     m.joint_amplitude_rad * 1e3, m.w_rad_s, m.periods, 100.0 * m.amplitude_spread);
+  out += fmt::format("friction:  Coulomb deflection {:.4g} mrad, stiction ratio {:.4g}\n", f.coulomb_deflection_rad * 1e3,
+                     f.stiction_ratio);
+  out += fmt::format("the loop with it settles at {:.4g} mrad, {:.4g} rad/s\n", f.cycle.joint_amplitude_rad * 1e3,
+                     f.cycle.w_rad_s);
+  out += "scan (the loop's cycle for each ratio, the joint's amplitude over d):\n  ratio   w_rad/s   A/d\n";
+  for (const auto& p : f.scan) out += fmt::format("  {:<7.4g} {:<9.4g} {:.4g}\n", p.ratio, p.w_rad_s, p.joint_amplitude_per_deflection);
+  out += fmt::format("for the plant set (loopsmith-files(5)):\n[plant.friction]\ncoulomb_deflection_rad = {}\nstiction_ratio = {}\n",
+                     detail::json_number(f.coulomb_deflection_rad, 6), detail::json_number(f.stiction_ratio, 6));
+  return out;
+}
+
+std::string hunt_json(const std::string& plant, const std::string& log, const analysis::HuntingCycle& m,
+                      const analysis::FrictionFromCycle& f) {
+  nlohmann::ordered_json j;
+  j["plant"] = plant;
+  j["log"] = log;
+  j["measured"] = {{"joint_amplitude_rad", detail::json_value(m.joint_amplitude_rad)},
+                   {"w_rad_s", detail::json_value(m.w_rad_s)},
+                   {"periods", m.periods},
+                   {"amplitude_spread", detail::json_value(m.amplitude_spread)}};
+  j["friction"] = {{"coulomb_deflection_rad", detail::json_value(f.coulomb_deflection_rad)},
+                   {"stiction_ratio", detail::json_value(f.stiction_ratio)}};
+  j["cycle"] = {{"joint_amplitude_rad", detail::json_value(f.cycle.joint_amplitude_rad)},
+                {"w_rad_s", detail::json_value(f.cycle.w_rad_s)}};
+  nlohmann::ordered_json scan = nlohmann::ordered_json::array();
+  for (const auto& p : f.scan)
+    scan.push_back({{"ratio", detail::json_value(p.ratio)},
+                    {"w_rad_s", detail::json_value(p.w_rad_s)},
+                    {"joint_amplitude_per_deflection", detail::json_value(p.joint_amplitude_per_deflection)}});
+  j["scan"] = scan;
+  return j.dump(2) + "\n";
+}
+
 }  // namespace loopsmith::report

@@ -5,6 +5,7 @@
 #include <string>
 #include <vector>
 
+#include "loopsmith/analysis/friction_from_cycle.hpp"
 #include "loopsmith/analysis/limit_cycle.hpp"
 #include "loopsmith/analysis/uncertainty.hpp"
 
@@ -16,6 +17,13 @@ std::string limit_cycle_table(const std::vector<analysis::LimitCycleCase>& cases
                               const analysis::CycleUncertaintyResult* intervals = nullptr);
 std::string limit_cycle_json(const std::vector<analysis::LimitCycleCase>& cases, double sample_rate_hz,
                              const analysis::CycleUncertaintyResult* intervals = nullptr);
+
+/// df-limitcycle --hunt: the measured cycle, the friction found and the loop's cycle with it, and
+/// the plant set's [plant.friction] to paste; its JSON.
+std::string hunt_table(const std::string& plant, const std::string& log, const analysis::HuntingCycle& measured,
+                       const analysis::FrictionFromCycle& found);
+std::string hunt_json(const std::string& plant, const std::string& log, const analysis::HuntingCycle& measured,
+                      const analysis::FrictionFromCycle& found);
 
 /// loops: each plant's L(jw); critical: each element's -1/N(A).
 std::string limit_cycle_svg(const std::vector<analysis::NicholsCurve>& loops, const std::vector<analysis::NicholsCurve>& critical,

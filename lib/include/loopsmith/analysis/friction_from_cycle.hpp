@@ -1,0 +1,51 @@
+// Friction from the cycle a joint hunts in ([HDTS] predicted the cycle from the friction; this
+// runs it backwards): from a closed-loop log of the joint hunting at rest under a known
+// compensator, the Coulomb deflection d and the stiction ratio r of the stick-slip element that
+// make the loop as it runs (analysis/cycle_simulation.hpp: the sampled loop, the gain file's
+// sections and servo rules, the element on the actuator's path) settle into the measured cycle.
+//
+// Why it is well posed: without the servo's whole counts and limits the loop is linear but for
+// the element, and the element is homogeneous (d scaled by c scales its output by c for inputs
+// scaled by c), so the cycle's frequency depends on r alone and its amplitude is d times a
+// function of r. The solve scans r for the measured frequency, scales d to the measured
+// amplitude, then refines both on the loop with its rules (which make the homogeneity only
+// approximate) until the simulated cycle is the measured one to 0.2 %.
+#pragma once
+
+#include <vector>
+
+#include "loopsmith/analysis/cycle_simulation.hpp"
+
+namespace loopsmith::analysis {
+
+/// A hunting cycle as a log shows it.
+struct HuntingCycle {
+  double joint_amplitude_rad = 0.0;  ///< half the peak-to-peak a period, the mean over the periods. Unit: [rad]
+  double w_rad_s = 0.0;              ///< 2 pi / the mean period. Unit: [rad/s]
+  int periods = 0;                   ///< measured
+  double amplitude_spread = 0.0;     ///< (largest - least period amplitude) / the mean
+};
+
+/// The settled oscillation of a joint position y sampled every T seconds, over the log's second
+/// half: periods between upward crossings of its mid-range, their half peak-to-peak. Throws
+/// InputError (naming `source`) where fewer than 4 whole periods or no motion are there.
+HuntingCycle measure_hunting(const std::vector<double>& y, double sample_time_s, const std::string& source);
+
+struct FrictionFromCycle {
+  double coulomb_deflection_rad = 0.0;  ///< Unit: [rad]
+  double stiction_ratio = 0.0;
+  ExactCycle cycle;  ///< the loop's settled cycle at the estimate (simulate_cycle)
+  /// The scan: the frequency and the joint amplitude over d each ratio gives the loop.
+  struct Point {
+    double ratio = 0.0, w_rad_s = 0.0, joint_amplitude_per_deflection = 0.0;
+  };
+  std::vector<Point> scan;
+};
+
+/// d and r from the measured cycle (the header's solve), ratios from 1.05 to 10. Throws
+/// NumericalError where no ratio gives the measured frequency (the scan's range says which) or
+/// the refinement does not reach 0.2 %.
+FrictionFromCycle friction_from_cycle(const model::Compensator& compensator, const lti::TransferFunction& plant,
+                                      const HuntingCycle& measured, const CycleSimOptions& options);
+
+}  // namespace loopsmith::analysis

@@ -1,0 +1,116 @@
+#include "loopsmith/analysis/friction_from_cycle.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <fmt/format.h>
+#include <numbers>
+
+#include "loopsmith/error.hpp"
+#include "loopsmith/model/nonlinearity.hpp"
+
+namespace loopsmith::analysis {
+
+HuntingCycle measure_hunting(const std::vector<double>& y, double T, const std::string& source) {
+  if (!(T > 0.0) || y.size() < 16) throw InputError(source, 0, "too short a log to measure a hunting cycle");
+  const std::vector<double> tail(y.begin() + static_cast<std::ptrdiff_t>(y.size() / 2), y.end());
+  const auto [lo, hi] = std::minmax_element(tail.begin(), tail.end());
+  if (!(*hi > *lo)) throw InputError(source, 0, "the joint does not move in the log's second half: no hunting cycle");
+  const double mid = 0.5 * (*lo + *hi);
+  std::vector<std::size_t> ups;
+  for (std::size_t k = 1; k < tail.size(); ++k)
+    if (tail[k - 1] < mid && tail[k] >= mid) ups.push_back(k);
+  if (ups.size() < 5)
+    throw InputError(source, 0,
+                     fmt::format("{} whole periods in the log's second half: a hunting cycle is measured over at least 4",
+                                 ups.size() < 1 ? 0 : ups.size() - 1));
+  HuntingCycle c;
+  c.periods = static_cast<int>(ups.size() - 1);
+  double sum = 0.0, least = INFINITY, most = 0.0;
+  for (std::size_t i = 0; i + 1 < ups.size(); ++i) {
+    const auto [a, b] = std::minmax_element(tail.begin() + static_cast<std::ptrdiff_t>(ups[i]),
+                                            tail.begin() + static_cast<std::ptrdiff_t>(ups[i + 1]));
+    const double amp = 0.5 * (*b - *a);
+    sum += amp;
+    least = std::min(least, amp);
+    most = std::max(most, amp);
+  }
+  c.joint_amplitude_rad = sum / c.periods;
+  c.amplitude_spread = (most - least) / c.joint_amplitude_rad;
+  const double period = static_cast<double>(ups.back() - ups.front()) / c.periods * T;
+  c.w_rad_s = 2.0 * std::numbers::pi / period;
+  return c;
+}
+
+namespace {
+
+// The loop's settled cycle with the element (d, r), from the describing function's stable cycle
+// (the largest, where there are several); not found where there is none or the loop comes to rest.
+ExactCycle cycle_at(const model::Compensator& comp, const lti::TransferFunction& plant, double d, double r,
+                    const CycleSimOptions& so) {
+  const auto element = model::make_stick_slip(d, r);
+  const auto found = find_limit_cycles(*element, make_loop(comp.tf, plant, 1.0 / so.sample_rate_hz, so.input_delay_s), {});
+  const LimitCycle* pick = nullptr;
+  for (const auto& c : found.cycles)
+    if (c.stable) pick = &c;
+  if (!pick) return {};
+  return simulate_cycle(comp, plant, *element, *pick, so);
+}
+
+}  // namespace
+
+FrictionFromCycle friction_from_cycle(const model::Compensator& comp, const lti::TransferFunction& plant,
+                                      const HuntingCycle& m, const CycleSimOptions& so) {
+  if (!(m.joint_amplitude_rad > 0.0 && m.w_rad_s > 0.0))
+    throw UsageError("friction_from_cycle: the measured cycle needs a positive amplitude and frequency");
+  if (!(so.sample_rate_hz > 0.0)) throw UsageError("friction_from_cycle: the loop's sample rate is needed");
+  FrictionFromCycle out;
+  // The scan, at a deflection of the measured cycle's order.
+  const double d0 = 0.5 * m.joint_amplitude_rad;
+  for (const double r : {1.05, 1.2, 1.5, 2.0, 2.5, 3.0, 4.0, 5.0, 7.0, 10.0}) {
+    const ExactCycle c = cycle_at(comp, plant, d0, r, so);
+    if (c.found && c.joint_amplitude_rad > 0.0) out.scan.push_back({r, c.w_rad_s, c.joint_amplitude_rad / d0});
+  }
+  if (out.scan.size() < 2)
+    throw NumericalError("no ratio from 1.05 to 10 gives this loop a settled stick-slip cycle: the hunting cannot be "
+                         "this friction's");
+  // The first pair of scanned ratios around the measured frequency.
+  std::size_t k = 0;
+  while (k + 1 < out.scan.size() &&
+         (out.scan[k].w_rad_s - m.w_rad_s) * (out.scan[k + 1].w_rad_s - m.w_rad_s) > 0.0)
+    ++k;
+  if (k + 1 >= out.scan.size()) {
+    const auto [lo, hi] = std::minmax_element(out.scan.begin(), out.scan.end(),
+                                              [](const auto& a, const auto& b) { return a.w_rad_s < b.w_rad_s; });
+    throw NumericalError(fmt::format("the hunting cycle's {:.4g} rad/s is outside what stick-slip friction gives this "
+                                     "loop ({:.4g} to {:.4g} rad/s for stiction ratios {:g} to {:g})",
+                                     m.w_rad_s, lo->w_rad_s, hi->w_rad_s, out.scan.front().ratio, out.scan.back().ratio));
+  }
+  // Refine: r by regula falsi on the frequency inside the bracket, d by the amplitude's ratio.
+  double r_lo = out.scan[k].ratio, r_hi = out.scan[k + 1].ratio;
+  double w_lo = out.scan[k].w_rad_s - m.w_rad_s, w_hi = out.scan[k + 1].w_rad_s - m.w_rad_s;
+  double r = r_lo - w_lo * (r_hi - r_lo) / (w_hi - w_lo);
+  const double a_k = out.scan[k].joint_amplitude_per_deflection, a_k1 = out.scan[k + 1].joint_amplitude_per_deflection;
+  double d = m.joint_amplitude_rad / (a_k + (a_k1 - a_k) * (r - r_lo) / (r_hi - r_lo));
+  for (int it = 0; it < 24; ++it) {
+    const ExactCycle c = cycle_at(comp, plant, d, r, so);
+    if (!c.found || !(c.joint_amplitude_rad > 0.0))
+      throw NumericalError(fmt::format("the loop comes to rest with friction d = {:.4g} mrad, r = {:.4g} while refining the "
+                                       "hunting cycle's friction",
+                                       d * 1e3, r));
+    const double ew = c.w_rad_s / m.w_rad_s - 1.0, ea = c.joint_amplitude_rad / m.joint_amplitude_rad - 1.0;
+    if (std::abs(ew) <= 2e-3 && std::abs(ea) <= 2e-3) {
+      out.coulomb_deflection_rad = d;
+      out.stiction_ratio = r;
+      out.cycle = c;
+      return out;
+    }
+    const double w = c.w_rad_s - m.w_rad_s;
+    ((w > 0.0) == (w_lo > 0.0) ? r_lo : r_hi) = r;
+    ((w > 0.0) == (w_lo > 0.0) ? w_lo : w_hi) = w;
+    d *= m.joint_amplitude_rad / c.joint_amplitude_rad;
+    r = it % 3 == 2 ? 0.5 * (r_lo + r_hi) : r_lo - w_lo * (r_hi - r_lo) / (w_hi - w_lo);
+  }
+  throw NumericalError("the hunting cycle's friction does not settle to 0.2 % of the measured cycle in 24 refinements");
+}
+
+}  // namespace loopsmith::analysis

@@ -1,0 +1,79 @@
+#include "loopsmith/analysis/friction_from_cycle.hpp"
+
+#include <catch2/catch.hpp>
+#include <cmath>
+#include <numbers>
+
+#include "loopsmith/error.hpp"
+#include "loopsmith/io/compensator_file.hpp"
+#include "loopsmith/io/gain_file.hpp"
+#include "loopsmith/io/plant_set.hpp"
+#include "loopsmith/model/gains.hpp"
+#include "servo_loop_reference.hpp"
+#include "test_util.hpp"
+
+using namespace loopsmith;
+
+TEST_CASE("friction from a cycle: a sine's amplitude and frequency, by hand") {
+  // 3 mrad at 2.5 rad/s after a decaying start, at 120 Hz: the second half's periods.
+  std::vector<double> y;
+  for (int k = 0; k < 120 * 60; ++k) {
+    const double t = k / 120.0;
+    y.push_back(0.003 * std::sin(2.5 * t) + 0.01 * std::exp(-t) + 1e-3);
+  }
+  const auto c = analysis::measure_hunting(y, 1.0 / 120.0, "sine");
+  CHECK(c.periods >= 10);
+  CHECK(c.joint_amplitude_rad == Approx(0.003).epsilon(1e-3));
+  CHECK(c.w_rad_s == Approx(2.5).epsilon(1e-3));
+  CHECK(c.amplitude_spread < 1e-3);
+  // A joint at rest, and too few periods, are refused.
+  CHECK_THROWS_AS(analysis::measure_hunting(std::vector<double>(1000, 0.2), 1.0 / 120.0, "rest"), InputError);
+  y.resize(120 * 4);
+  CHECK_THROWS_AS(analysis::measure_hunting(y, 1.0 / 120.0, "short"), InputError);
+}
+
+TEST_CASE("friction from a cycle: d and r recovered from the hunting of a servo written out here") {
+  // The joint hunts under Eq. 1's gain file (the runtime's ServoComp, its anti-windup and DAC
+  // rounding) with known friction, in a loop of the test's own (64 substeps a sample, the element
+  // moved at each): from its last 200 s, friction_from_cycle finds d and r that make the tool's
+  // loop settle into that cycle. The bound is 10 %.
+  const auto set = io::read_plant_set(test::data_path("titan2/elbow_plants.toml"));
+  const std::string file = test::data_path("../tests/apps/nichols/inputs/eq1_matched_gains.toml");
+  const auto lc = io::read_loop_compensator(file, "");
+  const auto g = io::read_gain_file(file);
+  const auto cfg = model::servo_config(g.joints[0]);
+  const double fs = lc.sample_rate_hz;
+  analysis::CycleSimOptions so;
+  so.sample_rate_hz = fs;
+  so.discrete = lc.discrete;
+  so.servo = lc.servo;
+  for (const auto& [pi, d, r] : {std::tuple{std::size_t{0}, 0.001, 3.0}, std::tuple{std::size_t{2}, 0.002, 1.5},
+                                 std::tuple{std::size_t{3}, 0.001, 5.0}}) {
+    const auto& p = set.plants[pi];
+    const auto element = model::make_stick_slip(d, r);
+    const auto ys = test::hunting_joint(p.tf, *element, cfg, g.joints[0].dac_bits, fs, 400.0, 4.0 * d);
+    const auto m = analysis::measure_hunting(ys, 1.0 / fs, "hunting");
+    const auto f = analysis::friction_from_cycle(lc.continuous, p.tf, m, so);
+    INFO(p.name << ", d " << d << ", r " << r << ": measured " << m.joint_amplitude_rad << " rad at " << m.w_rad_s
+                << " rad/s; found d " << f.coulomb_deflection_rad << ", r " << f.stiction_ratio);
+    CHECK(f.coulomb_deflection_rad == Approx(d).epsilon(0.10));
+    CHECK(f.stiction_ratio == Approx(r).epsilon(0.10));
+    CHECK(f.cycle.w_rad_s == Approx(m.w_rad_s).epsilon(0.003));
+    CHECK(f.cycle.joint_amplitude_rad == Approx(m.joint_amplitude_rad).epsilon(0.003));
+  }
+}
+
+TEST_CASE("friction from a cycle: a frequency no stick-slip gives the loop is refused, with the range") {
+  const auto set = io::read_plant_set(test::data_path("titan2/elbow_plants.toml"));
+  const std::string file = test::data_path("../tests/apps/nichols/inputs/eq1_matched_gains.toml");
+  const auto lc = io::read_loop_compensator(file, "");
+  analysis::CycleSimOptions so;
+  so.sample_rate_hz = lc.sample_rate_hz;
+  so.discrete = lc.discrete;
+  so.servo = lc.servo;
+  analysis::HuntingCycle m;
+  m.joint_amplitude_rad = 0.002;
+  m.w_rad_s = 40.0;  // near the plant's resonance: no friction cycle is that fast
+  CHECK_THROWS_WITH(analysis::friction_from_cycle(lc.continuous, set.plants[0].tf, m, so),
+                    Catch::Contains("outside what stick-slip friction gives this loop"));
+}

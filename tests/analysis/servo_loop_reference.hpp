@@ -1,0 +1,40 @@
+// A joint hunting under a gain file's servo, written out for tests (the reference the cycle
+// simulation and the friction-from-cycle solve are checked against): the runtime's own ServoComp
+// and DAC rounding (runtime::dac_output), the plant in 64 exact ZOH substeps a sample and the
+// stick-slip element moved at each (no path model), started `start_rad` off rest.
+#pragma once
+
+#include <Eigen/Core>
+#include <vector>
+
+#include "loopsmith/lti/discretize.hpp"
+#include "loopsmith/model/nonlinearity.hpp"
+#include "loopsmith/runtime/hardware.hpp"
+#include "loopsmith/runtime/servo_comp.hpp"
+
+namespace loopsmith::test {
+
+/// The joint position a sample for `seconds`.
+inline std::vector<double> hunting_joint(const lti::TransferFunction& plant, const model::Nonlinearity& element,
+                                         const runtime::ServoCompConfig& cfg, int dac_bits, double fs, double seconds,
+                                         double start_rad) {
+  constexpr int kSub = 64;
+  const double T = 1.0 / fs;
+  const auto d = lti::zoh_state_space(plant, T / kSub);
+  Eigen::VectorXd x = d.C.transpose() * (start_rad / d.C.squaredNorm());
+  model::ElementState el = element.rest(d.C.dot(x));
+  runtime::ServoComp servo(cfg);
+  std::vector<double> ys;
+  const long n = static_cast<long>(seconds * fs);
+  for (long k = 0; k < n; ++k) {
+    const double u = runtime::dac_output(servo.step(0.0, el.y).command_counts, dac_bits);
+    for (int j = 0; j < kSub; ++j) {
+      x = d.Phi * x + d.Gamma * u;
+      el = element.step(el, d.C.dot(x));
+    }
+    ys.push_back(el.y);
+  }
+  return ys;
+}
+
+}  // namespace loopsmith::test
