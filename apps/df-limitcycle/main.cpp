@@ -61,6 +61,7 @@ int run_hunt(const Options& o, const CLI::App& a, const io::LoopCompensator& com
   so.sample_rate_hz = o.sample_rate_hz;
   so.discrete = comp.discrete;
   so.servo = comp.servo;
+  so.resolver_bits = comp.resolver_bits;  // the loop reads the joint as the gain file's does
   so.input_delay_s = plant.delay_s + comp.loop_delay_s(o.sample_rate_hz);
   const auto found = analysis::friction_from_cycle(comp.continuous, plant.tf, measured, so);
   app::emit(o.output, o.json ? report::hunt_json(plant.name, o.hunt, measured, found)

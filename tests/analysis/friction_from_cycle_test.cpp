@@ -77,3 +77,19 @@ TEST_CASE("friction from a cycle: a frequency no stick-slip gives the loop is re
   CHECK_THROWS_WITH(analysis::friction_from_cycle(lc.continuous, set.plants[0].tf, m, so),
                     Catch::Contains("outside what stick-slip friction gives this loop"));
 }
+
+TEST_CASE("friction from a cycle: a cycle under one resolver count is the quantizer's") {
+  // Read through a 12-bit resolver (1.53 mrad a count), a 1 mrad cycle says nothing of friction.
+  const auto set = io::read_plant_set(test::data_path("titan2/elbow_plants.toml"));
+  const auto lc = io::read_loop_compensator(test::data_path("../tests/apps/nichols/inputs/eq1_matched_gains.toml"), "");
+  analysis::CycleSimOptions so;
+  so.sample_rate_hz = lc.sample_rate_hz;
+  so.discrete = lc.discrete;
+  so.servo = lc.servo;
+  so.resolver_bits = 12;
+  analysis::HuntingCycle m;
+  m.joint_amplitude_rad = 0.001;
+  m.w_rad_s = 1.3;
+  CHECK_THROWS_WITH(analysis::friction_from_cycle(lc.continuous, set.plants[0].tf, m, so),
+                    Catch::Contains("under one resolver count") && Catch::Contains("the quantizer dominates"));
+}

@@ -63,9 +63,19 @@ FrictionFromCycle friction_from_cycle(const model::Compensator& comp, const lti:
   if (!(m.joint_amplitude_rad > 0.0 && m.w_rad_s > 0.0))
     throw UsageError("friction_from_cycle: the measured cycle needs a positive amplitude and frequency");
   if (!(so.sample_rate_hz > 0.0)) throw UsageError("friction_from_cycle: the loop's sample rate is needed");
+  // Read through a resolver, the loop's cycle moves by steps with d and r: the match is then to a
+  // quarter of a count in amplitude and 0.5 % in frequency, and a cycle under one count is the
+  // quantizer's, not the friction's.
+  const double count = so.resolver_bits > 0 ? 2.0 * std::numbers::pi / std::ldexp(1.0, so.resolver_bits) : 0.0;
+  if (count > 0.0 && m.joint_amplitude_rad < count)
+    throw UsageError(fmt::format("the hunting cycle ({:.4g} mrad) is under one resolver count ({:.4g} mrad): the quantizer "
+                                 "dominates it, the friction cannot be read from it",
+                                 m.joint_amplitude_rad * 1e3, count * 1e3));
+  const double tol_a = std::max(2e-3, count > 0.0 ? 0.25 * count / m.joint_amplitude_rad : 0.0);
+  const double tol_w = count > 0.0 ? 5e-3 : 2e-3;
   FrictionFromCycle out;
-  // The scan, at a deflection of the measured cycle's order.
-  const double d0 = 0.5 * m.joint_amplitude_rad;
+  // The scan, at a deflection of the measured cycle's order (and of a count at least).
+  const double d0 = std::max(0.5 * m.joint_amplitude_rad, count);
   for (const double r : {1.05, 1.2, 1.5, 2.0, 2.5, 3.0, 4.0, 5.0, 7.0, 10.0}) {
     const ExactCycle c = cycle_at(comp, plant, d0, r, so);
     if (c.found && c.joint_amplitude_rad > 0.0) out.scan.push_back({r, c.w_rad_s, c.joint_amplitude_rad / d0});
@@ -91,6 +101,8 @@ FrictionFromCycle friction_from_cycle(const model::Compensator& comp, const lti:
   double r = r_lo - w_lo * (r_hi - r_lo) / (w_hi - w_lo);
   const double a_k = out.scan[k].joint_amplitude_per_deflection, a_k1 = out.scan[k + 1].joint_amplitude_per_deflection;
   double d = m.joint_amplitude_rad / (a_k + (a_k1 - a_k) * (r - r_lo) / (r_hi - r_lo));
+  double best_err = INFINITY;
+  std::string nearest;
   for (int it = 0; it < 24; ++it) {
     const ExactCycle c = cycle_at(comp, plant, d, r, so);
     if (!c.found || !(c.joint_amplitude_rad > 0.0))
@@ -98,11 +110,16 @@ FrictionFromCycle friction_from_cycle(const model::Compensator& comp, const lti:
                                        "hunting cycle's friction",
                                        d * 1e3, r));
     const double ew = c.w_rad_s / m.w_rad_s - 1.0, ea = c.joint_amplitude_rad / m.joint_amplitude_rad - 1.0;
-    if (std::abs(ew) <= 2e-3 && std::abs(ea) <= 2e-3) {
+    if (std::abs(ew) <= tol_w && std::abs(ea) <= tol_a) {
       out.coulomb_deflection_rad = d;
       out.stiction_ratio = r;
       out.cycle = c;
       return out;
+    }
+    if (std::max(std::abs(ew), std::abs(ea)) < best_err) {
+      best_err = std::max(std::abs(ew), std::abs(ea));
+      nearest = fmt::format("d = {:.4g} mrad, r = {:.4g} gives {:.4g} mrad at {:.4g} rad/s", d * 1e3, r,
+                            c.joint_amplitude_rad * 1e3, c.w_rad_s);
     }
     const double w = c.w_rad_s - m.w_rad_s;
     ((w > 0.0) == (w_lo > 0.0) ? r_lo : r_hi) = r;
@@ -110,7 +127,11 @@ FrictionFromCycle friction_from_cycle(const model::Compensator& comp, const lti:
     d *= m.joint_amplitude_rad / c.joint_amplitude_rad;
     r = it % 3 == 2 ? 0.5 * (r_lo + r_hi) : r_lo - w_lo * (r_hi - r_lo) / (w_hi - w_lo);
   }
-  throw NumericalError("the hunting cycle's friction does not settle to 0.2 % of the measured cycle in 24 refinements");
+  throw NumericalError(fmt::format(
+      "no friction found reproduces the hunting cycle ({:.4g} mrad at {:.4g} rad/s) to {:.2g} % in amplitude and {:.2g} % "
+      "in frequency in 24 refinements; the nearest: {}{}",
+      m.joint_amplitude_rad * 1e3, m.w_rad_s, 100.0 * tol_a, 100.0 * tol_w, nearest,
+      count > 0.0 ? " (read through the resolver, the loop's cycle moves by steps with the friction)" : ""));
 }
 
 }  // namespace loopsmith::analysis
