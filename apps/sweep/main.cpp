@@ -170,13 +170,7 @@ int run_hydraulic_sim(const SimOptions& o, const model::Plant& plant, const std:
                                  h.coulomb_fraction, h.stiction_fraction));
   const sim::HydraulicJointParams p = sim::from_plant(plant.tf, h);
   const auto log = sim::simulate_hydraulic_rig(p, e, o.rig);
-  const lti::TransferFunction lin = sim::linearization(p);
-  const double K = lin.num()[0], a = lin.den()[3], b = lin.den()[2];
-  const std::string rig =
-      fmt::format("hydraulic joint built from the plant: linearization in motion {:.6g} / ({:.6g} s^3 + {:.6g} s^2 + s); "
-                  "friction {:g} Nm Coulomb, {:g} Nm stiction of {:g} Nm capacity",
-                  K, a, b, p.coulomb_nm, p.stiction_nm, p.torque_capacity_nm());
-  app::emit(o.output, io::format_rig_log_csv(log, {plant.name, o.plant_file, o.rig.sample_rate_hz, made_by, rig}));
+  app::emit(o.output, io::format_rig_log_csv(log, {plant.name, o.plant_file, o.rig.sample_rate_hz, made_by, sim::describe(p)}));
   return app::kOk;
 }
 

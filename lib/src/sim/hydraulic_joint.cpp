@@ -140,6 +140,13 @@ class HydraulicRigJoint final : public model::RigJoint {
 };
 }  // namespace
 
+std::string describe(const HydraulicJointParams& p) {
+  const lti::TransferFunction lin = linearization(p);
+  return fmt::format("hydraulic joint built from the plant: linearization in motion {:.6g} / ({:.6g} s^3 + {:.6g} s^2 + s); "
+                     "friction {:g} Nm Coulomb, {:g} Nm stiction of {:g} Nm capacity",
+                     lin.num()[0], lin.den()[3], lin.den()[2], p.coulomb_nm, p.stiction_nm, p.torque_capacity_nm());
+}
+
 model::RigLog simulate_hydraulic_rig(const HydraulicJointParams& p, const std::vector<double>& excitation,
                                      const model::RigInstruments& o) {
   o.validate();

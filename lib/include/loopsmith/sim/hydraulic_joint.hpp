@@ -24,6 +24,7 @@
 #pragma once
 
 #include <functional>
+#include <string>
 #include <vector>
 
 #include "loopsmith/lti/transfer_function.hpp"
@@ -91,6 +92,10 @@ class HydraulicJoint {
   HydraulicJointState x_;
   double transmitted_ = 0.0;
 };
+
+/// "hydraulic joint built from the plant: linearization in motion K / (a s^3 + b s^2 + s); friction
+/// ... Nm Coulomb, ... Nm stiction of ... Nm capacity" (a rig log's comment).
+std::string describe(const HydraulicJointParams& p);
 
 /// A test of the joint as the rig records it (model/rig.hpp's instruments around it: `sweep sim
 /// --rig hydraulic`), from rest at theta = 0 with no load pressure and no gravity.
