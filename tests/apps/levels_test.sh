@@ -2,7 +2,7 @@
 # The paper's diagnosis from sweeps at several command levels ([HDTS]: a phase that lags more at
 # the lower level says a nonlinearity with area, hysteresis; a gain change with the phase kept,
 # an area-less one): sweep plan --levels, sweep sim with friction through the compliance, with a
-# valve deadzone, and with neither, sweep analyze --diagnose, across seeds. The FRF CSV carries
+# valve deadzone, with neither, and the hydraulic rig's friction at the joint, sweep analyze --diagnose, across seeds. The FRF CSV carries
 # each point's level (a frequency repeats only at another level) and fit-plant says the response
 # changes with the level. Bad levels and a one-level --diagnose are usage and input errors.
 set -uo pipefail
@@ -23,6 +23,16 @@ for seed in 5 6; do
     check 'grep -q "^verdict: $want" "$work/$case.txt" && [[ $(grep -c "^verdict:" "$work/$case.txt") == 1 ]] && ! grep -q "; " <(grep "^verdict" "$work/$case.txt")' \
       "seed $seed, $case: $(grep '^verdict' "$work/$case.txt")"
   done
+done
+# The hydraulic rig's Karnopp friction at the joint (sweep sim --rig hydraulic, 1 % and 1.5 % of its
+# torque) reads the same: hysteresis-type, on the levels 150 and 600 up to 40 rad/s.
+"$bin/sweep" plan --levels 150,600 --w-max 40 -o "$work/plan_h.csv"
+for seed in 5 6; do
+  "$bin/sweep" sim "$work/plan_h.csv" --plant "$plants" --rig hydraulic --coulomb-fraction 0.01 --stiction-fraction 0.015 \
+    --noise 0.2mrad --seed $seed -o "$work/hydraulic.csv"
+  "$bin/sweep" analyze "$work/hydraulic.csv" --diagnose > "$work/hydraulic.txt"
+  check 'grep -q "^verdict: hysteresis-type (phase lag, area) at" "$work/hydraulic.txt"' \
+    "seed $seed, hydraulic rig: $(grep '^verdict' "$work/hydraulic.txt")"
 done
 # The FRF CSV with its level column, read back by fit-plant, which says the response changes.
 "$bin/sweep" analyze "$work/friction.csv" -o "$work/friction_frf.csv" 2> "$work/an.err"
