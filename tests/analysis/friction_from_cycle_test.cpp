@@ -26,7 +26,11 @@ TEST_CASE("friction from a cycle: a sine's amplitude and frequency, by hand") {
   CHECK(c.joint_amplitude_rad == Approx(0.003).epsilon(1e-3));
   CHECK(c.w_rad_s == Approx(2.5).epsilon(1e-3));
   CHECK(c.amplitude_spread < 1e-3);
-  // A joint at rest, and too few periods, are refused.
+  // An oscillation dying out (coming to rest: no hunting cycle) is refused, a joint at rest, and
+  // too few periods.
+  std::vector<double> dying;
+  for (int k = 0; k < 120 * 60; ++k) dying.push_back(0.003 * std::exp(-k / (120.0 * 40.0)) * std::sin(2.5 * k / 120.0));
+  CHECK_THROWS_WITH(analysis::measure_hunting(dying, 1.0 / 120.0, "dying"), Catch::Contains("not settled"));
   CHECK_THROWS_AS(analysis::measure_hunting(std::vector<double>(1000, 0.2), 1.0 / 120.0, "rest"), InputError);
   y.resize(120 * 4);
   CHECK_THROWS_AS(analysis::measure_hunting(y, 1.0 / 120.0, "short"), InputError);

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <fmt/format.h>
 #include <numbers>
+#include <vector>
 
 #include "loopsmith/error.hpp"
 #include "loopsmith/model/nonlinearity.hpp"
@@ -25,17 +26,28 @@ HuntingCycle measure_hunting(const std::vector<double>& y, double T, const std::
                                  ups.size() < 1 ? 0 : ups.size() - 1));
   HuntingCycle c;
   c.periods = static_cast<int>(ups.size() - 1);
-  double sum = 0.0, least = INFINITY, most = 0.0;
+  std::vector<double> amps;
   for (std::size_t i = 0; i + 1 < ups.size(); ++i) {
     const auto [a, b] = std::minmax_element(tail.begin() + static_cast<std::ptrdiff_t>(ups[i]),
                                             tail.begin() + static_cast<std::ptrdiff_t>(ups[i + 1]));
-    const double amp = 0.5 * (*b - *a);
-    sum += amp;
-    least = std::min(least, amp);
-    most = std::max(most, amp);
+    amps.push_back(0.5 * (*b - *a));
   }
+  double sum = 0.0;
+  for (double a : amps) sum += a;
   c.joint_amplitude_rad = sum / c.periods;
-  c.amplitude_spread = (most - least) / c.joint_amplitude_rad;
+  const auto [least, most] = std::minmax_element(amps.begin(), amps.end());
+  c.amplitude_spread = (*most - *least) / c.joint_amplitude_rad;
+  // A cycle still growing or dying out is not the one the friction settles into: the first and
+  // the last third of the periods agree within 5 % (a settled stick-slip cycle repeats to a
+  // fraction of that; one quantized, to a count).
+  const std::size_t third = std::max<std::size_t>(1, amps.size() / 3);
+  double first = 0.0, last = 0.0;
+  for (std::size_t i = 0; i < third; ++i) first += amps[i], last += amps[amps.size() - 1 - i];
+  if (std::abs(last - first) > 0.05 * std::max(first, last))
+    throw InputError(source, 0,
+                     fmt::format("the oscillation is not settled: its amplitude goes from {:.4g} to {:.4g} mrad over the "
+                                 "log's second half (a hunting cycle repeats): log a longer hunt",
+                                 first / static_cast<double>(third) * 1e3, last / static_cast<double>(third) * 1e3));
   const double period = static_cast<double>(ups.back() - ups.front()) / c.periods * T;
   c.w_rad_s = 2.0 * std::numbers::pi / period;
   return c;

@@ -28,7 +28,9 @@ struct HuntingCycle {
 
 /// The settled oscillation of a joint position y sampled every T seconds, over the log's second
 /// half: periods between upward crossings of its mid-range, their half peak-to-peak. Throws
-/// InputError (naming `source`) where fewer than 4 whole periods or no motion are there.
+/// InputError (naming `source`) where fewer than 4 whole periods or no motion are there, or the
+/// oscillation is still growing or dying out (its first and last third of periods more than 5 %
+/// apart).
 HuntingCycle measure_hunting(const std::vector<double>& y, double sample_time_s, const std::string& source);
 
 struct FrictionFromCycle {
