@@ -16,6 +16,7 @@
 #include "loopsmith/runtime/hardware.hpp"
 #include "loopsmith/runtime/servo_comp.hpp"
 #include "detail/dense.hpp"
+#include "oscillation.hpp"
 
 namespace loopsmith::analysis {
 
@@ -218,37 +219,21 @@ Measured measure(const Loop& loop, Loop::State& s, long samples, double T, doubl
     ys.push_back(s.el.y);
   }
   Measured m;
-  const auto [xmin, xmax] = std::minmax_element(xs.begin(), xs.end());
+  const detail::Oscillation ox = detail::oscillation_of(xs);
   const auto [ymin, ymax] = std::minmax_element(ys.begin(), ys.end());
-  m.ax = 0.5 * (*xmax - *xmin);
+  m.ax = ox.half_range;
   m.ay = 0.5 * (*ymax - *ymin);
-  const double mid = 0.5 * (*xmax + *xmin);
-  std::vector<double> ups;
-  for (std::size_t k = 1; k < xs.size(); ++k)
-    if (xs[k - 1] < mid && xs[k] >= mid) ups.push_back(static_cast<double>(k - 1) + (mid - xs[k - 1]) / (xs[k] - xs[k - 1]));
-  if (ups.size() >= 3 && m.ay > 1e-6 * std::max(threshold, 1e-12)) {
-    m.period_samples = (ups.back() - ups.front()) / static_cast<double>(ups.size() - 1);
+  if (ox.ups.size() >= 3 && m.ay > 1e-6 * std::max(threshold, 1e-12)) {
+    m.period_samples = ox.period_samples();
     m.w = 2.0 * std::numbers::pi / (m.period_samples * T);
     m.oscillating = true;
     // Each whole period's amplitude (half its peak-to-peak of x): the band the oscillation keeps.
-    std::vector<double> amplitudes;
-    for (std::size_t i = 1; i < ups.size(); ++i) {
-      const auto from = xs.begin() + static_cast<long>(std::ceil(ups[i - 1]));
-      const auto to = xs.begin() + static_cast<long>(std::ceil(ups[i])) + 1;
-      const auto [lo, hi] = std::minmax_element(from, std::min(to, xs.end()));
-      amplitudes.push_back(0.5 * (*hi - *lo));
-    }
-    const auto [lo, hi] = std::minmax_element(amplitudes.begin(), amplitudes.end());
+    const auto [lo, hi] = std::minmax_element(ox.amplitudes.begin(), ox.amplitudes.end());
     m.band_low = *lo;
     m.band_high = *hi;
     // Settled, not a transient still dying out or growing: the last periods' amplitude within
     // 20 % of the first ones' (a decaying oscillation measured after 300 s is not a cycle).
-    const std::size_t k = std::max<std::size_t>(1, amplitudes.size() / 3);
-    double first = 0.0, last = 0.0;
-    for (std::size_t i = 0; i < k; ++i) {
-      first += amplitudes[i];
-      last += amplitudes[amplitudes.size() - 1 - i];
-    }
+    const double first = ox.first_third, last = ox.last_third;
     if (!(last > 0.8 * first && last < 1.25 * first)) {
       m.oscillating = false;
       m.growing = last >= 1.25 * first;

@@ -8,48 +8,35 @@
 
 #include "loopsmith/error.hpp"
 #include "loopsmith/model/nonlinearity.hpp"
+#include "oscillation.hpp"
 
 namespace loopsmith::analysis {
 
 HuntingCycle measure_hunting(const std::vector<double>& y, double T, const std::string& source) {
   if (!(T > 0.0) || y.size() < 16) throw InputError(source, 0, "too short a log to measure a hunting cycle");
   const std::vector<double> tail(y.begin() + static_cast<std::ptrdiff_t>(y.size() / 2), y.end());
-  const auto [lo, hi] = std::minmax_element(tail.begin(), tail.end());
-  if (!(*hi > *lo)) throw InputError(source, 0, "the joint does not move in the log's second half: no hunting cycle");
-  const double mid = 0.5 * (*lo + *hi);
-  std::vector<std::size_t> ups;
-  for (std::size_t k = 1; k < tail.size(); ++k)
-    if (tail[k - 1] < mid && tail[k] >= mid) ups.push_back(k);
-  if (ups.size() < 5)
+  const detail::Oscillation o = detail::oscillation_of(tail);
+  if (!(o.half_range > 0.0)) throw InputError(source, 0, "the joint does not move in the log's second half: no hunting cycle");
+  if (o.ups.size() < 5)
     throw InputError(source, 0,
                      fmt::format("{} whole periods in the log's second half: a hunting cycle is measured over at least 4",
-                                 ups.size() < 1 ? 0 : ups.size() - 1));
+                                 o.ups.size() < 1 ? 0 : o.ups.size() - 1));
   HuntingCycle c;
-  c.periods = static_cast<int>(ups.size() - 1);
-  std::vector<double> amps;
-  for (std::size_t i = 0; i + 1 < ups.size(); ++i) {
-    const auto [a, b] = std::minmax_element(tail.begin() + static_cast<std::ptrdiff_t>(ups[i]),
-                                            tail.begin() + static_cast<std::ptrdiff_t>(ups[i + 1]));
-    amps.push_back(0.5 * (*b - *a));
-  }
+  c.periods = static_cast<int>(o.amplitudes.size());
   double sum = 0.0;
-  for (double a : amps) sum += a;
+  for (double a : o.amplitudes) sum += a;
   c.joint_amplitude_rad = sum / c.periods;
-  const auto [least, most] = std::minmax_element(amps.begin(), amps.end());
+  const auto [least, most] = std::minmax_element(o.amplitudes.begin(), o.amplitudes.end());
   c.amplitude_spread = (*most - *least) / c.joint_amplitude_rad;
   // A cycle still growing or dying out is not the one the friction settles into: the first and
   // the last third of the periods agree within 5 % (a settled stick-slip cycle repeats to a
   // fraction of that; one quantized, to a count).
-  const std::size_t third = std::max<std::size_t>(1, amps.size() / 3);
-  double first = 0.0, last = 0.0;
-  for (std::size_t i = 0; i < third; ++i) first += amps[i], last += amps[amps.size() - 1 - i];
-  if (std::abs(last - first) > 0.05 * std::max(first, last))
+  if (std::abs(o.last_third - o.first_third) > 0.05 * std::max(o.first_third, o.last_third))
     throw InputError(source, 0,
                      fmt::format("the oscillation is not settled: its amplitude goes from {:.4g} to {:.4g} mrad over the "
                                  "log's second half (a hunting cycle repeats): log a longer hunt",
-                                 first / static_cast<double>(third) * 1e3, last / static_cast<double>(third) * 1e3));
-  const double period = static_cast<double>(ups.back() - ups.front()) / c.periods * T;
-  c.w_rad_s = 2.0 * std::numbers::pi / period;
+                                 o.first_third * 1e3, o.last_third * 1e3));
+  c.w_rad_s = 2.0 * std::numbers::pi / (o.period_samples() * T);
   return c;
 }
 
