@@ -93,20 +93,11 @@ class ParameterCloud {
   }
   /// The plant's transfer function with its coefficients moved by delta.
   lti::TransferFunction moved_tf(const std::vector<double>& delta) const { return model::perturbed(p_, delta.data()); }
-  /// The same coefficients, ascending, into num and den (model::perturbed's, without a
-  /// transfer function made: the Monte Carlo's fast route takes them so).
+  /// The same coefficients, ascending, into num and den (model::perturbed_coefficients).
   void moved_coefficients(const std::vector<double>& delta, std::vector<double>& num, std::vector<double>& den) const {
-    const auto& n0 = p_.tf.num().ascending();
-    const auto& d0 = p_.tf.den().ascending();
-    num.assign(n0.begin(), n0.end());
-    den.assign(d0.begin(), d0.end());
-    const model::PlantUncertainty& pu = *p_.uncertainty;
-    for (std::size_t i = 0; i < pu.parameters.size(); ++i) {
-      const auto& c = pu.parameters[i];
-      std::vector<double>& v = c.numerator ? num : den;
-      v[v.size() - 1 - c.index] += delta[i];  // (the index counts from the leading coefficient)
-    }
+    model::perturbed_coefficients(p_, delta.data(), num, den);
   }
+
   /// The plant with its coefficients moved by delta.
   model::Plant moved(const std::vector<double>& delta) const {
     model::Plant q = p_;
@@ -404,10 +395,11 @@ UncertaintyResult analyze_uncertainty(const std::vector<model::Plant>& plants, c
         draw.coefficients(num, den);
         quick = fast.margins(num, den, quick_m);
       }
+      const bool check = quick && FastMargins::checked(i);
       lti::Margins full;
-      if (!quick || FastMargins::checked(i)) full = lti::margins(make_loop(draw.plant()));
-      const lti::Margins& m = quick && !FastMargins::checked(i) ? quick_m : full;
-      if (quick && FastMargins::checked(i) && m.verified) {
+      if (!quick || check) full = lti::margins(make_loop(draw.plant()));
+      const lti::Margins& m = quick && !check ? quick_m : full;
+      if (check && m.verified) {
         const std::string why = margins_differ(quick_m, m);
         if (!why.empty())
           throw RoutesDisagree(fmt::format("{}: sample {} of the cloud: the loop's margins from its polynomials disagree "

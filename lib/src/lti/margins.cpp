@@ -145,6 +145,20 @@ Vec abs_of(const Vec& p) {
   return r;
 }
 
+// p(x), p'(x) and p''(x) / 2, by Horner.
+struct Taylor2 {
+  double v, d1, d2;
+};
+Taylor2 taylor2(const Vec& p, double x) {
+  double v = 0.0, d1 = 0.0, d2 = 0.0;
+  for (std::size_t k = p.size(); k-- > 0;) {
+    d2 = d2 * x + d1;
+    d1 = d1 * x + v;
+    v = v * x + p[k];
+  }
+  return {v, d1, d2};
+}
+
 // p(x) > 0 beyond its rounding error (mag: the magnitudes p's coefficients came from).
 bool certainly_positive(const Vec& p, const Vec& mag, double x) {
   const double v = horner(p, x);
@@ -163,31 +177,16 @@ bool no_roots_in(const Vec& p, const Vec& mag, double lo, double hi, int depth) 
   return certainly_positive(p, mag, m) && no_roots_in(p, mag, lo, m, depth - 1) && no_roots_in(p, mag, m, hi, depth - 1);
 }
 
-// The global minimum of R = a / b over x > 0, found from a candidate x0 near it and certified
-// (the fast route, declined by returning false): the stationary point of R next to x0 (a root of
-// st = a'b - ab' where it goes from - to +) is bracketed and solved; with mu just under R there,
-// F = a - mu b has no root outside a neighbourhood of it (Descartes' rule on the intervals
-// either side), where st has that single root. Then R >= mu everywhere else, and the solved
-// point is the minimum.
 // The log-derivative of R = a / b at x, (ln R)' = a'/a - b'/b, and its derivative: where a and b
 // are positive (x > 0 off their roots), of the sign of R' and of st = a'b - ab'.
 struct Stationarity {
   double value, slope;
 };
 Stationarity stationarity(const Vec& a, const Vec& b, double x) {
-  double a0 = 0.0, a1 = 0.0, a2 = 0.0, b0 = 0.0, b1 = 0.0, b2 = 0.0;  // (a2, b2: half the second derivatives)
-  for (std::size_t k = a.size(); k-- > 0;) {
-    a2 = a2 * x + a1;
-    a1 = a1 * x + a0;
-    a0 = a0 * x + a[k];
-  }
-  for (std::size_t k = b.size(); k-- > 0;) {
-    b2 = b2 * x + b1;
-    b1 = b1 * x + b0;
-    b0 = b0 * x + b[k];
-  }
+  const auto [a0, a1, a2] = taylor2(a, x);
+  const auto [b0, b1, b2] = taylor2(b, x);
   // R'/R = a'/a - b'/b, of the sign of st where a, b > 0, and far closer to linear than st
-  // (Newton from the bracket's end converges in a few steps).
+  // (Newton converges on it in a few steps).
   const double ia = 1.0 / a0, ib = 1.0 / b0;
   const double ga = a1 * ia, gb = b1 * ib;
   return {ga - gb, (2.0 * a2 * ia - ga * ga) - (2.0 * b2 * ib - gb * gb)};
@@ -257,12 +256,8 @@ bool certified_global(const Vec& a, const Vec& b, double x) {
   // coefficients' moduli, the largest it can be on the interval), so F >= F0 + F1 t + c2 t^2 with
   // c2 = F2 - M3 d, at least F0 - F1^2 / (4 c2). (F1 = (R - mu) b' is tiny where R is stationary.)
   const double d = 1e-3 * x, xl = x - d, xr = x + d;
-  double f0 = 0.0, f1 = 0.0, f2 = 0.0, m3 = 0.0;
-  for (std::size_t k = f.size(); k-- > 0;) {
-    f2 = f2 * x + f1;
-    f1 = f1 * x + f0;
-    f0 = f0 * x + f[k];
-  }
+  const auto [f0, f1, f2] = taylor2(f, x);
+  double m3 = 0.0;
   for (std::size_t k = f.size(); k-- > 3;) {
     const double kk = static_cast<double>(k);
     m3 = m3 * xr + kk * (kk - 1.0) * (kk - 2.0) / 6.0 * std::abs(f[k]);
@@ -313,7 +308,8 @@ RatioMinimum ratio_minimum(const Vec& a, const Vec& b, std::span<const double> y
     for (double e = -3.0; e <= 5.0; e += 0.5) consider(std::pow(10.0, e));
   }
   // The global minimum of R = a / b over x = y^2 > 0, by the first of three routes that answers:
-  // 1. the minimum next to the best candidate, certified global (certified_minimum);
+  // 1. the minimum next to the best candidate (or the lowest next to the others), certified
+  //    global (fast_minimum);
   // 2. with mu = the best value seen, the roots of F = a - mu b bound the intervals where
   //    R < mu; in each, Descartes' test on the stationarity polynomial st = a'b - ab' says
   //    whether it holds a single stationary point (then one bracketed solve finds it, and it
@@ -780,12 +776,7 @@ void choose_margins(Margins& m) {
 
 // A root x of p where p changes sign (a simple root, not a tangency).
 bool simple_root(const Vec& p, double x) {
-  auto at = [&](double v) {
-    double r = 0.0;
-    for (std::size_t k = p.size(); k-- > 0;) r = r * v + p[k];
-    return r;
-  };
-  const double a = at(x * (1.0 - 1e-7)), b = at(x * (1.0 + 1e-7));
+  const double a = horner(p, x * (1.0 - 1e-7)), b = horner(p, x * (1.0 + 1e-7));
   return (a < 0.0) != (b < 0.0) && a != 0.0 && b != 0.0;
 }
 

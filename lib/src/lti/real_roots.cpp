@@ -94,6 +94,11 @@ double bracketed_root(const double* b, int n, double lo, double hi, double flo, 
   // anywhere over many decades, and Newton from far below a root of a degree-n polynomial creeps
   // at 1/n of the distance a step. (An interval starting at 0 is treated as starting 30 decades
   // below its end: the polynomial is balanced, its roots are not that small.)
+  // The bracket's middle: geometric while it spans more than a factor 4, else arithmetic.
+  const auto middle = [&] {
+    const double g = lo > 0.0 ? lo : hi * 1e-30;
+    return hi > 4.0 * g ? std::sqrt(g * hi) : 0.5 * (lo + hi);
+  };
   double glo = lo > 0.0 ? lo : hi * 1e-30;
   while (!(x > lo && x < hi) && hi > 4.0 * glo) {
     const double mid = std::sqrt(glo * hi);
@@ -136,8 +141,7 @@ double bracketed_root(const double* b, int n, double lo, double hi, double flo, 
       x = newton;
     } else {
       dx_old = dx;
-      const double glo2 = lo > 0.0 ? lo : hi * 1e-30;
-      const double mid = hi > 4.0 * glo2 ? std::sqrt(glo2 * hi) : 0.5 * (lo + hi);
+      const double mid = middle();
       dx = x - mid;
       x = mid;
     }
@@ -286,18 +290,19 @@ bool one_sign(const Pair* q, int n) noexcept {
   return true;
 }
 
-// p's coefficients beside their magnitudes (|coefficient|, or the caller's where a coefficient
-// came out of a cancellation), which bound their rounding, in q (room for 48); the degree, or -1
-// for a constant (or when p is too long).
-int load(std::span<const double> a, std::span<const double> magnitude, Pair* q) noexcept {
-  int n = static_cast<int>(a.size()) - 1;
-  while (n >= 0 && a[static_cast<std::size_t>(n)] == 0.0) --n;
-  if (n <= 0 || n >= 48) return -1;
+// p's coefficients p[0..n] beside their magnitudes (|coefficient|, or the caller's where a
+// coefficient came out of a cancellation), which bound their rounding, into q.
+void load(std::span<const double> a, int n, std::span<const double> magnitude, Pair* q) noexcept {
   for (int k = 0; k <= n; ++k) {
     const auto K = static_cast<std::size_t>(k);
     const double m = K < magnitude.size() ? std::max(std::abs(a[K]), magnitude[K]) : std::abs(a[K]);
     q[k] = Pair{a[K], m};
   }
+}
+
+int degree_of(std::span<const double> a) noexcept {
+  int n = static_cast<int>(a.size()) - 1;
+  while (n >= 0 && a[static_cast<std::size_t>(n)] == 0.0) --n;
   return n;
 }
 
@@ -376,17 +381,17 @@ int positive_real_roots(std::span<const double> ascending, std::span<double> out
 
 
 int certified_root_bound(std::span<const double> a, double lo, double hi, std::span<const double> magnitude) {
+  const int n = degree_of(a);
+  if (n <= 0 || n >= 48) return -1;
   Pair q[48];
-  const int n = load(a, magnitude, q);
-  if (n < 0) return -1;
+  load(a, n, magnitude, q);
   to_interval(q, n, lo, hi);
   const int c = descartes_count(q, n);
   return c > 0 && c % 2 == 0 && one_sign(q, n) ? 0 : c;
 }
 
 int descartes_bound(std::span<const double> a, double lo, double hi, std::span<const double> magnitude) {
-  int n = static_cast<int>(a.size()) - 1;
-  while (n >= 0 && a[static_cast<std::size_t>(n)] == 0.0) --n;
+  const int n = degree_of(a);
   if (n <= 0) return 0;
   Pair small[48];
   std::vector<Pair> large;
@@ -395,11 +400,7 @@ int descartes_bound(std::span<const double> a, double lo, double hi, std::span<c
     large.resize(static_cast<std::size_t>(n + 1));
     q = large.data();
   }
-  for (int k = 0; k <= n; ++k) {
-    const auto K = static_cast<std::size_t>(k);
-    const double m = K < magnitude.size() ? std::max(std::abs(a[K]), magnitude[K]) : std::abs(a[K]);
-    q[k] = Pair{a[K], m};
-  }
+  load(a, n, magnitude, q);
   to_interval(q, n, lo, hi);
   return descartes_count(q, n);
 }

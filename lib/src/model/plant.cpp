@@ -62,14 +62,23 @@ std::vector<ConditionGroup> condition_groups(const std::vector<Plant>& plants) {
   return groups;
 }
 
-lti::TransferFunction perturbed(const Plant& p, const double* delta) {
-  std::vector<double> num = p.tf.num().descending(), den = p.tf.den().descending();
+void perturbed_coefficients(const Plant& p, const double* delta, std::vector<double>& num, std::vector<double>& den) {
+  const auto& n0 = p.tf.num().ascending();
+  const auto& d0 = p.tf.den().ascending();
+  num.assign(n0.begin(), n0.end());
+  den.assign(d0.begin(), d0.end());
   if (p.uncertainty)
     for (std::size_t i = 0; i < p.uncertainty->parameters.size(); ++i) {
       const auto& c = p.uncertainty->parameters[i];
-      (c.numerator ? num : den)[c.index] += delta[i];
+      std::vector<double>& v = c.numerator ? num : den;
+      v[v.size() - 1 - c.index] += delta[i];  // (the index counts from the leading coefficient)
     }
-  return {lti::Polynomial::from_descending(num), lti::Polynomial::from_descending(den)};
+}
+
+lti::TransferFunction perturbed(const Plant& p, const double* delta) {
+  std::vector<double> num, den;
+  perturbed_coefficients(p, delta, num, den);
+  return {lti::Polynomial::from_ascending(std::move(num)), lti::Polynomial::from_ascending(std::move(den))};
 }
 
 const Plant* find_plant(const std::vector<Plant>& plants, const std::string& name) {

@@ -77,6 +77,9 @@ std::vector<ConditionGroup> condition_groups(const std::vector<Plant>& plants);
 /// The plant's transfer function with the uncertain parameters moved by delta (one a parameter,
 /// in the order of uncertainty->parameters).
 lti::TransferFunction perturbed(const Plant& plant, const double* delta);
+/// The same coefficients, ascending, into num and den (no transfer function made: the Monte
+/// Carlo's fast route takes them so).
+void perturbed_coefficients(const Plant& plant, const double* delta, std::vector<double>& num, std::vector<double>& den);
 
 /// The most samples of delay a sampled loop or a simulation holds (each is a state of the
 /// sampled plant; a loop at 1 kHz with 32 ms of transport is at it).
