@@ -51,6 +51,7 @@ add_library(loopsmith_core
   src/io/units.cpp
   src/ident/excitation.cpp
   src/ident/fit.cpp
+  src/ident/friction_fit.cpp
   src/ident/frf.cpp
   src/ident/rig_sim.cpp
   src/sim/fine_motion.cpp

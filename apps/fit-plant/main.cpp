@@ -24,7 +24,7 @@ struct Options {
   std::vector<std::string> inputs;
   std::vector<std::string> names;
   ident::PlantFitJob job;
-  bool json = false, table = false;
+  bool json = false, table = false, together = false;
   std::string reference;
   std::string output, svg;
 };
@@ -50,6 +50,9 @@ int main(int argc, char** argv) {
         a.add_option("--method", o.job.method, "log analysis: auto, stepped or welch")->capture_default_str();
         a.add_flag("--frequency-domain", o.job.frequency_only, "from a log, stop after the frequency-domain fit");
         a.add_flag("--deadzone", o.job.fit.deadzone, "time domain: also estimate an input deadzone");
+        a.add_flag("--friction", o.job.fit.friction,
+                   "time domain: also estimate stick-slip friction (Coulomb deflection, stiction ratio) into [plant.friction]");
+        a.add_flag("--together", o.together, "with --friction: the input logs are of one joint (several levels): one plant");
         a.add_flag("--continuous", o.job.continuous, "fit the continuous model, ignoring the sampling (biased for rig data)");
         a.add_option("--sample-rate", o.job.sample_rate_hz, "rate of a frequency response's data [Hz] (default: its file's)")->check(app::positive_rate());
         a.add_option("--dac-limit", o.job.dac_limit_counts, "warn when |u| reaches this [counts]")->capture_default_str();
@@ -69,7 +72,9 @@ int main(int argc, char** argv) {
         a.add_option("--frf-coherence-col", fc.coherence, "... its coherence column (optional; weights the fit)");
       },
       [&]() -> int {
-        if (!o.names.empty() && o.names.size() != o.inputs.size())
+        if (o.together && !o.job.fit.friction) throw UsageError("--together goes with --friction");
+        if (o.together && o.names.size() > 1) throw UsageError("--together fits one plant: give one --name or none");
+        if (!o.together && !o.names.empty() && o.names.size() != o.inputs.size())
           throw UsageError(fmt::format("{} --name for {} inputs: give one a input or none", o.names.size(), o.inputs.size()));
         if (o.json && o.table) throw UsageError("--json and --table: choose one");
         if (!o.reference.empty() && !o.table) throw UsageError("--reference goes with --table");
@@ -78,28 +83,52 @@ int main(int argc, char** argv) {
         if (!o.reference.empty()) reference = io::read_plant_set(o.reference).plants;
         std::vector<model::FittedPlant> fits;
         int code = app::kOk;
-        for (std::size_t i = 0; i < o.inputs.size(); ++i) {
-          const std::string& path = o.inputs[i];
-          const std::string name = o.names.empty() ? std::filesystem::path(path).stem().string() : o.names[i];
-          // A MAT-file is a log of named variables; a CSV may also be a frequency response, whose
-          // comment lines (the rate) are read from its text.
+        // A MAT-file is a log of named variables; a CSV may also be a frequency response, whose
+        // comment lines (the rate) are read from its text.
+        const auto read = [&](const std::string& path, std::string& text) {
           const bool mat = io::is_mat_file(path);
-          const std::string text = mat ? std::string() : io::read_file(path, io::kMaxCsvBytes);
-          fits.push_back(ident::fit_plant(mat ? io::read_log_mat(path) : io::parse_log_csv(text, path), text, name, o.job));
+          text = mat ? std::string() : io::read_file(path, io::kMaxCsvBytes);
+          return mat ? io::read_log_mat(path) : io::parse_log_csv(text, path);
+        };
+        if (o.together) {
+          std::vector<model::LogTable> tables;
+          for (const auto& path : o.inputs) {
+            std::string text;
+            tables.push_back(read(path, text));
+            if (io::is_frf_table(tables.back(), o.job.columns.input))
+              throw UsageError(path + ": --friction fits logs, not frequency responses");
+          }
+          std::vector<const model::LogTable*> all;
+          for (const auto& t : tables) all.push_back(&t);
+          fits.push_back(ident::fit_plant_logs(
+              all, o.names.empty() ? std::filesystem::path(o.inputs[0]).stem().string() : o.names[0], o.job));
+        }
+        for (std::size_t i = 0; i < (o.together ? 1 : o.inputs.size()); ++i) {
+          const std::string& path = o.together ? fits[0].source : o.inputs[i];
+          if (!o.together) {
+            const std::string name = o.names.empty() ? std::filesystem::path(path).stem().string() : o.names[i];
+            std::string text;
+            const auto table = read(path, text);
+            fits.push_back(ident::fit_plant(table, text, name, o.job));
+          }
           const auto& p = fits.back();
           if (p.clipped_fraction > 0.0)
             app::warn(tool, fmt::format("{}: the command is at the DAC limit (|u| >= {:g} counts) for {:.2f} % of the log; "
                                         "the model is linear",
                                         path, o.job.dac_limit_counts, 100.0 * p.clipped_fraction));
           if (const std::string m = report::motionless_summary(p.frf); !m.empty()) app::warn(tool, path + ": " + m);
+          // With --friction the model is not linear: what friction distorts, it fits.
+          const std::string modelled = o.job.fit.friction ? "; --friction fits stick-slip friction to it" : "";
           if (const std::string d = report::distortion_summary(p.frf); !d.empty())
-            app::warn(tool, fmt::format("{}: {}; the linear model cannot be trusted there", path, d));
+            app::warn(tool, fmt::format("{}: {}{}", path, d, o.job.fit.friction ? modelled : "; the linear model cannot be trusted there"));
           if (const auto lv = ident::level_diagnosis(p.frf)) {
             const std::string summary = report::level_diagnosis_summary(*lv);
             if (!summary.empty())
-              app::warn(tool, fmt::format("{}: the response changes with the command level ({:.4g} to {:.4g}): {}; the model is "
-                                          "linear, fitted to all levels (sweep analyze --diagnose shows the change)",
-                                          path, lv->low_level, lv->high_level, summary));
+              app::warn(tool, fmt::format("{}: the response changes with the command level ({:.4g} to {:.4g}): {}{}", path,
+                                          lv->low_level, lv->high_level, summary,
+                                          o.job.fit.friction ? modelled
+                                                             : "; the model is linear, fitted to all levels (sweep analyze "
+                                                               "--diagnose shows the change)"));
           }
           if (!p.fit.converged) {
             app::warn(tool, fmt::format("{}: {} fit failed: {}; best parameters: {}", path, p.fit.domain, p.fit.message,
@@ -128,6 +157,7 @@ int main(int argc, char** argv) {
                       {"PlantFitJob::continuous", "--continuous"},
                       {"PlantFitJob::frequency_only", "--frequency-domain"},
                       {"FitOptions::deadzone", "--deadzone"},
+                      {"FitOptions::friction", "--friction"},
                       {"FitOptions::max_iterations", "--max-iterations"},
                       {"FrfColumns::frequency_unit", "--frf-frequency-unit"},
                       {"FrfColumns::magnitude_unit", "--frf-magnitude-unit"},

@@ -85,6 +85,10 @@ add_test(NAME "apps: df-limitcycle takes each plant's friction from the plant se
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/friction_plant_set_test.sh $<TARGET_FILE_DIR:df-limitcycle> ${PROJECT_SOURCE_DIR}/data
                  ${CMAKE_CURRENT_SOURCE_DIR}/df-limitcycle/inputs/friction_plants.toml)
 
+# fit-plant --friction: d and r from logs with known friction, into the plant set df-limitcycle reads.
+add_test(NAME "apps: fit-plant --friction recovers the friction of sweep sim's logs into the plant set df-limitcycle reads"
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/friction_fit_test.sh $<TARGET_FILE_DIR:fit-plant> ${PROJECT_SOURCE_DIR}/data)
+
 # design-comp --confidence: the design meets the specs with that probability, as nichols and
 # qft-drive --confidence judge its gain file; qft-drive's templates from the regions.
 add_test(NAME "apps: design-comp --confidence designs for the regions; nichols and qft-drive --confidence pass its gain file"

@@ -14,21 +14,15 @@
 #include "loopsmith/io/log_csv.hpp"
 #include "loopsmith/sim/hydraulic_joint.hpp"
 #include "test_util.hpp"
+#include "plant_truth.hpp"
 #include "rig_log_table.hpp"
 
 using namespace loopsmith;
 
 namespace {
 
-struct Truth {
-  double K, wn, zeta;
-};
-
-Truth truth_of(const lti::TransferFunction& p) {
-  // K / (a s^3 + b s^2 + s): wn = 1/sqrt(a), zeta = b / (2 sqrt(a)), by hand.
-  const double a = p.den()[3] / p.den()[1], b = p.den()[2] / p.den()[1];
-  return {p.num()[0] / p.den()[1], 1.0 / std::sqrt(a), b / (2.0 * std::sqrt(a))};
-}
+using Truth = test::PlantTruth;
+constexpr auto truth_of = test::plant_truth;
 
 model::Signals to_signals(const model::RigLog& log) { return io::load_signals(test::rig_log_table(log), {}); }
 

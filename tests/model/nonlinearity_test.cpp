@@ -3,6 +3,7 @@
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <numbers>
+#include <random>
 
 #include "loopsmith/error.hpp"
 #include "loopsmith/io/nonlinearity_spec.hpp"
@@ -96,4 +97,21 @@ TEST_CASE("describing functions: element specs") {
   CHECK_THROWS_WITH(parse_nonlinearity("relay:1", "--nonlinearity"), Catch::Contains("a bare number is refused"));
   CHECK_THROWS_WITH(parse_nonlinearity("table:1:1", "--nonlinearity"), Catch::Contains("a bare number is refused"));
   CHECK_THROWS_WITH(parse_nonlinearity("stick-slip:1mrad,2deg", "x"), Catch::Contains("`2deg` is not a number"));
+}
+
+TEST_CASE("hermite_pieces' shortcut agrees with the turning points found by the quadratic", "[model][nonlinearity]") {
+  // The shortcut (one piece when the slope has one sign at both ends and its vertex outside the
+  // stretch) against hermite_turning_pieces on 200,000 random cubics, many of them monotone.
+  std::mt19937_64 rng(5);
+  std::normal_distribution<double> n(0.0, 1.0);
+  int shortcut = 0;
+  for (int i = 0; i < 200000; ++i) {
+    const double p0 = n(rng), p1 = p0 + n(rng), v0 = n(rng), v1 = n(rng);
+    double a[3], b[3];
+    const int na = hermite_pieces(p0, p1, v0, v1, a), nb = hermite_turning_pieces(p0, p1, v0, v1, b);
+    REQUIRE(na == nb);
+    for (int k = 0; k < na; ++k) REQUIRE(a[k] == b[k]);
+    shortcut += na == 1 ? 1 : 0;
+  }
+  CHECK(shortcut > 20000);
 }

@@ -17,6 +17,7 @@
 #include "loopsmith/io/log_csv.hpp"
 #include "loopsmith/lti/discretize.hpp"
 #include "detail/dense.hpp"
+#include "ident/fit_support.hpp"
 
 namespace loopsmith::ident {
 
@@ -25,10 +26,8 @@ namespace dense = ::loopsmith::detail::dense;
 using model::FrequencyResponse;
 using model::Signals;
 using model::PlantFit;
-namespace {
 
-using cd = std::complex<double>;
-constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+namespace fit_support {
 
 int parameter_count(const ModelStructure& m) { return m.zeros + 1 + m.poles; }
 
@@ -41,6 +40,15 @@ void check_structure(const ModelStructure& m) {
     throw UsageError(fmt::format("model structure: {} zeros over {} poles is not strictly proper", m.zeros,
                                  m.poles + m.integrators));
 }
+
+}  // namespace fit_support
+
+using namespace fit_support;
+
+namespace {
+
+using cd = std::complex<double>;
+constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 // D(s) = a_n s^n + ... + a_1 s + 1, descending.
 lti::Polynomial d_of(const ModelStructure& m, const double* theta) {
@@ -55,7 +63,37 @@ cd ipow(cd s, int k) {
   return r;
 }
 
-// Weight of point i: 1 / the scatter of ln H, or sqrt(g / (1 - g)) from the coherence alone.
+}  // namespace
+
+namespace fit_support {
+
+void take_time_domain_parameters(PlantFit& fit, const ModelStructure& m, const std::vector<double>& q, const Eigen::MatrixXd& cov) {
+  const int p = parameter_count(m);
+  fit.theta.assign(q.begin(), q.begin() + p);
+  fit.theta_stddev.clear();
+  for (int j = 0; j < p; ++j) fit.theta_stddev.push_back(std::sqrt(std::max(cov(j, j), 0.0)));
+  fit.theta_covariance.clear();
+  for (int j = 0; j < p; ++j)
+    for (int k = 0; k < p; ++k) fit.theta_covariance.push_back(0.5 * (cov(j, k) + cov(k, j)));
+  fit.bias_counts = q[static_cast<std::size_t>(p)];
+  fit.bias_stddev = std::sqrt(std::max(cov(p, p), 0.0));
+  fit.y0_rad = q[static_cast<std::size_t>(p) + 1];
+  fit.y0_stddev = std::sqrt(std::max(cov(p + 1, p + 1), 0.0));
+  fill_derived(fit, m);
+  derived_stddev(fit, m, cov);
+}
+
+double nrmse_fit_percent(const std::vector<const Signals*>& logs, double sse) {
+  double ss = 0.0;
+  for (const Signals* l : logs) {
+    double mean = 0.0;
+    for (const double y : l->y) mean += y;
+    mean /= static_cast<double>(l->y.size());
+    for (const double y : l->y) ss += (y - mean) * (y - mean);
+  }
+  return ss > 0.0 ? 100.0 * (1.0 - std::sqrt(sse / ss)) : kNaN;
+}
+
 double point_weight(const FrequencyResponse& f, std::size_t i) {
   if (!f.log_stddev.empty()) return 1.0 / std::max(f.log_stddev[i], 1e-9);
   const double g = std::clamp(f.coherence[i], 1e-6, 1.0 - 1e-9);
@@ -64,6 +102,21 @@ double point_weight(const FrequencyResponse& f, std::size_t i) {
 
 bool finite_all(const std::vector<double>& v) {
   return std::all_of(v.begin(), v.end(), [](double x) { return std::isfinite(x); });
+}
+
+bool usable(const ModelStructure& m, const std::vector<double>& theta) {
+  return finite_all(theta) && theta[static_cast<std::size_t>(m.zeros + 1)] != 0.0 && theta[0] != 0.0;
+}
+
+bool log_complex_residuals(const FrequencyResponse& f, const std::vector<std::complex<double>>& model,
+                           const std::vector<double>& weight, double* residuals) {
+  for (std::size_t i = 0; i < model.size(); ++i) {
+    const cd q = model[i] / f.h[i];
+    if (!(std::abs(q) > 0.0) || !std::isfinite(q.real()) || !std::isfinite(q.imag())) return false;
+    residuals[2 * i] = weight[i] * std::log(std::abs(q));
+    residuals[2 * i + 1] = weight[i] * std::arg(q);
+  }
+  return true;
 }
 
 void fill_derived(PlantFit& f, const ModelStructure& m) {
@@ -167,6 +220,10 @@ void judge(PlantFit& f, const ModelStructure& m, const ceres::Solver::Summary& s
     }
 }
 
+}  // namespace fit_support
+
+namespace {
+
 // --- frequency domain -----------------------------------------------------------------------
 
 std::vector<double> levy_sk(const FrequencyResponse& f, const ModelStructure& m, double T, int iterations) {
@@ -224,17 +281,9 @@ struct LogComplexError {
   double fs;
   std::vector<double> weight;
   bool operator()(double const* const* params, double* residuals) const {
-    const int p = parameter_count(m);
-    std::vector<double> theta(params[0], params[0] + p);
-    if (!finite_all(theta) || theta[static_cast<std::size_t>(m.zeros + 1)] == 0.0 || theta[0] == 0.0) return false;
-    const auto resp = model_response(model_of(m, theta), f->w_rad_s, fs);
-    for (std::size_t i = 0; i < resp.size(); ++i) {
-      const cd q = resp[i] / f->h[i];
-      if (!(std::abs(q) > 0.0) || !std::isfinite(q.real()) || !std::isfinite(q.imag())) return false;
-      residuals[2 * i] = weight[i] * std::log(std::abs(q));
-      residuals[2 * i + 1] = weight[i] * std::arg(q);
-    }
-    return true;
+    const std::vector<double> theta(params[0], params[0] + parameter_count(m));
+    if (!usable(m, theta)) return false;
+    return log_complex_residuals(*f, model_response(model_of(m, theta), f->w_rad_s, fs), weight, residuals);
   }
 };
 
@@ -317,7 +366,7 @@ class OutputError final : public ceres::CostFunction {
   template <class Sink>
   bool pass(const double* q, bool jacobian, Sink&& sink) const {
     std::vector<double> theta(q, q + p_);
-    if (!finite_all(theta) || theta[static_cast<std::size_t>(m_.zeros + 1)] == 0.0 || theta[0] == 0.0) return false;
+    if (!usable(m_, theta)) return false;
     const auto d = lti::zoh_state_space(model_of(m_, theta), T_);
     if (d.Phi.rows() != n_ || !d.Phi.allFinite() || !d.Gamma.allFinite()) return false;
     Derivatives dd;
@@ -457,7 +506,7 @@ void score(PlantFit& fit, const FrequencyResponse& f, double fs) {
   fit.phase_error_deg = wsum > 0 ? std::sqrt(p2 / wsum) : kNaN;
 }
 
-namespace {
+namespace fit_support {
 // f without its motionless points (ident::motionless_points): they carry no information, and
 // their H = 0 or unbounded scatter would make the fit's weights NaN.
 FrequencyResponse informative(const FrequencyResponse& f) {
@@ -484,9 +533,10 @@ FrequencyResponse informative(const FrequencyResponse& f) {
   keep(g.distortion_db);
   keep(g.distortion_floor_db);
   keep(g.level);
+  keep(g.command_amplitude);
   return g;
 }
-}  // namespace
+}  // namespace fit_support
 
 PlantFit fit_frequency_response(const FrequencyResponse& all, const FitOptions& o) {
   const FrequencyResponse f = informative(all);
@@ -505,7 +555,7 @@ PlantFit fit_frequency_response(const FrequencyResponse& all, const FitOptions& 
   for (int j = 0; j <= m.zeros; ++j) fit.names.push_back(fmt::format("b{}", j));
   for (int k = m.poles; k >= 1; --k) fit.names.push_back(fmt::format("a{}", k));
   fit.theta = levy_sk(f, m, T, o.sk_iterations);
-  if (!finite_all(fit.theta) || fit.theta[static_cast<std::size_t>(m.zeros + 1)] == 0.0 || fit.theta[0] == 0.0) {
+  if (!usable(m, fit.theta)) {
     fit.converged = false;
     fit.message = "the linear start (Levy / Sanathanan-Koerner) failed: the data do not determine the structure";
     fit.theta_stddev.assign(fit.theta.size(), kNaN);
@@ -572,29 +622,13 @@ PlantFit fit_time_domain(const Signals& s, const PlantFit& start, const FitOptio
   judge(fit, m, summary);
   double sigma2 = 0.0;
   const Eigen::MatrixXd cov = covariance(problem, P, static_cast<int>(s.t.size()), &sigma2);
-  fit.theta_stddev.clear();
-  for (int j = 0; j < p; ++j) fit.theta_stddev.push_back(std::sqrt(std::max(cov(j, j), 0.0)));
-  fit.theta_covariance.clear();
-  for (int j = 0; j < p; ++j)
-    for (int k = 0; k < p; ++k) fit.theta_covariance.push_back(0.5 * (cov(j, k) + cov(k, j)));
-  fit.bias_counts = q[static_cast<std::size_t>(p)];
-  fit.bias_stddev = std::sqrt(std::max(cov(p, p), 0.0));
-  fit.y0_rad = q[static_cast<std::size_t>(p) + 1];
-  fit.y0_stddev = std::sqrt(std::max(cov(p + 1, p + 1), 0.0));
+  take_time_domain_parameters(fit, m, q, cov);
   if (o.deadzone) {
     fit.deadzone_counts = q[static_cast<std::size_t>(p) + 2];
     fit.deadzone_stddev = std::sqrt(std::max(cov(p + 2, p + 2), 0.0));
   }
-  fill_derived(fit, m);
-  derived_stddev(fit, m, cov);
   // NRMSE fit: sigma2 (N - P) = |y - y_m|^2.
-  double mean = 0.0;
-  for (const double y : s.y) mean += y;
-  mean /= static_cast<double>(s.y.size());
-  double ss = 0.0;
-  for (const double y : s.y) ss += (y - mean) * (y - mean);
-  const double sse = sigma2 * std::max<double>(1.0, static_cast<double>(s.y.size()) - P);
-  fit.nrmse_fit_percent = ss > 0.0 ? 100.0 * (1.0 - std::sqrt(sse / ss)) : kNaN;
+  fit.nrmse_fit_percent = nrmse_fit_percent({&s}, sigma2 * std::max<double>(1.0, static_cast<double>(s.y.size()) - P));
   return fit;
 }
 
@@ -613,7 +647,12 @@ void PlantFitJob::validate() const {
       throw UsageError("an analyser's frequency response carries no sample rate: give the rate of the loop it was "
                        "measured on (`PlantFitJob::sample_rate_hz`), or fit the continuous model (`PlantFitJob::continuous`)");
     if (fit.deadzone) throw UsageError("`FitOptions::deadzone` needs a log, not a frequency response");
+    if (fit.friction) throw UsageError("`FitOptions::friction` needs a log, not a frequency response");
   }
+  if (fit.friction && fit.deadzone) throw UsageError("`FitOptions::friction` with `FitOptions::deadzone`: fit one nonlinearity at a time");
+  if (fit.friction && (frequency_only || continuous))
+    throw UsageError(fmt::format("`FitOptions::friction` fits the sampled model in the time domain: not with `PlantFitJob::{}`",
+                                 frequency_only ? "frequency_only" : "continuous"));
 }
 
 model::FittedPlant fit_plant(const model::LogTable& table, const std::string& text, const std::string& name,
@@ -633,16 +672,33 @@ model::FittedPlant fit_plant(const model::LogTable& table, const std::string& te
     return p;
   }
   if (io::is_frf_table(table, job.columns.input)) {
-    if (fo.deadzone)
-      throw UsageError(fmt::format("{}: `FitOptions::deadzone` needs a log, not a frequency response", table.source));
+    if (fo.deadzone || fo.friction)
+      throw UsageError(fmt::format("{}: `FitOptions::{}` needs a log, not a frequency response", table.source,
+                                   fo.deadzone ? "deadzone" : "friction"));
     p.frf = io::parse_frf_csv(table, text);
     p.sample_rate_hz = job.continuous ? 0.0 : job.sample_rate_hz > 0 ? job.sample_rate_hz : p.frf.sample_rate_hz;
     fo.sample_rate_hz = p.sample_rate_hz;
     p.fit = fit_frequency_response(p.frf, fo);
     return p;
   }
-  const auto s = io::load_signals(table, job.columns, job.dac_limit_counts);
-  p.clipped_fraction = s.clipped_fraction;
+  return fit_plant_logs({&table}, name, job);
+}
+
+model::FittedPlant fit_plant_logs(const std::vector<const model::LogTable*>& tables, const std::string& name,
+                                  const PlantFitJob& job) {
+  job.validate();
+  if (tables.empty()) throw UsageError("fit_plant_logs: no log");
+  if (tables.size() > 1 && !job.fit.friction)
+    throw UsageError("several logs fitted as one plant need `FitOptions::friction` (the linear fits take one log each)");
+  std::vector<model::Signals> logs;
+  for (const model::LogTable* t : tables) logs.push_back(io::load_signals(*t, job.columns, job.dac_limit_counts));
+  model::FittedPlant p;
+  p.name = name;
+  p.source = tables[0]->source;
+  for (std::size_t i = 1; i < tables.size(); ++i) p.source += ", " + tables[i]->source;
+  FitOptions fo = job.fit;
+  const model::Signals& s = logs[0];
+  for (const auto& l : logs) p.clipped_fraction = std::max(p.clipped_fraction, l.clipped_fraction);
   p.frf = analyze_log(s, job.method);
   p.sample_rate_hz = job.continuous ? 0.0 : 1.0 / s.sample_time_s;
   fo.sample_rate_hz = p.sample_rate_hz;
@@ -651,6 +707,11 @@ model::FittedPlant fit_plant(const model::LogTable& table, const std::string& te
     if (job.continuous)
       throw UsageError("`PlantFitJob::continuous` fits a frequency response only: add `PlantFitJob::frequency_only`");
     p.fit = fit_time_domain(s, p.fit, fo);
+    if (fo.friction && p.fit.converged) {
+      std::vector<const model::Signals*> all;
+      for (const auto& l : logs) all.push_back(&l);
+      p.fit = fit_time_domain_friction(all, p.fit, fo);
+    }
     score(p.fit, p.frf, p.sample_rate_hz);
   }
   return p;

@@ -361,7 +361,6 @@ FrequencyResponse analyze_stepped_sine(const Signals& s, const SteppedSineAnalys
                      fmt::format("no sine steps found (at least {} cycles at one frequency); is this a stepped sine?",
                                  o.min_cycles));
   FrequencyResponse f;
-  std::vector<double> command;  // each point's command amplitude
   f.sample_rate_hz = 1.0 / s.sample_time_s;
   f.method = "stepped-sine";
   f.source = s.source;
@@ -375,7 +374,7 @@ FrequencyResponse analyze_stepped_sine(const Signals& s, const SteppedSineAnalys
     if (std::abs(fu.phasor) == 0.0) continue;
     f.w_rad_s.push_back(w);
     f.h.push_back(fy.phasor / fu.phasor);
-    command.push_back(std::abs(fu.phasor));
+    f.command_amplitude.push_back(std::abs(fu.phasor));
     f.coherence.push_back(explained(fu) * explained(fy));
     f.log_stddev.push_back(std::sqrt(fu.log_variance() + fy.log_variance()));
     const auto d = distortion_at(s.t, s.y, a, st.end, w, s.sample_time_s);
@@ -394,7 +393,7 @@ FrequencyResponse analyze_stepped_sine(const Signals& s, const SteppedSineAnalys
     for (std::size_t g = 0; g < level_of.size(); ++g) {
       std::vector<double> a;
       for (std::size_t i = 0; i < sweep_of.size(); ++i)
-        if (sweep_of[i] == g) a.push_back(command[i]);
+        if (sweep_of[i] == g) a.push_back(f.command_amplitude[i]);
       std::nth_element(a.begin(), a.begin() + static_cast<std::ptrdiff_t>(a.size() / 2), a.end());
       level_of[g] = a[a.size() / 2];
     }
@@ -414,6 +413,7 @@ FrequencyResponse analyze_stepped_sine(const Signals& s, const SteppedSineAnalys
     g.noise_db[i] = f.noise_db[idx[i]];
     g.distortion_db[i] = f.distortion_db[idx[i]];
     g.distortion_floor_db[i] = f.distortion_floor_db[idx[i]];
+    g.command_amplitude[i] = f.command_amplitude[idx[i]];
     if (!f.level.empty()) g.level[i] = f.level[idx[i]];
   }
   return g;

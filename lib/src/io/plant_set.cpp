@@ -458,6 +458,12 @@ std::string format_fitted_plant_set(const std::vector<model::FittedPlant>& plant
     if (std::isfinite(f.wn_rad_s)) out += fmt::format("wn_rad_s = {}\nzeta = {}\n", sd(f.wn_stddev), sd(f.zeta_stddev));
     if (f.domain == "time") out += fmt::format("bias_counts = {}\ny0_rad = {}\n", sd(f.bias_stddev), sd(f.y0_stddev));
     if (std::isfinite(f.deadzone_counts)) out += fmt::format("deadzone_counts = {}\n", sd(f.deadzone_stddev));
+    if (f.friction)
+      // What read_plant_set reads back, and df-limitcycle analyses the plant with.
+      out += fmt::format("\n[plant.friction]\ncoulomb_deflection_rad = {}\nstiction_ratio = {}\ncoulomb_deflection_rad_stddev = {}\n"
+                         "stiction_ratio_stddev = {}\n",
+                         num(f.friction->coulomb_deflection_rad), num(f.friction->stiction_ratio),
+                         sd(f.friction->coulomb_deflection_stddev), sd(f.friction->stiction_ratio_stddev));
     out += "\n";
   }
   return out;

@@ -95,39 +95,11 @@ class Saturation final : public Nonlinearity {
 // -1 driving down (y = x + d); stuck breaks free at |x - y| > r d, landing at deflection d.
 class StickSlip : public Nonlinearity {
  public:
-  StickSlip(double d, double r) : d_(d), r_(r) {}
+  StickSlip(double d, double r) : d_(d), r_(r), law_{d, r} {}
   std::string name() const override { return r_ == 1.0 ? fmt::format("backlash:{}", d_) : fmt::format("stick-slip:{},{}", d_, r_); }
   ElementState rest(double x) const override { return {x, x - d_, 1}; }
   bool output_is_joint() const override { return true; }
-  ElementState step(const ElementState& s, double x) const override {
-    ElementState n = s;
-    n.x = x;
-    if (s.mode == 1) {
-      if (x >= s.x) {
-        n.y = x - d_;
-        return n;
-      }
-      n.mode = 0;  // reversal: the load sticks where it is
-      n.y = s.y;
-    } else if (s.mode == -1) {
-      if (x <= s.x) {
-        n.y = x + d_;
-        return n;
-      }
-      n.mode = 0;
-      n.y = s.y;
-    }
-    // Stuck: break free beyond r d.
-    const double e = x - n.y;
-    if (e > r_ * d_) {
-      n.mode = 1;
-      n.y = x - d_;
-    } else if (e < -r_ * d_) {
-      n.mode = -1;
-      n.y = x + d_;
-    }
-    return n;
-  }
+  ElementState step(const ElementState& s, double x) const override { return law_.step(s, x); }
   std::optional<std::complex<double>> analytic_df(double A) const override {
     const double beta = d_ / A;
     if ((1.0 + r_) * beta >= 2.0) return 0.0;
@@ -143,6 +115,7 @@ class StickSlip : public Nonlinearity {
 
  private:
   double d_, r_;
+  StickSlipLaw law_;
 };
 
 class PiecewiseLinear final : public Nonlinearity {
@@ -189,17 +162,12 @@ constexpr std::array<double, 8> kGLw = {0.1894506104550685, 0.1826034150449236, 
 
 }  // namespace
 
-ElementState follow_hermite(const Nonlinearity& element, ElementState s, double p0, double p1, double v0, double v1) {
-  const auto path = [&](double th) {
-    const double th2 = th * th, th3 = th2 * th;
-    return (2 * th3 - 3 * th2 + 1) * p0 + (th3 - 2 * th2 + th) * v0 + (-2 * th3 + 3 * th2) * p1 + (th3 - th2) * v1;
-  };
+int hermite_turning_pieces(double p0, double p1, double v0, double v1, double ends[3]) {
   // Turning points: the roots in (0, 1) of the path's derivative, a quadratic.
   const double a = 6 * p0 + 3 * v0 - 6 * p1 + 3 * v1, b = -6 * p0 - 4 * v0 + 6 * p1 - 2 * v1, c = v0;
-  double cuts[2];
   int n = 0;
   const auto keep = [&](double r) {
-    if (r > 0.0 && r < 1.0) cuts[n++] = r;
+    if (r > 0.0 && r < 1.0) ends[n++] = r;
   };
   if (a != 0.0) {
     const double disc = b * b - 4 * a * c;
@@ -211,8 +179,15 @@ ElementState follow_hermite(const Nonlinearity& element, ElementState s, double 
   } else if (b != 0.0) {
     keep(-c / b);
   }
-  if (n == 2 && cuts[0] > cuts[1]) std::swap(cuts[0], cuts[1]);
-  for (int i = 0; i < n; ++i) s = element.step(s, path(cuts[i]));
+  if (n == 2 && ends[0] > ends[1]) std::swap(ends[0], ends[1]);
+  ends[n++] = 1.0;
+  return n;
+}
+
+ElementState follow_hermite(const Nonlinearity& element, ElementState s, double p0, double p1, double v0, double v1) {
+  double ends[3];
+  const int n = hermite_pieces(p0, p1, v0, v1, ends);
+  for (int i = 0; i + 1 < n; ++i) s = element.step(s, hermite_at(ends[i], p0, p1, v0, v1));
   return element.step(s, p1);
 }
 

@@ -66,9 +66,15 @@ std::string fitted_plants_json(const std::vector<model::FittedPlant>& plants) {
                        jnum(p.clipped_fraction));
     const auto [sn, sden] = model::coefficient_stddev(p.fit);
     out += fmt::format("      \"stddev\": {{\"num\": {}, \"den\": {}, \"velocity_gain\": {}, \"wn_rad_s\": {}, \"zeta\": {}, "
-                       "\"bias_counts\": {}, \"y0_rad\": {}, \"deadzone_counts\": {}}}\n    }}",
+                       "\"bias_counts\": {}, \"y0_rad\": {}, \"deadzone_counts\": {}}},\n",
                        array(sn, jsd), array(sden, jsd), jsd(f.velocity_gain_stddev), jsd(f.wn_stddev),
                        jsd(f.zeta_stddev), jsd(f.bias_stddev), jsd(f.y0_stddev), jsd(f.deadzone_stddev));
+    // The keys of [plant.friction] (loopsmith-files(5)); null without --friction.
+    out += f.friction ? fmt::format("      \"friction\": {{\"coulomb_deflection_rad\": {}, \"stiction_ratio\": {}, "
+                                    "\"coulomb_deflection_rad_stddev\": {}, \"stiction_ratio_stddev\": {}}}\n    }}",
+                                    jnum(f.friction->coulomb_deflection_rad), jnum(f.friction->stiction_ratio),
+                                    jsd(f.friction->coulomb_deflection_stddev), jsd(f.friction->stiction_ratio_stddev))
+                      : "      \"friction\": null\n    }";
   }
   out += plants.empty() ? "]\n}\n" : "\n  ]\n}\n";
   return out;
@@ -108,6 +114,18 @@ std::string fitted_plants_table(const std::vector<model::FittedPlant>& plants, c
       out += fmt::format("{:<{}}  {:>11.3f}%  {:>40}  {:>8.3f}%  {:>6.2f}%\n", "  diff", wn,
                          detail::Shown{100.0 * (f.velocity_gain / K - 1.0)}, "", detail::Shown{100.0 * (f.wn_rad_s / w - 1.0)},
                          detail::Shown{100.0 * (f.zeta / z - 1.0)});
+    }
+    if (f.friction) {
+      const auto& fr = *f.friction;
+      out += fmt::format("{:<{}}  d = {:.4g} +- {:.2g} mrad, r = {:.4g} +- {:.2g}\n", "  friction", wn, 1e3 * fr.coulomb_deflection_rad,
+                         1e3 * fr.coulomb_deflection_stddev, fr.stiction_ratio, fr.stiction_ratio_stddev);
+      if (reference && i < reference->size() && (*reference)[i].friction) {
+        const auto& rf = *(*reference)[i].friction;
+        out += fmt::format("{:<{}}  d = {:.4g} mrad, r = {:.4g}: diff {:.2f}%, {:.2f}%\n", "  " + (*reference)[i].name, wn,
+                           1e3 * rf.coulomb_deflection_rad, rf.stiction_ratio,
+                           100.0 * (fr.coulomb_deflection_rad / rf.coulomb_deflection_rad - 1.0),
+                           100.0 * (fr.stiction_ratio / rf.stiction_ratio - 1.0));
+      }
     }
   }
   return out;

@@ -47,6 +47,8 @@ struct FitOptions {
   int sk_iterations = 30;       ///< Sanathanan-Koerner iterations
   int max_iterations = 200;     ///< Levenberg-Marquardt iterations, each stage
   bool deadzone = false;        ///< time domain: also estimate an input deadzone
+  /// Time domain: also estimate stick-slip friction (fit_time_domain_friction); not with a deadzone.
+  bool friction = false;
 };
 
 
@@ -59,6 +61,31 @@ model::PlantFit fit_frequency_response(const model::FrequencyResponse& f, const 
 
 /// Output-error refinement on a log, from a start (a frequency-domain fit).
 model::PlantFit fit_time_domain(const model::Signals& s, const model::PlantFit& start, const FitOptions& o);
+
+/// Output error with stick-slip friction in the model (`fit-plant --friction`): the time-domain
+/// model above with the element of model::make_stick_slip (Coulomb deflection d, stiction ratio
+/// r) between the plant's output, the actuator, and the joint the log reads,
+///   y_m[k] = y0 + el(C x)[k],
+/// the element following the actuator's continuous path between samples (kFrictionFitSubsteps
+/// exact substeps a sample, a cubic Hermite on each, cut at its turning points), starting at
+/// rest, centred in its play. Parameters: theta, the bias, one y0 a log, ln d and ln b, b =
+/// (1 + r) d the travel from a reversal to the breakaway; the friction shared by every log
+/// (several logs of one joint, at several levels, fitted together). The cost is rough in the
+/// friction (lib/src/ident/friction_fit.cpp says why), so:
+/// 1. the describing-function fit of the logs' stepped sines: H = P N(|P| U) at each step (exact
+///    for the fundamental in open loop), from a (d, r) grid's corrected plants P = H / N: d and
+///    the plant (r it barely sets); without stepped sines the linear fit `start` stands;
+/// 2. the bias and y0 on that plant, then a scan of (d, r) with the plant held;
+/// 3. Levenberg-Marquardt on a smooth model (each breakaway's jump spread over one sample, the
+///    Jacobian analytic), the plant first, then everything;
+/// 4. the rig's sampled model: Levenberg-Marquardt with b held and a scan of b.
+/// Standard deviations as above, d and r by the delta method, each inflated by the residuals'
+/// correlation. Throws UsageError without a log, with logs of other rates, with a deadzone.
+model::PlantFit fit_time_domain_friction(const std::vector<const model::Signals*>& logs, const model::PlantFit& start,
+                                         const FitOptions& o);
+
+/// Substeps a sample of the friction fit's actuator path.
+inline constexpr int kFrictionFitSubsteps = 4;
 
 /// Model response at the points of f: the ZOH-sampled model when sample_rate_hz > 0.
 std::vector<std::complex<double>> model_response(const lti::TransferFunction& g, const std::vector<double>& w_rad_s,
@@ -88,5 +115,10 @@ struct PlantFitJob {
 /// text: the file's content (for an FRF's comment lines); table: it parsed as a log CSV.
 model::FittedPlant fit_plant(const model::LogTable& table, const std::string& text, const std::string& name,
                              const PlantFitJob& job);
+/// Logs (not frequency responses) of one joint, one plant: the linear fits on the first, the
+/// friction model (FitOptions::friction, which more than one log needs) on all of them. The
+/// plant's frf is the first log's.
+model::FittedPlant fit_plant_logs(const std::vector<const model::LogTable*>& tables, const std::string& name,
+                                  const PlantFitJob& job);
 
 }  // namespace loopsmith::ident

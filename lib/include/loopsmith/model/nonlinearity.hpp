@@ -79,6 +79,63 @@ std::unique_ptr<Nonlinearity> make_saturation(double a);
 std::unique_ptr<Nonlinearity> make_backlash(double b);
 /// Stick-slip friction with compliance: Coulomb deflection d, stiction ratio r >= 1.
 std::unique_ptr<Nonlinearity> make_stick_slip(double d, double r);
+/// The machine of make_stick_slip, stepped without a virtual call (the friction fit steps it
+/// millions of times a second). Coulomb deflection d, stiction ratio r >= 1.
+struct StickSlipLaw {
+  double d = 0.0, r = 1.0;
+  /// Nonlinearity::step of the stick-slip element.
+  ElementState step(const ElementState& s, double x) const {
+    ElementState n = s;
+    n.x = x;
+    if (s.mode == 1) {
+      if (x >= s.x) {
+        n.y = x - d;
+        return n;
+      }
+      n.mode = 0;  // reversal: the load sticks where it is
+    } else if (s.mode == -1) {
+      if (x <= s.x) {
+        n.y = x + d;
+        return n;
+      }
+      n.mode = 0;
+    }
+    // Stuck: break free beyond r d.
+    const double e = x - n.y;
+    if (e > r * d) {
+      n.mode = 1;
+      n.y = x - d;
+    } else if (e < -r * d) {
+      n.mode = -1;
+      n.y = x + d;
+    }
+    return n;
+  }
+};
+
+/// The cubic Hermite through p0 at 0 and p1 at 1 with end slopes v0, v1 (per stretch), at th.
+inline double hermite_at(double th, double p0, double p1, double v0, double v1) {
+  const double th2 = th * th, th3 = th2 * th;
+  return (2 * th3 - 3 * th2 + 1) * p0 + (th3 - 2 * th2 + th) * v0 + (-2 * th3 + 3 * th2) * p1 + (th3 - th2) * v1;
+}
+/// Where that cubic's monotone pieces end: its turning points in (0, 1), ascending, then 1.
+/// Returns how many (1 to 3).
+int hermite_turning_pieces(double p0, double p1, double v0, double v1, double ends[3]);
+inline int hermite_pieces(double p0, double p1, double v0, double v1, double ends[3]) {
+  // The slope a t^2 + b t + c keeps its sign on [0, 1] when it has one sign at both ends and its
+  // vertex lies outside: most stretches, without the square root.
+  const double a = 6 * p0 + 3 * v0 - 6 * p1 + 3 * v1, b = -6 * p0 - 4 * v0 + 6 * p1 - 2 * v1, c = v0;
+  const double end = a + b + c;
+  if ((c > 0.0 && end > 0.0) || (c < 0.0 && end < 0.0)) {
+    const double twice_vertex = a != 0.0 ? -b / a : -1.0;  // 2 t*
+    if (!(twice_vertex > 0.0 && twice_vertex < 2.0)) {
+      ends[0] = 1.0;
+      return 1;
+    }
+  }
+  return hermite_turning_pieces(p0, p1, v0, v1, ends);
+}
+
 /// The element along a stretch of its input's continuous path, the cubic Hermite through the
 /// stretch's end values p0, p1 and end slopes v0, v1 (per stretch, not per second): the cubic cut
 /// at its turning points into monotone moves (each one Nonlinearity::step), so that a slip stops

@@ -4,11 +4,13 @@
 #pragma once
 
 #include <complex>
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
 
 #include "loopsmith/lti/transfer_function.hpp"
+#include "loopsmith/model/plant.hpp"
 #include "loopsmith/model/signals.hpp"
 
 namespace loopsmith::model {
@@ -31,6 +33,9 @@ struct PlantFit {
   double mag_error_db = 0.0;       ///< RMS of 20 log10 |Hm/H| over the FRF points, weighted as the fit
   double phase_error_deg = 0.0;    ///< RMS of arg(Hm/H), weighted as the fit. Unit: [deg]
   double nrmse_fit_percent = 0.0;  ///< time domain: 100 (1 - |y - y_m| / |y - mean y|); NaN otherwise
+  /// Time domain with friction (FitOptions::friction): the stick-slip element fitted with the
+  /// plant, its Coulomb deflection and stiction ratio with their standard deviations.
+  std::optional<PlantFriction> friction;
   int iterations = 0;              ///< LM iterations of the last stage
   int points = 0;                  ///< FRF points or log samples of the last stage
 };

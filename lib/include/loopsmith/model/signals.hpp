@@ -46,6 +46,10 @@ struct FrequencyResponse {
   /// level, the median command amplitude of its sweep's steps (closed loop too, where the command
   /// varies along the sweep); empty for one sweep. Unit: [counts]
   std::vector<double> level;
+  /// Stepped sine from a log only (else empty; a frequency-response file does not carry it):
+  /// each step's command amplitude, the fundamental's (what the friction fit's describing-
+  /// function start reads: the actuator's amplitude is |P| times it). Unit: [counts]
+  std::vector<double> command_amplitude;
   /// The output's quantum where the log is quantized (a resolver's count: every change of y a
   /// whole number of it), else 0. Unit: [rad]
   double output_quantum = 0.0;
