@@ -12,7 +12,11 @@
 #   4. design-comp: Eq. 1 checked as it runs and a synthesized design beside it, and the gain
 #      file of the elbow joint written from Eq. 1;
 #   5. servo-run: that gain file run in simulation on each plant, a 5 deg step with friction;
-#   6. tune-basesensor: fine motion ([MFBS]): the bundled P + base-sensor gains evaluated on a
+#   6. a sticky elbow (plant 1 with friction d = 3 mrad, r = 4): sweep analyze --diagnose of its
+#      two-level sweep (the paper's reading: hysteresis-type), fit-plant --friction (d and r with
+#      the plant), and df-limitcycle --against: the cycle those predict for the gain file as it
+#      runs, against a log of the joint hunting under it (within 10 %);
+#   7. tune-basesensor: fine motion ([MFBS]): the bundled P + base-sensor gains evaluated on a
 #      Titan II built from the fitted plant 1, against PI by the paper's 75 % rule and a searched
 #      PI on the paper's tasks: at least 30 % lower RMS error on every task, at rest.
 # Ends with one summary table (every check, passed or FAILED) and writes report.html, one static
@@ -107,6 +111,22 @@ while IFS= read -r name; do
 done < <(sed -n 's/^name = "\(.*\)"/\1/p' "$plants")
 echo
 
+echo "== A sticky elbow: friction from its sweep at two levels (fit-plant --friction), its cycle against a hunting log"
+flog="$data/logs/posture1_friction_levels.csv"
+"$bin/sweep" analyze "$flog" --diagnose > "$out/friction_levels.txt"
+"$bin/sweep" analyze "$flog" --svg "$out/friction_levels.svg" -o "$out/friction_levels_frf.csv"
+cat "$out/friction_levels.txt"
+check fit-plant "friction fitted with the plant from two levels" \
+  "$bin/fit-plant" --friction "$flog" --name "plant 1" -o "$out/sticky_plant.toml"
+"$bin/fit-plant" --friction "$flog" --name "plant 1" --table --reference "$data/sticky_elbow.toml" -o "$out/friction_fit.txt" \
+  2> /dev/null
+cat "$out/friction_fit.txt"
+check df-limitcycle "predicted cycle = the hunting log's, 10 %" \
+  "$bin/df-limitcycle" "$out/sticky_plant.toml" -c "$out/gains.toml" --against "$data/logs/posture1_hunting.csv" \
+  --resolver-bits 12 -o "$out/friction_cycle.txt"
+cat "$out/friction_cycle.txt"
+echo
+
 echo "== Fine motion: P + base sensor against PI on a Titan II built from the fitted plant 1 (tune-basesensor)"
 check tune-basesensor "P + base sensor >= 30 % below the rule PI, every task" \
   "$bin/tune-basesensor" --plant "$plants" --plant-name "plant 1" --evaluate "$data/basesensor-gains.toml" \
@@ -179,7 +199,17 @@ HTML
   echo "<h2>6. The gain file run on each plant (servo-run, simulation)</h2>"
   pre servo.txt
   for f in "$out"/run_plant*.svg; do [[ -f "$f" ]] && fig "$(basename "$f")" "Step response: $(basename "$f" .svg)"; done
-  echo "<h2>7. Fine motion: P + base sensor against PI (tune-basesensor, [MFBS])</h2>"
+  echo "<h2>7. A sticky elbow: friction from the logs, and the cycle it will have</h2>"
+  echo "<p>Plant 1 with stick-slip friction (d = 3 mrad, r = 4), swept at 250 and 750 counts: the response"
+  echo "changes with the level as [HDTS] read it (the phase lags more at the lower level: hysteresis-type),"
+  echo "the harmonics stand above the noise (the distortion, in the frequency response's CSV), and"
+  echo "fit-plant --friction fits d and r with the plant. The cycle predicted from them for the gain file as it"
+  echo "runs, against a log of the same joint hunting at rest (servo-run):</p>"
+  pre friction_levels.txt
+  fig friction_levels.svg "Bode: the frequency response at each level"
+  pre friction_fit.txt
+  pre friction_cycle.txt
+  echo "<h2>8. Fine motion: P + base sensor against PI (tune-basesensor, [MFBS])</h2>"
   echo "<p>The bundled base-sensor gains on a simulated Titan II whose joints are built from the fitted plant 1;"
   echo "the paper's Tables 1-3 give 77 %, 54 % and 74 % (recipes/basesensor-tables.sh prints them side by side).</p>"
   pre basesensor.txt

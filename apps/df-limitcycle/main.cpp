@@ -4,12 +4,14 @@
 #include <cmath>
 #include <cstdint>
 #include <fmt/format.h>
+#include <numbers>
 #include <optional>
 
 #include "common/loop_compensator.hpp"
 #include "common/confidence.hpp"
 #include "common/tool.hpp"
 #include "loopsmith/analysis/friction_from_cycle.hpp"
+#include "loopsmith/ident/frf.hpp"
 #include "loopsmith/analysis/limit_cycle.hpp"
 #include "loopsmith/analysis/uncertainty.hpp"
 #include "loopsmith/model/nonlinearity.hpp"
@@ -41,6 +43,7 @@ struct Options {
   double require_max_amplitude_rad = 0.0;
   loopsmith::app::ConfidenceFlags confidence;
   std::string hunt, plant_name;  ///< --hunt LOG: friction from the cycle a log shows (of --plant-name)
+  std::string against;           ///< --against LOG: the predicted cycle checked against a hunting log
 };
 
 using namespace loopsmith;
@@ -99,7 +102,10 @@ int main(int argc, char** argv) {
         a.add_option("--hunt", o.hunt,
                      "a log (t, y) of the joint hunting at rest under -c: find the friction d and r that make the loop "
                      "settle into its cycle");
-        a.add_option("--plant-name", o.plant_name, "--hunt: the hunting joint's plant (default: the first)");
+        a.add_option("--against", o.against,
+                     "a log (t, y) of the joint hunting at rest under -c: exit 1 unless the predicted cycle (the loop as it "
+                     "runs, simulated) is the log's within 10 % in amplitude and frequency");
+        a.add_option("--plant-name", o.plant_name, "--hunt, --against: the hunting joint's plant (default: the first)");
         a.add_flag("--json", o.json, "print one JSON document instead of the table");
         a.add_option("-o,--output", o.output, "write the table or JSON here instead of stdout");
         a.add_option("--svg", o.svg, "write the Nichols chart with the -1/N curves (Fig. 8, 9) to FILE");
@@ -128,9 +134,37 @@ int main(int argc, char** argv) {
                                        : std::vector<analysis::ElementCase>{{io::parse_nonlinearity(o.nonlinearity, "--nonlinearity"), 0.0}};
         const bool flags_set = ap->count("--coulomb-deflection") || ap->count("--ratios") || ap->count("--nonlinearity");
         if (!o.hunt.empty()) return run_hunt(o, *ap, app::read_loop_compensator(o.compensator_file, o.joint, &o.sample_rate_hz));
-        if (ap->count("--plant-name")) throw UsageError("--plant-name picks the hunting joint's plant: with --hunt");
+        const bool against = !o.against.empty();
+        if (ap->count("--plant-name") && !against)
+          throw UsageError("--plant-name picks the hunting joint's plant: with --hunt or --against");
         std::vector<model::Plant> plants = io::read_plant_sets(o.plant_files);
         const io::LoopCompensator comp = app::read_loop_compensator(o.compensator_file, o.joint, &o.sample_rate_hz);
+        // --against: one joint, one friction, the loop as it runs, reading the joint as the log does.
+        std::optional<analysis::HuntingCycle> hunting;
+        double log_quantum = 0.0;
+        if (against) {
+          if (!(o.sample_rate_hz > 0.0))
+            throw UsageError("--against checks the loop as it runs: --sample-rate, or a gain file as -c");
+          for (const char* f : {"--confidence", "--exact"})
+            if (ap->count(f)) throw UsageError(fmt::format("--against checks one simulated cycle: {} is for the other analyses", f));
+          plants = {model::pick_plant({o.plant_files.front(), plants}, o.plant_name)};
+          if (!o.nonlinearity.empty() || (!plants[0].friction && flag_elements.size() != 1) ||
+              (flags_set && flag_elements.size() != 1))
+            throw UsageError("--against checks one friction: the plant set's [plant.friction], or one --ratios");
+          o.simulate = true;
+          const auto log = io::read_log(o.against);
+          const auto y = log.get("y", "");
+          hunting = analysis::measure_hunting(y, io::check_uniform_time(log, "t"), o.against);
+          log_quantum = ident::output_quantum(y);
+          const int bits = ap->count("--resolver-bits") ? o.resolver_bits : comp.resolver_bits;
+          const double count = bits > 0 ? 2.0 * std::numbers::pi / std::ldexp(1.0, bits) : 0.0;
+          if (log_quantum > 0.0 && !(std::abs(count / log_quantum - 1.0) < 1e-3))
+            throw UsageError(fmt::format(
+                "{} reads the joint in counts of {:.6g} mrad (a {:.3g}-bit resolver), the simulated loop {}: give "
+                "--resolver-bits for the rig's resolver",
+                o.against, log_quantum * 1e3, std::log2(2.0 * std::numbers::pi / log_quantum),
+                count > 0.0 ? fmt::format("in counts of {:.6g} mrad", count * 1e3) : "exactly"));
+        }
         analysis::LimitCycleAnalysisOptions ao;
         ao.sample_rate_hz = o.sample_rate_hz;
         ao.discrete = comp.discrete;
@@ -174,11 +208,16 @@ int main(int argc, char** argv) {
           intervals = analysis::analyze_cycle_uncertainty(plants, comp.continuous, ao, a, uo);
         }
         const analysis::CycleUncertaintyResult* iv = intervals ? &*intervals : nullptr;
-        app::emit(o.output, o.json ? report::limit_cycle_json(a.cases, o.sample_rate_hz, iv)
-                                   : report::limit_cycle_table(a.cases, o.exact, o.simulate, iv));
-        const auto fails = !check_amplitude ? std::vector<std::string>{}
-                           : intervals      ? analysis::check_limit_cycles(*intervals, a, o.require_max_amplitude_rad)
-                                            : analysis::check_limit_cycles(a, o.require_max_amplitude_rad);
+        std::optional<analysis::HuntingCheck> hc;
+        if (hunting) hc = analysis::check_hunting(a.cases.front(), *hunting, log_quantum);
+        app::emit(o.output, o.json ? report::limit_cycle_json(a.cases, o.sample_rate_hz, iv,
+                                                              hc ? report::hunting_check_json(plants[0].name, o.against, *hc) : "")
+                                   : report::limit_cycle_table(a.cases, o.exact, o.simulate, iv) +
+                                         (hc ? report::hunting_check_text(plants[0].name, o.against, *hc) : ""));
+        auto fails = !check_amplitude ? std::vector<std::string>{}
+                     : intervals      ? analysis::check_limit_cycles(*intervals, a, o.require_max_amplitude_rad)
+                                      : analysis::check_limit_cycles(a, o.require_max_amplitude_rad);
+        if (hc && !hc->passed) fails.push_back(fmt::format("{} against {}: {}", plants[0].name, o.against, hc->verdict));
         if (!o.quiet)
           for (const auto& f : fails) app::warn(tool, "check failed: " + f);
         return fails.empty() ? app::kOk : app::kCheckFailed;

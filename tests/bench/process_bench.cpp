@@ -3,7 +3,8 @@
 // scratch file (issue goal: under 40 ms). Also a tool's bare start (--help), which is what every
 // call of a script pays before reading anything; and nichols --confidence 0.95 --samples 1000000
 // on Table 1's four plants under Eq. 1, each with a 1 % correlated covariance on its three
-// coefficients (issue goal: under 5 s on two cores).
+// coefficients (issue goal: under 5 s on two cores); and fit-plant --friction on a two-minute
+// log (issue goal: under 2 s).
 #include <benchmark/benchmark.h>
 
 #include <fcntl.h>
@@ -46,8 +47,9 @@ std::string scratch() {
   return std::string(t ? t : "/tmp") + "/loopsmith_process_bench_plants.toml";
 }
 
-void fit(benchmark::State& state, const std::string& log) {
-  const std::vector<std::string> args{kBin + "/fit-plant", kLogs + log, "-o", scratch()};
+void fit(benchmark::State& state, const std::string& log, const std::vector<std::string>& flags = {}) {
+  std::vector<std::string> args{kBin + "/fit-plant", kLogs + log, "-o", scratch()};
+  args.insert(args.end(), flags.begin(), flags.end());
   for (auto _ : state)
     if (!run(args)) {
       state.SkipWithError(("fit-plant failed on " + log).c_str());
@@ -60,6 +62,13 @@ BENCHMARK(BM_fit_plant_process_two_minute_chirp)->UseRealTime()->Unit(benchmark:
 
 void BM_fit_plant_process_stepped_155s(benchmark::State& state) { fit(state, "posture1_stepped.csv"); }
 BENCHMARK(BM_fit_plant_process_stepped_155s)->UseRealTime()->Unit(benchmark::kMillisecond)->Repetitions(5)->ReportAggregatesOnly(true);
+
+// fit-plant --friction on the sticky elbow's two-level stepped sine: 122 s at 120 Hz (14,692
+// rows), plant 1 with d = 3 mrad, r = 4 (issue goal: under 2 s).
+void BM_fit_plant_friction_process_two_minute(benchmark::State& state) {
+  fit(state, "posture1_friction_levels.csv", {"--friction"});
+}
+BENCHMARK(BM_fit_plant_friction_process_two_minute)->UseRealTime()->Unit(benchmark::kMillisecond)->Repetitions(5)->ReportAggregatesOnly(true);
 
 void BM_tool_start_help(benchmark::State& state) {
   const std::vector<std::string> args{kBin + "/fit-plant", "--help"};

@@ -68,6 +68,7 @@ class Loop {
   struct State {
     VectorXd v;
     model::ElementState el;
+    double read = 0.0;  ///< what the loop read of the joint at the last sample
   };
 
   double x_of(const State& s) const { return ss_.C.dot(s.v.head(np_)); }
@@ -88,6 +89,7 @@ class Loop {
     double y = s.el.y;
     if (noise_ > 0.0) y += noise_ * gauss_(rng_);
     if (quantum_ > 0.0) y = quantum_ * std::round(y / quantum_);
+    s.read = y;
     const double e = -y;
     double u = e;
     int i = n_;
@@ -205,20 +207,29 @@ struct Measured {
   double ax = 0, ay = 0, w = 0;
   double period_samples = 0;
   double band_low = 0, band_high = 0;  ///< the least and the greatest period's amplitude of x
+  double read_amplitude = 0, read_w = 0;  ///< of what the loop read, as measure_hunting measures a log
   bool periodic = false;
   bool growing = false;  ///< not oscillating because the oscillation grows
 };
 
 Measured measure(const Loop& loop, Loop::State& s, long samples, double T, double threshold) {
-  std::vector<double> xs, ys;
+  std::vector<double> xs, ys, reads;
   xs.reserve(static_cast<std::size_t>(samples));
   ys.reserve(static_cast<std::size_t>(samples));
+  reads.reserve(static_cast<std::size_t>(samples));
   for (long k = 0; k < samples; ++k) {
     loop.step(s);
     xs.push_back(loop.x_of(s));
     ys.push_back(s.el.y);
+    reads.push_back(s.read);
   }
   Measured m;
+  if (const detail::Oscillation r = detail::oscillation_of(reads); r.ups.size() >= 2 && !r.amplitudes.empty()) {
+    double sum = 0.0;
+    for (const double a : r.amplitudes) sum += a;
+    m.read_amplitude = sum / static_cast<double>(r.amplitudes.size());
+    m.read_w = 2.0 * std::numbers::pi / (r.period_samples() * T);
+  }
   const detail::Oscillation ox = detail::oscillation_of(xs);
   const auto [ymin, ymax] = std::minmax_element(ys.begin(), ys.end());
   m.ax = ox.half_range;
@@ -297,6 +308,8 @@ ExactCycle simulate_cycle(const model::Compensator& comp, const lti::TransferFun
   r.stable = true;  // it is what the loop settled into
   r.band_low_rad = m.band_low;
   r.band_high_rad = m.band_high;
+  r.read_amplitude_rad = m.read_amplitude;
+  r.read_w_rad_s = m.read_w;
   r.quasi_periodic = !m.periodic && !(opt.noise_rad > 0.0);
   const double cycle = el.output_is_joint() ? m.ay : m.ax;
   if (quantum > 0.0 && cycle < quantum)

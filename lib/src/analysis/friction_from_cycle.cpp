@@ -133,4 +133,47 @@ FrictionFromCycle friction_from_cycle(const model::Compensator& comp, const lti:
       count > 0.0 ? " (read through the resolver, the loop's cycle moves by steps with the friction)" : ""));
 }
 
+HuntingCheck check_hunting(const LimitCycleCase& c, const HuntingCycle& measured, double log_quantum_rad, double tolerance) {
+  if (!c.joint_output)
+    throw UsageError(fmt::format("{}: the element {} does not move the joint: no joint cycle to check against a log", c.plant,
+                                 c.element));
+  HuntingCheck h;
+  h.measured = measured;
+  h.log_quantum_rad = log_quantum_rad;
+  h.tolerance = tolerance;
+  // Both sides as the log reads the joint: the simulated loop's reading (resolver, noise),
+  // measured as the log is. Under 2 counts (half the reading's peak-to-peak) the quantizer
+  // dominates: the joint's own amplitude may be under one count, and the loop has several
+  // cycles, which one it hunts in set by how it came to rest (Table 1 plant 4 under Eq. 1 at
+  // d = 3 mrad, r = 2.5, 1.8-1.9 counts: 1.18 rad/s after a 2 deg step, 1.24 after 5 deg).
+  const double A = measured.joint_amplitude_rad;
+  if (log_quantum_rad > 0.0 && A < kCountsForCheck * log_quantum_rad) {
+    h.quantizer_dominates = true;
+    h.verdict = fmt::format("the log's cycle ({:.4g} mrad, {:.3g} counts of {:.4g} mrad) is under {:g} counts: the quantizer "
+                            "dominates it, and no prediction is checked",
+                            A * 1e3, A / log_quantum_rad, log_quantum_rad * 1e3, kCountsForCheck);
+    return h;
+  }
+  for (const LimitCycle& l : c.result.cycles) {
+    if (!l.simulated) throw UsageError("check_hunting: the cycles were not simulated (LimitCycleAnalysisOptions::simulate)");
+    if (!l.simulated->found || !(l.simulated->read_amplitude_rad > 0.0)) continue;
+    if (!h.predicted || std::abs(l.simulated->read_amplitude_rad - A) < std::abs(h.predicted->read_amplitude_rad - A))
+      h.predicted = *l.simulated;
+  }
+  if (!h.predicted) {
+    h.verdict = fmt::format("the log hunts ({:.4g} mrad at {:.4g} rad/s) but the loop as simulated comes to rest{}", A * 1e3,
+                            measured.w_rad_s, c.result.cycles.empty() ? " (no cycle predicted)" : "");
+    return h;
+  }
+  h.amplitude_error = h.predicted->read_amplitude_rad / A - 1.0;
+  h.frequency_error = h.predicted->read_w_rad_s / measured.w_rad_s - 1.0;
+  h.passed = std::abs(h.amplitude_error) <= tolerance && std::abs(h.frequency_error) <= tolerance;
+  h.verdict = fmt::format("predicted {:.4g} mrad at {:.4g} rad/s against the log's {:.4g} mrad at {:.4g} rad/s: amplitude {:+.1f} %, "
+                          "frequency {:+.1f} %, {} {:g} %",
+                          h.predicted->read_amplitude_rad * 1e3, h.predicted->read_w_rad_s, A * 1e3, measured.w_rad_s,
+                          100.0 * h.amplitude_error, 100.0 * h.frequency_error, h.passed ? "within" : "NOT within",
+                          100.0 * tolerance);
+  return h;
+}
+
 }  // namespace loopsmith::analysis

@@ -220,24 +220,6 @@ std::optional<Distortion> distortion_at(const std::vector<double>& t, const std:
   return Distortion{db(sigma2), K >= 2 ? db(harmonics) : none, K >= 2 ? db(floor) : none};
 }
 
-// The quantum of a quantized signal: the smallest change between samples, taken when nearly every
-// change (99 %) is a whole number of it to 1e-6; else 0.
-double output_quantum(const std::vector<double>& y) {
-  double q = std::numeric_limits<double>::infinity();
-  for (std::size_t k = 1; k < y.size(); ++k) {
-    const double d = std::abs(y[k] - y[k - 1]);
-    if (d > 0.0) q = std::min(q, d);
-  }
-  if (!std::isfinite(q) || !(q > 1e-9)) return 0.0;
-  std::size_t changes = 0, whole = 0;
-  for (std::size_t k = 1; k < y.size(); ++k) {
-    const double n = std::abs(y[k] - y[k - 1]) / q;
-    if (n == 0.0) continue;
-    ++changes;
-    whole += std::abs(n - std::round(n)) < 1e-6 * std::max(1.0, n);
-  }
-  return changes > 0 && whole >= 0.99 * static_cast<double>(changes) ? q : 0.0;
-}
 
 double explained(const SineFit& f) {
   const double p = 0.5 * std::norm(f.phasor);
@@ -333,6 +315,23 @@ std::optional<LevelDiagnosis> level_diagnosis(const FrequencyResponse& f) {
     }
   }
   return d;
+}
+
+double output_quantum(const std::vector<double>& y) {
+  double q = std::numeric_limits<double>::infinity();
+  for (std::size_t k = 1; k < y.size(); ++k) {
+    const double d = std::abs(y[k] - y[k - 1]);
+    if (d > 0.0) q = std::min(q, d);
+  }
+  if (!std::isfinite(q) || !(q > 1e-9)) return 0.0;
+  std::size_t changes = 0, whole = 0;
+  for (std::size_t k = 1; k < y.size(); ++k) {
+    const double n = std::abs(y[k] - y[k - 1]) / q;
+    if (n == 0.0) continue;
+    ++changes;
+    whole += std::abs(n - std::round(n)) < 1e-6 * std::max(1.0, n);
+  }
+  return changes > 0 && whole >= 0.99 * static_cast<double>(changes) ? q : 0.0;
 }
 
 std::vector<std::size_t> motionless_points(const FrequencyResponse& f) {

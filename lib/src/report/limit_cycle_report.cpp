@@ -123,7 +123,8 @@ std::string limit_cycle_table(const std::vector<LimitCycleCase>& cases, bool exa
   return out;
 }
 
-std::string limit_cycle_json(const std::vector<LimitCycleCase>& cases, double fs, const analysis::CycleUncertaintyResult* u) {
+std::string limit_cycle_json(const std::vector<LimitCycleCase>& cases, double fs, const analysis::CycleUncertaintyResult* u,
+                             const std::string& against) {
   std::string out = fmt::format("{{\n  \"sample_rate_hz\": {},\n  \"cases\": [", fs > 0 ? detail::json_number(fs) : "null");
   for (std::size_t i = 0; i < cases.size(); ++i) {
     const auto& c = cases[i];
@@ -162,8 +163,35 @@ std::string limit_cycle_json(const std::vector<LimitCycleCase>& cases, double fs
   }
   out += cases.empty() ? "]" : "\n  ]";
   if (u) out += fmt::format(",\n  \"confidence\": {},\n  \"samples\": {}", detail::json_number(u->confidence), u->samples);
+  if (!against.empty()) out += ",\n  \"against\": " + against;
   out += "\n}\n";
   return out;
+}
+
+std::string hunting_check_text(const std::string& plant, const std::string& log, const analysis::HuntingCheck& h) {
+  std::string out = fmt::format("\nagainst the hunting log {} ({}):\n", log, plant);
+  out += fmt::format("  log:        joint {:.4g} mrad at {:.4g} rad/s ({} periods, amplitudes within {:.0f} %){}\n",
+                     h.measured.joint_amplitude_rad * 1e3, h.measured.w_rad_s, h.measured.periods, 100.0 * h.measured.amplitude_spread,
+                     h.log_quantum_rad > 0.0 ? fmt::format(", read in counts of {:.4g} mrad", h.log_quantum_rad * 1e3) : "");
+  if (h.predicted)
+    out += fmt::format("  predicted:  joint {:.4g} mrad at {:.4g} rad/s as the loop reads it (the loop as it runs, "
+                       "simulated; the joint itself {:.4g} mrad)\n",
+                       h.predicted->read_amplitude_rad * 1e3, h.predicted->read_w_rad_s, h.predicted->joint_amplitude_rad * 1e3);
+  out += fmt::format("  {}: {}\n", h.passed ? "passed" : "FAILED", h.verdict);
+  return out;
+}
+
+std::string hunting_check_json(const std::string& plant, const std::string& log, const analysis::HuntingCheck& h) {
+  const auto num = [](double v) { return detail::json_number(v); };
+  return fmt::format(
+      "{{\"plant\": {}, \"log\": {}, \"log_joint_amplitude_rad\": {}, \"log_w_rad_s\": {}, \"log_periods\": {}, "
+      "\"log_quantum_rad\": {}, \"quantizer_dominates\": {}, \"predicted_joint_amplitude_rad\": {}, \"predicted_w_rad_s\": {}, "
+      "\"amplitude_error\": {}, \"frequency_error\": {}, \"tolerance\": {}, \"passed\": {}, \"verdict\": {}}}",
+      detail::json_string(plant), detail::json_string(log), num(h.measured.joint_amplitude_rad), num(h.measured.w_rad_s),
+      h.measured.periods, num(h.log_quantum_rad), h.quantizer_dominates ? "true" : "false",
+      h.predicted ? num(h.predicted->read_amplitude_rad) : "null", h.predicted ? num(h.predicted->read_w_rad_s) : "null",
+      h.predicted ? num(h.amplitude_error) : "null", h.predicted ? num(h.frequency_error) : "null", num(h.tolerance),
+      h.passed ? "true" : "false", detail::json_string(h.verdict));
 }
 
 std::string limit_cycle_svg(const std::vector<NicholsCurve>& loops, const std::vector<NicholsCurve>& critical,

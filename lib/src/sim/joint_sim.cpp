@@ -6,6 +6,8 @@
 #include <fmt/format.h>
 
 #include "loopsmith/error.hpp"
+#include "loopsmith/lti/state_space.hpp"
+#include "loopsmith/lti/zpk.hpp"
 #include "loopsmith/model/plant.hpp"
 
 namespace loopsmith::sim {
@@ -30,6 +32,12 @@ JointSim::JointSim(const lti::TransferFunction& plant, const JointSimOptions& op
   scratch_ = x_;
   if (opt_.friction) friction_ = model::make_stick_slip(opt_.coulomb_deflection_rad, opt_.stiction_ratio);
   el_ = {0.0, 0.0, 0};
+  if (opt_.friction && opt_.input_delay_s == 0.0) {
+    sub_ = lti::zoh_state_space(plant, opt.sample_time_s / kJointSimSubsteps);
+    const auto ss = lti::realize(lti::zpk(plant));  // the realization zoh_state_space integrates
+    ca_ = ss.C * ss.A;
+    cb_ = ss.C.dot(ss.B);
+  }
 }
 
 double JointSim::actuator_position() const noexcept { return (ss_.C * x_)(0); }
@@ -44,6 +52,17 @@ void JointSim::apply(double u) noexcept {
   const int b = opt_.dac_bits;
   u = opt_.quantize_command ? runtime::dac_output(u, b) : std::clamp(u, runtime::dac_min_counts(b), runtime::dac_max_counts(b));
   if (opt_.counts_per_unit != 1.0) u /= opt_.counts_per_unit;
+  if (sub_.Phi.size() > 0) {
+    const double h = opt_.sample_time_s / kJointSimSubsteps;
+    for (int j = 0; j < kJointSimSubsteps; ++j) {
+      scratch_.noalias() = sub_.Phi * x_;
+      scratch_ += sub_.Gamma * u;
+      el_ = model::follow_hermite(*friction_, el_, sub_.C.dot(x_), sub_.C.dot(scratch_), h * (ca_.dot(x_) + cb_ * u),
+                                  h * (ca_.dot(scratch_) + cb_ * u));
+      x_.swap(scratch_);
+    }
+    return;
+  }
   scratch_.noalias() = ss_.Phi * x_;
   x_ = scratch_ + ss_.Gamma * u;
   const double xa = actuator_position();

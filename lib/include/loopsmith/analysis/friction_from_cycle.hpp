@@ -12,9 +12,12 @@
 // approximate) until the simulated cycle is the measured one to 0.2 %.
 #pragma once
 
+#include <optional>
+#include <string>
 #include <vector>
 
 #include "loopsmith/analysis/cycle_simulation.hpp"
+#include "loopsmith/analysis/limit_cycle.hpp"
 
 namespace loopsmith::analysis {
 
@@ -49,5 +52,33 @@ struct FrictionFromCycle {
 /// the refinement does not reach 0.2 %.
 FrictionFromCycle friction_from_cycle(const model::Compensator& compensator, const lti::TransferFunction& plant,
                                       const HuntingCycle& measured, const CycleSimOptions& options);
+
+/// The check users need (df-limitcycle --against): the cycle the analysis predicts for a joint,
+/// the loop as it runs (the simulated settled cycle: the sampled loop, the gain file's rules,
+/// the resolver the rig reads the joint through), against the cycle a log of that joint hunting
+/// shows.
+struct HuntingCheck {
+  HuntingCycle measured;
+  double log_quantum_rad = 0.0;      ///< the log's resolver count (0: the log is not quantized). Unit: [rad]
+  /// The log's cycle is under kCountsForCheck counts (half its peak-to-peak): nothing checked.
+  bool quantizer_dominates = false;
+  /// The simulated cycle whose reading (ExactCycle::read_amplitude_rad) is nearest the measured
+  /// one; none where every simulation came to rest (or none was predicted).
+  std::optional<ExactCycle> predicted;
+  double amplitude_error = 0.0, frequency_error = 0.0;  ///< predicted / measured - 1, as the log reads the joint
+  double tolerance = 0.10;
+  bool passed = false;  ///< both errors within the tolerance
+  std::string verdict;  ///< one line: what was compared and how it came out
+};
+
+/// The least cycle, in resolver counts (half the reading's peak-to-peak), that check_hunting
+/// checks; under it the quantizer dominates (friction_from_cycle.cpp says why).
+inline constexpr double kCountsForCheck = 2.0;
+
+/// Checks `c`'s simulated cycles (analyze_limit_cycles with simulate) against `measured`, whose
+/// log reads the joint in counts of log_quantum_rad (0: exactly). Throws UsageError when the
+/// case's element is not a joint's (a relay: no joint amplitude) or it was not simulated.
+HuntingCheck check_hunting(const LimitCycleCase& c, const HuntingCycle& measured, double log_quantum_rad,
+                           double tolerance = 0.10);
 
 }  // namespace loopsmith::analysis

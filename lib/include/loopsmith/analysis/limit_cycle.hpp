@@ -57,6 +57,10 @@ struct ExactCycle {
   /// (0 when it does not settle). Unit: [rad]
   double band_low_rad = 0.0, band_high_rad = 0.0;
   bool quasi_periodic = false;       ///< what it settles into never repeats after a whole number of samples
+  /// simulate_cycle: what the loop reads of the joint (through the resolver, with the noise),
+  /// measured as analysis::measure_hunting measures a log: the mean half peak-to-peak a period,
+  /// and 2 pi / the mean period (0 when the reading does not oscillate). Units: [rad], [rad/s]
+  double read_amplitude_rad = 0.0, read_w_rad_s = 0.0;
   int period_samples = 0;
   std::string note;                  ///< why not found, when so
 };

@@ -57,6 +57,11 @@ std::vector<std::size_t> distorted_points(const model::FrequencyResponse& f);
 /// less than a count). fit_frequency_response leaves them out.
 std::vector<std::size_t> motionless_points(const model::FrequencyResponse& f);
 
+/// The quantum of a quantized signal (a resolver's count in a logged position): the smallest
+/// change between samples, taken when nearly every change (99 %) is a whole number of it to
+/// 1e-6; else 0.
+double output_quantum(const std::vector<double>& y);
+
 /// The paper's reading of a response measured at several levels ([HDTS]: "matching amplitude and
 /// lagging phase is typical for a nonlinearity containing area like hysteresis ...; matching
 /// phase and not matching amplitude ... no area such as saturation or deadband"): at each

@@ -15,8 +15,9 @@ namespace loopsmith::report {
 /// the table; "interval", "lost_fraction" and "events" in each cycle's JSON).
 std::string limit_cycle_table(const std::vector<analysis::LimitCycleCase>& cases, bool exact, bool simulated,
                               const analysis::CycleUncertaintyResult* intervals = nullptr);
+/// against: with df-limitcycle --against, its JSON object (hunting_check_json) as "against".
 std::string limit_cycle_json(const std::vector<analysis::LimitCycleCase>& cases, double sample_rate_hz,
-                             const analysis::CycleUncertaintyResult* intervals = nullptr);
+                             const analysis::CycleUncertaintyResult* intervals = nullptr, const std::string& against = "");
 
 /// df-limitcycle --hunt: the measured cycle, the friction found and the loop's cycle with it, and
 /// the plant set's [plant.friction] to paste; its JSON.
@@ -24,6 +25,11 @@ std::string hunt_table(const std::string& plant, const std::string& log, const a
                        const analysis::FrictionFromCycle& found);
 std::string hunt_json(const std::string& plant, const std::string& log, const analysis::HuntingCycle& measured,
                       const analysis::FrictionFromCycle& found);
+
+/// df-limitcycle --against: the section after the table (the log's cycle, the prediction, the
+/// verdict), and the JSON object that is the document's "against".
+std::string hunting_check_text(const std::string& plant, const std::string& log, const analysis::HuntingCheck& check);
+std::string hunting_check_json(const std::string& plant, const std::string& log, const analysis::HuntingCheck& check);
 
 /// loops: each plant's L(jw); critical: each element's -1/N(A).
 std::string limit_cycle_svg(const std::vector<analysis::NicholsCurve>& loops, const std::vector<analysis::NicholsCurve>& critical,

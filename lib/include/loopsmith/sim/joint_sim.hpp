@@ -1,8 +1,12 @@
 // A joint as the servo sees it, simulated from a plant model: the valve command (counts) drives
 // the plant P (exactly discretized under the DAC's zero-order hold, integer counts, clipped at
 // the 12-bit range), the actuator position x reaches the joint through friction with
-// compliance (stick-slip, analysis/nonlinearity.hpp; off with --no-friction), and the resolver
-// reads the joint position in counts of 2 pi / 4096 rad. The arm's I/O backend over such joints
+// compliance (stick-slip, model/nonlinearity.hpp; off with --no-friction), and the resolver
+// reads the joint position in counts of 2 pi / 4096 rad. The element follows the actuator's
+// continuous path between samples (kJointSimSubsteps exact ZOH substeps a period, a cubic
+// Hermite on each cut at its turning points: model::follow_hermite), as the cycle simulation's
+// loop does (analysis/cycle_simulation.hpp), so that a slip stops where the actuator turns; with
+// an input delay it moves at the samples (the delayed command switches within the period). The arm's I/O backend over such joints
 // is sim/arm_sim.hpp.
 #pragma once
 
@@ -31,6 +35,9 @@ struct JointSimOptions {
   double input_delay_s = 0.0;
 };
 
+/// Substeps a period of the actuator's path under friction.
+inline constexpr int kJointSimSubsteps = 8;
+
 class JointSim {
  public:
   JointSim(const lti::TransferFunction& plant, const JointSimOptions& options);
@@ -44,6 +51,9 @@ class JointSim {
  private:
   JointSimOptions opt_;
   lti::DiscreteStateSpace ss_;
+  lti::DiscreteStateSpace sub_;  ///< with friction and no delay: the plant over a substep
+  Eigen::RowVectorXd ca_;        ///< C A of the realization both discretize: the path's slope
+  double cb_ = 0.0;
   Eigen::VectorXd x_;
   Eigen::VectorXd scratch_;
   std::unique_ptr<model::Nonlinearity> friction_;

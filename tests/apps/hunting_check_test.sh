@@ -1,0 +1,67 @@
+#!/usr/bin/env bash
+# The check users need ([HDTS] predicted the friction cycle; this checks the prediction against
+# the rig): the friction fitted from a sweep log of a joint (sweep sim, fit-plant --friction),
+# the cycle df-limitcycle --against predicts for the loop as it runs (the elbow's gain file from
+# Eq. 1, 120 Hz, the rig's 12-bit resolver), against a log of the same rig hunting under that
+# gain file (servo-run --io sim after a 5 deg step): within 10 % in amplitude and frequency on
+# three joints and frictions. It can fail: a plant set with twice the friction misses the log
+# (exit 1), a log whose cycle is under two counts says the quantizer dominates (exit 1),
+# and a loop that reads the joint otherwise than the log does is refused (exit 2).
+set -uo pipefail
+bin=$1 data=$2
+source "$(dirname "${BASH_SOURCE[0]}")/lib.sh"
+plants="$data/titan2/elbow_plants.toml"
+"$bin/design-comp" "$plants" --from "$data/titan2/eq1_compensator.toml" --sample-rate 120 --joint elbow \
+  -o "$work/gains.toml" > /dev/null 2>&1
+"$bin/sweep" plan --target-amplitude 60mrad --plant "$plants" --steps 23 -o "$work/plan.csv"
+hunt() {  # hunt PLANT D R LOG: the rig hunting at rest after a 5 deg step, 150 s
+  "$bin/servo-run" "$work/gains.toml" --io sim --plant "$plants" --plant-name "$1" --trajectory step:5deg --duration 150s \
+    --as-fast-as-possible --coulomb-deflection "$2" --stiction-ratio "$3" --log "$4" -q
+}
+for case in "plant 1|5mrad|3|3" "plant 2|3mrad|4|4" "plant 4|4mrad|3|5"; do
+  IFS='|' read -r plant d r seed <<<"$case"
+  tag=${plant// /}_$d
+  "$bin/sweep" sim "$work/plan.csv" --plant "$plants" --plant-name "$plant" --bias 12 --noise 0.2mrad --seed "$seed" \
+    --coulomb-deflection "$d" --stiction-ratio "$r" -o "$work/sweep_$tag.csv"
+  "$bin/fit-plant" --friction "$work/sweep_$tag.csv" --name "$plant" -o "$work/fit_$tag.toml" 2> /dev/null
+  hunt "$plant" "$d" "$r" "$work/hunt_$tag.csv"
+  "$bin/df-limitcycle" "$work/fit_$tag.toml" -c "$work/gains.toml" --against "$work/hunt_$tag.csv" --resolver-bits 12 \
+    > "$work/check_$tag.txt" 2> "$work/check_$tag.err"
+  status=$?
+  check '[[ $status == 0 ]] && grep -q "^  passed: predicted .* within 10 %" "$work/check_$tag.txt"' \
+    "$plant, d $d, r $r: $(tail -n 1 "$work/check_$tag.txt") $(cat "$work/check_$tag.err")"
+done
+# Twice the fitted friction: the prediction misses the log, exit 1, and says by how much.
+d1=$($py -c "import tomllib; print(2 * tomllib.load(open('$work/fit_plant1_5mrad.toml', 'rb'))['plant'][0]['friction']['coulomb_deflection_rad'])")
+sed "s/^coulomb_deflection_rad = .*/coulomb_deflection_rad = $d1/" "$work/fit_plant1_5mrad.toml" > "$work/wrong.toml"
+"$bin/df-limitcycle" "$work/wrong.toml" -c "$work/gains.toml" --against "$work/hunt_plant1_5mrad.csv" --resolver-bits 12 \
+  > "$work/wrong.txt" 2> "$work/wrong.err"
+status=$?
+check '[[ $status == 1 ]] && grep -q "NOT within 10 %" "$work/wrong.txt" && grep -q "check failed: plant 1 against" "$work/wrong.err"' \
+  "twice the friction fails the check: $(tail -n 1 "$work/wrong.txt")"
+# JSON: the check's figures under "against".
+"$bin/df-limitcycle" "$work/fit_plant1_5mrad.toml" -c "$work/gains.toml" --against "$work/hunt_plant1_5mrad.csv" --resolver-bits 12 \
+  --json > "$work/check.json"
+check "$py -c \"import json; a = json.load(open('$work/check.json'))['against']; assert a['passed'] and abs(a['amplitude_error']) <= 0.1 and a['log_quantum_rad'] > 0, a\"" \
+  "the JSON carries the check"
+# A hunt under two counts (d 2 mrad, r 2 on plant 1): the quantizer dominates, exit 1.
+hunt "plant 1" 2mrad 2 "$work/small.csv"
+"$bin/df-limitcycle" "$work/fit_plant1_5mrad.toml" -c "$work/gains.toml" --against "$work/small.csv" --resolver-bits 12 \
+  > "$work/small.txt" 2> /dev/null
+status=$?
+check '[[ $status == 1 ]] && grep -q "the quantizer dominates it, and no prediction is checked" "$work/small.txt"' \
+  "a cycle under two counts: the quantizer dominates ($(tail -n 1 "$work/small.txt"))"
+# The simulated loop must read the joint as the log does: without --resolver-bits (the gain file
+# has none), or with another resolver, exit 2.
+for bits in "" "--resolver-bits 14"; do
+  "$bin/df-limitcycle" "$work/fit_plant1_5mrad.toml" -c "$work/gains.toml" --against "$work/hunt_plant1_5mrad.csv" $bits \
+    > /dev/null 2> "$work/bits.err"
+  status=$?
+  check '[[ $status == 2 ]] && grep -q "reads the joint in counts of 1.53.* mrad (a 12-bit resolver)" "$work/bits.err"' \
+    "a loop reading the joint otherwise (${bits:-exactly}) is refused: $(cat "$work/bits.err")"
+done
+# One friction: several ratios, or --confidence, are refused.
+"$bin/df-limitcycle" "$plants" -c "$work/gains.toml" --against "$work/hunt_plant1_5mrad.csv" --resolver-bits 12 > /dev/null 2> "$work/one.err"
+status=$?
+check '[[ $status == 2 ]] && grep -q "checks one friction" "$work/one.err"' "the default family of ratios is refused"
+exit $fail
