@@ -130,6 +130,7 @@ int main(int argc, char** argv) {
                                                              : "; the model is linear, fitted to all levels (sweep analyze "
                                                                "--diagnose shows the change)"));
           }
+          if (!p.fit.friction_note.empty()) app::warn(tool, path + ": " + p.fit.friction_note + "; no [plant.friction]");
           if (!p.fit.converged) {
             app::warn(tool, fmt::format("{}: {} fit failed: {}; best parameters: {}", path, p.fit.domain, p.fit.message,
                                         report::describe_fit(p.fit)));

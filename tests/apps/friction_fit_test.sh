@@ -2,7 +2,8 @@
 # fit-plant --friction on logs made by sweep sim with known friction through the compliance: the
 # plant set carries [plant.friction] (the four keys, read back by df-limitcycle, whose cycle is
 # then the one its flags give for the same d and r), the JSON the same keys, the table the
-# friction beside the reference's; two levels of one joint fitted --together; and the inputs it
+# friction beside the reference's; none for a log without friction; two levels of one joint
+# fitted --together; and the inputs it
 # refuses: a frequency response, --deadzone, --frequency-domain, --together without --friction.
 set -uo pipefail
 bin=$1 data=$2
@@ -37,7 +38,7 @@ read -r d r < <($py -c "import tomllib; f = tomllib.load(open('$work/fit.toml', 
 check "$py -c \"import json; a = json.load(open('$work/set.json'))['cases']; b = json.load(open('$work/flags.json'))['cases']; assert len(a) == 1 and a[0]['limit_cycles'] == b[0]['limit_cycles'], (a, b)\"" \
   "df-limitcycle analyses the plant with the fitted friction"
 # JSON: plants[i].friction with the same keys; the table shows d and r beside the reference's.
-"$bin/fit-plant" --friction "$work/sticky.csv" --json > "$work/fit.json"
+"$bin/fit-plant" --friction "$work/sticky.csv" --json > "$work/fit.json" 2> /dev/null
 check "$py -c \"import json, tomllib; j = json.load(open('$work/fit.json'))['plants'][0]['friction']; t = tomllib.load(open('$work/fit.toml', 'rb'))['plant'][0]['friction']; assert set(j) == set(t) and abs(j['coulomb_deflection_rad'] / t['coulomb_deflection_rad'] - 1) < 1e-9, (j, t)\"" \
   "the JSON's friction is the plant set's"
 "$bin/fit-plant" "$work/sticky.csv" --json > "$work/linear.json" 2> /dev/null
@@ -46,6 +47,12 @@ printf '[[plant]]\nname = "plant 2"\nnum = [0.0006001]\nden = [0.0007029, 0.0075
 "$bin/fit-plant" --friction "$work/sticky.csv" --table --reference "$work/truth.toml" > "$work/table.txt" 2> /dev/null
 check 'grep -Eq "^  friction +d = .* mrad, r = " "$work/table.txt" && grep -Eq "^  plant 2 +d = 2 mrad, r = 2.5: diff" "$work/table.txt"' \
   "the table shows the friction beside the reference's"
+
+# A log without friction: none is claimed (a warning says why), the linear fit stands, exit 0.
+"$bin/fit-plant" --friction "$data/titan2/logs/posture1_stepped.csv" -o "$work/none_fit.toml" 2> "$work/none.err"
+status=$?
+check '[[ $status == 0 ]] && ! grep -q "plant.friction" "$work/none_fit.toml" && grep -q "the log shows no friction" "$work/none.err"' \
+  "a frictionless log: no [plant.friction] ($(cat "$work/none.err"))"
 
 # Two levels of one joint (sweeps at 30 and 90 mrad), fitted together: one plant, one friction.
 for level in 30 90; do

@@ -720,6 +720,31 @@ PlantFit fit_time_domain_friction(const std::vector<const Signals*>& logs, const
     }
   }
   const Eigen::MatrixXd cov = tau * covariance(problem, P, cost->rows(), &sigma2);
+  {
+    // Friction the log does not show is not written: the best fit with almost none (d 1 nrad,
+    // r 1: a play no resolver sees) must leave more than chance would, 13.8 residual variances
+    // (the 99.9 % point of chi-squared with the friction's 2 degrees of freedom) scaled by tau.
+    const double with = sse_of(q);
+    std::vector<double> none = q;
+    set_friction(none, 1e-9, 1.0);
+    centred(none, r, sse_of(none));
+    cost->hold({static_cast<int>(lnd), static_cast<int>(lnb)});
+    ceres::Problem free_problem(po);
+    free_problem.AddResidualBlock(cost, nullptr, none.data());
+    free_problem.SetManifold(none.data(), new ceres::SubsetManifold(P, {static_cast<int>(lnd), static_cast<int>(lnb)}));
+    ceres::Solver::Summary free_summary;
+    ceres::Solve(so, &free_problem, &free_summary);
+    cost->hold({});
+    const double without = sse_of(none), chance = 13.8 * tau * sigma2;
+    if (!(without - with > chance)) {
+      PlantFit linear = start;
+      linear.friction_note = fmt::format(
+          "the log shows no friction: stick-slip (d = {:.3g} mrad, r = {:.3g}) leaves {:.3g} rad^2 of squared error against "
+          "{:.3g} without, under what chance gives ({:.3g}); the linear fit stands",
+          1e3 * std::exp(q[lnd]), std::max(1.0, std::exp(q[lnb] - q[lnd]) - 1.0), with, without, chance);
+      return linear;
+    }
+  }
   take_time_domain_parameters(fit, m, q, cov);
   fit.deadzone_counts = kNaN;
   model::PlantFriction f;

@@ -36,6 +36,9 @@ struct PlantFit {
   /// Time domain with friction (FitOptions::friction): the stick-slip element fitted with the
   /// plant, its Coulomb deflection and stiction ratio with their standard deviations.
   std::optional<PlantFriction> friction;
+  /// Time domain with friction, when the log shows none (the stick-slip model fits it no better
+  /// than the linear one beyond chance): why `friction` is empty.
+  std::string friction_note;
   int iterations = 0;              ///< LM iterations of the last stage
   int points = 0;                  ///< FRF points or log samples of the last stage
 };
