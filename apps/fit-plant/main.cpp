@@ -102,33 +102,35 @@ int main(int argc, char** argv) {
           for (const auto& t : tables) all.push_back(&t);
           fits.push_back(ident::fit_plant_logs(
               all, o.names.empty() ? std::filesystem::path(o.inputs[0]).stem().string() : o.names[0], o.job));
-        }
-        for (std::size_t i = 0; i < (o.together ? 1 : o.inputs.size()); ++i) {
-          const std::string& path = o.together ? fits[0].source : o.inputs[i];
-          if (!o.together) {
-            const std::string name = o.names.empty() ? std::filesystem::path(path).stem().string() : o.names[i];
+        } else {
+          for (std::size_t i = 0; i < o.inputs.size(); ++i) {
+            const std::string& path = o.inputs[i];
             std::string text;
             const auto table = read(path, text);
-            fits.push_back(ident::fit_plant(table, text, name, o.job));
+            fits.push_back(ident::fit_plant(table, text, o.names.empty() ? std::filesystem::path(path).stem().string() : o.names[i],
+                                            o.job));
           }
-          const auto& p = fits.back();
+        }
+        // What each fit's data say of it (its source: the input, or the logs fitted together).
+        // With --friction the model is not linear: what friction distorts, it fits.
+        const char* nonlinear = o.job.fit.friction ? "; --friction fits stick-slip friction to it" : nullptr;
+        for (const auto& p : fits) {
+          const std::string& path = p.source;
           if (p.clipped_fraction > 0.0)
             app::warn(tool, fmt::format("{}: the command is at the DAC limit (|u| >= {:g} counts) for {:.2f} % of the log; "
                                         "the model is linear",
                                         path, o.job.dac_limit_counts, 100.0 * p.clipped_fraction));
           if (const std::string m = report::motionless_summary(p.frf); !m.empty()) app::warn(tool, path + ": " + m);
-          // With --friction the model is not linear: what friction distorts, it fits.
-          const std::string modelled = o.job.fit.friction ? "; --friction fits stick-slip friction to it" : "";
           if (const std::string d = report::distortion_summary(p.frf); !d.empty())
-            app::warn(tool, fmt::format("{}: {}{}", path, d, o.job.fit.friction ? modelled : "; the linear model cannot be trusted there"));
+            app::warn(tool, fmt::format("{}: {}{}", path, d, nonlinear ? nonlinear : "; the linear model cannot be trusted there"));
           if (const auto lv = ident::level_diagnosis(p.frf)) {
             const std::string summary = report::level_diagnosis_summary(*lv);
             if (!summary.empty())
               app::warn(tool, fmt::format("{}: the response changes with the command level ({:.4g} to {:.4g}): {}{}", path,
                                           lv->low_level, lv->high_level, summary,
-                                          o.job.fit.friction ? modelled
-                                                             : "; the model is linear, fitted to all levels (sweep analyze "
-                                                               "--diagnose shows the change)"));
+                                          nonlinear ? nonlinear
+                                                    : "; the model is linear, fitted to all levels (sweep analyze --diagnose "
+                                                      "shows the change)"));
           }
           if (!p.fit.friction_note.empty()) app::warn(tool, path + ": " + p.fit.friction_note + "; no [plant.friction]");
           if (!p.fit.converged) {
