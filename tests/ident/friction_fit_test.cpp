@@ -153,15 +153,7 @@ TEST_CASE("fit-plant --friction writes no friction for a log that shows none", "
   // A frictionless joint (plant 2 through the same rig, no element): the stick-slip model fits no
   // better than the linear one beyond chance, so no friction is claimed and the linear fit stands.
   const auto set = io::read_plant_set(test::data_path("titan2/elbow_plants.toml"));
-  ident::RigOptions rig;
-  rig.bias_counts = 12.5;
-  rig.resolver_count_rad = 2.0 * std::numbers::pi / 4096.0;
-  rig.noise_rad = 2e-4;
-  rig.seed = 9;
-  ident::SteppedSineOptions so;
-  so.target_amplitude_rad = 0.05;
-  const auto s = io::load_signals(
-      test::rig_log_table(ident::simulate_rig(set.plants[1].tf, ident::stepped_sine(so, &set.plants[0].tf).u, rig)), {});
+  const auto s = friction_log(set.plants[1].tf, set.plants[0].tf, 0.0, 1.0, 0.05, 9);  // d = 0: no element
   ident::FitOptions o;
   const auto t = linear_fit(s, o);
   o.friction = true;
