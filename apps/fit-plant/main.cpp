@@ -121,6 +121,7 @@ int main(int argc, char** argv) {
                                         "the model is linear",
                                         path, o.job.dac_limit_counts, 100.0 * p.clipped_fraction));
           if (const std::string m = report::motionless_summary(p.frf); !m.empty()) app::warn(tool, path + ": " + m);
+          if (const std::string m = report::unsupported_mode_summary(p); !m.empty()) app::warn(tool, path + ": " + m);
           if (const std::string d = report::distortion_summary(p.frf); !d.empty())
             app::warn(tool, fmt::format("{}: {}{}", path, d, nonlinear ? nonlinear : "; the linear model cannot be trusted there"));
           if (const auto lv = ident::level_diagnosis(p.frf)) {

@@ -54,6 +54,17 @@ status=$?
 check '[[ $status == 0 ]] && ! grep -q "plant.friction" "$work/none_fit.toml" && grep -q "the log shows no friction" "$work/none.err"' \
   "a frictionless log: no [plant.friction] ($(cat "$work/none.err"))"
 
+# A joint too sticky for its sweep (d 15 mrad, r 2.5 on plant 1, at most 1000 counts): it stops
+# moving below its resonance (36.5 rad/s), whose fit the data do not determine: said.
+"$bin/sweep" plan --target-amplitude 400mrad --plant "$plants" --steps 23 -o "$work/plan_hard.csv"
+"$bin/sweep" sim "$work/plan_hard.csv" --plant "$plants" --plant-name "plant 1" --bias 12 --noise 0.2mrad --seed 5 \
+  --coulomb-deflection 15mrad --stiction-ratio 2.5 -o "$work/stuck.csv"
+"$bin/fit-plant" --friction "$work/stuck.csv" -o "$work/stuck.toml" 2> "$work/stuck.err"
+check 'grep -q "the fitted resonance (wn .* rad/s) lies above every frequency the joint moved at" "$work/stuck.err"' \
+  "a resonance beyond the data is said"
+"$bin/fit-plant" "$data/titan2/logs/posture1_stepped.csv" -o "$work/fine.toml" 2> "$work/fine.err"
+check '! grep -q "fitted resonance" "$work/fine.err"' "not for a sweep that covers it"
+
 # Two levels of one joint (sweeps at 30 and 90 mrad), fitted together: one plant, one friction.
 for level in 30 90; do
   "$bin/sweep" plan --target-amplitude ${level}mrad --plant "$plants" -o "$work/plan$level.csv"

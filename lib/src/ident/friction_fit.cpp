@@ -484,8 +484,9 @@ std::optional<DescribingFunctionFit> describing_function_fit(const std::vector<c
   cost.SetNumResiduals(static_cast<int>(2 * all.w_rad_s.size()));
   std::vector<double> residuals(static_cast<std::size_t>(2 * all.w_rad_s.size()));
   std::vector<std::pair<double, std::vector<double>>> cells;
-  for (const double d : {0.2e-3, 0.3e-3, 0.45e-3, 0.7e-3, 1e-3, 1.5e-3, 2.2e-3, 3.3e-3, 5e-3, 7.5e-3, 11e-3})
-    for (const double ratio : {1.2, 1.6, 2.2, 3.0, 4.0, 5.5}) {
+  for (const double d : {0.1e-3, 0.2e-3, 0.3e-3, 0.45e-3, 0.7e-3, 1e-3, 1.5e-3, 2.2e-3, 3.3e-3, 5e-3, 7.5e-3, 11e-3, 16e-3, 24e-3,
+                         36e-3, 54e-3})
+    for (const double ratio : {1.2, 1.6, 2.2, 3.0, 4.0, 5.5, 8.0}) {
       const auto theta = describing_function_plant(all, d, ratio, o);
       if (!theta) continue;
       std::vector<double> x = *theta;
@@ -632,12 +633,12 @@ PlantFit fit_time_domain_friction(const std::vector<const Signals*>& logs, const
     // The plant's bias and y0 in the time domain, the friction held at the describing
     // function's (the scan below moves the element alone on this path).
     std::copy(df->theta.begin(), df->theta.end(), q.begin());
-    set_friction(q, df->d, std::clamp(df->r, 1.05, 8.0));
+    set_friction(q, df->d, std::clamp(df->r, 1.05, 10.0));
     centred(q, r, sse_of(q));
     solve(q, {static_cast<int>(lnd), static_cast<int>(lnb)});
   }
   // 2. The friction on that plant, the element alone on its path: d near the describing
-  // function's (which the joint's amplitude sets) and r from 1.02 to 8 (which it barely sets:
+  // function's (which the joint's amplitude sets) and r from 1.02 to 10 (which it barely sets:
   // the breakaway's timing does), or without stepped sines the whole range of both.
   {
     std::vector<std::pair<double, double>> coarse;
@@ -645,9 +646,9 @@ PlantFit fit_time_domain_friction(const std::vector<const Signals*>& logs, const
     if (df)
       for (const double f : {0.85, 0.9, 0.95, 1.0, 1.05, 1.1, 1.15}) ds.push_back(f * df->d);
     else
-      for (double d = 0.2e-3; d < 12e-3; d *= 1.25) ds.push_back(d);
+      for (double d = 0.1e-3; d < 60e-3; d *= 1.25) ds.push_back(d);
     for (const double d : ds)
-      for (double x = 1.02; x < 8.0; x *= 1.12) coarse.emplace_back(d, x);
+      for (double x = 1.02; x < 10.0; x *= 1.12) coarse.emplace_back(d, x);
     best_friction(q, coarse);
     // ... then finer about the best: d by 1 %, r by 1.5 %.
     const double d0 = std::exp(q[lnd]), r0 = std::exp(q[lnb]) / d0 - 1.0;

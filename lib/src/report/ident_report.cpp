@@ -250,6 +250,26 @@ std::string motionless_summary(const model::FrequencyResponse& f) {
                      d.size(), f.w_rad_s.size(), fmt::join(ws, ", "));
 }
 
+std::string unsupported_mode_summary(const model::FittedPlant& p) {
+  // Moved: the joint's amplitude there (|H| times the step's command) a resolver count at least,
+  // where the log says both; else any response at all.
+  const auto& f = p.frf;
+  const auto dead = ident::motionless_points(f);
+  const bool counts = f.output_quantum > 0.0 && f.command_amplitude.size() == f.w_rad_s.size();
+  double top = 0.0;
+  for (std::size_t i = 0; i < f.w_rad_s.size(); ++i) {
+    const bool moved = counts ? std::abs(f.h[i]) * f.command_amplitude[i] >= f.output_quantum
+                              : std::find(dead.begin(), dead.end(), i) == dead.end();
+    if (moved) top = std::max(top, f.w_rad_s[i]);
+  }
+  // 10 % above the last frequency with motion: the resonance's own peak is then not in the data.
+  if (!(top > 0.0) || !std::isfinite(p.fit.wn_rad_s) || p.fit.wn_rad_s <= 1.1 * top) return {};
+  return fmt::format("the fitted resonance (wn {:.4g} rad/s) lies above every frequency the joint moved at (up to {:.4g} "
+                     "rad/s): the data do not determine it, whatever its standard deviation says; sweep harder at high "
+                     "frequency",
+                     p.fit.wn_rad_s, top);
+}
+
 std::string distortion_summary(const model::FrequencyResponse& f) {
   const auto d = ident::distorted_points(f);
   if (d.empty()) return {};

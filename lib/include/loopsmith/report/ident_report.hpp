@@ -24,11 +24,15 @@ std::string level_diagnosis_table(const ident::LevelDiagnosis& d);
 /// (2 to 30 rad/s), ..."), or empty where every point is linear within its scatter.
 std::string level_diagnosis_summary(const ident::LevelDiagnosis& d);
 
-/// Where a stepped sine's response is not linear (ident::distorted_points), in one phrase for a
 /// "the response carries nothing at N of M frequencies (... rad/s): ..." where the joint never
 /// moved beyond the resolver (ident::motionless_points), empty where it always did.
 std::string motionless_summary(const model::FrequencyResponse& f);
+/// Where the fit's resonance (wn) lies more than 10 % above every frequency the joint moved at
+/// (a resolver count at least, where the log says so), the warning that the data do not
+/// determine it (a sticky joint swept too gently stops moving below it); else "".
+std::string unsupported_mode_summary(const model::FittedPlant& p);
 
+/// Where a stepped sine's response is not linear (ident::distorted_points), in one phrase for a
 /// warning ("the response is not linear at 5 of 30 frequencies (2, 2.321 rad/s): ..."), or empty.
 std::string distortion_summary(const model::FrequencyResponse& f);
 
