@@ -6,6 +6,8 @@
 #include <fmt/format.h>
 #include <numbers>
 #include <optional>
+#include <tuple>
+#include <utility>
 
 #include "common/loop_compensator.hpp"
 #include "common/confidence.hpp"
@@ -71,6 +73,26 @@ int run_hunt(const Options& o, const CLI::App& a, const io::LoopCompensator& com
                              : report::hunt_table(plant.name, o.hunt, measured, found));
   return app::kOk;
 }
+// df-limitcycle --against: the log's cycle and the count it reads the joint in, once the loop's
+// rate, its one friction and the resolver it reads the joint through agree with the log.
+std::pair<analysis::HuntingCycle, double> read_hunting_log(const Options& o, const CLI::App& a, const io::LoopCompensator& comp) {
+  if (!(o.sample_rate_hz > 0.0)) throw UsageError("--against checks the loop as it runs: --sample-rate, or a gain file as -c");
+  for (const char* f : {"--confidence", "--exact"})
+    if (a.count(f)) throw UsageError(fmt::format("--against checks one simulated cycle: {} is for the other analyses", f));
+  const auto log = io::read_log(o.against);
+  const auto y = log.get("y", "");
+  const auto cycle = analysis::measure_hunting(y, io::check_uniform_time(log, "t"), o.against);
+  const double quantum = ident::output_quantum(y);
+  const int bits = a.count("--resolver-bits") ? o.resolver_bits : comp.resolver_bits;
+  const double count = bits > 0 ? 2.0 * std::numbers::pi / std::ldexp(1.0, bits) : 0.0;
+  if (quantum > 0.0 && !(std::abs(count / quantum - 1.0) < 1e-3))
+    throw UsageError(fmt::format("{} reads the joint in counts of {:.6g} mrad (a {:.3g}-bit resolver), the simulated loop {}: "
+                                 "give --resolver-bits for the rig's resolver",
+                                 o.against, quantum * 1e3, std::log2(2.0 * std::numbers::pi / quantum),
+                                 count > 0.0 ? fmt::format("in counts of {:.6g} mrad", count * 1e3) : "exactly"));
+  return {cycle, quantum};
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
@@ -139,31 +161,16 @@ int main(int argc, char** argv) {
           throw UsageError("--plant-name picks the hunting joint's plant: with --hunt or --against");
         std::vector<model::Plant> plants = io::read_plant_sets(o.plant_files);
         const io::LoopCompensator comp = app::read_loop_compensator(o.compensator_file, o.joint, &o.sample_rate_hz);
-        // --against: one joint, one friction, the loop as it runs, reading the joint as the log does.
         std::optional<analysis::HuntingCycle> hunting;
         double log_quantum = 0.0;
         if (against) {
-          if (!(o.sample_rate_hz > 0.0))
-            throw UsageError("--against checks the loop as it runs: --sample-rate, or a gain file as -c");
-          for (const char* f : {"--confidence", "--exact"})
-            if (ap->count(f)) throw UsageError(fmt::format("--against checks one simulated cycle: {} is for the other analyses", f));
+          if (!o.nonlinearity.empty() || (!plants[0].friction && !flags_set) || (flags_set && flag_elements.size() != 1) ||
+              (flags_set && !ap->count("--coulomb-deflection")))
+            throw UsageError("--against checks one friction: the plant set's [plant.friction], or --coulomb-deflection with one "
+                             "--ratios");
           plants = {model::pick_plant({o.plant_files.front(), plants}, o.plant_name)};
-          if (!o.nonlinearity.empty() || (!plants[0].friction && flag_elements.size() != 1) ||
-              (flags_set && flag_elements.size() != 1))
-            throw UsageError("--against checks one friction: the plant set's [plant.friction], or one --ratios");
+          std::tie(hunting, log_quantum) = read_hunting_log(o, *ap, comp);
           o.simulate = true;
-          const auto log = io::read_log(o.against);
-          const auto y = log.get("y", "");
-          hunting = analysis::measure_hunting(y, io::check_uniform_time(log, "t"), o.against);
-          log_quantum = ident::output_quantum(y);
-          const int bits = ap->count("--resolver-bits") ? o.resolver_bits : comp.resolver_bits;
-          const double count = bits > 0 ? 2.0 * std::numbers::pi / std::ldexp(1.0, bits) : 0.0;
-          if (log_quantum > 0.0 && !(std::abs(count / log_quantum - 1.0) < 1e-3))
-            throw UsageError(fmt::format(
-                "{} reads the joint in counts of {:.6g} mrad (a {:.3g}-bit resolver), the simulated loop {}: give "
-                "--resolver-bits for the rig's resolver",
-                o.against, log_quantum * 1e3, std::log2(2.0 * std::numbers::pi / log_quantum),
-                count > 0.0 ? fmt::format("in counts of {:.6g} mrad", count * 1e3) : "exactly"));
         }
         analysis::LimitCycleAnalysisOptions ao;
         ao.sample_rate_hz = o.sample_rate_hz;

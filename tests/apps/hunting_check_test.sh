@@ -64,4 +64,8 @@ done
 "$bin/df-limitcycle" "$plants" -c "$work/gains.toml" --against "$work/hunt_plant1_5mrad.csv" --resolver-bits 12 > /dev/null 2> "$work/one.err"
 status=$?
 check '[[ $status == 2 ]] && grep -q "checks one friction" "$work/one.err"' "the default family of ratios is refused"
+"$bin/df-limitcycle" "$plants" -c "$work/gains.toml" --against "$work/hunt_plant1_5mrad.csv" --resolver-bits 12 --ratios 3 \
+  > /dev/null 2> "$work/one.err"
+status=$?
+check '[[ $status == 2 ]] && grep -q "checks one friction" "$work/one.err"' "one ratio on the default deflection is refused"
 exit $fail
