@@ -186,6 +186,8 @@ int main(int argc, char** argv) {
           so.exact_io = o.exact_io;
           so.coulomb_deflection_rad = io::parse_angle(o.coulomb_deflection, "--coulomb-deflection");
           so.stiction_ratio = o.stiction_ratio;
+          // A plant's [plant.friction] is the joint's (fit-plant --friction): the flags override it.
+          so.plant_friction = !ap->count("--coulomb-deflection") && !ap->count("--stiction-ratio");
           so.titan = setup;
           std::optional<model::PlantSet> set;
           if (!spec.servo.empty()) set = io::read_plant_set(o.plant_file);

@@ -6,7 +6,8 @@
 # gain file (servo-run --io sim after a 5 deg step): within 10 % in amplitude and frequency on
 # three joints and frictions. It can fail: a plant set with twice the friction misses the log
 # (exit 1), a log whose cycle is under two counts says the quantizer dominates (exit 1),
-# and a loop that reads the joint otherwise than the log does is refused (exit 2).
+# and a loop that reads the joint otherwise than the log does is refused (exit 2). servo-run's
+# simulated joint runs a plant's fitted friction.
 set -uo pipefail
 bin=$1 data=$2
 source "$(dirname "${BASH_SOURCE[0]}")/lib.sh"
@@ -31,6 +32,16 @@ for case in "plant 1|5mrad|3|3" "plant 2|3mrad|4|4" "plant 4|4mrad|3|5"; do
   check '[[ $status == 0 ]] && grep -q "^  passed: predicted .* within 10 %" "$work/check_$tag.txt"' \
     "$plant, d $d, r $r: $(tail -n 1 "$work/check_$tag.txt") $(cat "$work/check_$tag.err")"
 done
+# servo-run's simulated joint takes a plant's [plant.friction] where no friction flag is given:
+# the same log as with the flags set to it; a flag overrides it.
+"$bin/servo-run" "$work/gains.toml" --io sim --plant "$data/titan2/sticky_elbow.toml" --trajectory step:5deg --duration 30s \
+  --as-fast-as-possible --log "$work/own.csv" -q
+"$bin/servo-run" "$work/gains.toml" --io sim --plant "$data/titan2/sticky_elbow.toml" --trajectory step:5deg --duration 30s \
+  --as-fast-as-possible --coulomb-deflection 3mrad --stiction-ratio 4 --log "$work/flags.csv" -q
+"$bin/servo-run" "$work/gains.toml" --io sim --plant "$data/titan2/sticky_elbow.toml" --trajectory step:5deg --duration 30s \
+  --as-fast-as-possible --coulomb-deflection 1mrad --log "$work/other.csv" -q
+check 'cmp -s "$work/own.csv" "$work/flags.csv" && ! cmp -s "$work/own.csv" "$work/other.csv"' \
+  "servo-run --io sim runs the plant set's friction unless a flag overrides it"
 # Twice the fitted friction: the prediction misses the log, exit 1, and says by how much.
 d1=$($py -c "import tomllib; print(2 * tomllib.load(open('$work/fit_plant1_5mrad.toml', 'rb'))['plant'][0]['friction']['coulomb_deflection_rad'])")
 sed "s/^coulomb_deflection_rad = .*/coulomb_deflection_rad = $d1/" "$work/fit_plant1_5mrad.toml" > "$work/wrong.toml"

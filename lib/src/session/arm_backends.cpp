@@ -33,8 +33,9 @@ SimulatedArm::SimulatedArm(const ArmSpec& spec, const model::PlantSet* plants, c
       so.quantize_command = false;  // still clipped at the DAC's range
       if (gj.resolver_bits == 0) so.resolver_count_rad = 0.0;
     }
-    so.coulomb_deflection_rad = o.coulomb_deflection_rad;
-    so.stiction_ratio = o.stiction_ratio;
+    const bool own = o.plant_friction && plant.friction;  // the joint's fitted friction
+    so.coulomb_deflection_rad = own ? plant.friction->coulomb_deflection_rad : o.coulomb_deflection_rad;
+    so.stiction_ratio = own ? plant.friction->stiction_ratio : o.stiction_ratio;
     so.input_delay_s = plant.delay_s;
     joints_.push_back(std::make_unique<sim::JointSim>(plant.tf, so));
     sj[i] = {joints_.back().get(), gj.resolver_bits, &refs[i]};

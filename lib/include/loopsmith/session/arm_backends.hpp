@@ -27,6 +27,9 @@ struct SimulatedArmOptions {
   bool exact_io = false;                   ///< no DAC rounding (still clipped), no resolver quantization unless counts are read
   double coulomb_deflection_rad = 0.001;   ///< Unit: [rad]
   double stiction_ratio = 1.5;
+  /// A plant's [plant.friction] (its fitted friction) instead of the two above, where it has one
+  /// (servo-run: unless the friction flags are given).
+  bool plant_friction = true;
   sim::FineMotionSetup titan;              ///< the base-sensor joints' arm; run at the loop's period
 };
 
