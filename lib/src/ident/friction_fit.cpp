@@ -100,16 +100,20 @@ class FrictionOutputError final : public ceres::CostFunction {
   bool Evaluate(double const* const* params, double* residuals, double** jacobians) const override {
     const double* q = params[0];
     const std::vector<Path>* base = path_at(q);
-    if (!base || !pass(*base, q, residuals)) return false;
-    if (!jacobians || !jacobians[0]) return true;
-    double* J = jacobians[0];
+    if (!base) return false;
+    double* J = jacobians ? jacobians[0] : nullptr;
+    if (J) {
+      const auto P = static_cast<std::size_t>(P_);
+      std::fill(J, J + static_cast<std::size_t>(rows_) * P, 0.0);
+      // y0 of log l: 1 on its rows.
+      std::size_t row = 0;
+      for (std::size_t l = 0; l < logs_.size(); ++l)
+        for (std::size_t k = 0; k < logs_[l]->y.size(); ++k) J[row++ * P + static_cast<std::size_t>(p_ + 1) + l] = 1.0;
+      if (width_ > 0.0) return analytic_jacobian(*base, q, residuals, J);  // the residuals on the same walk
+    }
+    if (!pass(*base, q, residuals)) return false;
+    if (!J) return true;
     const auto P = static_cast<std::size_t>(P_);
-    std::fill(J, J + static_cast<std::size_t>(rows_) * P, 0.0);
-    // y0 of log l: 1 on its rows.
-    std::size_t row = 0;
-    for (std::size_t l = 0; l < logs_.size(); ++l)
-      for (std::size_t k = 0; k < logs_[l]->y.size(); ++k) J[row++ * P + static_cast<std::size_t>(p_ + 1) + l] = 1.0;
-    if (width_ > 0.0) return analytic_jacobian(*base, q, J);
     // The sampled model: central secants over many steps of the staircase (1e-3 of each plant
     // parameter, the bias against a floor of 1 count; ln d +- 0.01, ln b +- 0.05), the columns
     // shared among the cores: theta and the bias move the path, ln d and ln b only the element.
@@ -223,7 +227,7 @@ class FrictionOutputError final : public ceres::CostFunction {
   // smooth in them), carried through the element (slipping, the joint moves with the path and
   // its sensitivities; stuck, it keeps those of where it stuck), and each breakaway's time moved
   // by the implicit function theorem on path(t) = y_stuck -+ r d.
-  bool analytic_jacobian(const std::vector<Path>& base, const double* q, double* J) const {
+  bool analytic_jacobian(const std::vector<Path>& base, const double* q, double* residuals, double* J) const {
     const int np = p_ + 1;
     std::vector<std::vector<Path>>& moved = moved_;  // kept between calls: megabytes a call otherwise
     moved.resize(static_cast<std::size_t>(np));
@@ -257,8 +261,7 @@ class FrictionOutputError final : public ceres::CostFunction {
         }
       }
     }
-    scratch_.resize(static_cast<std::size_t>(rows_));
-    if (!walk<true>(base, &sens, q, scratch_.data(), J)) return false;
+    if (!walk<true>(base, &sens, q, residuals, J)) return false;
     for (const int h : held_)
       for (std::size_t k = 0; k < static_cast<std::size_t>(rows_); ++k) J[k * static_cast<std::size_t>(P_) + static_cast<std::size_t>(h)] = 0.0;
     return true;
@@ -390,7 +393,6 @@ class FrictionOutputError final : public ceres::CostFunction {
   mutable std::vector<Path> cache_;
   mutable std::vector<std::vector<Path>> moved_;
   mutable std::vector<Path> sens_;
-  mutable std::vector<double> scratch_;
   mutable std::vector<double> key_;
   mutable bool cached_ = false;
 };

@@ -95,26 +95,25 @@ class Saturation final : public Nonlinearity {
 // -1 driving down (y = x + d); stuck breaks free at |x - y| > r d, landing at deflection d.
 class StickSlip : public Nonlinearity {
  public:
-  StickSlip(double d, double r) : d_(d), r_(r), law_{d, r} {}
-  std::string name() const override { return r_ == 1.0 ? fmt::format("backlash:{}", d_) : fmt::format("stick-slip:{},{}", d_, r_); }
-  ElementState rest(double x) const override { return {x, x - d_, 1}; }
+  StickSlip(double d, double r) : law_{d, r} {}
+  std::string name() const override { return law_.r == 1.0 ? fmt::format("backlash:{}", law_.d) : fmt::format("stick-slip:{},{}", law_.d, law_.r); }
+  ElementState rest(double x) const override { return {x, x - law_.d, 1}; }
   bool output_is_joint() const override { return true; }
   ElementState step(const ElementState& s, double x) const override { return law_.step(s, x); }
   std::optional<std::complex<double>> analytic_df(double A) const override {
-    const double beta = d_ / A;
-    if ((1.0 + r_) * beta >= 2.0) return 0.0;
-    const double s1 = -1.0 + (1.0 + r_) * beta;
+    const double beta = law_.d / A;
+    if ((1.0 + law_.r) * beta >= 2.0) return 0.0;
+    const double s1 = -1.0 + (1.0 + law_.r) * beta;
     const double t1 = std::asin(s1);
     const double c1 = std::sqrt(std::max(0.0, 1.0 - s1 * s1));
     const double re = 2.0 / std::numbers::pi * ((1.0 - 2.0 * beta) * c1 + std::numbers::pi / 4.0 - t1 / 2.0 + std::sin(2.0 * t1) / 4.0);
     const double im = 2.0 / std::numbers::pi * (2.0 * beta * s1 - 0.5 * (1.0 + s1) * (1.0 + s1));
     return std::complex<double>(re, im);
   }
-  double threshold() const override { return 0.5 * (1.0 + r_) * d_; }
-  double output_amplitude(double A) const override { return A > threshold() ? A - d_ : 0.0; }
+  double threshold() const override { return 0.5 * (1.0 + law_.r) * law_.d; }
+  double output_amplitude(double A) const override { return A > threshold() ? A - law_.d : 0.0; }
 
  private:
-  double d_, r_;
   StickSlipLaw law_;
 };
 
