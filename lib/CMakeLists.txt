@@ -30,6 +30,7 @@ add_library(loopsmith_core
   src/lti/zpk.cpp
   src/model/discrete_compensator.cpp
   src/model/gains.cpp
+  src/model/hydraulic_joint.cpp
   src/model/log_table.cpp
   src/model/nonlinearity.cpp
   src/model/plant.cpp
@@ -53,6 +54,7 @@ add_library(loopsmith_core
   src/ident/fit.cpp
   src/ident/friction_fit.cpp
   src/ident/frf.cpp
+  src/ident/hydraulic_fit.cpp
   src/ident/rig_sim.cpp
   src/sim/fine_motion.cpp
   src/sim/hydraulic_joint.cpp

@@ -52,7 +52,11 @@ int main(int argc, char** argv) {
         a.add_flag("--deadzone", o.job.fit.deadzone, "time domain: also estimate an input deadzone");
         a.add_flag("--friction", o.job.fit.friction,
                    "time domain: also estimate stick-slip friction (Coulomb deflection, stiction ratio) into [plant.friction]");
-        a.add_flag("--together", o.together, "with --friction: the input logs are of one joint (several levels): one plant");
+        a.add_flag("--hydraulic", o.job.fit.hydraulic,
+                   "time domain: fit a hydraulic joint (square-root valve, oil, leakage, torque friction) and write its "
+                   "linearization");
+        a.add_flag("--together", o.together,
+                   "with --friction or --hydraulic: the input logs are of one joint (several levels): one plant");
         a.add_flag("--continuous", o.job.continuous, "fit the continuous model, ignoring the sampling (biased for rig data)");
         a.add_option("--sample-rate", o.job.sample_rate_hz, "rate of a frequency response's data [Hz] (default: its file's)")->check(app::positive_rate());
         a.add_option("--dac-limit", o.job.dac_limit_counts, "warn when |u| reaches this [counts]")->capture_default_str();
@@ -72,7 +76,8 @@ int main(int argc, char** argv) {
         a.add_option("--frf-coherence-col", fc.coherence, "... its coherence column (optional; weights the fit)");
       },
       [&]() -> int {
-        if (o.together && !o.job.fit.friction) throw UsageError("--together goes with --friction");
+        if (o.together && !o.job.fit.friction && !o.job.fit.hydraulic)
+          throw UsageError("--together goes with --friction or --hydraulic");
         if (o.together && o.names.size() > 1) throw UsageError("--together fits one plant: give one --name or none");
         if (!o.together && !o.names.empty() && o.names.size() != o.inputs.size())
           throw UsageError(fmt::format("{} --name for {} inputs: give one a input or none", o.names.size(), o.inputs.size()));
@@ -96,7 +101,8 @@ int main(int argc, char** argv) {
             std::string text;
             tables.push_back(read(path, text));
             if (io::is_frf_table(tables.back(), o.job.columns.input))
-              throw UsageError(path + ": --friction fits logs, not frequency responses");
+              throw UsageError(fmt::format("{}: --{} fits logs, not frequency responses", path,
+                                           o.job.fit.friction ? "friction" : "hydraulic"));
           }
           std::vector<const model::LogTable*> all;
           for (const auto& t : tables) all.push_back(&t);
@@ -113,7 +119,9 @@ int main(int argc, char** argv) {
         }
         // What each fit's data say of it (its source: the input, or the logs fitted together).
         // With --friction the model is not linear: what friction distorts, it fits.
-        const char* nonlinear = o.job.fit.friction ? "; --friction fits stick-slip friction to it" : nullptr;
+        const char* nonlinear = o.job.fit.friction    ? "; --friction fits stick-slip friction to it"
+                                : o.job.fit.hydraulic ? "; --hydraulic fits the valve and torque friction to it"
+                                                      : nullptr;
         for (const auto& p : fits) {
           const std::string& path = p.source;
           if (p.clipped_fraction > 0.0)
@@ -133,7 +141,8 @@ int main(int argc, char** argv) {
                                                     : "; the model is linear, fitted to all levels (sweep analyze --diagnose "
                                                       "shows the change)"));
           }
-          if (!p.fit.friction_note.empty()) app::warn(tool, path + ": " + p.fit.friction_note + "; no [plant.friction]");
+          if (!p.fit.friction_note.empty())
+            app::warn(tool, path + ": " + p.fit.friction_note + (p.fit.hydraulic ? "" : "; no [plant.friction]"));
           if (!p.fit.converged) {
             app::warn(tool, fmt::format("{}: {} fit failed: {}; best parameters: {}", path, p.fit.domain, p.fit.message,
                                         report::describe_fit(p.fit)));
@@ -162,6 +171,7 @@ int main(int argc, char** argv) {
                       {"PlantFitJob::frequency_only", "--frequency-domain"},
                       {"FitOptions::deadzone", "--deadzone"},
                       {"FitOptions::friction", "--friction"},
+                      {"FitOptions::hydraulic", "--hydraulic"},
                       {"FitOptions::max_iterations", "--max-iterations"},
                       {"FrfColumns::frequency_unit", "--frf-frequency-unit"},
                       {"FrfColumns::magnitude_unit", "--frf-magnitude-unit"},

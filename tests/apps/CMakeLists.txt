@@ -89,6 +89,10 @@ add_test(NAME "apps: df-limitcycle takes each plant's friction from the plant se
 add_test(NAME "apps: fit-plant --friction recovers the friction of sweep sim's logs into the plant set df-limitcycle reads"
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/friction_fit_test.sh $<TARGET_FILE_DIR:fit-plant> ${PROJECT_SOURCE_DIR}/data)
 
+# fit-plant --hydraulic: the linearization of a hydraulic joint from its log, where the linear fit is far off.
+add_test(NAME "apps: fit-plant --hydraulic writes a hydraulic joint's linearization within 3 %"
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/hydraulic_fit_test.sh $<TARGET_FILE_DIR:fit-plant> ${PROJECT_SOURCE_DIR}/data)
+
 # The predicted cycle against a hunting log of the same rig (df-limitcycle --against).
 add_test(NAME "apps: df-limitcycle --against: the cycle predicted from the fitted friction is the hunting log's within 10 %"
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/hunting_check_test.sh $<TARGET_FILE_DIR:df-limitcycle> ${PROJECT_SOURCE_DIR}/data)

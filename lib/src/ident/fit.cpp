@@ -12,6 +12,7 @@
 
 #include "loopsmith/error.hpp"
 #include "loopsmith/ident/frf.hpp"
+#include "loopsmith/ident/hydraulic_fit.hpp"
 #include "loopsmith/ident/rig_sim.hpp"
 #include "loopsmith/io/frf_csv.hpp"
 #include "loopsmith/io/log_csv.hpp"
@@ -176,6 +177,42 @@ Eigen::MatrixXd covariance(ceres::Problem& problem, int params, int rows, double
   if (sigma2_out) *sigma2_out = sigma2;
   // Pseudo-inverse: a parameter the data do not determine gets a huge, not a NaN, variance.
   return dense::scaled_pseudo_inverse(JtJ, sigma2, 1e-15);
+}
+
+double centre_logs(const std::vector<const Signals*>& logs, const std::vector<double>& e, double* y0, double sign) {
+  std::size_t row = 0;
+  double v = 0.0;
+  for (std::size_t l = 0; l < logs.size(); ++l) {
+    const std::size_t n = logs[l]->y.size();
+    double mean = 0.0;
+    for (std::size_t k = row; k < row + n; ++k) mean += e[k];
+    mean /= static_cast<double>(n);
+    for (std::size_t k = row; k < row + n; ++k) v += (e[k] - mean) * (e[k] - mean);
+    y0[l] += sign * mean;
+    row += n;
+  }
+  return v;
+}
+
+double correlation_time(const std::vector<const Signals*>& logs, const std::vector<double>& r) {
+  double tau = 1.0;
+  std::size_t row = 0;
+  for (const Signals* l : logs) {
+    const std::size_t n = l->y.size();
+    const double* e = r.data() + row;
+    double c0 = 0.0;
+    for (std::size_t k = 0; k < n; ++k) c0 += e[k] * e[k];
+    double t = 1.0;
+    for (std::size_t lag = 1; lag < n / 4 && c0 > 0.0; ++lag) {
+      double c = 0.0;
+      for (std::size_t k = lag; k < n; ++k) c += e[k] * e[k - lag];
+      if (c <= 0.0) break;
+      t += 2.0 * c / c0;
+    }
+    tau = std::max(tau, t);
+    row += n;
+  }
+  return tau;
 }
 
 ceres::Solver::Options solver_options(int max_iterations) {
@@ -648,7 +685,18 @@ void PlantFitJob::validate() const {
                        "measured on (`PlantFitJob::sample_rate_hz`), or fit the continuous model (`PlantFitJob::continuous`)");
     if (fit.deadzone) throw UsageError("`FitOptions::deadzone` needs a log, not a frequency response");
     if (fit.friction) throw UsageError("`FitOptions::friction` needs a log, not a frequency response");
+    if (fit.hydraulic) throw UsageError("`FitOptions::hydraulic` needs a log, not a frequency response");
   }
+  if (fit.hydraulic && (fit.structure.zeros != 0 || fit.structure.poles != 2 || fit.structure.integrators != 1))
+    throw UsageError("`FitOptions::hydraulic`: the hydraulic joint's linearization is K / (a s^3 + b s^2 + s), not with "
+                     "another structure");
+  if (fit.hydraulic && (fit.deadzone || fit.friction))
+    throw UsageError(fmt::format("`FitOptions::hydraulic` with `FitOptions::{}`: the hydraulic joint carries its own "
+                                 "friction and valve",
+                                 fit.deadzone ? "deadzone" : "friction"));
+  if (fit.hydraulic && (frequency_only || continuous))
+    throw UsageError(fmt::format("`FitOptions::hydraulic` fits the joint in the time domain: not with `PlantFitJob::{}`",
+                                 frequency_only ? "frequency_only" : "continuous"));
   if (fit.friction && fit.deadzone) throw UsageError("`FitOptions::friction` with `FitOptions::deadzone`: fit one nonlinearity at a time");
   if (fit.friction && (frequency_only || continuous))
     throw UsageError(fmt::format("`FitOptions::friction` fits the sampled model in the time domain: not with `PlantFitJob::{}`",
@@ -672,9 +720,9 @@ model::FittedPlant fit_plant(const model::LogTable& table, const std::string& te
     return p;
   }
   if (io::is_frf_table(table, job.columns.input)) {
-    if (fo.deadzone || fo.friction)
+    if (fo.deadzone || fo.friction || fo.hydraulic)
       throw UsageError(fmt::format("{}: `FitOptions::{}` needs a log, not a frequency response", table.source,
-                                   fo.deadzone ? "deadzone" : "friction"));
+                                   fo.deadzone ? "deadzone" : fo.friction ? "friction" : "hydraulic"));
     p.frf = io::parse_frf_csv(table, text);
     p.sample_rate_hz = job.continuous ? 0.0 : job.sample_rate_hz > 0 ? job.sample_rate_hz : p.frf.sample_rate_hz;
     fo.sample_rate_hz = p.sample_rate_hz;
@@ -688,8 +736,9 @@ model::FittedPlant fit_plant_logs(const std::vector<const model::LogTable*>& tab
                                   const PlantFitJob& job) {
   job.validate();
   if (tables.empty()) throw UsageError("fit_plant_logs: no log");
-  if (tables.size() > 1 && !job.fit.friction)
-    throw UsageError("several logs fitted as one plant need `FitOptions::friction` (the linear fits take one log each)");
+  if (tables.size() > 1 && !job.fit.friction && !job.fit.hydraulic)
+    throw UsageError("several logs fitted as one plant need `FitOptions::friction` or `FitOptions::hydraulic` (the "
+                     "linear fits take one log each)");
   std::vector<model::Signals> logs;
   for (const model::LogTable* t : tables) logs.push_back(io::load_signals(*t, job.columns, job.dac_limit_counts));
   model::FittedPlant p;
@@ -706,11 +755,16 @@ model::FittedPlant fit_plant_logs(const std::vector<const model::LogTable*>& tab
   if (!job.frequency_only && p.fit.converged) {
     if (job.continuous)
       throw UsageError("`PlantFitJob::continuous` fits a frequency response only: add `PlantFitJob::frequency_only`");
+    const model::PlantFit frequency = p.fit;
     p.fit = fit_time_domain(s, p.fit, fo);
-    if (fo.friction && p.fit.converged) {
-      std::vector<const model::Signals*> all;
-      for (const auto& l : logs) all.push_back(&l);
-      p.fit = fit_time_domain_friction(all, p.fit, fo);
+    std::vector<const model::Signals*> all;
+    for (const auto& l : logs) all.push_back(&l);
+    if (fo.friction && p.fit.converged) p.fit = fit_time_domain_friction(all, p.fit, fo);
+    if (fo.hydraulic) {
+      // From the linear time-domain fit, or where torque friction took its resonance away (10 % of
+      // the capacity: the joint sticks at every reversal) the frequency-domain one's.
+      const auto resonant = [](const model::PlantFit& f) { return f.wn_rad_s > 0.0 && f.zeta > 0.0 && f.zeta < 1.0; };
+      p.fit = fit_hydraulic_joint(all, resonant(p.fit) ? p.fit : frequency, fo);
     }
     score(p.fit, p.frf, p.sample_rate_hz);
   }

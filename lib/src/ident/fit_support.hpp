@@ -1,4 +1,4 @@
-// What the plant fits share (fit.cpp, friction_fit.cpp; private to lib/src): the parameter
+// What the plant fits share (fit.cpp, friction_fit.cpp, hydraulic_fit.cpp; private to lib/src): the parameter
 // vector's layout, Ceres' options, the verdict, the covariance and the figures derived from theta.
 #pragma once
 
@@ -41,6 +41,13 @@ void take_time_domain_parameters(model::PlantFit& fit, const ModelStructure& m, 
                                  const Eigen::MatrixXd& cov);
 /// 100 (1 - sqrt(sse / |y - mean y|^2)) over the logs (each about its own mean); NaN for flat logs.
 double nrmse_fit_percent(const std::vector<const model::Signals*>& logs, double sse);
+/// The residuals' sum of squares with each log's own mean taken out (its rows of e, in order),
+/// each log's y0 (y0[l]) moved by `sign` times that mean: the best y0s for those residuals.
+double centre_logs(const std::vector<const model::Signals*>& logs, const std::vector<double>& e, double* y0, double sign);
+/// The residuals' integrated autocorrelation tau = 1 + 2 sum rho_k, each log's (its rows of r,
+/// in order; the sum cut where rho first turns negative), the largest over the logs: the samples
+/// per independent one, by which s^2 (J^T J)^-1 is scaled where the residuals are not white.
+double correlation_time(const std::vector<const model::Signals*>& logs, const std::vector<double>& r);
 /// Levenberg-Marquardt, dense QR, silent.
 ceres::Solver::Options solver_options(int max_iterations);
 /// converged and message: Ceres' verdict, finite parameters, stable poles besides the integrators.

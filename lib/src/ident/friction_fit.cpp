@@ -588,19 +588,7 @@ PlantFit fit_time_domain_friction(const std::vector<const Signals*>& logs, const
   // The residuals' sum of squares with each log's y0 moved to their mean there, x's y0s moved
   // with them.
   const auto centred = [&](std::vector<double>& x, const std::vector<double>& e, double v) {
-    if (!std::isfinite(v)) return v;
-    std::size_t row = 0;
-    v = 0.0;
-    for (std::size_t l = 0; l < logs.size(); ++l) {
-      const std::size_t n = logs[l]->y.size();
-      double mean = 0.0;
-      for (std::size_t k = row; k < row + n; ++k) mean += e[k];
-      mean /= static_cast<double>(n);
-      for (std::size_t k = row; k < row + n; ++k) v += (e[k] - mean) * (e[k] - mean);
-      x[static_cast<std::size_t>(p) + 1 + l] -= mean;
-      row += n;
-    }
-    return v;
+    return std::isfinite(v) ? centre_logs(logs, e, x.data() + p + 1, -1.0) : v;
   };
   // The best of frictions (d, r) on the plant of x, the element alone on its path (computed
   // once), the cores sharing the candidates; x takes it, its y0s centred.
@@ -703,25 +691,7 @@ PlantFit fit_time_domain_friction(const std::vector<const Signals*>& logs, const
   // tau = 1 + 2 sum rho_k (each log's, the sum cut where rho first turns negative; the largest
   // over the logs): the samples per independent one.
   sse_of(q);
-  double tau = 1.0;
-  {
-    std::size_t row = 0;
-    for (const Signals* l : logs) {
-      const std::size_t n = l->y.size();
-      const double* e = r.data() + row;
-      double c0 = 0.0;
-      for (std::size_t k = 0; k < n; ++k) c0 += e[k] * e[k];
-      double t = 1.0;
-      for (std::size_t lag = 1; lag < n / 4 && c0 > 0.0; ++lag) {
-        double c = 0.0;
-        for (std::size_t k = lag; k < n; ++k) c += e[k] * e[k - lag];
-        if (c <= 0.0) break;
-        t += 2.0 * c / c0;
-      }
-      tau = std::max(tau, t);
-      row += n;
-    }
-  }
+  const double tau = correlation_time(logs, r);
   const Eigen::MatrixXd cov = tau * covariance(problem, P, cost->rows(), &sigma2);
   {
     // Friction the log does not show is not written: the best fit with almost none (d 1 nrad,

@@ -458,6 +458,12 @@ std::string format_fitted_plant_set(const std::vector<model::FittedPlant>& plant
     if (std::isfinite(f.wn_rad_s)) out += fmt::format("wn_rad_s = {}\nzeta = {}\n", sd(f.wn_stddev), sd(f.zeta_stddev));
     if (f.domain == "time") out += fmt::format("bias_counts = {}\ny0_rad = {}\n", sd(f.bias_stddev), sd(f.y0_stddev));
     if (std::isfinite(f.deadzone_counts)) out += fmt::format("deadzone_counts = {}\n", sd(f.deadzone_stddev));
+    if (const auto& h = f.hydraulic)
+      // Read by no tool (the plant is its linearization): what the fit found, for the engineer.
+      out += fmt::format("\n# The hydraulic joint this plant linearizes (fit-plant --hydraulic), over its inertia: the leakage "
+                         "{:.4g} of the damping,\n# supply pressure {:.6g} rad/s^2, Coulomb friction {:.6g} rad/s^2, stiction "
+                         "{:.6g} rad/s^2.\n",
+                         h->leakage_share, h->supply_acceleration, h->coulomb_acceleration, h->stiction_acceleration);
     if (f.friction)
       // What read_plant_set reads back, and df-limitcycle analyses the plant with.
       out += fmt::format("\n[plant.friction]\ncoulomb_deflection_rad = {}\nstiction_ratio = {}\ncoulomb_deflection_rad_stddev = {}\n"

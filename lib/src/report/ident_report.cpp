@@ -71,10 +71,21 @@ std::string fitted_plants_json(const std::vector<model::FittedPlant>& plants) {
                        jsd(f.zeta_stddev), jsd(f.bias_stddev), jsd(f.y0_stddev), jsd(f.deadzone_stddev));
     // The keys of [plant.friction] (loopsmith-files(5)); null without --friction.
     out += f.friction ? fmt::format("      \"friction\": {{\"coulomb_deflection_rad\": {}, \"stiction_ratio\": {}, "
-                                    "\"coulomb_deflection_rad_stddev\": {}, \"stiction_ratio_stddev\": {}}}\n    }}",
+                                    "\"coulomb_deflection_rad_stddev\": {}, \"stiction_ratio_stddev\": {}}},\n",
                                     jnum(f.friction->coulomb_deflection_rad), jnum(f.friction->stiction_ratio),
                                     jsd(f.friction->coulomb_deflection_stddev), jsd(f.friction->stiction_ratio_stddev))
-                      : "      \"friction\": null\n    }";
+                      : "      \"friction\": null,\n";
+    // The hydraulic joint the plant linearizes (--hydraulic), over its inertia; null otherwise.
+    if (const auto& h = f.hydraulic)
+      out += fmt::format("      \"hydraulic\": {{\"leakage_share\": {}, \"supply_acceleration\": {}, "
+                         "\"coulomb_acceleration\": {}, \"stiction_acceleration\": {}, \"leakage_share_stddev\": {}, "
+                         "\"supply_acceleration_stddev\": {}, \"coulomb_acceleration_stddev\": {}, "
+                         "\"stiction_acceleration_stddev\": {}}}\n    }}",
+                         jnum(h->leakage_share), jnum(h->supply_acceleration), jnum(h->coulomb_acceleration),
+                         jnum(h->stiction_acceleration), jsd(h->leakage_share_stddev), jsd(h->supply_acceleration_stddev),
+                         jsd(h->coulomb_acceleration_stddev), jsd(h->stiction_acceleration_stddev));
+    else
+      out += "      \"hydraulic\": null\n    }";
   }
   out += plants.empty() ? "]\n}\n" : "\n  ]\n}\n";
   return out;
@@ -114,6 +125,23 @@ std::string fitted_plants_table(const std::vector<model::FittedPlant>& plants, c
       out += fmt::format("{:<{}}  {:>11.3f}%  {:>40}  {:>8.3f}%  {:>6.2f}%\n", "  diff", wn,
                          detail::Shown{100.0 * (f.velocity_gain / K - 1.0)}, "", detail::Shown{100.0 * (f.wn_rad_s / w - 1.0)},
                          detail::Shown{100.0 * (f.zeta / z - 1.0)});
+    }
+    if (const auto& h = f.hydraulic) {
+      // The joint over its inertia; the torques also as shares of its capacity (D P_s).
+      out += fmt::format("{:<{}}  leakage {:.3g} +- {:.2g} of the damping; supply {} rad/s^2\n", "  hydraulic", wn,
+                         h->leakage_share, h->leakage_share_stddev,
+                         std::isfinite(h->supply_acceleration)
+                             ? fmt::format("{:.4g} +- {:.2g}", h->supply_acceleration, h->supply_acceleration_stddev)
+                             : std::string("inf (no pressure drop seen)"));
+      const auto share = [&](double a) {
+        return std::isfinite(h->supply_acceleration) ? fmt::format(" ({:.3g} % of the capacity)", 100.0 * a / h->supply_acceleration)
+                                                     : std::string();
+      };
+      out += h->coulomb_acceleration > 0.0
+                 ? fmt::format("{:<{}}  Coulomb {:.4g} +- {:.2g} rad/s^2{}, stiction {:.4g} +- {:.2g} rad/s^2{}\n", "", wn,
+                               h->coulomb_acceleration, h->coulomb_acceleration_stddev, share(h->coulomb_acceleration),
+                               h->stiction_acceleration, h->stiction_acceleration_stddev, share(h->stiction_acceleration))
+                 : fmt::format("{:<{}}  no friction shown\n", "", wn);
     }
     if (f.friction) {
       const auto& fr = *f.friction;

@@ -71,62 +71,6 @@ lti::TransferFunction linearization(const HydraulicJointParams& p) {
   return {lti::Polynomial{Kq * D / N}, lti::Polynomial{c * p.inertia / N, (p.inertia * Kce + p.viscous * c) / N, 1.0, 0.0}};
 }
 
-HydraulicJoint::HydraulicJoint(const HydraulicJointParams& p, double substep_s) : p_(p), h_(substep_s) {}
-
-void HydraulicJoint::step(double u, double dt, double tau_ext) noexcept {
-  u = std::clamp(u, runtime::kDacMinCounts, runtime::kDacMaxCounts);  // the valve sees no more than the DAC puts out
-  const double D = p_.displacement_m3_rad, c = p_.volume_m3 / (4.0 * p_.bulk_modulus_pa);
-  const double Ps = p_.supply_pressure_pa;
-  auto flow = [&](double P) {
-    const double drop = std::max(Ps - (u >= 0.0 ? P : -P), 0.0);
-    return p_.valve_gain * u * std::sqrt(drop);
-  };
-  auto tau_g = [&](double th) { return gravity ? gravity(th) : 0.0; };
-  const int n = std::max(1, static_cast<int>(std::ceil(dt / h_ - 1e-9)));
-  const double h = dt / n;
-  for (int i = 0; i < n; ++i) {
-    HydraulicJointState& x = x_;
-    const double drive = D * x.p_load - tau_g(x.theta) + tau_ext;
-    if (x.stuck && std::abs(drive) <= p_.stiction_nm) {
-      // Stuck: only the pressure moves (the oil column against a wall).
-      x.omega = 0.0;
-      const double dp = (flow(x.p_load) - p_.leakage * x.p_load) / c;
-      // Pressure: semi-implicit in the leakage (stiff at stall).
-      x.p_load = (x.p_load + h * (dp + p_.leakage * x.p_load / c)) / (1.0 + h * p_.leakage / c);
-      transmitted_ = drive;  // static: the friction holds what the actuator and load do not balance
-      continue;
-    }
-    x.stuck = false;
-    // Slipping: RK4 on (theta, omega, p).
-    auto f = [&](double th, double w, double P, double& dth, double& dw, double& dP) {
-      const double sgn = w > 0 ? 1.0 : w < 0 ? -1.0 : ((D * P - tau_g(th) + tau_ext) > 0 ? 1.0 : -1.0);
-      const double tf = p_.coulomb_nm * sgn + p_.viscous * w;
-      dth = w;
-      dw = (D * P - tf - tau_g(th) + tau_ext) / p_.inertia;
-      dP = (flow(P) - D * w - p_.leakage * P) / c;
-    };
-    double k1t, k1w, k1p, k2t, k2w, k2p, k3t, k3w, k3p, k4t, k4w, k4p;
-    f(x.theta, x.omega, x.p_load, k1t, k1w, k1p);
-    f(x.theta + 0.5 * h * k1t, x.omega + 0.5 * h * k1w, x.p_load + 0.5 * h * k1p, k2t, k2w, k2p);
-    f(x.theta + 0.5 * h * k2t, x.omega + 0.5 * h * k2w, x.p_load + 0.5 * h * k2p, k3t, k3w, k3p);
-    f(x.theta + h * k3t, x.omega + h * k3w, x.p_load + h * k3p, k4t, k4w, k4p);
-    const double w_old = x.omega;
-    x.theta += h / 6.0 * (k1t + 2 * k2t + 2 * k3t + k4t);
-    x.omega += h / 6.0 * (k1w + 2 * k2w + 2 * k3w + k4w);
-    x.p_load += h / 6.0 * (k1p + 2 * k2p + 2 * k3p + k4p);
-    // Velocity through zero, or inside the band: stick if the drive cannot break stiction.
-    if ((w_old > 0) != (x.omega > 0) || std::abs(x.omega) < p_.stick_velocity) {
-      const double dr = D * x.p_load - tau_g(x.theta) + tau_ext;
-      if (std::abs(dr) <= p_.stiction_nm) {
-        x.omega = 0.0;
-        x.stuck = true;
-      }
-    }
-    const double sgn = x.omega > 0 ? 1.0 : x.omega < 0 ? -1.0 : 0.0;
-    transmitted_ = D * x.p_load - (p_.coulomb_nm * sgn + p_.viscous * x.omega);
-  }
-}
-
 namespace {
 class HydraulicRigJoint final : public model::RigJoint {
  public:

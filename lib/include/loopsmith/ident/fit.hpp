@@ -49,6 +49,9 @@ struct FitOptions {
   bool deadzone = false;        ///< time domain: also estimate an input deadzone
   /// Time domain: also estimate stick-slip friction (fit_time_domain_friction); not with a deadzone.
   bool friction = false;
+  /// Time domain: fit a hydraulic joint (fit_hydraulic_joint: the square-root valve, the oil, torque
+  /// friction) and write its linearization; not with a deadzone or `friction`.
+  bool hydraulic = false;
 };
 
 
@@ -116,8 +119,8 @@ struct PlantFitJob {
 model::FittedPlant fit_plant(const model::LogTable& table, const std::string& text, const std::string& name,
                              const PlantFitJob& job);
 /// Logs (not frequency responses) of one joint, one plant: the linear fits on the first, the
-/// friction model (FitOptions::friction, which more than one log needs) on all of them. The
-/// plant's frf is the first log's.
+/// friction model (FitOptions::friction) or the hydraulic joint (FitOptions::hydraulic), one of
+/// which more than one log needs, on all of them. The plant's frf is the first log's.
 model::FittedPlant fit_plant_logs(const std::vector<const model::LogTable*>& tables, const std::string& name,
                                   const PlantFitJob& job);
 

@@ -15,6 +15,22 @@
 
 namespace loopsmith::model {
 
+/// A hydraulic joint fitted to logs (ident/hydraulic_fit.hpp), its torques and pressures over the
+/// inertia (a log tells J from none of them): the linearization's K, wn and zeta, the leakage's
+/// share of its damping, the valve's pressure drop and the friction.
+struct HydraulicEstimate {
+  double velocity_gain = 0.0;  ///< K of the linearization. Unit: [rad/s/counts]
+  double wn_rad_s = 0.0;       ///< Unit: [rad/s]
+  double zeta = 0.0;
+  double leakage_share = 0.5;  ///< lambda / (lambda + beta): the valve's leakage, the rest viscous
+  /// D P_s / J: the torque capacity over the inertia; inf: a valve without pressure drop. Unit: [rad/s^2]
+  double supply_acceleration = 0.0;
+  double coulomb_acceleration = 0.0;   ///< tau_c / J. Unit: [rad/s^2]
+  double stiction_acceleration = 0.0;  ///< tau_s / J >= tau_c / J. Unit: [rad/s^2]
+  double leakage_share_stddev = 0.0, supply_acceleration_stddev = 0.0;
+  double coulomb_acceleration_stddev = 0.0, stiction_acceleration_stddev = 0.0;
+};
+
 struct PlantFit {
   bool converged = false;          ///< the last stage converged to a stable model
   std::string message;             ///< why not, or how it ended
@@ -39,6 +55,8 @@ struct PlantFit {
   /// Time domain with friction, when the log shows none (the stick-slip model fits it no better
   /// than the linear one beyond chance): why `friction` is empty.
   std::string friction_note;
+  /// Time domain with the hydraulic joint (fit-plant --hydraulic): the joint the plant linearizes.
+  std::optional<HydraulicEstimate> hydraulic;
   int iterations = 0;              ///< LM iterations of the last stage
   int points = 0;                  ///< FRF points or log samples of the last stage
 };

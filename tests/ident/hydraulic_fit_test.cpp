@@ -1,0 +1,118 @@
+// fit-plant --hydraulic (ident/hydraulic_fit.hpp): the hydraulic joint fitted to logs of sweep
+// sim --rig hydraulic (sim::from_plant's joint of each Table 1 plant, Karnopp friction on its
+// torque, the square-root valve), its linearization against the rig's (sim::linearization, the
+// formula of sim/hydraulic_joint.hpp, worked from the joint's physical parameters).
+#include <catch2/catch.hpp>
+#include <chrono>
+#include <cmath>
+#include <fmt/format.h>
+
+#include "loopsmith/ident/excitation.hpp"
+#include "loopsmith/ident/fit.hpp"
+#include "loopsmith/ident/frf.hpp"
+#include "loopsmith/ident/hydraulic_fit.hpp"
+#include "loopsmith/io/log_csv.hpp"
+#include "loopsmith/io/plant_set.hpp"
+#include "loopsmith/sim/hydraulic_joint.hpp"
+#include "plant_truth.hpp"
+#include "rig_log_table.hpp"
+#include "test_util.hpp"
+
+using namespace loopsmith;
+
+namespace {
+
+model::Signals to_signals(const model::RigLog& log) { return io::load_signals(test::rig_log_table(log), {}); }
+
+}  // namespace
+
+TEST_CASE("the hydraulic fit's joint, J = D = 1, moves as the physical joint it was divided out of", "[ident][hydraulic]") {
+  // estimate_of divides J and D out (by hand: the header's g, k, lambda, beta, A_s); joint_of
+  // builds the joint with both 1. The two joints, the same command, the same steps: the same
+  // position to rounding, stuck and slipping (friction at 10 % of the capacity), and the
+  // estimate's linearization is sim::linearization's.
+  const auto set = io::read_plant_set(test::data_path("titan2/elbow_plants.toml"));
+  for (const auto& plant : set.plants) {
+    const sim::HydraulicJointParams p = sim::from_plant(plant.tf);
+    const auto e = ident::estimate_of(p);
+    const auto lin = test::plant_truth(sim::linearization(p));
+    CHECK(e.velocity_gain == Approx(lin.K).epsilon(1e-12));
+    CHECK(e.wn_rad_s == Approx(lin.wn).epsilon(1e-12));
+    CHECK(e.zeta == Approx(lin.zeta).epsilon(1e-12));
+    CHECK(e.coulomb_acceleration / e.supply_acceleration == Approx(0.10).epsilon(1e-12));
+    std::vector<double> u;
+    for (int k = 0; k < 1200; ++k) u.push_back(300.0 * std::sin(0.02 * k) + 150.0 * std::sin(0.11 * k));
+    const double T = 1.0 / 120.0;
+    const auto normalized = ident::hydraulic_response(ident::joint_of(e, p.stick_velocity), u, 3.0, 0.1, T, 8);
+    model::HydraulicJoint physical(p, T / 8);
+    double moved = 0.0, stuck = 0.0;
+    for (std::size_t k = 0; k < u.size(); ++k) {
+      CHECK(normalized[k] == Approx(0.1 + physical.state().theta).margin(1e-12 + 1e-9 * std::abs(physical.state().theta)));
+      (physical.state().stuck ? stuck : moved) += 1.0;
+      physical.step(u[k] + 3.0, T);
+    }
+    CHECK(stuck > 10.0);  // both regimes ran
+    CHECK(moved > 10.0);
+  }
+}
+
+TEST_CASE("fit-plant --hydraulic: the linearization of hydraulic joints within 3 %", "[ident][hydraulic]") {
+  const auto set = io::read_plant_set(test::data_path("titan2/elbow_plants.toml"));
+  std::uint64_t seed = 70;
+  for (const auto& plant : set.plants)
+    for (const double fraction : {0.0, 0.02, 0.10}) {
+      sim::FromPlantOptions fo;
+      fo.coulomb_fraction = fraction;
+      fo.stiction_fraction = 1.5 * fraction;
+      const sim::HydraulicJointParams p = sim::from_plant(plant.tf, fo);
+      const auto lin = test::plant_truth(sim::linearization(p));
+      ident::SteppedSineOptions so;
+      so.target_amplitude_rad = 0.02;
+      model::RigInstruments rig;
+      rig.resolver_count_rad = 2.0 * std::numbers::pi / 4096.0;
+      rig.noise_rad = 2e-4;
+      rig.bias_counts = 8.0;
+      rig.seed = ++seed;
+      const auto s = to_signals(sim::simulate_hydraulic_rig(p, ident::stepped_sine(so, &set.plants[0].tf).u, rig));
+      ident::FitOptions o;
+      o.sample_rate_hz = 1.0 / s.sample_time_s;
+      const auto f = ident::fit_frequency_response(ident::analyze_stepped_sine(s), o);
+      auto t = ident::fit_time_domain(s, f, o);
+      if (!(t.wn_rad_s > 0.0)) t = f;
+      const auto t0 = std::chrono::steady_clock::now();
+      const auto h = ident::fit_hydraulic_joint({&s}, t, o);
+      const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      const auto truth = ident::estimate_of(p);
+      REQUIRE(h.hydraulic);
+      const auto& e = *h.hydraulic;
+      WARN(fmt::format("{} friction {}: K {:+.2f} % wn {:+.2f} % zeta {:+.2f} % (linear fit {:+.1f} {:+.1f} {:+.1f}) "
+                       "share {:.3f} ({:.3f}) A_s {:.4g} ({:.4g}) fc {:.4g} ({:.4g}) fs {:.4g} ({:.4g}) bias {:.3f} "
+                       "{} it {} {:.1f} s {}",
+                       plant.name, fraction, 100 * (h.velocity_gain / lin.K - 1), 100 * (h.wn_rad_s / lin.wn - 1),
+                       100 * (h.zeta / lin.zeta - 1), 100 * (t.velocity_gain / lin.K - 1),
+                       100 * (t.wn_rad_s / lin.wn - 1), 100 * (t.zeta / lin.zeta - 1), e.leakage_share,
+                       truth.leakage_share, e.supply_acceleration, truth.supply_acceleration, e.coulomb_acceleration,
+                       truth.coulomb_acceleration, e.stiction_acceleration, truth.stiction_acceleration, h.bias_counts,
+                       h.message, h.iterations, secs, h.friction_note));
+      if (fraction > 0.05) {
+        // A tenth of the capacity: the joint sticks at every reversal, the linear start is 18 %
+        // off in K and the fit stops in another minimum, which it must say (fit-plant exit 3).
+        CHECK(!h.converged);
+        CHECK_THAT(h.message, Catch::Contains("the hydraulic joint does not explain the log"));
+        continue;
+      }
+      CHECK(h.converged);
+      CHECK(test::close(h.velocity_gain, lin.K, 0.03));
+      CHECK(test::close(h.wn_rad_s, lin.wn, 0.03));
+      CHECK(test::close(h.zeta, lin.zeta, 0.03));
+      // The valve's pressure drop and the friction as shares of the capacity.
+      CHECK(test::close(e.supply_acceleration, truth.supply_acceleration, 0.05));
+      if (fraction > 0.0) {
+        CHECK(test::close(e.coulomb_acceleration, truth.coulomb_acceleration, 0.10));
+      } else {
+        CHECK(e.coulomb_acceleration == 0.0);
+        CHECK_THAT(h.friction_note, Catch::Contains("the log shows no friction"));
+      }
+    }
+}
+
