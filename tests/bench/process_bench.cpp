@@ -70,6 +70,11 @@ void BM_fit_plant_friction_process_two_minute(benchmark::State& state) {
 }
 BENCHMARK(BM_fit_plant_friction_process_two_minute)->UseRealTime()->Unit(benchmark::kMillisecond)->Repetitions(5)->ReportAggregatesOnly(true);
 
+// fit-plant --hydraulic on the elbow as a hydraulic joint (Karnopp friction at 10 % and 15 % of
+// its capacity, sweep sim --rig hydraulic's defaults): the 155 s stepped sine at 120 Hz.
+void BM_fit_plant_hydraulic_process_155s(benchmark::State& state) { fit(state, "posture1_hydraulic.csv", {"--hydraulic"}); }
+BENCHMARK(BM_fit_plant_hydraulic_process_155s)->UseRealTime()->Unit(benchmark::kMillisecond)->Iterations(1)->Repetitions(3)->ReportAggregatesOnly(true);
+
 void BM_tool_start_help(benchmark::State& state) {
   const std::vector<std::string> args{kBin + "/fit-plant", "--help"};
   for (auto _ : state)

@@ -94,7 +94,8 @@ TEST_CASE("fit-plant on a hydraulic joint built from each Table 1 plant: against
   // 200-count stepped sine at 120 Hz, 12-bit resolver, 0.2 mrad noise: K and wn within 3 % of the
   // linearization's; zeta within 3 % where the plant is well damped. In motion the valve's
   // flow-pressure slope K_c (0 at u = 0) adds damping: zeta comes out above the linearization's,
-  // by 7.6 % on plant 2 (zeta 0.14), where a little added damping is a large share of it.
+  // by 7.6 % on plant 2 (zeta 0.14), where a little added damping is a large share of it (the
+  // valve is fit-plant --hydraulic's model: hydraulic_fit_test.cpp).
   const auto set = io::read_plant_set(test::data_path("titan2/elbow_plants.toml"));
   std::uint64_t seed = 40;
   for (const auto& plant : set.plants) {

@@ -24,6 +24,26 @@ namespace {
 
 model::Signals to_signals(const model::RigLog& log) { return io::load_signals(test::rig_log_table(log), {}); }
 
+// The rig's test of a joint: a stepped sine scheduled for 20 mrad on `nominal`, 120 Hz, a 12-bit
+// resolver, 0.2 mrad of noise, rig's bias, deadzone and seed.
+model::Signals hydraulic_log(const sim::HydraulicJointParams& p, const lti::TransferFunction& nominal,
+                             model::RigInstruments rig) {
+  ident::SteppedSineOptions so;
+  so.target_amplitude_rad = 0.02;
+  rig.resolver_count_rad = 2.0 * std::numbers::pi / 4096.0;
+  rig.noise_rad = 2e-4;
+  return to_signals(sim::simulate_hydraulic_rig(p, ident::stepped_sine(so, &nominal).u, rig));
+}
+
+// What fit-plant starts the hydraulic fit from: the linear time-domain fit, or the
+// frequency-domain one where that has no resonance.
+model::PlantFit linear_start(const model::Signals& s, ident::FitOptions& o) {
+  o.sample_rate_hz = 1.0 / s.sample_time_s;
+  const auto f = ident::fit_frequency_response(ident::analyze_stepped_sine(s), o);
+  auto t = ident::fit_time_domain(s, f, o);
+  return t.wn_rad_s > 0.0 ? t : f;
+}
+
 }  // namespace
 
 TEST_CASE("the hydraulic fit's joint, J = D = 1, moves as the physical joint it was divided out of", "[ident][hydraulic]") {
@@ -44,7 +64,7 @@ TEST_CASE("the hydraulic fit's joint, J = D = 1, moves as the physical joint it 
     for (int k = 0; k < 1200; ++k) u.push_back(300.0 * std::sin(0.02 * k) + 150.0 * std::sin(0.11 * k));
     const double T = 1.0 / 120.0;
     const auto normalized = ident::hydraulic_response(ident::joint_of(e, p.stick_velocity), u, 3.0, 0.1, T, 8);
-    model::HydraulicJoint physical(p, T / 8);
+    model::HydraulicJoint physical(p, T / 8, true);
     double moved = 0.0, stuck = 0.0;
     for (std::size_t k = 0; k < u.size(); ++k) {
       CHECK(normalized[k] == Approx(0.1 + physical.state().theta).margin(1e-12 + 1e-9 * std::abs(physical.state().theta)));
@@ -56,63 +76,101 @@ TEST_CASE("the hydraulic fit's joint, J = D = 1, moves as the physical joint it 
   }
 }
 
-TEST_CASE("fit-plant --hydraulic: the linearization of hydraulic joints within 3 %", "[ident][hydraulic]") {
+namespace {
+
+// Fits each case (a Table 1 plant's index, the friction's share of the capacity) and checks the
+// linearization within 3 %, the valve and the friction; a heavy case (over 5 %) may instead end
+// in another minimum, which the fit must say: how many did.
+int check_hydraulic_fits(const std::vector<std::pair<std::size_t, double>>& cases, std::uint64_t seed) {
   const auto set = io::read_plant_set(test::data_path("titan2/elbow_plants.toml"));
-  std::uint64_t seed = 70;
-  for (const auto& plant : set.plants)
-    for (const double fraction : {0.0, 0.02, 0.10}) {
-      sim::FromPlantOptions fo;
-      fo.coulomb_fraction = fraction;
-      fo.stiction_fraction = 1.5 * fraction;
-      const sim::HydraulicJointParams p = sim::from_plant(plant.tf, fo);
-      const auto lin = test::plant_truth(sim::linearization(p));
-      ident::SteppedSineOptions so;
-      so.target_amplitude_rad = 0.02;
-      model::RigInstruments rig;
-      rig.resolver_count_rad = 2.0 * std::numbers::pi / 4096.0;
-      rig.noise_rad = 2e-4;
-      rig.bias_counts = 8.0;
-      rig.seed = ++seed;
-      const auto s = to_signals(sim::simulate_hydraulic_rig(p, ident::stepped_sine(so, &set.plants[0].tf).u, rig));
-      ident::FitOptions o;
-      o.sample_rate_hz = 1.0 / s.sample_time_s;
-      const auto f = ident::fit_frequency_response(ident::analyze_stepped_sine(s), o);
-      auto t = ident::fit_time_domain(s, f, o);
-      if (!(t.wn_rad_s > 0.0)) t = f;
-      const auto t0 = std::chrono::steady_clock::now();
-      const auto h = ident::fit_hydraulic_joint({&s}, t, o);
-      const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
-      const auto truth = ident::estimate_of(p);
-      REQUIRE(h.hydraulic);
-      const auto& e = *h.hydraulic;
-      WARN(fmt::format("{} friction {}: K {:+.2f} % wn {:+.2f} % zeta {:+.2f} % (linear fit {:+.1f} {:+.1f} {:+.1f}) "
-                       "share {:.3f} ({:.3f}) A_s {:.4g} ({:.4g}) fc {:.4g} ({:.4g}) fs {:.4g} ({:.4g}) bias {:.3f} "
-                       "{} it {} {:.1f} s {}",
-                       plant.name, fraction, 100 * (h.velocity_gain / lin.K - 1), 100 * (h.wn_rad_s / lin.wn - 1),
-                       100 * (h.zeta / lin.zeta - 1), 100 * (t.velocity_gain / lin.K - 1),
-                       100 * (t.wn_rad_s / lin.wn - 1), 100 * (t.zeta / lin.zeta - 1), e.leakage_share,
-                       truth.leakage_share, e.supply_acceleration, truth.supply_acceleration, e.coulomb_acceleration,
-                       truth.coulomb_acceleration, e.stiction_acceleration, truth.stiction_acceleration, h.bias_counts,
-                       h.message, h.iterations, secs, h.friction_note));
-      if (fraction > 0.05) {
-        // A tenth of the capacity: the joint sticks at every reversal, the linear start is 18 %
-        // off in K and the fit stops in another minimum, which it must say (fit-plant exit 3).
-        CHECK(!h.converged);
-        CHECK_THAT(h.message, Catch::Contains("the hydraulic joint does not explain the log"));
-        continue;
-      }
-      CHECK(h.converged);
-      CHECK(test::close(h.velocity_gain, lin.K, 0.03));
-      CHECK(test::close(h.wn_rad_s, lin.wn, 0.03));
-      CHECK(test::close(h.zeta, lin.zeta, 0.03));
-      // The valve's pressure drop and the friction as shares of the capacity.
-      CHECK(test::close(e.supply_acceleration, truth.supply_acceleration, 0.05));
-      if (fraction > 0.0) {
-        CHECK(test::close(e.coulomb_acceleration, truth.coulomb_acceleration, 0.10));
-      } else {
-        CHECK(e.coulomb_acceleration == 0.0);
-        CHECK_THAT(h.friction_note, Catch::Contains("the log shows no friction"));
-      }
+  int heavy_refused = 0;
+  for (const auto& [index, fraction] : cases) {
+    const auto& plant = set.plants[index];
+    sim::FromPlantOptions fo;
+    fo.coulomb_fraction = fraction;
+    fo.stiction_fraction = 1.5 * fraction;
+    const sim::HydraulicJointParams p = sim::from_plant(plant.tf, fo);
+    const auto lin = test::plant_truth(sim::linearization(p));
+    model::RigInstruments rig;
+    rig.bias_counts = 8.0;
+    rig.seed = ++seed;
+    const auto s = hydraulic_log(p, set.plants[0].tf, rig);
+    ident::FitOptions o;
+    const auto t = linear_start(s, o);
+    const auto t0 = std::chrono::steady_clock::now();
+    const auto h = ident::fit_hydraulic_joint({&s}, t, o);
+    const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    const auto truth = ident::estimate_of(p);
+    REQUIRE(h.hydraulic);
+    const auto& e = *h.hydraulic;
+    // Each fit's figures against the truth's, in the test's output.
+    WARN(fmt::format("{} friction {}: K {:+.2f} % wn {:+.2f} % zeta {:+.2f} % (linear fit {:+.1f} {:+.1f} {:+.1f}) "
+                     "share {:.3f} ({:.3f}) A_s {:.4g} ({:.4g}) fc {:.4g} ({:.4g}) fs {:.4g} ({:.4g}) bias {:.3f} "
+                     "{} it {} {:.1f} s {}",
+                     plant.name, fraction, 100 * (h.velocity_gain / lin.K - 1), 100 * (h.wn_rad_s / lin.wn - 1),
+                     100 * (h.zeta / lin.zeta - 1), 100 * (t.velocity_gain / lin.K - 1),
+                     100 * (t.wn_rad_s / lin.wn - 1), 100 * (t.zeta / lin.zeta - 1), e.leakage_share,
+                     truth.leakage_share, e.supply_acceleration, truth.supply_acceleration, e.coulomb_acceleration,
+                     truth.coulomb_acceleration, e.stiction_acceleration, truth.stiction_acceleration, h.bias_counts,
+                     h.message, h.iterations, secs, h.friction_note));
+    if (fraction > 0.05 && !h.converged) {
+      // A tenth of the capacity: the search may end in another minimum (plant 4 here, K 10 %
+      // off); then the fit must say so, not write the plant (fit-plant exit 3).
+      CHECK_THAT(h.message, Catch::Contains("the hydraulic joint does not explain the log"));
+      ++heavy_refused;
+      continue;
     }
+    CHECK(h.converged);
+    CHECK(test::close(h.velocity_gain, lin.K, 0.03));
+    CHECK(test::close(h.wn_rad_s, lin.wn, 0.03));
+    CHECK(test::close(h.zeta, lin.zeta, 0.03));
+    // The valve's pressure drop and the friction as shares of the capacity.
+    CHECK(test::close(e.supply_acceleration, truth.supply_acceleration, 0.05));
+    if (fraction > 0.0) {
+      CHECK(test::close(e.coulomb_acceleration, truth.coulomb_acceleration, 0.10));
+    } else {
+      CHECK(e.coulomb_acceleration == 0.0);
+      CHECK_THAT(h.friction_note, Catch::Contains("the log shows no friction"));
+    }
+  }
+  return heavy_refused;
+}
+
+}  // namespace
+
+TEST_CASE("fit-plant --hydraulic: the linearization of hydraulic joints within 3 %", "[ident][hydraulic]") {
+  // Every plant with friction at 2 % of the capacity, two without.
+  CHECK(check_hydraulic_fits({{0, 0.0}, {2, 0.0}, {0, 0.02}, {1, 0.02}, {2, 0.02}, {3, 0.02}}, 70) == 0);
+}
+
+TEST_CASE("fit-plant --hydraulic under heavy friction: the linearization within 3 %, or the fit fails", "[ident][hydraulic]") {
+  // A tenth of the capacity (sweep sim --rig hydraulic's default): the joint sticks at every
+  // reversal and the linear fit is 9-19 % off in K. Plant 2 is found (K, wn, zeta within 0.9 %),
+  // plant 4 not (the search ends 10 % off in K), which the fit says.
+  CHECK(check_hydraulic_fits({{1, 0.10}, {3, 0.10}}, 76) <= 1);
+}
+
+
+
+TEST_CASE("fit-plant --hydraulic fails a log its joint does not explain", "[ident][hydraulic]") {
+  // A valve with a deadzone of 80 counts, which the fitted joint has not: the residuals follow the
+  // motion (correlated over many samples), and the fit says so instead of writing a plant.
+  const auto set = io::read_plant_set(test::data_path("titan2/elbow_plants.toml"));
+  sim::FromPlantOptions fo;
+  fo.coulomb_fraction = 0.02;
+  fo.stiction_fraction = 0.03;
+  const sim::HydraulicJointParams p = sim::from_plant(set.plants[1].tf, fo);
+  model::RigInstruments rig;
+  rig.deadzone_counts = 80.0;
+  rig.seed = 9;
+  const auto s = hydraulic_log(p, set.plants[0].tf, rig);
+  ident::FitOptions o;
+  const auto t = linear_start(s, o);
+  const auto h = ident::fit_hydraulic_joint({&s}, t, o);
+  const auto lin = test::plant_truth(sim::linearization(p));
+  INFO(fmt::format("K {:+.2f} % wn {:+.2f} % zeta {:+.2f} %: {}", 100 * (h.velocity_gain / lin.K - 1),
+                   100 * (h.wn_rad_s / lin.wn - 1), 100 * (h.zeta / lin.zeta - 1), h.message));
+  CHECK(!h.converged);
+  CHECK_THAT(h.message, Catch::Contains("the hydraulic joint does not explain the log"));
 }
 

@@ -26,6 +26,11 @@ done
   -o posture1_chirp.csv
 "$bin/sweep" sim plan_reference.csv --plant "$plants" --plant-name "plant 2" --bias 12 --noise 0.3mrad --seed 12 \
   --kp 8000 -o posture2_closed_loop.csv
+# The elbow as a hydraulic joint (sweep sim --rig hydraulic: plant 1 built as a valve, oil and an
+# inertia with Karnopp friction at its defaults, 10 % and 15 % of the torque capacity), the
+# stepped sine above, for fit-plant --hydraulic.
+"$bin/sweep" sim plan_stepped.csv --plant "$plants" --plant-name "plant 1" --rig hydraulic --bias 12 --noise 0.3mrad \
+  --seed 14 -o posture1_hydraulic.csv
 # A sticky elbow (plant 1 with stick-slip friction through the compliance, d = 3 mrad, r = 4): a
 # stepped sine at two levels, 250 and 750 counts, 11 frequencies each (two minutes), for
 # fit-plant --friction; and the joint hunting at rest under the elbow's gain file from Eq. 1

@@ -62,7 +62,7 @@ HydraulicEstimate estimate_of(const HydraulicJointParams& p) {
 
 std::vector<double> hydraulic_response(const HydraulicJointParams& p, const std::vector<double>& u, double bias,
                                        double y0, double T, int substeps) {
-  model::HydraulicJoint joint(p, T / substeps);
+  model::HydraulicJoint joint(p, T / substeps, true);
   std::vector<double> y(u.size());
   for (std::size_t k = 0; k < u.size(); ++k) {
     y[k] = y0 + joint.state().theta;
@@ -72,6 +72,32 @@ std::vector<double> hydraulic_response(const HydraulicJointParams& p, const std:
 }
 
 namespace {
+
+// The residuals' sum of squares about each log's own least-squares line in the sample index.
+double detrended_sse(const std::vector<const Signals*>& logs, const std::vector<double>& e) {
+  std::size_t row = 0;
+  double v = 0.0;
+  for (const Signals* l : logs) {
+    const std::size_t n = l->y.size();
+    const double* x = e.data() + row;
+    const double mid = 0.5 * static_cast<double>(n - 1);
+    double mean = 0.0, sxy = 0.0, sxx = 0.0;
+    for (std::size_t k = 0; k < n; ++k) mean += x[k];
+    mean /= static_cast<double>(n);
+    for (std::size_t k = 0; k < n; ++k) {
+      const double t = static_cast<double>(k) - mid;
+      sxy += t * (x[k] - mean);
+      sxx += t * t;
+    }
+    const double slope = sxx > 0.0 ? sxy / sxx : 0.0;
+    for (std::size_t k = 0; k < n; ++k) {
+      const double d = x[k] - mean - slope * (static_cast<double>(k) - mid);
+      v += d * d;
+    }
+    row += n;
+  }
+  return v;
+}
 
 // q: [ln K, ln wn, ln zeta, sigma, kappa = a_ref / A_s, ln (f_c / a_ref), ln (f_s / f_c), bias, y0...]
 enum : int { kLnK, kLnWn, kLnZeta, kShare, kKappa, kLnFc, kLnRatio, kBias, kY0 };
@@ -145,18 +171,19 @@ class HydraulicOutputError final : public ceres::CostFunction {
           for (int i = 0; i < n; ++i) J[i * P_ + c] = 0.0;
           continue;
         }
-        const double h = c == kBias ? 1e-3 : c == kKappa ? 1e-4 : c == kShare ? 1e-4 : 1e-4;
+        const double h = c == kBias ? 1e-3 : 1e-4;
+        // Forward, or backward where the forward side leaves the joints (k <= 0).
         shifted[j] = q[j] + h;
+        double sign = 1.0;
         if (!residuals(shifted.data(), rj.data())) {
-          shifted[j] = q[j] - h;  // one side may leave the joints (k > 0): the other
+          shifted[j] = q[j] - h;
+          sign = -1.0;
           if (!residuals(shifted.data(), rj.data())) {
             ok = false;
             return;
           }
-          for (int i = 0; i < n; ++i) J[i * P_ + c] = (r[i] - rj[static_cast<std::size_t>(i)]) / h;
-        } else {
-          for (int i = 0; i < n; ++i) J[i * P_ + c] = (rj[static_cast<std::size_t>(i)] - r[i]) / h;
         }
+        for (int i = 0; i < n; ++i) J[i * P_ + c] = sign * (rj[static_cast<std::size_t>(i)] - r[i]) / h;
         shifted[j] = q[j];
       }
     }, 2);
@@ -252,26 +279,68 @@ PlantFit fit_hydraulic_joint(const std::vector<const Signals*>& logs, const Plan
   // the candidates, each log's y0 at its residuals' mean; Levenberg-Marquardt on everything from
   // the best.
   std::vector<double> with = none;
-  {
+  ceres::Solver::Summary summary_with = summary_none;
+  double best = kInf;
+  // Each round: a scan of the valve (leakage share, pressure drop) and the friction on a plant
+  // (the first round's the linear fit's, then the best joint's so far), then Levenberg-Marquardt
+  // on everything from the best candidates of the best few valves. Under heavy friction the cost
+  // has minima near the truth's; the plant of one (4 % off) is near enough for the next scan to
+  // start in the truth's.
+  so.function_tolerance = 1e-7;  // the rounds find a basin, the last solve its bottom
+  so.max_num_iterations = std::min(o.max_iterations, 60);
+  for (int round = 0; round < kHydraulicFitRounds; ++round) {
+    const double before = best;
+    const std::vector<double> base = round == 0 ? q : with;
     std::vector<std::vector<double>> candidates;
-    for (const std::vector<double>* base : {&none, &q})
-      for (double f = 1e-3; f < 3.0; f *= 1.5)
-        for (const double ratio : {1.0, 1.25, 1.6, 2.0}) {
-          std::vector<double> x = *base;
+    const auto add = [&](const std::vector<double>& plant, double share, double kappa) {
+      for (double f = 3e-3; f < 1.5; f *= 1.6)
+        for (const double ratio : {1.0, 1.5}) {
+          std::vector<double> x = plant;
+          x[kShare] = share;
+          x[kKappa] = kappa;
           x[kLnFc] = std::log(f);
           x[kLnRatio] = std::log(ratio);
           candidates.push_back(std::move(x));
         }
+    };
+    for (const double share : {0.02, 0.1, 0.3, 0.6})
+      for (const double kappa : {0.0, 0.15, 0.3, 0.5}) add(base, share, kappa);
+    // Ranked by the squared error about each log's mean and trend: the bias is held at the
+    // start's, and a bias off by a count moves an integrating joint by a ramp the candidate's
+    // friction is not to blame for.
     std::vector<double> values(candidates.size(), kInf);
     analysis::detail::parallel_for(candidates.size(), [&](std::size_t begin, std::size_t end) {
       std::vector<double> e(r.size());
-      for (std::size_t i = begin; i < end; ++i) values[i] = centred_sse(candidates[i], e);
+      for (std::size_t i = begin; i < end; ++i)
+        if (std::isfinite(centred_sse(candidates[i], e))) values[i] = detrended_sse(logs, e);
     }, 2);
-    const auto best = static_cast<std::size_t>(std::min_element(values.begin(), values.end()) - values.begin());
-    if (values[best] < sse_none) with = candidates[best];
+    std::vector<std::size_t> order(candidates.size());
+    for (std::size_t i = 0; i < order.size(); ++i) order[i] = i;
+    std::sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) { return values[a] < values[b]; });
+    // The best candidate, and in the first round the best whose friction is 4 times another's
+    // (the scan on the linear fit's plant, which is off, ranks the friction's levels poorly).
+    std::vector<std::size_t> starts;
+    for (const std::size_t i : order) {
+      if (!std::isfinite(values[i]) || starts.size() >= (round == 0 ? kHydraulicFitStarts : 1)) break;
+      const bool near = std::any_of(starts.begin(), starts.end(), [&](std::size_t s) {
+        return std::abs(candidates[s][kLnFc] - candidates[i][kLnFc]) < std::log(4.0);
+      });
+      if (!near) starts.push_back(i);
+    }
+    // The rounds before the last find a basin, not its last digit.
+    for (const std::size_t i : starts) {
+      std::vector<double> x = candidates[i];
+      solve(x, {});
+      const double v = centred_sse(x, r);
+      if (v < best) best = v, with = x;
+    }
+    if (!(best < 0.98 * before)) break;  // the round found no lower basin
   }
+  so.function_tolerance = 1e-9;
+  so.max_num_iterations = std::min(o.max_iterations, 100);
   solve(with, {});
-  const ceres::Solver::Summary summary_with = summary;
+  summary_with = summary;
+
   const double sse_with = centred_sse(with, r);
   // The residuals' variance and correlation time at `with`.
   double sigma2 = 0.0, tau = 1.0;

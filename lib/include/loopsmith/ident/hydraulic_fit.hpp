@@ -38,7 +38,8 @@ model::HydraulicJointParams joint_of(const model::HydraulicEstimate& e, double s
 model::HydraulicEstimate estimate_of(const model::HydraulicJointParams& p);
 
 /// The position a log of the joint would read (y0 + theta[k], before the k-th command is held),
-/// the command u[k] + bias held each sample, substeps_per_sample RK4 steps a sample.
+/// the command u[k] + bias held each sample, substeps_per_sample RK4 steps a sample, the stick and
+/// breakaway events located inside them (model::HydraulicJoint's locate_events).
 std::vector<double> hydraulic_response(const model::HydraulicJointParams& p, const std::vector<double>& u,
                                        double bias_counts, double y0_rad, double sample_time_s,
                                        int substeps_per_sample);
@@ -57,6 +58,12 @@ model::PlantFit fit_hydraulic_joint(const std::vector<const model::Signals*>& lo
 
 /// Residuals correlated over more samples than this (fit_support::correlation_time) fail the fit.
 inline constexpr double kHydraulicFitMaxCorrelation = 20.0;
+
+/// Levenberg-Marquardt starts in the hydraulic fit's first round (the scan's best, at frictions 4
+/// times apart); one in each later round.
+inline constexpr std::size_t kHydraulicFitStarts = 2;
+/// Rounds of scan and starts at most, each from the best joint of the last, while they find lower basins.
+inline constexpr int kHydraulicFitRounds = 4;
 
 /// RK4 steps a sample of the fit's joint.
 inline constexpr int kHydraulicFitSubsteps = 8;

@@ -43,7 +43,12 @@ struct HydraulicJointState {
 
 class HydraulicJoint {
  public:
-  explicit HydraulicJoint(const HydraulicJointParams& p, double substep_s = 1e-4);
+  /// locate_events: each stick (the velocity through zero with the drive within stiction) and
+  /// breakaway (the drive through the stiction) at its time inside the substep, by linear
+  /// interpolation, instead of at the substep's end: the response then moves continuously with
+  /// the parameters, which a fit's differences need (the events quantized to substeps make it a
+  /// staircase); the rig simulations keep the substep's end (1e-4 s).
+  explicit HydraulicJoint(const HydraulicJointParams& p, double substep_s = 1e-4, bool locate_events = false);
   /// Holds command u for dt (integrated in substeps, RK4 while slipping).
   void step(double u_counts, double dt, double tau_ext = 0.0) noexcept;
   const HydraulicJointState& state() const noexcept { return x_; }
@@ -54,8 +59,10 @@ class HydraulicJoint {
   const HydraulicJointParams& params() const noexcept { return p_; }
 
  private:
+  void step_located(double u, double dt, double tau_ext) noexcept;
   HydraulicJointParams p_;
   double h_;
+  bool locate_ = false;
   HydraulicJointState x_;
   double transmitted_ = 0.0;
 };
