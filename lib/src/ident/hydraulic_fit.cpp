@@ -275,19 +275,15 @@ PlantFit fit_hydraulic_joint(const std::vector<const Signals*>& logs, const Plan
   solve(none, {kLnFc, kLnRatio});
   const ceres::Solver::Summary summary_none = summary;
   const double sse_none = centred_sse(none, r);
-  // 2. The friction on that joint: a scan of f_c (f_s from f_c to 2 f_c), the cores sharing
-  // the candidates, each log's y0 at its residuals' mean; Levenberg-Marquardt on everything from
-  // the best.
+  // 2. The joint with friction, in rounds: a scan of the valve (leakage share, pressure drop) and
+  // the friction (f_c, f_s = f_c or 1.5 f_c) on a plant (the first round's the linear fit's, then
+  // the best joint's so far), the cores sharing the candidates, each log's y0 at its residuals'
+  // mean; then Levenberg-Marquardt on everything from the scan's best. Under heavy friction the
+  // cost has minima near the truth's; the plant of one (4 % off) is near enough for the next scan
+  // to start in the truth's. The rounds end when one finds no lower minimum.
   std::vector<double> with = none;
   ceres::Solver::Summary summary_with = summary_none;
   double best = kInf;
-  // Each round: a scan of the valve (leakage share, pressure drop) and the friction on a plant
-  // (the first round's the linear fit's, then the best joint's so far), then Levenberg-Marquardt
-  // on everything from the best candidates of the best few valves. Under heavy friction the cost
-  // has minima near the truth's; the plant of one (4 % off) is near enough for the next scan to
-  // start in the truth's.
-  so.function_tolerance = 1e-7;  // the rounds find a basin, the last solve its bottom
-  so.max_num_iterations = std::min(o.max_iterations, 60);
   for (int round = 0; round < kHydraulicFitRounds; ++round) {
     const double before = best;
     const std::vector<double> base = round == 0 ? q : with;
@@ -332,14 +328,12 @@ PlantFit fit_hydraulic_joint(const std::vector<const Signals*>& logs, const Plan
       std::vector<double> x = candidates[i];
       solve(x, {});
       const double v = centred_sse(x, r);
-      if (v < best) best = v, with = x;
+      if (v < best) best = v, with = x, summary_with = summary;
     }
-    if (!(best < 0.98 * before)) break;  // the round found no lower basin
+    // A round that found no lower minimum ends them (each solve goes to its minimum's bottom: a
+    // loose one stopped 70 % above it on the bundled heavy-friction log and ended the rounds early).
+    if (!(best < 0.98 * before)) break;
   }
-  so.function_tolerance = 1e-9;
-  so.max_num_iterations = std::min(o.max_iterations, 100);
-  solve(with, {});
-  summary_with = summary;
 
   const double sse_with = centred_sse(with, r);
   // The residuals' variance and correlation time at `with`.

@@ -45,8 +45,9 @@ std::vector<double> hydraulic_response(const model::HydraulicJointParams& p, con
                                        int substeps_per_sample);
 
 /// Output error with the hydraulic joint (the header's model), from `start` (a linear fit: its
-/// K, wn and zeta): the joint without friction, a scan of the friction on it, then Levenberg-Marquardt on every
-/// parameter (Jacobian by differences of whole responses, the cores sharing its columns). The
+/// K, wn and zeta): the joint without friction, then rounds of a scan of the valve and the
+/// friction and Levenberg-Marquardt on every parameter from the best (Jacobian by differences of
+/// whole responses, the cores sharing its columns; lib/src/ident/hydraulic_fit.cpp). The
 /// plant written is the linearization; `hydraulic` holds the joint; standard deviations as
 /// fit_time_domain_friction's, inflated by the residuals' correlation; not converged where the
 /// residuals stay correlated beyond kHydraulicFitMaxCorrelation samples (the joint does not
