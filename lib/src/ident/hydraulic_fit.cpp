@@ -323,7 +323,6 @@ PlantFit fit_hydraulic_joint(const std::vector<const Signals*>& logs, const Plan
       });
       if (!near) starts.push_back(i);
     }
-    // The rounds before the last find a basin, not its last digit.
     for (const std::size_t i : starts) {
       std::vector<double> x = candidates[i];
       solve(x, {});
