@@ -78,15 +78,9 @@ check "[[ $status == 0 ]] && $py -c \"import tomllib; p = tomllib.load(open('$wo
 
 # Refused, exit 2, nothing written.
 "$bin/sweep" analyze "$work/sticky.csv" -o "$work/frf.csv"
-expect_refusal() {
-  local want=$1; shift
-  "$bin/fit-plant" "$@" -o "$work/none.toml" > /dev/null 2> "$work/refused.err"
-  local s=$?
-  check "[[ $s == 2 ]] && grep -q -- \"$want\" \"$work/refused.err\" && [[ ! -e \"$work/none.toml\" ]]" "fit-plant $* is refused: $(cat "$work/refused.err")"
-}
-expect_refusal "needs a log, not a frequency response" --friction "$work/frf.csv"
-expect_refusal "fit one nonlinearity at a time" --friction --deadzone "$work/sticky.csv"
-expect_refusal "not with --frequency-domain" --friction --frequency-domain "$work/sticky.csv"
-expect_refusal "--together goes with --friction" --together "$work/level30.csv" "$work/level90.csv"
-expect_refusal "fits logs, not frequency responses" --friction --together "$work/sticky.csv" "$work/frf.csv"
+refused "$bin/fit-plant" "needs a log, not a frequency response" --friction "$work/frf.csv"
+refused "$bin/fit-plant" "fit one nonlinearity at a time" --friction --deadzone "$work/sticky.csv"
+refused "$bin/fit-plant" "not with --frequency-domain" --friction --frequency-domain "$work/sticky.csv"
+refused "$bin/fit-plant" "--together goes with --friction" --together "$work/level30.csv" "$work/level90.csv"
+refused "$bin/fit-plant" "fits logs, not frequency responses" --friction --together "$work/sticky.csv" "$work/frf.csv"
 exit $fail

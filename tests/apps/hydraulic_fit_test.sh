@@ -45,15 +45,9 @@ check "grep -q '^  hydraulic .*leakage' \"$work/fit.txt\" && grep -q '% of the c
 
 # Refused, exit 2, nothing written.
 "$bin/sweep" analyze "$work/joint.csv" -o "$work/frf.csv"
-expect_refusal() {
-  local want=$1; shift
-  "$bin/fit-plant" "$@" -o "$work/none.toml" > /dev/null 2> "$work/refused.err"
-  local s=$?
-  check "[[ $s == 2 ]] && grep -q -- \"$want\" \"$work/refused.err\" && [[ ! -e \"$work/none.toml\" ]]" "fit-plant $* is refused: $(cat "$work/refused.err")"
-}
-expect_refusal "needs a log, not a frequency response" --hydraulic "$work/frf.csv"
-expect_refusal "carries its own friction and valve" --hydraulic --friction "$work/joint.csv"
-expect_refusal "carries its own friction and valve" --hydraulic --deadzone "$work/joint.csv"
-expect_refusal "not with --frequency-domain" --hydraulic --frequency-domain "$work/joint.csv"
-expect_refusal "not with another structure" --hydraulic --zeros 1 "$work/joint.csv"
+refused "$bin/fit-plant" "needs a log, not a frequency response" --hydraulic "$work/frf.csv"
+refused "$bin/fit-plant" "carries its own friction and valve" --hydraulic --friction "$work/joint.csv"
+refused "$bin/fit-plant" "carries its own friction and valve" --hydraulic --deadzone "$work/joint.csv"
+refused "$bin/fit-plant" "not with --frequency-domain" --hydraulic --frequency-domain "$work/joint.csv"
+refused "$bin/fit-plant" "not with another structure" --hydraulic --zeros 1 "$work/joint.csv"
 exit $fail
