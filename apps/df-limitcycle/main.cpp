@@ -67,30 +67,37 @@ int run_hunt(const Options& o, const CLI::App& a, const io::LoopCompensator& com
   so.discrete = comp.discrete;
   so.servo = comp.servo;
   so.resolver_bits = comp.resolver_bits;  // the loop reads the joint as the gain file's does
+  if (const auto* r = log.find("r")) so.reference_rad = analysis::held_reference(*r, o.hunt);  // where on the counts
   so.input_delay_s = plant.delay_s + comp.loop_delay_s(o.sample_rate_hz);
   const auto found = analysis::friction_from_cycle(comp.continuous, plant.tf, measured, so);
   app::emit(o.output, o.json ? report::hunt_json(plant.name, o.hunt, measured, found)
                              : report::hunt_table(plant.name, o.hunt, measured, found));
   return app::kOk;
 }
-// df-limitcycle --against: the log's cycle and the count it reads the joint in, once the loop's
-// rate, its one friction and the resolver it reads the joint through agree with the log.
-std::pair<analysis::HuntingCycle, double> read_hunting_log(const Options& o, const CLI::App& a, const io::LoopCompensator& comp) {
+// df-limitcycle --against: the log's cycle, the count it reads the joint in and the position it
+// holds, once the loop's rate, its one friction and the resolver it reads the joint through agree
+// with the log.
+struct HuntingLog {
+  analysis::HuntingCycle cycle;
+  double quantum_rad = 0.0;
+  std::optional<double> reference_rad;  ///< the log's r over the measured half, where it has one
+};
+HuntingLog read_hunting_log(const Options& o, const CLI::App& a, const io::LoopCompensator& comp) {
   if (!(o.sample_rate_hz > 0.0)) throw UsageError("--against checks the loop as it runs: --sample-rate, or a gain file as -c");
   for (const char* f : {"--confidence", "--exact"})
     if (a.count(f)) throw UsageError(fmt::format("--against checks one simulated cycle: {} is for the other analyses", f));
   const auto log = io::read_log(o.against);
   const auto y = log.get("y", "");
-  const auto cycle = analysis::measure_hunting(y, io::check_uniform_time(log, "t"), o.against);
-  const double quantum = ident::output_quantum(y);
+  HuntingLog h{analysis::measure_hunting(y, io::check_uniform_time(log, "t"), o.against), ident::output_quantum(y), {}};
   const int bits = a.count("--resolver-bits") ? o.resolver_bits : comp.resolver_bits;
   const double count = bits > 0 ? 2.0 * std::numbers::pi / std::ldexp(1.0, bits) : 0.0;
-  if (quantum > 0.0 && !(std::abs(count / quantum - 1.0) < 1e-3))
+  if (h.quantum_rad > 0.0 && !(std::abs(count / h.quantum_rad - 1.0) < 1e-3))
     throw UsageError(fmt::format("{} reads the joint in counts of {:.6g} mrad (a {:.3g}-bit resolver), the simulated loop {}: "
                                  "give --resolver-bits for the rig's resolver",
-                                 o.against, quantum * 1e3, std::log2(2.0 * std::numbers::pi / quantum),
+                                 o.against, h.quantum_rad * 1e3, std::log2(2.0 * std::numbers::pi / h.quantum_rad),
                                  count > 0.0 ? fmt::format("in counts of {:.6g} mrad", count * 1e3) : "exactly"));
-  return {cycle, quantum};
+  if (const auto* r = log.find("r")) h.reference_rad = analysis::held_reference(*r, o.against);
+  return h;
 }
 
 }  // namespace
@@ -161,15 +168,14 @@ int main(int argc, char** argv) {
           throw UsageError("--plant-name picks the hunting joint's plant: with --hunt or --against");
         std::vector<model::Plant> plants = io::read_plant_sets(o.plant_files);
         const io::LoopCompensator comp = app::read_loop_compensator(o.compensator_file, o.joint, &o.sample_rate_hz);
-        std::optional<analysis::HuntingCycle> hunting;
-        double log_quantum = 0.0;
+        std::optional<HuntingLog> hunting;
         if (against) {
           if (!o.nonlinearity.empty() || (!plants[0].friction && !flags_set) || (flags_set && flag_elements.size() != 1) ||
               (flags_set && !ap->count("--coulomb-deflection")))
             throw UsageError("--against checks one friction: the plant set's [plant.friction], or --coulomb-deflection with one "
                              "--ratios");
           plants = {model::pick_plant({o.plant_files.front(), plants}, o.plant_name)};
-          std::tie(hunting, log_quantum) = read_hunting_log(o, *ap, comp);
+          hunting = read_hunting_log(o, *ap, comp);
           o.simulate = true;
         }
         analysis::LimitCycleAnalysisOptions ao;
@@ -183,6 +189,7 @@ int main(int argc, char** argv) {
         ao.resolver_bits = ap->count("--resolver-bits") || !o.simulate ? o.resolver_bits : comp.resolver_bits;
         ao.noise_rad = o.noise_rad;
         ao.seed = o.noise_seed;
+        if (hunting && hunting->reference_rad) ao.reference_rad = *hunting->reference_rad;  // where the log's cycle sits on the counts
         ao.curves = !o.svg.empty();
         ao.loop_delay_s = comp.loop_delay_s(o.sample_rate_hz);
         // Each plant's friction: the plant set's [plant.friction] where it has one, unless the flags
@@ -216,7 +223,8 @@ int main(int argc, char** argv) {
         }
         const analysis::CycleUncertaintyResult* iv = intervals ? &*intervals : nullptr;
         std::optional<analysis::HuntingCheck> hc;
-        if (hunting) hc = analysis::check_hunting(a.cases.front(), *hunting, log_quantum);
+        if (hunting)
+          hc = analysis::check_hunting(a.cases.front(), hunting->cycle, hunting->quantum_rad, hunting->reference_rad.has_value());
         app::emit(o.output, o.json ? report::limit_cycle_json(a.cases, o.sample_rate_hz, iv,
                                                               hc ? report::hunting_check_json(plants[0].name, o.against, *hc) : "")
                                    : report::limit_cycle_table(a.cases, o.exact, o.simulate, iv) +

@@ -97,3 +97,67 @@ TEST_CASE("friction from a cycle: a cycle under one resolver count is the quanti
   CHECK_THROWS_WITH(analysis::friction_from_cycle(lc.continuous, set.plants[0].tf, m, so),
                     Catch::Contains("under one resolver count") && Catch::Contains("the quantizer dominates"));
 }
+
+TEST_CASE("hunting check: a loop of one to two counts is predicted at the log's reference") {
+  // Under a few resolver counts where the cycle sits among the counts sets which cycle the loop
+  // hunts in. The reference: the runtime's ServoComp holding 5 deg (56.89 counts of a 12-bit
+  // resolver) and reading the joint in whole counts from 0, in the test's own loop (the joint in
+  // its own coordinates, 64 substeps a sample, the element moved at each). The tool's prediction,
+  // its loop held at the log's reference, must match each settled log's cycle within the check's
+  // 10 % (held about 0, 5 of 9 such logs of servo-run's simulated rig were missed by 6 to 14 %).
+  const auto set = io::read_plant_set(test::data_path("titan2/elbow_plants.toml"));
+  const std::string file = test::data_path("../tests/apps/nichols/inputs/eq1_matched_gains.toml");
+  const auto lc = io::read_loop_compensator(file, "");
+  const auto g = io::read_gain_file(file);
+  const auto cfg = model::servo_config(g.joints[0]);
+  const double fs = lc.sample_rate_hz, count = 2.0 * std::numbers::pi / 4096.0, held = 5.0 * std::numbers::pi / 180.0;
+  analysis::LimitCycleAnalysisOptions ao;
+  ao.sample_rate_hz = fs;
+  ao.discrete = lc.discrete;
+  ao.servo = lc.servo;
+  ao.simulate = true;
+  ao.resolver_bits = 12;
+  int checked = 0;
+  for (const auto& [pi, d, r] : {std::tuple{std::size_t{0}, 0.0025, 2.5}, std::tuple{std::size_t{1}, 0.002, 3.0},
+                                 std::tuple{std::size_t{3}, 0.003, 2.5}, std::tuple{std::size_t{0}, 0.003, 2.0},
+                                 std::tuple{std::size_t{3}, 0.002, 3.0}, std::tuple{std::size_t{2}, 0.002, 2.5}}) {
+    const auto& p = set.plants[pi];
+    const auto ys = test::hunting_joint(p.tf, *model::make_stick_slip(d, r), cfg, g.joints[0].dac_bits, fs, 150.0, 0.04,
+                                        held, count);
+    analysis::HuntingCycle m;
+    try {
+      m = analysis::measure_hunting(ys, 1.0 / fs, "hunting");
+    } catch (const InputError&) {  // a loop changing between cycles a count apart: not a log to check
+      continue;                     // (2 of these 6: plant 1 at 2.5 mrad, plant 4 at 2 mrad)
+    }
+    INFO(p.name << ", d " << d << ", r " << r << ": the log's cycle " << m.joint_amplitude_rad / count << " counts at "
+                << m.w_rad_s << " rad/s");
+    CHECK(m.joint_amplitude_rad < 2.0 * count);  // the cases are the band this is about
+    ao.reference_rad = held;
+    const auto a = analysis::analyze_limit_cycles({p}, lc.continuous, analysis::stick_slip_family(d, {r}), ao);
+    const auto h = analysis::check_hunting(a.cases.front(), m, count, true);
+    INFO(h.verdict);
+    CHECK_FALSE(h.quantizer_dominates);
+    CHECK(h.passed);
+    // Whole counts further on, the loop is the same: so is the prediction.
+    ao.reference_rad = held + 7.0 * count;
+    const auto moved = analysis::analyze_limit_cycles({p}, lc.continuous, analysis::stick_slip_family(d, {r}), ao);
+    const auto hm = analysis::check_hunting(moved.cases.front(), m, count, true);
+    REQUIRE(hm.predicted);
+    CHECK(hm.predicted->read_amplitude_rad == Approx(h.predicted->read_amplitude_rad).epsilon(1e-9));
+    CHECK(hm.predicted->read_w_rad_s == Approx(h.predicted->read_w_rad_s).epsilon(1e-9));
+    // Without the log's reference the check does not go under two counts.
+    CHECK(analysis::check_hunting(a.cases.front(), m, count, false).quantizer_dominates);
+    ++checked;
+  }
+  CHECK(checked >= 4);
+}
+
+TEST_CASE("hunting check: the reference a hunting log holds") {
+  std::vector<double> r(200, 0.0);
+  for (std::size_t k = 100; k < r.size(); ++k) r[k] = 0.0872664626;  // a step, then held over the second half
+  CHECK(analysis::held_reference(r, "log") == 0.0872664626);
+  r[150] = 0.0873;  // moved inside the measured half
+  CHECK_THROWS_WITH(analysis::held_reference(r, "log"), Catch::Contains("the reference r moves over the log's second half"));
+  CHECK_THROWS_AS(analysis::held_reference({}, "log"), InputError);
+}

@@ -1,10 +1,14 @@
 // A joint hunting under a gain file's servo, written out for tests (the reference the cycle
 // simulation and the friction-from-cycle solve are checked against): the runtime's own ServoComp
 // and DAC rounding (runtime::dac_output), the plant in 64 exact ZOH substeps a sample and the
-// stick-slip element moved at each (no path model), started `start_rad` off rest.
+// stick-slip element moved at each (no path model), started `start_rad` off rest. Optionally the
+// servo holds `reference_rad` and reads the joint through a resolver of `count_rad` (its counts
+// at whole multiples of it from 0, as runtime and rig read them): the loop in the joint's own
+// coordinates, not shifted to its rest.
 #pragma once
 
 #include <Eigen/Core>
+#include <cmath>
 #include <vector>
 
 #include "loopsmith/lti/discretize.hpp"
@@ -14,25 +18,26 @@
 
 namespace loopsmith::test {
 
-/// The joint position a sample for `seconds`.
+/// The joint position a sample for `seconds` (as the resolver reads it, where there is one).
 inline std::vector<double> hunting_joint(const lti::TransferFunction& plant, const model::Nonlinearity& element,
                                          const runtime::ServoCompConfig& cfg, int dac_bits, double fs, double seconds,
-                                         double start_rad) {
+                                         double start_rad, double reference_rad = 0.0, double count_rad = 0.0) {
   constexpr int kSub = 64;
   const double T = 1.0 / fs;
   const auto d = lti::zoh_state_space(plant, T / kSub);
-  Eigen::VectorXd x = d.C.transpose() * (start_rad / d.C.squaredNorm());
+  Eigen::VectorXd x = d.C.transpose() * ((reference_rad + start_rad) / d.C.squaredNorm());
   model::ElementState el = element.rest(d.C.dot(x));
   runtime::ServoComp servo(cfg);
+  const auto reading = [&](double y) { return count_rad > 0.0 ? count_rad * std::round(y / count_rad) : y; };
   std::vector<double> ys;
   const long n = static_cast<long>(seconds * fs);
   for (long k = 0; k < n; ++k) {
-    const double u = runtime::dac_output(servo.step(0.0, el.y).command_counts, dac_bits);
+    const double u = runtime::dac_output(servo.step(reference_rad, reading(el.y)).command_counts, dac_bits);
     for (int j = 0; j < kSub; ++j) {
       x = d.Phi * x + d.Gamma * u;
       el = element.step(el, d.C.dot(x));
     }
-    ys.push_back(el.y);
+    ys.push_back(reading(el.y));
   }
   return ys;
 }

@@ -4,9 +4,12 @@
 # the cycle df-limitcycle --against predicts for the loop as it runs (the elbow's gain file from
 # Eq. 1, 120 Hz, the rig's 12-bit resolver), against a log of the same rig hunting under that
 # gain file (servo-run --io sim after a 5 deg step): within 10 % in amplitude and frequency on
-# three joints and frictions. It can fail: a plant set with twice the friction misses the log
-# (exit 1), a log whose cycle is under two counts says the quantizer dominates (exit 1),
-# and a loop that reads the joint otherwise than the log does is refused (exit 2). servo-run's
+# four joints and frictions, one of them hunting under two counts (where the loop's cycle
+# depends on where it sits among the counts: the prediction holds the log's reference). It can
+# fail: a plant set with twice the friction misses the log (exit 1), a log whose cycle is under
+# one count says the quantizer dominates (exit 1), so does one under two counts that does not
+# say where it was held (no column r), a reference moving in the measured half is refused, and
+# a loop that reads the joint otherwise than the log does is refused (exit 2). servo-run's
 # simulated joint runs a plant's fitted friction.
 set -uo pipefail
 bin=$1 data=$2
@@ -19,7 +22,7 @@ hunt() {  # hunt PLANT D R LOG: the rig hunting at rest after a 5 deg step, 150 
   "$bin/servo-run" "$work/gains.toml" --io sim --plant "$plants" --plant-name "$1" --trajectory step:5deg --duration 150s \
     --as-fast-as-possible --coulomb-deflection "$2" --stiction-ratio "$3" --log "$4" -q
 }
-for case in "plant 1|5mrad|3|3" "plant 2|3mrad|4|4" "plant 4|4mrad|3|5"; do
+for case in "plant 1|5mrad|3|3" "plant 2|3mrad|4|4" "plant 4|4mrad|3|5" "plant 4|3mrad|2.5|6"; do
   IFS='|' read -r plant d r seed <<<"$case"
   tag=${plant// /}_$d
   "$bin/sweep" sim "$work/plan.csv" --plant "$plants" --plant-name "$plant" --bias 12 --noise 0.2mrad --seed "$seed" \
@@ -55,13 +58,28 @@ check '[[ $status == 1 ]] && grep -q "NOT within 10 %" "$work/wrong.txt" && grep
   --json > "$work/check.json"
 check "$py -c \"import json; a = json.load(open('$work/check.json'))['against']; assert a['passed'] and abs(a['amplitude_error']) <= 0.1 and a['log_quantum_rad'] > 0, a\"" \
   "the JSON carries the check"
-# A hunt under two counts (d 2 mrad, r 2 on plant 1): the quantizer dominates, exit 1.
-hunt "plant 1" 2mrad 2 "$work/small.csv"
+# The fourth joint hunts under two counts (of 1.534 mrad): checked, at the log's reference.
+a4=$(sed -n 's/^  log:        joint \([0-9.]*\) mrad.*/\1/p' "$work/check_plant4_3mrad.txt")
+check 'awk -v a="$a4" "BEGIN { exit !(a > 1.534 && a < 3.068) }" && grep -q "holding the log.s reference" "$work/check_plant4_3mrad.txt"' \
+  "the hunt under two counts ($a4 mrad) is checked at the log's reference"
+# Without its column r, that log is not checked under two counts (exit 1); with r moving in
+# the measured half, it is refused (exit 2).
+cut -d, -f1,3- "$work/hunt_plant4_3mrad.csv" > "$work/no_r.csv"
+"$bin/df-limitcycle" "$work/fit_plant4_3mrad.toml" -c "$work/gains.toml" --against "$work/no_r.csv" --resolver-bits 12 \
+  > "$work/no_r.txt" 2> /dev/null
+status=$?
+check '[[ $status == 1 ]] && grep -q "is under 2 counts: the quantizer dominates it, and no prediction is checked (a log with its reference r is checked down to one)" "$work/no_r.txt"' \
+  "a log without its reference under two counts is not checked: $(tail -n 1 "$work/no_r.txt")"
+awk -F, -v OFS=, 'NR > 1 && $1 > 140 { $2 = $2 + 0.001 } { print }' "$work/hunt_plant4_3mrad.csv" > "$work/moving.csv"
+refused "$bin/df-limitcycle" "the reference r moves over the log's second half" \
+  "$work/fit_plant4_3mrad.toml" -c "$work/gains.toml" --against "$work/moving.csv" --resolver-bits 12
+# A hunt under one count (d 1.5 mrad, r 1.5 on plant 1, 0.5 counts): the quantizer dominates, exit 1.
+hunt "plant 1" 1.5mrad 1.5 "$work/small.csv"
 "$bin/df-limitcycle" "$work/fit_plant1_5mrad.toml" -c "$work/gains.toml" --against "$work/small.csv" --resolver-bits 12 \
   > "$work/small.txt" 2> /dev/null
 status=$?
-check '[[ $status == 1 ]] && grep -q "the quantizer dominates it, and no prediction is checked" "$work/small.txt"' \
-  "a cycle under two counts: the quantizer dominates ($(tail -n 1 "$work/small.txt"))"
+check '[[ $status == 1 ]] && grep -q "is under 1 count: the quantizer dominates it, and no prediction is checked" "$work/small.txt"' \
+  "a cycle under one count: the quantizer dominates ($(tail -n 1 "$work/small.txt"))"
 # The simulated loop must read the joint as the log does: without --resolver-bits (the gain file
 # has none), or with another resolver, exit 2.
 for bits in "" "--resolver-bits 14"; do

@@ -76,9 +76,10 @@ class Loop {
   // What the loop reads of the joint: the joint itself, or the rig's measurement of it; and
   // whether the command leaves through the servo's DAC (a simulation: rounding has no derivative
   // for an exact orbit).
-  void measure_with(double noise_rad, double quantum_rad, std::uint64_t seed, bool dac) {
+  void measure_with(double noise_rad, double quantum_rad, double reference_rad, std::uint64_t seed, bool dac) {
     noise_ = noise_rad;
     quantum_ = quantum_rad;
+    reference_ = reference_rad;
     rng_.seed(seed);
     dac_ = dac && rules_.dac_bits > 0;
   }
@@ -88,7 +89,8 @@ class Loop {
     const int k = n_ + 2 * ns_;
     double y = s.el.y;
     if (noise_ > 0.0) y += noise_ * gauss_(rng_);
-    if (quantum_ > 0.0) y = quantum_ * std::round(y / quantum_);
+    // The loop holds reference_ and reads the joint's position reference_ + y in whole counts.
+    if (quantum_ > 0.0) y = quantum_ * std::round((reference_ + y) / quantum_) - reference_;
     s.read = y;
     const double e = -y;
     double u = e;
@@ -183,7 +185,7 @@ class Loop {
   const model::Nonlinearity& el_;
   double T_;
   double delay_;
-  double noise_ = 0.0, quantum_ = 0.0;
+  double noise_ = 0.0, quantum_ = 0.0, reference_ = 0.0;
   bool dac_ = false;
   model::ServoRules rules_;  // none by default: the integral runs free, the command unlimited
   mutable std::mt19937_64 rng_;
@@ -288,7 +290,9 @@ ExactCycle simulate_cycle(const model::Compensator& comp, const lti::TransferFun
     throw UsageError(fmt::format("`CycleSimOptions::resolver_bits` {} must be 2 to 24 (0: no resolver)", opt.resolver_bits));
   Loop loop(runs(comp, opt), plant, el, T, opt.input_delay_s, opt.servo);
   const double quantum = opt.resolver_bits > 0 ? 2.0 * std::numbers::pi / std::ldexp(1.0, opt.resolver_bits) : 0.0;
-  loop.measure_with(opt.noise_rad, quantum, opt.seed, true);
+  if (!std::isfinite(opt.reference_rad))
+    throw UsageError(fmt::format("`CycleSimOptions::reference_rad` {} must be a finite angle", opt.reference_rad));
+  loop.measure_with(opt.noise_rad, quantum, opt.reference_rad, opt.seed, true);
   Loop::State s = loop.on_cycle(p, comp);
   const double period = 2.0 * std::numbers::pi / p.w_rad_s;
   const long settle = static_cast<long>(std::max(300.0, opt.settle_periods * period) / T);

@@ -40,6 +40,18 @@ HuntingCycle measure_hunting(const std::vector<double>& y, double T, const std::
   return c;
 }
 
+double held_reference(const std::vector<double>& r, const std::string& source) {
+  if (r.empty()) throw InputError(source, 0, "no reference r to hold");
+  const auto tail = r.begin() + static_cast<std::ptrdiff_t>(r.size() / 2);
+  const auto [least, most] = std::minmax_element(tail, r.end());
+  if (!(*most - *least <= 1e-12 * std::max(1.0, std::abs(*most))) || !std::isfinite(*most))
+    throw InputError(source, 0,
+                     fmt::format("the reference r moves over the log's second half ({:.6g} to {:.6g} rad): a hunting cycle "
+                                 "is measured with the joint held at one position",
+                                 *least, *most));
+  return r.back();
+}
+
 namespace {
 
 // The loop's settled cycle with the element (d, r), from the describing function's stable cycle
@@ -133,13 +145,15 @@ FrictionFromCycle friction_from_cycle(const model::Compensator& comp, const lti:
       count > 0.0 ? " (read through the resolver, the loop's cycle moves by steps with the friction)" : ""));
 }
 
-HuntingCheck check_hunting(const LimitCycleCase& c, const HuntingCycle& measured, double log_quantum_rad, double tolerance) {
+HuntingCheck check_hunting(const LimitCycleCase& c, const HuntingCycle& measured, double log_quantum_rad, bool at_log_reference,
+                           double tolerance) {
   if (!c.joint_output)
     throw UsageError(fmt::format("{}: the element {} does not move the joint: no joint cycle to check against a log", c.plant,
                                  c.element));
   HuntingCheck h;
   h.measured = measured;
   h.log_quantum_rad = log_quantum_rad;
+  h.at_log_reference = at_log_reference;
   h.tolerance = tolerance;
   // Both sides as the log reads the joint: the simulated loop's reading (resolver, noise),
   // measured as the log is. Under 2 counts (half the reading's peak-to-peak) the quantizer
@@ -147,11 +161,13 @@ HuntingCheck check_hunting(const LimitCycleCase& c, const HuntingCycle& measured
   // cycles, which one it hunts in set by how it came to rest (Table 1 plant 4 under Eq. 1 at
   // d = 3 mrad, r = 2.5, 1.8-1.9 counts: 1.18 rad/s after a 2 deg step, 1.24 after 5 deg).
   const double A = measured.joint_amplitude_rad;
-  if (log_quantum_rad > 0.0 && A < kCountsForCheck * log_quantum_rad) {
+  const double least = at_log_reference ? kCountsForCheck : kCountsForCheckWithoutReference;
+  if (log_quantum_rad > 0.0 && A < least * log_quantum_rad) {
     h.quantizer_dominates = true;
-    h.verdict = fmt::format("the log's cycle ({:.4g} mrad, {:.3g} counts of {:.4g} mrad) is under {:g} counts: the quantizer "
-                            "dominates it, and no prediction is checked",
-                            A * 1e3, A / log_quantum_rad, log_quantum_rad * 1e3, kCountsForCheck);
+    h.verdict = fmt::format("the log's cycle ({:.4g} mrad, {:.3g} counts of {:.4g} mrad) is under {:g} count{}: the quantizer "
+                            "dominates it, and no prediction is checked{}",
+                            A * 1e3, A / log_quantum_rad, log_quantum_rad * 1e3, least, least == 1.0 ? "" : "s",
+                            at_log_reference ? "" : " (a log with its reference r is checked down to one)");
     return h;
   }
   for (const LimitCycle& l : c.result.cycles) {

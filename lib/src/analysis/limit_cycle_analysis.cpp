@@ -39,6 +39,8 @@ void LimitCycleAnalysisOptions::validate() const {
     throw UsageError(fmt::format("`LimitCycleAnalysisOptions::noise_rad` {} must be a finite angle >= 0", noise_rad));
   if (resolver_bits != 0 && (resolver_bits < 2 || resolver_bits > 24))
     throw UsageError(fmt::format("`LimitCycleAnalysisOptions::resolver_bits` {} must be 2 to 24 (0: none)", resolver_bits));
+  if (!std::isfinite(reference_rad))
+    throw UsageError(fmt::format("`LimitCycleAnalysisOptions::reference_rad` {} must be a finite angle", reference_rad));
   if (servo) servo->validate("LimitCycleAnalysisOptions::servo");
 }
 
@@ -59,6 +61,7 @@ LimitCycleAnalysis analyze_limit_cycles(const std::vector<model::Plant>& plants,
   so.noise_rad = o.noise_rad;
   so.resolver_bits = o.resolver_bits;
   so.seed = o.seed;
+  so.reference_rad = o.reference_rad;
   LimitCycleAnalysis a;
   for (std::size_t pi = 0; pi < plants.size(); ++pi) {
     const model::Plant& p = plants[pi];

@@ -175,22 +175,24 @@ std::string hunting_check_text(const std::string& plant, const std::string& log,
                      h.log_quantum_rad > 0.0 ? fmt::format(", read in counts of {:.4g} mrad", h.log_quantum_rad * 1e3) : "");
   if (h.predicted)
     out += fmt::format("  predicted:  joint {:.4g} mrad at {:.4g} rad/s as the loop reads it (the loop as it runs, "
-                       "simulated; the joint itself {:.4g} mrad)\n",
-                       h.predicted->read_amplitude_rad * 1e3, h.predicted->read_w_rad_s, h.predicted->joint_amplitude_rad * 1e3);
+                       "simulated{}; the joint itself {:.4g} mrad)\n",
+                       h.predicted->read_amplitude_rad * 1e3, h.predicted->read_w_rad_s,
+                       h.at_log_reference ? " holding the log's reference" : "", h.predicted->joint_amplitude_rad * 1e3);
   out += fmt::format("  {}: {}\n", h.passed ? "passed" : "FAILED", h.verdict);
   return out;
 }
 
 std::string hunting_check_json(const std::string& plant, const std::string& log, const analysis::HuntingCheck& h) {
   const auto num = [](double v) { return detail::json_number(v); };
+  const bool checked = h.predicted && !h.quantizer_dominates;
   return fmt::format(
       "{{\"plant\": {}, \"log\": {}, \"log_joint_amplitude_rad\": {}, \"log_w_rad_s\": {}, \"log_periods\": {}, "
-      "\"log_quantum_rad\": {}, \"quantizer_dominates\": {}, \"predicted_joint_amplitude_rad\": {}, \"predicted_w_rad_s\": {}, "
+      "\"log_quantum_rad\": {}, \"at_log_reference\": {}, \"quantizer_dominates\": {}, \"predicted_joint_amplitude_rad\": {}, \"predicted_w_rad_s\": {}, "
       "\"amplitude_error\": {}, \"frequency_error\": {}, \"tolerance\": {}, \"passed\": {}, \"verdict\": {}}}",
       detail::json_string(plant), detail::json_string(log), num(h.measured.joint_amplitude_rad), num(h.measured.w_rad_s),
-      h.measured.periods, num(h.log_quantum_rad), h.quantizer_dominates ? "true" : "false",
+      h.measured.periods, num(h.log_quantum_rad), h.at_log_reference ? "true" : "false", h.quantizer_dominates ? "true" : "false",
       h.predicted ? num(h.predicted->read_amplitude_rad) : "null", h.predicted ? num(h.predicted->read_w_rad_s) : "null",
-      h.predicted ? num(h.amplitude_error) : "null", h.predicted ? num(h.frequency_error) : "null", num(h.tolerance),
+      checked ? num(h.amplitude_error) : "null", checked ? num(h.frequency_error) : "null", num(h.tolerance),
       h.passed ? "true" : "false", detail::json_string(h.verdict));
 }
 

@@ -42,6 +42,12 @@ struct CycleSimOptions {
   double noise_rad = 0.0;
   int resolver_bits = 0;
   std::uint64_t seed = 1;
+  /// simulate_cycle only: the position the loop holds, the cycle's centre. The resolver's counts
+  /// lie at whole multiples of its count from 0, so under a few counts where the cycle sits among
+  /// them sets which cycle the loop has. The rest of the loop is simulated about its rest (the
+  /// same about any: the element and the linear loop are; a DAC's rounding of a command a plant
+  /// without an integrator needs to hold a position is not modelled). Unit: [rad]
+  double reference_rad = 0.0;
   /// The servo's anti-windup and command limit (a gain file's, model::servo_rules), applied as
   /// runtime::ServoComp does, and in simulate_cycle its DAC's whole counts. Without them the
   /// integral runs free and the command is neither limited nor rounded.

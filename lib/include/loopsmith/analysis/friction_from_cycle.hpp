@@ -36,6 +36,10 @@ struct HuntingCycle {
 /// apart).
 HuntingCycle measure_hunting(const std::vector<double>& y, double sample_time_s, const std::string& source);
 
+/// The position a hunting log's loop holds: its reference r over the log's second half (what
+/// measure_hunting measures), which must not change there (InputError naming `source`).
+double held_reference(const std::vector<double>& r, const std::string& source);
+
 struct FrictionFromCycle {
   double coulomb_deflection_rad = 0.0;  ///< Unit: [rad]
   double stiction_ratio = 0.0;
@@ -60,7 +64,9 @@ FrictionFromCycle friction_from_cycle(const model::Compensator& compensator, con
 struct HuntingCheck {
   HuntingCycle measured;
   double log_quantum_rad = 0.0;      ///< the log's resolver count (0: the log is not quantized). Unit: [rad]
-  /// The log's cycle is under kCountsForCheck counts (half its peak-to-peak): nothing checked.
+  bool at_log_reference = false;     ///< the simulated loop held the log's reference r
+  /// The log's cycle is under kCountsForCheck counts (half its peak-to-peak; without its
+  /// reference, kCountsForCheckWithoutReference): nothing checked.
   bool quantizer_dominates = false;
   /// The simulated cycle whose reading (ExactCycle::read_amplitude_rad) is nearest the measured
   /// one; none where every simulation came to rest (or none was predicted).
@@ -72,13 +78,16 @@ struct HuntingCheck {
 };
 
 /// The least cycle, in resolver counts (half the reading's peak-to-peak), that check_hunting
-/// checks; under it the quantizer dominates (friction_from_cycle.cpp says why).
-inline constexpr double kCountsForCheck = 2.0;
+/// checks: where the simulated loop held the log's reference (LimitCycleAnalysisOptions::
+/// reference_rad), one count; where the log gave none, two. Under it the quantizer dominates
+/// (friction_from_cycle.cpp says why).
+inline constexpr double kCountsForCheck = 1.0, kCountsForCheckWithoutReference = 2.0;
 
 /// Checks `c`'s simulated cycles (analyze_limit_cycles with simulate) against `measured`, whose
-/// log reads the joint in counts of log_quantum_rad (0: exactly). Throws UsageError when the
-/// case's element is not a joint's (a relay: no joint amplitude) or it was not simulated.
+/// log reads the joint in counts of log_quantum_rad (0: exactly); at_log_reference: the
+/// simulation held the log's reference. Throws UsageError when the case's element is not a
+/// joint's (a relay: no joint amplitude) or it was not simulated.
 HuntingCheck check_hunting(const LimitCycleCase& c, const HuntingCycle& measured, double log_quantum_rad,
-                           double tolerance = 0.10);
+                           bool at_log_reference, double tolerance = 0.10);
 
 }  // namespace loopsmith::analysis

@@ -155,6 +155,7 @@ struct LimitCycleAnalysisOptions {
   double noise_rad = 0.0;
   int resolver_bits = 0;
   std::uint64_t seed = 1;
+  double reference_rad = 0.0;  ///< the position the simulated loop holds (CycleSimOptions). Unit: [rad]
   /// The servo's anti-windup and command limit (CycleSimOptions::servo), which the exact and
   /// simulated cycles run; the describing function's loop is the linear one.
   std::optional<model::ServoRules> servo;
