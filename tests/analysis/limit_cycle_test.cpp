@@ -1,9 +1,11 @@
 #include "loopsmith/analysis/limit_cycle.hpp"
 
+#include <algorithm>
 #include <catch2/catch.hpp>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
+#include <functional>
 #include <iterator>
 #include <tuple>
 #include <unistd.h>
@@ -190,6 +192,105 @@ TEST_CASE("limit cycles: an unstable cycle is one that simulations leave, both w
     analysis::LimitCycle st = res1.cycles[0];
     st.amplitude_rad *= f;
     CHECK(analysis::simulate_cycle(c, set.plants[0].tf, *ss, st, {}).found);
+  }
+}
+
+TEST_CASE("limit cycles: an unstable cycle no whole number of samples closes is the edge a loop written by hand finds") {
+  // The conditionally stable loop above, with its element and with saturation at 1 rad. No
+  // orbit closes after a whole number of samples (a piecewise-linear element's cycle is an
+  // invariant curve of the sampled loop: its frequency is the loop's own), so the tool tracks the
+  // edge between runs that come to rest and runs that grow. The reference: the same edge in a loop
+  // written out here by hand (Tustin's sections of 0.7 ((s + 1)/(s/20 + 1))^2 derived by hand,
+  // the exact ZOH of 1/s^3, the memoryless element at the samples), from the plant at rest at
+  // x = a, a bisected between rest and growth; its run along the cycle measured from upward zero
+  // crossings, and the two sides' runs' parting a period over the run's second half.
+  const auto comp = io::parse_compensator("[compensator]\ngain = 0.7\nzeros_rad_s = [1.0, 1.0]\npoles_rad_s = [20.0, 20.0]\n",
+                                          "lead.toml");
+  const lti::TransferFunction plant(lti::Polynomial{1.0}, lti::Polynomial{1.0, 0.0, 0.0, 0.0});
+  const double T = 0.01;
+  analysis::CycleSimOptions so;
+  so.sample_rate_hz = 1.0 / T;
+  const auto gain_08 = [](double x) { return std::abs(x) <= 1.0 ? x : std::copysign(1.0 + 0.8 * (std::abs(x) - 1.0), x); };
+  const auto saturation = [](double x) { return std::clamp(x, -1.0, 1.0); };
+  const std::shared_ptr<const model::Nonlinearity> pwl = model::make_piecewise_linear({{1.0, 1.0}, {2.0, 1.8}}),
+                                                    sat = model::make_saturation(1.0);
+  for (const auto& [tool_element, hand_element] : {std::pair{pwl, std::function<double(double)>(gain_08)},
+                                                   std::pair{sat, std::function<double(double)>(saturation)}}) {
+    const auto res = analysis::find_limit_cycles(*tool_element, analysis::make_loop(comp.tf, plant, T), {});
+    REQUIRE(res.cycles.size() == 1);
+    const auto& df = res.cycles[0];
+    CHECK_FALSE(df.stable);
+    // Section (s + 1)/(s/20 + 1) by Tustin, s = (2/T)(z - 1)/(z + 1).
+    const double den = 0.1 / T + 1.0, b0 = (2.0 / T + 1.0) / den, b1 = (1.0 - 2.0 / T) / den, a1 = (1.0 - 0.1 / T) / den;
+    struct Hand {
+      double x[3] = {0.0, 0.0, 0.0}, e1 = 0.0, m1 = 0.0, n1 = 0.0;  // the plant; each section's last input and output
+    };
+    const auto step = [&](Hand& h) {
+      const double e = -hand_element(h.x[0]);
+      const double m = b0 * e + b1 * h.e1 - a1 * h.m1;
+      const double n = b0 * m + b1 * h.m1 - a1 * h.n1;
+      const double u = 0.7 * n;
+      h.e1 = e;
+      h.m1 = m;
+      h.n1 = n;
+      const double x0 = h.x[0] + T * h.x[1] + T * T / 2.0 * h.x[2] + T * T * T / 6.0 * u;
+      const double x1 = h.x[1] + T * h.x[2] + T * T / 2.0 * u;
+      h.x[2] += T * u;
+      h.x[0] = x0;
+      h.x[1] = x1;
+    };
+    const auto fate = [&](double a) {  // -1 rest, +1 growth
+      Hand h;
+      h.x[0] = a;
+      for (int k = 0; k < 200000; ++k) {
+        step(h);
+        if (std::abs(h.x[0]) > 2.0 * df.amplitude_rad) return 1;
+        if (k > 20000 && std::abs(h.x[0]) + std::abs(h.x[1]) + std::abs(h.x[2]) < 1e-3) return -1;
+      }
+      return 0;
+    };
+    double lo = 0.5 * df.amplitude_rad, hi = 2.0 * df.amplitude_rad;
+    REQUIRE(fate(lo) == -1);
+    REQUIRE(fate(hi) == 1);
+    for (int it = 0; it < 60 && hi - lo > 4e-16 * hi; ++it) (fate(0.5 * (lo + hi)) < 0 ? lo : hi) = 0.5 * (lo + hi);
+    Hand hl, hh;
+    hl.x[0] = lo;
+    hh.x[0] = hi;
+    std::vector<double> ups, amps, gaps;  // each period's: its peak |x|, the runs' greatest gap in x
+    double prev = hl.x[0], peak = 0.0, gap_peak = 0.0;
+    for (long k = 0; k < 400000 && std::abs(hh.x[0] - hl.x[0]) < 1e-4; ++k) {
+      step(hl);
+      step(hh);
+      peak = std::max(peak, std::abs(hl.x[0]));
+      gap_peak = std::max(gap_peak, std::abs(hh.x[0] - hl.x[0]));
+      if (prev < 0.0 && hl.x[0] >= 0.0) {
+        ups.push_back(static_cast<double>(k) - hl.x[0] / (hl.x[0] - prev));
+        amps.push_back(peak);
+        gaps.push_back(gap_peak);
+        peak = gap_peak = 0.0;
+      }
+      prev = hl.x[0];
+    }
+    REQUIRE(amps.size() >= 20);
+    double a_ref = 0.0;  // from the fifth period on (the start's other directions gone)
+    for (std::size_t i = 5; i < amps.size(); ++i) a_ref += amps[i] / static_cast<double>(amps.size() - 5);
+    const double period_ref = (ups.back() - ups[4]) / static_cast<double>(ups.size() - 5);
+    const double w_ref = 2.0 * std::numbers::pi / (period_ref * T);
+    const std::size_t half = gaps.size() / 2;
+    const double m_ref = std::pow(gaps.back() / gaps[half], 1.0 / static_cast<double>(gaps.size() - 1 - half));
+    const auto x = analysis::exact_cycle(comp, plant, *tool_element, df, so);
+    INFO(tool_element->name() << ": exact " << x.amplitude_rad << " rad at " << x.w_rad_s << " rad/s, |m| " << x.max_multiplier
+                              << "; by hand " << a_ref << " rad at " << w_ref << " rad/s over " << amps.size()
+                              << " periods, |m| " << m_ref << "; " << x.note);
+    REQUIRE(x.found);
+    CHECK_FALSE(x.stable);
+    CHECK(x.quasi_periodic);
+    CHECK(x.amplitude_rad == Approx(a_ref).epsilon(1e-4));
+    CHECK(x.w_rad_s == Approx(w_ref).epsilon(1e-4));
+    CHECK(x.max_multiplier == Approx(m_ref).epsilon(0.02));  // 0.1 % and 0.8 %: the hand's rate is over 80 and 13 periods
+    CHECK(x.max_multiplier > 1.0);
+    // The describing function's cycle is within 1 % (the element's harmonics).
+    CHECK(x.amplitude_rad == Approx(df.amplitude_rad).epsilon(0.01));
   }
 }
 

@@ -279,6 +279,135 @@ model::DiscreteCompensator runs(const model::Compensator& comp, const CycleSimOp
   return *opt.discrete;
 }
 
+// An unstable cycle whose sampled orbit closes after no whole number of samples: the sampled
+// loop's cycle is then an invariant curve, not a periodic orbit (its frequency is the loop's own,
+// not a fraction of the rate; the piecewise-linear elements' cycles are so), and no shooting
+// closes it. It is the edge between the runs that come to rest and those that grow: bisecting
+// the scale of a state between a run that dies out and one that grows puts a run on the cycle's
+// stable manifold, which it follows until the cycle's multiplier, each period, has carried the
+// bisection's last gap to a visible size; re-bisected there, the run goes on along the cycle
+// (edge tracking). What it measures is the cycle the loop leaves, both ways.
+struct Edge {
+  std::vector<double> xs, ys;  ///< the run along the cycle, a sample each (from its first period on)
+  double multiplier = 0.0;     ///< the gap between the two sides' runs, grown a period (geometric mean)
+  std::string failed;          ///< why no edge was found (empty: found)
+};
+
+Loop::State scaled(Loop::State s, double f) {
+  s.v *= f;
+  s.el.x *= f;
+  s.el.y *= f;
+  return s;
+}
+
+// Where a run from s goes: -1 it dies out (a period's peak |x| under half of a), +1 it grows
+// (|x| over twice a), 0 neither within max_samples.
+int fate(const Loop& loop, Loop::State s, double a, long period, long max_samples) {
+  double peak = 0.0;
+  for (long k = 1; k <= max_samples; ++k) {
+    loop.step(s);
+    const double x = std::abs(loop.x_of(s));
+    if (x > 2.0 * a) return 1;
+    peak = std::max(peak, x);
+    if (k % period == 0) {
+      if (k > period && peak < 0.5 * a) return -1;
+      peak = 0.0;
+    }
+  }
+  return 0;
+}
+
+Edge track_edge(const Loop& loop, const Loop::State& seed, double a, double period_samples, int periods) {
+  Edge e;
+  const long period = std::max<long>(2, std::lround(period_samples));
+  const long horizon = 400L * period;
+  // A bracket on the seed's scale: the seed's side, then the other side's nearest scale.
+  double lo = 1.0, hi = 1.0;
+  const int f1 = fate(loop, seed, a, period, horizon);
+  if (f1 == 0) {
+    e.failed = "a run from the predicted cycle neither comes to rest nor grows";
+    return e;
+  }
+  bool bracketed = false;
+  for (const double step : {0.1, 0.25, 0.5}) {
+    const double f = f1 < 0 ? 1.0 + step : 1.0 - step;
+    const int side = fate(loop, scaled(seed, f), a, period, horizon);
+    if (side == -f1) {
+      (f1 < 0 ? hi : lo) = f;
+      bracketed = true;
+      break;
+    }
+  }
+  if (!bracketed) {
+    e.failed = fmt::format("runs from the predicted cycle scaled by 0.5 to 1.5 all {}: no unstable cycle between rest and "
+                           "growth there",
+                           f1 < 0 ? "come to rest" : "grow");
+    return e;
+  }
+  Loop::State base = seed;
+  double gaps = 0.0;   // log of the gaps' growth, summed over the stretches
+  double spans = 0.0;  // ... over this many periods
+  const long total = static_cast<long>(periods) * period;
+  for (int stretch = 0; stretch < 64 && static_cast<long>(e.xs.size()) < total; ++stretch) {
+    for (int it = 0; it < 80 && hi - lo > 4e-16 * hi; ++it) {
+      const double mid = 0.5 * (lo + hi);
+      (fate(loop, scaled(base, mid), a, period, horizon) < 0 ? lo : hi) = mid;
+    }
+    // The two sides' runs, side by side, until they part by 1e-6 of the state (the lower one
+    // is the run along the cycle).
+    Loop::State l = scaled(base, lo), h = scaled(base, hi);
+    std::vector<double> log_gap;  // a sample each
+    double gap = (h.v - l.v).norm();
+    while (gap < 1e-6 * std::max(l.v.norm(), 1e-300) && static_cast<long>(log_gap.size()) < horizon) {
+      loop.step(l);
+      loop.step(h);
+      gap = (h.v - l.v).norm();
+      log_gap.push_back(std::log(std::max(gap, 1e-300)));
+      if (stretch > 0 || static_cast<long>(log_gap.size()) > 2 * period) {  // the seed's first periods: its transient onto the cycle
+        e.xs.push_back(loop.x_of(l));
+        e.ys.push_back(l.el.y);
+      }
+    }
+    const long k = static_cast<long>(log_gap.size());
+    if (!(k < horizon)) {
+      e.failed = "the runs either side of the cycle do not part";
+      return e;
+    }
+    // The gap's growth: the least-squares slope of its log over the stretch's second half (the
+    // first holds the seed's other directions dying out, and the gap swings within a period).
+    if (k >= 4 * period) {
+      double n = 0, st = 0, sg = 0, stt = 0, stg = 0;
+      for (long i = k / 2; i < k; ++i) {
+        const double t = static_cast<double>(i);
+        n += 1;
+        st += t;
+        sg += log_gap[static_cast<std::size_t>(i)];
+        stt += t * t;
+        stg += t * log_gap[static_cast<std::size_t>(i)];
+      }
+      gaps += (n * stg - st * sg) / (n * stt - st * st) * static_cast<double>(k - k / 2);
+      spans += static_cast<double>(k - k / 2) / period_samples;
+    }
+    // Go on from the lower run: a bracket of its scale by 1e-5, widened where needed.
+    base = l;
+    bracketed = false;
+    for (const double w : {1e-5, 1e-4, 1e-3, 1e-2}) {
+      lo = 1.0 - w;
+      hi = 1.0 + w;
+      if (fate(loop, scaled(base, lo), a, period, horizon) < 0 && fate(loop, scaled(base, hi), a, period, horizon) > 0) {
+        bracketed = true;
+        break;
+      }
+    }
+    if (!bracketed) {
+      e.failed = "the run along the cycle left it before it was bracketed again";
+      return e;
+    }
+  }
+  e.multiplier = spans > 0.0 ? std::exp(gaps / spans) : 0.0;
+  return e;
+}
+
 }  // namespace
 
 ExactCycle simulate_cycle(const model::Compensator& comp, const lti::TransferFunction& plant, const model::Nonlinearity& el,
@@ -484,6 +613,8 @@ ExactCycle exact_cycle(const model::Compensator& comp, const lti::TransferFuncti
         r.note = fmt::format("the orbit itself is unstable on its pattern of sample events (|m| = {:.3g}); the loop "
                              "stays in a band around it ({:.4g} to {:.4g} mrad{})",
                              mx, band_low * 1e3, band_high * 1e3, periodic ? "" : ", quasi-periodic");
+      if (!settles)
+        r.note = fmt::format("runs started 2 % inside and outside the orbit do not settle back onto it (|m| = {:.3g})", mx);
       r.amplitude_rad = a;
       r.joint_amplitude_rad = 0.5 * (ymax - ymin);
       r.period_samples = N;
@@ -491,6 +622,48 @@ ExactCycle exact_cycle(const model::Compensator& comp, const lti::TransferFuncti
       r.max_multiplier = mx;
       return r;
     }
+  }
+  if (!p.stable) {
+    // Unstable, and no orbit closes: the cycle the loop leaves, tracked on its edge.
+    constexpr int kEdgePeriods = 30;
+    const Edge e = track_edge(loop, loop.on_cycle(p, comp), p.amplitude_rad, period_samples, kEdgePeriods);
+    if (!e.failed.empty()) {
+      r.note = (rejected.empty() ? "no orbit closes after a whole number of samples near the predicted period" : rejected) +
+               "; " + e.failed;
+      return r;
+    }
+    const detail::Oscillation o = detail::oscillation_of(e.xs);
+    if (o.amplitudes.size() < 4) {
+      r.note = "no orbit closes after a whole number of samples, and the edge between rest and growth was tracked over "
+               "fewer than 4 periods";
+      return r;
+    }
+    double sum = 0.0;
+    for (const double v : o.amplitudes) sum += v;
+    const double a = sum / static_cast<double>(o.amplitudes.size());
+    const auto [lo, hi] = std::minmax_element(o.amplitudes.begin(), o.amplitudes.end());
+    const auto [ymin, ymax] = std::minmax_element(e.ys.begin(), e.ys.end());
+    // The two sides' runs part: the cycle is unstable, as Loeb's criterion says. They part by
+    // the multiplier a period; one under 1 would contradict both.
+    if (!(e.multiplier > 1.0))
+      throw NumericalError(fmt::format("the unstable cycle at {:.4g} rad: the runs either side of it part by a factor {:.4g} a "
+                                       "period, which is not growth",
+                                       a, e.multiplier));
+    r.found = true;
+    r.stable = false;
+    r.amplitude_rad = a;
+    r.joint_amplitude_rad = 0.5 * (*ymax - *ymin);
+    r.w_rad_s = 2.0 * std::numbers::pi / (o.period_samples() * T);
+    r.period_samples = static_cast<int>(std::lround(o.period_samples()));
+    r.max_multiplier = e.multiplier;
+    r.band_low_rad = *lo;
+    r.band_high_rad = *hi;
+    r.quasi_periodic = true;
+    r.note = fmt::format("no orbit closes after a whole number of samples: the cycle is the edge between runs that come to "
+                         "rest and runs that grow ({:.4g} to {:.4g} rad, tracked over {} periods, quasi-periodic); each "
+                         "period carries a run off it by a factor of {:.3g}",
+                         *lo, *hi, o.amplitudes.size(), e.multiplier);
+    return r;
   }
   if (!rejected.empty()) {
     r.note = rejected;

@@ -85,12 +85,7 @@ LimitCycleAnalysis analyze_limit_cycles(const std::vector<model::Plant>& plants,
       c.result = find_limit_cycles(*el.element, L, o.search);
       for (auto& y : c.result.cycles) {
         if (o.simulate) y.simulated = simulate_cycle(comp, p.tf, *el.element, y, so);
-        if (o.exact) {
-          y.exact = exact_cycle(comp, p.tf, *el.element, y, so);
-          if (y.exact->found && !y.exact->stable)
-            y.exact->note = "unstable on its pattern of sample-quantized slip events; a loop near it keeps "
-                            "oscillating about it, moving between neighbouring patterns";
-        }
+        if (o.exact) y.exact = exact_cycle(comp, p.tf, *el.element, y, so);
         const auto pt = shape.at(y.w_rad_s);
         c.markers.emplace_back(pt.phase_deg, pt.gain_db);
       }
