@@ -214,8 +214,10 @@ TEST_CASE("limit cycles: an unstable cycle no whole number of samples closes is 
   const auto saturation = [](double x) { return std::clamp(x, -1.0, 1.0); };
   const std::shared_ptr<const model::Nonlinearity> pwl = model::make_piecewise_linear({{1.0, 1.0}, {2.0, 1.8}}),
                                                     sat = model::make_saturation(1.0);
-  for (const auto& [tool_element, hand_element] : {std::pair{pwl, std::function<double(double)>(gain_08)},
-                                                   std::pair{sat, std::function<double(double)>(saturation)}}) {
+  for (const auto& elements : {std::pair{pwl, std::function<double(double)>(gain_08)},
+                                std::pair{sat, std::function<double(double)>(saturation)}}) {
+    const auto& tool_element = elements.first;
+    const auto& hand_element = elements.second;  // named, not bound: clang 14's lambdas capture no bindings
     const auto res = analysis::find_limit_cycles(*tool_element, analysis::make_loop(comp.tf, plant, T), {});
     REQUIRE(res.cycles.size() == 1);
     const auto& df = res.cycles[0];
