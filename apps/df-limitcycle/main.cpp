@@ -41,6 +41,7 @@ struct Options {
   int resolver_bits = 0;
   double noise_rad = 0.0;
   std::uint64_t noise_seed = 1;
+  double hold_rad = 0.0;  ///< --hold: the position the loop holds, read through a resolver
   std::string output, svg;
   double require_max_amplitude_rad = 0.0;
   loopsmith::app::ConfidenceFlags confidence;
@@ -54,7 +55,7 @@ using namespace loopsmith;
 // (analysis::friction_from_cycle on the loop as it runs: the gain file's sections and rules).
 int run_hunt(const Options& o, const CLI::App& a, const io::LoopCompensator& comp) {
   for (const char* f : {"--coulomb-deflection", "--ratios", "--nonlinearity", "--exact", "--simulate", "--confidence",
-                        "--require-max-amplitude", "--svg", "--resolver-bits", "--noise"})
+                        "--require-max-amplitude", "--svg", "--resolver-bits", "--noise", "--hold"})
     if (a.count(f)) throw UsageError(fmt::format("--hunt finds the friction: {} is for the other analyses", f));
   if (!(o.sample_rate_hz > 0.0))
     throw UsageError("--hunt needs the loop's rate: --sample-rate, or a gain file as -c (the loop as it runs)");
@@ -122,12 +123,17 @@ int main(int argc, char** argv) {
                      "another element instead: relay:M, hysteresis:M,h, deadzone:D, saturation:A, backlash:B, "
                      "stick-slip:D,R, table:x:y,...");
         a.add_option("--sample-rate", o.sample_rate_hz, "analyze the loop as it runs at this rate [Hz]")->check(app::positive_rate());
-        a.add_flag("--exact", o.exact, "also solve for the true periodic orbit (shooting; needs --sample-rate)");
+        a.add_flag("--exact", o.exact,
+                   "also the true periodic orbit (shooting; an unstable one no orbit closes, as an edge; through a resolver, "
+                   "the orbit the loop settles into; needs --sample-rate)");
         a.add_flag("--simulate", o.simulate, "also run the loop in time from each cycle and measure it (needs --sample-rate)");
-        a.add_option("--resolver-bits", o.resolver_bits, "--simulate: the loop reads the joint through a resolver of N bits a turn (0: exactly)")
+        a.add_option("--resolver-bits", o.resolver_bits, "--simulate, --exact: the loop reads the joint through a resolver of N bits a turn (0: exactly)")
             ->capture_default_str();
         app::add_quantity(a, "--noise", o.noise_rad, io::Quantity::kAngle, "--simulate: measurement noise, standard deviation, with its unit");
         a.add_option("--noise-seed", o.noise_seed, "--simulate: the noise's seed")->capture_default_str();
+        app::add_quantity(a, "--hold", o.hold_rad, io::Quantity::kAngle,
+                          "--simulate, --exact through a resolver: the position the loop holds, with its unit (where its "
+                          "cycle sits among the counts; default 0, a count's centre)");
         a.add_option("--hunt", o.hunt,
                      "a log (t, y) of the joint hunting at rest under -c: find the friction d and r that make the loop "
                      "settle into its cycle");
@@ -184,12 +190,19 @@ int main(int argc, char** argv) {
         ao.servo = comp.servo;  // a gain file's anti-windup and command limit: the loop that runs
         ao.exact = o.exact;
         ao.simulate = o.simulate;
-        // The simulated loop reads the joint as the gain file's loop does: through its resolver,
-        // unless --resolver-bits says otherwise (0: exactly).
-        ao.resolver_bits = ap->count("--resolver-bits") || !o.simulate ? o.resolver_bits : comp.resolver_bits;
+        // The simulated loop and the exact orbit read the joint as the gain file's loop does:
+        // through its resolver, unless --resolver-bits says otherwise (0: exactly).
+        ao.resolver_bits = ap->count("--resolver-bits") || !(o.simulate || o.exact) ? o.resolver_bits : comp.resolver_bits;
         ao.noise_rad = o.noise_rad;
         ao.seed = o.noise_seed;
         if (hunting && hunting->reference_rad) ao.reference_rad = *hunting->reference_rad;  // where the log's cycle sits on the counts
+        if (ap->count("--hold")) {
+          if (against) throw UsageError("--against holds the log's reference r: --hold is for the other analyses");
+          if (ao.resolver_bits == 0)
+            throw UsageError("--hold places the cycle among the resolver's counts: with --simulate or --exact through a "
+                             "resolver (--resolver-bits, or a gain file's resolver_bits)");
+          ao.reference_rad = o.hold_rad;
+        }
         ao.curves = !o.svg.empty();
         ao.loop_delay_s = comp.loop_delay_s(o.sample_rate_hz);
         // Each plant's friction: the plant set's [plant.friction] where it has one, unless the flags
@@ -240,7 +253,9 @@ int main(int argc, char** argv) {
       {{"LimitCycleAnalysisOptions::sample_rate_hz", "--sample-rate"},
        {"LimitCycleAnalysisOptions::noise_rad", "--noise"},
        {"LimitCycleAnalysisOptions::resolver_bits", "--resolver-bits"},
+       {"LimitCycleAnalysisOptions::reference_rad", "--hold"},
        {"LimitCycleAnalysisOptions::simulate", "--simulate"},
+       {"LimitCycleAnalysisOptions::exact", "--exact"},
        {"UncertaintyOptions::confidence", "--confidence"},
        {"UncertaintyOptions::samples", "--samples"}});
 }

@@ -12,6 +12,7 @@
 #include <numbers>
 
 #include "loopsmith/analysis/cycle_simulation.hpp"
+#include "loopsmith/analysis/friction_from_cycle.hpp"
 #include "loopsmith/io/compensator_file.hpp"
 #include "loopsmith/io/gain_file.hpp"
 #include "loopsmith/lti/discretize.hpp"
@@ -33,6 +34,14 @@ model::Compensator eq1() { return io::read_compensator(test::data_path("titan2/e
 analysis::LoopFunction third(double K) {
   // K / (s (s + 1)(s + 2)): the classic relay / saturation example, phase -180 at sqrt(2), |L| = K/6 there.
   return analysis::LoopFunction(lti::zpk(lti::TransferFunction(lti::Polynomial{K}, lti::Polynomial{1.0, 3.0, 2.0, 0.0})));
+}
+// The loop as a gain file runs it: its sections at its rate, its servo's rules.
+analysis::CycleSimOptions as_it_runs(const io::LoopCompensator& lc) {
+  analysis::CycleSimOptions so;
+  so.sample_rate_hz = lc.sample_rate_hz;
+  so.discrete = lc.discrete;
+  so.servo = lc.servo;
+  return so;
 }
 }  // namespace
 
@@ -296,6 +305,61 @@ TEST_CASE("limit cycles: an unstable cycle no whole number of samples closes is 
   }
 }
 
+TEST_CASE("limit cycles: read through a resolver the exact orbit is the servo's") {
+  // The loop as it runs under Eq. 1's gain file, reading the joint through a 12-bit resolver and
+  // holding a count's centre or 5 deg (56.89 counts): the tool's exact orbit (the loop settled,
+  // its reading repeating sample for sample; or, where it never repeats, the band it keeps)
+  // against the reference loop written out here (the runtime's ServoComp and DAC, 64 substeps a
+  // sample, the element moved at each, the joint in its own coordinates), measured as a hunting
+  // log is: the reading's amplitude and frequency. Held at a count's centre every one of these
+  // loops has an orbit; off it, where the cycle sits among the counts moves each period a little
+  // (quasi-periodic), and the reference's substeps move a count's edge against the tool's path,
+  // so the two are compared by what they read, not sample for sample.
+  const auto set = table1();
+  const std::string file = test::data_path("../tests/apps/nichols/inputs/eq1_matched_gains.toml");
+  const auto lc = io::read_loop_compensator(file, "");
+  const auto g = io::read_gain_file(file);
+  const auto cfg = model::servo_config(g.joints[0]);
+  const double fs = lc.sample_rate_hz, T = 1.0 / fs, count = 2.0 * std::numbers::pi / 4096.0;
+  for (const double held : {0.0, 5.0 * std::numbers::pi / 180.0}) {
+    for (const auto& [pi, d, r] : {std::tuple{std::size_t{0}, 0.003, 4.0}, std::tuple{std::size_t{3}, 0.003, 2.5},
+                                   std::tuple{std::size_t{2}, 0.005, 2.5}, std::tuple{std::size_t{1}, 0.003, 2.5}}) {
+      const auto& p = set.plants[pi];
+      const auto e = model::make_stick_slip(d, r);
+      const auto reads = test::hunting_joint(p.tf, *e, cfg, g.joints[0].dac_bits, fs, 400.0, 0.05, held, count);
+      const auto ref = analysis::measure_hunting(reads, T, "reference");
+      const auto res = analysis::find_limit_cycles(*e, analysis::make_loop(lc.continuous.tf, p.tf, T), {});
+      REQUIRE(res.cycles.size() == 1);
+      analysis::CycleSimOptions so = as_it_runs(lc);
+      so.resolver_bits = 12;
+      so.reference_rad = held;
+      const auto x = analysis::exact_cycle(lc.continuous, p.tf, *e, res.cycles[0], so);
+      INFO(p.name << ", d " << d << ", r " << r << ", held at " << held << " rad: the reference reads " << ref.joint_amplitude_rad / count << " counts at "
+                  << ref.w_rad_s << " rad/s; the tool's orbit " << x.read_amplitude_rad / count << " counts at " << x.read_w_rad_s
+                  << " rad/s, repeating every " << x.period_samples << " samples; " << x.note);
+      if (held == 0.0) CHECK(x.found);
+      if (x.found) {
+        CHECK(x.stable);
+        CHECK(std::isnan(x.max_multiplier));
+        CHECK(x.note.find("repeats exactly every") != std::string::npos);
+        CHECK(x.w_rad_s == Approx(ref.w_rad_s).epsilon(1e-3));
+      } else {  // what it settles into instead, said
+        CHECK(x.quasi_periodic);
+        CHECK(x.note.find("never repeats") != std::string::npos);
+      }
+      // An orbit reads as the reference does to 1e-3 (both to 5 digits here); a band measured
+      // over 10 periods of a quasi-periodic loop, to 2 %.
+      const double tol = x.found ? 1e-3 : 0.02;
+      CHECK(x.read_amplitude_rad == Approx(ref.joint_amplitude_rad).epsilon(tol));
+      CHECK(x.read_w_rad_s == Approx(ref.w_rad_s).epsilon(tol));
+      // Without the resolver the orbit is another loop's (the smooth one, shot by Newton).
+      so.resolver_bits = 0;
+      const auto smooth = analysis::exact_cycle(lc.continuous, p.tf, *e, res.cycles[0], so);
+      CHECK_FALSE(std::isnan(smooth.max_multiplier));
+    }
+  }
+}
+
 TEST_CASE("limit cycles: with a gain file the simulated cycle is the servo's, anti-windup and all") {
   // The gain file clears the integral whenever the error changes sign (factor 0): in a hunting
   // cycle that is twice a period. The reference: the runtime's own ServoComp and DAC rounding
@@ -342,10 +406,7 @@ TEST_CASE("limit cycles: with a gain file the simulated cycle is the servo's, an
     // The tool's loop, with and without the servo's rules.
     const auto res = analysis::find_limit_cycles(*e, analysis::make_loop(lc.continuous.tf, p.tf, T), {});
     REQUIRE(res.cycles.size() == 1);
-    analysis::CycleSimOptions so;
-    so.sample_rate_hz = fs;
-    so.discrete = lc.discrete;
-    so.servo = lc.servo;
+    analysis::CycleSimOptions so = as_it_runs(lc);
     const auto with = analysis::simulate_cycle(lc.continuous, p.tf, *e, res.cycles[0], so);
     so.servo->dac_bits = 0;
     const auto unrounded = analysis::simulate_cycle(lc.continuous, p.tf, *e, res.cycles[0], so);

@@ -3,7 +3,7 @@
 # that plant's cycle is the one the flags give for the same d and r on it alone; the other plants
 # get the flags' family; friction flags override the plant set for every plant, and say so; a
 # friction that is not one is refused at its line. The simulated loop reads the joint through a
-# resolver (--resolver-bits) and says when its cycle is under one count.
+# resolver (--resolver-bits) and says when its cycle is under one count; so does the exact orbit.
 set -uo pipefail
 bin=$1 data=$2 plants=$3
 source "$(dirname "${BASH_SOURCE[0]}")/lib.sh"
@@ -45,5 +45,24 @@ check 'grep -q "simulated: the cycle (.*) is under one resolver count (1.534 mra
 check '! grep -q "quantizer dominates" "$work/big.txt"' "no note where the cycle spans counts"
 "$bin/df-limitcycle" "$data/titan2/elbow_plants.toml" -c "$comp" --sample-rate 120 --resolver-bits 12 > /dev/null 2> "$work/r.err"
 status=$?
-check '[[ $status == 2 ]] && grep -q "with --simulate" "$work/r.err"' "--resolver-bits without --simulate: exit 2 ($(cat "$work/r.err"))"
+check '[[ $status == 2 ]] && grep -q "with --simulate or --exact" "$work/r.err"' "--resolver-bits without --simulate or --exact: exit 2 ($(cat "$work/r.err"))"
+# --exact through the resolver, the loop as the gain file runs it (its integral cleared at each
+# sign change of the error): the orbit the loop settles into, held at a count's centre (every
+# Table 1 loop here repeats exactly), at 5 deg (quasi-periodic: the band, no orbit); without the
+# gain file's rules the free integral creeps and no loop closes; --hold without a resolver is
+# refused.
+gains="$(dirname "${BASH_SOURCE[0]}")/nichols/inputs/eq1_matched_gains.toml"
+"$bin/df-limitcycle" "$data/titan2/elbow_plants.toml" -c "$gains" --exact --coulomb-deflection 3mrad --ratios 4 \
+  --resolver-bits 12 > "$work/qe.txt"
+check '[[ $(grep -c "exact: read through the resolver (counts of 1.534 mrad), the orbit the loop settles into: its reading repeats exactly every" "$work/qe.txt") == 4 ]] && [[ $(grep -c " yes .* yes *$" "$work/qe.txt") == 4 ]]' \
+  "--exact through the resolver: each plant's orbit, kept ($(cat "$work/qe.txt"))"
+"$bin/df-limitcycle" "$data/titan2/elbow_plants.toml" -c "$gains" --exact --coulomb-deflection 3mrad --ratios 4 \
+  --resolver-bits 12 --hold 5deg > "$work/qh.txt"
+check 'grep -q "plant 1, ratio 4: exact: read through the resolver the loop never repeats within 4 of its periods" "$work/qh.txt"' \
+  "held at 5 deg the plant 1 loop never repeats: its band ($(grep "plant 1, ratio 4" "$work/qh.txt"))"
+"$bin/df-limitcycle" "$data/titan2/elbow_plants.toml" -c "$comp" --sample-rate 120 --exact --coulomb-deflection 3mrad \
+  --ratios 4 --resolver-bits 12 > "$work/qf.txt"
+check '[[ $(grep -c "no orbit\|never repeats" "$work/qf.txt") == 4 ]]' "the free integral's loops close no orbit ($(cat "$work/qf.txt"))"
+refused "$bin/df-limitcycle" "--hold places the cycle among the resolver's counts" "$data/titan2/elbow_plants.toml" -c "$comp" \
+  --sample-rate 120 --exact --hold 5deg
 exit $fail

@@ -408,6 +408,108 @@ Edge track_edge(const Loop& loop, const Loop::State& seed, double a, double peri
   return e;
 }
 
+// With the rig's resolver in the loop the map reads the joint in whole counts: it has no
+// derivative to shoot with, but its orbit closes exactly in another way, the reading repeating
+// sample for sample. So the orbit is the one the loop settles into (the command through the
+// servo's DAC too: the loop as it runs), its reading's exact repeat the closing condition; the
+// verdict is the runs' from it scaled by 1 -+ 2 %, as for the smooth loop; a rounding has no
+// multipliers (NaN). Noise has no orbit: this is the noiseless loop's.
+ExactCycle quantized_orbit(Loop& loop, const LimitCycle& p, const model::Compensator& comp, double quantum,
+                           const CycleSimOptions& opt, double threshold) {
+  const double T = 1.0 / opt.sample_rate_hz;
+  loop.measure_with(0.0, quantum, opt.reference_rad, opt.seed, true);
+  ExactCycle r;
+  Loop::State s = loop.on_cycle(p, comp);
+  const double period = 2.0 * std::numbers::pi / p.w_rad_s;
+  const long settle = static_cast<long>(std::max(300.0, opt.settle_periods * period) / T);
+  for (long k = 0; k < settle; ++k) loop.step(s);
+  const Measured m = measure(loop, s, static_cast<long>(opt.measure_periods * period / T), T, threshold);
+  if (!m.oscillating) {
+    r.note = m.growing ? "the oscillation grows without settling: no orbit" : "the loop came to rest: no orbit";
+    return r;
+  }
+  // The reading over 16 of its periods; the least repeat of up to 4 periods that holds over the
+  // record's last two thirds (at least twice).
+  const long p0 = std::max<long>(2, std::lround(m.period_samples));
+  const long len = 16 * p0 + 16;
+  std::vector<double> reads;
+  std::vector<Loop::State> states;
+  reads.reserve(static_cast<std::size_t>(len));
+  states.reserve(static_cast<std::size_t>(len));
+  for (long k = 0; k < len; ++k) {
+    loop.step(s);
+    reads.push_back(s.read);
+    states.push_back(s);
+  }
+  long repeat = 0;
+  for (long P = 1; P <= 4 * p0 + 4 && repeat == 0; ++P) {
+    bool same = true;
+    for (long k = len / 3; k + P < len && same; ++k) same = reads[static_cast<std::size_t>(k + P)] == reads[static_cast<std::size_t>(k)];
+    if (same) repeat = P;
+  }
+  // Closed: the other states back where they were after the repeat, to 1e-9 (a reading can
+  // repeat for many periods while a free integral creeps towards the next count).
+  const double residual = repeat == 0 ? INFINITY
+                                      : (states.back().v - states[static_cast<std::size_t>(len - 1 - repeat)].v).norm() /
+                                            std::max(1e-300, states.back().v.norm());
+  r.read_amplitude_rad = m.read_amplitude;
+  r.read_w_rad_s = m.read_w;
+  if (!(residual < 1e-9)) {
+    r.band_low_rad = m.band_low;
+    r.band_high_rad = m.band_high;
+    r.quasi_periodic = true;
+    r.note = repeat == 0 ? fmt::format("read through the resolver the loop never repeats within 4 of its periods: it settles "
+                                       "into a quasi-periodic band of {:.4g} to {:.4g} mrad at a mean {:.4g} rad/s",
+                                       m.band_low * 1e3, m.band_high * 1e3, m.w)
+                         : fmt::format("read through the resolver the loop's reading repeats every {} samples but its other "
+                                       "states move by {:.2g} a repeat: no orbit; it keeps a band of {:.4g} to {:.4g} mrad "
+                                       "at a mean {:.4g} rad/s",
+                                       repeat, residual, m.band_low * 1e3, m.band_high * 1e3, m.w);
+    return r;
+  }
+  // The orbit: the record's last repeat.
+  const auto last = states.end() - repeat;
+  double xmin = 1e300, xmax = -1e300, ymin = 1e300, ymax = -1e300;
+  for (auto it = last; it != states.end(); ++it) {
+    xmin = std::min(xmin, loop.x_of(*it));
+    xmax = std::max(xmax, loop.x_of(*it));
+    ymin = std::min(ymin, it->el.y);
+    ymax = std::max(ymax, it->el.y);
+  }
+  const double a = 0.5 * (xmax - xmin);
+  const long cycles = std::max<long>(1, std::lround(static_cast<double>(repeat) / m.period_samples));
+  // What the loop does near it: runs from it scaled by 1 -+ 2 %, 30 repeats, measured over 10.
+  constexpr double kNudge = 0.02;
+  bool settles = true;
+  double band_low = 1e300, band_high = 0.0;
+  for (const double f : {1.0 - kNudge, 1.0 + kNudge}) {
+    Loop::State z = scaled(states.back(), f);
+    for (long k = 0; k < 30 * repeat; ++k) loop.step(z);
+    const Measured n = measure(loop, z, 10 * repeat, T, threshold);
+    settles = settles && n.oscillating && std::abs(n.band_low - a) < 0.5 * kNudge * a && std::abs(n.band_high - a) < 0.5 * kNudge * a;
+    if (n.oscillating) {
+      band_low = std::min(band_low, n.band_low);
+      band_high = std::max(band_high, n.band_high);
+    }
+  }
+  r.found = true;
+  r.stable = settles;
+  r.amplitude_rad = a;
+  r.joint_amplitude_rad = 0.5 * (ymax - ymin);
+  r.w_rad_s = 2.0 * std::numbers::pi * static_cast<double>(cycles) / (static_cast<double>(repeat) * T);
+  r.period_samples = static_cast<int>(repeat);
+  r.max_multiplier = std::numeric_limits<double>::quiet_NaN();
+  if (settles) {
+    r.band_low_rad = band_low;
+    r.band_high_rad = band_high;
+  }
+  r.note = fmt::format("read through the resolver (counts of {:.4g} mrad), the orbit the loop settles into: its reading repeats "
+                       "exactly every {} samples ({} period{}; the other states to {:.1g}); a rounding has no multipliers, the "
+                       "verdict is the runs' started 2 % off it",
+                       quantum * 1e3, repeat, cycles, cycles == 1 ? "" : "s", residual);
+  return r;
+}
+
 }  // namespace
 
 ExactCycle simulate_cycle(const model::Compensator& comp, const lti::TransferFunction& plant, const model::Nonlinearity& el,
@@ -454,6 +556,13 @@ ExactCycle simulate_cycle(const model::Compensator& comp, const lti::TransferFun
 ExactCycle exact_cycle(const model::Compensator& comp, const lti::TransferFunction& plant, const model::Nonlinearity& el,
                        const LimitCycle& p, const CycleSimOptions& opt) {
   const double T = 1.0 / opt.sample_rate_hz;
+  if (opt.resolver_bits != 0 && (opt.resolver_bits < 2 || opt.resolver_bits > 24))
+    throw UsageError(fmt::format("`CycleSimOptions::resolver_bits` {} must be 2 to 24 (0: no resolver)", opt.resolver_bits));
+  if (opt.resolver_bits > 0) {
+    Loop quantized(runs(comp, opt), plant, el, T, opt.input_delay_s, opt.servo);
+    return quantized_orbit(quantized, p, comp, 2.0 * std::numbers::pi / std::ldexp(1.0, opt.resolver_bits), opt,
+                           el.threshold());
+  }
   const Loop loop(runs(comp, opt), plant, el, T, opt.input_delay_s, opt.servo);
   ExactCycle r;
   // Seed: the simulated orbit (for an unstable prediction the simulation drifts away; then the

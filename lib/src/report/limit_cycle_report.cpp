@@ -43,8 +43,10 @@ std::string cycle_json(const analysis::ExactCycle& e, bool joint) {
 }
 
 // The exact orbit's verdict: kept (its multipliers inside the unit circle), kept as a band around
-// an orbit unstable on its pattern of sample events, or left.
+// an orbit unstable on its pattern of sample events, or left; a quantized loop's orbit has no
+// multipliers (NaN): kept or left.
 std::string exact_verdict(const analysis::ExactCycle& e) {
+  if (std::isnan(e.max_multiplier)) return e.stable ? "yes" : "no";
   if (!e.stable) return fmt::format("no (|m|={:.3g})", e.max_multiplier);
   return e.max_multiplier < 1.0 ? "yes" : "yes (band)";
 }

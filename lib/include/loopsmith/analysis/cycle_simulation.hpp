@@ -35,14 +35,14 @@ struct CycleSimOptions {
   /// The plant's input delay: its delay_s and the loop's (a compensator's delay_s, a gain
   /// file's compute_delay_samples periods), at most model::kMaxDelaySamples samples. Unit: [s]
   double input_delay_s = 0.0;
-  /// simulate_cycle only: what the loop feeds back is the joint as the rig measures it, with
-  /// seeded noise of this deviation and quantized to a resolver of this many bits a turn (0: the
-  /// joint itself). The exact orbit is of the smooth loop (a quantizer has no derivative to shoot
-  /// with). Units: [rad], [bits]
+  /// What the loop feeds back is the joint as the rig measures it: in simulate_cycle with seeded
+  /// noise of this deviation, and in both quantized to a resolver of this many bits a turn (0:
+  /// the joint itself). exact_cycle's orbit is the noiseless loop's; with a resolver, the one the
+  /// loop settles into (a quantizer has no derivative to shoot with). Units: [rad], [bits]
   double noise_rad = 0.0;
   int resolver_bits = 0;
   std::uint64_t seed = 1;
-  /// simulate_cycle only: the position the loop holds, the cycle's centre. The resolver's counts
+  /// With a resolver: the position the loop holds, the cycle's centre. The resolver's counts
   /// lie at whole multiples of its count from 0, so under a few counts where the cycle sits among
   /// them sets which cycle the loop has. The rest of the loop is simulated about its rest (the
   /// same about any: the element and the linear loop are; a DAC's rounding of a command a plant
@@ -58,7 +58,9 @@ struct CycleSimOptions {
 ExactCycle simulate_cycle(const model::Compensator& compensator, const lti::TransferFunction& plant, const model::Nonlinearity& element,
                           const LimitCycle& predicted, const CycleSimOptions& options);
 
-/// The periodic orbit by shooting, seeded from the simulation.
+/// The periodic orbit by shooting, seeded from the simulation; an unstable one that no whole
+/// number of samples closes, as the edge between rest and growth; read through a resolver, the
+/// orbit the loop settles into, closed where its reading repeats exactly (no multipliers: NaN).
 ExactCycle exact_cycle(const model::Compensator& compensator, const lti::TransferFunction& plant, const model::Nonlinearity& element,
                        const LimitCycle& predicted, const CycleSimOptions& options);
 
