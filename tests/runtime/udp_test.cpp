@@ -335,7 +335,10 @@ TEST_CASE("udp backend: an out-of-range measurement gets the safe output in the 
   std::vector<CommandPacket> got;
   for (std::uint32_t s = 1; s <= 40; ++s) {
     std::uint8_t b[kSensorPacketSize];
-    encode(SensorPacket{s, 0, s == 30 ? 2.0 : 0.0}, b);  // packet 30 reads 2 rad: out of range
+    // From packet 30 on the joint reads 2 rad: out of range. (Every one of them, so that the
+    // check does not hang on one packet: a loaded machine can deliver two in one period, and the
+    // loop takes the newest.)
+    encode(SensorPacket{s, 0, s >= 30 ? 2.0 : 0.0}, b);
     peer.send(b, sizeof b);
     std::this_thread::sleep_for(5ms);
     std::uint8_t in[64];
@@ -347,16 +350,19 @@ TEST_CASE("udp backend: an out-of-range measurement gets the safe output in the 
   stop.store(true);
   loop.join();
   CHECK(arm.servo(0).fault() == ServoFault::kMeasurementOutOfRange);
-  bool before = false, at = false;
+  // The last answer before the bad readings is the servo's command; the first answer to one is
+  // the safe output, in the period it arrived.
+  const CommandPacket* before = nullptr;
+  const CommandPacket* at = nullptr;
   for (const auto& c : got) {
-    if (c.sequence == 29 && c.command_counts == Approx(10.0)) before = true;
-    if (c.sequence == 30) {
-      at = true;
-      CHECK(c.command_counts == 0.0);
-    }
+    if (c.sequence < 30 && (!before || c.sequence > before->sequence)) before = &c;
+    if (c.sequence >= 30 && (!at || c.sequence < at->sequence)) at = &c;
   }
-  CHECK(before);
-  CHECK(at);
+  REQUIRE(before);
+  REQUIRE(at);
+  CHECK(before->sequence >= 20);
+  CHECK(before->command_counts == Approx(10.0));
+  CHECK(at->command_counts == 0.0);
   CHECK_THROWS(UdpIo("not-an-address", "", 3));
 }
 
