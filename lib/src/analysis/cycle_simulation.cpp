@@ -351,7 +351,13 @@ Edge track_edge(const Loop& loop, const Loop::State& seed, double a, double peri
   for (int stretch = 0; stretch < 64 && static_cast<long>(e.xs.size()) < total; ++stretch) {
     for (int it = 0; it < 80 && hi - lo > 4e-16 * hi; ++it) {
       const double mid = 0.5 * (lo + hi);
-      (fate(loop, scaled(base, mid), a, period, horizon) < 0 ? lo : hi) = mid;
+      const int side = fate(loop, scaled(base, mid), a, period, horizon);
+      if (side == 0) {  // it stays near the cycle for 400 periods: the bisection cannot say which side
+        e.failed = "a run near the cycle neither comes to rest nor grows within 400 periods: too weakly unstable to "
+                   "track its edge";
+        return e;
+      }
+      (side < 0 ? lo : hi) = mid;
     }
     // The two sides' runs, side by side, until they part by 1e-6 of the state (the lower one
     // is the run along the cycle).
@@ -374,8 +380,9 @@ Edge track_edge(const Loop& loop, const Loop::State& seed, double a, double peri
       return e;
     }
     // The gap's growth: the least-squares slope of its log over the stretch's second half (the
-    // first holds the seed's other directions dying out, and the gap swings within a period).
-    if (k >= 4 * period) {
+    // first holds the seed's other directions dying out, and the gap swings within a period;
+    // a strongly unstable cycle's stretch is a few periods, its growth then dominating).
+    if (k >= 4) {
       double n = 0, st = 0, sg = 0, stt = 0, stg = 0;
       for (long i = k / 2; i < k; ++i) {
         const double t = static_cast<double>(i);
