@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <numbers>
 #include <fmt/format.h>
 #include <limits>
 #include <memory>
@@ -288,9 +289,10 @@ PlantFit fit_hydraulic_joint(const std::vector<const Signals*>& logs, const Plan
     const double before = best;
     const std::vector<double> base = round == 0 ? q : with;
     std::vector<std::vector<double>> candidates;
-    const auto add = [&](const std::vector<double>& plant, double share, double kappa) {
+    const auto add = [&](const std::vector<double>& plant, double share, double kappa, bool ratios = true) {
       for (double f = 3e-3; f < 1.5; f *= 1.6)
         for (const double ratio : {1.0, 1.5}) {
+          if (!ratios && ratio != 1.0) continue;
           std::vector<double> x = plant;
           x[kShare] = share;
           x[kKappa] = kappa;
@@ -301,6 +303,21 @@ PlantFit fit_hydraulic_joint(const std::vector<const Signals*>& logs, const Plan
     };
     for (const double share : {0.02, 0.1, 0.3, 0.6})
       for (const double kappa : {0.0, 0.15, 0.3, 0.5}) add(base, share, kappa);
+    const std::size_t on_base = candidates.size();
+    // In the first round also plants faster and less damped than the linear fit's: friction eats
+    // drive (the joint looks slower) and damps the motion (it looks more damped), so the truth
+    // may lie that way (Table 1 plant 4 at a tenth of the capacity: K 24 % above the linear
+    // fit's, zeta half of it); a coarser valve grid on each, and their best is one more start.
+    if (round == 0)
+      for (const double k : {1.0, 1.15, 1.3})
+        for (const double z : {1.0, 0.5}) {
+          if (k == 1.0 && z == 1.0) continue;
+          std::vector<double> plant = base;
+          plant[kLnK] += std::log(k);
+          plant[kLnZeta] += std::log(z);
+          for (const double share : {0.1, 0.3})
+            for (const double kappa : {0.0, 0.3}) add(plant, share, kappa);
+        }
     // Ranked by the squared error about each log's mean and trend: the bias is held at the
     // start's, and a bias off by a count moves an integrating joint by a ramp the candidate's
     // friction is not to blame for.
@@ -318,11 +335,17 @@ PlantFit fit_hydraulic_joint(const std::vector<const Signals*>& logs, const Plan
     std::vector<std::size_t> starts;
     for (const std::size_t i : order) {
       if (!std::isfinite(values[i]) || starts.size() >= (round == 0 ? kHydraulicFitStarts : 1)) break;
+      if (i >= on_base) continue;
       const bool near = std::any_of(starts.begin(), starts.end(), [&](std::size_t s) {
         return std::abs(candidates[s][kLnFc] - candidates[i][kLnFc]) < std::log(4.0);
       });
       if (!near) starts.push_back(i);
     }
+    for (const std::size_t i : order)
+      if (i >= on_base && std::isfinite(values[i])) {
+        starts.push_back(i);
+        break;
+      }
     for (const std::size_t i : starts) {
       std::vector<double> x = candidates[i];
       solve(x, {});
@@ -402,6 +425,18 @@ PlantFit fit_hydraulic_joint(const std::vector<const Signals*>& logs, const Plan
   if (q[kKappa] <= 0.0) {
     h.supply_acceleration = kInf;  // the valve shows no pressure drop
     h.supply_acceleration_stddev = kNaN;
+  }
+  // A joint whose oil the fit made stiff past what the log resolves has no linearization to
+  // write (Table 1 plant 3 at 5 % of the capacity, from a start faster than the linear fit's: wn
+  // to infinity, the damping left to a friction 30 times the truth's, and residuals that passed
+  // the correlation's test).
+  const double nyquist = std::numbers::pi / logs.front()->sample_time_s;
+  if (fit.converged && !(std::isfinite(e.wn_rad_s) && e.wn_rad_s < nyquist && std::isfinite(e.zeta) && e.zeta > 0.0)) {
+    fit.converged = false;
+    fit.message = fmt::format("the hydraulic fit drove the joint's resonance to {:.4g} rad/s (zeta {:.3g}), beyond what the "
+                              "log resolves (its Nyquist frequency {:.4g} rad/s): no linearization to write; under heavy "
+                              "friction the fit stops in another minimum",
+                              e.wn_rad_s, e.zeta, nyquist);
   }
   fit.hydraulic = h;
   fit.nrmse_fit_percent = nrmse_fit_percent(logs, sigma2 * std::max<double>(1.0, static_cast<double>(cost->rows()) - P));
