@@ -268,6 +268,15 @@ Measured measure(const Loop& loop, Loop::State& s, long samples, double T, doubl
   return m;
 }
 
+// The resolver's count the loop reads the joint in (0: none), once the options' measurement is one.
+double quantum_of(const CycleSimOptions& opt) {
+  if (opt.resolver_bits != 0 && (opt.resolver_bits < 2 || opt.resolver_bits > 24))
+    throw UsageError(fmt::format("`CycleSimOptions::resolver_bits` {} must be 2 to 24 (0: no resolver)", opt.resolver_bits));
+  if (!std::isfinite(opt.reference_rad))
+    throw UsageError(fmt::format("`CycleSimOptions::reference_rad` {} must be a finite angle", opt.reference_rad));
+  return opt.resolver_bits > 0 ? 2.0 * std::numbers::pi / std::ldexp(1.0, opt.resolver_bits) : 0.0;
+}
+
 // The sections the simulated loop runs: the given ones (at the options' rate), or Tustin's.
 model::DiscreteCompensator runs(const model::Compensator& comp, const CycleSimOptions& opt) {
   if (opt.servo) opt.servo->validate("CycleSimOptions::servo");
@@ -298,6 +307,32 @@ Loop::State scaled(Loop::State s, double f) {
   s.el.x *= f;
   s.el.y *= f;
   return s;
+}
+
+// What the loop does near an orbit x of `repeat` samples and amplitude a: runs from it scaled by
+// 1 -+ 2 %, 30 repeats each, measured over 10. It keeps the orbit when both settle back within
+// 1 %; the band they keep, and whether it repeats.
+struct NearRuns {
+  bool settles = true;
+  double band_low = 1e300, band_high = 0.0;
+  bool periodic = true;
+};
+NearRuns runs_near(const Loop& loop, const Loop::State& x, double a, long repeat, double T, double threshold) {
+  constexpr double kNudge = 0.02;
+  NearRuns n;
+  for (const double f : {1.0 - kNudge, 1.0 + kNudge}) {
+    Loop::State z = scaled(x, f);
+    for (long k = 0; k < 30 * repeat; ++k) loop.step(z);
+    const Measured m = measure(loop, z, 10 * repeat, T, threshold);
+    n.settles = n.settles && m.oscillating && std::abs(m.band_low - a) < 0.5 * kNudge * a &&
+                std::abs(m.band_high - a) < 0.5 * kNudge * a;
+    if (m.oscillating) {
+      n.band_low = std::min(n.band_low, m.band_low);
+      n.band_high = std::max(n.band_high, m.band_high);
+      n.periodic = n.periodic && m.periodic;
+    }
+  }
+  return n;
 }
 
 // Where a run from s goes: -1 it dies out (a period's peak |x| under half of a), +1 it grows
@@ -485,30 +520,17 @@ ExactCycle quantized_orbit(Loop& loop, const LimitCycle& p, const model::Compens
   }
   const double a = 0.5 * (xmax - xmin);
   const long cycles = std::max<long>(1, std::lround(static_cast<double>(repeat) / m.period_samples));
-  // What the loop does near it: runs from it scaled by 1 -+ 2 %, 30 repeats, measured over 10.
-  constexpr double kNudge = 0.02;
-  bool settles = true;
-  double band_low = 1e300, band_high = 0.0;
-  for (const double f : {1.0 - kNudge, 1.0 + kNudge}) {
-    Loop::State z = scaled(states.back(), f);
-    for (long k = 0; k < 30 * repeat; ++k) loop.step(z);
-    const Measured n = measure(loop, z, 10 * repeat, T, threshold);
-    settles = settles && n.oscillating && std::abs(n.band_low - a) < 0.5 * kNudge * a && std::abs(n.band_high - a) < 0.5 * kNudge * a;
-    if (n.oscillating) {
-      band_low = std::min(band_low, n.band_low);
-      band_high = std::max(band_high, n.band_high);
-    }
-  }
+  const NearRuns near = runs_near(loop, states.back(), a, repeat, T, threshold);
   r.found = true;
-  r.stable = settles;
+  r.stable = near.settles;
   r.amplitude_rad = a;
   r.joint_amplitude_rad = 0.5 * (ymax - ymin);
   r.w_rad_s = 2.0 * std::numbers::pi * static_cast<double>(cycles) / (static_cast<double>(repeat) * T);
   r.period_samples = static_cast<int>(repeat);
   r.max_multiplier = std::numeric_limits<double>::quiet_NaN();
-  if (settles) {
-    r.band_low_rad = band_low;
-    r.band_high_rad = band_high;
+  if (near.settles) {
+    r.band_low_rad = near.band_low;
+    r.band_high_rad = near.band_high;
   }
   r.note = fmt::format("read through the resolver (counts of {:.4g} mrad), the orbit the loop settles into: its reading repeats "
                        "exactly every {} samples ({} period{}; the other states to {:.1g}); a rounding has no multipliers, the "
@@ -524,12 +546,8 @@ ExactCycle simulate_cycle(const model::Compensator& comp, const lti::TransferFun
   const double T = 1.0 / opt.sample_rate_hz;
   if (!(opt.noise_rad >= 0.0 && std::isfinite(opt.noise_rad)))
     throw UsageError(fmt::format("`CycleSimOptions::noise_rad` {} must be a finite angle >= 0", opt.noise_rad));
-  if (opt.resolver_bits != 0 && (opt.resolver_bits < 2 || opt.resolver_bits > 24))
-    throw UsageError(fmt::format("`CycleSimOptions::resolver_bits` {} must be 2 to 24 (0: no resolver)", opt.resolver_bits));
   Loop loop(runs(comp, opt), plant, el, T, opt.input_delay_s, opt.servo);
-  const double quantum = opt.resolver_bits > 0 ? 2.0 * std::numbers::pi / std::ldexp(1.0, opt.resolver_bits) : 0.0;
-  if (!std::isfinite(opt.reference_rad))
-    throw UsageError(fmt::format("`CycleSimOptions::reference_rad` {} must be a finite angle", opt.reference_rad));
+  const double quantum = quantum_of(opt);
   loop.measure_with(opt.noise_rad, quantum, opt.reference_rad, opt.seed, true);
   Loop::State s = loop.on_cycle(p, comp);
   const double period = 2.0 * std::numbers::pi / p.w_rad_s;
@@ -563,12 +581,9 @@ ExactCycle simulate_cycle(const model::Compensator& comp, const lti::TransferFun
 ExactCycle exact_cycle(const model::Compensator& comp, const lti::TransferFunction& plant, const model::Nonlinearity& el,
                        const LimitCycle& p, const CycleSimOptions& opt) {
   const double T = 1.0 / opt.sample_rate_hz;
-  if (opt.resolver_bits != 0 && (opt.resolver_bits < 2 || opt.resolver_bits > 24))
-    throw UsageError(fmt::format("`CycleSimOptions::resolver_bits` {} must be 2 to 24 (0: no resolver)", opt.resolver_bits));
-  if (opt.resolver_bits > 0) {
+  if (const double quantum = quantum_of(opt); quantum > 0.0) {
     Loop quantized(runs(comp, opt), plant, el, T, opt.input_delay_s, opt.servo);
-    return quantized_orbit(quantized, p, comp, 2.0 * std::numbers::pi / std::ldexp(1.0, opt.resolver_bits), opt,
-                           el.threshold());
+    return quantized_orbit(quantized, p, comp, quantum, opt, el.threshold());
   }
   const Loop loop(runs(comp, opt), plant, el, T, opt.input_delay_s, opt.servo);
   ExactCycle r;
@@ -694,25 +709,7 @@ ExactCycle exact_cycle(const model::Compensator& comp, const lti::TransferFuncti
       // next sample (a stiction breakaway's drop reaching the controller a sample later): the
       // orbit can be unstable on its own pattern while the jumps keep the loop in a narrow band
       // around it. The verdict is what the loop does; the multipliers must not contradict it.
-      constexpr double kNudge = 0.02;
-      bool settles = true;
-      double band_low = 1e300, band_high = 0.0;
-      bool periodic = true;
-      for (const double f : {1.0 - kNudge, 1.0 + kNudge}) {
-        Loop::State z = x;
-        z.v *= f;
-        z.el.y = z.v(yi);
-        z = flow(z, 30L * N);
-        const Measured m = measure(loop, z, 10L * N, T, el.threshold());
-        const bool near = m.oscillating && std::abs(m.band_low - a) < 0.5 * kNudge * a &&
-                          std::abs(m.band_high - a) < 0.5 * kNudge * a;
-        settles = settles && near;
-        if (m.oscillating) {
-          band_low = std::min(band_low, m.band_low);
-          band_high = std::max(band_high, m.band_high);
-          periodic = periodic && m.periodic;
-        }
-      }
+      const auto [settles, band_low, band_high, periodic] = runs_near(loop, x, a, N, T, el.threshold());
       if (mx < 1.0 && !settles)
         throw NumericalError(fmt::format("the orbit of {} samples ({:.4g} rad at {:.4g} rad/s) has Floquet multipliers "
                                          "inside the unit circle (largest {:.4g}), but runs started 2 % off it do not "

@@ -289,10 +289,9 @@ PlantFit fit_hydraulic_joint(const std::vector<const Signals*>& logs, const Plan
     const double before = best;
     const std::vector<double> base = round == 0 ? q : with;
     std::vector<std::vector<double>> candidates;
-    const auto add = [&](const std::vector<double>& plant, double share, double kappa, bool ratios = true) {
+    const auto add = [&](const std::vector<double>& plant, double share, double kappa) {
       for (double f = 3e-3; f < 1.5; f *= 1.6)
         for (const double ratio : {1.0, 1.5}) {
-          if (!ratios && ratio != 1.0) continue;
           std::vector<double> x = plant;
           x[kShare] = share;
           x[kKappa] = kappa;
