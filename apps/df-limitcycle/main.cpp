@@ -51,23 +51,40 @@ struct Options {
 
 using namespace loopsmith;
 
+// The resolver a hunting log's loop reads the joint through (--resolver-bits, else the gain
+// file's), which must be the one the log reads it in (`y` in whole counts of it, or unquantized).
+int log_resolver_bits(const Options& o, const CLI::App& a, const io::LoopCompensator& comp, const std::vector<double>& y,
+                      const std::string& log) {
+  const int bits = a.count("--resolver-bits") ? o.resolver_bits : comp.resolver_bits;
+  const double count = bits > 0 ? 2.0 * std::numbers::pi / std::ldexp(1.0, bits) : 0.0;
+  const double quantum = ident::output_quantum(y);
+  if (quantum > 0.0 && !(std::abs(count / quantum - 1.0) < 1e-3))
+    throw UsageError(fmt::format("{} reads the joint in counts of {:.6g} mrad (a {:.3g}-bit resolver), the simulated loop {}: "
+                                 "give --resolver-bits for the rig's resolver",
+                                 log, quantum * 1e3, std::log2(2.0 * std::numbers::pi / quantum),
+                                 count > 0.0 ? fmt::format("in counts of {:.6g} mrad", count * 1e3) : "exactly"));
+  return bits;
+}
+
 // df-limitcycle --hunt: d and r from a log of the joint hunting at rest under the compensator
-// (analysis::friction_from_cycle on the loop as it runs: the gain file's sections and rules).
+// (analysis::friction_from_cycle on the loop as it runs: the gain file's sections and rules, the
+// resolver the log reads the joint through).
 int run_hunt(const Options& o, const CLI::App& a, const io::LoopCompensator& comp) {
   for (const char* f : {"--coulomb-deflection", "--ratios", "--nonlinearity", "--exact", "--simulate", "--confidence",
-                        "--require-max-amplitude", "--svg", "--resolver-bits", "--noise", "--hold"})
+                        "--require-max-amplitude", "--svg", "--noise", "--hold"})
     if (a.count(f)) throw UsageError(fmt::format("--hunt finds the friction: {} is for the other analyses", f));
   if (!(o.sample_rate_hz > 0.0))
     throw UsageError("--hunt needs the loop's rate: --sample-rate, or a gain file as -c (the loop as it runs)");
   const model::Plant plant = model::pick_plant({o.plant_files.front(), io::read_plant_sets(o.plant_files)}, o.plant_name);
   const auto log = io::read_log(o.hunt);
   const double T = io::check_uniform_time(log, "t");
-  const auto measured = analysis::measure_hunting(log.get("y", ""), T, o.hunt);
+  const auto y = log.get("y", "");
+  const auto measured = analysis::measure_hunting(y, T, o.hunt);
   analysis::CycleSimOptions so;
   so.sample_rate_hz = o.sample_rate_hz;
   so.discrete = comp.discrete;
   so.servo = comp.servo;
-  so.resolver_bits = comp.resolver_bits;  // the loop reads the joint as the gain file's does
+  so.resolver_bits = log_resolver_bits(o, a, comp, y, o.hunt);  // the loop reads the joint as the log does
   if (const auto* r = log.find("r")) so.reference_rad = analysis::held_reference(*r, o.hunt);  // where on the counts
   so.input_delay_s = plant.delay_s + comp.loop_delay_s(o.sample_rate_hz);
   const auto found = analysis::friction_from_cycle(comp.continuous, plant.tf, measured, so);
@@ -90,13 +107,7 @@ HuntingLog read_hunting_log(const Options& o, const CLI::App& a, const io::LoopC
   const auto log = io::read_log(o.against);
   const auto y = log.get("y", "");
   HuntingLog h{analysis::measure_hunting(y, io::check_uniform_time(log, "t"), o.against), ident::output_quantum(y), {}};
-  const int bits = a.count("--resolver-bits") ? o.resolver_bits : comp.resolver_bits;
-  const double count = bits > 0 ? 2.0 * std::numbers::pi / std::ldexp(1.0, bits) : 0.0;
-  if (h.quantum_rad > 0.0 && !(std::abs(count / h.quantum_rad - 1.0) < 1e-3))
-    throw UsageError(fmt::format("{} reads the joint in counts of {:.6g} mrad (a {:.3g}-bit resolver), the simulated loop {}: "
-                                 "give --resolver-bits for the rig's resolver",
-                                 o.against, h.quantum_rad * 1e3, std::log2(2.0 * std::numbers::pi / h.quantum_rad),
-                                 count > 0.0 ? fmt::format("in counts of {:.6g} mrad", count * 1e3) : "exactly"));
+  log_resolver_bits(o, a, comp, y, o.against);
   if (const auto* r = log.find("r")) h.reference_rad = analysis::held_reference(*r, o.against);
   return h;
 }
@@ -127,7 +138,7 @@ int main(int argc, char** argv) {
                    "also the true periodic orbit (shooting; an unstable one no orbit closes, as an edge; through a resolver, "
                    "the orbit the loop settles into; needs --sample-rate)");
         a.add_flag("--simulate", o.simulate, "also run the loop in time from each cycle and measure it (needs --sample-rate)");
-        a.add_option("--resolver-bits", o.resolver_bits, "--simulate, --exact: the loop reads the joint through a resolver of N bits a turn (0: exactly)")
+        a.add_option("--resolver-bits", o.resolver_bits, "--simulate, --exact, --hunt, --against: the loop reads the joint through a resolver of N bits a turn (0: exactly)")
             ->capture_default_str();
         app::add_quantity(a, "--noise", o.noise_rad, io::Quantity::kAngle, "--simulate: measurement noise, standard deviation, with its unit");
         a.add_option("--noise-seed", o.noise_seed, "--simulate: the noise's seed")->capture_default_str();

@@ -14,6 +14,32 @@
 
 using namespace loopsmith;
 
+namespace {
+
+// The elbow's loop as Eq. 1's gain file runs it: the Table 1 plants, the file's compensator and
+// servo rules, and the joint hunting under the runtime's ServoComp in the tests' own loop.
+struct Eq1Loop {
+  model::PlantSet set = io::read_plant_set(test::data_path("titan2/elbow_plants.toml"));
+  std::string file = test::data_path("../tests/apps/nichols/inputs/eq1_matched_gains.toml");
+  io::LoopCompensator lc = io::read_loop_compensator(file, "");
+  model::GainFile g = io::read_gain_file(file);
+  double fs = lc.sample_rate_hz;
+  analysis::CycleSimOptions options() const {
+    analysis::CycleSimOptions so;
+    so.sample_rate_hz = fs;
+    so.discrete = lc.discrete;
+    so.servo = lc.servo;
+    return so;
+  }
+  std::vector<double> hunting(std::size_t plant, double d, double r, double seconds, double start_rad,
+                              double reference_rad = 0.0, double count_rad = 0.0) const {
+    return test::hunting_joint(set.plants[plant].tf, *model::make_stick_slip(d, r), model::servo_config(g.joints[0]),
+                               g.joints[0].dac_bits, fs, seconds, start_rad, reference_rad, count_rad);
+  }
+};
+
+}  // namespace
+
 TEST_CASE("friction from a cycle: a sine's amplitude and frequency, by hand") {
   // 3 mrad at 2.5 rad/s after a decaying start, at 120 Hz: the second half's periods.
   std::vector<double> y;
@@ -41,23 +67,13 @@ TEST_CASE("friction from a cycle: d and r recovered from the hunting of a servo 
   // rounding) with known friction, in a loop of the test's own (64 substeps a sample, the element
   // moved at each): from its last 200 s, friction_from_cycle finds d and r that make the tool's
   // loop settle into that cycle. The issue's bound is 10 %.
-  const auto set = io::read_plant_set(test::data_path("titan2/elbow_plants.toml"));
-  const std::string file = test::data_path("../tests/apps/nichols/inputs/eq1_matched_gains.toml");
-  const auto lc = io::read_loop_compensator(file, "");
-  const auto g = io::read_gain_file(file);
-  const auto cfg = model::servo_config(g.joints[0]);
-  const double fs = lc.sample_rate_hz;
-  analysis::CycleSimOptions so;
-  so.sample_rate_hz = fs;
-  so.discrete = lc.discrete;
-  so.servo = lc.servo;
+  const Eq1Loop loop;
+  const auto so = loop.options();
   for (const auto& [pi, d, r] : {std::tuple{std::size_t{0}, 0.001, 3.0}, std::tuple{std::size_t{2}, 0.002, 1.5},
                                  std::tuple{std::size_t{3}, 0.001, 5.0}}) {
-    const auto& p = set.plants[pi];
-    const auto element = model::make_stick_slip(d, r);
-    const auto ys = test::hunting_joint(p.tf, *element, cfg, g.joints[0].dac_bits, fs, 400.0, 4.0 * d);
-    const auto m = analysis::measure_hunting(ys, 1.0 / fs, "hunting");
-    const auto f = analysis::friction_from_cycle(lc.continuous, p.tf, m, so);
+    const auto& p = loop.set.plants[pi];
+    const auto m = analysis::measure_hunting(loop.hunting(pi, d, r, 400.0, 4.0 * d), 1.0 / loop.fs, "hunting");
+    const auto f = analysis::friction_from_cycle(loop.lc.continuous, p.tf, m, so);
     INFO(p.name << ", d " << d << ", r " << r << ": measured " << m.joint_amplitude_rad << " rad at " << m.w_rad_s
                 << " rad/s; found d " << f.coulomb_deflection_rad << ", r " << f.stiction_ratio);
     CHECK(f.coulomb_deflection_rad == Approx(d).epsilon(0.10));
@@ -68,34 +84,65 @@ TEST_CASE("friction from a cycle: d and r recovered from the hunting of a servo 
 }
 
 TEST_CASE("friction from a cycle: a frequency no stick-slip gives the loop is refused, with the range") {
-  const auto set = io::read_plant_set(test::data_path("titan2/elbow_plants.toml"));
-  const std::string file = test::data_path("../tests/apps/nichols/inputs/eq1_matched_gains.toml");
-  const auto lc = io::read_loop_compensator(file, "");
-  analysis::CycleSimOptions so;
-  so.sample_rate_hz = lc.sample_rate_hz;
-  so.discrete = lc.discrete;
-  so.servo = lc.servo;
+  const Eq1Loop loop;
   analysis::HuntingCycle m;
   m.joint_amplitude_rad = 0.002;
   m.w_rad_s = 40.0;  // near the plant's resonance: no friction cycle is that fast
-  CHECK_THROWS_WITH(analysis::friction_from_cycle(lc.continuous, set.plants[0].tf, m, so),
+  CHECK_THROWS_WITH(analysis::friction_from_cycle(loop.lc.continuous, loop.set.plants[0].tf, m, loop.options()),
                     Catch::Contains("outside what stick-slip friction gives this loop"));
+}
+
+TEST_CASE("friction from a cycle: read through a resolver, the region the log tells holds the friction") {
+  // The joint hunts under Eq. 1's gain file at 5 deg (the runtime's ServoComp in the test's own
+  // loop, 64 substeps a sample), read in whole counts of a 12-bit resolver as a rig's log reads
+  // it. The loop's cycle moves by steps with the friction there, so the solve gives a region:
+  // it must hold the friction the joint has, and the estimate's loop must read the log's cycle
+  // (a quarter of a count, 2 % in frequency). Solved on the joint's amplitude instead (the last
+  // version), 7 of 20 such logs of 1.9 to 5 counts were found at all.
+  const Eq1Loop loop;
+  const double count = 2.0 * std::numbers::pi / 4096.0, held = 5.0 * std::numbers::pi / 180.0;
+  auto so = loop.options();
+  so.resolver_bits = 12;
+  so.reference_rad = held;
+  for (const auto& [pi, d, r] : {std::tuple{std::size_t{0}, 0.005, 4.0}, std::tuple{std::size_t{2}, 0.003, 4.0},
+                                 std::tuple{std::size_t{3}, 0.005, 2.5}}) {
+    const auto& p = loop.set.plants[pi];
+    const auto m = analysis::measure_hunting(loop.hunting(pi, d, r, 300.0, 4.0 * d, held, count), 1.0 / loop.fs, "hunting");
+    const auto f = analysis::friction_from_cycle(loop.lc.continuous, p.tf, m, so);
+    REQUIRE(f.region);
+    const auto& region = *f.region;
+    INFO(p.name << ", d " << d << ", r " << r << ": the log's " << m.joint_amplitude_rad / count << " counts at " << m.w_rad_s
+                << " rad/s; d " << region.coulomb_low_rad << " to " << region.coulomb_high_rad << ", r " << region.ratio_low
+                << " to " << region.ratio_high << ", estimate " << f.coulomb_deflection_rad << ", " << f.stiction_ratio);
+    CHECK(m.joint_amplitude_rad > 2.5 * count);  // (the cases are cycles of several counts)
+    CHECK(region.coulomb_low_rad <= d);
+    CHECK(d <= region.coulomb_high_rad);
+    CHECK(region.ratio_low <= r);
+    CHECK(r <= region.ratio_high);
+    CHECK(region.coulomb_high_rad < 1.6 * region.coulomb_low_rad);  // a region that says something
+    CHECK(region.ratio_high < 1.8 * region.ratio_low);
+    CHECK(std::abs(f.cycle.read_amplitude_rad - m.joint_amplitude_rad) <= 0.25 * count);
+    CHECK(f.cycle.read_w_rad_s == Approx(m.w_rad_s).epsilon(0.02));
+    CHECK(region.coulomb_low_rad <= f.coulomb_deflection_rad);
+    CHECK(f.coulomb_deflection_rad <= region.coulomb_high_rad);
+  }
+  // A joint toggling between two neighbouring counts: its amplitude is not in the log.
+  const auto m = analysis::measure_hunting(loop.hunting(1, 0.003, 1.5, 300.0, 0.012, held, count), 1.0 / loop.fs, "hunting");
+  CHECK(m.joint_amplitude_rad == Approx(count).epsilon(1e-9));
+  CHECK_THROWS_WITH(analysis::friction_from_cycle(loop.lc.continuous, loop.set.plants[1].tf, m, so),
+                    Catch::Contains("under 1.5 resolver counts") && Catch::Contains("the quantizer dominates"));
 }
 
 TEST_CASE("friction from a cycle: a cycle under one resolver count is the quantizer's") {
   // Read through a 12-bit resolver (1.53 mrad a count), a 1 mrad cycle says nothing of friction.
-  const auto set = io::read_plant_set(test::data_path("titan2/elbow_plants.toml"));
-  const auto lc = io::read_loop_compensator(test::data_path("../tests/apps/nichols/inputs/eq1_matched_gains.toml"), "");
-  analysis::CycleSimOptions so;
-  so.sample_rate_hz = lc.sample_rate_hz;
-  so.discrete = lc.discrete;
-  so.servo = lc.servo;
+  const Eq1Loop loop;
+  auto so = loop.options();
   so.resolver_bits = 12;
   analysis::HuntingCycle m;
   m.joint_amplitude_rad = 0.001;
   m.w_rad_s = 1.3;
-  CHECK_THROWS_WITH(analysis::friction_from_cycle(lc.continuous, set.plants[0].tf, m, so),
-                    Catch::Contains("under one resolver count") && Catch::Contains("the quantizer dominates"));
+  CHECK_THROWS_WITH(analysis::friction_from_cycle(loop.lc.continuous, loop.set.plants[0].tf, m, so),
+                    Catch::Contains("under 1.5 resolver counts") && Catch::Contains("the quantizer dominates"));
 }
 
 TEST_CASE("hunting check: a loop of one to two counts is predicted at the log's reference") {
@@ -105,14 +152,11 @@ TEST_CASE("hunting check: a loop of one to two counts is predicted at the log's 
   // its own coordinates, 64 substeps a sample, the element moved at each). The tool's prediction,
   // its loop held at the log's reference, must match each settled log's cycle within the check's
   // 10 % (held about 0, 5 of 9 such logs of servo-run's simulated rig were missed by 6 to 14 %).
-  const auto set = io::read_plant_set(test::data_path("titan2/elbow_plants.toml"));
-  const std::string file = test::data_path("../tests/apps/nichols/inputs/eq1_matched_gains.toml");
-  const auto lc = io::read_loop_compensator(file, "");
-  const auto g = io::read_gain_file(file);
-  const auto cfg = model::servo_config(g.joints[0]);
-  const double fs = lc.sample_rate_hz, count = 2.0 * std::numbers::pi / 4096.0, held = 5.0 * std::numbers::pi / 180.0;
+  const Eq1Loop loop;
+  const auto& lc = loop.lc;
+  const double count = 2.0 * std::numbers::pi / 4096.0, held = 5.0 * std::numbers::pi / 180.0;
   analysis::LimitCycleAnalysisOptions ao;
-  ao.sample_rate_hz = fs;
+  ao.sample_rate_hz = loop.fs;
   ao.discrete = lc.discrete;
   ao.servo = lc.servo;
   ao.simulate = true;
@@ -121,12 +165,11 @@ TEST_CASE("hunting check: a loop of one to two counts is predicted at the log's 
   for (const auto& [pi, d, r] : {std::tuple{std::size_t{0}, 0.0025, 2.5}, std::tuple{std::size_t{1}, 0.002, 3.0},
                                  std::tuple{std::size_t{3}, 0.003, 2.5}, std::tuple{std::size_t{0}, 0.003, 2.0},
                                  std::tuple{std::size_t{3}, 0.002, 3.0}, std::tuple{std::size_t{2}, 0.002, 2.5}}) {
-    const auto& p = set.plants[pi];
-    const auto ys = test::hunting_joint(p.tf, *model::make_stick_slip(d, r), cfg, g.joints[0].dac_bits, fs, 150.0, 0.04,
-                                        held, count);
+    const auto& p = loop.set.plants[pi];
+    const auto ys = loop.hunting(pi, d, r, 150.0, 0.04, held, count);
     analysis::HuntingCycle m;
     try {
-      m = analysis::measure_hunting(ys, 1.0 / fs, "hunting");
+      m = analysis::measure_hunting(ys, 1.0 / loop.fs, "hunting");
     } catch (const InputError&) {  // a loop changing between cycles a count apart: not a log to check
       continue;                     // (2 of these 6: plant 1 at 2.5 mrad, plant 4 at 2 mrad)
     }

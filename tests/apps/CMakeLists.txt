@@ -93,7 +93,8 @@ add_test(NAME "apps: fit-plant --friction recovers the friction of sweep sim's l
 add_test(NAME "apps: fit-plant --hydraulic writes a hydraulic joint's linearization within 3 %"
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/hydraulic_fit_test.sh $<TARGET_FILE_DIR:fit-plant> ${PROJECT_SOURCE_DIR}/data)
 
-# The predicted cycle against a hunting log of the same rig (df-limitcycle --against).
+# The predicted cycle against a hunting log of the same rig (df-limitcycle --against), and the
+# friction read back from it (--hunt).
 add_test(NAME "apps: df-limitcycle --against: the cycle predicted from the fitted friction is the hunting log's within 10 %"
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/hunting_check_test.sh $<TARGET_FILE_DIR:df-limitcycle> ${PROJECT_SOURCE_DIR}/data)
 set_tests_properties("apps: df-limitcycle --against: the cycle predicted from the fitted friction is the hunting log's within 10 %"

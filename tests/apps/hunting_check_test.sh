@@ -9,8 +9,9 @@
 # fail: a plant set with twice the friction misses the log (exit 1), a log whose cycle is under
 # one count says the quantizer dominates (exit 1), so does one under two counts that does not
 # say where it was held (no column r), a reference moving in the measured half is refused, and
-# a loop that reads the joint otherwise than the log does is refused (exit 2). servo-run's
-# simulated joint runs a plant's fitted friction.
+# a loop that reads the joint otherwise than the log does is refused (exit 2). --hunt reads the
+# friction back from two of the logs through the resolver. servo-run's simulated joint runs a
+# plant's fitted friction.
 set -uo pipefail
 bin=$1 data=$2
 source "$(dirname "${BASH_SOURCE[0]}")/lib.sh"
@@ -89,6 +90,24 @@ for bits in "" "--resolver-bits 14"; do
   check '[[ $status == 2 ]] && grep -q "reads the joint in counts of 1.53.* mrad (a 12-bit resolver)" "$work/bits.err"' \
     "a loop reading the joint otherwise (${bits:-exactly}) is refused: $(cat "$work/bits.err")"
 done
+# --hunt reads the friction back from those logs, the loop reading the joint as the log does: a
+# region (the log's counts tell no more) that holds the friction the rig ran, the estimate in it;
+# without --resolver-bits it is refused (exit 2), and so is a cycle of one count.
+for case in "plant 1|hunt_plant1_5mrad|0.005|3" "plant 4|hunt_plant4_3mrad|0.003|2.5"; do
+  IFS='|' read -r plant log d r <<<"$case"
+  "$bin/df-limitcycle" "$plants" -c "$work/gains.toml" --hunt "$work/$log.csv" --plant-name "$plant" --resolver-bits 12 \
+    --json > "$work/$log.json" 2> "$work/$log.err"
+  check "$py -c \"import json; j = json.load(open('$work/$log.json')); g = j['region']; f = j['friction']
+assert g['coulomb_deflection_rad'][0] <= $d <= g['coulomb_deflection_rad'][1], g
+assert g['stiction_ratio'][0] <= $r <= g['stiction_ratio'][1], g
+assert g['coulomb_deflection_rad'][0] <= f['coulomb_deflection_rad'] <= g['coulomb_deflection_rad'][1], (f, g)
+assert abs(j['cycle']['read_amplitude_rad'] - j['measured']['joint_amplitude_rad']) <= 0.25 * g['resolver_count_rad'], j\"" \
+    "--hunt through the resolver on $plant: the region holds d $d, r $r ($(cat "$work/$log.err"))"
+done
+refused "$bin/df-limitcycle" "reads the joint in counts of 1.53.* mrad (a 12-bit resolver), the simulated loop exactly" \
+  "$plants" -c "$work/gains.toml" --hunt "$work/hunt_plant1_5mrad.csv"
+refused "$bin/df-limitcycle" "under 1.5 resolver counts" \
+  "$plants" -c "$work/gains.toml" --hunt "$work/small.csv" --resolver-bits 12
 # One friction: several ratios, or --confidence, are refused.
 "$bin/df-limitcycle" "$plants" -c "$work/gains.toml" --against "$work/hunt_plant1_5mrad.csv" --resolver-bits 12 > /dev/null 2> "$work/one.err"
 status=$?

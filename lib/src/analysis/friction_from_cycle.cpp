@@ -8,6 +8,7 @@
 
 #include "loopsmith/error.hpp"
 #include "loopsmith/model/nonlinearity.hpp"
+#include "detail/parallel.hpp"
 #include "oscillation.hpp"
 
 namespace loopsmith::analysis {
@@ -67,26 +68,15 @@ ExactCycle cycle_at(const model::Compensator& comp, const lti::TransferFunction&
   return simulate_cycle(comp, plant, *element, *pick, so);
 }
 
-}  // namespace
-
-FrictionFromCycle friction_from_cycle(const model::Compensator& comp, const lti::TransferFunction& plant,
-                                      const HuntingCycle& m, const CycleSimOptions& so) {
-  if (!(m.joint_amplitude_rad > 0.0 && m.w_rad_s > 0.0))
-    throw UsageError("friction_from_cycle: the measured cycle needs a positive amplitude and frequency");
-  if (!(so.sample_rate_hz > 0.0)) throw UsageError("friction_from_cycle: the loop's sample rate is needed");
-  // Read through a resolver, the loop's cycle moves by steps with d and r: the match is then to a
-  // quarter of a count in amplitude and 0.5 % in frequency, and a cycle under one count is the
-  // quantizer's, not the friction's.
-  const double count = so.resolver_bits > 0 ? 2.0 * std::numbers::pi / std::ldexp(1.0, so.resolver_bits) : 0.0;
-  if (count > 0.0 && m.joint_amplitude_rad < count)
-    throw UsageError(fmt::format("the hunting cycle ({:.4g} mrad) is under one resolver count ({:.4g} mrad): the quantizer "
-                                 "dominates it, the friction cannot be read from it",
-                                 m.joint_amplitude_rad * 1e3, count * 1e3));
-  const double tol_a = std::max(2e-3, count > 0.0 ? 0.25 * count / m.joint_amplitude_rad : 0.0);
-  const double tol_w = count > 0.0 ? 5e-3 : 2e-3;
+// The solve on the joint's own cycle (no resolver in the loop): the scan, then d and r refined
+// until the loop's cycle is the measured one to 0.2 %; as a start (`nearest_will_do`), the
+// nearest the refinements came where they do not get there.
+FrictionFromCycle solve_on_joint(const model::Compensator& comp, const lti::TransferFunction& plant,
+                                 const HuntingCycle& m, const CycleSimOptions& so, bool nearest_will_do = false) {
+  const double tol_a = 2e-3, tol_w = 2e-3;
   FrictionFromCycle out;
-  // The scan, at a deflection of the measured cycle's order (and of a count at least).
-  const double d0 = std::max(0.5 * m.joint_amplitude_rad, count);
+  // The scan, at a deflection of the measured cycle's order.
+  const double d0 = 0.5 * m.joint_amplitude_rad;
   for (const double r : {1.05, 1.2, 1.5, 2.0, 2.5, 3.0, 4.0, 5.0, 7.0, 10.0}) {
     const ExactCycle c = cycle_at(comp, plant, d0, r, so);
     if (c.found && c.joint_amplitude_rad > 0.0) out.scan.push_back({r, c.w_rad_s, c.joint_amplitude_rad / d0});
@@ -129,6 +119,9 @@ FrictionFromCycle friction_from_cycle(const model::Compensator& comp, const lti:
     }
     if (std::max(std::abs(ew), std::abs(ea)) < best_err) {
       best_err = std::max(std::abs(ew), std::abs(ea));
+      out.coulomb_deflection_rad = d;
+      out.stiction_ratio = r;
+      out.cycle = c;
       nearest = fmt::format("d = {:.4g} mrad, r = {:.4g} gives {:.4g} mrad at {:.4g} rad/s", d * 1e3, r,
                             c.joint_amplitude_rad * 1e3, c.w_rad_s);
     }
@@ -138,11 +131,125 @@ FrictionFromCycle friction_from_cycle(const model::Compensator& comp, const lti:
     d *= m.joint_amplitude_rad / c.joint_amplitude_rad;
     r = it % 3 == 2 ? 0.5 * (r_lo + r_hi) : r_lo - w_lo * (r_hi - r_lo) / (w_hi - w_lo);
   }
+  if (nearest_will_do) return out;
   throw NumericalError(fmt::format(
       "no friction found reproduces the hunting cycle ({:.4g} mrad at {:.4g} rad/s) to {:.2g} % in amplitude and {:.2g} % "
-      "in frequency in 24 refinements; the nearest: {}{}",
-      m.joint_amplitude_rad * 1e3, m.w_rad_s, 100.0 * tol_a, 100.0 * tol_w, nearest,
-      count > 0.0 ? " (read through the resolver, the loop's cycle moves by steps with the friction)" : ""));
+      "in frequency in 24 refinements; the nearest: {}",
+      m.joint_amplitude_rad * 1e3, m.w_rad_s, 100.0 * tol_a, 100.0 * tol_w, nearest));
+}
+
+// Read through a resolver the loop's cycle moves by steps with d and r (measured on Table 1 under
+// Eq. 1's gain file: a 5-count cycle stays 5 counts while d moves 10 %, its frequency jumps by 3 %
+// between frictions 5 % apart), so no refinement converges on it and the log tells the friction
+// only to a region. The region: every friction on a grid of 4 % steps about the joint's solve
+// (the log's reading taken for the joint) whose loop, read as the log reads it, has the log's
+// cycle: amplitude within a quarter of a count, frequency within 2 %, under one of those jumps
+// (measured on 18 logs of 2 to 5 counts: with 0.5 % the matches were islands and 10 regions missed
+// the truth, with 2 % one did, by 1 %). The estimate is the match nearest the region's centre (its
+// cycle is the log's), the extent the region's, half a step wider each way. A region reaching the
+// grid's edge is searched again about its centre (twice at most), then refused: the cycle does
+// not tell the friction.
+FrictionFromCycle solve_through_resolver(const model::Compensator& comp, const lti::TransferFunction& plant,
+                                         const HuntingCycle& m, const CycleSimOptions& so, double count) {
+  CycleSimOptions smooth = so;
+  smooth.resolver_bits = 0;
+  smooth.noise_rad = 0.0;
+  FrictionFromCycle out = solve_on_joint(comp, plant, m, smooth, true);
+  constexpr int kHalf = 9;
+  const double step = std::log(1.04);
+  const double tol_a = 0.25 * count / m.joint_amplitude_rad, tol_w = 0.02;
+  double ln_d = std::log(out.coulomb_deflection_rad), ln_r = std::log(out.stiction_ratio);
+  struct Point {
+    double d = 0.0, r = 0.0, misfit = INFINITY;
+    int i = 0, j = 0;
+    ExactCycle cycle;
+  };
+  std::string nearest;
+  for (int pass = 0; pass < 3; ++pass) {
+    std::vector<Point> grid;
+    for (int i = -kHalf; i <= kHalf; ++i)
+      for (int j = -kHalf; j <= kHalf; ++j) {
+        Point p{std::exp(ln_d + i * step), std::exp(ln_r + j * step), INFINITY, i, j, {}};
+        if (p.r > 1.0) grid.push_back(p);
+      }
+    detail::parallel_each(grid.size(), [&](std::size_t k) {
+      Point& p = grid[k];
+      p.cycle = cycle_at(comp, plant, p.d, p.r, so);
+      if (p.cycle.found && p.cycle.read_amplitude_rad > 0.0 && p.cycle.read_w_rad_s > 0.0)
+        p.misfit = std::max(std::abs(p.cycle.read_amplitude_rad / m.joint_amplitude_rad - 1.0) / tol_a,
+                            std::abs(p.cycle.read_w_rad_s / m.w_rad_s - 1.0) / tol_w);
+    });
+    std::vector<const Point*> match;
+    const Point* closest = &grid.front();
+    for (const Point& p : grid) {
+      if (p.misfit <= 1.0) match.push_back(&p);
+      if (p.misfit < closest->misfit) closest = &p;
+    }
+    if (match.empty()) {
+      if (std::isfinite(closest->misfit))
+        nearest = fmt::format("; the nearest: d = {:.4g} mrad, r = {:.4g} reads {:.4g} mrad at {:.4g} rad/s", closest->d * 1e3,
+                              closest->r, closest->cycle.read_amplitude_rad * 1e3, closest->cycle.read_w_rad_s);
+      break;
+    }
+    double cd = 0.0, cr = 0.0;
+    bool edge = false;
+    for (const Point* p : match) {
+      cd += std::log(p->d) / static_cast<double>(match.size());
+      cr += std::log(p->r) / static_cast<double>(match.size());
+      edge = edge || std::abs(p->i) == kHalf || (std::abs(p->j) == kHalf) || p->r / std::exp(step) <= 1.0;
+    }
+    if (edge && pass < 2) {
+      ln_d = cd, ln_r = cr;
+      continue;
+    }
+    if (edge)
+      throw NumericalError(fmt::format(
+          "read through the resolver ({:.4g} mrad a count), the hunting cycle ({:.4g} mrad at {:.4g} rad/s) is the loop's "
+          "with friction over more than 40 % either way of d = {:.4g} mrad, r = {:.4g}: the cycle does not tell the friction",
+          count * 1e3, m.joint_amplitude_rad * 1e3, m.w_rad_s, std::exp(cd) * 1e3, std::exp(cr)));
+    const auto distance = [&](const Point* p) { return std::hypot(std::log(p->d) - cd, std::log(p->r) - cr); };
+    const Point* pick = *std::min_element(match.begin(), match.end(),
+                                          [&](const Point* a, const Point* b) { return distance(a) < distance(b); });
+    FrictionFromCycle::Region region;
+    region.coulomb_low_rad = region.ratio_low = INFINITY;
+    for (const Point* p : match) {
+      region.coulomb_low_rad = std::min(region.coulomb_low_rad, p->d);
+      region.coulomb_high_rad = std::max(region.coulomb_high_rad, p->d);
+      region.ratio_low = std::min(region.ratio_low, p->r);
+      region.ratio_high = std::max(region.ratio_high, p->r);
+    }
+    const double half = std::exp(0.5 * step);
+    region.coulomb_low_rad /= half, region.coulomb_high_rad *= half;
+    region.ratio_low = std::max(1.0, region.ratio_low / half), region.ratio_high *= half;
+    region.matches = static_cast<int>(match.size());
+    region.count_rad = count;
+    out.coulomb_deflection_rad = pick->d;
+    out.stiction_ratio = pick->r;
+    out.cycle = pick->cycle;
+    out.region = region;
+    return out;
+  }
+  throw NumericalError(fmt::format(
+      "read through the resolver ({:.4g} mrad a count), no friction within 40 % of d = {:.4g} mrad, r = {:.4g} (the solve "
+      "on the joint's own cycle) gives the loop the hunting cycle ({:.4g} mrad at {:.4g} rad/s) to a quarter of a count "
+      "and 0.5 % in frequency{}",
+      count * 1e3, out.coulomb_deflection_rad * 1e3, out.stiction_ratio, m.joint_amplitude_rad * 1e3, m.w_rad_s, nearest));
+}
+
+}  // namespace
+
+FrictionFromCycle friction_from_cycle(const model::Compensator& comp, const lti::TransferFunction& plant,
+                                      const HuntingCycle& m, const CycleSimOptions& so) {
+  if (!(m.joint_amplitude_rad > 0.0 && m.w_rad_s > 0.0))
+    throw UsageError("friction_from_cycle: the measured cycle needs a positive amplitude and frequency");
+  if (!(so.sample_rate_hz > 0.0)) throw UsageError("friction_from_cycle: the loop's sample rate is needed");
+  const double count = so.resolver_bits > 0 ? 2.0 * std::numbers::pi / std::ldexp(1.0, so.resolver_bits) : 0.0;
+  if (count > 0.0 && m.joint_amplitude_rad < kCountsForFriction * count)
+    throw UsageError(fmt::format("the hunting cycle ({:.4g} mrad, {:.3g} counts of {:.4g} mrad) is under {:g} resolver counts: "
+                                 "a reading of one count is a joint anywhere from half a count to one and a half, the "
+                                 "quantizer dominates it, the friction cannot be read from it",
+                                 m.joint_amplitude_rad * 1e3, m.joint_amplitude_rad / count, count * 1e3, kCountsForFriction));
+  return count > 0.0 ? solve_through_resolver(comp, plant, m, so, count) : solve_on_joint(comp, plant, m, so);
 }
 
 HuntingCheck check_hunting(const LimitCycleCase& c, const HuntingCycle& measured, double log_quantum_rad, bool at_log_reference,

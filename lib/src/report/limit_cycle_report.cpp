@@ -253,9 +253,21 @@ std::string hunt_table(const std::string& plant, const std::string& log, const a
                      m.joint_amplitude_rad * 1e3, m.w_rad_s, m.periods, 100.0 * m.amplitude_spread);
   out += fmt::format("friction:  Coulomb deflection {:.4g} mrad, stiction ratio {:.4g}\n", f.coulomb_deflection_rad * 1e3,
                      f.stiction_ratio);
-  out += fmt::format("the loop with it settles at {:.4g} mrad, {:.4g} rad/s\n", f.cycle.joint_amplitude_rad * 1e3,
-                     f.cycle.w_rad_s);
-  out += "scan (the loop's cycle for each ratio, the joint's amplitude over d):\n  ratio   w_rad/s   A/d\n";
+  if (const auto& g = f.region) {
+    out += fmt::format("the loop with it reads {:.4g} mrad at {:.4g} rad/s through the resolver (the joint: {:.4g} mrad, {:.4g} "
+                       "rad/s)\n",
+                       f.cycle.read_amplitude_rad * 1e3, f.cycle.read_w_rad_s, f.cycle.joint_amplitude_rad * 1e3, f.cycle.w_rad_s);
+    out += fmt::format("read through the resolver ({:.4g} mrad a count) the log tells the friction to a region: d from {:.4g} to "
+                       "{:.4g} mrad, r from {:.4g} to {:.4g} ({} frictions of a grid of 4 % steps read the log's cycle)\n",
+                       g->count_rad * 1e3, g->coulomb_low_rad * 1e3, g->coulomb_high_rad * 1e3, g->ratio_low, g->ratio_high,
+                       g->matches);
+  } else {
+    out += fmt::format("the loop with it settles at {:.4g} mrad, {:.4g} rad/s\n", f.cycle.joint_amplitude_rad * 1e3,
+                       f.cycle.w_rad_s);
+  }
+  out += f.region ? "scan (the loop without the resolver, the log's reading taken for the joint: its cycle for each ratio, the "
+                    "joint's amplitude over d):\n  ratio   w_rad/s   A/d\n"
+                  : "scan (the loop's cycle for each ratio, the joint's amplitude over d):\n  ratio   w_rad/s   A/d\n";
   for (const auto& p : f.scan) out += fmt::format("  {:<7.4g} {:<9.4g} {:.4g}\n", p.ratio, p.w_rad_s, p.joint_amplitude_per_deflection);
   out += fmt::format("for the plant set (loopsmith-files(5)):\n[plant.friction]\ncoulomb_deflection_rad = {}\nstiction_ratio = {}\n",
                      detail::json_number(f.coulomb_deflection_rad, 6), detail::json_number(f.stiction_ratio, 6));
@@ -274,7 +286,16 @@ std::string hunt_json(const std::string& plant, const std::string& log, const an
   j["friction"] = {{"coulomb_deflection_rad", detail::json_value(f.coulomb_deflection_rad)},
                    {"stiction_ratio", detail::json_value(f.stiction_ratio)}};
   j["cycle"] = {{"joint_amplitude_rad", detail::json_value(f.cycle.joint_amplitude_rad)},
-                {"w_rad_s", detail::json_value(f.cycle.w_rad_s)}};
+                {"w_rad_s", detail::json_value(f.cycle.w_rad_s)},
+                {"read_amplitude_rad", f.region ? detail::json_value(f.cycle.read_amplitude_rad) : nlohmann::ordered_json()},
+                {"read_w_rad_s", f.region ? detail::json_value(f.cycle.read_w_rad_s) : nlohmann::ordered_json()}};
+  if (const auto& g = f.region)
+    j["region"] = {{"resolver_count_rad", detail::json_value(g->count_rad)},
+                   {"coulomb_deflection_rad", {detail::json_value(g->coulomb_low_rad), detail::json_value(g->coulomb_high_rad)}},
+                   {"stiction_ratio", {detail::json_value(g->ratio_low), detail::json_value(g->ratio_high)}},
+                   {"matches", g->matches}};
+  else
+    j["region"] = nullptr;
   nlohmann::ordered_json scan = nlohmann::ordered_json::array();
   for (const auto& p : f.scan)
     scan.push_back({{"ratio", detail::json_value(p.ratio)},

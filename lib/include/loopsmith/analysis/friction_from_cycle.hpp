@@ -49,11 +49,30 @@ struct FrictionFromCycle {
     double ratio = 0.0, w_rad_s = 0.0, joint_amplitude_per_deflection = 0.0;
   };
   std::vector<Point> scan;
+  /// Read through a resolver the log tells the friction only to a region (friction_from_cycle.cpp
+  /// says why): every friction on a grid of 4 % steps whose loop reads the log's cycle, half a step
+  /// wider each way; the estimate is the match nearest its centre. None without a resolver.
+  struct Region {
+    double coulomb_low_rad = 0.0, coulomb_high_rad = 0.0;  ///< Unit: [rad]
+    double ratio_low = 0.0, ratio_high = 0.0;
+    int matches = 0;         ///< the grid's frictions that read the log's cycle
+    double count_rad = 0.0;  ///< the resolver's count. Unit: [rad]
+  };
+  std::optional<Region> region;
 };
 
-/// d and r from the measured cycle (the header's solve), ratios from 1.05 to 10. Throws
-/// NumericalError where no ratio gives the measured frequency (the scan's range says which) or
-/// the refinement does not reach 0.2 %.
+/// The least cycle, in resolver counts (half the reading's peak-to-peak), friction_from_cycle reads
+/// friction from through a resolver: a reading of one count (two neighbouring counts) is a joint
+/// anywhere from half a count to one and a half (12 of 36 measured logs read exactly one count, d
+/// from 1.5 to 5 mrad).
+inline constexpr double kCountsForFriction = 1.5;
+
+/// d and r from the measured cycle (the header's solve), ratios from 1.05 to 10. With a resolver
+/// in the loop (options.resolver_bits) `measured` is the log's reading and the loop's cycle is
+/// compared as it reads it, the answer a region (FrictionFromCycle::region). Throws NumericalError
+/// where no ratio gives the measured frequency (the scan's range says which), the refinement does
+/// not reach 0.2 %, or through a resolver no friction reads the log's cycle or too wide a region
+/// does; UsageError for a cycle under kCountsForFriction counts.
 FrictionFromCycle friction_from_cycle(const model::Compensator& compensator, const lti::TransferFunction& plant,
                                       const HuntingCycle& measured, const CycleSimOptions& options);
 
