@@ -114,8 +114,8 @@ int check_hydraulic_fits(const std::vector<std::pair<std::size_t, double>>& case
                      truth.coulomb_acceleration, e.stiction_acceleration, truth.stiction_acceleration, h.bias_counts,
                      h.message, h.iterations, secs, h.friction_note));
     if (fraction > 0.05 && !h.converged) {
-      // A tenth of the capacity: the search may end in another minimum (plant 1 here, K 8 %
-      // off); then the fit must say so, not write the plant (fit-plant exit 3).
+      // A tenth of the capacity: where the search ends in another minimum the fit must say so,
+      // not write the plant (fit-plant exit 3); the caller says how many may.
       CHECK_THAT(h.message, Catch::Contains("the hydraulic joint does not explain the log"));
       ++heavy_refused;
       continue;
@@ -143,13 +143,17 @@ TEST_CASE("fit-plant --hydraulic: the linearization of hydraulic joints within 3
   CHECK(check_hydraulic_fits({{0, 0.0}, {2, 0.0}, {0, 0.02}, {1, 0.02}, {2, 0.02}, {3, 0.02}}, 70) == 0);
 }
 
-TEST_CASE("fit-plant --hydraulic under heavy friction: the linearization within 3 %, or the fit fails", "[ident][hydraulic]") {
-  // A tenth of the capacity (sweep sim --rig hydraulic's default) on every plant, and plant 3 at
-  // a twentieth: the joint sticks at every reversal and the linear fit is 9-23 % off in K. Each
-  // case is found (K, wn, zeta within 3 %) or refused, never written off; measured: plants 2, 3
-  // and 4 found (within 1.6 %), plant 3 at 5 % too, plant 1 refused (the search ends 8 % off in
-  // K, its residuals correlated over 182 samples).
-  CHECK(check_hydraulic_fits({{0, 0.10}, {1, 0.10}, {2, 0.10}, {3, 0.10}, {2, 0.05}}, 76) <= 1);
+// A tenth of the capacity (sweep sim --rig hydraulic's default) on every plant, and plant 3 at a
+// twentieth: the joint sticks at every reversal and the linear fit is 9-23 % off in K. Every case
+// found, K, wn, zeta within 3 % (measured: within 2.1 %; plant 1 was refused, its search 8 % off
+// in K on the stiction's bound, before a joint there was solved from the other shape). Two test
+// cases, so that ctest runs them side by side.
+TEST_CASE("fit-plant --hydraulic under heavy friction, plants 1 and 2: the linearization within 3 %", "[ident][hydraulic]") {
+  CHECK(check_hydraulic_fits({{0, 0.10}, {1, 0.10}}, 76) == 0);
+}
+
+TEST_CASE("fit-plant --hydraulic under heavy friction, plants 3 and 4: the linearization within 3 %", "[ident][hydraulic]") {
+  CHECK(check_hydraulic_fits({{2, 0.10}, {3, 0.10}, {2, 0.05}}, 78) == 0);
 }
 
 

@@ -345,6 +345,16 @@ PlantFit fit_hydraulic_joint(const std::vector<const Signals*>& logs, const Plan
         starts.push_back(i);
         break;
       }
+    // Where the best joint so far ended on the ratio's bound (f_s = f_c), also the best of the
+    // scan's other friction shape (f_s = 1.5 f_c): a minimum on a bound may be the bound's, not
+    // the log's (Table 1 plant 1 at a tenth of the capacity ended there with K 8 % off and twice
+    // the truth's squared error; from the other shape's best it found the truth, K within 0.5 %).
+    if (round > 0 && !starts.empty() && with[kLnRatio] < 1e-6)
+      for (const std::size_t i : order)
+        if (i < on_base && std::isfinite(values[i]) && candidates[i][kLnRatio] != candidates[starts.front()][kLnRatio]) {
+          starts.push_back(i);
+          break;
+        }
     for (const std::size_t i : starts) {
       std::vector<double> x = candidates[i];
       solve(x, {});

@@ -60,8 +60,10 @@ model::PlantFit fit_hydraulic_joint(const std::vector<const model::Signals*>& lo
 /// Residuals correlated over more samples than this (fit_support::correlation_time) fail the fit.
 inline constexpr double kHydraulicFitMaxCorrelation = 20.0;
 
-/// Levenberg-Marquardt starts in the hydraulic fit's first round (the scan's best, at frictions 4
-/// times apart); one in each later round.
+/// Levenberg-Marquardt starts in the hydraulic fit's first round from the scan on the linear
+/// fit's plant (its best, at frictions 4 times apart; one more from the faster, less damped
+/// plants' scan); in each later round one, and one more from the other friction shape where the
+/// best joint ended with f_s = f_c, on the ratio's bound.
 inline constexpr std::size_t kHydraulicFitStarts = 2;
 /// Rounds of scan and starts at most, each from the best joint of the last, while they find lower basins.
 inline constexpr int kHydraulicFitRounds = 4;
