@@ -40,6 +40,16 @@ check 'grep -q "dz_frf.csv: the response is not linear at" "$work/dz2.err"' "the
 "$bin/fit-plant" "$work/fr.csv" -o "$work/fr.toml" 2> "$work/fr.err"
 status=$?
 check '[[ $status == 0 ]] && grep -q "fr.csv: the response is not linear at" "$work/fr.err"' "fit-plant warns on the friction log ($(cat "$work/fr.err"))"
+# A log at two levels has a point at each frequency for each level: the warning names each
+# frequency once and counts frequencies, not points.
+"$bin/fit-plant" --friction "$data/titan2/logs/posture1_friction_levels.csv" --name "plant 1" -o "$work/lv.toml" 2> "$work/lv.err"
+check '$py -c "
+import re, sys
+m = re.search(r\"not linear at (\\d+) of (\\d+) frequencies \\(([^)]*) rad/s\", open(sys.argv[1]).read())
+ws = m.group(3).split(\", \")
+assert int(m.group(1)) == len(ws) == len(set(ws)), m.group(0)
+assert \"rad/s, at one level or more)\" in open(sys.argv[1]).read()
+" "$work/lv.err"' "a two-level log's warning names each frequency once ($(head -c 300 "$work/lv.err"))"
 # The plant set's [plant.friction] when no flag is given; the flags override it; 0 removes it.
 friction="$(dirname "${BASH_SOURCE[0]}")/df-limitcycle/inputs/friction_plants.toml"
 "$bin/sweep" sim "$work/plan.csv" --plant "$friction" --plant-name "plant 1" -o "$work/set.csv"

@@ -10,6 +10,7 @@
 #include <fmt/ranges.h>
 #include <nlohmann/json.hpp>
 #include <numbers>
+#include <set>
 
 #include "loopsmith/ident/fit.hpp"
 #include "loopsmith/io/svg.hpp"
@@ -301,15 +302,22 @@ std::string unsupported_mode_summary(const model::FittedPlant& p) {
 std::string distortion_summary(const model::FrequencyResponse& f) {
   const auto d = ident::distorted_points(f);
   if (d.empty()) return {};
-  std::vector<std::string> ws;
+  // A frequency once, though a log at several levels has a point there for each (each level's
+  // own estimate of it, equal to the digits shown).
+  const auto shown = [](double w) { return std::stod(fmt::format("{:.4g}", w)); };
+  std::set<double> all, at;
+  for (const double w : f.w_rad_s) all.insert(shown(w));
   double worst = -INFINITY;
   for (std::size_t k : d) {
-    ws.push_back(fmt::format("{:.4g}", f.w_rad_s[k]));
+    at.insert(shown(f.w_rad_s[k]));
     worst = std::max(worst, f.distortion_db[k]);
   }
-  return fmt::format("the response is not linear at {} of {} frequencies ({} rad/s): their harmonics stand above the "
+  std::vector<std::string> ws;
+  for (const double w : at) ws.push_back(fmt::format("{:.4g}", w));
+  return fmt::format("the response is not linear at {} of {} frequencies ({} rad/s{}): their harmonics stand above the "
                      "noise (up to {:.1f} dB of the fundamental)",
-                     d.size(), f.w_rad_s.size(), fmt::join(ws, ", "), worst);
+                     at.size(), all.size(), fmt::join(ws, ", "), all.size() < f.w_rad_s.size() ? ", at one level or more" : "",
+                     worst);
 }
 
 std::string level_diagnosis_summary(const ident::LevelDiagnosis& d) {
