@@ -15,7 +15,8 @@
 #   6. a sticky elbow (plant 1 with friction d = 3 mrad, r = 4): sweep analyze --diagnose of its
 #      two-level sweep (the paper's reading: hysteresis-type), fit-plant --friction (d and r with
 #      the plant), and df-limitcycle --against: the cycle those predict for the gain file as it
-#      runs, against a log of the joint hunting under it (within 10 %);
+#      runs, against a log of the joint hunting under it (within 10 %); then --hunt: the friction
+#      read back from that log through its resolver (a region), which must hold the sweep's;
 #   7. tune-basesensor: fine motion ([MFBS]): the bundled P + base-sensor gains evaluated on a
 #      Titan II built from the fitted plant 1, against PI by the paper's 75 % rule and a searched
 #      PI on the paper's tasks: at least 30 % lower RMS error on every task, at rest.
@@ -125,6 +126,10 @@ check df-limitcycle "predicted cycle = the hunting log's, 10 %" \
   "$bin/df-limitcycle" "$out/sticky_plant.toml" -c "$out/gains.toml" --against "$data/logs/posture1_hunting.csv" \
   --resolver-bits 12 -o "$out/friction_cycle.txt"
 cat "$out/friction_cycle.txt"
+check df-limitcycle "the sweep's friction = the hunting log's" \
+  "$bin/df-limitcycle" "$out/sticky_plant.toml" -c "$out/gains.toml" --hunt "$data/logs/posture1_hunting.csv" \
+  --resolver-bits 12 -o "$out/friction_hunt.txt"
+cat "$out/friction_hunt.txt"
 echo
 
 echo "== Fine motion: P + base sensor against PI on a Titan II built from the fitted plant 1 (tune-basesensor)"
@@ -204,11 +209,13 @@ HTML
   echo "changes with the level as [HDTS] read it (the phase lags more at the lower level: hysteresis-type),"
   echo "the harmonics stand above the noise (the distortion, in the frequency response's CSV), and"
   echo "fit-plant --friction fits d and r with the plant. The cycle predicted from them for the gain file as it"
-  echo "runs, against a log of the same joint hunting at rest (servo-run):</p>"
+  echo "runs, against a log of the same joint hunting at rest (servo-run); then the friction read back from that"
+  echo "log (df-limitcycle --hunt: through its resolver, a region), which must hold the sweep's:</p>"
   pre friction_levels.txt
   fig friction_levels.svg "Bode: the frequency response at each level"
   pre friction_fit.txt
   pre friction_cycle.txt
+  pre friction_hunt.txt
   echo "<h2>8. Fine motion: P + base sensor against PI (tune-basesensor, [MFBS])</h2>"
   echo "<p>The bundled base-sensor gains on a simulated Titan II whose joints are built from the fitted plant 1;"
   echo "the paper's Tables 1-3 give 77 %, 54 % and 74 % (recipes/basesensor-tables.sh prints them side by side).</p>"

@@ -88,8 +88,17 @@ int run_hunt(const Options& o, const CLI::App& a, const io::LoopCompensator& com
   if (const auto* r = log.find("r")) so.reference_rad = analysis::held_reference(*r, o.hunt);  // where on the counts
   so.input_delay_s = plant.delay_s + comp.loop_delay_s(o.sample_rate_hz);
   const auto found = analysis::friction_from_cycle(comp.continuous, plant.tf, measured, so);
-  app::emit(o.output, o.json ? report::hunt_json(plant.name, o.hunt, measured, found)
-                             : report::hunt_table(plant.name, o.hunt, measured, found));
+  // A plant set that carries the joint's friction (fit-plant --friction's, from a sweep) is checked
+  // against the hunting log's: two estimates of one friction.
+  std::optional<analysis::FrictionAgreement> agreement;
+  if (plant.friction) agreement = analysis::compare_friction(found, *plant.friction);
+  const auto* a_ptr = agreement ? &*agreement : nullptr;
+  app::emit(o.output, o.json ? report::hunt_json(plant.name, o.hunt, measured, found, a_ptr)
+                             : report::hunt_table(plant.name, o.hunt, measured, found, a_ptr));
+  if (agreement && !agreement->agrees) {
+    app::warn("df-limitcycle", "check failed: " + agreement->verdict);
+    return app::kCheckFailed;
+  }
   return app::kOk;
 }
 // df-limitcycle --against: the log's cycle, the count it reads the joint in and the position it
@@ -147,7 +156,7 @@ int main(int argc, char** argv) {
                           "cycle sits among the counts; default 0, a count's centre)");
         a.add_option("--hunt", o.hunt,
                      "a log (t, y) of the joint hunting at rest under -c: find the friction d and r that make the loop "
-                     "settle into its cycle");
+                     "settle into its cycle (exit 1 unless the plant set's own friction, where it has one, agrees)");
         a.add_option("--against", o.against,
                      "a log (t, y) of the joint hunting at rest under -c: exit 1 unless the predicted cycle (the loop as it "
                      "runs, simulated) is the log's within 10 % in amplitude and frequency");

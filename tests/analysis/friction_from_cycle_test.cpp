@@ -133,6 +133,29 @@ TEST_CASE("friction from a cycle: read through a resolver, the region the log te
                     Catch::Contains("under 1.5 resolver counts") && Catch::Contains("the quantizer dominates"));
 }
 
+TEST_CASE("friction from a cycle: a plant set's friction against the log's") {
+  analysis::FrictionFromCycle found;
+  found.coulomb_deflection_rad = 0.002;
+  found.stiction_ratio = 3.0;
+  const auto with = [](double d, double r) {
+    model::PlantFriction p;
+    p.coulomb_deflection_rad = d;
+    p.stiction_ratio = r;
+    return p;
+  };
+  // Without a resolver: d and r each within 10 % (by hand: +9.5 % and -8.3 %; +10.5 %; -10.7 %).
+  CHECK(analysis::compare_friction(found, with(0.00219, 2.75)).agrees);
+  CHECK_FALSE(analysis::compare_friction(found, with(0.00221, 3.0)).agrees);
+  CHECK_FALSE(analysis::compare_friction(found, with(0.002, 2.68)).agrees);
+  CHECK_THAT(analysis::compare_friction(found, with(0.00221, 3.0)).verdict, Catch::Contains("d +10.5 %") && Catch::Contains("NOT within 10 %"));
+  // Through a resolver: inside the region, whatever the estimate.
+  found.region = analysis::FrictionFromCycle::Region{0.0018, 0.0025, 2.5, 3.5, 5, 0.0015};
+  CHECK(analysis::compare_friction(found, with(0.0024, 3.4)).agrees);  // 20 % and 13 % off the estimate
+  CHECK_FALSE(analysis::compare_friction(found, with(0.0026, 3.0)).agrees);
+  CHECK_FALSE(analysis::compare_friction(found, with(0.002, 3.6)).agrees);
+  CHECK_THAT(analysis::compare_friction(found, with(0.0026, 3.0)).verdict, Catch::Contains("NOT inside the region"));
+}
+
 TEST_CASE("friction from a cycle: a cycle under one resolver count is the quantizer's") {
   // Read through a 12-bit resolver (1.53 mrad a count), a 1 mrad cycle says nothing of friction.
   const Eq1Loop loop;

@@ -104,6 +104,30 @@ assert g['coulomb_deflection_rad'][0] <= f['coulomb_deflection_rad'] <= g['coulo
 assert abs(j['cycle']['read_amplitude_rad'] - j['measured']['joint_amplitude_rad']) <= 0.25 * g['resolver_count_rad'], j\"" \
     "--hunt through the resolver on $plant: the region holds d $d, r $r ($(cat "$work/$log.err"))"
 done
+# On a plant set that carries the joint's friction (fit-plant --friction's, from the sweep), --hunt
+# checks one estimate against the other: the fitted friction lies in the hunting log's region
+# (exit 0); twice its d does not (exit 1, named on stderr).
+"$bin/df-limitcycle" "$work/fit_plant1_5mrad.toml" -c "$work/gains.toml" --hunt "$work/hunt_plant1_5mrad.csv" --resolver-bits 12 \
+  > "$work/agree.txt" 2> "$work/agree.err"
+status=$?
+check '[[ $status == 0 ]] && grep -q "^  agrees: the plant set.s friction .* is inside the region the hunting log tells" "$work/agree.txt"' \
+  "--hunt on the sweep's fitted friction: $(grep agrees "$work/agree.txt") $(cat "$work/agree.err")"
+"$bin/df-limitcycle" "$work/wrong.toml" -c "$work/gains.toml" --hunt "$work/hunt_plant1_5mrad.csv" --resolver-bits 12 --json \
+  > "$work/disagree.json" 2> "$work/disagree.err"
+status=$?
+check '[[ $status == 1 ]] && grep -q "check failed: the plant set.s friction .* is NOT inside the region" "$work/disagree.err" && $py -c "import json, sys; a = json.load(open(sys.argv[1]))[\"plant_set_friction\"]; assert a[\"agrees\"] is False, a" "$work/disagree.json"' \
+  "--hunt on twice the fitted d fails: $(cat "$work/disagree.err")"
+# Without a resolver (the bundled log of plant 1 hunting with d 1 mrad, r 3, read exactly): d and
+# r within 10 % of the log's agree, the plant set's 2 mrad does not.
+inputs="$(dirname "${BASH_SOURCE[0]}")/df-limitcycle/inputs"
+sed "s/^coulomb_deflection_rad = .*/coulomb_deflection_rad = 0.00105/" "$inputs/friction_plants.toml" > "$work/near.toml"
+"$bin/df-limitcycle" "$work/near.toml" -c "$work/gains.toml" --hunt "$inputs/hunting_plant1.csv" > "$work/near.txt" 2>&1
+status=$?
+check '[[ $status == 0 ]] && grep -q "agrees: .* d +[0-9.]* %, r [-+][0-9.]* %, within 10 %" "$work/near.txt"' \
+  "--hunt without a resolver, d 5 % off: $(grep agrees "$work/near.txt")"
+"$bin/df-limitcycle" "$inputs/friction_plants.toml" -c "$work/gains.toml" --hunt "$inputs/hunting_plant1.csv" > /dev/null 2> "$work/far.err"
+status=$?
+check '[[ $status == 1 ]] && grep -q "NOT within 10 %" "$work/far.err"' "--hunt without a resolver, twice d: $(cat "$work/far.err")"
 refused "$bin/df-limitcycle" "reads the joint in counts of 1.53.* mrad (a 12-bit resolver), the simulated loop exactly" \
   "$plants" -c "$work/gains.toml" --hunt "$work/hunt_plant1_5mrad.csv"
 refused "$bin/df-limitcycle" "under 1.5 resolver counts" \

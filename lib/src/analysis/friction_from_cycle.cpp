@@ -252,6 +252,26 @@ FrictionFromCycle friction_from_cycle(const model::Compensator& comp, const lti:
   return count > 0.0 ? solve_through_resolver(comp, plant, m, so, count) : solve_on_joint(comp, plant, m, so);
 }
 
+FrictionAgreement compare_friction(const FrictionFromCycle& found, const model::PlantFriction& set, double tolerance) {
+  FrictionAgreement a;
+  a.plant_set = set;
+  const double d = set.coulomb_deflection_rad, r = set.stiction_ratio;
+  if (const auto& g = found.region) {
+    a.agrees = g->coulomb_low_rad <= d && d <= g->coulomb_high_rad && g->ratio_low <= r && r <= g->ratio_high;
+    a.verdict = fmt::format("the plant set's friction (d = {:.4g} mrad, r = {:.4g}) is {} the region the hunting log tells "
+                            "(d {:.4g} to {:.4g} mrad, r {:.4g} to {:.4g})",
+                            d * 1e3, r, a.agrees ? "inside" : "NOT inside", g->coulomb_low_rad * 1e3,
+                            g->coulomb_high_rad * 1e3, g->ratio_low, g->ratio_high);
+    return a;
+  }
+  const double ed = d / found.coulomb_deflection_rad - 1.0, er = r / found.stiction_ratio - 1.0;
+  a.agrees = std::abs(ed) <= tolerance && std::abs(er) <= tolerance;
+  a.verdict = fmt::format("the plant set's friction (d = {:.4g} mrad, r = {:.4g}) against the hunting log's: d {:+.1f} %, r "
+                          "{:+.1f} %, {} {:g} %",
+                          d * 1e3, r, 100.0 * ed, 100.0 * er, a.agrees ? "within" : "NOT within", 100.0 * tolerance);
+  return a;
+}
+
 HuntingCheck check_hunting(const LimitCycleCase& c, const HuntingCycle& measured, double log_quantum_rad, bool at_log_reference,
                            double tolerance) {
   if (!c.joint_output)

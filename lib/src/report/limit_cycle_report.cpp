@@ -247,7 +247,7 @@ std::string limit_cycle_svg(const std::vector<NicholsCurve>& loops, const std::v
 }
 
 std::string hunt_table(const std::string& plant, const std::string& log, const analysis::HuntingCycle& m,
-                       const analysis::FrictionFromCycle& f) {
+                       const analysis::FrictionFromCycle& f, const analysis::FrictionAgreement* agreement) {
   std::string out = fmt::format("friction of `{}` from the hunting cycle in {}\n", plant, log);
   out += fmt::format("measured:  {:.4g} mrad at {:.4g} rad/s ({} periods, amplitudes within {:.2g} %)\n",
                      m.joint_amplitude_rad * 1e3, m.w_rad_s, m.periods, 100.0 * m.amplitude_spread);
@@ -265,6 +265,7 @@ std::string hunt_table(const std::string& plant, const std::string& log, const a
     out += fmt::format("the loop with it settles at {:.4g} mrad, {:.4g} rad/s\n", f.cycle.joint_amplitude_rad * 1e3,
                        f.cycle.w_rad_s);
   }
+  if (agreement) out += fmt::format("  {}: {}\n", agreement->agrees ? "agrees" : "DISAGREES", agreement->verdict);
   out += f.region ? "scan (the loop without the resolver, the log's reading taken for the joint: its cycle for each ratio, the "
                     "joint's amplitude over d):\n  ratio   w_rad/s   A/d\n"
                   : "scan (the loop's cycle for each ratio, the joint's amplitude over d):\n  ratio   w_rad/s   A/d\n";
@@ -275,7 +276,7 @@ std::string hunt_table(const std::string& plant, const std::string& log, const a
 }
 
 std::string hunt_json(const std::string& plant, const std::string& log, const analysis::HuntingCycle& m,
-                      const analysis::FrictionFromCycle& f) {
+                      const analysis::FrictionFromCycle& f, const analysis::FrictionAgreement* agreement) {
   nlohmann::ordered_json j;
   j["plant"] = plant;
   j["log"] = log;
@@ -296,6 +297,13 @@ std::string hunt_json(const std::string& plant, const std::string& log, const an
                    {"matches", g->matches}};
   else
     j["region"] = nullptr;
+  if (agreement)
+    j["plant_set_friction"] = {{"coulomb_deflection_rad", detail::json_value(agreement->plant_set.coulomb_deflection_rad)},
+                               {"stiction_ratio", detail::json_value(agreement->plant_set.stiction_ratio)},
+                               {"agrees", agreement->agrees},
+                               {"verdict", agreement->verdict}};
+  else
+    j["plant_set_friction"] = nullptr;
   nlohmann::ordered_json scan = nlohmann::ordered_json::array();
   for (const auto& p : f.scan)
     scan.push_back({{"ratio", detail::json_value(p.ratio)},

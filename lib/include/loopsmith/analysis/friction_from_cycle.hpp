@@ -18,6 +18,7 @@
 
 #include "loopsmith/analysis/cycle_simulation.hpp"
 #include "loopsmith/analysis/limit_cycle.hpp"
+#include "loopsmith/model/plant.hpp"
 
 namespace loopsmith::analysis {
 
@@ -75,6 +76,18 @@ inline constexpr double kCountsForFriction = 1.5;
 /// does; UsageError for a cycle under kCountsForFriction counts.
 FrictionFromCycle friction_from_cycle(const model::Compensator& compensator, const lti::TransferFunction& plant,
                                       const HuntingCycle& measured, const CycleSimOptions& options);
+
+/// Two estimates of one joint's friction against each other (df-limitcycle --hunt on a plant set
+/// that carries one, e.g. fit-plant --friction's from a sweep): the plant set's agrees with the
+/// hunting log's where it lies in the log's region (through a resolver), else where d and r are
+/// both within `tolerance` of the log's.
+struct FrictionAgreement {
+  model::PlantFriction plant_set;
+  bool agrees = false;
+  std::string verdict;  ///< one line: what was compared and how it came out
+};
+FrictionAgreement compare_friction(const FrictionFromCycle& found, const model::PlantFriction& plant_set,
+                                   double tolerance = 0.10);
 
 /// The check users need (df-limitcycle --against): the cycle the analysis predicts for a joint,
 /// the loop as it runs (the simulated settled cycle: the sampled loop, the gain file's rules,

@@ -19,12 +19,13 @@ std::string limit_cycle_table(const std::vector<analysis::LimitCycleCase>& cases
 std::string limit_cycle_json(const std::vector<analysis::LimitCycleCase>& cases, double sample_rate_hz,
                              const analysis::CycleUncertaintyResult* intervals = nullptr, const std::string& against = "");
 
-/// df-limitcycle --hunt: the measured cycle, the friction found and the loop's cycle with it, and
-/// the plant set's [plant.friction] to paste; its JSON.
+/// df-limitcycle --hunt: the measured cycle, the friction found and the loop's cycle with it, the
+/// plant set's own friction against it (`agreement`, where the plant set carries one), and the
+/// plant set's [plant.friction] to paste; its JSON ("plant_set_friction": null without).
 std::string hunt_table(const std::string& plant, const std::string& log, const analysis::HuntingCycle& measured,
-                       const analysis::FrictionFromCycle& found);
+                       const analysis::FrictionFromCycle& found, const analysis::FrictionAgreement* agreement = nullptr);
 std::string hunt_json(const std::string& plant, const std::string& log, const analysis::HuntingCycle& measured,
-                      const analysis::FrictionFromCycle& found);
+                      const analysis::FrictionFromCycle& found, const analysis::FrictionAgreement* agreement = nullptr);
 
 /// df-limitcycle --against: the section after the table (the log's cycle, the prediction, the
 /// verdict), and the JSON object that is the document's "against".
