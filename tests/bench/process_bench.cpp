@@ -4,7 +4,7 @@
 // call of a script pays before reading anything; and nichols --confidence 0.95 --samples 1000000
 // on Table 1's four plants under Eq. 1, each with a 1 % correlated covariance on its three
 // coefficients (issue goal: under 5 s on two cores); and fit-plant --friction on a two-minute
-// log (issue goal: under 2 s).
+// log (issue goal: under 2 s); fit-plant --hydraulic and df-limitcycle --hunt (no goal named).
 #include <benchmark/benchmark.h>
 
 #include <fcntl.h>
@@ -74,6 +74,28 @@ BENCHMARK(BM_fit_plant_friction_process_two_minute)->UseRealTime()->Unit(benchma
 // its capacity, sweep sim --rig hydraulic's defaults): the 155 s stepped sine at 120 Hz.
 void BM_fit_plant_hydraulic_process_155s(benchmark::State& state) { fit(state, "posture1_hydraulic.csv", {"--hydraulic"}); }
 BENCHMARK(BM_fit_plant_hydraulic_process_155s)->UseRealTime()->Unit(benchmark::kMillisecond)->Iterations(1)->Repetitions(3)->ReportAggregatesOnly(true);
+
+// df-limitcycle --hunt through a 12-bit resolver on the bundled hunting log (80 s at 120 Hz, plant
+// 1 with d = 3 mrad, r = 4 under the elbow's gain file from Eq. 1, which design-comp writes
+// first): the solve on the joint's loop, then the region's grid of 361 quantized loops.
+void BM_df_limitcycle_hunt_resolver_process(benchmark::State& state) {
+  const char* t = std::getenv("TMPDIR");
+  const std::string gains = std::string(t ? t : "/tmp") + "/loopsmith_process_bench_gains.toml";
+  const std::string titan = std::string(LOOPSMITH_DATA_DIR) + "/titan2/";
+  if (!run({kBin + "/design-comp", titan + "elbow_plants.toml", "--from", titan + "eq1_compensator.toml", "--sample-rate",
+            "120", "--joint", "elbow", "-o", gains})) {
+    state.SkipWithError("design-comp failed");
+    return;
+  }
+  const std::vector<std::string> args{kBin + "/df-limitcycle", titan + "elbow_plants.toml", "-c", gains, "--hunt",
+                                      kLogs + "posture1_hunting.csv", "--resolver-bits", "12"};
+  for (auto _ : state)
+    if (!run(args)) {
+      state.SkipWithError("df-limitcycle --hunt failed");
+      break;
+    }
+}
+BENCHMARK(BM_df_limitcycle_hunt_resolver_process)->UseRealTime()->Unit(benchmark::kMillisecond)->Repetitions(5)->ReportAggregatesOnly(true);
 
 void BM_tool_start_help(benchmark::State& state) {
   const std::vector<std::string> args{kBin + "/fit-plant", "--help"};
