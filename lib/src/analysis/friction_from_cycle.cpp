@@ -144,11 +144,11 @@ FrictionFromCycle solve_on_joint(const model::Compensator& comp, const lti::Tran
 // only to a region. The region: every friction on a grid of 4 % steps about the joint's solve
 // (the log's reading taken for the joint) whose loop, read as the log reads it, has the log's
 // cycle: amplitude within a quarter of a count, frequency within 2 %, under one of those jumps
-// (measured on 18 logs of 2 to 5 counts: with 0.5 % the matches were islands and 10 regions missed
-// the truth, with 2 % one did, by 1 %). The estimate is the match nearest the region's centre (its
-// cycle is the log's), the extent the region's, half a step wider each way. A region reaching the
-// grid's edge is searched again about its centre (twice at most), then refused: the cycle does
-// not tell the friction.
+// (measured on 20 logs of 1.9 to 5.1 counts: with 0.5 % the matches were islands and 11 of 18
+// regions missed the truth, with 2 % 1 of 17 did, by 1 %). The estimate is the match nearest the
+// region's centre (its cycle is the log's), the extent the region's, half a step wider each way
+// (r's not under 1, the element's bound). A region reaching the grid's edge is searched again
+// about its centre (twice at most), then refused: the cycle does not tell the friction.
 FrictionFromCycle solve_through_resolver(const model::Compensator& comp, const lti::TransferFunction& plant,
                                          const HuntingCycle& m, const CycleSimOptions& so, double count) {
   CycleSimOptions smooth = so;
@@ -196,7 +196,7 @@ FrictionFromCycle solve_through_resolver(const model::Compensator& comp, const l
     for (const Point* p : match) {
       cd += std::log(p->d) / static_cast<double>(match.size());
       cr += std::log(p->r) / static_cast<double>(match.size());
-      edge = edge || std::abs(p->i) == kHalf || (std::abs(p->j) == kHalf) || p->r / std::exp(step) <= 1.0;
+      edge = edge || std::abs(p->i) == kHalf || std::abs(p->j) == kHalf;
     }
     if (edge && pass < 2) {
       ln_d = cd, ln_r = cr;
@@ -232,7 +232,7 @@ FrictionFromCycle solve_through_resolver(const model::Compensator& comp, const l
   throw NumericalError(fmt::format(
       "read through the resolver ({:.4g} mrad a count), no friction within 40 % of d = {:.4g} mrad, r = {:.4g} (the solve "
       "on the joint's own cycle) gives the loop the hunting cycle ({:.4g} mrad at {:.4g} rad/s) to a quarter of a count "
-      "and 0.5 % in frequency{}",
+      "and 2 % in frequency{}",
       count * 1e3, out.coulomb_deflection_rad * 1e3, out.stiction_ratio, m.joint_amplitude_rad * 1e3, m.w_rad_s, nearest));
 }
 
