@@ -52,12 +52,17 @@ struct Options {
 using namespace loopsmith;
 
 // The resolver a hunting log's loop reads the joint through (--resolver-bits, else the gain
-// file's), which must be the one the log reads it in (`y` in whole counts of it, or unquantized).
+// file's), which must be the one the log reads it in: `y` in whole counts of it, or, for a loop
+// that reads the joint exactly, unquantized (a log in no counts is not what a resolver read).
 int log_resolver_bits(const Options& o, const CLI::App& a, const io::LoopCompensator& comp, const std::vector<double>& y,
                       const std::string& log) {
   const int bits = a.count("--resolver-bits") ? o.resolver_bits : comp.resolver_bits;
   const double count = bits > 0 ? 2.0 * std::numbers::pi / std::ldexp(1.0, bits) : 0.0;
   const double quantum = ident::output_quantum(y);
+  if (quantum == 0.0 && count > 0.0)
+    throw UsageError(fmt::format("{} reads the joint in no counts, the simulated loop through a {}-bit resolver ({}): the "
+                                 "loop's reading cannot be the log's; give --resolver-bits 0 for a log of the joint itself",
+                                 log, bits, a.count("--resolver-bits") ? "--resolver-bits" : "the gain file's resolver_bits"));
   if (quantum > 0.0 && !(std::abs(count / quantum - 1.0) < 1e-3))
     throw UsageError(fmt::format("{} reads the joint in counts of {:.6g} mrad (a {:.3g}-bit resolver), the simulated loop {}: "
                                  "give --resolver-bits for the rig's resolver",

@@ -9,7 +9,8 @@
 # fail: a plant set with twice the friction misses the log (exit 1), a log whose cycle is under
 # one count says the quantizer dominates (exit 1), so does one under two counts that does not
 # say where it was held (no column r), a reference moving in the measured half is refused, and
-# a loop that reads the joint otherwise than the log does is refused (exit 2). --hunt reads the
+# a loop that reads the joint otherwise than the log does (or a log in no counts by a loop through a
+# resolver) is refused (exit 2). --hunt reads the
 # friction back from two of the logs through the resolver. servo-run's simulated joint runs a
 # plant's fitted friction.
 set -uo pipefail
@@ -128,6 +129,11 @@ check '[[ $status == 0 ]] && grep -q "agrees: .* d +[0-9.]* %, r [-+][0-9.]* %, 
 "$bin/df-limitcycle" "$inputs/friction_plants.toml" -c "$work/gains.toml" --hunt "$inputs/hunting_plant1.csv" > /dev/null 2> "$work/far.err"
 status=$?
 check '[[ $status == 1 ]] && grep -q "NOT within 10 %" "$work/far.err"' "--hunt without a resolver, twice d: $(cat "$work/far.err")"
+# A log of the joint itself (in no counts) is not what a loop reading through a resolver read.
+for mode in --hunt --against; do
+  refused "$bin/df-limitcycle" "reads the joint in no counts, the simulated loop through a 12-bit resolver" \
+    "$inputs/friction_plants.toml" -c "$work/gains.toml" $mode "$inputs/hunting_plant1.csv" --resolver-bits 12
+done
 refused "$bin/df-limitcycle" "reads the joint in counts of 1.53.* mrad (a 12-bit resolver), the simulated loop exactly" \
   "$plants" -c "$work/gains.toml" --hunt "$work/hunt_plant1_5mrad.csv"
 refused "$bin/df-limitcycle" "under 1.5 resolver counts" \
