@@ -52,13 +52,13 @@ struct Options {
 using namespace loopsmith;
 
 // The resolver a hunting log's loop reads the joint through (--resolver-bits, else the gain
-// file's), which must be the one the log reads it in: `y` in whole counts of it, or, for a loop
-// that reads the joint exactly, unquantized (a log in no counts is not what a resolver read).
-int log_resolver_bits(const Options& o, const CLI::App& a, const io::LoopCompensator& comp, const std::vector<double>& y,
+// file's), which must be the one the log reads it in (`quantum`, ident::output_quantum of its y):
+// whole counts of it, or, for a loop that reads the joint exactly, none (a log in no counts is
+// not what a resolver read).
+int log_resolver_bits(const Options& o, const CLI::App& a, const io::LoopCompensator& comp, double quantum,
                       const std::string& log) {
   const int bits = a.count("--resolver-bits") ? o.resolver_bits : comp.resolver_bits;
-  const double count = bits > 0 ? 2.0 * std::numbers::pi / std::ldexp(1.0, bits) : 0.0;
-  const double quantum = ident::output_quantum(y);
+  const double count = analysis::resolver_count_rad(bits);
   if (quantum == 0.0 && count > 0.0)
     throw UsageError(fmt::format("{} reads the joint in no counts, the simulated loop through a {}-bit resolver ({}): the "
                                  "loop's reading cannot be the log's; give --resolver-bits 0 for a log of the joint itself",
@@ -89,7 +89,7 @@ int run_hunt(const Options& o, const CLI::App& a, const io::LoopCompensator& com
   so.sample_rate_hz = o.sample_rate_hz;
   so.discrete = comp.discrete;
   so.servo = comp.servo;
-  so.resolver_bits = log_resolver_bits(o, a, comp, y, o.hunt);  // the loop reads the joint as the log does
+  so.resolver_bits = log_resolver_bits(o, a, comp, ident::output_quantum(y), o.hunt);  // the loop reads the joint as the log does
   if (const auto* r = log.find("r")) so.reference_rad = analysis::held_reference(*r, o.hunt);  // where on the counts
   so.input_delay_s = plant.delay_s + comp.loop_delay_s(o.sample_rate_hz);
   const auto found = analysis::friction_from_cycle(comp.continuous, plant.tf, measured, so);
@@ -121,7 +121,7 @@ HuntingLog read_hunting_log(const Options& o, const CLI::App& a, const io::LoopC
   const auto log = io::read_log(o.against);
   const auto y = log.get("y", "");
   HuntingLog h{analysis::measure_hunting(y, io::check_uniform_time(log, "t"), o.against), ident::output_quantum(y), {}};
-  log_resolver_bits(o, a, comp, y, o.against);
+  log_resolver_bits(o, a, comp, h.quantum_rad, o.against);
   if (const auto* r = log.find("r")) h.reference_rad = analysis::held_reference(*r, o.against);
   return h;
 }

@@ -274,7 +274,7 @@ double quantum_of(const CycleSimOptions& opt) {
     throw UsageError(fmt::format("`CycleSimOptions::resolver_bits` {} must be 2 to 24 (0: no resolver)", opt.resolver_bits));
   if (!std::isfinite(opt.reference_rad))
     throw UsageError(fmt::format("`CycleSimOptions::reference_rad` {} must be a finite angle", opt.reference_rad));
-  return opt.resolver_bits > 0 ? 2.0 * std::numbers::pi / std::ldexp(1.0, opt.resolver_bits) : 0.0;
+  return resolver_count_rad(opt.resolver_bits);
 }
 
 // The sections the simulated loop runs: the given ones (at the options' rate), or Tustin's.

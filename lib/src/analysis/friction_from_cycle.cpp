@@ -243,7 +243,7 @@ FrictionFromCycle friction_from_cycle(const model::Compensator& comp, const lti:
   if (!(m.joint_amplitude_rad > 0.0 && m.w_rad_s > 0.0))
     throw UsageError("friction_from_cycle: the measured cycle needs a positive amplitude and frequency");
   if (!(so.sample_rate_hz > 0.0)) throw UsageError("friction_from_cycle: the loop's sample rate is needed");
-  const double count = so.resolver_bits > 0 ? 2.0 * std::numbers::pi / std::ldexp(1.0, so.resolver_bits) : 0.0;
+  const double count = resolver_count_rad(so.resolver_bits);
   if (count > 0.0 && m.joint_amplitude_rad < kCountsForFriction * count)
     throw UsageError(fmt::format("the hunting cycle ({:.4g} mrad, {:.3g} counts of {:.4g} mrad) is under {:g} resolver counts: "
                                  "a reading of one count is a joint anywhere from half a count to one and a half, the "

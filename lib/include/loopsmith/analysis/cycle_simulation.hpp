@@ -16,11 +16,13 @@
 //   quasi-periodic); then no exact orbit is reported, and why.
 #pragma once
 
-#include "loopsmith/analysis/limit_cycle.hpp"
+#include <cmath>
 #include <cstdint>
+#include <numbers>
 #include <optional>
 #include <string>
 
+#include "loopsmith/analysis/limit_cycle.hpp"
 #include "loopsmith/model/compensator.hpp"
 #include "loopsmith/model/discrete_compensator.hpp"
 
@@ -53,6 +55,9 @@ struct CycleSimOptions {
   /// integral runs free and the command is neither limited nor rounded.
   std::optional<model::ServoRules> servo;
 };
+
+/// A resolver's count, 2 pi / 2^bits (0 for bits = 0: the joint itself). Unit: [rad]
+inline double resolver_count_rad(int bits) { return bits > 0 ? 2.0 * std::numbers::pi / std::ldexp(1.0, bits) : 0.0; }
 
 /// The settled oscillation from the predicted cycle (found = false: it came to rest).
 ExactCycle simulate_cycle(const model::Compensator& compensator, const lti::TransferFunction& plant, const model::Nonlinearity& element,
