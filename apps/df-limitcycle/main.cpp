@@ -154,8 +154,8 @@ int main(int argc, char** argv) {
         a.add_flag("--simulate", o.simulate, "also run the loop in time from each cycle and measure it (needs --sample-rate)");
         a.add_option("--resolver-bits", o.resolver_bits, "--simulate, --exact, --hunt, --against: the loop reads the joint through a resolver of N bits a turn (0: exactly)")
             ->capture_default_str();
-        app::add_quantity(a, "--noise", o.noise_rad, io::Quantity::kAngle, "--simulate: measurement noise, standard deviation, with its unit");
-        a.add_option("--noise-seed", o.noise_seed, "--simulate: the noise's seed")->capture_default_str();
+        app::add_quantity(a, "--noise", o.noise_rad, io::Quantity::kAngle, "--simulate, --exact: measurement noise, standard deviation, with its unit (--exact: does the noisy loop keep the orbit)");
+        a.add_option("--noise-seed", o.noise_seed, "--simulate, --exact: the noise's seed")->capture_default_str();
         app::add_quantity(a, "--hold", o.hold_rad, io::Quantity::kAngle,
                           "--simulate, --exact through a resolver: the position the loop holds, with its unit (where its "
                           "cycle sits among the counts; default 0, a count's centre)");

@@ -23,6 +23,7 @@
 #include "loopsmith/model/nonlinearity.hpp"
 #include "loopsmith/model/plant.hpp"
 #include "loopsmith/report/limit_cycle_report.hpp"
+#include "analysis/oscillation.hpp"
 #include "servo_loop_reference.hpp"
 #include "test_util.hpp"
 
@@ -36,6 +37,16 @@ analysis::LoopFunction third(double K) {
   return analysis::LoopFunction(lti::zpk(lti::TransferFunction(lti::Polynomial{K}, lti::Polynomial{1.0, 3.0, 2.0, 0.0})));
 }
 // The loop as a gain file runs it: its sections at its rate, its servo's rules.
+// The elbow's loop as Eq. 1's gain file runs it: the Table 1 plants, the file's compensator and
+// the runtime servo's configuration for the tests' own loop.
+struct Eq1GainFile {
+  model::PlantSet set = table1();
+  std::string file = test::data_path("../tests/apps/nichols/inputs/eq1_matched_gains.toml");
+  io::LoopCompensator lc = io::read_loop_compensator(file, "");
+  model::GainFile g = io::read_gain_file(file);
+  runtime::ServoCompConfig cfg = model::servo_config(g.joints[0]);
+};
+
 analysis::CycleSimOptions as_it_runs(const io::LoopCompensator& lc) {
   analysis::CycleSimOptions so;
   so.sample_rate_hz = lc.sample_rate_hz;
@@ -315,11 +326,8 @@ TEST_CASE("limit cycles: read through a resolver the exact orbit is the servo's"
   // loops has an orbit; off it, where the cycle sits among the counts moves each period a little
   // (quasi-periodic), and the reference's substeps move a count's edge against the tool's path,
   // so the two are compared by what they read, not sample for sample.
-  const auto set = table1();
-  const std::string file = test::data_path("../tests/apps/nichols/inputs/eq1_matched_gains.toml");
-  const auto lc = io::read_loop_compensator(file, "");
-  const auto g = io::read_gain_file(file);
-  const auto cfg = model::servo_config(g.joints[0]);
+  const Eq1GainFile loop;
+  const auto& [set, file, lc, g, cfg] = loop;
   const double fs = lc.sample_rate_hz, T = 1.0 / fs, count = 2.0 * std::numbers::pi / 4096.0;
   for (const double held : {0.0, 5.0 * std::numbers::pi / 180.0}) {
     for (const auto& [pi, d, r] : {std::tuple{std::size_t{0}, 0.003, 4.0}, std::tuple{std::size_t{3}, 0.003, 2.5},
@@ -358,6 +366,93 @@ TEST_CASE("limit cycles: read through a resolver the exact orbit is the servo's"
       CHECK_FALSE(std::isnan(smooth.max_multiplier));
     }
   }
+}
+
+TEST_CASE("limit cycles: with the rig's noise the exact orbit is kept or left as a noisy loop written out here keeps or leaves it") {
+  // Noise has no periodic orbit: the tool's orbit is the noiseless loop's, and with noise it runs
+  // the loop as the rig does (the noise seeded, the resolver, the DAC) from the orbit, and says
+  // whether that loop keeps it (its mean period's amplitude and its frequency within 10 %). The
+  // reference: the loop under Eq. 1's gain file written out here (the runtime's ServoComp and DAC,
+  // 64 substeps a sample, the element moved at each), the noise from its own generator and seed,
+  // started 10 mrad off rest, measured over its last 267 s. Both directions: a cycle of several
+  // mrad keeps its orbit under 0.5 mrad of noise, amplitude and frequency as the reference's; a
+  // 1 mrad friction under 2 mrad of noise, and the one-count orbits of a 12-bit resolver under a
+  // fifteenth of a count (their stick phase ends where the creeping error crosses the next count,
+  // which the noise advances: 20 % slower cycles), are left, and the reference is off the orbit too.
+  const Eq1GainFile loop;
+  const auto& [set, file, lc, g, cfg] = loop;
+  const double fs = lc.sample_rate_hz, T = 1.0 / fs;
+  struct Case {
+    std::size_t plant;
+    double d, r, noise;
+    int bits;
+    bool keeps;
+  };
+  int kept = 0, left = 0;
+  for (const Case& k : {Case{0, 0.003, 3.0, 0.5e-3, 0, true}, Case{1, 0.003, 3.0, 0.5e-3, 0, true},
+                        Case{2, 0.003, 3.0, 0.5e-3, 0, true}, Case{3, 0.003, 1.5, 0.5e-3, 0, true},
+                        Case{0, 0.003, 3.0, 0.5e-3, 12, true}, Case{3, 0.003, 3.0, 0.5e-3, 12, true},
+                        Case{0, 0.001, 1.5, 2e-3, 0, false}, Case{3, 0.001, 1.5, 2e-3, 0, false},
+                        Case{0, 0.003, 1.5, 0.1e-3, 12, false}, Case{2, 0.003, 1.5, 0.1e-3, 12, false}}) {
+    const auto& p = set.plants[k.plant];
+    const auto e = model::make_stick_slip(k.d, k.r);
+    const auto res = analysis::find_limit_cycles(*e, analysis::make_loop(lc.continuous.tf, p.tf, T), {});
+    REQUIRE(res.cycles.size() == 1);
+    analysis::CycleSimOptions so = as_it_runs(lc);
+    so.resolver_bits = k.bits;
+    so.noise_rad = k.noise;
+    so.seed = 7;
+    const auto x = analysis::exact_cycle(lc.continuous, p.tf, *e, res.cycles[0], so);
+    REQUIRE(x.found);
+    REQUIRE(x.under_noise);
+    const auto& u = *x.under_noise;
+    // The reference's joint (or with a resolver its reading, noiseless) over its last two thirds.
+    const double count = analysis::resolver_count_rad(k.bits);
+    const auto ys = test::hunting_joint(p.tf, *e, cfg, g.joints[0].dac_bits, fs, 400.0, 0.01, 0.0, count, k.noise, 99);
+    const auto o = analysis::detail::oscillation_of(std::vector<double>(ys.begin() + static_cast<long>(ys.size() / 3), ys.end()));
+    REQUIRE(o.amplitudes.size() >= 8);
+    double a_ref = 0.0;
+    for (const double a : o.amplitudes) a_ref += a / static_cast<double>(o.amplitudes.size());
+    const double w_ref = 2.0 * std::numbers::pi / (o.period_samples() * T);
+    INFO(p.name << ", d " << k.d << ", r " << k.r << ", noise " << k.noise << ", " << k.bits << " bits: the orbit "
+                << x.joint_amplitude_rad << " rad at " << x.w_rad_s << " rad/s; " << u.note << "; the reference " << a_ref
+                << " rad at " << w_ref << " rad/s");
+    CHECK(u.noise_rad == k.noise);
+    CHECK(u.keeps == k.keeps);
+    CHECK_THAT(u.note, Catch::Contains(k.keeps ? "keeps it" : "leaves it"));
+    // The reference is off the orbit where the tool says the noisy loop leaves it.
+    const bool ref_keeps = std::abs(w_ref / x.w_rad_s - 1.0) <= 0.1 &&
+                           (k.bits > 0 || std::abs(a_ref / x.joint_amplitude_rad - 1.0) <= 0.1);
+    CHECK(ref_keeps == k.keeps);
+    if (u.w_rad_s > 0.0) {
+      // Where the noisy loop has a cycle, it is the reference's.
+      CHECK(u.w_rad_s == Approx(w_ref).epsilon(0.015));
+      if (k.bits == 0 && k.keeps) CHECK(u.joint_amplitude_rad == Approx(a_ref).epsilon(0.01));
+    }
+    (k.keeps ? kept : left) += 1;
+  }
+  CHECK(kept == 6);
+  CHECK(left == 4);
+  // An unstable orbit is left under any noise: the conditionally stable loop's cycle (the edge
+  // between rest and growth of the test above).
+  const auto comp = io::parse_compensator("[compensator]\ngain = 0.7\nzeros_rad_s = [1.0, 1.0]\npoles_rad_s = [20.0, 20.0]\n",
+                                          "lead.toml");
+  const lti::TransferFunction plant(lti::Polynomial{1.0}, lti::Polynomial{1.0, 0.0, 0.0, 0.0});
+  const auto pwl = model::make_piecewise_linear({{1.0, 1.0}, {2.0, 1.8}});
+  const auto res = analysis::find_limit_cycles(*pwl, analysis::make_loop(comp.tf, plant, 0.01), {});
+  REQUIRE(res.cycles.size() == 1);
+  analysis::CycleSimOptions so;
+  so.sample_rate_hz = 100.0;
+  so.noise_rad = 1e-3;
+  const auto x = analysis::exact_cycle(comp, plant, *pwl, res.cycles[0], so);
+  REQUIRE(x.found);
+  CHECK_FALSE(x.stable);
+  REQUIRE(x.under_noise);
+  INFO(x.under_noise->note);
+  CHECK_FALSE(x.under_noise->keeps);
+  // Without noise, nothing is said of it.
+  so.noise_rad = 0.0;
+  CHECK_FALSE(analysis::exact_cycle(comp, plant, *pwl, res.cycles[0], so).under_noise);
 }
 
 TEST_CASE("limit cycles: with a gain file the simulated cycle is the servo's, anti-windup and all") {

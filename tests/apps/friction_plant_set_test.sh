@@ -3,7 +3,8 @@
 # that plant's cycle is the one the flags give for the same d and r on it alone; the other plants
 # get the flags' family; friction flags override the plant set for every plant, and say so; a
 # friction that is not one is refused at its line. The simulated loop reads the joint through a
-# resolver (--resolver-bits) and says when its cycle is under one count; so does the exact orbit.
+# resolver (--resolver-bits) and says when its cycle is under one count; so does the exact orbit,
+# and with noise (--noise) whether the noisy loop keeps that orbit.
 set -uo pipefail
 bin=$1 data=$2 plants=$3
 source "$(dirname "${BASH_SOURCE[0]}")/lib.sh"
@@ -65,4 +66,30 @@ check 'grep -q "plant 1, ratio 4: exact: read through the resolver the loop neve
 check '[[ $(grep -c "no orbit\|never repeats" "$work/qf.txt") == 4 ]]' "the free integral's loops close no orbit ($(cat "$work/qf.txt"))"
 refused "$bin/df-limitcycle" "--hold places the cycle among the resolver's counts" "$data/titan2/elbow_plants.toml" -c "$comp" \
   --sample-rate 120 --exact --hold 5deg
+# --exact with the rig's noise: the orbit is the noiseless loop's, and the noisy loop started on
+# it keeps it or leaves it. Under Eq. 1's gain file through the 12-bit resolver, a tenth of a
+# milliradian of noise leaves each 2-count cycle (r 3) where it is and slows each one-count
+# cycle (r 1.5) by a fifth (the analysis test checks both against a loop written out there).
+"$bin/df-limitcycle" "$data/titan2/elbow_plants.toml" -c "$gains" --exact --coulomb-deflection 3mrad --ratios 1.5,3 \
+  --resolver-bits 12 --noise 0.1mrad > "$work/qn.txt"
+check '[[ $(grep -c "^plant [1-4] *3 .* yes *$" "$work/qn.txt") == 4 ]] && [[ $(grep -c "^plant [1-4] *1.5 .* no *$" "$work/qn.txt") == 4 ]] && head -n 1 "$work/qn.txt" | grep -q "noisy_keeps"' \
+  "--exact --noise: the 2-count orbits kept, the one-count orbits left ($(cat "$work/qn.txt"))"
+check '[[ $(grep -c "exact: with noise of 0.1 mrad (seed 1), the loop started on the orbit leaves it: .* not within 10 % of the orbit" "$work/qn.txt") == 4 ]]' \
+  "each one-count orbit's note says how far the noisy loop is from it"
+"$bin/df-limitcycle" "$data/titan2/elbow_plants.toml" -c "$gains" --exact --coulomb-deflection 3mrad --ratios 3 \
+  --resolver-bits 12 --noise 0.1mrad --json > "$work/qn.json"
+"$bin/df-limitcycle" "$data/titan2/elbow_plants.toml" -c "$gains" --exact --coulomb-deflection 3mrad --ratios 3 \
+  --resolver-bits 12 --json > "$work/q0.json"
+check "$py - \"$work/qn.json\" \"$work/q0.json\" <<'PY'
+import json, sys
+noisy, quiet = (json.load(open(f)) for f in sys.argv[1:])
+for case in noisy['cases']:
+    u = case['limit_cycles'][0]['exact']['under_noise']
+    assert u['noise_rad'] == 1e-4 and u['seed'] == 1 and u['keeps'] is True, u
+    assert set(u) == {'noise_rad', 'seed', 'keeps', 'amplitude_rad', 'joint_amplitude_rad', 'w_rad_s', 'band_rad', 'note'}, u
+for case in quiet['cases']:
+    assert case['limit_cycles'][0]['exact']['under_noise'] is None
+PY" "JSON: exact.under_noise with the noise, null without"
+refused "$bin/df-limitcycle" "--noise is the rig's measurement in the simulated loop and about the exact orbit" \
+  "$data/titan2/elbow_plants.toml" -c "$gains" --coulomb-deflection 3mrad --noise 0.1mrad
 exit $fail

@@ -209,6 +209,7 @@ struct Measured {
   double ax = 0, ay = 0, w = 0;
   double period_samples = 0;
   double band_low = 0, band_high = 0;  ///< the least and the greatest period's amplitude of x
+  double ax_mean = 0, ay_mean = 0;     ///< the mean period's amplitude of x and of y
   double read_amplitude = 0, read_w = 0;  ///< of what the loop read, as measure_hunting measures a log
   bool periodic = false;
   bool growing = false;  ///< not oscillating because the oscillation grows
@@ -232,10 +233,17 @@ Measured measure(const Loop& loop, Loop::State& s, long samples, double T, doubl
     m.read_amplitude = sum / static_cast<double>(r.amplitudes.size());
     m.read_w = 2.0 * std::numbers::pi / (r.period_samples() * T);
   }
-  const detail::Oscillation ox = detail::oscillation_of(xs);
+  const detail::Oscillation ox = detail::oscillation_of(xs), oy = detail::oscillation_of(ys);
   const auto [ymin, ymax] = std::minmax_element(ys.begin(), ys.end());
   m.ax = ox.half_range;
   m.ay = 0.5 * (*ymax - *ymin);
+  const auto mean = [](const std::vector<double>& v) {
+    double sum = 0.0;
+    for (const double a : v) sum += a;
+    return v.empty() ? 0.0 : sum / static_cast<double>(v.size());
+  };
+  m.ax_mean = mean(ox.amplitudes);
+  m.ay_mean = mean(oy.amplitudes);
   if (ox.ups.size() >= 3 && m.ay > 1e-6 * std::max(threshold, 1e-12)) {
     m.period_samples = ox.period_samples();
     m.w = 2.0 * std::numbers::pi / (m.period_samples * T);
@@ -298,6 +306,7 @@ model::DiscreteCompensator runs(const model::Compensator& comp, const CycleSimOp
 // (edge tracking). What it measures is the cycle the loop leaves, both ways.
 struct Edge {
   std::vector<double> xs, ys;  ///< the run along the cycle, a sample each (from its first period on)
+  Loop::State on;              ///< the run's last state that the bisection put on the cycle
   double multiplier = 0.0;     ///< the gap between the two sides' runs, grown a period (geometric mean)
   std::string failed;          ///< why no edge was found (empty: found)
 };
@@ -447,7 +456,50 @@ Edge track_edge(const Loop& loop, const Loop::State& seed, double a, double peri
     }
   }
   e.multiplier = spans > 0.0 ? std::exp(gaps / spans) : 0.0;
+  e.on = base;
   return e;
+}
+
+// exact_cycle with measurement noise: noise has no periodic orbit, so the orbit is the noiseless
+// loop's, and what the loop as the rig runs it does from there is the rig's answer: the seeded
+// noise, the resolver and the DAC, started on the orbit, settled and measured as simulate_cycle
+// does. An unstable orbit is left (noise is a perturbation that never stops); a stable one is
+// kept, or knocked off to rest or to another cycle when the noise is large against it.
+OrbitUnderNoise under_noise(const Loop& quiet, const Loop::State& on, const ExactCycle& orbit, double quantum,
+                            const CycleSimOptions& opt, double threshold) {
+  Loop loop = quiet;
+  loop.measure_with(opt.noise_rad, quantum, opt.reference_rad, opt.seed, true);
+  const double T = 1.0 / opt.sample_rate_hz, period = 2.0 * std::numbers::pi / orbit.w_rad_s;
+  Loop::State s = on;
+  const long settle = static_cast<long>(std::max(300.0, opt.settle_periods * period) / T);
+  for (long k = 0; k < settle; ++k) loop.step(s);
+  const Measured m = measure(loop, s, static_cast<long>(opt.measure_periods * period / T), T, threshold);
+  OrbitUnderNoise u;
+  u.noise_rad = opt.noise_rad;
+  u.seed = opt.seed;
+  const std::string with = fmt::format("with noise of {:.4g} mrad (seed {}), the loop started on the orbit", opt.noise_rad * 1e3,
+                                       opt.seed);
+  if (!m.oscillating) {
+    // Not a cycle of steady amplitude: grown, at rest, or moved about by the noise.
+    u.note = with + (m.growing                                       ? " leaves it: the oscillation grows"
+                     : m.ay < kNoiseKeepsOrbit * orbit.joint_amplitude_rad ? " leaves it: it comes to rest"
+                                                                     : fmt::format(" leaves it: it moves the joint by up to {:.4g} "
+                                                                                   "mrad but keeps no cycle of steady amplitude",
+                                                                                   m.ay * 1e3));
+    return u;
+  }
+  u.amplitude_rad = m.ax_mean;
+  u.joint_amplitude_rad = m.ay_mean;
+  u.w_rad_s = m.w;
+  u.band_low_rad = m.band_low;
+  u.band_high_rad = m.band_high;
+  const double ea = m.ax_mean / orbit.amplitude_rad - 1.0, ew = m.w / orbit.w_rad_s - 1.0;
+  u.keeps = std::abs(ea) <= kNoiseKeepsOrbit && std::abs(ew) <= kNoiseKeepsOrbit;
+  u.note = fmt::format("{} {}: a band of {:.4g} to {:.4g} mrad, a mean {:.4g} mrad ({:+.1f} %) at {:.4g} rad/s ({:+.1f} %){}",
+                       with, u.keeps ? "keeps it" : "leaves it", m.band_low * 1e3, m.band_high * 1e3, m.ax_mean * 1e3,
+                       100.0 * ea, m.w, 100.0 * ew,
+                       u.keeps ? "" : fmt::format(", not within {:g} % of the orbit", 100.0 * kNoiseKeepsOrbit));
+  return u;
 }
 
 // With the rig's resolver in the loop the map reads the joint in whole counts: it has no
@@ -457,7 +509,7 @@ Edge track_edge(const Loop& loop, const Loop::State& seed, double a, double peri
 // verdict is the runs' from it scaled by 1 -+ 2 %, as for the smooth loop; a rounding has no
 // multipliers (NaN). Noise has no orbit: this is the noiseless loop's.
 ExactCycle quantized_orbit(Loop& loop, const LimitCycle& p, const model::Compensator& comp, double quantum,
-                           const CycleSimOptions& opt, double threshold) {
+                           const CycleSimOptions& opt, double threshold, std::optional<Loop::State>& on) {
   const double T = 1.0 / opt.sample_rate_hz;
   loop.measure_with(0.0, quantum, opt.reference_rad, opt.seed, true);
   ExactCycle r;
@@ -522,6 +574,7 @@ ExactCycle quantized_orbit(Loop& loop, const LimitCycle& p, const model::Compens
   const long cycles = std::max<long>(1, std::lround(static_cast<double>(repeat) / m.period_samples));
   const NearRuns near = runs_near(loop, states.back(), a, repeat, T, threshold);
   r.found = true;
+  on = states.back();
   r.stable = near.settles;
   r.amplitude_rad = a;
   r.joint_amplitude_rad = 0.5 * (ymax - ymin);
@@ -578,12 +631,15 @@ ExactCycle simulate_cycle(const model::Compensator& comp, const lti::TransferFun
   return r;
 }
 
-ExactCycle exact_cycle(const model::Compensator& comp, const lti::TransferFunction& plant, const model::Nonlinearity& el,
-                       const LimitCycle& p, const CycleSimOptions& opt) {
+namespace {
+
+// The noiseless loop's orbit, and a state on it (`on`) where one is found.
+ExactCycle exact_orbit(const model::Compensator& comp, const lti::TransferFunction& plant, const model::Nonlinearity& el,
+                       const LimitCycle& p, const CycleSimOptions& opt, std::optional<Loop::State>& on) {
   const double T = 1.0 / opt.sample_rate_hz;
   if (const double quantum = quantum_of(opt); quantum > 0.0) {
     Loop quantized(runs(comp, opt), plant, el, T, opt.input_delay_s, opt.servo);
-    return quantized_orbit(quantized, p, comp, quantum, opt, el.threshold());
+    return quantized_orbit(quantized, p, comp, quantum, opt, el.threshold(), on);
   }
   const Loop loop(runs(comp, opt), plant, el, T, opt.input_delay_s, opt.servo);
   ExactCycle r;
@@ -716,6 +772,7 @@ ExactCycle exact_cycle(const model::Compensator& comp, const lti::TransferFuncti
                                          "settle back",
                                          N, a, w, mx));
       r.found = true;
+      on = x;
       r.stable = settles;
       if (settles) {
         r.band_low_rad = band_low;
@@ -763,6 +820,7 @@ ExactCycle exact_cycle(const model::Compensator& comp, const lti::TransferFuncti
                                        "period, which is not growth",
                                        a, e.multiplier));
     r.found = true;
+    on = e.on;
     r.stable = false;
     r.amplitude_rad = a;
     r.joint_amplitude_rad = 0.5 * (*ymax - *ymin);
@@ -791,6 +849,21 @@ ExactCycle exact_cycle(const model::Compensator& comp, const lti::TransferFuncti
                          settled->band_high * 1e3, settled->w);
   } else {
     r.note = "no orbit closes after a whole number of samples near the predicted period";
+  }
+  return r;
+}
+
+}  // namespace
+
+ExactCycle exact_cycle(const model::Compensator& comp, const lti::TransferFunction& plant, const model::Nonlinearity& el,
+                       const LimitCycle& p, const CycleSimOptions& opt) {
+  if (!(opt.noise_rad >= 0.0 && std::isfinite(opt.noise_rad)))
+    throw UsageError(fmt::format("`CycleSimOptions::noise_rad` {} must be a finite angle >= 0", opt.noise_rad));
+  std::optional<Loop::State> on;
+  ExactCycle r = exact_orbit(comp, plant, el, p, opt, on);
+  if (opt.noise_rad > 0.0 && r.found && on) {
+    const Loop loop(runs(comp, opt), plant, el, 1.0 / opt.sample_rate_hz, opt.input_delay_s, opt.servo);
+    r.under_noise = under_noise(loop, *on, r, quantum_of(opt), opt, el.threshold());
   }
   return r;
 }

@@ -32,9 +32,9 @@ void LimitCycleAnalysisOptions::validate() const {
                                  sample_rate_hz, 1.0 / discrete->sample_time_s));
   if ((exact || simulate) && sample_rate_hz <= 0.0)
     throw UsageError("the exact and simulated cycles run the loop as it runs: give `LimitCycleAnalysisOptions::sample_rate_hz`");
-  if (noise_rad != 0.0 && !simulate)
-    throw UsageError("`LimitCycleAnalysisOptions::noise_rad` is the simulation's measurement: with "
-                     "`LimitCycleAnalysisOptions::simulate`");
+  if (noise_rad != 0.0 && !simulate && !exact)
+    throw UsageError("`LimitCycleAnalysisOptions::noise_rad` is the rig's measurement in the simulated loop and about the "
+                     "exact orbit: with `LimitCycleAnalysisOptions::simulate` or `LimitCycleAnalysisOptions::exact`");
   if (resolver_bits != 0 && !simulate && !exact)
     throw UsageError("`LimitCycleAnalysisOptions::resolver_bits` is how the simulated loop and the exact orbit read the joint: "
                      "with `LimitCycleAnalysisOptions::simulate` or `LimitCycleAnalysisOptions::exact`");

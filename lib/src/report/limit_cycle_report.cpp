@@ -25,7 +25,22 @@ using io::xml_escape;
 namespace {
 constexpr double kCount = 2.0 * std::numbers::pi / 4096.0;  // one resolver count [rad]
 
-std::string cycle_json(const analysis::ExactCycle& e, bool joint) {
+// The exact orbit's loop with the rig's noise (null without noise).
+std::string under_noise_json(const std::optional<analysis::OrbitUnderNoise>& u, bool joint) {
+  if (!u) return "null";
+  return fmt::format("{{\"noise_rad\": {}, \"seed\": {}, \"keeps\": {}, \"amplitude_rad\": {}, \"joint_amplitude_rad\": {}, "
+                     "\"w_rad_s\": {}, \"band_rad\": {}, \"note\": {}}}",
+                     detail::json_number(u->noise_rad), u->seed, u->keeps ? "true" : "false",
+                     u->w_rad_s > 0.0 ? detail::json_number(u->amplitude_rad) : "null",
+                     joint && u->w_rad_s > 0.0 ? detail::json_number(u->joint_amplitude_rad) : "null",
+                     u->w_rad_s > 0.0 ? detail::json_number(u->w_rad_s) : "null",
+                     u->w_rad_s > 0.0 ? fmt::format("[{}, {}]", detail::json_number(u->band_low_rad), detail::json_number(u->band_high_rad))
+                                      : "null",
+                     detail::json_string(u->note));
+}
+
+// An exact orbit (exact: with its "under_noise") or a simulated cycle.
+std::string cycle_json(const analysis::ExactCycle& e, bool joint, bool exact) {
   // Where the loop settles (an orbit's neighbourhood, or the attractor when no orbit closes).
   const std::string band = e.band_high_rad > 0.0
                                ? fmt::format("[{}, {}]", detail::json_number(e.band_low_rad), detail::json_number(e.band_high_rad))
@@ -36,10 +51,11 @@ std::string cycle_json(const analysis::ExactCycle& e, bool joint) {
   return fmt::format(
       "{{\"found\": true, \"amplitude_rad\": {}, \"joint_amplitude_rad\": {}, \"w_rad_s\": {}, \"period_s\": {}, "
       "\"stable\": {}, \"max_floquet_multiplier\": {}, \"period_samples\": {}, \"band_rad\": {}, \"quasi_periodic\": {}, "
-      "\"note\": {}}}",
+      "\"note\": {}{}}}",
       detail::json_number(e.amplitude_rad), joint ? detail::json_number(e.joint_amplitude_rad) : "null", detail::json_number(e.w_rad_s), detail::json_number(2 * std::numbers::pi / e.w_rad_s),
       e.stable ? "true" : "false", detail::json_number(e.max_multiplier), e.period_samples, band,
-      e.quasi_periodic ? "true" : "false", detail::json_string(e.note));
+      e.quasi_periodic ? "true" : "false", detail::json_string(e.note),
+      exact ? ", \"under_noise\": " + under_noise_json(e.under_noise, joint) : "");
 }
 
 // The exact orbit's verdict: kept (its multipliers inside the unit circle), kept as a band around
@@ -59,6 +75,11 @@ std::string limit_cycle_table(const std::vector<LimitCycleCase>& cases, bool exa
   std::string out = fmt::format("{:<{}}  {:>6}  {:>9}  {:>10}  {:>8}  {:>9}  {:>8}  {:>9}  {:<8}", "plant", wn, "ratio",
                                 "A_mrad", "joint_mrad", "joint_ct", "w_rad/s", "f_Hz", "period_s", "stable");
   if (exact) out += fmt::format("  {:>11}  {:>11}  {:<12}", "exact_A_mrad", "exact_w", "exact_stable");
+  // With noise, whether the noisy loop keeps each orbit (the exact verdict is the noiseless loop's).
+  bool noisy = false;
+  for (const auto& c : cases)
+    for (const auto& y : c.result.cycles) noisy = noisy || (exact && y.exact && y.exact->under_noise);
+  if (noisy) out += fmt::format("  {:<11}", "noisy_keeps");
   if (simulated) out += fmt::format("  {:>9}  {:>9}", "sim_A_mrad", "sim_w");
   std::string row_notes;  // what the exact and simulated cycles say of themselves (a band, a quantizer that dominates)
   out += "\n";
@@ -86,9 +107,14 @@ std::string limit_cycle_table(const std::vector<LimitCycleCase>& cases, bool exa
                              exact_verdict(*y.exact));
         else
           out += fmt::format("  {:>11}  {:>11}  {:<12}", "-", "-", "not found");
+        if (noisy)
+          out += fmt::format("  {:<11}", !y.exact || !y.exact->under_noise ? "-" : y.exact->under_noise->keeps ? "yes" : "no");
         if (y.exact && !y.exact->note.empty())
           row_notes += fmt::format("note: {}{}: exact: {}\n", c.plant, c.ratio > 0 ? fmt::format(", ratio {:g}", c.ratio) : "",
                                    y.exact->note);
+        if (y.exact && y.exact->under_noise)
+          row_notes += fmt::format("note: {}{}: exact: {}\n", c.plant, c.ratio > 0 ? fmt::format(", ratio {:g}", c.ratio) : "",
+                                   y.exact->under_noise->note);
       }
       if (simulated) {
         if (y.simulated && y.simulated->found)
@@ -141,8 +167,8 @@ std::string limit_cycle_json(const std::vector<LimitCycleCase>& cases, double fs
           k ? "," : "", detail::json_number(y.amplitude_rad), c.joint_output ? detail::json_number(y.joint_amplitude_rad) : "null",
           c.joint_output ? detail::json_number(y.joint_amplitude_rad / kCount) : "null",
           detail::json_number(y.w_rad_s), detail::json_number(y.w_rad_s / (2 * std::numbers::pi)), detail::json_number(2 * std::numbers::pi / y.w_rad_s),
-          y.stable ? "true" : "false", detail::json_number(y.residual), y.exact ? cycle_json(*y.exact, c.joint_output) : "null",
-          y.simulated ? cycle_json(*y.simulated, c.joint_output) : "null");
+          y.stable ? "true" : "false", detail::json_number(y.residual), y.exact ? cycle_json(*y.exact, c.joint_output, true) : "null",
+          y.simulated ? cycle_json(*y.simulated, c.joint_output, false) : "null");
     if (u)
       for (const auto& cu : u->cycles) {
         if (cu.case_index != i || cu.cycle_index != k) continue;

@@ -39,8 +39,10 @@ struct CycleSimOptions {
   double input_delay_s = 0.0;
   /// What the loop feeds back is the joint as the rig measures it: in simulate_cycle with seeded
   /// noise of this deviation, and in both quantized to a resolver of this many bits a turn (0:
-  /// the joint itself). exact_cycle's orbit is the noiseless loop's; with a resolver, the one the
-  /// loop settles into (a quantizer has no derivative to shoot with). Units: [rad], [bits]
+  /// the joint itself). exact_cycle's orbit is the noiseless loop's (noise has no periodic
+  /// orbit), and with noise ExactCycle::under_noise says whether the loop with it keeps that
+  /// orbit; with a resolver, the orbit is the one the loop settles into (a quantizer has no
+  /// derivative to shoot with). Units: [rad], [bits]
   double noise_rad = 0.0;
   int resolver_bits = 0;
   std::uint64_t seed = 1;
@@ -66,6 +68,7 @@ ExactCycle simulate_cycle(const model::Compensator& compensator, const lti::Tran
 /// The periodic orbit by shooting, seeded from the simulation; an unstable one that no whole
 /// number of samples closes, as the edge between rest and growth; read through a resolver, the
 /// orbit the loop settles into, closed where its reading repeats exactly (no multipliers: NaN).
+/// With noise, also what the noisy loop started on the orbit does (ExactCycle::under_noise).
 ExactCycle exact_cycle(const model::Compensator& compensator, const lti::TransferFunction& plant, const model::Nonlinearity& element,
                        const LimitCycle& predicted, const CycleSimOptions& options);
 

@@ -44,6 +44,24 @@ struct LoopFunction {
 LoopFunction make_loop(const lti::TransferFunction& compensator, const lti::TransferFunction& plant, double sample_time_s,
                        double delay_s = 0.0);
 
+/// exact_cycle with measurement noise (CycleSimOptions::noise_rad): noise has no periodic orbit,
+/// so this is what the loop as the rig runs it (the seeded noise, the resolver, the DAC) does
+/// started on the noiseless orbit, settled and measured as simulate_cycle measures.
+struct OrbitUnderNoise {
+  double noise_rad = 0.0;  ///< the noise's standard deviation. Unit: [rad]
+  std::uint64_t seed = 0;
+  /// The loop keeps the orbit: it still oscillates after settling, its mean period's amplitude
+  /// and its frequency within kNoiseKeepsOrbit of the orbit's.
+  bool keeps = false;
+  double amplitude_rad = 0.0;        ///< the mean period's half peak-to-peak of the element input. Unit: [rad]
+  double joint_amplitude_rad = 0.0;  ///< ... of the element output (the joint). Unit: [rad]
+  double w_rad_s = 0.0;              ///< 2 pi / the mean period (0: no oscillation). Unit: [rad/s]
+  double band_low_rad = 0.0, band_high_rad = 0.0;  ///< the least and the greatest period's amplitude. Unit: [rad]
+  std::string note;                  ///< what it does, in words
+};
+/// How close to the orbit a loop with noise must stay to keep it: the hunting check's 10 %.
+inline constexpr double kNoiseKeepsOrbit = 0.10;
+
 struct ExactCycle {
   bool found = false;
   double amplitude_rad = 0.0;        ///< half the peak-to-peak of the element input. Unit: [rad]
@@ -63,6 +81,7 @@ struct ExactCycle {
   double read_amplitude_rad = 0.0, read_w_rad_s = 0.0;
   int period_samples = 0;
   std::string note;                  ///< why not found, when so
+  std::optional<OrbitUnderNoise> under_noise;  ///< exact_cycle's found orbit, with the options' noise
 };
 
 struct LimitCycle {
@@ -150,8 +169,9 @@ struct LimitCycleAnalysisOptions {
   /// Delay the loop adds to every plant's delay_s (model::loop_plant): a compensator's delay_s,
   /// a gain file's compute_delay_samples periods; the simulations run it too. Unit: [s]
   double loop_delay_s = 0.0;
-  /// The simulation's measurement of the joint (CycleSimOptions): seeded noise and a resolver of
-  /// this many bits (0: none). Units: [rad], [bits]
+  /// The simulation's measurement of the joint (CycleSimOptions): seeded noise (the simulated
+  /// loop's, and about the exact orbit: ExactCycle::under_noise) and a resolver of this many
+  /// bits (0: none). Units: [rad], [bits]
   double noise_rad = 0.0;
   int resolver_bits = 0;
   std::uint64_t seed = 1;
