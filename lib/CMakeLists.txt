@@ -52,6 +52,7 @@ add_library(loopsmith_core
   src/io/units.cpp
   src/ident/excitation.cpp
   src/ident/fit.cpp
+  src/ident/friction_bootstrap.cpp
   src/ident/friction_fit.cpp
   src/ident/frf.cpp
   src/ident/hydraulic_fit.cpp

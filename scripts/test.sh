@@ -18,9 +18,10 @@ if [[ "${LOOPSMITH_SANITIZERS:-1}" == 1 ]]; then
   # unit tests run here), the signal test (process signals, no memory of its own), and the
   # tune-basesensor runs that repeat the base-sensor simulation the design and sim tests run; nor
   # the friction fit's twelve-log accuracy test (3 minutes here: the fit's code runs under the
-  # sanitizers in its Jacobian, two-level and frictionless tests and in the tool's), nor the
+  # sanitizers in its Jacobian, two-level and frictionless tests and in the tool's) and its
+  # forty-fit bootstrap test (the bootstrap runs here in the tool's test), nor the
   # hydraulic fit's accuracy tests (its code runs here in the tool's test and the deadzone one).
   ASAN_OPTIONS=detect_leaks=1:abort_on_error=0 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1 \
     ctest --test-dir "$root/build-asan" --output-on-failure --parallel "$(nproc)" \
-      -E "^(install|report|numerics|flags):|acceptance|a signal while writing|tune-basesensor (tune_writes_gains|plant_from_fit|require_improvement_fails)|friction recovers d and r within|the linearization of hydraulic joints within|hydraulic under heavy friction" "$@"
+      -E "^(install|report|numerics|flags):|acceptance|a signal while writing|tune-basesensor (tune_writes_gains|plant_from_fit|require_improvement_fails)|friction recovers d and r within|the standard deviations are the estimates|the linearization of hydraulic joints within|hydraulic under heavy friction" "$@"
 fi

@@ -55,6 +55,12 @@ int main(int argc, char** argv) {
         a.add_flag("--hydraulic", o.job.fit.hydraulic,
                    "time domain: fit a hydraulic joint (square-root valve, oil, leakage, torque friction) and write its "
                    "linearization");
+        a.add_option("--bootstrap", o.job.friction_bootstrap,
+                     "with --friction: the standard deviations from N refits of logs simulated from the fit (8 to 1000; "
+                     "0: from the curvature)")
+            ->capture_default_str();
+        a.add_option("--bootstrap-seed", o.job.bootstrap_seed, "with --bootstrap: the first refit's noise seed")
+            ->capture_default_str();
         a.add_flag("--together", o.together,
                    "with --friction or --hydraulic: the input logs are of one joint (several levels): one plant");
         a.add_flag("--continuous", o.job.continuous, "fit the continuous model, ignoring the sampling (biased for rig data)");
@@ -141,6 +147,7 @@ int main(int argc, char** argv) {
                                                     : "; the model is linear, fitted to all levels (sweep analyze --diagnose "
                                                       "shows the change)"));
           }
+          if (const std::string b = report::bootstrap_summary(p.fit); !b.empty()) app::warn(tool, path + ": " + b);
           if (!p.fit.friction_note.empty())
             app::warn(tool, path + ": " + p.fit.friction_note + (p.fit.hydraulic ? "" : "; no [plant.friction]"));
           if (!p.fit.converged) {
@@ -173,6 +180,8 @@ int main(int argc, char** argv) {
                       {"FitOptions::friction", "--friction"},
                       {"FitOptions::hydraulic", "--hydraulic"},
                       {"FitOptions::max_iterations", "--max-iterations"},
+                      {"PlantFitJob::friction_bootstrap", "--bootstrap"},
+                      {"PlantFitJob::bootstrap_seed", "--bootstrap-seed"},
                       {"FrfColumns::frequency_unit", "--frf-frequency-unit"},
                       {"FrfColumns::magnitude_unit", "--frf-magnitude-unit"},
                       {"FrfColumns::phase_unit", "--frf-phase-unit"},

@@ -3,8 +3,9 @@
 # plant set carries [plant.friction] (the four keys, read back by df-limitcycle, whose cycle is
 # then the one its flags give for the same d and r), the JSON the same keys, the table the
 # friction beside the reference's; none for a log without friction; two levels of one joint
-# fitted --together; and the inputs it
-# refuses: a frequency response, --deadzone, --frequency-domain, --together without --friction.
+# fitted --together; --bootstrap's deviations (the JSON says where they came from, stderr the
+# summary); and the inputs it refuses: a frequency response, --deadzone,
+# --frequency-domain, --together without --friction, a --bootstrap it cannot take.
 set -uo pipefail
 bin=$1 data=$2
 source "$(dirname "${BASH_SOURCE[0]}")/lib.sh"
@@ -37,9 +38,9 @@ read -r d r < <($py -c "import tomllib; f = tomllib.load(open('$work/fit.toml', 
 "$bin/df-limitcycle" "$work/fit.toml" -c "$comp" --coulomb-deflection "${d}rad" --ratios "$r" --json > "$work/flags.json" 2> /dev/null
 check "$py -c \"import json; a = json.load(open('$work/set.json'))['cases']; b = json.load(open('$work/flags.json'))['cases']; assert len(a) == 1 and a[0]['limit_cycles'] == b[0]['limit_cycles'], (a, b)\"" \
   "df-limitcycle analyses the plant with the fitted friction"
-# JSON: plants[i].friction with the same keys; the table shows d and r beside the reference's.
+# JSON: plants[i].friction with the same keys (and where the deviations came from); the table shows d and r beside the reference's.
 "$bin/fit-plant" --friction "$work/sticky.csv" --json > "$work/fit.json" 2> /dev/null
-check "$py -c \"import json, tomllib; j = json.load(open('$work/fit.json'))['plants'][0]['friction']; t = tomllib.load(open('$work/fit.toml', 'rb'))['plant'][0]['friction']; assert set(j) == set(t) and abs(j['coulomb_deflection_rad'] / t['coulomb_deflection_rad'] - 1) < 1e-9, (j, t)\"" \
+check "$py -c \"import json, tomllib; j = json.load(open('$work/fit.json'))['plants'][0]['friction']; t = tomllib.load(open('$work/fit.toml', 'rb'))['plant'][0]['friction']; assert set(j) == set(t) | {'bootstrap'} and abs(j['coulomb_deflection_rad'] / t['coulomb_deflection_rad'] - 1) < 1e-9, (j, t)\"" \
   "the JSON's friction is the plant set's"
 "$bin/fit-plant" "$work/sticky.csv" --json > "$work/linear.json" 2> /dev/null
 check "$py -c \"import json; assert json.load(open('$work/linear.json'))['plants'][0]['friction'] is None\"" "a linear fit's friction is null"
@@ -75,6 +76,29 @@ done
 status=$?
 check "[[ $status == 0 ]] && $py -c \"import tomllib; p = tomllib.load(open('$work/together.toml', 'rb'))['plant']; assert len(p) == 1 and p[0]['name'] == 'joint', p; f = p[0]['friction']; assert abs(f['coulomb_deflection_rad'] / 2e-3 - 1) < 0.1 and abs(f['stiction_ratio'] / 2.5 - 1) < 0.1, f; assert 'level30.csv, ' in p[0]['fit']['source'], p[0]['fit']\"" \
   "--together: one plant, d and r within 10 %, from both logs"
+
+# --bootstrap 8: the deviations from refits of logs simulated from the fit, the estimates the
+# plain fit's; said in the JSON and on stderr (the plant set's comment: tests/io; that the
+# deviations are the estimates' scatter: tests/ident).
+"$bin/fit-plant" --friction --bootstrap 8 --bootstrap-seed 5 "$work/sticky.csv" --json > "$work/boot.json" 2> "$work/boot.err"
+status=$?
+check '[[ $status == 0 ]] && grep -q "standard deviations from 8 refits of logs simulated from the fit (noise .* mrad, counts of 1.534 mrad)" "$work/boot.err"' \
+  "--bootstrap: exit 0, the summary on stderr ($(cat "$work/boot.err"))"
+check "$py - \"$work/boot.json\" \"$work/fit.json\" <<'PY'
+import json, sys
+b, f = (json.load(open(p))['plants'][0] for p in sys.argv[1:])
+bb = b['friction']['bootstrap']
+assert bb['replicates'] == 8 and bb['seed'] == 5, bb
+assert set(bb) == {'replicates', 'noise_rad', 'count_rad', 'seed', 'offsets', 'curvature_stddev'}, bb
+assert f['friction']['bootstrap'] is None, f
+assert b['friction']['coulomb_deflection_rad'] == f['friction']['coulomb_deflection_rad'], (b, f)
+assert b['velocity_gain'] == f['velocity_gain'], (b, f)
+assert b['friction']['coulomb_deflection_rad_stddev'] != f['friction']['coulomb_deflection_rad_stddev'], (b, f)
+assert bb['curvature_stddev']['coulomb_deflection_rad'] == f['friction']['coulomb_deflection_rad_stddev'], (bb, f)
+PY" "--bootstrap: friction.bootstrap in the JSON (null without), the same estimates, other deviations"
+refused "$bin/fit-plant" "must be 8 to 1000 refits" --friction --bootstrap 4 "$work/sticky.csv"
+refused "$bin/fit-plant" "with --friction" --bootstrap 12 "$work/sticky.csv"
+refused "$bin/fit-plant" "with --bootstrap" --friction --bootstrap-seed 3 "$work/sticky.csv"
 
 # Refused, exit 2, nothing written.
 "$bin/sweep" analyze "$work/sticky.csv" -o "$work/frf.csv"

@@ -9,7 +9,10 @@
 #include <algorithm>
 #include <cmath>
 #include <fmt/format.h>
+#include <numbers>
+#include <tuple>
 
+#include "ident/friction_bootstrap.hpp"
 #include "ident/friction_detail.hpp"
 #include "loopsmith/ident/excitation.hpp"
 #include "loopsmith/ident/fit.hpp"
@@ -162,4 +165,99 @@ TEST_CASE("fit-plant --friction writes no friction for a log that shows none", "
   CHECK_FALSE(ff.friction);
   CHECK(ff.friction_note.find("the log shows no friction") != std::string::npos);
   CHECK(ff.theta == t.theta);
+}
+
+TEST_CASE("fit-plant --friction --bootstrap: the standard deviations are the estimates' scatter over logs of one joint",
+          "[ident][friction]") {
+  // The reference is the thing itself: sixteen logs of one joint (plant 1, d = 3 mrad, r = 4, the
+  // rig's noise and 12-bit counts, each log its own noise seed), each fitted; the scatter of
+  // their estimates is what a standard deviation claims. Measured: the curvature's deviation of d
+  // (s^2 (J^T J)^-1 scaled by the residuals' correlation time) is a quarter of that scatter (the
+  // sampled model's cost is rough: friction_fit.cpp); the bootstrap's, from the first log's fit
+  // and 24 refits, is 0.8 to 1.1 of it for d, r, K, wn and zeta. The check: within a factor of 2
+  // either way (two spreads of 16 and 24 draws differ by up to 1.6 at 95 %), the curvature's d
+  // under a third.
+  const auto set = io::read_plant_set(test::data_path("titan2/elbow_plants.toml"));
+  const auto& plant = set.plants[0];
+  ident::RigOptions rig;
+  rig.bias_counts = 12.5;
+  rig.resolver_count_rad = 2.0 * std::numbers::pi / 4096.0;
+  rig.noise_rad = 2e-4;
+  rig.coulomb_deflection_rad = 3e-3;
+  rig.stiction_ratio = 4.0;
+  ident::SteppedSineOptions so;
+  so.target_amplitude_rad = 0.1;
+  const auto e = ident::stepped_sine(so, &plant.tf).u;
+  ident::PlantFitJob job;
+  job.fit.friction = true;
+  std::vector<double> d, r, K, wn, zeta;
+  model::LogTable first;
+  for (std::uint64_t seed = 1; seed <= 16; ++seed) {
+    rig.seed = seed;
+    const auto table = test::rig_log_table(ident::simulate_rig(plant.tf, e, rig));
+    if (seed == 1) first = table;
+    const auto p = ident::fit_plant_logs({&table}, "joint", job);
+    REQUIRE(p.fit.friction);
+    d.push_back(p.fit.friction->coulomb_deflection_rad);
+    r.push_back(p.fit.friction->stiction_ratio);
+    K.push_back(p.fit.velocity_gain);
+    wn.push_back(p.fit.wn_rad_s);
+    zeta.push_back(p.fit.zeta);
+  }
+  const auto scatter = [](const std::vector<double>& v) {
+    double m = 0.0, s = 0.0;
+    for (const double x : v) m += x / static_cast<double>(v.size());
+    for (const double x : v) s += (x - m) * (x - m);
+    return std::sqrt(s / static_cast<double>(v.size() - 1));
+  };
+  job.friction_bootstrap = 24;
+  const auto p = ident::fit_plant_logs({&first}, "joint", job);
+  REQUIRE(p.fit.bootstrap);
+  const auto& b = *p.fit.bootstrap;
+  const auto& f = *p.fit.friction;
+  INFO(fmt::format("scatter over 16 logs: d {:.3g}, r {:.3g}, K {:.3g}, wn {:.3g}, zeta {:.3g}; the bootstrap's: d {:.3g}, r "
+                   "{:.3g}, K {:.3g}, wn {:.3g}, zeta {:.3g} (noise {:.3g} mrad); the curvature's: d {:.3g}, r {:.3g}",
+                   scatter(d), scatter(r), scatter(K), scatter(wn), scatter(zeta), f.coulomb_deflection_stddev,
+                   f.stiction_ratio_stddev, p.fit.velocity_gain_stddev, p.fit.wn_stddev, p.fit.zeta_stddev, b.noise_rad * 1e3,
+                   b.coulomb_deflection_curvature_stddev, b.stiction_ratio_curvature_stddev));
+  CHECK(b.replicates == 24);
+  CHECK(b.count_rad == Approx(rig.resolver_count_rad).epsilon(1e-6));
+  // The noise the refits were made with: the rig's, from the residuals less the quantizer's share.
+  CHECK(b.noise_rad == Approx(rig.noise_rad).epsilon(0.25));
+  for (const auto& [name, stated, actual] :
+       {std::tuple{"d", f.coulomb_deflection_stddev, scatter(d)}, std::tuple{"r", f.stiction_ratio_stddev, scatter(r)},
+        std::tuple{"K", p.fit.velocity_gain_stddev, scatter(K)}, std::tuple{"wn", p.fit.wn_stddev, scatter(wn)},
+        std::tuple{"zeta", p.fit.zeta_stddev, scatter(zeta)}}) {
+    INFO(name << ": the bootstrap's " << stated << " against the scatter " << actual);
+    CHECK(stated > actual / 2.0);
+    CHECK(stated < 2.0 * actual);
+  }
+  CHECK(b.coulomb_deflection_curvature_stddev < scatter(d) / 3.0);
+  // The estimates are the fit's, untouched by the bootstrap.
+  CHECK(f.coulomb_deflection_rad == d.front());
+  CHECK(p.fit.velocity_gain == K.front());
+}
+
+TEST_CASE("fit-plant --friction --bootstrap: what it cannot take is refused", "[ident][friction]") {
+  ident::PlantFitJob job;
+  job.friction_bootstrap = 12;
+  CHECK_THROWS_WITH(job.validate(), Catch::Contains("with `FitOptions::friction`"));
+  job.fit.friction = true;
+  job.friction_bootstrap = 4;
+  CHECK_THROWS_WITH(job.validate(), Catch::Contains("must be 8 to 1000 refits"));
+  job.friction_bootstrap = 0;
+  job.bootstrap_seed = 7;
+  CHECK_THROWS_WITH(job.validate(), Catch::Contains("with `PlantFitJob::friction_bootstrap`"));
+  // A closed-loop log's command depends on the joint: it cannot be replayed to a simulated one.
+  model::PlantFit fit;
+  fit.friction = model::PlantFriction{};
+  model::Signals closed;
+  closed.source = "closed.csv";
+  closed.t = {0.0, 0.01};
+  closed.u = {0.0, 1.0};
+  closed.y = {0.0, 0.0};
+  closed.r = {0.0, 0.1};
+  closed.sample_time_s = 0.01;
+  CHECK_THROWS_WITH(ident::friction_detail::bootstrap_friction(fit, {closed}, 8, 1, nullptr),
+                    Catch::Contains("closed.csv") && Catch::Contains("closed-loop log's command depends on the joint"));
 }

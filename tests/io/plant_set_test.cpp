@@ -180,3 +180,39 @@ TEST_CASE("plant set: delay_s is read, written back, and refused when it is not 
     }
   }
 }
+
+TEST_CASE("plant set: a friction fit's bootstrap is said in a comment, and the set reads back with its deviations") {
+  model::FittedPlant p;
+  p.name = "joint";
+  p.source = "sticky.csv";
+  p.sample_rate_hz = 120.0;
+  auto& f = p.fit;
+  f.converged = true;
+  f.domain = "time";
+  f.theta = {0.0005311, 0.0007501, 0.01935};
+  f.theta_stddev = {1e-7, 1e-6, 2e-5};
+  f.tf = lti::TransferFunction(lti::Polynomial{0.0005311}, lti::Polynomial{0.0007501, 0.01935, 1.0, 0.0});
+  f.velocity_gain = 0.0005311;
+  f.wn_rad_s = 36.51;
+  f.zeta = 0.3533;
+  f.friction = model::PlantFriction{0.003, 4.0, 8e-6, 0.011};
+  model::FitBootstrap b;
+  b.replicates = 24;
+  b.noise_rad = 2.35e-4;
+  b.count_rad = 0.00153398;
+  b.coulomb_deflection_curvature_stddev = 1.9e-6;
+  b.stiction_ratio_curvature_stddev = 0.0059;
+  f.bootstrap = b;
+  const std::string text = io::format_fitted_plant_set({p});
+  CHECK_THAT(text, Catch::Contains("# Standard deviations from 24 refits of logs simulated from this fit (fit-plant --bootstrap: "
+                                   "noise 0.235 mrad, counts of 1.534 mrad),\n# not from the curvature (which gave d 1.9e-06 "
+                                   "rad, r 0.0059)."));
+  const auto back = io::parse_plant_set(text, "fitted.toml");
+  REQUIRE(back.plants.size() == 1);
+  REQUIRE(back.plants[0].friction);
+  CHECK(back.plants[0].friction->coulomb_deflection_stddev == Approx(8e-6));
+  CHECK(back.plants[0].friction->stiction_ratio_stddev == Approx(0.011));
+  // Without a bootstrap, no such comment.
+  f.bootstrap.reset();
+  CHECK_THAT(io::format_fitted_plant_set({p}), !Catch::Contains("refits"));
+}

@@ -19,6 +19,7 @@
 #include "loopsmith/lti/discretize.hpp"
 #include "detail/dense.hpp"
 #include "ident/fit_support.hpp"
+#include "ident/friction_bootstrap.hpp"
 
 namespace loopsmith::ident {
 
@@ -690,6 +691,14 @@ void PlantFitJob::validate() const {
   if (fit.hydraulic && (fit.structure.zeros != 0 || fit.structure.poles != 2 || fit.structure.integrators != 1))
     throw UsageError("`FitOptions::hydraulic`: the hydraulic joint's linearization is K / (a s^3 + b s^2 + s), not with "
                      "another structure");
+  if (friction_bootstrap != 0 && !fit.friction)
+    throw UsageError("`PlantFitJob::friction_bootstrap` is the friction fit's standard deviations: with `FitOptions::friction`");
+  if (friction_bootstrap == 0 && bootstrap_seed != 1)
+    throw UsageError("`PlantFitJob::bootstrap_seed` is the bootstrap's: with `PlantFitJob::friction_bootstrap`");
+  if (friction_bootstrap != 0 && (friction_bootstrap < 8 || friction_bootstrap > 1000))
+    throw UsageError(fmt::format("`PlantFitJob::friction_bootstrap` {} must be 8 to 1000 refits (a spread of fewer is "
+                                 "off by a quarter and more; 0: none)",
+                                 friction_bootstrap));
   if (fit.hydraulic && (fit.deadzone || fit.friction))
     throw UsageError(fmt::format("`FitOptions::hydraulic` with `FitOptions::{}`: the hydraulic joint carries its own "
                                  "friction and valve",
@@ -760,6 +769,18 @@ model::FittedPlant fit_plant_logs(const std::vector<const model::LogTable*>& tab
     std::vector<const model::Signals*> all;
     for (const auto& l : logs) all.push_back(&l);
     if (fo.friction && p.fit.converged) p.fit = fit_time_domain_friction(all, p.fit, fo);
+    if (fo.friction && p.fit.friction && job.friction_bootstrap > 0) {
+      // The chain above on logs the rig would record of the fitted joint.
+      const auto refit = [&](const std::vector<model::Signals>& replicate) {
+        model::PlantFit f = fit_frequency_response(analyze_log(replicate[0], job.method), fo);
+        if (f.converged) f = fit_time_domain(replicate[0], f, fo);
+        if (!f.converged) return f;
+        std::vector<const model::Signals*> ptrs;
+        for (const auto& l : replicate) ptrs.push_back(&l);
+        return fit_time_domain_friction(ptrs, f, fo);
+      };
+      friction_detail::bootstrap_friction(p.fit, logs, job.friction_bootstrap, job.bootstrap_seed, refit);
+    }
     if (fo.hydraulic) {
       // From the linear time-domain fit, or where torque friction took its resonance away (10 % of
       // the capacity: the joint sticks at every reversal) the frequency-domain one's.

@@ -653,30 +653,66 @@ PlantFit fit_time_domain_friction(const std::vector<const Signals*>& logs, const
   // with the rest held, Levenberg-Marquardt again (what the blend leaves of r: 2.27 against 2.5
   // on a Table 1 log, 2.51 after).
   cost->set_width(0.0);
-  so.function_tolerance = 1e-9;  // a relative decrease under 1e-9 is the staircase's
+  // A step that takes less than one residual variance off the squared error is no progress (no
+  // log can tell the two points apart), however long the staircase goes on offering such steps:
+  // relative to the squared error, 1 / (rows - parameters). (With 1e-9, 1 of 8 logs simulated
+  // from the bundled two-level log's fit ran out of its 200 iterations taking a twentieth of
+  // one residual variance a step.)
+  so.function_tolerance = 1.0 / std::max(1, cost->rows() - P);
   so.max_num_iterations = o.max_iterations;
-  const auto held_solve = [&] {
+  const auto held_solve = [&](std::vector<double>& x) {
     cost->hold({static_cast<int>(lnb)});
     ceres::Problem held(po);
-    held.AddResidualBlock(cost, nullptr, q.data());
-    held.SetManifold(q.data(), new ceres::SubsetManifold(P, {static_cast<int>(lnb)}));
+    held.AddResidualBlock(cost, nullptr, x.data());
+    held.SetManifold(x.data(), new ceres::SubsetManifold(P, {static_cast<int>(lnb)}));
     ceres::Solve(so, &held, &summary);
     cost->hold({});
   };
-  held_solve();
-  {
+  const auto refine = [&](std::vector<double>& x) {
+    held_solve(x);
     // The sampled cost is rough in b, its wells about a sample's travel wide (every breakaway
     // moves by a sample when b moves by the actuator's travel in one): a scan, not a bracket,
     // over +-40 % by 1 %, then +-1 % by 0.05 %.
-    const double d = std::exp(q[lnd]);
+    const double d = std::exp(x[lnd]);
     for (const auto& [span, step] : {std::pair{0.4, 0.01}, std::pair{0.01, 0.0005}}) {
-      const double centre = q[lnb];
+      const double centre = x[lnb];
       std::vector<std::pair<double, double>> candidates;
-      for (double x = -span; x <= span + 1e-12; x += step) candidates.emplace_back(d, std::exp(centre + x) / d - 1.0);
-      best_friction(q, candidates);
+      for (double t = -span; t <= span + 1e-12; t += step) candidates.emplace_back(d, std::exp(centre + t) / d - 1.0);
+      best_friction(x, candidates);
     }
+    held_solve(x);
+  };
+  refine(q);
+  // 6. The sampled cost's wells in d lie about a percent apart (a breakaway moving by a sample),
+  // and Levenberg-Marquardt keeps the one it is in: of 16 logs of one joint (tests/ident), 4
+  // ended in a well 1.3 % above the others, its squared error some 2000 residual variances above
+  // a neighbour's, and most of the rest had a better neighbour too. So the wells about it: d by
+  // -+0.7 and 1.3 % with b held (where d moves, b's breakaways stay), each refined, the best
+  // kept; once more about that. Measured on those 16 logs: d's scatter 1.9e-5 -> 7.7e-6 rad, r's
+  // 0.023 -> 0.011, zeta's 1e-3 -> 9e-4 (six neighbours and three rounds: 8.4e-6, at twice the
+  // time); the two-minute bundled log's fit 0.86 -> 1.7 s.
+  for (int round = 0; round < 2; ++round) {
+    const double base = sse_of(q);
+    const double d0 = std::exp(q[lnd]), b0 = std::exp(q[lnb]);
+    std::vector<double> best = q;
+    double best_sse = base;
+    ceres::Solver::Summary best_summary = summary;
+    for (const double f : {0.987, 0.993, 1.007, 1.013}) {
+      std::vector<double> x = q;
+      set_friction(x, f * d0, std::max(1.0, b0 / (f * d0) - 1.0));
+      centred(x, r, sse_of(x));
+      refine(x);
+      if (const double v = sse_of(x); v < best_sse) {
+        best_sse = v;
+        best = x;
+        best_summary = summary;
+      }
+    }
+    summary = best_summary;
+    if (!(best_sse < base)) break;
+    q = best;
   }
-  held_solve();
+  sse_of(q);
   ceres::Problem problem(po);  // every parameter: the covariance
   problem.AddResidualBlock(cost, nullptr, q.data());
   PlantFit fit = start;

@@ -464,6 +464,13 @@ std::string format_fitted_plant_set(const std::vector<model::FittedPlant>& plant
                          "{:.4g} of the damping,\n# supply pressure {:.6g} rad/s^2, Coulomb friction {:.6g} rad/s^2, stiction "
                          "{:.6g} rad/s^2.\n",
                          h->leakage_share, h->supply_acceleration, h->coulomb_acceleration, h->stiction_acceleration);
+    if (const auto& b = f.bootstrap)
+      // Where the deviations above and below came from (read by no tool).
+      out += fmt::format("\n# Standard deviations from {} refits of logs simulated from this fit (fit-plant --bootstrap: "
+                         "noise {:.4g} mrad, counts of {:.4g} mrad),\n# not from the curvature (which gave d {:.3g} rad, "
+                         "r {:.3g}).\n",
+                         b->replicates, b->noise_rad * 1e3, b->count_rad * 1e3, b->coulomb_deflection_curvature_stddev,
+                         b->stiction_ratio_curvature_stddev);
     if (f.friction)
       // What read_plant_set reads back, and df-limitcycle analyses the plant with.
       out += fmt::format("\n[plant.friction]\ncoulomb_deflection_rad = {}\nstiction_ratio = {}\ncoulomb_deflection_rad_stddev = {}\n"

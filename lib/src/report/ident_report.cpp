@@ -70,11 +70,22 @@ std::string fitted_plants_json(const std::vector<model::FittedPlant>& plants) {
                        "\"bias_counts\": {}, \"y0_rad\": {}, \"deadzone_counts\": {}}},\n",
                        array(sn, jsd), array(sden, jsd), jsd(f.velocity_gain_stddev), jsd(f.wn_stddev),
                        jsd(f.zeta_stddev), jsd(f.bias_stddev), jsd(f.y0_stddev), jsd(f.deadzone_stddev));
-    // The keys of [plant.friction] (loopsmith-files(5)); null without --friction.
+    // The keys of [plant.friction] (loopsmith-files(5)), and where the deviations came from;
+    // null without --friction.
+    std::string bootstrap = "null";
+    if (const auto& b = f.bootstrap)
+      bootstrap = fmt::format("{{\"replicates\": {}, \"noise_rad\": {}, \"count_rad\": {}, \"seed\": {}, \"offsets\": "
+                              "{{\"coulomb_deflection_rad\": {}, \"stiction_ratio\": {}, \"velocity_gain\": {}, \"wn_rad_s\": {}, "
+                              "\"zeta\": {}}}, \"curvature_stddev\": {{\"coulomb_deflection_rad\": {}, \"stiction_ratio\": {}}}}}",
+                              b->replicates, jnum(b->noise_rad), jnum(b->count_rad), b->seed, jnum(b->coulomb_deflection_offset),
+                              jnum(b->stiction_ratio_offset), jnum(b->velocity_gain_offset), jnum(b->wn_offset),
+                              jnum(b->zeta_offset), jsd(b->coulomb_deflection_curvature_stddev),
+                              jsd(b->stiction_ratio_curvature_stddev));
     out += f.friction ? fmt::format("      \"friction\": {{\"coulomb_deflection_rad\": {}, \"stiction_ratio\": {}, "
-                                    "\"coulomb_deflection_rad_stddev\": {}, \"stiction_ratio_stddev\": {}}},\n",
+                                    "\"coulomb_deflection_rad_stddev\": {}, \"stiction_ratio_stddev\": {}, \"bootstrap\": {}}},\n",
                                     jnum(f.friction->coulomb_deflection_rad), jnum(f.friction->stiction_ratio),
-                                    jsd(f.friction->coulomb_deflection_stddev), jsd(f.friction->stiction_ratio_stddev))
+                                    jsd(f.friction->coulomb_deflection_stddev), jsd(f.friction->stiction_ratio_stddev),
+                                    bootstrap)
                       : "      \"friction\": null,\n";
     // The hydraulic joint the plant linearizes (--hydraulic), over its inertia; null otherwise.
     if (const auto& h = f.hydraulic)
@@ -297,6 +308,20 @@ std::string unsupported_mode_summary(const model::FittedPlant& p) {
                      "rad/s): the data do not determine it, whatever its standard deviation says; sweep harder at high "
                      "frequency",
                      p.fit.wn_rad_s, top);
+}
+
+std::string bootstrap_summary(const model::PlantFit& f) {
+  const auto& b = f.bootstrap;
+  if (!b || !f.friction) return "";
+  return fmt::format("standard deviations from {} refits of logs simulated from the fit (noise {:.3g} mrad, counts of {:.4g} "
+                     "mrad): d {:.3g} rad (the curvature's {:.3g}), r {:.3g} ({:.3g}); the refits' mean is off the fit by d "
+                     "{:+.2f} %, r {:+.2f} %, K {:+.3f} %, wn {:+.3f} %, zeta {:+.3f} % (what the fit does to logs like "
+                     "these)",
+                     b->replicates, b->noise_rad * 1e3, b->count_rad * 1e3, f.friction->coulomb_deflection_stddev,
+                     b->coulomb_deflection_curvature_stddev, f.friction->stiction_ratio_stddev,
+                     b->stiction_ratio_curvature_stddev, 100.0 * b->coulomb_deflection_offset,
+                     100.0 * b->stiction_ratio_offset, 100.0 * b->velocity_gain_offset, 100.0 * b->wn_offset,
+                     100.0 * b->zeta_offset);
 }
 
 std::string distortion_summary(const model::FrequencyResponse& f) {

@@ -111,6 +111,15 @@ struct PlantFitJob {
   /// An analyser's response by named columns (every input is then read as one); it has no
   /// sample rate of its own: `sample_rate_hz` or `continuous` must say how it was measured.
   io::FrfColumns frf_columns;
+  /// With FitOptions::friction, > 0: the standard deviations by parametric bootstrap, this many
+  /// refits of logs the rig would record of the fitted joint (ident::simulate_rig under each
+  /// log's command, with the fit's bias and friction, the residuals' noise less the quantizer's
+  /// share, read in the log's counts), their spread replacing the curvature's; 8 to 1000. The
+  /// sampled model's cost is rough in the friction (its events move by whole samples): the
+  /// estimate's scatter from one log to the next is several times what the curvature at its
+  /// minimum says (tests/ident/friction_bootstrap_test.cpp measures both). Open-loop logs.
+  int friction_bootstrap = 0;
+  std::uint64_t bootstrap_seed = 1;  ///< the first replicate's noise seed
   /// Throws UsageError naming the field that breaks a rule.
   void validate() const;
 };

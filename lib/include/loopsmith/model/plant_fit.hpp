@@ -4,6 +4,7 @@
 #pragma once
 
 #include <complex>
+#include <cstdint>
 #include <optional>
 #include <string>
 #include <utility>
@@ -31,6 +32,22 @@ struct HydraulicEstimate {
   double coulomb_acceleration_stddev = 0.0, stiction_acceleration_stddev = 0.0;
 };
 
+/// A friction fit's standard deviations by parametric bootstrap (PlantFitJob::friction_bootstrap):
+/// the fit refitted on logs the rig would record of the fitted joint.
+struct FitBootstrap {
+  int replicates = 0;          ///< refits that the spread is taken over
+  double noise_rad = 0.0;      ///< the replicates' position noise: the residuals' less the quantizer's share. Unit: [rad]
+  double count_rad = 0.0;      ///< their resolver's count, the log's (0: none). Unit: [rad]
+  std::uint64_t seed = 0;      ///< the first replicate's noise seed (the others follow it)
+  /// The replicates' mean off the fit, relative: what the fit does to such logs on average (its
+  /// bias there), for d, r, K, wn, zeta.
+  double coulomb_deflection_offset = 0.0, stiction_ratio_offset = 0.0;
+  double velocity_gain_offset = 0.0, wn_offset = 0.0, zeta_offset = 0.0;
+  /// The curvature's standard deviations of d and r (s^2 (J^T J)^-1 scaled by the residuals'
+  /// correlation time), which the bootstrap's replace. Unit: [rad], [1]
+  double coulomb_deflection_curvature_stddev = 0.0, stiction_ratio_curvature_stddev = 0.0;
+};
+
 struct PlantFit {
   bool converged = false;          ///< the last stage converged to a stable model
   std::string message;             ///< why not, or how it ended
@@ -55,6 +72,8 @@ struct PlantFit {
   /// Time domain with friction, when the log shows none (the stick-slip model fits it no better
   /// than the linear one beyond chance): why `friction` is empty.
   std::string friction_note;
+  /// With friction and PlantFitJob::friction_bootstrap: where the standard deviations came from.
+  std::optional<FitBootstrap> bootstrap;
   /// Time domain with the hydraulic joint (fit-plant --hydraulic): the joint the plant linearizes.
   std::optional<HydraulicEstimate> hydraulic;
   int iterations = 0;              ///< LM iterations of the last stage

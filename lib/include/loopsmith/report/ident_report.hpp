@@ -36,6 +36,11 @@ std::string unsupported_mode_summary(const model::FittedPlant& p);
 /// warning ("the response is not linear at 5 of 30 frequencies (2, 2.321 rad/s): ..."), or empty.
 std::string distortion_summary(const model::FrequencyResponse& f);
 
+/// Where a friction fit's standard deviations came from (fit-plant --bootstrap): the refits, the
+/// noise and counts they were simulated with, the curvature's figures they replace and the
+/// refits' mean off the fit; empty without a bootstrap.
+std::string bootstrap_summary(const model::PlantFit& f);
+
 /// A fit in one line: num, den (and the time-domain bias and start), for a message.
 std::string describe_fit(const model::PlantFit& f);
 /// Bode chart (magnitude over phase) of each plant's data (markers) and model (line).
