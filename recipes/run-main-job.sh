@@ -14,7 +14,7 @@
 #   5. servo-run: that gain file run in simulation on each plant, a 5 deg step with friction;
 #   6. a sticky elbow (plant 1 with friction d = 3 mrad, r = 4): sweep analyze --diagnose of its
 #      two-level sweep (the paper's reading: hysteresis-type), fit-plant --friction (d and r with
-#      the plant), and df-limitcycle --against: the cycle those predict for the gain file as it
+#      the plant, their deviations from 8 refits: --bootstrap), and df-limitcycle --against: the cycle those predict for the gain file as it
 #      runs, against a log of the joint hunting under it (within 10 %); then --hunt: the friction
 #      read back from that log through its resolver (a region), which must hold the sweep's;
 #   7. tune-basesensor: fine motion ([MFBS]): the bundled P + base-sensor gains evaluated on a
@@ -117,8 +117,10 @@ flog="$data/logs/posture1_friction_levels.csv"
 "$bin/sweep" analyze "$flog" --diagnose > "$out/friction_levels.txt"
 "$bin/sweep" analyze "$flog" --svg "$out/friction_levels.svg" -o "$out/friction_levels_frf.csv"
 cat "$out/friction_levels.txt"
+# Its standard deviations from 8 refits of logs simulated from the fit (--bootstrap): the
+# curvature's are a quarter to a tenth of the estimates' scatter on logs like this one.
 check fit-plant "friction fitted with the plant from two levels" \
-  "$bin/fit-plant" --friction "$flog" --name "plant 1" -o "$out/sticky_plant.toml"
+  "$bin/fit-plant" --friction --bootstrap 8 "$flog" --name "plant 1" -o "$out/sticky_plant.toml"
 "$bin/fit-plant" --friction "$flog" --name "plant 1" --table --reference "$data/sticky_elbow.toml" -o "$out/friction_fit.txt" \
   2> /dev/null
 cat "$out/friction_fit.txt"

@@ -315,8 +315,8 @@ std::string bootstrap_summary(const model::PlantFit& f) {
   if (!b || !f.friction) return "";
   return fmt::format("standard deviations from {} refits of logs simulated from the fit (noise {:.3g} mrad, counts of {:.4g} "
                      "mrad): d {:.3g} rad (the curvature's {:.3g}), r {:.3g} ({:.3g}); the refits' mean is off the fit by d "
-                     "{:+.2f} %, r {:+.2f} %, K {:+.3f} %, wn {:+.3f} %, zeta {:+.3f} % (what the fit does to logs like "
-                     "these)",
+                     "{:+.2f} %, r {:+.2f} %, K {:+.3f} %, wn {:+.3f} %, zeta {:+.3f} % (its bias on logs of the fitted joint; "
+                     "at the true friction it may be larger)",
                      b->replicates, b->noise_rad * 1e3, b->count_rad * 1e3, f.friction->coulomb_deflection_stddev,
                      b->coulomb_deflection_curvature_stddev, f.friction->stiction_ratio_stddev,
                      b->stiction_ratio_curvature_stddev, 100.0 * b->coulomb_deflection_offset,
