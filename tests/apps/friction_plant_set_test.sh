@@ -90,6 +90,11 @@ for case in noisy['cases']:
 for case in quiet['cases']:
     assert case['limit_cycles'][0]['exact']['under_noise'] is None
 PY" "JSON: exact.under_noise with the noise, null without"
+# Held at 5 deg no orbit closes (a quasi-periodic band): nothing to start the noisy loop on, null.
+"$bin/df-limitcycle" "$data/titan2/elbow_plants.toml" -c "$gains" --exact --coulomb-deflection 3mrad --ratios 4 \
+  --resolver-bits 12 --hold 5deg --noise 0.1mrad --json > "$work/qhn.json"
+check "$py -c \"import json; e = [c['limit_cycles'][0]['exact'] for c in json.load(open('$work/qhn.json'))['cases']]; assert any(not x['found'] for x in e) and all(x['under_noise'] is None for x in e if not x['found']), e\"" \
+  "JSON: no orbit, under_noise null"
 refused "$bin/df-limitcycle" "--noise is the rig's measurement in the simulated loop and about the exact orbit" \
   "$data/titan2/elbow_plants.toml" -c "$gains" --coulomb-deflection 3mrad --noise 0.1mrad
 exit $fail

@@ -769,7 +769,7 @@ model::FittedPlant fit_plant_logs(const std::vector<const model::LogTable*>& tab
     std::vector<const model::Signals*> all;
     for (const auto& l : logs) all.push_back(&l);
     if (fo.friction && p.fit.converged) p.fit = fit_time_domain_friction(all, p.fit, fo);
-    if (fo.friction && p.fit.friction && job.friction_bootstrap > 0) {
+    if (fo.friction && p.fit.converged && p.fit.friction && job.friction_bootstrap > 0) {
       // The chain above on logs the rig would record of the fitted joint.
       const auto refit = [&](const std::vector<model::Signals>& replicate) {
         model::PlantFit f = fit_frequency_response(analyze_log(replicate[0], job.method), fo);

@@ -690,7 +690,7 @@ PlantFit fit_time_domain_friction(const std::vector<const Signals*>& logs, const
   // -+0.7 and 1.3 % with b held (where d moves, b's breakaways stay), each refined, the best
   // kept; once more about that. Measured on those 16 logs: d's scatter 1.9e-5 -> 7.7e-6 rad, r's
   // 0.023 -> 0.011, zeta's 1e-3 -> 9e-4 (six neighbours and three rounds: 8.4e-6, at twice the
-  // time); the two-minute bundled log's fit 0.86 -> 1.7 s.
+  // time); the two-minute bundled log's fit 0.86 -> 1.6 s.
   for (int round = 0; round < 2; ++round) {
     const double base = sse_of(q);
     const double d0 = std::exp(q[lnd]), b0 = std::exp(q[lnb]);

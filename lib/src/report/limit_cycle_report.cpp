@@ -46,8 +46,8 @@ std::string cycle_json(const analysis::ExactCycle& e, bool joint, bool exact) {
                                ? fmt::format("[{}, {}]", detail::json_number(e.band_low_rad), detail::json_number(e.band_high_rad))
                                : "null";
   if (!e.found)
-    return fmt::format("{{\"found\": false, \"band_rad\": {}, \"quasi_periodic\": {}, \"note\": {}}}", band,
-                       e.quasi_periodic ? "true" : "false", detail::json_string(e.note));
+    return fmt::format("{{\"found\": false, \"band_rad\": {}, \"quasi_periodic\": {}, \"note\": {}{}}}", band,
+                       e.quasi_periodic ? "true" : "false", detail::json_string(e.note), exact ? ", \"under_noise\": null" : "");
   return fmt::format(
       "{{\"found\": true, \"amplitude_rad\": {}, \"joint_amplitude_rad\": {}, \"w_rad_s\": {}, \"period_s\": {}, "
       "\"stable\": {}, \"max_floquet_multiplier\": {}, \"period_samples\": {}, \"band_rad\": {}, \"quasi_periodic\": {}, "

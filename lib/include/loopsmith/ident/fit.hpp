@@ -117,7 +117,7 @@ struct PlantFitJob {
   /// share, read in the log's counts), their spread replacing the curvature's; 8 to 1000. The
   /// sampled model's cost is rough in the friction (its events move by whole samples): the
   /// estimate's scatter from one log to the next is several times what the curvature at its
-  /// minimum says (tests/ident/friction_bootstrap_test.cpp measures both). Open-loop logs.
+  /// minimum says (tests/ident/friction_fit_test.cpp measures both). Open-loop logs.
   int friction_bootstrap = 0;
   std::uint64_t bootstrap_seed = 1;  ///< the first replicate's noise seed
   /// Throws UsageError naming the field that breaks a rule.
