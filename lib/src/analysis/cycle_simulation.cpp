@@ -227,21 +227,20 @@ Measured measure(const Loop& loop, Loop::State& s, long samples, double T, doubl
     reads.push_back(s.read);
   }
   Measured m;
-  if (const detail::Oscillation r = detail::oscillation_of(reads); r.ups.size() >= 2 && !r.amplitudes.empty()) {
+  // The mean period's amplitude (0 without a whole period).
+  const auto mean = [](const std::vector<double>& v) {
     double sum = 0.0;
-    for (const double a : r.amplitudes) sum += a;
-    m.read_amplitude = sum / static_cast<double>(r.amplitudes.size());
+    for (const double a : v) sum += a;
+    return v.empty() ? 0.0 : sum / static_cast<double>(v.size());
+  };
+  if (const detail::Oscillation r = detail::oscillation_of(reads); r.ups.size() >= 2 && !r.amplitudes.empty()) {
+    m.read_amplitude = mean(r.amplitudes);
     m.read_w = 2.0 * std::numbers::pi / (r.period_samples() * T);
   }
   const detail::Oscillation ox = detail::oscillation_of(xs), oy = detail::oscillation_of(ys);
   const auto [ymin, ymax] = std::minmax_element(ys.begin(), ys.end());
   m.ax = ox.half_range;
   m.ay = 0.5 * (*ymax - *ymin);
-  const auto mean = [](const std::vector<double>& v) {
-    double sum = 0.0;
-    for (const double a : v) sum += a;
-    return v.empty() ? 0.0 : sum / static_cast<double>(v.size());
-  };
   m.ax_mean = mean(ox.amplitudes);
   m.ay_mean = mean(oy.amplitudes);
   if (ox.ups.size() >= 3 && m.ay > 1e-6 * std::max(threshold, 1e-12)) {

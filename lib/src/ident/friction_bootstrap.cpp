@@ -2,9 +2,9 @@
 //
 // The sampled model's cost is rough in every parameter (an event moving to another sample moves
 // that sample's output by a whole jump: friction_fit.cpp), so its curvature at the minimum says
-// little of where the minimum of another log of the same joint falls: on eight seeded logs of one
-// joint the estimates of d, K and wn scatter 3 to 5 times as far as s^2 (J^T J)^-1 (scaled by the
-// residuals' correlation time) says, zeta's 8 times. What does say it is to do it: logs the rig
+// little of where the minimum of another log of the same joint falls: on sixteen seeded logs of
+// one joint d's estimates scatter 4 times as far as s^2 (J^T J)^-1 (scaled by the residuals'
+// correlation time) says (tests/ident/friction_fit_test.cpp). What does say it is to do it: logs the rig
 // would record of the fitted joint (ident::simulate_rig, sweep sim's rig: each log's command, the
 // fit's plant, bias and friction, the position noise the residuals leave, read in the log's
 // counts), each refitted by the chain that made the fit, their spread the deviations.
